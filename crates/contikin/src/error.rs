@@ -1,0 +1,127 @@
+//! The crate's one error type.
+
+/// Everything that can go wrong in contikin, with the offending value and the allowed range.
+///
+/// A failed inverse-kinematics solve is not an error: it is an [`IkResult`](crate::IkResult)
+/// whose [`IkStatus`](crate::IkStatus) says what happened.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A robot parameter that must be a finite number greater than zero is not.
+    #[error("segment {segment}: {field} must be finite and > 0, got {value}")]
+    NotPositive {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// Name of the field, e.g. `"length_mm"`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A robot parameter that must be finite is NaN or infinite.
+    #[error("segment {segment}: {field} must be finite, got {value}")]
+    NotFinite {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// Name of the field, e.g. `"hole_angle_rad"`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A segment has fewer than 3 tendons (it could not bend in every direction) or more than
+    /// [`MAX_TENDONS_PER_SEGMENT`](crate::MAX_TENDONS_PER_SEGMENT).
+    #[error("segment {segment}: {count} tendons given, allowed 3..={max}")]
+    TendonCount {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// Number of tendons given.
+        count: usize,
+        /// Largest number allowed.
+        max: usize,
+    },
+    /// Two tendon holes of one segment are at the same angle, or all holes lie within a half
+    /// circle, so the tendons cannot determine every bending direction.
+    #[error("segment {segment}: tendon hole angles do not span every bending direction")]
+    DegenerateHoles {
+        /// Index of the segment (0 = base).
+        segment: usize,
+    },
+    /// The bend limit θmax is outside (0, π] rad.
+    #[error("segment {segment}: bend_limit_rad must be in (0, pi], got {theta_max}")]
+    BendLimit {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// The value given (rad).
+        theta_max: f64,
+    },
+    /// A servo range is empty, or does not contain the neutral angle.
+    #[error(
+        "segment {segment} tendon {tendon}: servo range [{min_deg}, {max_deg}] deg must be finite, non-empty and contain neutral {neutral_deg} deg"
+    )]
+    ServoRange {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// Index of the tendon within the segment.
+        tendon: usize,
+        /// Lower end of the range (deg).
+        min_deg: f64,
+        /// Upper end of the range (deg).
+        max_deg: f64,
+        /// Neutral angle (deg).
+        neutral_deg: f64,
+    },
+    /// A configuration bends a segment past its bend limit, or has a negative or non-finite θ.
+    #[error("segment {segment}: theta {theta} rad is outside [0, {max}] rad")]
+    OutOfLimits {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// The bend angle θ (rad).
+        theta: f64,
+        /// The bend limit θmax (rad).
+        max: f64,
+    },
+    /// A servo angle computed for a configuration falls outside the servo's range.
+    #[error("tendon {tendon}: servo angle {angle_deg} deg is outside [{min_deg}, {max_deg}] deg")]
+    ServoOutOfRange {
+        /// Index of the tendon in robot order (segment by segment).
+        tendon: usize,
+        /// The computed angle (deg).
+        angle_deg: f64,
+        /// Lower end of the range (deg).
+        min_deg: f64,
+        /// Upper end of the range (deg).
+        max_deg: f64,
+    },
+    /// A slice has the wrong number of values.
+    #[error("{what}: expected {expected} values, got {found}")]
+    WrongLength {
+        /// What the slice holds, e.g. `"tendon displacements"`.
+        what: &'static str,
+        /// Number expected.
+        expected: usize,
+        /// Number given.
+        found: usize,
+    },
+    /// An input value is NaN or infinite.
+    #[error("{what}: value {index} is not finite")]
+    NonFiniteInput {
+        /// What the input holds, e.g. `"configuration"`.
+        what: &'static str,
+        /// Index of the first non-finite value.
+        index: usize,
+    },
+    /// A target point lies off the arc family of a single segment of fixed length (eq. 4 has no
+    /// exact solution there).
+    #[error("target is {residual_mm} mm from the nearest point the segment can reach")]
+    OffArc {
+        /// Distance from the target to the tip of the closed-form configuration (mm).
+        residual_mm: f64,
+    },
+    /// A robot description has a different number of segments than the robot type.
+    #[error("robot description has {found} segments, expected {expected}")]
+    SegmentCount {
+        /// Number of segments of the robot type.
+        expected: usize,
+        /// Number in the description.
+        found: usize,
+    },
+}

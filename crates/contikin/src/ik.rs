@@ -1,0 +1,466 @@
+//! Inverse kinematics: the paper's Newton–Raphson with the Moore–Penrose pseudoinverse
+//! (eq. 12), faithful, and a robust default solver.
+//!
+//! The robust solver works in bending vectors u = θ·(cos φ, sin φ), where the position map is
+//! smooth through the straight pose and each bend limit is the disk ‖uᵢ‖ ≤ θmax: damped least
+//! squares through the 3 × 3 system (J·Jᵀ + λI)·y = e, Δu = Jᵀ·y, with λ = μ·‖e‖²
+//! (Levenberg–Marquardt with the Yamashita–Fukushima damping, quadratic near a solution), a
+//! step limit, exact projection onto the bend limits, stall detection, and seeded restarts.
+
+use core::f64::consts::TAU;
+
+use nalgebra::{ComplexField, Matrix3, SymmetricEigen, Vector2, Vector3};
+use rand_xoshiro::SplitMix64;
+use rand_xoshiro::rand_core::{Rng, SeedableRng};
+
+use crate::{BendingVectors, Config, Robot};
+
+/// How a solve ended.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IkStatus {
+    /// ‖f(q) − target‖ < tolerance, with q inside the bend limits.
+    Converged,
+    /// The iteration budget ran out while the error was still falling.
+    MaxIterations,
+    /// Every attempt stalled at a configuration that is not a solution, or the target is
+    /// farther from the base than the robot is long: the target is outside the workspace
+    /// (the result holds the closest configuration found).
+    Unreachable,
+    /// The target or the start configuration holds NaN or an infinity.
+    NonFiniteInput,
+    /// The paper solver's iteration ran off to non-finite values (the result holds the last
+    /// finite iterate).
+    Diverged,
+    /// The paper solver met the tolerance at a configuration outside the bend limits
+    /// (θ < 0 or θ > θmax).
+    OutsideLimits,
+}
+
+impl IkStatus {
+    /// A short lower-case name: `"converged"`, `"max-iterations"`, `"unreachable"`,
+    /// `"non-finite-input"`, `"diverged"`, `"outside-limits"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::MaxIterations => "max-iterations",
+            Self::Unreachable => "unreachable",
+            Self::NonFiniteInput => "non-finite-input",
+            Self::Diverged => "diverged",
+            Self::OutsideLimits => "outside-limits",
+        }
+    }
+}
+
+impl core::fmt::Display for IkStatus {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What a solve found. `q` is always finite, in the robot's convention, φ in [0, 2π).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkResult<const N: usize> {
+    /// The configuration found (the best one, when not converged).
+    pub q: Config<N>,
+    /// How the solve ended.
+    pub status: IkStatus,
+    /// Iterations used, over every attempt.
+    pub iterations: u32,
+    /// Restarts used (0 when the first attempt succeeded).
+    pub restarts: u32,
+    /// ‖f(q) − target‖ (mm).
+    pub residual_mm: f64,
+}
+
+impl<const N: usize> IkResult<N> {
+    /// True when the status is [`IkStatus::Converged`].
+    pub fn converged(&self) -> bool {
+        self.status == IkStatus::Converged
+    }
+}
+
+/// Settings of the robust solver, [`Robot::solve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkOptions {
+    /// Stop when ‖f(q) − target‖ is below this (mm). Default 1e-6 (the paper's ε).
+    pub tolerance_mm: f64,
+    /// Iterations per attempt. Default 100 (the paper's N).
+    pub max_iterations: u32,
+    /// Attempts from seeded random starts after the first one fails. Default 12.
+    pub max_restarts: u32,
+    /// Initial μ in λ = μ·‖e‖² (dimensionless). Default 1e-2.
+    pub damping: f64,
+    /// Largest change of one segment's bending vector in one iteration (rad). Default 0.5.
+    pub max_step_rad: f64,
+    /// Seed of the restart starts: the same seed gives the same answers on any thread count.
+    pub seed: u64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 1e-6,
+            max_iterations: 100,
+            max_restarts: 12,
+            damping: 1e-2,
+            max_step_rad: 0.5,
+            seed: 0x636f_6e74_696b_696e,
+        }
+    }
+}
+
+/// Settings of the paper's solver, [`Robot::solve_paper`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaperOptions {
+    /// ε: stop when ‖f(X) − target‖ is below this (mm). Default 1e-6.
+    pub tolerance_mm: f64,
+    /// N: most iterations. Default 100.
+    pub max_iterations: u32,
+}
+
+impl Default for PaperOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 1e-6,
+            max_iterations: 100,
+        }
+    }
+}
+
+/// How one attempt of the robust solver ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum AttemptEnd {
+    Converged,
+    Stalled,
+    OutOfIterations,
+}
+
+/// One attempt's outcome, in bending vectors.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Attempt<const N: usize> {
+    u: BendingVectors<N>,
+    error_mm: f64,
+    iterations: u32,
+    end: AttemptEnd,
+}
+
+impl<const N: usize> Attempt<N> {
+    /// The attempt's final bending vectors.
+    pub(crate) fn u(&self) -> BendingVectors<N> {
+        self.u
+    }
+}
+
+fn finite3(v: &Vector3<f64>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Moore–Penrose pseudoinverse applied to e: `J⁺·e = Jᵀ·(J·Jᵀ)⁺·e`, with (J·Jᵀ)⁺ from its
+/// symmetric eigendecomposition, eigenvalues below 1e-12 of the largest treated as zero.
+fn gram_pseudo_solve(gram: Matrix3<f64>, e: &Vector3<f64>) -> Vector3<f64> {
+    let eig = SymmetricEigen::new(gram);
+    let largest = eig.eigenvalues.iter().fold(0.0_f64, |m, &v| m.max(v.abs()));
+    let cutoff = largest * 1e-12;
+    let mut y = Vector3::zeros();
+    for k in 0..3 {
+        let lambda = eig.eigenvalues[k];
+        if lambda > cutoff {
+            let v = eig.eigenvectors.column(k);
+            y += v * (v.dot(e) / lambda);
+        }
+    }
+    y
+}
+
+impl<const N: usize> Robot<N> {
+    /// Projects each bending vector onto its segment's bend-limit disk ‖u‖ ≤ θmax (exact).
+    pub(crate) fn project(&self, u: &mut BendingVectors<N>) {
+        for (u, s) in u.iter_mut().zip(self.segments()) {
+            let norm = u.norm();
+            if norm > s.bend_limit_rad {
+                *u *= s.bend_limit_rad / norm;
+            }
+        }
+    }
+
+    /// Sum of the segment lengths (mm): no point farther from the base is reachable.
+    pub fn reach_mm(&self) -> f64 {
+        self.segments().iter().map(|s| s.length_mm).sum()
+    }
+
+    /// One damped-least-squares attempt from u0.
+    fn attempt(&self, target: &Vector3<f64>, u0: &BendingVectors<N>, o: &IkOptions) -> Attempt<N> {
+        let mut u = *u0;
+        self.project(&mut u);
+        let mut tip = self.tip_position_u(&u);
+        let mut e = target - tip;
+        let mut err = e.norm();
+        let mut mu = o.damping;
+        let mut jacobian = None;
+        let mut checkpoint = err;
+        let mut iterations = 0;
+        while iterations < o.max_iterations {
+            if err < o.tolerance_mm {
+                return Attempt {
+                    u,
+                    error_mm: err,
+                    iterations,
+                    end: AttemptEnd::Converged,
+                };
+            }
+            iterations += 1;
+            let j = *jacobian.get_or_insert_with(|| self.jacobian_u(&u));
+            let gram = j.gram();
+            let floor = 1e-12 * gram.trace();
+            let a = gram + Matrix3::identity() * (mu * err * err + floor);
+            let Some(chol) = a.cholesky() else {
+                return Attempt {
+                    u,
+                    error_mm: err,
+                    iterations,
+                    end: AttemptEnd::Stalled,
+                };
+            };
+            let y = chol.solve(&e);
+            let mut step = j.0.map(|b| b.transpose() * y);
+            let largest = step.iter().fold(0.0_f64, |m, s| m.max(s.norm()));
+            if largest > o.max_step_rad {
+                let scale = o.max_step_rad / largest;
+                step.iter_mut().for_each(|s| *s *= scale);
+            }
+            let mut trial = u;
+            trial.iter_mut().zip(&step).for_each(|(t, s)| *t += s);
+            self.project(&mut trial);
+            let trial_tip = self.tip_position_u(&trial);
+            let trial_err = (target - trial_tip).norm();
+            if trial_err < err {
+                u = trial;
+                tip = trial_tip;
+                e = target - tip;
+                err = trial_err;
+                jacobian = None;
+                mu = (mu * (1.0 / 3.0)).max(1e-12);
+            } else {
+                mu *= 4.0;
+                if mu > 1e12 {
+                    return Attempt {
+                        u,
+                        error_mm: err,
+                        iterations,
+                        end: AttemptEnd::Stalled,
+                    };
+                }
+            }
+            // Less than 10 % progress over 10 iterations: a local minimum, not a solution.
+            if iterations % 10 == 0 {
+                if err > 0.9 * checkpoint {
+                    return Attempt {
+                        u,
+                        error_mm: err,
+                        iterations,
+                        end: AttemptEnd::Stalled,
+                    };
+                }
+                checkpoint = err;
+            }
+        }
+        let end = if err < o.tolerance_mm {
+            AttemptEnd::Converged
+        } else {
+            AttemptEnd::OutOfIterations
+        };
+        Attempt {
+            u,
+            error_mm: err,
+            iterations,
+            end,
+        }
+    }
+
+    /// A start for restart `r`: every bending vector uniform in its bend-limit disk, from a
+    /// generator seeded by (seed, r) only.
+    fn restart_start(&self, seed: u64, r: u32) -> BendingVectors<N> {
+        let mut rng =
+            SplitMix64::seed_from_u64(seed ^ (u64::from(r)).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut unit = move || (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        core::array::from_fn(|i| {
+            let radius = self.segments()[i].bend_limit_rad * unit().sqrt();
+            let (s, c) = (TAU * unit()).sin_cos();
+            Vector2::new(radius * c, radius * s)
+        })
+    }
+
+    /// The robust solver in bending vectors: first from `u0`, then from seeded restarts.
+    pub(crate) fn solve_u(
+        &self,
+        target: &Vector3<f64>,
+        u0: &BendingVectors<N>,
+        o: &IkOptions,
+    ) -> (Attempt<N>, u32, u32) {
+        let mut best = self.attempt(target, u0, o);
+        let mut iterations = best.iterations;
+        let mut restarts = 0;
+        let beyond_reach = target.norm() > self.reach_mm() + o.tolerance_mm;
+        while best.end != AttemptEnd::Converged && restarts < o.max_restarts && !beyond_reach {
+            restarts += 1;
+            let start = self.restart_start(o.seed, restarts);
+            let next = self.attempt(target, &start, o);
+            iterations += next.iterations;
+            if next.end == AttemptEnd::Converged || next.error_mm < best.error_mm {
+                best = next;
+            }
+        }
+        (best, iterations, restarts)
+    }
+
+    pub(crate) fn result_from_attempt(
+        &self,
+        a: &Attempt<N>,
+        iterations: u32,
+        restarts: u32,
+        beyond_reach: bool,
+    ) -> IkResult<N> {
+        let status = match a.end {
+            AttemptEnd::Converged => IkStatus::Converged,
+            _ if beyond_reach => IkStatus::Unreachable,
+            AttemptEnd::Stalled => IkStatus::Unreachable,
+            AttemptEnd::OutOfIterations => IkStatus::MaxIterations,
+        };
+        IkResult {
+            q: Config::from_bending_vectors(&a.u, self.convention()),
+            status,
+            iterations,
+            restarts,
+            residual_mm: a.error_mm,
+        }
+    }
+
+    /// Robust inverse kinematics: a configuration inside the bend limits whose tip is within
+    /// `options.tolerance_mm` of `target` (mm), started from `q0` (robot convention) or from the
+    /// straight robot. Never panics; the status says what happened.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{IkOptions, IkStatus, Robot};
+    /// use nalgebra::Vector3;
+    /// let robot = Robot::paper();
+    /// let target = Vector3::new(100.0, -100.0, 230.0);
+    /// let r = robot.solve(&target, None, &IkOptions::default());
+    /// assert_eq!(r.status, IkStatus::Converged);
+    /// assert!((robot.tip_position(&r.q) - target).norm() < 1e-6);
+    /// // (60, −40, 240) mm lies outside the workspace of the bend-limited robot.
+    /// let far = robot.solve(&Vector3::new(60.0, -40.0, 240.0), None, &IkOptions::default());
+    /// assert_eq!(far.status, IkStatus::Unreachable);
+    /// ```
+    pub fn solve(
+        &self,
+        target: &Vector3<f64>,
+        q0: Option<&Config<N>>,
+        options: &IkOptions,
+    ) -> IkResult<N> {
+        let start = q0.copied().unwrap_or_default();
+        if !finite3(target) || !start.is_finite() {
+            return self.non_finite_result(
+                target,
+                if start.is_finite() {
+                    start
+                } else {
+                    Config::straight()
+                },
+            );
+        }
+        let u0 = start.to_bending_vectors(self.convention());
+        let (best, iterations, restarts) = self.solve_u(target, &u0, options);
+        let beyond = target.norm() > self.reach_mm() + options.tolerance_mm;
+        self.result_from_attempt(&best, iterations, restarts, beyond)
+    }
+
+    fn non_finite_result(&self, target: &Vector3<f64>, q: Config<N>) -> IkResult<N> {
+        let residual_mm = (self.tip_position(&q) - target).norm();
+        IkResult {
+            q: q.wrapped(),
+            status: IkStatus::NonFiniteInput,
+            iterations: 0,
+            restarts: 0,
+            residual_mm: if residual_mm.is_finite() {
+                residual_mm
+            } else {
+                f64::INFINITY
+            },
+        }
+    }
+
+    /// The paper's solver, eq. (12), faithfully: `X ← X + J⁺(X)·(p − f(X))` in (φ, θ) of the
+    /// robot's convention, from the caller's start `q0`, until ‖p − f(X)‖ < ε or N iterations.
+    /// No limits, no damping, no restarts: kept for reproduction and comparison. Its known
+    /// weakness: J loses rank where a θ is 0, so from the straight robot it often diverges.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Config, IkStatus, PaperOptions, Robot};
+    /// let robot = Robot::paper();
+    /// let target = nalgebra::Vector3::new(100.0, -100.0, 230.0);
+    /// let q0 = Config::<2>::from_flat(&[5.8, 0.3, 5.8, 1.4])?;
+    /// let r = robot.solve_paper(&target, &q0, &PaperOptions::default());
+    /// assert_eq!(r.status, IkStatus::Converged);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn solve_paper(
+        &self,
+        target: &Vector3<f64>,
+        q0: &Config<N>,
+        options: &PaperOptions,
+    ) -> IkResult<N> {
+        if !finite3(target) || !q0.is_finite() {
+            return self.non_finite_result(
+                target,
+                if q0.is_finite() {
+                    *q0
+                } else {
+                    Config::straight()
+                },
+            );
+        }
+        let mut x = *q0;
+        let mut err = (target - self.tip_position(&x)).norm();
+        let mut iterations = 0;
+        let mut status = IkStatus::MaxIterations;
+        while iterations < options.max_iterations {
+            if err < options.tolerance_mm {
+                status = IkStatus::Converged;
+                break;
+            }
+            let e = target - self.tip_position(&x);
+            let j = self.jacobian(&x);
+            let y = gram_pseudo_solve(j.gram(), &e);
+            let mut next = x;
+            for (b, block) in next.0.iter_mut().zip(&j.0) {
+                let d = block.transpose() * y;
+                b.phi += d.x;
+                b.theta += d.y;
+            }
+            iterations += 1;
+            let next_err = (target - self.tip_position(&next)).norm();
+            if !next.is_finite() || !next_err.is_finite() {
+                status = IkStatus::Diverged;
+                break;
+            }
+            x = next;
+            err = next_err;
+        }
+        if status == IkStatus::MaxIterations && err < options.tolerance_mm {
+            status = IkStatus::Converged;
+        }
+        if status == IkStatus::Converged && self.check_limits(&x).is_err() {
+            status = IkStatus::OutsideLimits;
+        }
+        IkResult {
+            q: x.wrapped(),
+            status,
+            iterations,
+            restarts: 0,
+            residual_mm: err,
+        }
+    }
+}

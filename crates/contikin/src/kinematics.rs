@@ -1,0 +1,276 @@
+//! Constant-curvature forward kinematics and analytic position Jacobians (paper eqs. 1–3, 9–10,
+//! 13), exact and finite at the straight pose.
+//!
+//! Internally every segment is described by its torsion-free bending vector
+//! u = θ·(cos φ, sin φ) (rad): its tip is `L·(a·u_x, a·u_y, b)` and its rotation is the
+//! rotation by θ about (−sin φ, cos φ, 0), with the smooth `a`, `b` of [`crate::arc`]. The
+//! paper's twisting chain differs only by a turn of the frames about their own axes
+//! (DESIGN §1), applied where frames are returned.
+
+// Float maths come from ComplexField (libm) without std.
+#[cfg_attr(feature = "std", allow(unused_imports))]
+use nalgebra::ComplexField;
+use nalgebra::{IsometryMatrix3, Matrix3, Matrix3x2, Rotation3, Translation3, Vector2, Vector3};
+
+use crate::arc::{ArcCoefficients, ArcCoefficientsWithDerivatives};
+use crate::{Config, Convention, Robot};
+
+/// Torsion-free bending vectors u = θ·(cos φ, sin φ), one per segment, base first (rad).
+pub type BendingVectors<const N: usize> = [Vector2<f64>; N];
+
+/// A position Jacobian (mm per rad), 3 × 2N, stored as one 3 × 2 block per segment.
+///
+/// From [`Robot::jacobian`] the block columns are (∂p/∂φᵢ, ∂p/∂θᵢ) in the robot's convention
+/// (paper eq. 13); from [`Robot::jacobian_u`] they are (∂p/∂u_x, ∂p/∂u_y).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jacobian<const N: usize>(pub [Matrix3x2<f64>; N]);
+
+impl<const N: usize> Jacobian<N> {
+    /// Entry (row, column) of the full 3 × 2N matrix.
+    pub fn get(&self, row: usize, column: usize) -> f64 {
+        self.0[column / 2][(row, column % 2)]
+    }
+
+    /// J·Jᵀ (3 × 3, mm²).
+    pub fn gram(&self) -> Matrix3<f64> {
+        self.0
+            .iter()
+            .fold(Matrix3::zeros(), |acc, b| acc + b * b.transpose())
+    }
+}
+
+/// Rotation of one torsion-free segment: by θ = ‖u‖ about (−u_y, u_x, 0)/θ (Rodrigues with the
+/// smooth a = (1 − cos θ)/θ², b = sin θ/θ).
+fn segment_rotation(u: &Vector2<f64>, a: f64, b: f64) -> Matrix3<f64> {
+    let (x, y) = (u.x, u.y);
+    let s = x * x + y * y;
+    Matrix3::new(
+        1.0 - a * x * x,
+        -a * x * y,
+        b * x,
+        -a * x * y,
+        1.0 - a * y * y,
+        b * y,
+        -b * x,
+        -b * y,
+        1.0 - a * s,
+    )
+}
+
+/// Tip of one torsion-free segment in its base frame (mm): paper eq. (3) as `L·(a·u, b)`.
+fn segment_tip(length_mm: f64, u: &Vector2<f64>, a: f64, b: f64) -> Vector3<f64> {
+    Vector3::new(length_mm * a * u.x, length_mm * a * u.y, length_mm * b)
+}
+
+/// Rotation turning a frame by `angle` (rad) about its z axis.
+fn rz(angle: f64) -> Rotation3<f64> {
+    Rotation3::from_axis_angle(&Vector3::z_axis(), angle)
+}
+
+impl<const N: usize> Robot<N> {
+    /// Tip position (mm) of torsion-free bending vectors u (rad).
+    pub fn tip_position_u(&self, u: &BendingVectors<N>) -> Vector3<f64> {
+        let mut rotation = Matrix3::identity();
+        let mut origin = Vector3::zeros();
+        for (segment, u) in self.segments().iter().zip(u) {
+            let c = ArcCoefficients::new(u.norm_squared());
+            origin += rotation * segment_tip(segment.length_mm, u, c.a, c.b);
+            rotation *= segment_rotation(u, c.a, c.b);
+        }
+        origin
+    }
+
+    /// Tip position (mm) and the Jacobian in bending vectors (mm/rad) at u, in one pass.
+    pub fn tip_position_and_jacobian_u(
+        &self,
+        u: &BendingVectors<N>,
+    ) -> (Vector3<f64>, Jacobian<N>) {
+        let mut rotation = Matrix3::identity();
+        let mut origin = Vector3::zeros();
+        // Per segment: R_before·∂p/∂u, R_end·w (w: body angular velocity per unit u), and the
+        // world origin of the segment's end frame.
+        let mut pieces = [(
+            Matrix3x2::<f64>::zeros(),
+            Matrix3x2::<f64>::zeros(),
+            Vector3::zeros(),
+        ); N];
+        for (piece, (segment, u)) in pieces.iter_mut().zip(self.segments().iter().zip(u)) {
+            let c = ArcCoefficientsWithDerivatives::new(u.norm_squared());
+            let (x, y) = (u.x, u.y);
+            let l = segment.length_mm;
+            // ∂(local tip)/∂u: columns for u_x and u_y.
+            let dp = Matrix3x2::new(
+                l * (c.a + 2.0 * x * x * c.da),
+                l * 2.0 * x * y * c.da,
+                l * 2.0 * x * y * c.da,
+                l * (c.a + 2.0 * y * y * c.da),
+                l * 2.0 * x * c.db,
+                l * 2.0 * y * c.db,
+            );
+            // Right Jacobian of the rotation vector ω = (−u_y, u_x, 0) times ∂ω/∂u:
+            // w = (I − a[ω]× + c[ω]×²)·∂ω/∂u.
+            let w = Matrix3x2::new(
+                -c.c * x * y,
+                -1.0 + c.c * x * x,
+                1.0 - c.c * y * y,
+                c.c * x * y,
+                c.a * y,
+                -c.a * x,
+            );
+            let dp_world = rotation * dp;
+            origin += rotation * segment_tip(l, u, c.a, c.b);
+            rotation *= segment_rotation(u, c.a, c.b);
+            *piece = (dp_world, rotation * w, origin);
+        }
+        let tip = origin;
+        // Each segment moves its own tip and swings everything after it about its end.
+        let blocks = pieces.map(|(dp_world, w_world, end)| {
+            let lever = tip - end;
+            Matrix3x2::from_columns(&[
+                dp_world.column(0) + w_world.column(0).cross(&lever),
+                dp_world.column(1) + w_world.column(1).cross(&lever),
+            ])
+        });
+        (tip, Jacobian(blocks))
+    }
+
+    /// Position Jacobian (mm/rad) in torsion-free bending vectors, 3 × 2N as per-segment
+    /// blocks with columns (∂p/∂u_x, ∂p/∂u_y). Smooth and exact at u = 0.
+    pub fn jacobian_u(&self, u: &BendingVectors<N>) -> Jacobian<N> {
+        self.tip_position_and_jacobian_u(u).1
+    }
+
+    /// Tip position (mm) of a configuration in the robot's convention: paper eq. (10) for two
+    /// segments, the chain of eq. (2) transforms in general.
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let q = contikin::Config::<2>::from_flat(&[5.8336, 0.3105, 5.7595, 1.4306])?;
+    /// let p = robot.tip_position(&q);
+    /// assert!((p - nalgebra::Vector3::new(100.0, -100.0, 230.0)).norm() < 0.03);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn tip_position(&self, q: &Config<N>) -> Vector3<f64> {
+        self.tip_position_u(&q.to_bending_vectors(self.convention()))
+    }
+
+    /// The frame at the end of every segment (base first) in the robot's convention:
+    /// translation in mm.
+    pub fn segment_frames(&self, q: &Config<N>) -> [IsometryMatrix3<f64>; N] {
+        let tf = q.to_torsion_free(self.convention());
+        let mut rotation = Matrix3::identity();
+        let mut origin = Vector3::zeros();
+        core::array::from_fn(|i| {
+            let u = tf.0[i].to_vector();
+            let c = ArcCoefficients::new(u.norm_squared());
+            origin += rotation * segment_tip(self.segments()[i].length_mm, &u, c.a, c.b);
+            rotation *= segment_rotation(&u, c.a, c.b);
+            let mut frame = Rotation3::from_matrix_unchecked(rotation);
+            if self.convention() == Convention::Paper {
+                // Paper chain = torsion-free chain · Rz(φ1 + … + φi) (DESIGN §1).
+                frame *= rz(tf.0[i].phi);
+            }
+            IsometryMatrix3::from_parts(Translation3::from(origin), frame)
+        })
+    }
+
+    /// The tip frame in the robot's convention (translation in mm); `.to_homogeneous()` gives
+    /// the 4 × 4 matrix of paper eq. (2) chained.
+    pub fn tip_pose(&self, q: &Config<N>) -> IsometryMatrix3<f64> {
+        self.segment_frames(q)[N - 1]
+    }
+
+    /// Position Jacobian (mm/rad) in the robot's convention, paper eq. (13): per-segment blocks
+    /// with columns (∂p/∂φᵢ, ∂p/∂θᵢ). The φ columns vanish where θᵢ = 0 (the paper's method
+    /// loses rank there; the bending-vector Jacobian [`jacobian_u`](Self::jacobian_u) does not).
+    pub fn jacobian(&self, q: &Config<N>) -> Jacobian<N> {
+        let tf = q.to_torsion_free(self.convention());
+        let u = tf.0.map(|b| b.to_vector());
+        let ju = self.jacobian_u(&u);
+        let mut blocks = [Matrix3x2::zeros(); N];
+        for i in 0..N {
+            let (s, c) = tf.0[i].phi.sin_cos();
+            let theta = tf.0[i].theta;
+            let jx = ju.0[i].column(0);
+            let jy = ju.0[i].column(1);
+            blocks[i].set_column(0, &((jy * c - jx * s) * theta));
+            blocks[i].set_column(1, &(jx * c + jy * s));
+        }
+        if self.convention() == Convention::Paper {
+            // φᵢ(paper) turns every torsion-free direction from segment i on.
+            for i in (0..N.saturating_sub(1)).rev() {
+                let next = blocks[i + 1].column(0).into_owned();
+                let mut col = blocks[i].column_mut(0);
+                col += next;
+            }
+        }
+        Jacobian(blocks)
+    }
+
+    /// Points along the backbone (mm), base first: the base, then `points_per_segment` points
+    /// spread evenly along each arc, ending at its tip (`N·points_per_segment + 1` points).
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let points: Vec<_> = robot.backbone(&contikin::Config::straight(), 10).collect();
+    /// assert_eq!(points.len(), 21);
+    /// assert!((points[20].z - 310.0).abs() < 1e-12);
+    /// ```
+    pub fn backbone(&self, q: &Config<N>, points_per_segment: usize) -> Backbone<'_, N> {
+        let tf = q.to_torsion_free(self.convention());
+        Backbone {
+            robot: self,
+            u: tf.0.map(|b| b.to_vector()),
+            points_per_segment: points_per_segment.max(1),
+            segment: 0,
+            step: 0,
+            rotation: Matrix3::identity(),
+            origin: Vector3::zeros(),
+            started: false,
+        }
+    }
+}
+
+/// Iterator over backbone points, from [`Robot::backbone`].
+#[derive(Clone, Debug)]
+pub struct Backbone<'a, const N: usize> {
+    robot: &'a Robot<N>,
+    u: BendingVectors<N>,
+    points_per_segment: usize,
+    segment: usize,
+    step: usize,
+    rotation: Matrix3<f64>,
+    origin: Vector3<f64>,
+    started: bool,
+}
+
+impl<const N: usize> Iterator for Backbone<'_, N> {
+    type Item = Vector3<f64>;
+
+    fn next(&mut self) -> Option<Vector3<f64>> {
+        if !self.started {
+            self.started = true;
+            return Some(Vector3::zeros());
+        }
+        if self.segment >= N {
+            return None;
+        }
+        self.step += 1;
+        let t = self.step as f64 / self.points_per_segment as f64;
+        let length = self.robot.segments()[self.segment].length_mm;
+        let u = self.u[self.segment];
+        let part = u * t;
+        let c = ArcCoefficients::new(part.norm_squared());
+        let point = self.origin + self.rotation * segment_tip(length * t, &part, c.a, c.b);
+        if self.step == self.points_per_segment {
+            let c = ArcCoefficients::new(u.norm_squared());
+            self.origin = point;
+            self.rotation *= segment_rotation(&u, c.a, c.b);
+            self.segment += 1;
+            self.step = 0;
+        }
+        Some(point)
+    }
+}

@@ -1,0 +1,32 @@
+#![doc = include_str!("../README.md")]
+#![no_std]
+#![cfg_attr(docsrs, feature(doc_cfg))]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod arc;
+mod closed_form;
+mod config;
+mod error;
+mod ik;
+mod kinematics;
+mod robot;
+mod tendons;
+mod trajectory;
+
+pub use config::{Bend, Config};
+pub use error::Error;
+pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions};
+pub use kinematics::{Backbone, BendingVectors, Jacobian};
+pub use robot::{
+    Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
+    RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
+};
+pub use tendons::TendonFit;
+#[cfg(feature = "std")]
+pub use trajectory::{MG996R_SPEED_DEG_PER_S, ServoSchedule, TrajectorySolution};
+pub use trajectory::{Solver, TrajectorySolver, circle, line, polyline};
+
+/// The nalgebra this crate is built on, so that users get the same version.
+pub use nalgebra;

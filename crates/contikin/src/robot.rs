@@ -1,0 +1,429 @@
+//! The robot description: segments, tendons, actuators, frame convention and tendon routing,
+//! validated on construction.
+
+use core::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use crate::Error;
+
+/// Most tendons one segment may have.
+pub const MAX_TENDONS_PER_SEGMENT: usize = 8;
+/// Most segments a [`RobotDescription`] may hold.
+pub const MAX_SEGMENTS: usize = 8;
+/// Most tendons a robot may have in all.
+pub const MAX_TENDONS: usize = 32;
+
+/// One value per tendon of the robot, in robot order (segment 0's tendons first).
+pub type TendonValues = heapless::Vec<f64, MAX_TENDONS>;
+
+/// How the segments' bending directions φ are measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Convention {
+    /// The paper's chain `T = Rz(φ)·Ry(θ)` per segment (eq. 1): each segment's frame is turned
+    /// by φ about its own axis, so segment i's φ is measured from a frame twisted by all the
+    /// φ before it. The paper's printed numbers use this.
+    #[default]
+    Paper,
+    /// The torsion-free chain `Rz(φ)·Ry(θ)·Rz(−φ)` (Webster & Jones 2010): each φ is measured
+    /// in the untwisted frame at the end of the previous segment.
+    TorsionFree,
+}
+
+/// How tendon length changes of distal segments are counted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Coupling {
+    /// A tendon's length change is charged only to its own segment (the paper's mapping, which
+    /// reproduces its printed servo angles).
+    #[default]
+    Uncoupled,
+    /// A tendon runs through the disks of every segment before its own, so it changes length
+    /// with their bending too (coupled tendon drive, Camarillo et al. 2009). Physically right
+    /// for a real multi-segment robot.
+    PassThrough,
+}
+
+/// Which way a servo turns when its tendon shortens.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum ServoDirection {
+    /// Shortening the tendon increases the servo angle.
+    #[default]
+    Normal,
+    /// Shortening the tendon decreases the servo angle.
+    Reversed,
+}
+
+impl ServoDirection {
+    /// +1 for [`Normal`](Self::Normal), −1 for [`Reversed`](Self::Reversed).
+    pub fn sign(self) -> f64 {
+        match self {
+            Self::Normal => 1.0,
+            Self::Reversed => -1.0,
+        }
+    }
+}
+
+/// The servo and pulley that pull one tendon. Paper eq. (8): `l − lᵢ = R·γᵢ`, with the angle
+/// read from a neutral position: `γ = neutral + direction·(l − lᵢ)/R`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Actuator {
+    /// Pulley (flywheel) radius R (mm).
+    pub pulley_radius_mm: f64,
+    /// Servo angle at which the tendon has its straight-robot length (deg).
+    pub neutral_deg: f64,
+    /// Which way the servo turns to shorten the tendon.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub direction: ServoDirection,
+    /// Smallest servo angle allowed (deg).
+    pub min_deg: f64,
+    /// Largest servo angle allowed (deg).
+    pub max_deg: f64,
+}
+
+impl Actuator {
+    /// The paper's actuator: an MG996R servo (0–180°, neutral 90°) on a pulley of 25.5 mm.
+    ///
+    /// The paper does not print R; 25.5 mm (any value in 25.50–25.56 mm) reproduces its six
+    /// printed servo angles exactly after rounding.
+    pub const fn paper() -> Self {
+        Self {
+            pulley_radius_mm: 25.5,
+            neutral_deg: 90.0,
+            direction: ServoDirection::Normal,
+            min_deg: 0.0,
+            max_deg: 180.0,
+        }
+    }
+}
+
+/// One tendon: where its hole is around the segment's axis, and what pulls it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Tendon {
+    /// Angle ψ of the tendon hole around the axis, from the segment frame's x axis (rad).
+    pub hole_angle_rad: f64,
+    /// The servo and pulley that pull it.
+    pub actuator: Actuator,
+}
+
+/// One constant-curvature segment with its tendons.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Segment {
+    /// Backbone arc length L (mm); the segment does not extend.
+    pub length_mm: f64,
+    /// Distance d of the tendon holes from the backbone axis (mm).
+    pub tendon_radius_mm: f64,
+    /// Largest bend angle θmax (rad), in (0, π].
+    pub bend_limit_rad: f64,
+    /// The segment's tendons, 3 to [`MAX_TENDONS_PER_SEGMENT`].
+    pub tendons: heapless::Vec<Tendon, MAX_TENDONS_PER_SEGMENT>,
+}
+
+impl Segment {
+    /// A segment whose tendons all use the same actuator model.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Actuator, Segment};
+    /// let deg = core::f64::consts::PI / 180.0;
+    /// let s = Segment::new(155.0, 22.0, 90.0 * deg, &[90.0 * deg, 210.0 * deg, 330.0 * deg], Actuator::paper())?;
+    /// assert_eq!(s.tendons.len(), 3);
+    /// assert!(Segment::new(155.0, 22.0, 90.0 * deg, &[0.0, 1.0], Actuator::paper()).is_err());
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn new(
+        length_mm: f64,
+        tendon_radius_mm: f64,
+        bend_limit_rad: f64,
+        hole_angles_rad: &[f64],
+        actuator: Actuator,
+    ) -> Result<Self, Error> {
+        if hole_angles_rad.len() > MAX_TENDONS_PER_SEGMENT {
+            return Err(Error::TendonCount {
+                segment: 0,
+                count: hole_angles_rad.len(),
+                max: MAX_TENDONS_PER_SEGMENT,
+            });
+        }
+        let tendons = hole_angles_rad
+            .iter()
+            .map(|&hole_angle_rad| Tendon {
+                hole_angle_rad,
+                actuator,
+            })
+            .collect();
+        let segment = Self {
+            length_mm,
+            tendon_radius_mm,
+            bend_limit_rad,
+            tendons,
+        };
+        segment.validate(0)?;
+        Ok(segment)
+    }
+
+    /// Checks every field; `index` is the segment's place in the robot, for the error.
+    pub fn validate(&self, index: usize) -> Result<(), Error> {
+        let positive = |field, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::NotPositive {
+                    segment: index,
+                    field,
+                    value,
+                })
+            }
+        };
+        positive("length_mm", self.length_mm)?;
+        positive("tendon_radius_mm", self.tendon_radius_mm)?;
+        if !(self.bend_limit_rad > 0.0 && self.bend_limit_rad <= PI) {
+            return Err(Error::BendLimit {
+                segment: index,
+                theta_max: self.bend_limit_rad,
+            });
+        }
+        let count = self.tendons.len();
+        if count < 3 {
+            return Err(Error::TendonCount {
+                segment: index,
+                count,
+                max: MAX_TENDONS_PER_SEGMENT,
+            });
+        }
+        for (t, tendon) in self.tendons.iter().enumerate() {
+            if !tendon.hole_angle_rad.is_finite() {
+                return Err(Error::NotFinite {
+                    segment: index,
+                    field: "hole_angle_rad",
+                    value: tendon.hole_angle_rad,
+                });
+            }
+            let a = &tendon.actuator;
+            positive("pulley_radius_mm", a.pulley_radius_mm)?;
+            if !a.neutral_deg.is_finite() {
+                return Err(Error::NotFinite {
+                    segment: index,
+                    field: "neutral_deg",
+                    value: a.neutral_deg,
+                });
+            }
+            let range_ok = a.min_deg.is_finite()
+                && a.max_deg.is_finite()
+                && a.min_deg < a.max_deg
+                && (a.min_deg..=a.max_deg).contains(&a.neutral_deg);
+            if !range_ok {
+                return Err(Error::ServoRange {
+                    segment: index,
+                    tendon: t,
+                    min_deg: a.min_deg,
+                    max_deg: a.max_deg,
+                    neutral_deg: a.neutral_deg,
+                });
+            }
+        }
+        if !holes_span_all_directions(self.tendons.iter().map(|t| t.hole_angle_rad)) {
+            return Err(Error::DegenerateHoles { segment: index });
+        }
+        Ok(())
+    }
+}
+
+/// True when no gap between neighbouring hole angles reaches π: then pulling tendons can bend
+/// the segment every way, and the tendon map can be inverted.
+fn holes_span_all_directions(angles: impl Iterator<Item = f64>) -> bool {
+    let mut sorted: heapless::Vec<f64, MAX_TENDONS_PER_SEGMENT> =
+        angles.map(crate::config::wrap_angle).collect();
+    sorted.sort_unstable_by(f64::total_cmp);
+    let (Some(&first), Some(&last)) = (sorted.first(), sorted.last()) else {
+        return false;
+    };
+    let largest_gap = sorted
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(first + TAU - last, f64::max);
+    let smallest_gap = sorted
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(first + TAU - last, f64::min);
+    largest_gap < PI - 1e-9 && smallest_gap > 1e-9
+}
+
+/// A tendon-driven continuum robot of `N` constant-curvature segments (base first).
+///
+/// Build it with [`Robot::new`] (validated) or take the paper's robot, [`Robot::paper`].
+/// Kinematics are methods: [`tip_position`](Robot::tip_position),
+/// [`jacobian`](Robot::jacobian), [`tendon_displacements_mm`](Robot::tendon_displacements_mm),
+/// [`solve`](Robot::solve), ...
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(try_from = "RobotDescription", into = "RobotDescription")
+)]
+pub struct Robot<const N: usize> {
+    segments: [Segment; N],
+    convention: Convention,
+    coupling: Coupling,
+    n_tendons: usize,
+}
+
+impl<const N: usize> Robot<N> {
+    /// A validated robot. Every error names the segment and the field.
+    pub fn new(
+        segments: [Segment; N],
+        convention: Convention,
+        coupling: Coupling,
+    ) -> Result<Self, Error> {
+        if N == 0 || N > MAX_SEGMENTS {
+            return Err(Error::SegmentCount {
+                expected: MAX_SEGMENTS,
+                found: N,
+            });
+        }
+        let mut n_tendons = 0;
+        for (i, s) in segments.iter().enumerate() {
+            s.validate(i)?;
+            n_tendons += s.tendons.len();
+        }
+        if n_tendons > MAX_TENDONS {
+            return Err(Error::TendonCount {
+                segment: N - 1,
+                count: n_tendons,
+                max: MAX_TENDONS,
+            });
+        }
+        Ok(Self {
+            segments,
+            convention,
+            coupling,
+            n_tendons,
+        })
+    }
+
+    /// The segments, base first.
+    pub fn segments(&self) -> &[Segment; N] {
+        &self.segments
+    }
+
+    /// How the configurations this robot takes and returns measure φ.
+    pub fn convention(&self) -> Convention {
+        self.convention
+    }
+
+    /// How tendon length changes are counted.
+    pub fn coupling(&self) -> Coupling {
+        self.coupling
+    }
+
+    /// Number of tendons (and servos) in all.
+    pub fn n_tendons(&self) -> usize {
+        self.n_tendons
+    }
+
+    /// Number of configuration variables, 2 per segment (φ, θ).
+    pub const fn dof(&self) -> usize {
+        2 * N
+    }
+
+    /// Every tendon in robot order.
+    pub fn tendons(&self) -> impl Iterator<Item = &Tendon> {
+        self.segments().iter().flat_map(|s| s.tendons.iter())
+    }
+
+    /// Checks that every θ is in [0, θmax] of its segment and every value is finite.
+    pub fn check_limits(&self, q: &crate::Config<N>) -> Result<(), Error> {
+        for (segment, (s, b)) in self.segments().iter().zip(&q.0).enumerate() {
+            let ok = b.phi.is_finite() && (0.0..=s.bend_limit_rad).contains(&b.theta);
+            if !ok {
+                return Err(Error::OutOfLimits {
+                    segment,
+                    theta: b.theta,
+                    max: s.bend_limit_rad,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The same robot with another frame convention (configurations then mean other things).
+    pub fn with_convention(mut self, convention: Convention) -> Self {
+        self.convention = convention;
+        self
+    }
+
+    /// The same robot with another tendon routing.
+    pub fn with_coupling(mut self, coupling: Coupling) -> Self {
+        self.coupling = coupling;
+        self
+    }
+}
+
+impl Robot<2> {
+    /// The paper's robot: two 155 mm segments, tendon holes at 90°, 210°, 330° and 22 mm from
+    /// the axis, θ ∈ [0, π/2], pulleys of 25.5 mm with servos neutral at 90°, the paper's frame
+    /// convention and its uncoupled tendon mapping (so its printed numbers reproduce).
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// assert_eq!((robot.dof(), robot.n_tendons()), (4, 6));
+    /// ```
+    pub fn paper() -> Self {
+        let deg = PI / 180.0;
+        let holes = [90.0 * deg, 210.0 * deg, 330.0 * deg];
+        let segment = Segment::new(155.0, 22.0, FRAC_PI_2, &holes, Actuator::paper())
+            .expect("the paper's segment is valid");
+        Self::new(
+            [segment.clone(), segment],
+            Convention::Paper,
+            Coupling::Uncoupled,
+        )
+        .expect("the paper's robot is valid")
+    }
+}
+
+/// A robot description whose segment count is known only at run time (up to
+/// [`MAX_SEGMENTS`]): what a TOML or JSON file holds. Turn it into a [`Robot`] with
+/// `Robot::<N>::try_from`.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RobotDescription {
+    /// The segments, base first.
+    pub segments: heapless::Vec<Segment, MAX_SEGMENTS>,
+    /// How φ is measured.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub convention: Convention,
+    /// How tendon length changes are counted.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub coupling: Coupling,
+}
+
+impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {
+    type Error = Error;
+
+    fn try_from(d: RobotDescription) -> Result<Self, Error> {
+        let found = d.segments.len();
+        let segments: [Segment; N] = d
+            .segments
+            .into_array()
+            .map_err(|_| Error::SegmentCount { expected: N, found })?;
+        Self::new(segments, d.convention, d.coupling)
+    }
+}
+
+impl<const N: usize> From<Robot<N>> for RobotDescription {
+    fn from(r: Robot<N>) -> Self {
+        Self {
+            segments: r.segments.into_iter().collect(),
+            convention: r.convention,
+            coupling: r.coupling,
+        }
+    }
+}

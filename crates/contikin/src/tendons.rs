@@ -1,0 +1,195 @@
+//! Tendon length changes and servo angles from a configuration (paper eqs. 5–8), and back.
+//!
+//! A tendon at hole angle ψ, d from the axis, shortens by `d·θ·cos(ψ − φ)` over a segment bent
+//! by θ in direction φ (eqs. 6–7, with αᵢ = ψᵢ − φ), i.e. by `d·(cos ψ, sin ψ)·u` in the bending
+//! vector u: linear, so the inverse map is a small least-squares fit. φ here is the segment's
+//! direction in its own base disk's frame, the torsion-free φ (for segment 2 of the paper's
+//! chain, φ1 + φ2).
+
+use core::f64::consts::PI;
+
+use nalgebra::{ComplexField, Matrix2, Vector2};
+
+use crate::{BendingVectors, Config, Coupling, Error, Robot, TendonValues};
+
+/// A configuration fitted to tendon length changes, with how well it fits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TendonFit<const N: usize> {
+    /// The configuration, in the robot's convention (φ in [0, 2π)).
+    pub config: Config<N>,
+    /// Largest difference between a given and the fitted tendon length change (mm); 0 for
+    /// length changes that a constant-curvature configuration can produce.
+    pub residual_mm: f64,
+}
+
+fn unit(angle: f64) -> Vector2<f64> {
+    let (s, c) = angle.sin_cos();
+    Vector2::new(c, s)
+}
+
+fn check_input(values: &[f64], expected: usize, what: &'static str) -> Result<(), Error> {
+    if values.len() != expected {
+        return Err(Error::WrongLength {
+            what,
+            expected,
+            found: values.len(),
+        });
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteInput { what, index }),
+        None => Ok(()),
+    }
+}
+
+impl<const N: usize> Robot<N> {
+    /// Tendon length changes `l − lᵢ` (mm, positive = shortened) of torsion-free bending
+    /// vectors u (rad), in robot order.
+    pub fn tendon_displacements_u(&self, u: &BendingVectors<N>) -> TendonValues {
+        let mut out = TendonValues::new();
+        let mut through = Vector2::zeros();
+        for (segment, u) in self.segments().iter().zip(u) {
+            let bend = match self.coupling() {
+                Coupling::Uncoupled => *u,
+                Coupling::PassThrough => {
+                    through += u;
+                    through
+                }
+            };
+            for tendon in &segment.tendons {
+                let dl = segment.tendon_radius_mm * unit(tendon.hole_angle_rad).dot(&bend);
+                // Capacity: Robot::new checked n_tendons <= MAX_TENDONS.
+                let _ = out.push(dl);
+            }
+        }
+        out
+    }
+
+    /// Tendon length changes `l − lᵢ` (mm, positive = shortened), paper eqs. (6)–(7), in robot
+    /// order (segment 0's tendons first).
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let q = contikin::Config::<2>::from_flat(&[0.0, 0.5, 0.0, 0.0])?;
+    /// // Bent towards +x: the tendon at 90° keeps its length (cos 90° = 0).
+    /// assert!(robot.tendon_displacements_mm(&q)[0].abs() < 1e-12);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn tendon_displacements_mm(&self, q: &Config<N>) -> TendonValues {
+        self.tendon_displacements_u(&q.to_bending_vectors(self.convention()))
+    }
+
+    /// Servo angles (deg), paper eq. (8), without checking the servo ranges.
+    pub fn servo_angles_unchecked_deg(&self, q: &Config<N>) -> TendonValues {
+        let dl = self.tendon_displacements_mm(q);
+        self.tendons()
+            .zip(&dl)
+            .map(|(t, &dl)| {
+                let a = &t.actuator;
+                a.neutral_deg + a.direction.sign() * (dl / a.pulley_radius_mm) * (180.0 / PI)
+            })
+            .collect()
+    }
+
+    /// Servo angles (deg), paper eq. (8): `γ = neutral + direction·(l − lᵢ)/R`. An angle
+    /// outside its servo's range is an error naming the tendon, never silently clamped.
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let q = contikin::Config::<2>::from_flat(&[5.8336, 0.3105, 5.7595, 1.4306])?;
+    /// let gamma = robot.servo_angles_deg(&q)?;
+    /// let rounded: Vec<f64> = gamma.iter().map(|g| g.round()).collect();
+    /// assert_eq!(rounded, [83.0, 81.0, 105.0, 32.0, 85.0, 154.0]); // the paper's numbers
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn servo_angles_deg(&self, q: &Config<N>) -> Result<TendonValues, Error> {
+        let angles = self.servo_angles_unchecked_deg(q);
+        for (tendon, (t, &angle_deg)) in self.tendons().zip(&angles).enumerate() {
+            let a = &t.actuator;
+            if !(a.min_deg..=a.max_deg).contains(&angle_deg) {
+                return Err(Error::ServoOutOfRange {
+                    tendon,
+                    angle_deg,
+                    min_deg: a.min_deg,
+                    max_deg: a.max_deg,
+                });
+            }
+        }
+        Ok(angles)
+    }
+
+    /// Tendon length changes (mm) from servo angles (deg): eq. (8) inverted.
+    pub fn tendon_displacements_from_servo_angles(
+        &self,
+        angles_deg: &[f64],
+    ) -> Result<TendonValues, Error> {
+        check_input(angles_deg, self.n_tendons(), "servo angles")?;
+        Ok(self
+            .tendons()
+            .zip(angles_deg)
+            .map(|(t, &g)| {
+                let a = &t.actuator;
+                a.direction.sign() * (g - a.neutral_deg) * (PI / 180.0) * a.pulley_radius_mm
+            })
+            .collect())
+    }
+
+    /// The configuration whose tendon length changes (mm, robot order) fit the given ones best
+    /// (least squares per segment), with the largest misfit.
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let q = contikin::Config::<2>::from_flat(&[1.0, 0.4, 2.0, 0.9])?;
+    /// let fit = robot.config_from_tendon_displacements(&robot.tendon_displacements_mm(&q))?;
+    /// assert!(fit.residual_mm < 1e-12);
+    /// assert!((fit.config.0[1].theta - 0.9).abs() < 1e-12);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn config_from_tendon_displacements(
+        &self,
+        displacements_mm: &[f64],
+    ) -> Result<TendonFit<N>, Error> {
+        check_input(displacements_mm, self.n_tendons(), "tendon displacements")?;
+        let mut offset = 0;
+        let mut previous = Vector2::zeros();
+        let mut u = [Vector2::zeros(); N];
+        let mut residual_mm: f64 = 0.0;
+        for (i, segment) in self.segments().iter().enumerate() {
+            let d = segment.tendon_radius_mm;
+            let count = segment.tendons.len();
+            let values = &displacements_mm[offset..offset + count];
+            offset += count;
+            let (normal, rhs) = segment.tendons.iter().zip(values).fold(
+                (Matrix2::zeros(), Vector2::zeros()),
+                |(m, r), (t, &dl)| {
+                    let c = unit(t.hole_angle_rad) * d;
+                    (m + c * c.transpose(), r + c * dl)
+                },
+            );
+            // Invertible: Segment::validate checked the holes span every direction.
+            let bend = normal.lu().solve(&rhs).unwrap_or_else(Vector2::zeros);
+            for (t, &dl) in segment.tendons.iter().zip(values) {
+                let misfit = (unit(t.hole_angle_rad).dot(&bend) * d - dl).abs();
+                residual_mm = residual_mm.max(misfit);
+            }
+            u[i] = match self.coupling() {
+                Coupling::Uncoupled => bend,
+                Coupling::PassThrough => bend - previous,
+            };
+            previous = bend;
+        }
+        Ok(TendonFit {
+            config: Config::from_bending_vectors(&u, self.convention()),
+            residual_mm,
+        })
+    }
+
+    /// The configuration that servo angles (deg, robot order) produce, via eq. (8) and
+    /// [`config_from_tendon_displacements`](Self::config_from_tendon_displacements).
+    pub fn config_from_servo_angles(&self, angles_deg: &[f64]) -> Result<TendonFit<N>, Error> {
+        let dl = self.tendon_displacements_from_servo_angles(angles_deg)?;
+        self.config_from_tendon_displacements(&dl)
+    }
+}

@@ -1,0 +1,390 @@
+//! Task-space trajectories (lines, circles, polylines) and solving them point by point with
+//! warm starts, the paper's X₀(tₙ₊₁) = X(tₙ) (§4).
+
+use core::f64::consts::TAU;
+
+use nalgebra::{ComplexField, Vector3};
+
+use crate::ik::Attempt;
+use crate::{BendingVectors, Config, Error, IkOptions, IkResult, PaperOptions, Robot};
+
+fn check_point(p: &Vector3<f64>, what: &'static str) -> Result<(), Error> {
+    match p.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteInput { what, index }),
+        None => Ok(()),
+    }
+}
+
+fn check_count(n: usize) -> Result<(), Error> {
+    if n == 0 {
+        return Err(Error::WrongLength {
+            what: "trajectory samples",
+            expected: 1,
+            found: 0,
+        });
+    }
+    Ok(())
+}
+
+/// `n` points evenly spaced on the segment from `a` to `b` (mm), both ends included (`n = 1`
+/// gives `a`).
+///
+/// # Examples
+/// ```
+/// use nalgebra::Vector3;
+/// // The paper's Fig. 8 line, at t = 0, 0.2, ..., 1 s.
+/// let points: Vec<_> = contikin::line(Vector3::new(201.0, 139.0, 104.0), Vector3::new(228.0, -68.0, 104.0), 6)?.collect();
+/// assert_eq!(points.len(), 6);
+/// assert!((points[5] - Vector3::new(228.0, -68.0, 104.0)).norm() < 1e-12);
+/// # Ok::<(), contikin::Error>(())
+/// ```
+pub fn line(
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    n: usize,
+) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone, Error> {
+    check_point(&a, "line start")?;
+    check_point(&b, "line end")?;
+    check_count(n)?;
+    let denominator = (n.max(2) - 1) as f64;
+    Ok((0..n).map(move |k| a.lerp(&b, k as f64 / denominator)))
+}
+
+/// `n` points evenly spaced around the circle of `radius` (mm) about `center` (mm) in the
+/// plane normal to `normal`, counter-clockwise seen from the side `normal` points to, starting
+/// on the in-plane axis nearest to +x (+y when `normal` is nearly x). The start is not repeated.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Vector3;
+/// let c = Vector3::new(0.0, 0.0, 250.0);
+/// let points: Vec<_> = contikin::circle(c, 140.0, Vector3::z(), 8)?.collect();
+/// assert!(points.iter().all(|p| ((p - c).norm() - 140.0).abs() < 1e-12));
+/// assert!((points[0] - Vector3::new(140.0, 0.0, 250.0)).norm() < 1e-12);
+/// # Ok::<(), contikin::Error>(())
+/// ```
+pub fn circle(
+    center: Vector3<f64>,
+    radius_mm: f64,
+    normal: Vector3<f64>,
+    n: usize,
+) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone, Error> {
+    check_point(&center, "circle centre")?;
+    check_point(&normal, "circle normal")?;
+    check_count(n)?;
+    if !(radius_mm.is_finite() && radius_mm > 0.0) {
+        return Err(Error::NotPositive {
+            segment: 0,
+            field: "radius_mm",
+            value: radius_mm,
+        });
+    }
+    let norm = normal.norm();
+    if norm.is_nan() || norm < 1e-12 {
+        return Err(Error::NotPositive {
+            segment: 0,
+            field: "normal length",
+            value: norm,
+        });
+    }
+    let n_hat = normal / norm;
+    let seed = if n_hat.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = (seed - n_hat * seed.dot(&n_hat)).normalize();
+    let e2 = n_hat.cross(&e1);
+    Ok((0..n).map(move |k| {
+        let (s, c) = (TAU * k as f64 / n as f64).sin_cos();
+        center + (e1 * c + e2 * s) * radius_mm
+    }))
+}
+
+/// `n` points evenly spaced by arc length along the polyline through `waypoints` (mm), both
+/// ends included.
+///
+/// # Examples
+/// ```
+/// use nalgebra::Vector3;
+/// let w = [Vector3::zeros(), Vector3::new(10.0, 0.0, 0.0), Vector3::new(10.0, 10.0, 0.0)];
+/// let points: Vec<_> = contikin::polyline(&w, 5)?.collect();
+/// assert!((points[2] - Vector3::new(10.0, 0.0, 0.0)).norm() < 1e-12);
+/// # Ok::<(), contikin::Error>(())
+/// ```
+pub fn polyline(
+    waypoints: &[Vector3<f64>],
+    n: usize,
+) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone + '_, Error> {
+    check_count(n)?;
+    if waypoints.is_empty() {
+        return Err(Error::WrongLength {
+            what: "waypoints",
+            expected: 1,
+            found: 0,
+        });
+    }
+    for p in waypoints {
+        check_point(p, "waypoint")?;
+    }
+    let total: f64 = waypoints.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let denominator = (n.max(2) - 1) as f64;
+    Ok((0..n).map(move |k| {
+        let mut wanted = total * k as f64 / denominator;
+        for w in waypoints.windows(2) {
+            let length = (w[1] - w[0]).norm();
+            if wanted <= length && length > 0.0 {
+                return w[0].lerp(&w[1], wanted / length);
+            }
+            wanted -= length;
+        }
+        waypoints[waypoints.len() - 1]
+    }))
+}
+
+/// Which solver a trajectory uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solver {
+    /// The robust default, [`Robot::solve`].
+    Robust(IkOptions),
+    /// The paper's eq. (12), [`Robot::solve_paper`].
+    Paper(PaperOptions),
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self::Robust(IkOptions::default())
+    }
+}
+
+/// Solves targets one after another, each warm-started from the last solution (paper §4):
+/// allocation-free, for a controller loop.
+///
+/// # Examples
+/// ```
+/// use contikin::{Robot, Solver, TrajectorySolver};
+/// use nalgebra::Vector3;
+/// let robot = Robot::paper();
+/// let mut solver = TrajectorySolver::new(&robot, None, Solver::default());
+/// for p in contikin::line(Vector3::new(201.0, 139.0, 104.0), Vector3::new(228.0, -68.0, 104.0), 6)? {
+///     assert!(solver.step(&p).converged());
+/// }
+/// # Ok::<(), contikin::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct TrajectorySolver<'a, const N: usize> {
+    robot: &'a Robot<N>,
+    solver: Solver,
+    /// Warm start for the robust solver.
+    u: BendingVectors<N>,
+    /// Warm start for the paper solver.
+    q: Config<N>,
+}
+
+impl<'a, const N: usize> TrajectorySolver<'a, N> {
+    /// A solver starting from `q0` (robot convention) or the straight robot.
+    pub fn new(robot: &'a Robot<N>, q0: Option<&Config<N>>, solver: Solver) -> Self {
+        let q = q0.copied().filter(Config::is_finite).unwrap_or_default();
+        Self {
+            robot,
+            solver,
+            u: q.to_bending_vectors(robot.convention()),
+            q,
+        }
+    }
+
+    /// Solves `target` (mm) from the previous solution. A point that fails does not move the
+    /// warm start, so the next point starts from the last good configuration.
+    pub fn step(&mut self, target: &Vector3<f64>) -> IkResult<N> {
+        match self.solver {
+            Solver::Robust(o) => {
+                if !target.iter().all(|v| v.is_finite()) {
+                    let q = Config::from_bending_vectors(&self.u, self.robot.convention());
+                    return self.robot.solve(target, Some(&q), &o);
+                }
+                let (best, iterations, restarts): (Attempt<N>, u32, u32) =
+                    self.robot.solve_u(target, &self.u, &o);
+                let beyond = target.norm() > self.robot.reach_mm() + o.tolerance_mm;
+                let result = self
+                    .robot
+                    .result_from_attempt(&best, iterations, restarts, beyond);
+                if result.converged() {
+                    self.u = best.u();
+                }
+                result
+            }
+            Solver::Paper(o) => {
+                let result = self.robot.solve_paper(target, &self.q, &o);
+                if result.converged() {
+                    self.q = result.q;
+                }
+                result
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+pub use with_std::*;
+
+#[cfg(feature = "std")]
+mod with_std {
+    use std::vec::Vec;
+
+    use super::*;
+    use crate::TendonValues;
+
+    /// The MG996R's no-load speed, about 60° in 0.17 s (deg/s).
+    pub const MG996R_SPEED_DEG_PER_S: f64 = 60.0 / 0.17;
+
+    /// A solved trajectory: one result per target, in order.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct TrajectorySolution<const N: usize> {
+        /// One result per target; failed points are kept and flagged by their status.
+        pub points: Vec<IkResult<N>>,
+    }
+
+    /// Servo angles along a solved trajectory and how fast they change.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct ServoSchedule {
+        /// Servo angles (deg) per point, robot tendon order.
+        pub angles_deg: Vec<TendonValues>,
+        /// Time between points (s).
+        pub dt_s: f64,
+        /// Largest |Δγ|/dt over neighbouring points and servos (deg/s).
+        pub max_speed_deg_per_s: f64,
+        /// The speed limit compared against (deg/s).
+        pub speed_limit_deg_per_s: f64,
+        /// The first servo angle outside its range, if any.
+        pub out_of_range: Option<Error>,
+    }
+
+    impl ServoSchedule {
+        /// True when no servo must turn faster than the limit and none leaves its range.
+        pub fn feasible(&self) -> bool {
+            self.max_speed_deg_per_s <= self.speed_limit_deg_per_s && self.out_of_range.is_none()
+        }
+    }
+
+    impl<const N: usize> TrajectorySolution<N> {
+        /// True when every point converged.
+        pub fn all_converged(&self) -> bool {
+            self.points.iter().all(IkResult::converged)
+        }
+
+        /// Indices of the points that did not converge.
+        pub fn failures(&self) -> impl Iterator<Item = usize> + '_ {
+            self.points
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| !r.converged())
+                .map(|(i, _)| i)
+        }
+
+        /// Largest change of one segment's bending vector ‖Δuᵢ‖ between neighbouring points
+        /// (rad): how far the robot's shape jumps (unlike Δφ, it is small near straight).
+        pub fn max_joint_step_rad(&self, robot: &Robot<N>) -> f64 {
+            self.points
+                .windows(2)
+                .map(|w| {
+                    let a = w[0].q.to_bending_vectors(robot.convention());
+                    let b = w[1].q.to_bending_vectors(robot.convention());
+                    a.iter()
+                        .zip(&b)
+                        .map(|(a, b)| (a - b).norm())
+                        .fold(0.0, f64::max)
+                })
+                .fold(0.0, f64::max)
+        }
+
+        /// Servo angles at every point (paper eq. 8), the largest servo speed at `dt_s` (s)
+        /// between points, checked against `speed_limit_deg_per_s` and the servo ranges.
+        pub fn servo_schedule(
+            &self,
+            robot: &Robot<N>,
+            dt_s: f64,
+            speed_limit_deg_per_s: f64,
+        ) -> ServoSchedule {
+            let mut out_of_range = None;
+            let angles_deg: Vec<TendonValues> = self
+                .points
+                .iter()
+                .map(|r| {
+                    if out_of_range.is_none() {
+                        out_of_range = robot.servo_angles_deg(&r.q).err();
+                    }
+                    robot.servo_angles_unchecked_deg(&r.q)
+                })
+                .collect();
+            let max_step = angles_deg
+                .windows(2)
+                .flat_map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()))
+                .fold(0.0, f64::max);
+            ServoSchedule {
+                angles_deg,
+                dt_s,
+                max_speed_deg_per_s: max_step / dt_s,
+                speed_limit_deg_per_s,
+                out_of_range,
+            }
+        }
+    }
+
+    impl<const N: usize> Robot<N> {
+        /// Solves `targets` (mm) in order, each warm-started from the previous solution
+        /// (paper §4), the first from `q0` or the straight robot.
+        ///
+        /// # Examples
+        /// ```
+        /// use contikin::{Robot, Solver};
+        /// use nalgebra::Vector3;
+        /// let robot = Robot::paper();
+        /// let line = contikin::line(Vector3::new(201.0, 139.0, 104.0), Vector3::new(228.0, -68.0, 104.0), 1000)?;
+        /// let solution = robot.solve_trajectory(line, None, Solver::default());
+        /// assert!(solution.all_converged());
+        /// assert!(solution.max_joint_step_rad(&robot) < 0.01);
+        /// # Ok::<(), contikin::Error>(())
+        /// ```
+        pub fn solve_trajectory(
+            &self,
+            targets: impl IntoIterator<Item = Vector3<f64>>,
+            q0: Option<&Config<N>>,
+            solver: Solver,
+        ) -> TrajectorySolution<N> {
+            let mut s = TrajectorySolver::new(self, q0, solver);
+            TrajectorySolution {
+                points: targets.into_iter().map(|p| s.step(&p)).collect(),
+            }
+        }
+
+        /// Solves every target (mm) independently from `q0` or the straight robot, in parallel
+        /// on `threads` threads (all cores when `None`). Each result equals what
+        /// [`solve`](Self::solve) returns for that target alone, whatever the thread count.
+        pub fn solve_batch(
+            &self,
+            targets: &[Vector3<f64>],
+            q0: Option<&Config<N>>,
+            options: &IkOptions,
+            threads: Option<usize>,
+        ) -> Vec<IkResult<N>> {
+            use rayon::prelude::*;
+            let work = || -> Vec<IkResult<N>> {
+                targets
+                    .par_iter()
+                    .with_min_len(64)
+                    .map(|p| self.solve(p, q0, options))
+                    .collect()
+            };
+            match threads {
+                None => work(),
+                Some(t) => match rayon::ThreadPoolBuilder::new()
+                    .num_threads(t.max(1))
+                    .build()
+                {
+                    Ok(pool) => pool.install(work),
+                    Err(_) => targets.iter().map(|p| self.solve(p, q0, options)).collect(),
+                },
+            }
+        }
+    }
+}
