@@ -51,7 +51,6 @@ impl Bend {
 /// A configuration of an `N`-segment robot: one [`Bend`] per segment, base first, in the
 /// robot's [`Convention`]. Flat order is the paper's X = (φ1, θ1, φ2, θ2, ...).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Config<const N: usize>(pub [Bend; N]);
 
 impl<const N: usize> Default for Config<N> {

@@ -189,13 +189,11 @@ impl<const N: usize> Robot<N> {
         let u = tf.0.map(|b| b.to_vector());
         let ju = self.jacobian_u(&u);
         let mut blocks = [Matrix3x2::zeros(); N];
-        for i in 0..N {
-            let (s, c) = tf.0[i].phi.sin_cos();
-            let theta = tf.0[i].theta;
-            let jx = ju.0[i].column(0);
-            let jy = ju.0[i].column(1);
-            blocks[i].set_column(0, &((jy * c - jx * s) * theta));
-            blocks[i].set_column(1, &(jx * c + jy * s));
+        for ((block, ju), bend) in blocks.iter_mut().zip(&ju.0).zip(&tf.0) {
+            let (s, c) = bend.phi.sin_cos();
+            let (jx, jy) = (ju.column(0), ju.column(1));
+            block.set_column(0, &((jy * c - jx * s) * bend.theta));
+            block.set_column(1, &(jx * c + jy * s));
         }
         if self.convention() == Convention::Paper {
             // φᵢ(paper) turns every torsion-free direction from segment i on.

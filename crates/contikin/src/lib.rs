@@ -30,3 +30,8 @@ pub use trajectory::{Solver, TrajectorySolver, circle, line, polyline};
 
 /// The nalgebra this crate is built on, so that users get the same version.
 pub use nalgebra;
+
+/// The repository README's examples, run as doctests (not part of the packaged crate).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct RepositoryReadme;

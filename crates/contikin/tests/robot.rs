@@ -1,0 +1,267 @@
+//! Every constructor error path of the robot description, and loading from TOML and JSON.
+
+#![allow(clippy::needless_range_loop)]
+
+use contikin::{Actuator, Convention, Coupling, Error, Robot, RobotDescription, Segment};
+
+const DEG: f64 = core::f64::consts::PI / 180.0;
+
+fn holes() -> [f64; 3] {
+    [90.0 * DEG, 210.0 * DEG, 330.0 * DEG]
+}
+
+fn segment() -> Segment {
+    Robot::paper().segments()[0].clone()
+}
+
+fn robot_with(s: Segment) -> Result<Robot<2>, Error> {
+    Robot::new([segment(), s], Convention::Paper, Coupling::Uncoupled)
+}
+
+#[test]
+fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let err = Segment::new(bad, 22.0, 1.0, &holes(), Actuator::paper()).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NotPositive {
+                    field: "length_mm",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        let err = Segment::new(155.0, bad, 1.0, &holes(), Actuator::paper()).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NotPositive {
+                    field: "tendon_radius_mm",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        let actuator = Actuator {
+            pulley_radius_mm: bad,
+            ..Actuator::paper()
+        };
+        let err = Segment::new(155.0, 22.0, 1.0, &holes(), actuator).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NotPositive {
+                    field: "pulley_radius_mm",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    }
+    // The error names the segment it is in.
+    let mut s = segment();
+    s.length_mm = -3.0;
+    let err = robot_with(s).unwrap_err();
+    assert_eq!(
+        err,
+        Error::NotPositive {
+            segment: 1,
+            field: "length_mm",
+            value: -3.0
+        }
+    );
+    assert_eq!(
+        err.to_string(),
+        "segment 1: length_mm must be finite and > 0, got -3"
+    );
+}
+
+#[test]
+fn bend_limit_must_be_in_zero_to_pi() {
+    for bad in [0.0, -0.1, 3.2, f64::NAN] {
+        let err = Segment::new(155.0, 22.0, bad, &holes(), Actuator::paper()).unwrap_err();
+        assert!(
+            matches!(err, Error::BendLimit { segment: 0, .. }),
+            "{err:?}"
+        );
+    }
+    assert!(
+        Segment::new(
+            155.0,
+            22.0,
+            core::f64::consts::PI,
+            &holes(),
+            Actuator::paper()
+        )
+        .is_ok()
+    );
+}
+
+#[test]
+fn tendon_counts_and_hole_layouts_are_checked() {
+    let err = Segment::new(155.0, 22.0, 1.0, &holes()[..2], Actuator::paper()).unwrap_err();
+    assert_eq!(
+        err,
+        Error::TendonCount {
+            segment: 0,
+            count: 2,
+            max: 8
+        }
+    );
+    let nine = [0.0, 0.7, 1.4, 2.1, 2.8, 3.5, 4.2, 4.9, 5.6];
+    let err = Segment::new(155.0, 22.0, 1.0, &nine, Actuator::paper()).unwrap_err();
+    assert_eq!(
+        err,
+        Error::TendonCount {
+            segment: 0,
+            count: 9,
+            max: 8
+        }
+    );
+    // All in one half circle: cannot bend towards the other half.
+    let err = Segment::new(155.0, 22.0, 1.0, &[0.0, 0.5, 1.0], Actuator::paper()).unwrap_err();
+    assert_eq!(err, Error::DegenerateHoles { segment: 0 });
+    // Two holes at the same angle.
+    let err = Segment::new(155.0, 22.0, 1.0, &[0.0, 0.0, 2.0, 4.0], Actuator::paper()).unwrap_err();
+    assert_eq!(err, Error::DegenerateHoles { segment: 0 });
+    let err = Segment::new(155.0, 22.0, 1.0, &[0.0, f64::NAN, 4.0], Actuator::paper()).unwrap_err();
+    assert!(matches!(
+        err,
+        Error::NotFinite {
+            field: "hole_angle_rad",
+            ..
+        }
+    ));
+    // Four holes, distal holes offset from the proximal ones: fine.
+    assert!(
+        Segment::new(
+            155.0,
+            22.0,
+            1.0,
+            &[0.3, 1.87, 3.44, 5.01],
+            Actuator::paper()
+        )
+        .is_ok()
+    );
+}
+
+#[test]
+fn servo_ranges_are_checked() {
+    let cases = [
+        Actuator {
+            min_deg: 100.0,
+            max_deg: 80.0,
+            ..Actuator::paper()
+        },
+        Actuator {
+            min_deg: 100.0,
+            max_deg: 180.0,
+            ..Actuator::paper()
+        },
+        Actuator {
+            max_deg: f64::INFINITY,
+            ..Actuator::paper()
+        },
+    ];
+    for a in cases {
+        let err = Segment::new(155.0, 22.0, 1.0, &holes(), a).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::ServoRange {
+                    segment: 0,
+                    tendon: 0,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    }
+    let a = Actuator {
+        neutral_deg: f64::NAN,
+        ..Actuator::paper()
+    };
+    let err = Segment::new(155.0, 22.0, 1.0, &holes(), a).unwrap_err();
+    assert!(matches!(
+        err,
+        Error::NotFinite {
+            field: "neutral_deg",
+            ..
+        }
+    ));
+}
+
+#[test]
+fn segment_counts_are_checked() {
+    assert_eq!(
+        Robot::<0>::new([], Convention::Paper, Coupling::Uncoupled).unwrap_err(),
+        Error::SegmentCount {
+            expected: 8,
+            found: 0
+        }
+    );
+    let mut eight = segment();
+    eight.tendons = (0..8)
+        .map(|k| contikin::Tendon {
+            hole_angle_rad: k as f64 * 0.785,
+            actuator: Actuator::paper(),
+        })
+        .collect();
+    let too_many = core::array::from_fn::<_, 5, _>(|_| eight.clone());
+    assert_eq!(
+        Robot::new(too_many, Convention::Paper, Coupling::Uncoupled).unwrap_err(),
+        Error::TendonCount {
+            segment: 4,
+            count: 40,
+            max: 32
+        }
+    );
+    let description: RobotDescription = Robot::paper().into();
+    assert_eq!(
+        Robot::<3>::try_from(description).unwrap_err(),
+        Error::SegmentCount {
+            expected: 3,
+            found: 2
+        }
+    );
+}
+
+#[test]
+fn paper_robot_round_trips_through_json_and_toml() {
+    let robot = Robot::paper();
+    let json = serde_json::to_string(&robot).unwrap();
+    assert_eq!(serde_json::from_str::<Robot<2>>(&json).unwrap(), robot);
+    let toml_text = toml::to_string(&robot).unwrap();
+    assert_eq!(toml::from_str::<Robot<2>>(&toml_text).unwrap(), robot);
+    assert!(toml_text.contains("convention = \"paper\""), "{toml_text}");
+}
+
+#[test]
+fn loading_validates() {
+    let mut description: RobotDescription = Robot::paper().into();
+    description.segments[1].length_mm = -5.0;
+    let json = serde_json::to_string(&description).unwrap();
+    let err = serde_json::from_str::<Robot<2>>(&json)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("segment 1: length_mm"), "{err}");
+    // Defaults for convention, coupling and direction; the file says what it needs.
+    let text = r#"
+        [[segments]]
+        length_mm = 100.0
+        tendon_radius_mm = 10.0
+        bend_limit_rad = 1.0
+        tendons = [
+          { hole_angle_rad = 0.0, actuator = { pulley_radius_mm = 10.0, neutral_deg = 90.0, min_deg = 0.0, max_deg = 180.0 } },
+          { hole_angle_rad = 2.0944, actuator = { pulley_radius_mm = 10.0, neutral_deg = 90.0, min_deg = 0.0, max_deg = 180.0 } },
+          { hole_angle_rad = 4.1888, actuator = { pulley_radius_mm = 10.0, neutral_deg = 90.0, min_deg = 0.0, max_deg = 180.0, direction = "reversed" } },
+        ]
+    "#;
+    let robot: Robot<1> = toml::from_str(text).unwrap();
+    assert_eq!(robot.convention(), Convention::Paper);
+    assert_eq!(
+        robot.segments()[0].tendons[2].actuator.direction,
+        contikin::ServoDirection::Reversed
+    );
+}
