@@ -11,6 +11,14 @@ use crate::{Convention, Error};
 
 /// Wraps an angle into [0, 2π) rad.
 pub(crate) fn wrap_angle(angle: f64) -> f64 {
+    // Fast paths for what atan2 and differences of wrapped angles give.
+    if (0.0..TAU).contains(&angle) {
+        return angle;
+    }
+    if (-TAU..0.0).contains(&angle) {
+        let r = angle + TAU;
+        return if r >= TAU { 0.0 } else { r };
+    }
     let r = angle % TAU;
     let r = if r < 0.0 { r + TAU } else { r };
     if r >= TAU { 0.0 } else { r }
@@ -34,7 +42,7 @@ impl Bend {
 
     /// The bending vector u = θ·(cos φ, sin φ) (rad).
     pub fn to_vector(self) -> Vector2<f64> {
-        let (s, c) = self.phi.sin_cos();
+        let (s, c) = libm::sincos(self.phi);
         Vector2::new(self.theta * c, self.theta * s)
     }
 

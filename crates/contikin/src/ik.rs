@@ -9,11 +9,12 @@
 
 use core::f64::consts::TAU;
 
-use nalgebra::{ComplexField, Matrix3, SymmetricEigen, Vector2, Vector3};
+use nalgebra::{Cholesky, ComplexField, Const, Matrix3, SymmetricEigen, Vector2, Vector3};
 use rand_xoshiro::SplitMix64;
-use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rand_xoshiro::rand_core::SeedableRng;
 
-use crate::{BendingVectors, Config, Robot};
+use crate::sampling::uniform;
+use crate::{BendingVectors, Config, Jacobian, Robot};
 
 /// How a solve ended.
 #[non_exhaustive]
@@ -89,9 +90,9 @@ pub struct IkOptions {
     pub max_iterations: u32,
     /// Attempts from seeded random starts after the first one fails. Default 12.
     pub max_restarts: u32,
-    /// Initial μ in λ = μ·‖e‖² (dimensionless). Default 1e-2.
+    /// Initial μ in λ = μ·‖e‖² (dimensionless). Default 0.1.
     pub damping: f64,
-    /// Largest change of one segment's bending vector in one iteration (rad). Default 0.5.
+    /// Largest change of one segment's bending vector in one iteration (rad). Default 1.0.
     pub max_step_rad: f64,
     /// Seed of the restart starts: the same seed gives the same answers on any thread count.
     pub seed: u64,
@@ -103,8 +104,8 @@ impl Default for IkOptions {
             tolerance_mm: 1e-6,
             max_iterations: 100,
             max_restarts: 12,
-            damping: 1e-2,
-            max_step_rad: 0.5,
+            damping: 0.1,
+            max_step_rad: 1.0,
             seed: 0x636f_6e74_696b_696e,
         }
     }
@@ -136,19 +137,44 @@ enum AttemptEnd {
     OutOfIterations,
 }
 
-/// One attempt's outcome, in bending vectors.
+/// The robot at u: the tip (mm) there and, once needed, the bending-vector Jacobian (mm/rad).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Attempt<const N: usize> {
-    u: BendingVectors<N>,
+pub(crate) struct Linearization<const N: usize> {
+    pub(crate) u: BendingVectors<N>,
+    pub(crate) tip: Vector3<f64>,
+    pub(crate) jacobian: Option<Jacobian<N>>,
+}
+
+/// One attempt's outcome: where it ended, linearized, so a warm start can reuse the Jacobian.
+#[derive(Clone, Copy, Debug)]
+struct Attempt<const N: usize> {
+    at: Linearization<N>,
     error_mm: f64,
     iterations: u32,
     end: AttemptEnd,
 }
 
-impl<const N: usize> Attempt<N> {
-    /// The attempt's final bending vectors.
-    pub(crate) fn u(&self) -> BendingVectors<N> {
-        self.u
+/// A frozen Jacobian with its factorized Gram matrix, for chord (simplified Newton) steps
+/// `Δu = Jᵀ·(J·Jᵀ + λI)⁻¹·e` along a densely sampled path: one factorization serves many
+/// points while the robot's shape changes little.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Chord<const N: usize> {
+    jacobian: Jacobian<N>,
+    factor: Cholesky<f64, Const<3>>,
+}
+
+impl<const N: usize> Chord<N> {
+    /// Freezes `jacobian`; λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J factorizable.
+    pub(crate) fn new(jacobian: Jacobian<N>) -> Option<Self> {
+        let gram = jacobian.gram();
+        let factor = (gram + Matrix3::identity() * (1e-9 * gram.trace())).cholesky()?;
+        Some(Self { jacobian, factor })
+    }
+
+    /// The chord step for the task-space error `e` (mm): bending-vector change (rad).
+    pub(crate) fn step(&self, e: &Vector3<f64>) -> BendingVectors<N> {
+        let y = self.factor.solve(e);
+        self.jacobian.0.map(|b| b.transpose() * y)
     }
 }
 
@@ -177,9 +203,9 @@ impl<const N: usize> Robot<N> {
     /// Projects each bending vector onto its segment's bend-limit disk ‖u‖ ≤ θmax (exact).
     pub(crate) fn project(&self, u: &mut BendingVectors<N>) {
         for (u, s) in u.iter_mut().zip(self.segments()) {
-            let norm = u.norm();
-            if norm > s.bend_limit_rad {
-                *u *= s.bend_limit_rad / norm;
+            let squared = u.norm_squared();
+            if squared > s.bend_limit_rad * s.bend_limit_rad {
+                *u *= s.bend_limit_rad / squared.sqrt();
             }
         }
     }
@@ -189,89 +215,93 @@ impl<const N: usize> Robot<N> {
         self.segments().iter().map(|s| s.length_mm).sum()
     }
 
-    /// One damped-least-squares attempt from u0.
-    fn attempt(&self, target: &Vector3<f64>, u0: &BendingVectors<N>, o: &IkOptions) -> Attempt<N> {
-        let mut u = *u0;
+    /// The robot linearized at u (projected onto the bend limits first).
+    pub(crate) fn linearize(&self, mut u: BendingVectors<N>) -> Linearization<N> {
         self.project(&mut u);
-        let mut tip = self.tip_position_u(&u);
-        let mut e = target - tip;
+        let (tip, jacobian) = self.tip_position_and_jacobian_u(&u);
+        Linearization {
+            u,
+            tip,
+            jacobian: Some(jacobian),
+        }
+    }
+
+    /// The robot at u (projected onto the bend limits first), Jacobian left for later.
+    pub(crate) fn evaluate(&self, mut u: BendingVectors<N>) -> Linearization<N> {
+        self.project(&mut u);
+        Linearization {
+            u,
+            tip: self.tip_position_u(&u),
+            jacobian: None,
+        }
+    }
+
+    /// One damped-least-squares attempt from `start`. A trial point is linearized at once
+    /// (most trials are accepted), except when the error is already so small that the trial
+    /// will most likely meet the tolerance: then only its tip is computed.
+    fn attempt(&self, target: &Vector3<f64>, start: Linearization<N>, o: &IkOptions) -> Attempt<N> {
+        let mut at = start;
+        let mut e = target - at.tip;
         let mut err = e.norm();
         let mut mu = o.damping;
-        let mut jacobian = None;
         let mut checkpoint = err;
         let mut iterations = 0;
-        while iterations < o.max_iterations {
+        let end = loop {
             if err < o.tolerance_mm {
-                return Attempt {
-                    u,
-                    error_mm: err,
-                    iterations,
-                    end: AttemptEnd::Converged,
-                };
+                break AttemptEnd::Converged;
+            }
+            if iterations == o.max_iterations {
+                break AttemptEnd::OutOfIterations;
             }
             iterations += 1;
-            let j = *jacobian.get_or_insert_with(|| self.jacobian_u(&u));
+            let j = match at.jacobian {
+                Some(j) => j,
+                None => *at.jacobian.insert(self.jacobian_u(&at.u)),
+            };
             let gram = j.gram();
             let floor = 1e-12 * gram.trace();
             let a = gram + Matrix3::identity() * (mu * err * err + floor);
             let Some(chol) = a.cholesky() else {
-                return Attempt {
-                    u,
-                    error_mm: err,
-                    iterations,
-                    end: AttemptEnd::Stalled,
-                };
+                break AttemptEnd::Stalled;
             };
             let y = chol.solve(&e);
             let mut step = j.0.map(|b| b.transpose() * y);
-            let largest = step.iter().fold(0.0_f64, |m, s| m.max(s.norm()));
-            if largest > o.max_step_rad {
-                let scale = o.max_step_rad / largest;
+            let largest = step.iter().fold(0.0_f64, |m, s| m.max(s.norm_squared()));
+            if largest > o.max_step_rad * o.max_step_rad {
+                let scale = o.max_step_rad / largest.sqrt();
                 step.iter_mut().for_each(|s| *s *= scale);
             }
-            let mut trial = u;
+            let mut trial = at.u;
             trial.iter_mut().zip(&step).for_each(|(t, s)| *t += s);
-            self.project(&mut trial);
-            let trial_tip = self.tip_position_u(&trial);
-            let trial_err = (target - trial_tip).norm();
-            if trial_err < err {
-                u = trial;
-                tip = trial_tip;
-                e = target - tip;
-                err = trial_err;
-                jacobian = None;
+            // Near a solution the error squares each step (curvature scale ~ 10 mm here).
+            let next = if err * err < 10.0 * o.tolerance_mm {
+                self.evaluate(trial)
+            } else {
+                self.linearize(trial)
+            };
+            let next_e = target - next.tip;
+            let next_err = next_e.norm();
+            if next_err < err {
+                at = next;
+                e = next_e;
+                err = next_err;
                 mu = (mu * (1.0 / 3.0)).max(1e-12);
             } else {
                 mu *= 4.0;
                 if mu > 1e12 {
-                    return Attempt {
-                        u,
-                        error_mm: err,
-                        iterations,
-                        end: AttemptEnd::Stalled,
-                    };
+                    break AttemptEnd::Stalled;
                 }
             }
             // Less than 10 % progress over 10 iterations: a local minimum, not a solution.
             if iterations % 10 == 0 {
                 if err > 0.9 * checkpoint {
-                    return Attempt {
-                        u,
-                        error_mm: err,
-                        iterations,
-                        end: AttemptEnd::Stalled,
-                    };
+                    break AttemptEnd::Stalled;
                 }
                 checkpoint = err;
             }
-        }
-        let end = if err < o.tolerance_mm {
-            AttemptEnd::Converged
-        } else {
-            AttemptEnd::OutOfIterations
         };
         Attempt {
-            u,
+            at,
             error_mm: err,
             iterations,
             end,
@@ -283,7 +313,7 @@ impl<const N: usize> Robot<N> {
     fn restart_start(&self, seed: u64, r: u32) -> BendingVectors<N> {
         let mut rng =
             SplitMix64::seed_from_u64(seed ^ (u64::from(r)).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        let mut unit = move || (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        let mut unit = move || uniform(&mut rng);
         core::array::from_fn(|i| {
             let radius = self.segments()[i].bend_limit_rad * unit().sqrt();
             let (s, c) = (TAU * unit()).sin_cos();
@@ -291,49 +321,41 @@ impl<const N: usize> Robot<N> {
         })
     }
 
-    /// The robust solver in bending vectors: first from `u0`, then from seeded restarts.
-    pub(crate) fn solve_u(
+    /// The robust solver from a linearized start, then from seeded restarts: the result, and
+    /// where the best attempt ended (linearized, for the next warm start).
+    pub(crate) fn solve_from(
         &self,
         target: &Vector3<f64>,
-        u0: &BendingVectors<N>,
+        start: Linearization<N>,
         o: &IkOptions,
-    ) -> (Attempt<N>, u32, u32) {
-        let mut best = self.attempt(target, u0, o);
+    ) -> (IkResult<N>, Linearization<N>) {
+        let mut best = self.attempt(target, start, o);
         let mut iterations = best.iterations;
         let mut restarts = 0;
         let beyond_reach = target.norm() > self.reach_mm() + o.tolerance_mm;
         while best.end != AttemptEnd::Converged && restarts < o.max_restarts && !beyond_reach {
             restarts += 1;
-            let start = self.restart_start(o.seed, restarts);
-            let next = self.attempt(target, &start, o);
+            let start = self.linearize(self.restart_start(o.seed, restarts));
+            let next = self.attempt(target, start, o);
             iterations += next.iterations;
             if next.end == AttemptEnd::Converged || next.error_mm < best.error_mm {
                 best = next;
             }
         }
-        (best, iterations, restarts)
-    }
-
-    pub(crate) fn result_from_attempt(
-        &self,
-        a: &Attempt<N>,
-        iterations: u32,
-        restarts: u32,
-        beyond_reach: bool,
-    ) -> IkResult<N> {
-        let status = match a.end {
+        let status = match best.end {
             AttemptEnd::Converged => IkStatus::Converged,
             _ if beyond_reach => IkStatus::Unreachable,
             AttemptEnd::Stalled => IkStatus::Unreachable,
             AttemptEnd::OutOfIterations => IkStatus::MaxIterations,
         };
-        IkResult {
-            q: Config::from_bending_vectors(&a.u, self.convention()),
+        let result = IkResult {
+            q: Config::from_bending_vectors(&best.at.u, self.convention()),
             status,
             iterations,
             restarts,
-            residual_mm: a.error_mm,
-        }
+            residual_mm: best.error_mm,
+        };
+        (result, best.at)
     }
 
     /// Robust inverse kinematics: a configuration inside the bend limits whose tip is within
@@ -371,9 +393,7 @@ impl<const N: usize> Robot<N> {
             );
         }
         let u0 = start.to_bending_vectors(self.convention());
-        let (best, iterations, restarts) = self.solve_u(target, &u0, options);
-        let beyond = target.norm() > self.reach_mm() + options.tolerance_mm;
-        self.result_from_attempt(&best, iterations, restarts, beyond)
+        self.solve_from(target, self.linearize(u0), options).0
     }
 
     fn non_finite_result(&self, target: &Vector3<f64>, q: Config<N>) -> IkResult<N> {

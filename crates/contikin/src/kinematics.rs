@@ -72,66 +72,86 @@ impl<const N: usize> Robot<N> {
     pub fn tip_position_u(&self, u: &BendingVectors<N>) -> Vector3<f64> {
         let mut rotation = Matrix3::identity();
         let mut origin = Vector3::zeros();
-        for (segment, u) in self.segments().iter().zip(u) {
+        for (i, (segment, u)) in self.segments().iter().zip(u).enumerate() {
             let c = ArcCoefficients::new(u.norm_squared());
-            origin += rotation * segment_tip(segment.length_mm, u, c.a, c.b);
-            rotation *= segment_rotation(u, c.a, c.b);
+            let tip = segment_tip(segment.length_mm, u, c.a, c.b);
+            // The base frame of segment 0 is the identity: skip its products.
+            if i == 0 {
+                origin = tip;
+                rotation = segment_rotation(u, c.a, c.b);
+            } else {
+                origin += rotation * tip;
+                if i + 1 < N {
+                    rotation *= segment_rotation(u, c.a, c.b);
+                }
+            }
         }
         origin
     }
 
     /// Tip position (mm) and the Jacobian in bending vectors (mm/rad) at u, in one pass.
+    ///
+    /// Column k of segment i is `R·∂pᵢ/∂u_k + (R·ωₖ) × (tip − oᵢ)`: R the rotation of the
+    /// segment's base frame, oᵢ the origin of its end frame, and ωₖ the angular velocity of its
+    /// end frame per unit u_k in its base frame (the left Jacobian of the rotation vector
+    /// (−u_y, u_x, 0), applied to ∂ω/∂u).
     pub fn tip_position_and_jacobian_u(
         &self,
         u: &BendingVectors<N>,
     ) -> (Vector3<f64>, Jacobian<N>) {
         let mut rotation = Matrix3::identity();
         let mut origin = Vector3::zeros();
-        // Per segment: R_before·∂p/∂u, R_end·w (w: body angular velocity per unit u), and the
-        // world origin of the segment's end frame.
-        let mut pieces = [(
-            Matrix3x2::<f64>::zeros(),
-            Matrix3x2::<f64>::zeros(),
-            Vector3::zeros(),
-        ); N];
-        for (piece, (segment, u)) in pieces.iter_mut().zip(self.segments().iter().zip(u)) {
+        let mut blocks = [Matrix3x2::zeros(); N];
+        let mut spins = [Matrix3x2::zeros(); N];
+        let mut ends = [Vector3::zeros(); N];
+        for (i, (segment, u)) in self.segments().iter().zip(u).enumerate() {
             let c = ArcCoefficientsWithDerivatives::new(u.norm_squared());
             let (x, y) = (u.x, u.y);
             let l = segment.length_mm;
+            let lda = 2.0 * l * c.da;
+            let ldb = 2.0 * l * c.db;
+            let la = l * c.a;
             // ∂(local tip)/∂u: columns for u_x and u_y.
             let dp = Matrix3x2::new(
-                l * (c.a + 2.0 * x * x * c.da),
-                l * 2.0 * x * y * c.da,
-                l * 2.0 * x * y * c.da,
-                l * (c.a + 2.0 * y * y * c.da),
-                l * 2.0 * x * c.db,
-                l * 2.0 * y * c.db,
+                la + lda * x * x,
+                lda * x * y,
+                lda * x * y,
+                la + lda * y * y,
+                ldb * x,
+                ldb * y,
             );
-            // Right Jacobian of the rotation vector ω = (−u_y, u_x, 0) times ∂ω/∂u:
-            // w = (I − a[ω]× + c[ω]×²)·∂ω/∂u.
-            let w = Matrix3x2::new(
-                -c.c * x * y,
+            let cxy = c.c * x * y;
+            let spin = Matrix3x2::new(
+                -cxy,
                 -1.0 + c.c * x * x,
                 1.0 - c.c * y * y,
-                c.c * x * y,
-                c.a * y,
-                -c.a * x,
+                cxy,
+                -c.a * y,
+                c.a * x,
             );
-            let dp_world = rotation * dp;
-            origin += rotation * segment_tip(l, u, c.a, c.b);
-            rotation *= segment_rotation(u, c.a, c.b);
-            *piece = (dp_world, rotation * w, origin);
+            let tip = segment_tip(l, u, c.a, c.b);
+            if i == 0 {
+                blocks[0] = dp;
+                spins[0] = spin;
+                origin = tip;
+                rotation = segment_rotation(u, c.a, c.b);
+            } else {
+                blocks[i] = rotation * dp;
+                spins[i] = rotation * spin;
+                origin += rotation * tip;
+                if i + 1 < N {
+                    rotation *= segment_rotation(u, c.a, c.b);
+                }
+            }
+            ends[i] = origin;
         }
-        let tip = origin;
-        // Each segment moves its own tip and swings everything after it about its end.
-        let blocks = pieces.map(|(dp_world, w_world, end)| {
-            let lever = tip - end;
-            Matrix3x2::from_columns(&[
-                dp_world.column(0) + w_world.column(0).cross(&lever),
-                dp_world.column(1) + w_world.column(1).cross(&lever),
-            ])
-        });
-        (tip, Jacobian(blocks))
+        for ((block, spin), end) in blocks.iter_mut().zip(&spins).zip(&ends) {
+            let lever = origin - end;
+            let (s0, s1) = (spin.column(0), spin.column(1));
+            let swing = Matrix3x2::from_columns(&[s0.cross(&lever), s1.cross(&lever)]);
+            *block += swing;
+        }
+        (origin, Jacobian(blocks))
     }
 
     /// Position Jacobian (mm/rad) in torsion-free bending vectors, 3 × 2N as per-segment

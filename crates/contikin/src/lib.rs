@@ -12,6 +12,7 @@ mod error;
 mod ik;
 mod kinematics;
 mod robot;
+mod sampling;
 mod tendons;
 mod trajectory;
 
@@ -23,6 +24,7 @@ pub use robot::{
     Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
     RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
 };
+pub use sampling::RandomConfigs;
 pub use tendons::TendonFit;
 #[cfg(feature = "std")]
 pub use trajectory::{MG996R_SPEED_DEG_PER_S, ServoSchedule, TrajectorySolution};

@@ -5,8 +5,8 @@ use core::f64::consts::TAU;
 
 use nalgebra::{ComplexField, Vector3};
 
-use crate::ik::Attempt;
-use crate::{BendingVectors, Config, Error, IkOptions, IkResult, PaperOptions, Robot};
+use crate::ik::{Chord, Linearization};
+use crate::{BendingVectors, Config, Error, IkOptions, IkResult, IkStatus, PaperOptions, Robot};
 
 fn check_point(p: &Vector3<f64>, what: &'static str) -> Result<(), Error> {
     match p.iter().position(|v| !v.is_finite()) {
@@ -160,6 +160,14 @@ impl Default for Solver {
 /// Solves targets one after another, each warm-started from the last solution (paper §4):
 /// allocation-free, for a controller loop.
 ///
+/// With the robust solver, once two neighbouring points have converged the start is the
+/// secant prediction `2·u(tₙ) − u(tₙ₋₁)` in bending vectors (when its tip is closer to the
+/// target than the last solution's), and it is corrected first by chord steps: Newton steps
+/// with a Jacobian frozen at an earlier solution, whose factorization serves many points. Only
+/// when a chord step fails to cut the error tenfold does the full solver run (and refreeze the
+/// Jacobian at its answer). On a densely sampled path that costs about one forward kinematics
+/// per iteration. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
+///
 /// # Examples
 /// ```
 /// use contikin::{Robot, Solver, TrajectorySolver};
@@ -175,8 +183,14 @@ impl Default for Solver {
 pub struct TrajectorySolver<'a, const N: usize> {
     robot: &'a Robot<N>,
     solver: Solver,
-    /// Warm start for the robust solver.
-    u: BendingVectors<N>,
+    /// Warm start for the robust solver: the last solution, linearized.
+    at: Linearization<N>,
+    /// The frozen Jacobian for chord steps, while it still works.
+    chord: Option<Chord<N>>,
+    /// True once `at` is a converged solution rather than the start.
+    solved: bool,
+    /// The solution before `at`, while both converged one after the other (for the secant).
+    previous: Option<BendingVectors<N>>,
     /// Warm start for the paper solver.
     q: Config<N>,
 }
@@ -188,7 +202,10 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
         Self {
             robot,
             solver,
-            u: q.to_bending_vectors(robot.convention()),
+            at: robot.linearize(q.to_bending_vectors(robot.convention())),
+            chord: None,
+            solved: false,
+            previous: None,
             q,
         }
     }
@@ -199,17 +216,70 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
         match self.solver {
             Solver::Robust(o) => {
                 if !target.iter().all(|v| v.is_finite()) {
-                    let q = Config::from_bending_vectors(&self.u, self.robot.convention());
+                    let q = Config::from_bending_vectors(&self.at.u, self.robot.convention());
                     return self.robot.solve(target, Some(&q), &o);
                 }
-                let (best, iterations, restarts): (Attempt<N>, u32, u32) =
-                    self.robot.solve_u(target, &self.u, &o);
-                let beyond = target.norm() > self.robot.reach_mm() + o.tolerance_mm;
-                let result = self
-                    .robot
-                    .result_from_attempt(&best, iterations, restarts, beyond);
+                let start = match self.previous {
+                    Some(previous) => {
+                        // Secant: 2·u(tₙ) − u(tₙ₋₁).
+                        let mut predicted = self.at.u;
+                        for (p, q) in predicted.iter_mut().zip(&previous) {
+                            *p = *p * 2.0 - q;
+                        }
+                        let predicted = self.robot.evaluate(predicted);
+                        let closer = (target - predicted.tip).norm_squared()
+                            < (target - self.at.tip).norm_squared();
+                        if closer { predicted } else { self.at }
+                    }
+                    None => self.at,
+                };
+                let (mut current, mut chord_steps) = (start, 0);
+                let mut err = (target - current.tip).norm();
+                while let Some(chord) = self.chord {
+                    if err < o.tolerance_mm || chord_steps >= o.max_iterations.min(3) {
+                        break;
+                    }
+                    let mut u = current.u;
+                    u.iter_mut()
+                        .zip(&chord.step(&(target - current.tip)))
+                        .for_each(|(u, d)| *u += d);
+                    let trial = self.robot.evaluate(u);
+                    let trial_err = (target - trial.tip).norm();
+                    chord_steps += 1;
+                    if trial_err < 0.1 * err {
+                        current = trial;
+                        err = trial_err;
+                    } else {
+                        self.chord = None;
+                    }
+                }
+                let mut result = if err < o.tolerance_mm {
+                    IkResult {
+                        q: Config::from_bending_vectors(&current.u, self.robot.convention()),
+                        status: IkStatus::Converged,
+                        iterations: chord_steps,
+                        restarts: 0,
+                        residual_mm: err,
+                    }
+                } else {
+                    let (mut result, end) = self.robot.solve_from(target, current, &o);
+                    current = end;
+                    if result.converged() {
+                        let jacobian = match end.jacobian {
+                            Some(j) => j,
+                            None => self.robot.jacobian_u(&end.u),
+                        };
+                        self.chord = Chord::new(jacobian);
+                    }
+                    result.iterations += chord_steps;
+                    result
+                };
                 if result.converged() {
-                    self.u = best.u();
+                    self.previous = self.solved.then_some(self.at.u);
+                    self.at = current;
+                    self.solved = true;
+                } else {
+                    self.previous = None;
                 }
                 result
             }

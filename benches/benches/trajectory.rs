@@ -1,0 +1,35 @@
+//! Warm-started trajectories on the dense Fig. 8 line (10 000 points):
+//! `cargo bench -p contikin-benches --bench trajectory`.
+
+use std::hint::black_box;
+
+use contikin::{Robot, Solver, TrajectorySolver};
+use contikin_benches::fig8_line;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+fn trajectory(c: &mut Criterion) {
+    let robot = Robot::paper();
+    let line = fig8_line(10_000);
+    let mut group = c.benchmark_group("trajectory");
+    group.throughput(Throughput::Elements(line.len() as u64));
+    group.bench_function("dense_line_10000_points", |b| {
+        b.iter(|| robot.solve_trajectory(black_box(line.iter().copied()), None, Solver::default()))
+    });
+    group.throughput(Throughput::Elements(1));
+    // One warm step: the solver walks the line back and forth, one point per iteration.
+    let mut solver = TrajectorySolver::new(&robot, None, Solver::default());
+    let (mut k, mut forward) = (0usize, true);
+    group.bench_function("warm_step", |b| {
+        b.iter(|| {
+            if forward && k + 1 == line.len() || !forward && k == 0 {
+                forward = !forward;
+            }
+            k = if forward { k + 1 } else { k - 1 };
+            solver.step(black_box(&line[k]))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, trajectory);
+criterion_main!(benches);
