@@ -172,7 +172,7 @@ mod tests {
             (1.0, 1e-13),
             (2.0, 1e-13),
             (3.0, 1e-13),
-            (3.14159, 1e-13),
+            (core::f64::consts::PI, 1e-13),
         ] {
             let s = theta * theta;
             let c = ArcCoefficientsWithDerivatives::new(s);

@@ -253,7 +253,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                         self.chord = None;
                     }
                 }
-                let mut result = if err < o.tolerance_mm {
+                let result = if err < o.tolerance_mm {
                     IkResult {
                         q: Config::from_bending_vectors(&current.u, self.robot.convention()),
                         status: IkStatus::Converged,
