@@ -7,7 +7,7 @@ use contikin::{Bend, Config, Convention, Robot};
 use proptest::prelude::*;
 
 fn bend() -> impl Strategy<Value = Bend> {
-    (-10.0..10.0f64, 0.0..core::f64::consts::FRAC_PI_2).prop_map(|(p, t)| Bend::new(p, t))
+    (-10.0..10.0f64, 0.0..std::f64::consts::FRAC_PI_2).prop_map(|(p, t)| Bend::new(p, t))
 }
 
 proptest! {
@@ -17,7 +17,7 @@ proptest! {
         let tf = Robot::paper().with_convention(Convention::TorsionFree);
         let q = Config([b0, b1]);
         let q_tf = q.to_torsion_free(Convention::Paper);
-        let turns = (q_tf.0[1].phi - (b0.phi + b1.phi)) / core::f64::consts::TAU;
+        let turns = (q_tf.0[1].phi - (b0.phi + b1.phi)) / std::f64::consts::TAU;
         prop_assert!((turns - turns.round()).abs() < 1e-12, "phi2 = phi1 + phi2 (mod 2 pi)");
         prop_assert!((paper.tip_position(&q) - tf.tip_position(&q_tf)).norm() < 1e-9);
         // Frames differ by the twist Rz(φ1 + φ2) about the tip axis.

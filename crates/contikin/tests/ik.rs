@@ -18,7 +18,7 @@ fn assert_verified<const N: usize>(robot: &Robot<N>, target: &Vector3<f64>, q: &
     robot.check_limits(q).expect("inside the bend limits");
     assert!(
         q.0.iter()
-            .all(|b| (0.0..core::f64::consts::TAU).contains(&b.phi))
+            .all(|b| (0.0..std::f64::consts::TAU).contains(&b.phi))
     );
 }
 

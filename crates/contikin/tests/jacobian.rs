@@ -10,12 +10,12 @@ use proptest::prelude::*;
 const H: f64 = 1e-6;
 
 fn bend(max_theta: f64) -> impl Strategy<Value = Bend> {
-    (0.0..core::f64::consts::TAU, 0.0..max_theta).prop_map(|(p, t)| Bend::new(p, t))
+    (0.0..std::f64::consts::TAU, 0.0..max_theta).prop_map(|(p, t)| Bend::new(p, t))
 }
 
 /// θ anywhere in the limits, or tiny.
 fn any_bend() -> impl Strategy<Value = Bend> {
-    prop_oneof![bend(core::f64::consts::FRAC_PI_2), bend(1e-6), bend(0.6)]
+    prop_oneof![bend(std::f64::consts::FRAC_PI_2), bend(1e-6), bend(0.6)]
 }
 
 fn close(a: &Vector3<f64>, b: &Vector3<f64>, tol: f64) -> bool {

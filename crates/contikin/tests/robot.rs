@@ -4,7 +4,7 @@
 
 use contikin::{Actuator, Convention, Coupling, Error, Robot, RobotDescription, Segment};
 
-const DEG: f64 = core::f64::consts::PI / 180.0;
+const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn holes() -> [f64; 3] {
     [90.0 * DEG, 210.0 * DEG, 330.0 * DEG]
@@ -90,7 +90,7 @@ fn bend_limit_must_be_in_zero_to_pi() {
         Segment::new(
             155.0,
             22.0,
-            core::f64::consts::PI,
+            std::f64::consts::PI,
             &holes(),
             Actuator::paper()
         )

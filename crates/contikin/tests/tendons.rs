@@ -7,8 +7,8 @@ use proptest::prelude::*;
 
 fn bend() -> impl Strategy<Value = Bend> {
     (
-        0.0..core::f64::consts::TAU,
-        0.0..core::f64::consts::FRAC_PI_2,
+        0.0..std::f64::consts::TAU,
+        0.0..std::f64::consts::FRAC_PI_2,
     )
         .prop_map(|(p, t)| Bend::new(p, t))
 }
@@ -105,7 +105,7 @@ fn out_of_range_servo_angles_are_reported_not_clamped() {
     // θ = π/2 towards the 90° hole: Δl = 22·π/2 mm, γ = 90 + 77.6° — inside; the 210° tendon
     // gets 90 − 38.8°. With a 10 mm pulley γ would leave [0, 180].
     let q = Config([
-        Bend::new(core::f64::consts::FRAC_PI_2, core::f64::consts::FRAC_PI_2),
+        Bend::new(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2),
         Bend::default(),
     ]);
     assert!(robot.servo_angles_deg(&q).is_ok());
@@ -120,7 +120,7 @@ fn out_of_range_servo_angles_are_reported_not_clamped() {
     )
     .unwrap();
     let err = small.servo_angles_deg(&q).unwrap_err();
-    let expected = 90.0 + (22.0 * core::f64::consts::FRAC_PI_2 / 10.0).to_degrees();
+    let expected = 90.0 + (22.0 * std::f64::consts::FRAC_PI_2 / 10.0).to_degrees();
     match err {
         Error::ServoOutOfRange {
             tendon: 0,
