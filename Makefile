@@ -24,7 +24,7 @@ test-rust: ## cargo test over the workspace, every feature
 	$(CARGO) test --workspace --all-features
 
 no-std: setup ## build the core for a microcontroller (no_std, no heap)
-	$(CARGO) build -p contikin --no-default-features --target $(NO_STD_TARGET)
+	RUSTFLAGS="-D warnings" $(CARGO) build -p contikin --no-default-features --target $(NO_STD_TARGET)
 
 doc: ## API docs, warnings are errors
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --all-features

@@ -5,7 +5,7 @@ use core::f64::consts::TAU;
 
 // Float maths (sin, atan2, ...) come from these traits (libm) without std.
 #[cfg_attr(feature = "std", allow(unused_imports))]
-use nalgebra::{ComplexField, RealField, Vector2};
+use nalgebra::{ComplexField, Vector2};
 
 use crate::{Convention, Error};
 
@@ -50,7 +50,7 @@ impl Bend {
     /// (0 for the straight segment).
     pub fn from_vector(u: Vector2<f64>) -> Self {
         Self {
-            phi: wrap_angle(u.y.atan2(u.x)),
+            phi: wrap_angle(libm::atan2(u.y, u.x)),
             theta: u.norm(),
         }
     }

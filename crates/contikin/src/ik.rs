@@ -9,7 +9,7 @@
 
 use core::f64::consts::TAU;
 
-use nalgebra::{Cholesky, ComplexField, Const, Matrix3, SymmetricEigen, Vector2, Vector3};
+use nalgebra::{ComplexField, Matrix3, SymmetricEigen, Vector2, Vector3};
 use rand_xoshiro::SplitMix64;
 use rand_xoshiro::rand_core::SeedableRng;
 
@@ -154,26 +154,30 @@ struct Attempt<const N: usize> {
     end: AttemptEnd,
 }
 
-/// A frozen Jacobian with its factorized Gram matrix, for chord (simplified Newton) steps
+/// A frozen Jacobian with its inverted damped Gram matrix, for chord (simplified Newton) steps
 /// `Δu = Jᵀ·(J·Jᵀ + λI)⁻¹·e` along a densely sampled path: one factorization serves many
 /// points while the robot's shape changes little.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Chord<const N: usize> {
     jacobian: Jacobian<N>,
-    factor: Cholesky<f64, Const<3>>,
+    /// (J·Jᵀ + λI)⁻¹ (1/mm²).
+    inverse_gram: Matrix3<f64>,
 }
 
 impl<const N: usize> Chord<N> {
-    /// Freezes `jacobian`; λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J factorizable.
+    /// Freezes `jacobian`; λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J invertible.
     pub(crate) fn new(jacobian: Jacobian<N>) -> Option<Self> {
         let gram = jacobian.gram();
         let factor = (gram + Matrix3::identity() * (1e-9 * gram.trace())).cholesky()?;
-        Some(Self { jacobian, factor })
+        Some(Self {
+            jacobian,
+            inverse_gram: factor.inverse(),
+        })
     }
 
     /// The chord step for the task-space error `e` (mm): bending-vector change (rad).
     pub(crate) fn step(&self, e: &Vector3<f64>) -> BendingVectors<N> {
-        let y = self.factor.solve(e);
+        let y = self.inverse_gram * e;
         self.jacobian.0.map(|b| b.transpose() * y)
     }
 }

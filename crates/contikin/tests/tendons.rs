@@ -6,10 +6,7 @@ use contikin::{Bend, Config, Convention, Coupling, Error, Robot};
 use proptest::prelude::*;
 
 fn bend() -> impl Strategy<Value = Bend> {
-    (
-        0.0..std::f64::consts::TAU,
-        0.0..std::f64::consts::FRAC_PI_2,
-    )
+    (0.0..std::f64::consts::TAU, 0.0..std::f64::consts::FRAC_PI_2)
         .prop_map(|(p, t)| Bend::new(p, t))
 }
 
