@@ -339,7 +339,14 @@ impl<const N: usize> Robot<N> {
         let beyond_reach = target.norm() > self.reach_mm() + o.tolerance_mm;
         while best.end != AttemptEnd::Converged && restarts < o.max_restarts && !beyond_reach {
             restarts += 1;
-            let start = self.linearize(self.restart_start(o.seed, restarts));
+            // First restart from the straight robot (the most reliable cold start), unless the
+            // attempt began there; then from seeded random starts.
+            let from_straight = restarts == 1 && start.u.iter().any(|u| *u != Vector2::zeros());
+            let start = if from_straight {
+                self.linearize([Vector2::zeros(); N])
+            } else {
+                self.linearize(self.restart_start(o.seed, restarts))
+            };
             let next = self.attempt(target, start, o);
             iterations += next.iterations;
             if next.end == AttemptEnd::Converged || next.error_mm < best.error_mm {

@@ -42,7 +42,7 @@ pub fn line(
     a: Vector3<f64>,
     b: Vector3<f64>,
     n: usize,
-) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone, Error> {
+) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone, Error> {
     check_point(&a, "line start")?;
     check_point(&b, "line end")?;
     check_count(n)?;
@@ -68,7 +68,7 @@ pub fn circle(
     radius_mm: f64,
     normal: Vector3<f64>,
     n: usize,
-) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone, Error> {
+) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone, Error> {
     check_point(&center, "circle centre")?;
     check_point(&normal, "circle normal")?;
     check_count(n)?;
@@ -115,7 +115,7 @@ pub fn circle(
 pub fn polyline(
     waypoints: &[Vector3<f64>],
     n: usize,
-) -> Result<impl ExactSizeIterator<Item = Vector3<f64>> + Clone + '_, Error> {
+) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone + '_, Error> {
     check_count(n)?;
     if waypoints.is_empty() {
         return Err(Error::WrongLength {

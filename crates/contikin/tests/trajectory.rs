@@ -1,0 +1,216 @@
+//! Trajectory generators against their geometry, and sequential solving: warm starts, chord
+//! steps, failed points flagged and not skipped, the paper solver on a path, servo schedules.
+
+#![allow(clippy::needless_range_loop)]
+
+use contikin::nalgebra::Vector3;
+use contikin::{Config, Error, IkStatus, PaperOptions, Robot, Solver, TrajectorySolver};
+
+#[test]
+fn line_is_evenly_spaced_from_end_to_end() {
+    let (a, b) = (Vector3::new(1.0, 2.0, 3.0), Vector3::new(-4.0, 6.0, 9.0));
+    let points: Vec<_> = contikin::line(a, b, 11).unwrap().collect();
+    assert_eq!(points.first(), Some(&a));
+    assert!((points[10] - b).norm() < 1e-12);
+    for w in points.windows(2) {
+        assert!(((w[1] - w[0]).norm() - (b - a).norm() / 10.0).abs() < 1e-12);
+    }
+    assert_eq!(
+        contikin::line(a, b, 1).unwrap().collect::<Vec<_>>(),
+        vec![a]
+    );
+}
+
+#[test]
+fn circle_lies_in_the_plane_normal_to_the_axis() {
+    let center = Vector3::new(10.0, -5.0, 200.0);
+    let normal = Vector3::new(1.0, 2.0, 2.0);
+    let points: Vec<_> = contikin::circle(center, 50.0, normal, 36)
+        .unwrap()
+        .collect();
+    for p in &points {
+        assert!(((p - center).norm() - 50.0).abs() < 1e-9);
+        assert!((p - center).dot(&normal).abs() < 1e-9);
+    }
+    // Evenly spaced: equal chords, counter-clockwise about the normal.
+    let chord = (points[1] - points[0]).norm();
+    assert!((chord - 2.0 * 50.0 * (std::f64::consts::PI / 36.0).sin()).abs() < 1e-9);
+    assert!(
+        (points[0] - center)
+            .cross(&(points[1] - center))
+            .dot(&normal)
+            > 0.0
+    );
+}
+
+#[test]
+fn polyline_is_spaced_by_arc_length() {
+    let w = [
+        Vector3::zeros(),
+        Vector3::new(30.0, 0.0, 0.0),
+        Vector3::new(30.0, 10.0, 0.0),
+    ];
+    let points: Vec<_> = contikin::polyline(&w, 5).unwrap().collect();
+    let expected = [
+        (0.0, 0.0),
+        (10.0, 0.0),
+        (20.0, 0.0),
+        (30.0, 0.0),
+        (30.0, 10.0),
+    ];
+    for (p, (x, y)) in points.iter().zip(expected) {
+        assert!((p - Vector3::new(x, y, 0.0)).norm() < 1e-12, "{p:?}");
+    }
+}
+
+#[test]
+fn generator_errors_name_the_problem() {
+    let z = Vector3::zeros();
+    assert!(matches!(
+        contikin::line(z, z, 0),
+        Err(Error::WrongLength {
+            what: "trajectory samples",
+            ..
+        })
+    ));
+    assert!(matches!(
+        contikin::line(Vector3::new(f64::NAN, 0.0, 0.0), z, 3),
+        Err(Error::NonFiniteInput {
+            what: "line start",
+            index: 0
+        })
+    ));
+    assert!(matches!(
+        contikin::circle(z, 0.0, Vector3::z(), 3),
+        Err(Error::NotPositive {
+            field: "radius_mm",
+            ..
+        })
+    ));
+    assert!(matches!(
+        contikin::circle(z, 1.0, z, 3),
+        Err(Error::NotPositive {
+            field: "normal length",
+            ..
+        })
+    ));
+    assert!(matches!(
+        contikin::polyline(&[], 3),
+        Err(Error::WrongLength {
+            what: "waypoints",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn an_unreachable_point_is_flagged_and_the_path_goes_on() {
+    let robot = Robot::paper();
+    let mut targets: Vec<_> = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        50,
+    )
+    .unwrap()
+    .collect();
+    targets[20] = Vector3::new(0.0, 0.0, 400.0);
+    targets[30] = Vector3::new(f64::NAN, 0.0, 0.0);
+    let solution = robot.solve_trajectory(targets.iter().copied(), None, Solver::default());
+    assert_eq!(solution.points.len(), 50, "no point is skipped");
+    assert_eq!(solution.failures().collect::<Vec<_>>(), vec![20, 30]);
+    assert_eq!(solution.points[20].status, IkStatus::Unreachable);
+    assert_eq!(solution.points[30].status, IkStatus::NonFiniteInput);
+    for (i, (r, t)) in solution.points.iter().zip(&targets).enumerate() {
+        assert!(r.q.is_finite());
+        if i != 20 && i != 30 {
+            assert!((robot.tip_position(&r.q) - t).norm() < 1e-6, "point {i}");
+            robot.check_limits(&r.q).unwrap();
+        }
+    }
+}
+
+#[test]
+fn jumps_and_reversals_fall_back_to_the_full_solver() {
+    // Dense, then a jump across the workspace, then back: every answer still verified.
+    let robot = Robot::paper();
+    let mut solver = TrajectorySolver::new(&robot, None, Solver::default());
+    // A dense path of reachable tips: FK along a straight line in configuration space.
+    let (qa, qb) = ([0.3, 0.9, 0.5, 1.1], [0.6, 1.1, 0.2, 0.8]);
+    let dense: Vec<_> = (0..200)
+        .map(|k| {
+            let t = k as f64 / 199.0;
+            let q: Vec<f64> = qa.iter().zip(&qb).map(|(a, b)| a + (b - a) * t).collect();
+            robot.tip_position(&Config::from_flat(&q).unwrap())
+        })
+        .collect();
+    let far = robot.tip_position(&Config::from_flat(&[3.5, 1.2, 1.0, 1.4]).unwrap());
+    let targets: Vec<_> = dense
+        .iter()
+        .copied()
+        .chain([far])
+        .chain(dense.iter().rev().copied())
+        .collect();
+    let mut chord_only = 0;
+    for t in &targets {
+        let r = solver.step(t);
+        assert!(r.converged(), "{t:?}: {r:?}");
+        assert!((robot.tip_position(&r.q) - t).norm() < 1e-6);
+        robot.check_limits(&r.q).unwrap();
+        chord_only += usize::from(r.iterations <= 3);
+    }
+    // Most dense points need at most three (chord) steps.
+    assert!(chord_only > 350, "{chord_only}");
+}
+
+#[test]
+fn paper_solver_follows_the_fig8_line_from_a_good_start() {
+    let robot = Robot::paper();
+    let targets: Vec<_> = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        100,
+    )
+    .unwrap()
+    .collect();
+    // Start from the robust solver's answer at A, as the paper starts from a good guess.
+    let first = robot.solve(&targets[0], None, &Default::default());
+    let solution = robot.solve_trajectory(
+        targets.iter().copied(),
+        Some(&first.q),
+        Solver::Paper(PaperOptions::default()),
+    );
+    for (r, t) in solution.points.iter().zip(&targets) {
+        assert!(r.q.is_finite());
+        if r.converged() {
+            assert!((robot.tip_position(&r.q) - t).norm() < 1e-6);
+        }
+    }
+    assert!(solution.points.iter().filter(|r| r.converged()).count() >= 90);
+}
+
+#[test]
+fn servo_schedule_flags_speeds_over_the_limit() {
+    let robot = Robot::paper();
+    let targets = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        6,
+    )
+    .unwrap();
+    let solution = robot.solve_trajectory(targets, None, Solver::default());
+    let fast = solution.servo_schedule(&robot, 0.2, 1e6);
+    assert!(fast.feasible());
+    let slow = solution.servo_schedule(&robot, 0.2, 10.0);
+    assert!(!slow.feasible());
+    assert_eq!(slow.max_speed_deg_per_s, fast.max_speed_deg_per_s);
+    // Straight robot, all servos at neutral: zero speed.
+    let still = robot.solve_trajectory(
+        [Vector3::new(0.0, 0.0, 310.0); 3],
+        Some(&Config::straight()),
+        Solver::default(),
+    );
+    assert_eq!(
+        still.servo_schedule(&robot, 0.1, 1.0).max_speed_deg_per_s,
+        0.0
+    );
+}
