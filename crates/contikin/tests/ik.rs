@@ -185,3 +185,28 @@ fn answers_are_deterministic_and_independent_of_threads() {
     assert_eq!(sequential, one);
     assert_eq!(sequential, two);
 }
+
+mod round_trip {
+    use contikin::{Bend, Config, Coupling, IkOptions, Robot};
+    use proptest::prelude::*;
+
+    fn bend() -> impl Strategy<Value = Bend> {
+        (0.0..std::f64::consts::TAU, 0.0..std::f64::consts::FRAC_PI_2)
+            .prop_map(|(p, t)| Bend::new(p, t))
+    }
+
+    proptest! {
+        /// FK ∘ IK = identity on reachable targets, for either convention and coupling.
+        #[test]
+        fn fk_of_ik_is_the_target(b0 in bend(), b1 in bend(), tf in any::<bool>(), coupled in any::<bool>()) {
+            let mut robot = Robot::paper();
+            if tf { robot = robot.with_convention(contikin::Convention::TorsionFree); }
+            if coupled { robot = robot.with_coupling(Coupling::PassThrough); }
+            let target = robot.tip_position(&Config([b0, b1]));
+            let r = robot.solve(&target, None, &IkOptions::default());
+            prop_assert!(r.converged(), "{:?}", r);
+            prop_assert!((robot.tip_position(&r.q) - target).norm() < 1e-6);
+            prop_assert!(robot.check_limits(&r.q).is_ok());
+        }
+    }
+}
