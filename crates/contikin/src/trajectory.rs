@@ -321,6 +321,8 @@ mod with_std {
         pub angles_deg: Vec<TendonValues>,
         /// Time between points (s).
         pub dt_s: f64,
+        /// Largest |Δγ| over neighbouring points and servos (deg).
+        pub max_step_deg: f64,
         /// Largest |Δγ|/dt over neighbouring points and servos (deg/s).
         pub max_speed_deg_per_s: f64,
         /// The speed limit compared against (deg/s).
@@ -393,6 +395,7 @@ mod with_std {
             ServoSchedule {
                 angles_deg,
                 dt_s,
+                max_step_deg: max_step,
                 max_speed_deg_per_s: max_step / dt_s,
                 speed_limit_deg_per_s,
                 out_of_range,

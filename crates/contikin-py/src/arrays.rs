@@ -1,0 +1,184 @@
+//! numpy in and out: shape checks that name the argument, any memory layout, and the
+//! trajectory generators.
+
+use contikin::nalgebra::Vector3;
+use numpy::ndarray::{Array2, ArrayViewD, Axis, Ix2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayLikeDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// A contikin error as a Python `ValueError`, prefixed with the argument it concerns.
+pub fn value_error(argument: &str, e: impl core::fmt::Display) -> PyErr {
+    PyValueError::new_err(format!("{argument}: {e}"))
+}
+
+/// One row `(width,)` or a batch `(N, width)` of float64, read in any layout.
+pub struct Rows<'a> {
+    /// The rows as a 2-D view (a single row is a batch of one).
+    pub view: numpy::ndarray::ArrayView2<'a, f64>,
+    /// True when the input was one row: results drop the batch axis.
+    pub single: bool,
+}
+
+/// A shape as Python prints it: `(3,)`, `(2, 4)`.
+pub fn python_shape(shape: &[usize]) -> String {
+    match shape {
+        [one] => format!("({one},)"),
+        _ => {
+            let parts: Vec<String> = shape.iter().map(usize::to_string).collect();
+            format!("({})", parts.join(", "))
+        }
+    }
+}
+
+/// Checks that `array` is `(width,)` or `(N, width)` and finite.
+pub fn rows<'a>(
+    argument: &str,
+    array: &'a ArrayViewD<'a, f64>,
+    width: usize,
+) -> PyResult<Rows<'a>> {
+    let shape = array.shape();
+    let bad = || {
+        value_error(
+            argument,
+            format!(
+                "expected shape ({width},) or (N, {width}), got {}",
+                python_shape(shape)
+            ),
+        )
+    };
+    let (view, single) = match shape.len() {
+        1 if shape[0] == width => (array.view().insert_axis(Axis(0)), true),
+        2 if shape[1] == width => (array.view(), false),
+        _ => return Err(bad()),
+    };
+    let view = view.into_dimensionality::<Ix2>().map_err(|_| bad())?;
+    if let Some((index, _)) = view.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        let (row, col) = (index / width, index % width);
+        let at = if single {
+            format!("[{col}]")
+        } else {
+            format!("[{row}, {col}]")
+        };
+        return Err(value_error(
+            argument,
+            format!("value at {at} is not finite"),
+        ));
+    }
+    Ok(Rows { view, single })
+}
+
+/// Points `(N, 3)` (mm) copied once into a vector, after the checks of [`rows`].
+pub fn points(
+    argument: &str,
+    array: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+) -> PyResult<(Vec<Vector3<f64>>, bool)> {
+    let view = array.as_array();
+    let r = rows(argument, &view, 3)?;
+    let out = r
+        .view
+        .rows()
+        .into_iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    Ok((out, r.single))
+}
+
+/// One point `(3,)` (mm), checked.
+pub fn point(
+    argument: &str,
+    array: &PyArrayLike1<'_, f64, AllowTypeChange>,
+) -> PyResult<Vector3<f64>> {
+    let a = array.as_array();
+    if a.len() != 3 {
+        return Err(value_error(
+            argument,
+            format!("expected 3 coordinates (mm), got {}", a.len()),
+        ));
+    }
+    if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(
+            argument,
+            format!("value at [{i}] is not finite"),
+        ));
+    }
+    Ok(Vector3::new(a[0], a[1], a[2]))
+}
+
+fn to_array(
+    py: Python<'_>,
+    points: impl ExactSizeIterator<Item = Vector3<f64>>,
+) -> Bound<'_, PyArray2<f64>> {
+    let n = points.len();
+    let mut out = Array2::zeros((n, 3));
+    for (mut row, p) in out.rows_mut().into_iter().zip(points) {
+        row.assign(&numpy::ndarray::arr1(&[p.x, p.y, p.z]));
+    }
+    out.into_pyarray(py)
+}
+
+fn count(n: usize) -> PyResult<usize> {
+    if n == 0 {
+        return Err(value_error("n", "must be at least 1"));
+    }
+    Ok(n)
+}
+
+/// `n` points evenly spaced from `a` to `b` (mm), both ends included: `(n, 3)`.
+#[pyfunction]
+pub fn line<'py>(
+    py: Python<'py>,
+    a: PyArrayLike1<'py, f64, AllowTypeChange>,
+    b: PyArrayLike1<'py, f64, AllowTypeChange>,
+    n: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b) = (point("a", &a)?, point("b", &b)?);
+    let points = contikin::line(a, b, count(n)?).map_err(|e| value_error("line", e))?;
+    Ok(to_array(py, points))
+}
+
+/// `n` points evenly around the circle of `radius` (mm) about `center` (mm), in the plane
+/// normal to `normal`: `(n, 3)`.
+#[pyfunction]
+#[pyo3(signature = (center, radius, n, normal = None))]
+pub fn circle<'py>(
+    py: Python<'py>,
+    center: PyArrayLike1<'py, f64, AllowTypeChange>,
+    radius: f64,
+    n: usize,
+    normal: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let center = point("center", &center)?;
+    let normal = match normal {
+        Some(n) => point("normal", &n)?,
+        None => Vector3::z(),
+    };
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(value_error(
+            "radius",
+            format!("must be finite and > 0 (mm), got {radius}"),
+        ));
+    }
+    let points = contikin::circle(center, radius, normal, count(n)?)
+        .map_err(|e| value_error("circle", e))?;
+    Ok(to_array(py, points))
+}
+
+/// `n` points evenly spaced by arc length along the polyline through `points` `(M, 3)` (mm).
+#[pyfunction]
+pub fn polyline<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f64, AllowTypeChange>,
+    n: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let view = points.as_array().into_dyn();
+    let r = rows("points", &view, 3)?;
+    let waypoints: Vec<_> = r
+        .view
+        .rows()
+        .into_iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    let out = contikin::polyline(&waypoints, count(n)?).map_err(|e| value_error("polyline", e))?;
+    Ok(to_array(py, out))
+}

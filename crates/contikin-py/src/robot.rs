@@ -1,0 +1,544 @@
+//! `contikin.Robot`: the robot description and its per-configuration kinematics.
+
+use contikin::{
+    Actuator, Config, Convention, Coupling, Error, MAX_SEGMENTS, Robot, RobotDescription, Segment,
+};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayDyn, PyArrayLikeDyn};
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::arrays::{self, rows, value_error};
+use crate::solve::{self, PyIkResult, PyTrajectoryResult, SolverChoice};
+
+/// A robot of 1 to 4 segments: the Rust type has the count in its type, so it is kept as one
+/// variant per count.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one robot per Python object: size does not matter
+pub enum AnyRobot {
+    S1(Robot<1>),
+    S2(Robot<2>),
+    S3(Robot<3>),
+    S4(Robot<4>),
+}
+
+/// Runs `$body` with `$r` bound to the robot of whichever segment count it has.
+macro_rules! dispatch {
+    ($any:expr, $r:ident => $body:expr) => {
+        match $any {
+            AnyRobot::S1($r) => $body,
+            AnyRobot::S2($r) => $body,
+            AnyRobot::S3($r) => $body,
+            AnyRobot::S4($r) => $body,
+        }
+    };
+}
+
+impl AnyRobot {
+    fn from_description(d: RobotDescription) -> Result<Self, Error> {
+        Ok(match d.segments.len() {
+            1 => Self::S1(d.try_into()?),
+            2 => Self::S2(d.try_into()?),
+            3 => Self::S3(d.try_into()?),
+            4 => Self::S4(d.try_into()?),
+            found => return Err(Error::SegmentCount { expected: 4, found }),
+        })
+    }
+
+    fn description(&self) -> RobotDescription {
+        dispatch!(self, r => r.clone().into())
+    }
+}
+
+fn parse_convention(s: &str) -> PyResult<Convention> {
+    match s {
+        "paper" => Ok(Convention::Paper),
+        "torsion-free" => Ok(Convention::TorsionFree),
+        other => Err(PyValueError::new_err(format!(
+            "convention: expected 'paper' or 'torsion-free', got {other:?}"
+        ))),
+    }
+}
+
+fn parse_coupling(s: &str) -> PyResult<Coupling> {
+    match s {
+        "uncoupled" => Ok(Coupling::Uncoupled),
+        "pass-through" => Ok(Coupling::PassThrough),
+        other => Err(PyValueError::new_err(format!(
+            "coupling: expected 'uncoupled' or 'pass-through', got {other:?}"
+        ))),
+    }
+}
+
+const SEGMENT_KEYS: [&str; 4] = [
+    "length_mm",
+    "tendon_radius_mm",
+    "hole_angles_rad",
+    "bend_limit_rad",
+];
+
+fn segment_from_dict(index: usize, d: &Bound<'_, PyDict>, actuator: Actuator) -> PyResult<Segment> {
+    for key in d.keys() {
+        let key: String = key.extract()?;
+        if !SEGMENT_KEYS.contains(&key.as_str()) {
+            return Err(PyKeyError::new_err(format!(
+                "segments[{index}]: unknown key {key:?}; expected {SEGMENT_KEYS:?}"
+            )));
+        }
+    }
+    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+        d.get_item(key)?
+            .ok_or_else(|| PyKeyError::new_err(format!("segments[{index}]: missing key {key:?}")))
+    };
+    let holes: Vec<f64> = get("hole_angles_rad")?.extract()?;
+    let mut s = Segment::new(
+        get("length_mm")?.extract()?,
+        get("tendon_radius_mm")?.extract()?,
+        get("bend_limit_rad")?.extract()?,
+        &holes,
+        actuator,
+    );
+    if let Err(Error::TendonCount { count, max, .. }) = s {
+        s = Err(Error::TendonCount {
+            segment: index,
+            count,
+            max,
+        });
+    }
+    s.map_err(|e| value_error(&format!("segments[{index}]"), e))
+}
+
+/// A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad).
+#[pyclass(name = "Robot", module = "contikin", frozen)]
+pub struct PyRobot {
+    pub inner: AnyRobot,
+}
+
+impl PyRobot {
+    fn dof(&self) -> usize {
+        dispatch!(&self.inner, r => r.dof())
+    }
+}
+
+/// Evaluates `f` for every configuration row of `q` into an array of shape `out` per row:
+/// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch.
+fn per_config<'py, const N: usize>(
+    py: Python<'py>,
+    q: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    out: &[usize],
+    f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let view = q.as_array();
+    let r = rows("q", &view, 2 * N)?;
+    let width: usize = out.iter().product();
+    let mut data = vec![0.0; r.view.nrows() * width];
+    let mut flat = [0.0; 2 * MAX_SEGMENTS];
+    for (row, chunk) in r.view.rows().into_iter().zip(data.chunks_exact_mut(width)) {
+        for (b, v) in flat.iter_mut().zip(row.iter()) {
+            *b = *v;
+        }
+        let config = Config::<N>::from_flat(&flat[..2 * N]).map_err(|e| value_error("q", e))?;
+        f(&config, chunk).map_err(|e| value_error("q", e))?;
+    }
+    let mut shape = Vec::with_capacity(out.len() + 1);
+    if !r.single {
+        shape.push(r.view.nrows());
+    }
+    shape.extend_from_slice(out);
+    let array = ArrayD::from_shape_vec(IxDyn(&shape), data).expect("shape matches data");
+    Ok(array.into_pyarray(py))
+}
+
+fn copy(dst: &mut [f64], src: &[f64]) -> Result<(), Error> {
+    dst.copy_from_slice(src);
+    Ok(())
+}
+
+/// Parses an optional start configuration `(dof,)`.
+fn start<const N: usize>(
+    q0: Option<&PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+) -> PyResult<Option<Config<N>>> {
+    let Some(q0) = q0 else { return Ok(None) };
+    let view = q0.as_array();
+    let r = rows("q0", &view, 2 * N)?;
+    if !r.single {
+        return Err(value_error(
+            "q0",
+            format!("expected one configuration of shape ({},)", 2 * N),
+        ));
+    }
+    let flat: Vec<f64> = r.view.iter().copied().collect();
+    Config::from_flat(&flat)
+        .map(Some)
+        .map_err(|e| value_error("q0", e))
+}
+
+#[pymethods]
+impl PyRobot {
+    /// A robot from segment descriptions: each a dict with `length_mm`, `tendon_radius_mm`,
+    /// `hole_angles_rad` (3 to 8 angles) and `bend_limit_rad` (in (0, pi]). Every tendon gets
+    /// the same actuator: pulley radius (mm), servo neutral (deg), servo range (deg).
+    #[new]
+    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0)))]
+    fn new(
+        segments: &Bound<'_, PyList>,
+        convention: &str,
+        coupling: &str,
+        pulley_radius_mm: f64,
+        servo_neutral_deg: f64,
+        servo_range_deg: (f64, f64),
+    ) -> PyResult<Self> {
+        let actuator = Actuator {
+            pulley_radius_mm,
+            neutral_deg: servo_neutral_deg,
+            direction: Default::default(),
+            min_deg: servo_range_deg.0,
+            max_deg: servo_range_deg.1,
+        };
+        if segments.is_empty() || segments.len() > 4 {
+            return Err(PyValueError::new_err(format!(
+                "segments: expected 1 to 4 segments, got {}",
+                segments.len()
+            )));
+        }
+        let mut description = RobotDescription {
+            segments: Default::default(),
+            convention: parse_convention(convention)?,
+            coupling: parse_coupling(coupling)?,
+        };
+        for (i, item) in segments.iter().enumerate() {
+            let d = item.cast::<PyDict>().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!("segments[{i}]: expected a dict"))
+            })?;
+            let _ = description
+                .segments
+                .push(segment_from_dict(i, d, actuator)?);
+        }
+        let inner = AnyRobot::from_description(description).map_err(|e| value_error("robot", e))?;
+        Ok(Self { inner })
+    }
+
+    /// The paper's robot: two 155 mm segments, tendons 22 mm from the axis at 90/210/330 deg,
+    /// theta in [0, pi/2], 25.5 mm pulleys, servos neutral at 90 deg, the paper's conventions.
+    #[staticmethod]
+    fn paper() -> Self {
+        Self {
+            inner: AnyRobot::S2(Robot::paper()),
+        }
+    }
+
+    /// A robot from a TOML description (the format `to_toml` writes).
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        let d: RobotDescription = toml::from_str(text).map_err(|e| value_error("robot TOML", e))?;
+        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot TOML", e))?;
+        Ok(Self { inner })
+    }
+
+    /// A robot from a JSON description (the format `to_json` writes).
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        let d: RobotDescription =
+            serde_json::from_str(text).map_err(|e| value_error("robot JSON", e))?;
+        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot JSON", e))?;
+        Ok(Self { inner })
+    }
+
+    /// The description as TOML.
+    fn to_toml(&self) -> PyResult<String> {
+        toml::to_string(&self.inner.description()).map_err(|e| value_error("robot", e))
+    }
+
+    /// The description as JSON.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string_pretty(&self.inner.description()).map_err(|e| value_error("robot", e))
+    }
+
+    /// Number of segments.
+    #[getter]
+    fn n_segments(&self) -> usize {
+        self.dof() / 2
+    }
+
+    /// Number of configuration variables (phi, theta per segment).
+    #[getter(dof)]
+    fn dof_py(&self) -> usize {
+        self.dof()
+    }
+
+    /// Number of tendons (and servos).
+    #[getter]
+    fn n_tendons(&self) -> usize {
+        dispatch!(&self.inner, r => r.n_tendons())
+    }
+
+    /// `"paper"` or `"torsion-free"`.
+    #[getter]
+    fn convention(&self) -> &'static str {
+        match dispatch!(&self.inner, r => r.convention()) {
+            Convention::Paper => "paper",
+            Convention::TorsionFree => "torsion-free",
+        }
+    }
+
+    /// `"uncoupled"` or `"pass-through"`.
+    #[getter]
+    fn coupling(&self) -> &'static str {
+        match dispatch!(&self.inner, r => r.coupling()) {
+            Coupling::Uncoupled => "uncoupled",
+            Coupling::PassThrough => "pass-through",
+        }
+    }
+
+    /// Segment lengths added up (mm): nothing farther from the base is reachable.
+    #[getter]
+    fn reach_mm(&self) -> f64 {
+        dispatch!(&self.inner, r => r.reach_mm())
+    }
+
+    /// Bend limits theta_max per segment (rad).
+    #[getter]
+    fn bend_limits_rad(&self) -> Vec<f64> {
+        dispatch!(&self.inner, r => r.segments().iter().map(|s| s.bend_limit_rad).collect())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Robot(n_segments={}, n_tendons={}, convention={:?}, coupling={:?})",
+            self.n_segments(),
+            self.n_tendons(),
+            self.convention(),
+            self.coupling()
+        )
+    }
+
+    /// Tip position (mm): `(3,)` for one configuration `(dof,)`, `(N, 3)` for `(N, dof)`.
+    fn position<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        dispatch!(&self.inner, r => per_config(py, &q, &[3], |c, out| copy(out, r.tip_position(c).as_slice())))
+    }
+
+    /// Tip frame as a 4 x 4 homogeneous matrix (mm): `(4, 4)` or `(N, 4, 4)`.
+    fn pose<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        dispatch!(&self.inner, r => per_config(py, &q, &[4, 4], |c, out| {
+            let m = r.tip_pose(c).to_homogeneous();
+            for (i, v) in out.iter_mut().enumerate() {
+                *v = m[(i / 4, i % 4)];
+            }
+            Ok(())
+        }))
+    }
+
+    /// Position Jacobian d(tip)/d(q) (mm/rad) in the robot's convention, columns in the
+    /// order (phi1, theta1, phi2, ...): `(3, dof)` or `(N, 3, dof)`.
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let dof = self.dof();
+        dispatch!(&self.inner, r => per_config(py, &q, &[3, dof], |c, out| {
+            let j = r.jacobian(c);
+            for (i, v) in out.iter_mut().enumerate() {
+                *v = j.get(i / dof, i % dof);
+            }
+            Ok(())
+        }))
+    }
+
+    /// Tendon length changes l - l_i (mm, positive = shortened), paper eqs. (6)-(7):
+    /// `(n_tendons,)` or `(N, n_tendons)`.
+    fn tendon_displacements<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.n_tendons();
+        dispatch!(&self.inner, r => per_config(py, &q, &[n], |c, out| copy(out, &r.tendon_displacements_mm(c))))
+    }
+
+    /// Servo angles (deg), paper eq. (8): `(n_tendons,)` or `(N, n_tendons)`. With `check`,
+    /// an angle outside its servo's range raises ValueError naming the tendon.
+    #[pyo3(signature = (q, check = true))]
+    fn servo_angles<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        check: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.n_tendons();
+        dispatch!(&self.inner, r => per_config(py, &q, &[n], |c, out| {
+            if check {
+                copy(out, &r.servo_angles_deg(c)?)
+            } else {
+                copy(out, &r.servo_angles_unchecked_deg(c))
+            }
+        }))
+    }
+
+    /// Points along the backbone (mm) of one configuration: `(n_segments * points_per_segment
+    /// + 1, 3)`, base first.
+    #[pyo3(signature = (q, points_per_segment = 20))]
+    fn backbone<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        points_per_segment: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if points_per_segment == 0 {
+            return Err(PyValueError::new_err(
+                "points_per_segment: must be at least 1",
+            ));
+        }
+        let config = dispatch!(&self.inner, r => {
+            let c = start(Some(&q))?.expect("given");
+            r.backbone(&c, points_per_segment).collect::<Vec<_>>()
+        });
+        let mut out = numpy::ndarray::Array2::zeros((config.len(), 3));
+        for (mut row, p) in out.rows_mut().into_iter().zip(&config) {
+            row[0] = p.x;
+            row[1] = p.y;
+            row[2] = p.z;
+        }
+        Ok(out.into_pyarray(py))
+    }
+
+    /// The configuration whose tendon length changes fit `displacements` (mm) best:
+    /// `(n_tendons,)` gives `(dof,)`, `(N, n_tendons)` gives `(N, dof)`.
+    fn config_from_tendons<'py>(
+        &self,
+        py: Python<'py>,
+        displacements: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.n_tendons();
+        dispatch!(&self.inner, r => inverse_map(py, n, "displacements", &displacements, |row| {
+            r.config_from_tendon_displacements(row).map(|fit| fit.config)
+        }))
+    }
+
+    /// The configuration that servo angles (deg) produce: shapes as `config_from_tendons`.
+    fn config_from_servo_angles<'py>(
+        &self,
+        py: Python<'py>,
+        angles: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.n_tendons();
+        dispatch!(&self.inner, r => inverse_map(py, n, "angles", &angles, |row| {
+            r.config_from_servo_angles(row).map(|fit| fit.config)
+        }))
+    }
+
+    /// Inverse kinematics of one target (mm). `solver`: `"robust"` (default; damped least
+    /// squares with restarts, inside the bend limits) or `"paper"` (eq. 12 as published).
+    #[pyo3(signature = (target, q0 = None, solver = "robust", tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        target: numpy::PyArrayLike1<'py, f64, AllowTypeChange>,
+        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        solver: &str,
+        tol: f64,
+        max_iter: u32,
+        max_restarts: u32,
+    ) -> PyResult<PyIkResult> {
+        let target = arrays::point("target", &target)?;
+        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
+        dispatch!(&self.inner, r => {
+            let q0 = start(q0.as_ref())?;
+            Ok(PyIkResult::new(py, &solve::ik(r, &target, q0.as_ref(), choice)))
+        })
+    }
+
+    /// Solves `points` `(N, 3)` (mm) in order, each warm-started from the previous answer
+    /// (the paper's method for trajectories). The GIL is released while solving.
+    #[pyo3(signature = (points, q0 = None, solver = "robust", tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[allow(clippy::too_many_arguments)]
+    fn solve_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        solver: &str,
+        tol: f64,
+        max_iter: u32,
+        max_restarts: u32,
+    ) -> PyResult<PyTrajectoryResult> {
+        let (targets, _) = arrays::points("points", &points)?;
+        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
+        dispatch!(&self.inner, r => {
+            let q0 = start(q0.as_ref())?;
+            let results = py.detach(|| solve::trajectory(r, &targets, q0.as_ref(), choice));
+            PyTrajectoryResult::new(py, r, results)
+        })
+    }
+
+    /// Solves every point of `points` `(N, 3)` (mm) independently from `q0` or the straight
+    /// robot, in parallel on `threads` threads (all cores when None); the answers do not
+    /// depend on the thread count. Robust solver only. The GIL is released while solving.
+    #[pyo3(signature = (points, q0 = None, threads = None, tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[allow(clippy::too_many_arguments)]
+    fn solve_batch<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        threads: Option<usize>,
+        tol: f64,
+        max_iter: u32,
+        max_restarts: u32,
+    ) -> PyResult<PyTrajectoryResult> {
+        if threads == Some(0) {
+            return Err(PyValueError::new_err(
+                "threads: must be at least 1 (or None for all cores)",
+            ));
+        }
+        let (targets, _) = arrays::points("points", &points)?;
+        let options = match SolverChoice::parse("robust", tol, max_iter, max_restarts)? {
+            SolverChoice::Robust(o) => o,
+            SolverChoice::Paper(_) => unreachable!("parsed as robust"),
+        };
+        dispatch!(&self.inner, r => {
+            let q0 = start(q0.as_ref())?;
+            let results = py.detach(|| r.solve_batch(&targets, q0.as_ref(), &options, threads));
+            PyTrajectoryResult::new(py, r, results)
+        })
+    }
+}
+
+/// Applies an inverse map row by row: `(width,)` → `(dof,)`, `(N, width)` → `(N, dof)`.
+fn inverse_map<'py, const N: usize>(
+    py: Python<'py>,
+    width: usize,
+    argument: &str,
+    input: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    f: impl Fn(&[f64]) -> Result<Config<N>, Error>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let view = input.as_array();
+    let r = rows(argument, &view, width)?;
+    let dof = 2 * N;
+    let mut data = vec![0.0; r.view.nrows() * dof];
+    for (row, out) in r.view.rows().into_iter().zip(data.chunks_exact_mut(dof)) {
+        let values: Vec<f64> = row.iter().copied().collect();
+        let config = f(&values).map_err(|e| value_error(argument, e))?;
+        config
+            .write_flat(out)
+            .map_err(|e| value_error(argument, e))?;
+    }
+    let shape: Vec<usize> = if r.single {
+        vec![dof]
+    } else {
+        vec![r.view.nrows(), dof]
+    };
+    Ok(ArrayD::from_shape_vec(IxDyn(&shape), data)
+        .expect("shape matches")
+        .into_pyarray(py))
+}

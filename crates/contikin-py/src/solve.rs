@@ -1,0 +1,235 @@
+//! Inverse kinematics from Python: solver options, and the result classes.
+
+use contikin::nalgebra::Vector3;
+use contikin::{Config, IkOptions, IkResult, PaperOptions, Robot, Solver, TrajectorySolution};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// The solver a call asked for, with its options.
+#[derive(Clone, Copy, Debug)]
+pub enum SolverChoice {
+    Robust(IkOptions),
+    Paper(PaperOptions),
+}
+
+impl SolverChoice {
+    /// Checks the solver name and the options, naming the argument that is wrong.
+    pub fn parse(solver: &str, tol: f64, max_iter: u32, max_restarts: u32) -> PyResult<Self> {
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "tol: must be finite and > 0 (mm), got {tol}"
+            )));
+        }
+        if max_iter == 0 {
+            return Err(PyValueError::new_err("max_iter: must be at least 1"));
+        }
+        match solver {
+            "robust" => Ok(Self::Robust(IkOptions {
+                tolerance_mm: tol,
+                max_iterations: max_iter,
+                max_restarts,
+                ..IkOptions::default()
+            })),
+            "paper" => Ok(Self::Paper(PaperOptions {
+                tolerance_mm: tol,
+                max_iterations: max_iter,
+            })),
+            other => Err(PyValueError::new_err(format!(
+                "solver: expected 'robust' or 'paper', got {other:?}"
+            ))),
+        }
+    }
+
+    fn solver(self) -> Solver {
+        match self {
+            Self::Robust(o) => Solver::Robust(o),
+            Self::Paper(o) => Solver::Paper(o),
+        }
+    }
+}
+
+/// One solve; the paper solver starts from `q0` or the straight robot.
+pub fn ik<const N: usize>(
+    robot: &Robot<N>,
+    target: &Vector3<f64>,
+    q0: Option<&Config<N>>,
+    choice: SolverChoice,
+) -> IkResult<N> {
+    match choice {
+        SolverChoice::Robust(o) => robot.solve(target, q0, &o),
+        SolverChoice::Paper(o) => robot.solve_paper(target, &q0.copied().unwrap_or_default(), &o),
+    }
+}
+
+/// Warm-started solves in order.
+pub fn trajectory<const N: usize>(
+    robot: &Robot<N>,
+    targets: &[Vector3<f64>],
+    q0: Option<&Config<N>>,
+    choice: SolverChoice,
+) -> Vec<IkResult<N>> {
+    robot
+        .solve_trajectory(targets.iter().copied(), q0, choice.solver())
+        .points
+}
+
+fn flat<const N: usize>(q: &Config<N>) -> Vec<f64> {
+    let mut out = vec![0.0; 2 * N];
+    q.write_flat(&mut out).expect("2N values");
+    out
+}
+
+/// What one inverse-kinematics solve found.
+#[pyclass(name = "IkResult", module = "contikin", frozen, get_all)]
+pub struct PyIkResult {
+    /// The configuration found `(dof,)` (rad; phi in [0, 2 pi)); the best one when not
+    /// converged.
+    q: Py<PyArray1<f64>>,
+    /// True when the residual is below the tolerance inside the bend limits.
+    converged: bool,
+    /// Iterations used, over every attempt.
+    iterations: u32,
+    /// Restarts used.
+    restarts: u32,
+    /// Distance from the tip of `q` to the target (mm).
+    residual: f64,
+    /// "converged", "max-iterations", "unreachable", "non-finite-input", "diverged" or
+    /// "outside-limits".
+    status: &'static str,
+}
+
+impl PyIkResult {
+    pub fn new<const N: usize>(py: Python<'_>, r: &IkResult<N>) -> Self {
+        Self {
+            q: flat(&r.q).into_pyarray(py).unbind(),
+            converged: r.converged(),
+            iterations: r.iterations,
+            restarts: r.restarts,
+            residual: r.residual_mm,
+            status: r.status.as_str(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyIkResult {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "IkResult(status={:?}, residual={:.3e} mm, iterations={}, restarts={}, q={})",
+            self.status,
+            self.residual,
+            self.iterations,
+            self.restarts,
+            self.q
+                .bind(py)
+                .repr()
+                .map(|r| r.to_string())
+                .unwrap_or_default()
+        )
+    }
+}
+
+/// A solved list of targets: one row per point.
+#[pyclass(name = "TrajectoryResult", module = "contikin", frozen, get_all)]
+pub struct PyTrajectoryResult {
+    /// Configurations `(N, dof)` (rad).
+    q: Py<PyArray2<f64>>,
+    /// Which points converged `(N,)`.
+    converged: Py<PyArray1<bool>>,
+    /// Iterations per point `(N,)`.
+    iterations: Py<PyArray1<u32>>,
+    /// Restarts per point `(N,)`.
+    restarts: Py<PyArray1<u32>>,
+    /// Distance from each tip to its target `(N,)` (mm).
+    residual: Py<PyArray1<f64>>,
+    /// Status of each point, as in `IkResult.status`.
+    status: Vec<&'static str>,
+    /// Servo angles at every point `(N, n_tendons)` (deg), not range-checked.
+    servo_angles: Py<PyArray2<f64>>,
+    /// Largest change of one segment's bending vector between neighbouring points (rad).
+    max_joint_step: f64,
+    /// Largest change of one servo angle between neighbouring points (deg).
+    max_servo_step: f64,
+}
+
+impl PyTrajectoryResult {
+    pub fn new<const N: usize>(
+        py: Python<'_>,
+        robot: &Robot<N>,
+        points: Vec<IkResult<N>>,
+    ) -> PyResult<Self> {
+        let solution = TrajectorySolution { points };
+        let n = solution.points.len();
+        let schedule = solution.servo_schedule(robot, 1.0, f64::INFINITY);
+        let mut q = Array2::zeros((n, 2 * N));
+        for (mut row, r) in q.rows_mut().into_iter().zip(&solution.points) {
+            for (v, x) in row.iter_mut().zip(flat(&r.q)) {
+                *v = x;
+            }
+        }
+        let tendons = robot.n_tendons();
+        let mut servo = Array2::zeros((n, tendons));
+        for (mut row, a) in servo.rows_mut().into_iter().zip(&schedule.angles_deg) {
+            for (v, x) in row.iter_mut().zip(a.iter()) {
+                *v = *x;
+            }
+        }
+        let column = |f: &dyn Fn(&IkResult<N>) -> f64| -> Array1<f64> {
+            solution.points.iter().map(f).collect()
+        };
+        Ok(Self {
+            q: q.into_pyarray(py).unbind(),
+            converged: solution
+                .points
+                .iter()
+                .map(IkResult::converged)
+                .collect::<Array1<bool>>()
+                .into_pyarray(py)
+                .unbind(),
+            iterations: solution
+                .points
+                .iter()
+                .map(|r| r.iterations)
+                .collect::<Array1<u32>>()
+                .into_pyarray(py)
+                .unbind(),
+            restarts: solution
+                .points
+                .iter()
+                .map(|r| r.restarts)
+                .collect::<Array1<u32>>()
+                .into_pyarray(py)
+                .unbind(),
+            residual: column(&|r| r.residual_mm).into_pyarray(py).unbind(),
+            status: solution.points.iter().map(|r| r.status.as_str()).collect(),
+            servo_angles: servo.into_pyarray(py).unbind(),
+            max_joint_step: solution.max_joint_step_rad(robot),
+            max_servo_step: schedule.max_step_deg,
+        })
+    }
+}
+
+#[pymethods]
+impl PyTrajectoryResult {
+    fn __len__(&self) -> usize {
+        self.status.len()
+    }
+
+    /// True when every point converged.
+    #[getter]
+    fn all_converged(&self) -> bool {
+        self.status.iter().all(|s| *s == "converged")
+    }
+
+    fn __repr__(&self) -> String {
+        let ok = self.status.iter().filter(|s| **s == "converged").count();
+        format!(
+            "TrajectoryResult({ok} of {} points converged, max_joint_step={:.4} rad, max_servo_step={:.2} deg)",
+            self.status.len(),
+            self.max_joint_step,
+            self.max_servo_step
+        )
+    }
+}
