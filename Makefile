@@ -4,7 +4,10 @@ SHELL := /bin/bash
 CARGO ?= cargo
 NO_STD_TARGET := thumbv7em-none-eabihf
 
-.PHONY: help setup demo test lint test-rust no-std doc bench
+VENV := .venv
+PYTHON ?= python3
+
+.PHONY: help setup venv demo test lint test-rust test-python no-std doc bench
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -13,8 +16,13 @@ setup: ## install what the build needs: Rust components and the no_std target
 	rustup component add rustfmt clippy
 	rustup target add $(NO_STD_TARGET)
 
-demo: ## the main job: reproduce the paper on its robot and print the tables
-	$(CARGO) run --release -p contikin --example paper
+venv: ## build the Python package into .venv (pip install ".[test]"; maturin compiles the core)
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV)/bin/python -m pip install --quiet ".[test]"
+
+demo: venv ## the main job: the paper's robot, tables and PNG pictures in out/demo
+	$(VENV)/bin/contikin demo --out out/demo
 
 lint: setup ## format check, clippy with -D warnings
 	$(CARGO) fmt --all -- --check
@@ -23,13 +31,20 @@ lint: setup ## format check, clippy with -D warnings
 test-rust: ## cargo test over the workspace, every feature
 	$(CARGO) test --workspace --all-features
 
+test-python: venv ## pytest, and the typed stubs checked against the binary
+	$(VENV)/bin/python -m pytest
+	cd $(VENV) && bin/python -m mypy.stubtest --ignore-disjoint-bases contikin._contikin
+
 no-std: setup ## build the core for a microcontroller (no_std, no heap)
 	RUSTFLAGS="-D warnings" $(CARGO) build -p contikin --no-default-features --target $(NO_STD_TARGET)
 
 doc: ## API docs, warnings are errors
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --all-features
 
-test: lint test-rust no-std doc ## everything CI runs: lint, tests, no_std build, docs
+rust-example: ## the Rust side of the main job: the paper reproduced from Rust
+	$(CARGO) run --release -p contikin --example paper
+
+test: lint test-rust no-std doc test-python ## everything CI runs: lint, Rust and Python tests, no_std build, docs
 	@echo "make test: all checks passed"
 
 bench: ## criterion benchmarks (single core figures in README.md)

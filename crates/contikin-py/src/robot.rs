@@ -1,11 +1,12 @@
 //! `contikin.Robot`: the robot description and its per-configuration kinematics.
 
 use contikin::{
-    Actuator, Config, Convention, Coupling, Error, MAX_SEGMENTS, Robot, RobotDescription, Segment,
+    Actuator, Config, Convention, Coupling, Error, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT, Robot,
+    RobotDescription, Segment, Tendon,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayDyn, PyArrayLikeDyn};
-use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -56,7 +57,7 @@ fn parse_convention(s: &str) -> PyResult<Convention> {
         "paper" => Ok(Convention::Paper),
         "torsion-free" => Ok(Convention::TorsionFree),
         other => Err(PyValueError::new_err(format!(
-            "convention: expected 'paper' or 'torsion-free', got {other:?}"
+            "convention: expected 'paper' or 'torsion-free', got '{other}'"
         ))),
     }
 }
@@ -66,7 +67,7 @@ fn parse_coupling(s: &str) -> PyResult<Coupling> {
         "uncoupled" => Ok(Coupling::Uncoupled),
         "pass-through" => Ok(Coupling::PassThrough),
         other => Err(PyValueError::new_err(format!(
-            "coupling: expected 'uncoupled' or 'pass-through', got {other:?}"
+            "coupling: expected 'uncoupled' or 'pass-through', got '{other}'"
         ))),
     }
 }
@@ -82,31 +83,38 @@ fn segment_from_dict(index: usize, d: &Bound<'_, PyDict>, actuator: Actuator) ->
     for key in d.keys() {
         let key: String = key.extract()?;
         if !SEGMENT_KEYS.contains(&key.as_str()) {
-            return Err(PyKeyError::new_err(format!(
-                "segments[{index}]: unknown key {key:?}; expected {SEGMENT_KEYS:?}"
+            return Err(PyValueError::new_err(format!(
+                "segments[{index}]: unknown key '{key}'; expected {}",
+                SEGMENT_KEYS.join(", ")
             )));
         }
     }
     let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
         d.get_item(key)?
-            .ok_or_else(|| PyKeyError::new_err(format!("segments[{index}]: missing key {key:?}")))
+            .ok_or_else(|| PyValueError::new_err(format!("segments[{index}]: missing key '{key}'")))
     };
     let holes: Vec<f64> = get("hole_angles_rad")?.extract()?;
-    let mut s = Segment::new(
-        get("length_mm")?.extract()?,
-        get("tendon_radius_mm")?.extract()?,
-        get("bend_limit_rad")?.extract()?,
-        &holes,
-        actuator,
-    );
-    if let Err(Error::TendonCount { count, max, .. }) = s {
-        s = Err(Error::TendonCount {
+    if holes.len() > MAX_TENDONS_PER_SEGMENT {
+        let e = Error::TendonCount {
             segment: index,
-            count,
-            max,
-        });
+            count: holes.len(),
+            max: MAX_TENDONS_PER_SEGMENT,
+        };
+        return Err(value_error("robot", e));
     }
-    s.map_err(|e| value_error(&format!("segments[{index}]"), e))
+    // Validated with the segment's index by Robot::new.
+    Ok(Segment {
+        length_mm: get("length_mm")?.extract()?,
+        tendon_radius_mm: get("tendon_radius_mm")?.extract()?,
+        bend_limit_rad: get("bend_limit_rad")?.extract()?,
+        tendons: holes
+            .iter()
+            .map(|&hole_angle_rad| Tendon {
+                hole_angle_rad,
+                actuator,
+            })
+            .collect(),
+    })
 }
 
 /// A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad).
@@ -295,6 +303,56 @@ impl PyRobot {
     #[getter]
     fn reach_mm(&self) -> f64 {
         dispatch!(&self.inner, r => r.reach_mm())
+    }
+
+    /// The segments, base first: dicts with `length_mm`, `tendon_radius_mm`,
+    /// `hole_angles_rad`, `bend_limit_rad`.
+    #[getter]
+    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let description = self.inner.description();
+        description
+            .segments
+            .iter()
+            .map(|s| {
+                let d = PyDict::new(py);
+                d.set_item("length_mm", s.length_mm)?;
+                d.set_item("tendon_radius_mm", s.tendon_radius_mm)?;
+                let holes: Vec<f64> = s.tendons.iter().map(|t| t.hole_angle_rad).collect();
+                d.set_item("hole_angles_rad", holes)?;
+                d.set_item("bend_limit_rad", s.bend_limit_rad)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4
+    /// matrices (mm): `(n_segments * disks_per_segment + 1, 4, 4)`, base first. Torsion-free:
+    /// a tendon hole at angle psi and radius d sits at `frame @ (d cos psi, d sin psi, 0, 1)`.
+    #[pyo3(signature = (q, disks_per_segment = 5))]
+    fn disk_frames<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        disks_per_segment: usize,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        if disks_per_segment == 0 {
+            return Err(PyValueError::new_err(
+                "disks_per_segment: must be at least 1",
+            ));
+        }
+        let frames = dispatch!(&self.inner, r => {
+            let c = start(Some(&q))?.expect("given");
+            r.disk_frames(&c, disks_per_segment).map(|f| f.to_homogeneous()).collect::<Vec<_>>()
+        });
+        let mut data = Vec::with_capacity(frames.len() * 16);
+        for m in &frames {
+            for i in 0..16 {
+                data.push(m[(i / 4, i % 4)]);
+            }
+        }
+        let array =
+            ArrayD::from_shape_vec(IxDyn(&[frames.len(), 4, 4]), data).expect("16 per frame");
+        Ok(array.into_pyarray(py))
     }
 
     /// Bend limits theta_max per segment (rad).

@@ -37,7 +37,7 @@ impl SolverChoice {
                 max_iterations: max_iter,
             })),
             other => Err(PyValueError::new_err(format!(
-                "solver: expected 'robust' or 'paper', got {other:?}"
+                "solver: expected 'robust' or 'paper', got '{other}'"
             ))),
         }
     }

@@ -236,12 +236,25 @@ impl<const N: usize> Robot<N> {
     /// assert_eq!(points.len(), 21);
     /// assert!((points[20].z - 310.0).abs() < 1e-12);
     /// ```
-    pub fn backbone(&self, q: &Config<N>, points_per_segment: usize) -> Backbone<'_, N> {
+    pub fn backbone(
+        &self,
+        q: &Config<N>,
+        points_per_segment: usize,
+    ) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        self.disk_frames(q, points_per_segment)
+            .map(|frame| frame.translation.vector)
+    }
+
+    /// Frames of the disks along the backbone (translation in mm), base first: the base, then
+    /// `disks_per_segment` disks spread evenly along each arc, ending at its tip. The frames
+    /// are torsion-free (the disks do not twist about the backbone), whatever the robot's
+    /// convention: a tendon hole at angle ψ and radius d sits at `frame · (d cos ψ, d sin ψ, 0)`.
+    pub fn disk_frames(&self, q: &Config<N>, disks_per_segment: usize) -> DiskFrames<'_, N> {
         let tf = q.to_torsion_free(self.convention());
-        Backbone {
+        DiskFrames {
             robot: self,
             u: tf.0.map(|b| b.to_vector()),
-            points_per_segment: points_per_segment.max(1),
+            per_segment: disks_per_segment.max(1),
             segment: 0,
             step: 0,
             rotation: Matrix3::identity(),
@@ -251,12 +264,12 @@ impl<const N: usize> Robot<N> {
     }
 }
 
-/// Iterator over backbone points, from [`Robot::backbone`].
+/// Iterator over disk frames along the backbone, from [`Robot::disk_frames`].
 #[derive(Clone, Debug)]
-pub struct Backbone<'a, const N: usize> {
+pub struct DiskFrames<'a, const N: usize> {
     robot: &'a Robot<N>,
     u: BendingVectors<N>,
-    points_per_segment: usize,
+    per_segment: usize,
     segment: usize,
     step: usize,
     rotation: Matrix3<f64>,
@@ -264,31 +277,33 @@ pub struct Backbone<'a, const N: usize> {
     started: bool,
 }
 
-impl<const N: usize> Iterator for Backbone<'_, N> {
-    type Item = Vector3<f64>;
+impl<const N: usize> Iterator for DiskFrames<'_, N> {
+    type Item = IsometryMatrix3<f64>;
 
-    fn next(&mut self) -> Option<Vector3<f64>> {
+    fn next(&mut self) -> Option<IsometryMatrix3<f64>> {
         if !self.started {
             self.started = true;
-            return Some(Vector3::zeros());
+            return Some(IsometryMatrix3::identity());
         }
         if self.segment >= N {
             return None;
         }
         self.step += 1;
-        let t = self.step as f64 / self.points_per_segment as f64;
+        let t = self.step as f64 / self.per_segment as f64;
         let length = self.robot.segments()[self.segment].length_mm;
-        let u = self.u[self.segment];
-        let part = u * t;
+        let part = self.u[self.segment] * t;
         let c = ArcCoefficients::new(part.norm_squared());
         let point = self.origin + self.rotation * segment_tip(length * t, &part, c.a, c.b);
-        if self.step == self.points_per_segment {
-            let c = ArcCoefficients::new(u.norm_squared());
+        let rotation = self.rotation * segment_rotation(&part, c.a, c.b);
+        if self.step == self.per_segment {
             self.origin = point;
-            self.rotation *= segment_rotation(&u, c.a, c.b);
+            self.rotation = rotation;
             self.segment += 1;
             self.step = 0;
         }
-        Some(point)
+        Some(IsometryMatrix3::from_parts(
+            Translation3::from(point),
+            Rotation3::from_matrix_unchecked(rotation),
+        ))
     }
 }

@@ -21,7 +21,7 @@ mod trajectory;
 pub use config::{Bend, Config};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions};
-pub use kinematics::{Backbone, BendingVectors, Jacobian};
+pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use robot::{
     Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
     RobotDescription, Segment, ServoDirection, Tendon, TendonValues,

@@ -79,3 +79,25 @@ fn backbone_ends_at_the_segment_frames_and_lies_on_the_arcs() {
         assert!((chord(20 + i) - chord(20)).abs() < 1e-9);
     }
 }
+
+#[test]
+fn disk_frames_end_at_the_torsion_free_segment_frames() {
+    let paper = Robot::paper();
+    let tf = Robot::paper().with_convention(Convention::TorsionFree);
+    let q = Config::<2>::from_flat(&[5.8336, 0.3105, 5.7595, 1.4306]).unwrap();
+    let q_tf = q.to_torsion_free(Convention::Paper);
+    let disks: Vec<_> = paper.disk_frames(&q, 5).collect();
+    let ends = tf.segment_frames(&q_tf);
+    assert_eq!(disks.len(), 11);
+    for (disk, end) in [(&disks[5], &ends[0]), (&disks[10], &ends[1])] {
+        assert!((disk.to_homogeneous() - end.to_homogeneous()).norm() < 1e-9);
+    }
+    // Each disk's normal is the backbone tangent: perpendicular to no chord, but the chord
+    // between neighbouring disk centres bisects their normals (constant curvature).
+    for w in disks[..6].windows(2) {
+        let chord = (w[1].translation.vector - w[0].translation.vector).normalize();
+        let n0 = w[0].rotation * Vector3::z();
+        let n1 = w[1].rotation * Vector3::z();
+        assert!((chord.dot(&n0) - chord.dot(&n1)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,152 @@
+"""Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
+
+from typing import Any, Literal, final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+__all__ = ["Robot", "IkResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
+
+_Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
+
+@final
+class IkResult:
+    """What one inverse-kinematics solve found."""
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Configuration (dof,) (rad; phi in [0, 2 pi)): the best one when not converged."""
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def restarts(self) -> int: ...
+    @property
+    def residual(self) -> float:
+        """Distance from the tip of q to the target (mm)."""
+    @property
+    def status(self) -> _Status: ...
+
+@final
+class TrajectoryResult:
+    """A solved list of targets: one row per point."""
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Configurations (N, dof) (rad)."""
+    @property
+    def converged(self) -> NDArray[np.bool_]: ...
+    @property
+    def iterations(self) -> NDArray[np.uint32]: ...
+    @property
+    def restarts(self) -> NDArray[np.uint32]: ...
+    @property
+    def residual(self) -> NDArray[np.float64]:
+        """Distance from each tip to its target (N,) (mm)."""
+    @property
+    def status(self) -> list[_Status]: ...
+    @property
+    def servo_angles(self) -> NDArray[np.float64]:
+        """Servo angles (N, n_tendons) (deg), not range-checked."""
+    @property
+    def max_joint_step(self) -> float:
+        """Largest change of one segment's bending vector between neighbours (rad)."""
+    @property
+    def max_servo_step(self) -> float:
+        """Largest change of one servo angle between neighbours (deg)."""
+    @property
+    def all_converged(self) -> bool: ...
+    def __len__(self) -> int: ...
+
+@final
+class Robot:
+    """A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad)."""
+
+    def __new__(
+        cls,
+        segments: list[dict[str, Any]],
+        convention: Literal["paper", "torsion-free"] = "paper",
+        coupling: Literal["uncoupled", "pass-through"] = "uncoupled",
+        pulley_radius_mm: float = 25.5,
+        servo_neutral_deg: float = 90.0,
+        servo_range_deg: tuple[float, float] = ...,  # (0.0, 180.0)
+    ) -> Robot: ...
+    @staticmethod
+    def paper() -> Robot:
+        """The paper's two-segment, six-tendon robot."""
+    @staticmethod
+    def from_toml(text: str) -> Robot: ...
+    @staticmethod
+    def from_json(text: str) -> Robot: ...
+    def to_toml(self) -> str: ...
+    def to_json(self) -> str: ...
+    @property
+    def n_segments(self) -> int: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def n_tendons(self) -> int: ...
+    @property
+    def convention(self) -> Literal["paper", "torsion-free"]: ...
+    @property
+    def coupling(self) -> Literal["uncoupled", "pass-through"]: ...
+    @property
+    def reach_mm(self) -> float: ...
+    @property
+    def segments(self) -> list[dict[str, Any]]: ...
+    @property
+    def bend_limits_rad(self) -> list[float]: ...
+    def position(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Tip position (mm): (3,) for q (dof,), (N, 3) for (N, dof)."""
+    def pose(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Tip frame, 4 x 4 (mm): (4, 4) or (N, 4, 4)."""
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
+        """d(tip)/dq (mm/rad): (3, dof) or (N, 3, dof)."""
+    def tendon_displacements(self, q: ArrayLike) -> NDArray[np.float64]:
+        """l - l_i (mm, positive = shortened): (n_tendons,) or (N, n_tendons)."""
+    def servo_angles(self, q: ArrayLike, check: bool = True) -> NDArray[np.float64]:
+        """Servo angles (deg): (n_tendons,) or (N, n_tendons)."""
+    def backbone(self, q: ArrayLike, points_per_segment: int = 20) -> NDArray[np.float64]:
+        """Backbone points (M, 3) (mm), base first."""
+    def disk_frames(self, q: ArrayLike, disks_per_segment: int = 5) -> NDArray[np.float64]:
+        """Torsion-free disk frames (M, 4, 4) (mm), base first."""
+    def config_from_tendons(self, displacements: ArrayLike) -> NDArray[np.float64]: ...
+    def config_from_servo_angles(self, angles: ArrayLike) -> NDArray[np.float64]: ...
+    def ik(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike | None = None,
+        solver: Literal["robust", "paper"] = "robust",
+        tol: float = 1e-6,
+        max_iter: int = 100,
+        max_restarts: int = 12,
+    ) -> IkResult: ...
+    def solve_trajectory(
+        self,
+        points: ArrayLike,
+        q0: ArrayLike | None = None,
+        solver: Literal["robust", "paper"] = "robust",
+        tol: float = 1e-6,
+        max_iter: int = 100,
+        max_restarts: int = 12,
+    ) -> TrajectoryResult: ...
+    def solve_batch(
+        self,
+        points: ArrayLike,
+        q0: ArrayLike | None = None,
+        threads: int | None = None,
+        tol: float = 1e-6,
+        max_iter: int = 100,
+        max_restarts: int = 12,
+    ) -> TrajectoryResult: ...
+
+def line(a: ArrayLike, b: ArrayLike, n: int) -> NDArray[np.float64]:
+    """n points from a to b (mm), both ends included: (n, 3)."""
+
+def circle(center: ArrayLike, radius: float, n: int, normal: ArrayLike | None = None) -> NDArray[np.float64]:
+    """n points around a circle (mm) in the plane normal to `normal` (default z): (n, 3)."""
+
+def polyline(points: ArrayLike, n: int) -> NDArray[np.float64]:
+    """n points evenly by arc length along a polyline (M, 3) (mm): (n, 3)."""

@@ -1,0 +1,77 @@
+"""The contikin command: demo pictures, JSON output, CSV, and one-line errors."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "contikin.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
+    r = run("demo", "--out", str(tmp_path / "pics"))
+    assert r.returncode == 0, r.stderr
+    assert "converged" in r.stdout and "Fig. 8 line" in r.stdout
+    pngs = sorted(p.name for p in (tmp_path / "pics").glob("*.png"))
+    assert pngs == ["circle_trajectory.png", "line_servo_angles.png", "line_trajectory.png", "paper_target.png"]
+    for p in (tmp_path / "pics").glob("*.png"):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+def test_ik_json_parses_and_is_right():
+    r = run("ik", "100", "-100", "230", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["status"] == "converged" and out["residual_mm"] < 1e-6
+    assert len(out["q_rad"]) == 4 and len(out["servo_angles_deg"]) == 6
+
+
+def test_trajectory_csv_and_plot(tmp_path):
+    csv_path, png = tmp_path / "line.csv", tmp_path / "line.png"
+    r = run("trajectory", "line", "--start", "201", "139", "104", "--end", "228", "-68", "104", "--n", "6",
+            "--csv", str(csv_path), "--plot", str(png), "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["converged"] == 6 and summary["failed_points"] == []
+    with csv_path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6 and rows[5]["t_s"] == "1" and rows[0]["status"] == "converged"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("ik", "1", "2"), "the following arguments are required"),
+        (("ik", "a", "b", "c"), "invalid float value: 'a'"),
+        (("ik", "0", "0", "300", "--solver", "magic"), "invalid choice: 'magic'"),
+        (("ik", "0", "0", "300", "--robot", "/nonexistent/robot.toml"), "cannot read robot file"),
+        (("ik", "nan", "0", "300"), "must be finite"),
+        (("trajectory", "circle", "--center", "0", "0", "250", "--radius", "-3"), "radius: must be finite and > 0"),
+        (("trajectory", "line", "--start", "0", "0", "0", "--end", "1", "1", "1", "--n", "0"), "--n must be at least 1"),
+        (("frobnicate",), "invalid choice: 'frobnicate'"),
+    ],
+)
+def test_bad_input_is_one_line_without_traceback(args, needle):
+    r = run(*args)
+    assert r.returncode == 2
+    assert needle in r.stderr
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_bad_robot_file_is_one_line(tmp_path):
+    bad = tmp_path / "robot.toml"
+    bad.write_text("segments = 'no'\n")
+    r = run("ik", "0", "0", "300", "--robot", str(bad))
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "robot file" in r.stderr
+
+
+def test_unreachable_target_is_reported_with_its_residual():
+    r = run("ik", "0", "0", "400")
+    assert r.returncode == 1
+    assert "unreachable" in r.stderr and "best residual 90" in r.stderr
