@@ -34,6 +34,7 @@ test-rust: ## cargo test over the workspace, every feature
 test-python: venv ## pytest, and the typed stubs checked against the binary
 	$(VENV)/bin/python -m pytest
 	cd $(VENV) && bin/python -m mypy.stubtest --ignore-disjoint-bases contikin._contikin
+	$(VENV)/bin/python -m mypy python/contikin
 
 no-std: setup ## build the core for a microcontroller (no_std, no heap)
 	RUSTFLAGS="-D warnings" $(CARGO) build -p contikin --no-default-features --target $(NO_STD_TARGET)

@@ -11,7 +11,7 @@ import csv
 import json
 import sys
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, Literal, NoReturn, Sequence, cast
 
 import numpy as np
 
@@ -53,12 +53,13 @@ def _fmt(values: Sequence[float] | np.ndarray, digits: int = 4) -> str:
     return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
 
 
-def _solve_trajectory(robot: Robot, points: np.ndarray, solver: str) -> TrajectoryResult | list[TrajectoryResult]:
+def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> TrajectoryResult | list[TrajectoryResult]:
     """Solves in chunks with a progress bar when stderr is a terminal, in one call otherwise."""
+    solver = cast(Literal["robust", "paper"], name)
     if len(points) <= _CHUNK or not sys.stderr.isatty():
         return robot.solve_trajectory(points, solver=solver)
     try:
-        from tqdm import tqdm
+        from tqdm import tqdm  # type: ignore[import-untyped]
     except ImportError:
         return robot.solve_trajectory(points, solver=solver)
     parts: list[TrajectoryResult] = []
@@ -127,20 +128,16 @@ def _demo(args: argparse.Namespace) -> int:
     ax = plot.robot(robot, r.q)
     ax.scatter(*target, color="tab:red", s=30, label="target")
     ax.set_title("Paper's target (100, -100, 230) mm")
-    written.append(out / "paper_target.png")
-    ax.figure.savefig(written[-1], dpi=110)
+    written.append(plot.save(ax, out / "paper_target.png"))
     ax = plot.trajectory(robot, tl, line, instants=6)
     ax.set_title("Fig. 8 line, t = 0 ... 1 s")
-    written.append(out / "line_trajectory.png")
-    ax.figure.savefig(written[-1], dpi=110)
-    ax = plot.servo_angles(tl, 0.2)
-    ax.set_title("Servo angles along the Fig. 8 line")
-    written.append(out / "line_servo_angles.png")
-    ax.figure.savefig(written[-1], dpi=110)
+    written.append(plot.save(ax, out / "line_trajectory.png"))
+    ax2 = plot.servo_angles(tl, 0.2)
+    ax2.set_title("Servo angles along the Fig. 8 line")
+    written.append(plot.save(ax2, out / "line_servo_angles.png"))
     ax = plot.trajectory(robot, tc, circle, instants=6)
     ax.set_title("Circle r = 140 mm at z = 250 mm")
-    written.append(out / "circle_trajectory.png")
-    ax.figure.savefig(written[-1], dpi=110)
+    written.append(plot.save(ax, out / "circle_trajectory.png"))
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0
@@ -151,7 +148,7 @@ def _ik(args: argparse.Namespace) -> int:
     target = np.array([args.x, args.y, args.z], dtype=float)
     if not np.all(np.isfinite(target)):
         raise _Fail(f"target {_fmt(target, 3)} must be finite numbers (mm)")
-    r = robot.ik(target, solver=args.solver)
+    r = robot.ik(target, solver=cast(Literal["robust", "paper"], args.solver))
     servo = robot.servo_angles(r.q, check=False)
     if args.json:
         print(json.dumps({
@@ -200,8 +197,7 @@ def _trajectory(args: argparse.Namespace) -> int:
         from contikin import plot
 
         every = max(1, len(points) // 2000)
-        ax = plot.trajectory(robot, cols["q"][::every], points[::every])
-        ax.figure.savefig(args.plot, dpi=110)
+        plot.save(plot.trajectory(robot, cols["q"][::every], points[::every]), args.plot)
     servo_step = float(np.abs(np.diff(cols["servo_angles"], axis=0)).max()) if len(points) > 1 else 0.0
     summary: dict[str, Any] = {
         "points": len(points), "converged": n_ok, "max_residual_mm": float(cols["residual"].max()),

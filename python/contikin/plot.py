@@ -6,7 +6,8 @@ given (or new ones) and returns them; coordinates are in mm, time in s, servo an
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
@@ -14,9 +15,10 @@ from contikin._contikin import Robot, TrajectoryResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from mpl_toolkits.mplot3d.axes3d import Axes3D
+    from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles"]
+__all__ = ["robot", "trajectory", "servo_angles", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -42,6 +44,13 @@ def _equal_aspect(ax: Axes3D, points: np.ndarray) -> None:
     ax.set_zlabel("z (mm)")
 
 
+def save(ax: Axes | Axes3D, path: str | Path, dpi: int = 110) -> Path:
+    """Writes the figure that holds ``ax`` to ``path`` (PNG by its suffix) and returns it."""
+    figure = cast("Figure", ax.figure)
+    figure.savefig(path, dpi=dpi)
+    return Path(path)
+
+
 def robot(
     model: Robot,
     q: Sequence[float] | np.ndarray,
@@ -64,8 +73,8 @@ def robot(
         ax.plot(*part.T, color=_SEGMENT_COLOURS[i % 4], lw=2.5, alpha=alpha, label=label if i == 0 else None)
     circle = np.linspace(0.0, 2 * np.pi, 40)
     for k, frame in enumerate(frames):
-        seg = min(max(k - 1, 0) // disks_per_segment, model.n_segments - 1)
-        r = 1.15 * segments[seg]["tendon_radius_mm"]
+        index = min(max(k - 1, 0) // disks_per_segment, model.n_segments - 1)
+        r = 1.15 * segments[index]["tendon_radius_mm"]
         ring = np.stack([r * np.cos(circle), r * np.sin(circle), 0 * circle, 1 + 0 * circle])
         ax.plot(*(frame @ ring)[:3], color="0.4", lw=0.8, alpha=alpha)
     if tendons:
