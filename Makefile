@@ -7,7 +7,7 @@ NO_STD_TARGET := thumbv7em-none-eabihf
 VENV := .venv
 PYTHON ?= python3
 
-.PHONY: help setup venv demo test lint test-rust test-python no-std doc bench
+.PHONY: help setup venv demo test lint test-rust test-python package-check rust-example no-std doc bench
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -42,10 +42,20 @@ no-std: setup ## build the core for a microcontroller (no_std, no heap)
 doc: ## API docs, warnings are errors
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --all-features
 
+package-check: venv ## release wheel into a fresh venv, used away from the source tree; sdist builds
+	rm -rf target/package-check && mkdir -p target/package-check
+	$(VENV)/bin/python -m pip install --quiet "maturin>=1.9,<2"
+	$(VENV)/bin/maturin build --release --quiet --out target/package-check/wheels
+	$(VENV)/bin/maturin sdist --out target/package-check/sdist
+	$(PYTHON) -m venv target/package-check/venv
+	target/package-check/venv/bin/python -m pip install --quiet target/package-check/wheels/*.whl
+	cd /tmp && $(CURDIR)/target/package-check/venv/bin/python -c "import contikin, numpy; r = contikin.Robot.paper().ik([100, -100, 230]); assert r.converged, r; print('wheel OK:', contikin.__file__)"
+	cd /tmp && $(CURDIR)/target/package-check/venv/bin/contikin ik 100 -100 230 --json > /dev/null
+
 rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 	$(CARGO) run --release -p contikin --example paper
 
-test: lint test-rust no-std doc test-python ## everything CI runs: lint, Rust and Python tests, no_std build, docs
+test: lint test-rust no-std doc test-python package-check ## everything CI runs: lint, Rust and Python tests, no_std build, docs
 	@echo "make test: all checks passed"
 
 bench: ## criterion benchmarks (single core figures in README.md)
