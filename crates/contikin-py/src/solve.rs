@@ -155,58 +155,51 @@ pub struct PyTrajectoryResult {
 }
 
 impl PyTrajectoryResult {
+    /// Packs the results into arrays, with one pass over the points: no per-point allocation.
     pub fn new<const N: usize>(
         py: Python<'_>,
         robot: &Robot<N>,
         points: Vec<IkResult<N>>,
     ) -> PyResult<Self> {
-        let solution = TrajectorySolution { points };
-        let n = solution.points.len();
-        let schedule = solution.servo_schedule(robot, 1.0, f64::INFINITY);
-        let mut q = Array2::zeros((n, 2 * N));
-        for (mut row, r) in q.rows_mut().into_iter().zip(&solution.points) {
-            for (v, x) in row.iter_mut().zip(flat(&r.q)) {
-                *v = x;
-            }
-        }
+        let n = points.len();
         let tendons = robot.n_tendons();
+        let mut q = Array2::zeros((n, 2 * N));
         let mut servo = Array2::zeros((n, tendons));
-        for (mut row, a) in servo.rows_mut().into_iter().zip(&schedule.angles_deg) {
-            for (v, x) in row.iter_mut().zip(a.iter()) {
-                *v = *x;
-            }
+        let mut converged = Array1::from_elem(n, false);
+        let mut iterations = Array1::zeros(n);
+        let mut restarts = Array1::zeros(n);
+        let mut residual = Array1::zeros(n);
+        let mut status = Vec::with_capacity(n);
+        for (k, r) in points.iter().enumerate() {
+            let row = q
+                .row_mut(k)
+                .into_slice()
+                .expect("rows of a new array are contiguous");
+            r.q.write_flat(row).expect("2N values");
+            converged[k] = r.converged();
+            iterations[k] = r.iterations;
+            restarts[k] = r.restarts;
+            residual[k] = r.residual_mm;
+            status.push(r.status.as_str());
         }
-        let column = |f: &dyn Fn(&IkResult<N>) -> f64| -> Array1<f64> {
-            solution.points.iter().map(f).collect()
-        };
+        let solution = TrajectorySolution { points };
+        let steps = solution.walk(robot, |k, angles| {
+            servo
+                .row_mut(k)
+                .into_slice()
+                .expect("contiguous")
+                .copy_from_slice(angles);
+        });
         Ok(Self {
             q: q.into_pyarray(py).unbind(),
-            converged: solution
-                .points
-                .iter()
-                .map(IkResult::converged)
-                .collect::<Array1<bool>>()
-                .into_pyarray(py)
-                .unbind(),
-            iterations: solution
-                .points
-                .iter()
-                .map(|r| r.iterations)
-                .collect::<Array1<u32>>()
-                .into_pyarray(py)
-                .unbind(),
-            restarts: solution
-                .points
-                .iter()
-                .map(|r| r.restarts)
-                .collect::<Array1<u32>>()
-                .into_pyarray(py)
-                .unbind(),
-            residual: column(&|r| r.residual_mm).into_pyarray(py).unbind(),
-            status: solution.points.iter().map(|r| r.status.as_str()).collect(),
+            converged: converged.into_pyarray(py).unbind(),
+            iterations: iterations.into_pyarray(py).unbind(),
+            restarts: restarts.into_pyarray(py).unbind(),
+            residual: residual.into_pyarray(py).unbind(),
+            status,
             servo_angles: servo.into_pyarray(py).unbind(),
-            max_joint_step: solution.max_joint_step_rad(robot),
-            max_servo_step: schedule.max_step_deg,
+            max_joint_step: steps.max_joint_step_rad,
+            max_servo_step: steps.max_servo_step_deg,
         })
     }
 }

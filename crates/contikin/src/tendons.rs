@@ -105,7 +105,14 @@ impl<const N: usize> Robot<N> {
     /// ```
     pub fn servo_angles_deg(&self, q: &Config<N>) -> Result<TendonValues, Error> {
         let angles = self.servo_angles_unchecked_deg(q);
-        for (tendon, (t, &angle_deg)) in self.tendons().zip(&angles).enumerate() {
+        self.check_servo_angles(&angles)?;
+        Ok(angles)
+    }
+
+    /// Checks servo angles (deg, robot order) against every servo's range: the first one
+    /// outside is an error naming the tendon and the range.
+    pub fn check_servo_angles(&self, angles_deg: &[f64]) -> Result<(), Error> {
+        for (tendon, (t, &angle_deg)) in self.tendons().zip(angles_deg).enumerate() {
             let a = &t.actuator;
             if !(a.min_deg..=a.max_deg).contains(&angle_deg) {
                 return Err(Error::ServoOutOfRange {
@@ -116,7 +123,7 @@ impl<const N: usize> Robot<N> {
                 });
             }
         }
-        Ok(angles)
+        Ok(())
     }
 
     /// Tendon length changes (mm) from servo angles (deg): eq. (8) inverted.

@@ -314,6 +314,15 @@ mod with_std {
         pub points: Vec<IkResult<N>>,
     }
 
+    /// The largest changes between neighbouring points of a solved trajectory.
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct Steps {
+        /// Largest ‖Δuᵢ‖ of one segment's bending vector (rad).
+        pub max_joint_step_rad: f64,
+        /// Largest |Δγ| of one servo (deg).
+        pub max_servo_step_deg: f64,
+    }
+
     /// Servo angles along a solved trajectory and how fast they change.
     #[derive(Clone, Debug, PartialEq)]
     pub struct ServoSchedule {
@@ -356,17 +365,29 @@ mod with_std {
         /// Largest change of one segment's bending vector ‖Δuᵢ‖ between neighbouring points
         /// (rad): how far the robot's shape jumps (unlike Δφ, it is small near straight).
         pub fn max_joint_step_rad(&self, robot: &Robot<N>) -> f64 {
-            self.points
-                .windows(2)
-                .map(|w| {
-                    let a = w[0].q.to_bending_vectors(robot.convention());
-                    let b = w[1].q.to_bending_vectors(robot.convention());
-                    a.iter()
-                        .zip(&b)
-                        .map(|(a, b)| (a - b).norm())
-                        .fold(0.0, f64::max)
-                })
-                .fold(0.0, f64::max)
+            self.walk(robot, |_, _| {}).max_joint_step_rad
+        }
+
+        /// One pass over the points: hands each point's servo angles (deg, unchecked) to
+        /// `sink` with its index, and returns the largest steps between neighbours.
+        pub fn walk(&self, robot: &Robot<N>, mut sink: impl FnMut(usize, &TendonValues)) -> Steps {
+            let mut steps = Steps::default();
+            let mut previous: Option<(crate::BendingVectors<N>, TendonValues)> = None;
+            for (k, r) in self.points.iter().enumerate() {
+                let angles = robot.servo_angles_unchecked_deg(&r.q);
+                let u = r.q.to_bending_vectors(robot.convention());
+                sink(k, &angles);
+                if let Some((pu, pa)) = &previous {
+                    for (a, b) in u.iter().zip(pu) {
+                        steps.max_joint_step_rad = steps.max_joint_step_rad.max((a - b).norm());
+                    }
+                    for (a, b) in angles.iter().zip(pa) {
+                        steps.max_servo_step_deg = steps.max_servo_step_deg.max((a - b).abs());
+                    }
+                }
+                previous = Some((u, angles));
+            }
+            steps
         }
 
         /// Servo angles at every point (paper eq. 8), the largest servo speed at `dt_s` (s)
@@ -378,20 +399,14 @@ mod with_std {
             speed_limit_deg_per_s: f64,
         ) -> ServoSchedule {
             let mut out_of_range = None;
-            let angles_deg: Vec<TendonValues> = self
-                .points
-                .iter()
-                .map(|r| {
-                    if out_of_range.is_none() {
-                        out_of_range = robot.servo_angles_deg(&r.q).err();
-                    }
-                    robot.servo_angles_unchecked_deg(&r.q)
-                })
-                .collect();
-            let max_step = angles_deg
-                .windows(2)
-                .flat_map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()))
-                .fold(0.0, f64::max);
+            let mut angles_deg = Vec::with_capacity(self.points.len());
+            let steps = self.walk(robot, |_, angles| {
+                if out_of_range.is_none() {
+                    out_of_range = robot.check_servo_angles(angles).err();
+                }
+                angles_deg.push(angles.clone());
+            });
+            let max_step = steps.max_servo_step_deg;
             ServoSchedule {
                 angles_deg,
                 dt_s,

@@ -1,0 +1,74 @@
+//! The Rust side of `benches/compare.py`: the same work as the Python calls, timed in Rust.
+//!
+//! `timing TARGETS.f64 LINE.f64 REPEATS` reads two files of little-endian f64 triples (mm):
+//! random targets for cold batch solves and a dense line for a warm-started trajectory, and
+//! prints one JSON object with the median seconds of each job over `REPEATS` runs. Each job
+//! is what the Python binding does: solve, servo angles at every point, largest joint step.
+
+use std::time::Instant;
+
+use contikin::nalgebra::Vector3;
+use contikin::{IkOptions, Robot, Solver, TrajectorySolution};
+
+fn read_points(path: &str) -> Vec<Vector3<f64>> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
+    bytes
+        .chunks_exact(24)
+        .map(|c| {
+            let f = |i: usize| f64::from_le_bytes(c[8 * i..8 * i + 8].try_into().expect("8 bytes"));
+            Vector3::new(f(0), f(1), f(2))
+        })
+        .collect()
+}
+
+fn median_seconds(repeats: usize, mut job: impl FnMut() -> usize) -> (f64, usize) {
+    let mut times = Vec::with_capacity(repeats);
+    let mut converged = 0;
+    for _ in 0..repeats {
+        let start = Instant::now();
+        converged = std::hint::black_box(job());
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], converged)
+}
+
+/// What the binding does after solving: servo angles of every point and the largest steps.
+fn finish(robot: &Robot<2>, solution: &TrajectorySolution<2>) -> usize {
+    let steps = solution.walk(robot, |_, angles| {
+        std::hint::black_box(angles);
+    });
+    std::hint::black_box(steps);
+    solution.points.iter().filter(|r| r.converged()).count()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 4 {
+        eprintln!("usage: timing TARGETS.f64 LINE.f64 REPEATS");
+        std::process::exit(2);
+    }
+    let targets = read_points(&args[1]);
+    let line = read_points(&args[2]);
+    let repeats: usize = args[3].parse().unwrap_or(5).max(1);
+    let robot = Robot::paper();
+    let options = IkOptions::default();
+    let (trajectory_s, trajectory_ok) = median_seconds(repeats, || {
+        let s = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
+        finish(&robot, &s)
+    });
+    let batch = |threads| {
+        median_seconds(repeats, || {
+            let points = robot.solve_batch(&targets, None, &options, Some(threads));
+            finish(&robot, &TrajectorySolution { points })
+        })
+    };
+    let (batch1_s, batch_ok) = batch(1);
+    let (batch2_s, _) = batch(2);
+    println!(
+        "{{\"trajectory_points\": {}, \"trajectory_s\": {trajectory_s}, \"trajectory_converged\": {trajectory_ok}, \
+         \"batch_points\": {}, \"batch_1_thread_s\": {batch1_s}, \"batch_2_threads_s\": {batch2_s}, \"batch_converged\": {batch_ok}}}",
+        line.len(),
+        targets.len()
+    );
+}
