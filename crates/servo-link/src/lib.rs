@@ -1,5 +1,16 @@
-//! Servo controller board protocols for contikin.
-//!
-//! Placeholder crate: the protocol encoders, calibration and simulated boards are tracked in
-//! the servo-link issue and are not implemented yet.
-#![no_std]
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+
+mod board;
+mod calibration;
+mod crc7;
+mod error;
+pub mod link;
+pub mod maestro;
+pub mod sim;
+pub mod ssc32;
+
+pub use board::{Board, Protocol};
+pub use calibration::{ChannelCalibration, ChannelMap};
+pub use crc7::crc7;
+pub use error::{Error, Result};

@@ -1,0 +1,179 @@
+//! From servo degrees to pulse widths, per channel, and from tendons to channels.
+
+use crate::{Error, Result};
+
+/// How one channel's servo maps angles (deg) to pulse widths (µs), and what it may be sent.
+///
+/// The pulse is linear in the angle between (`min_deg`, `min_us`) and (`max_deg`, `max_us`)
+/// (swapped ends when `reversed`), after adding `offset_deg`. Nothing outside
+/// [`min_deg`, `max_deg`] is ever turned into a pulse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChannelCalibration {
+    /// Pulse width at `min_deg` (µs).
+    pub min_us: f64,
+    /// Pulse width at `max_deg` (µs).
+    pub max_us: f64,
+    /// Smallest angle allowed (deg).
+    pub min_deg: f64,
+    /// Largest angle allowed (deg).
+    pub max_deg: f64,
+    /// The servo turns the other way: `min_deg` maps to `max_us`.
+    pub reversed: bool,
+    /// Added to every angle before mapping (deg): trims a horn mounted off centre.
+    pub offset_deg: f64,
+}
+
+impl ChannelCalibration {
+    /// The MG996R's nominal calibration: 1000 µs at 0° to 2000 µs at 180°, no offset.
+    ///
+    /// Real units differ (measured ~770 to ~2200 µs end to end): calibrate each one before
+    /// driving a tendon to its limits.
+    pub const MG996R: Self = Self {
+        min_us: 1000.0,
+        max_us: 2000.0,
+        min_deg: 0.0,
+        max_deg: 180.0,
+        reversed: false,
+        offset_deg: 0.0,
+    };
+
+    /// Checks the calibration (finite, non-empty ranges, pulses inside 500–2500 µs).
+    pub fn validate(&self, channel: u8) -> Result<()> {
+        let bad = |reason| Err(Error::InvalidCalibration { channel, reason });
+        let all = [
+            self.min_us,
+            self.max_us,
+            self.min_deg,
+            self.max_deg,
+            self.offset_deg,
+        ];
+        if all.iter().any(|v| !v.is_finite()) {
+            return bad("values must be finite");
+        }
+        if self.min_deg >= self.max_deg {
+            return bad("min_deg must be below max_deg");
+        }
+        if self.min_us >= self.max_us {
+            return bad("min_us must be below max_us");
+        }
+        if self.min_us < 500.0 || self.max_us > 2500.0 {
+            return bad("pulses must lie within 500..=2500 us");
+        }
+        Ok(())
+    }
+
+    /// The pulse width (µs) for `angle_deg`, or an error naming the channel and the range.
+    ///
+    /// # Examples
+    /// ```
+    /// use servo_link::ChannelCalibration;
+    /// let c = ChannelCalibration::MG996R;
+    /// assert_eq!(c.pulse_us(3, 90.0)?, 1500.0);
+    /// assert!(c.pulse_us(3, 181.0).is_err());
+    /// # Ok::<(), servo_link::Error>(())
+    /// ```
+    pub fn pulse_us(&self, channel: u8, angle_deg: f64) -> Result<f64> {
+        let angle = angle_deg + self.offset_deg;
+        if !(self.min_deg..=self.max_deg).contains(&angle) {
+            return Err(Error::AngleOutOfRange {
+                channel,
+                angle_deg,
+                min_deg: self.min_deg - self.offset_deg,
+                max_deg: self.max_deg - self.offset_deg,
+            });
+        }
+        Ok(self.pulse_of_offset_angle(angle))
+    }
+
+    /// The pulse (µs) of an angle that already includes the offset and lies in the range.
+    fn pulse_of_offset_angle(&self, angle: f64) -> f64 {
+        let mut t = (angle - self.min_deg) / (self.max_deg - self.min_deg);
+        if self.reversed {
+            t = 1.0 - t;
+        }
+        self.min_us + t * (self.max_us - self.min_us)
+    }
+
+    /// The angle (deg) a pulse width (µs) stands for: the inverse of [`pulse_us`](Self::pulse_us).
+    pub fn angle_deg(&self, pulse_us: f64) -> f64 {
+        let mut t = (pulse_us - self.min_us) / (self.max_us - self.min_us);
+        if self.reversed {
+            t = 1.0 - t;
+        }
+        self.min_deg + t * (self.max_deg - self.min_deg) - self.offset_deg
+    }
+
+    /// Like [`pulse_us`](Self::pulse_us), but an angle outside the range is first clamped to
+    /// it: for callers who explicitly prefer a saturated servo to a refused command.
+    pub fn pulse_us_clamped(&self, channel: u8, angle_deg: f64) -> Result<f64> {
+        let lo = self.min_deg - self.offset_deg;
+        let hi = self.max_deg - self.offset_deg;
+        if angle_deg.is_nan() {
+            return Err(Error::AngleOutOfRange {
+                channel,
+                angle_deg,
+                min_deg: lo,
+                max_deg: hi,
+            });
+        }
+        // Clamped where the range is defined (offset included), so rounding cannot push the
+        // clamped angle back outside.
+        let angle = (angle_deg + self.offset_deg).clamp(self.min_deg, self.max_deg);
+        Ok(self.pulse_of_offset_angle(angle))
+    }
+}
+
+impl Default for ChannelCalibration {
+    fn default() -> Self {
+        Self::MG996R
+    }
+}
+
+/// Which board channel drives which tendon (robot order), with each channel's calibration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChannelMap {
+    /// `(channel, calibration)` per tendon, in the robot's tendon order.
+    pub channels: Vec<(u8, ChannelCalibration)>,
+}
+
+impl ChannelMap {
+    /// Tendon i on channel i, every channel with the same calibration.
+    pub fn identity(tendons: usize, calibration: ChannelCalibration) -> Result<Self> {
+        let channels: Vec<_> = (0..tendons)
+            .map(|i| (u8::try_from(i).unwrap_or(u8::MAX), calibration))
+            .collect();
+        let map = Self { channels };
+        map.validate()?;
+        Ok(map)
+    }
+
+    /// Checks every calibration, and that no channel is used twice.
+    pub fn validate(&self) -> Result<()> {
+        for (i, (channel, c)) in self.channels.iter().enumerate() {
+            c.validate(*channel)?;
+            if self.channels[..i].iter().any(|(other, _)| other == channel) {
+                return Err(Error::InvalidCalibration {
+                    channel: *channel,
+                    reason: "channel used by two tendons",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `(channel, pulse µs)` for each tendon's angle (deg); all or nothing: one angle out of
+    /// range and nothing is returned.
+    pub fn pulses(&self, angles_deg: &[f64]) -> Result<Vec<(u8, f64)>> {
+        if angles_deg.len() != self.channels.len() {
+            return Err(Error::WrongCount {
+                expected: self.channels.len(),
+                got: angles_deg.len(),
+            });
+        }
+        self.channels
+            .iter()
+            .zip(angles_deg)
+            .map(|((ch, c), &a)| Ok((*ch, c.pulse_us(*ch, a)?)))
+            .collect()
+    }
+}

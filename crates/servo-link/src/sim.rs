@@ -1,0 +1,372 @@
+//! Simulated boards: they parse the real byte stream, keep targets, ramp positions, answer
+//! queries and flag bad input, and an in-memory link that can inject faults.
+
+use std::collections::VecDeque;
+use std::io::{self, Read, Write};
+
+use crate::crc7;
+use crate::link::Transport;
+
+/// A fault the simulated link injects into the next reply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// Answer nothing (the driver times out).
+    Silence,
+    /// Answer only the first half of the reply.
+    HalfReply,
+    /// Drop the last byte of the reply.
+    DropLastByte,
+    /// Answer with this byte in front of the reply.
+    Garbage(u8),
+    /// The port vanishes: every later read and write fails.
+    Closed,
+}
+
+/// A board that turns request bytes into reply bytes.
+pub trait SimulatedBoard {
+    /// Takes bytes from the line and returns the bytes the board answers.
+    fn feed(&mut self, bytes: &[u8]) -> Vec<u8>;
+    /// Advances time by `ms`, moving servos towards their targets.
+    fn tick(&mut self, ms: u32);
+}
+
+/// A simulated Maestro: Compact and Pololu framing, optional CRC, 24 channels.
+#[derive(Clone, Debug)]
+pub struct MaestroSim {
+    /// Device number answered to in the Pololu protocol.
+    pub device: u8,
+    /// Expect a CRC-7 byte after each command.
+    pub crc: bool,
+    /// Targets (quarter-µs); 0 = off.
+    pub targets: [u16; 24],
+    /// Positions (quarter-µs), moving towards the targets.
+    pub positions: [u16; 24],
+    /// Speed limits (quarter-µs per 10 ms; 0 = instant).
+    pub speeds: [u16; 24],
+    /// The error register.
+    pub errors: u16,
+    /// Home targets (quarter-µs).
+    pub home: [u16; 24],
+    pending: Vec<u8>,
+}
+
+impl MaestroSim {
+    /// A board with every channel at 1500 µs, home at 1500 µs.
+    pub fn new(device: u8, crc: bool) -> Self {
+        Self {
+            device,
+            crc,
+            targets: [6000; 24],
+            positions: [6000; 24],
+            speeds: [0; 24],
+            errors: 0,
+            home: [6000; 24],
+            pending: Vec::new(),
+        }
+    }
+
+    /// Bytes of data that follow a command byte (without device prefix and CRC).
+    fn data_len(code: u8, pending: &[u8]) -> Option<usize> {
+        Some(match code {
+            0x84 | 0x87 | 0x89 => 3,
+            0x90 => 1,
+            0x93 | 0xA1 | 0xA2 => 0,
+            0x9F => 2 + 2 * usize::from(*pending.first()?),
+            _ => return None,
+        })
+    }
+
+    fn execute(&mut self, code: u8, data: &[u8]) -> Vec<u8> {
+        let word = |i: usize| u16::from(data[i]) | (u16::from(data[i + 1]) << 7);
+        let channel_ok = |c: u8| usize::from(c) < 24;
+        match code {
+            0x84 | 0x87 | 0x89 if !channel_ok(data[0]) => self.errors |= 1 << 4,
+            0x84 => {
+                let c = usize::from(data[0]);
+                self.targets[c] = word(1);
+                if self.speeds[c] == 0 {
+                    self.positions[c] = self.targets[c];
+                }
+            }
+            0x87 => self.speeds[usize::from(data[0])] = word(1),
+            0x89 => {}
+            0x9F => {
+                let (n, first) = (usize::from(data[0]), usize::from(data[1]));
+                if first + n > 24 {
+                    self.errors |= 1 << 4;
+                } else {
+                    for k in 0..n {
+                        self.targets[first + k] = word(2 + 2 * k);
+                        if self.speeds[first + k] == 0 {
+                            self.positions[first + k] = self.targets[first + k];
+                        }
+                    }
+                }
+            }
+            0x90 if channel_ok(data[0]) => {
+                return self.positions[usize::from(data[0])].to_le_bytes().to_vec();
+            }
+            0x90 => self.errors |= 1 << 4,
+            0x93 => return vec![u8::from(self.targets != self.positions)],
+            0xA1 => {
+                let e = self.errors;
+                self.errors = 0;
+                return e.to_le_bytes().to_vec();
+            }
+            0xA2 => {
+                self.targets = self.home;
+                self.positions = self.home;
+            }
+            _ => self.errors |= 1 << 4,
+        }
+        Vec::new()
+    }
+}
+
+impl SimulatedBoard for MaestroSim {
+    fn feed(&mut self, bytes: &[u8]) -> Vec<u8> {
+        let mut reply = Vec::new();
+        self.pending.extend_from_slice(bytes);
+        loop {
+            // Resynchronise on a command byte (MSB set).
+            while let Some(&b) = self.pending.first() {
+                if b & 0x80 != 0 {
+                    break;
+                }
+                self.pending.remove(0);
+                self.errors |= 1 << 4;
+            }
+            let Some(&first) = self.pending.first() else {
+                break;
+            };
+            let (header, code) = if first == 0xAA {
+                if self.pending.len() < 3 {
+                    break;
+                }
+                (3, self.pending[2] | 0x80)
+            } else {
+                (1, first)
+            };
+            let Some(n) = Self::data_len(code, &self.pending[header..]) else {
+                self.errors |= 1 << 4;
+                self.pending.remove(0);
+                continue;
+            };
+            let total = header + n + usize::from(self.crc);
+            if self.pending.len() < total {
+                break;
+            }
+            let packet: Vec<u8> = self.pending.drain(..total).collect();
+            if self.crc && crc7(&packet[..total - 1]) != packet[total - 1] {
+                self.errors |= 1 << 3;
+                continue;
+            }
+            if header == 3 && packet[1] != self.device {
+                continue;
+            }
+            if packet[header..header + n].iter().any(|b| b & 0x80 != 0) {
+                self.errors |= 1 << 4;
+                continue;
+            }
+            reply.extend(self.execute(code, &packet[header..header + n]));
+        }
+        reply
+    }
+
+    fn tick(&mut self, ms: u32) {
+        for c in 0..24 {
+            let step = u32::from(self.speeds[c]) * ms / 10;
+            let (p, t) = (u32::from(self.positions[c]), u32::from(self.targets[c]));
+            if self.speeds[c] == 0 || p.abs_diff(t) <= step {
+                self.positions[c] = self.targets[c];
+            } else if p < t {
+                self.positions[c] = (p + step) as u16;
+            } else {
+                self.positions[c] = (p - step) as u16;
+            }
+        }
+    }
+}
+
+/// A simulated SSC-32: group moves with time, `Q` and `QP` queries, 32 channels.
+#[derive(Clone, Debug)]
+pub struct Ssc32Sim {
+    /// Targets (µs).
+    pub targets: [u16; 32],
+    /// Positions (µs).
+    pub positions: [u16; 32],
+    /// Time left of the current move (ms).
+    pub remaining_ms: u32,
+    line: Vec<u8>,
+}
+
+impl Default for Ssc32Sim {
+    fn default() -> Self {
+        Self {
+            targets: [1500; 32],
+            positions: [1500; 32],
+            remaining_ms: 0,
+            line: Vec::new(),
+        }
+    }
+}
+
+impl Ssc32Sim {
+    fn run(&mut self, line: &str) -> Vec<u8> {
+        if line == "Q" {
+            return vec![if self.remaining_ms > 0 { b'+' } else { b'.' }];
+        }
+        if line.starts_with("QP") {
+            return line
+                .split("QP")
+                .filter(|c| !c.is_empty())
+                .filter_map(|c| c.parse::<usize>().ok())
+                .filter(|&c| c < 32)
+                .map(|c| (self.positions[c] / 10) as u8)
+                .collect();
+        }
+        let mut time = None;
+        let mut moves = Vec::new();
+        for part in line.split('#').filter(|p| !p.is_empty()) {
+            let (part, t) = match part.split_once('T') {
+                Some((p, t)) => (p, t.parse::<u32>().ok()),
+                None => (part, None),
+            };
+            time = time.or(t);
+            let Some((ch, rest)) = part.split_once('P') else {
+                continue;
+            };
+            let pulse = rest.split('S').next().and_then(|p| p.parse::<u16>().ok());
+            if let (Ok(ch), Some(p)) = (ch.parse::<usize>(), pulse)
+                && ch < 32
+                && (500..=2500).contains(&p)
+            {
+                moves.push((ch, p));
+            }
+        }
+        for (ch, p) in moves {
+            self.targets[ch] = p;
+        }
+        self.remaining_ms = time.unwrap_or(0);
+        if self.remaining_ms == 0 {
+            self.positions = self.targets;
+        }
+        Vec::new()
+    }
+}
+
+impl SimulatedBoard for Ssc32Sim {
+    fn feed(&mut self, bytes: &[u8]) -> Vec<u8> {
+        let mut reply = Vec::new();
+        for &b in bytes {
+            if b == b'\r' {
+                let line = String::from_utf8_lossy(&core::mem::take(&mut self.line)).into_owned();
+                reply.extend(self.run(&line));
+            } else if self.line.len() < 4096 {
+                self.line.push(b);
+            }
+        }
+        reply
+    }
+
+    fn tick(&mut self, ms: u32) {
+        if self.remaining_ms <= ms {
+            self.remaining_ms = 0;
+            self.positions = self.targets;
+            return;
+        }
+        let left = f64::from(self.remaining_ms);
+        for c in 0..32 {
+            let (p, t) = (f64::from(self.positions[c]), f64::from(self.targets[c]));
+            self.positions[c] = (p + (t - p) * f64::from(ms) / left).round() as u16;
+        }
+        self.remaining_ms -= ms;
+    }
+}
+
+/// An in-memory link to a simulated board: what is written is fed to the board, its answer is
+/// what reads return; an empty answer reads as a timeout. Faults apply to the next reply.
+pub struct SimLink<B: SimulatedBoard> {
+    /// The board.
+    pub board: B,
+    /// Faults to inject, one per reply, in order.
+    pub faults: VecDeque<Fault>,
+    /// Every byte written, for tests.
+    pub written: Vec<u8>,
+    inbox: VecDeque<u8>,
+    closed: bool,
+}
+
+impl<B: SimulatedBoard> SimLink<B> {
+    /// A link to `board` with no faults.
+    pub fn new(board: B) -> Self {
+        Self {
+            board,
+            faults: VecDeque::new(),
+            written: Vec::new(),
+            inbox: VecDeque::new(),
+            closed: false,
+        }
+    }
+}
+
+fn closed() -> io::Error {
+    io::Error::new(io::ErrorKind::BrokenPipe, "port closed")
+}
+
+impl<B: SimulatedBoard> Write for SimLink<B> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if self.closed {
+            return Err(closed());
+        }
+        self.written.extend_from_slice(buf);
+        let mut reply = self.board.feed(buf);
+        if !reply.is_empty() {
+            match self.faults.pop_front() {
+                Some(Fault::Silence) => reply.clear(),
+                Some(Fault::HalfReply) => reply.truncate(reply.len() / 2),
+                Some(Fault::DropLastByte) => {
+                    reply.pop();
+                }
+                Some(Fault::Garbage(b)) => reply.insert(0, b),
+                Some(Fault::Closed) => {
+                    self.closed = true;
+                    reply.clear();
+                }
+                None => {}
+            }
+        }
+        self.inbox.extend(reply);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl<B: SimulatedBoard> Read for SimLink<B> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        if self.closed {
+            return Err(closed());
+        }
+        if self.inbox.is_empty() {
+            return Err(io::Error::new(io::ErrorKind::TimedOut, "no reply"));
+        }
+        let n = buf.len().min(self.inbox.len());
+        for (b, v) in buf.iter_mut().zip(self.inbox.drain(..n)) {
+            *b = v;
+        }
+        Ok(n)
+    }
+}
+
+impl<B: SimulatedBoard> Transport for SimLink<B> {
+    fn clear_input(&mut self) -> io::Result<()> {
+        if self.closed {
+            return Err(closed());
+        }
+        self.inbox.clear();
+        Ok(())
+    }
+}

@@ -1,0 +1,219 @@
+//! End to end without hardware: angles → bytes → simulated board → queried positions, and
+//! every injected fault gives its error, after which the driver recovers.
+
+use servo_link::maestro::{Framing, Model};
+use servo_link::sim::{Fault, MaestroSim, SimLink, Ssc32Sim};
+use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol};
+
+const ANGLES: [f64; 6] = [83.33, 81.36, 105.31, 31.54, 84.78, 153.69]; // the paper's servo angles
+
+fn maestro(model: Model, framing: Framing, crc: bool) -> Board<SimLink<MaestroSim>> {
+    let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
+    Board::new(
+        SimLink::new(MaestroSim::new(12, crc)),
+        Protocol::Maestro {
+            model,
+            framing,
+            crc,
+        },
+        map,
+    )
+    .unwrap()
+}
+
+#[test]
+fn maestro_positions_equal_the_commanded_pulses() {
+    for (model, framing, crc) in [
+        (Model::Mini12, Framing::Compact, false),
+        (Model::Micro6, Framing::Compact, true),
+        (Model::Mini24, Framing::Pololu { device: 12 }, true),
+    ] {
+        let mut board = maestro(model, framing, crc);
+        board.set_angles(&ANGLES).unwrap();
+        let expected: Vec<f64> = ANGLES
+            .iter()
+            .map(|a| ((1000.0 + a / 180.0 * 1000.0) * 4.0).round() / 4.0)
+            .collect();
+        assert_eq!(
+            board.pulses_us().unwrap(),
+            expected,
+            "{model:?} {framing:?} crc {crc}"
+        );
+        for (a, b) in board.angles_deg().unwrap().iter().zip(ANGLES) {
+            assert!((a - b).abs() < 0.05);
+        }
+        assert!(board.errors().unwrap().is_empty());
+        assert!(!board.moving().unwrap());
+    }
+}
+
+#[test]
+fn out_of_range_angles_send_nothing() {
+    let mut board = maestro(Model::Mini12, Framing::Compact, false);
+    let err = board
+        .set_angles(&[90.0, 90.0, 90.0, 190.0, 90.0, 90.0])
+        .unwrap_err();
+    assert!(matches!(err, Error::AngleOutOfRange { channel: 3, .. }));
+    assert!(board.into_link().written.is_empty());
+}
+
+#[test]
+fn faults_give_typed_errors_and_the_next_command_recovers() {
+    let mut board = maestro(Model::Mini12, Framing::Compact, false);
+    board.retries = 0;
+    board.set_angles(&[90.0; 6]).unwrap();
+    let mut link = board.into_link();
+    for (fault, expected) in [
+        (
+            Fault::Silence,
+            Error::Timeout {
+                expected: 2,
+                got: 0,
+            },
+        ),
+        (
+            Fault::HalfReply,
+            Error::ShortReply {
+                expected: 2,
+                got: 1,
+            },
+        ),
+        (
+            Fault::DropLastByte,
+            Error::ShortReply {
+                expected: 2,
+                got: 1,
+            },
+        ),
+    ] {
+        link.faults.push_back(fault);
+        let mut b = Board::new(
+            link,
+            Protocol::Maestro {
+                model: Model::Mini12,
+                framing: Framing::Compact,
+                crc: false,
+            },
+            ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
+        )
+        .unwrap();
+        b.retries = 0;
+        assert_eq!(b.pulses_us().unwrap_err(), expected, "{fault:?}");
+        // Resynchronised: the next query is answered correctly.
+        assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
+        link = b.into_link();
+    }
+    // Garbage in front of a reply: the two bytes read are wrong, the error flags then show
+    // nothing wrong on the board's side, and a retry gets the right value.
+    link.faults.push_back(Fault::Garbage(0x55));
+    let mut b = Board::new(
+        link,
+        Protocol::Maestro {
+            model: Model::Mini12,
+            framing: Framing::Compact,
+            crc: false,
+        },
+        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
+    )
+    .unwrap();
+    assert_ne!(b.pulses_us().unwrap()[0], 1500.0);
+    assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
+    // A vanished port.
+    let mut link = b.into_link();
+    link.faults.push_back(Fault::Closed);
+    let mut b = Board::new(
+        link,
+        Protocol::Maestro {
+            model: Model::Mini12,
+            framing: Framing::Compact,
+            crc: false,
+        },
+        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
+    )
+    .unwrap();
+    assert!(b.pulses_us().is_err());
+    assert!(matches!(b.set_angles(&[90.0; 6]), Err(Error::Io { .. })));
+}
+
+#[test]
+fn retries_cover_a_lost_reply() {
+    let mut board = maestro(Model::Mini12, Framing::Compact, false);
+    let mut link = board.into_link();
+    link.faults.push_back(Fault::Silence);
+    board = Board::new(
+        link,
+        Protocol::Maestro {
+            model: Model::Mini12,
+            framing: Framing::Compact,
+            crc: false,
+        },
+        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(board.pulses_us().unwrap(), vec![1500.0; 6]);
+}
+
+#[test]
+fn crc_mismatch_sets_the_board_crc_flag_and_is_not_executed() {
+    use servo_link::crc7;
+    use servo_link::sim::SimulatedBoard;
+    let mut sim = MaestroSim::new(12, true);
+    sim.feed(&[0x84, 0x00, 0x70, 0x2E, 0x00]); // wrong CRC (0x2B is right)
+    assert_eq!(sim.targets[0], 6000);
+    sim.feed(&[0x84, 0x00, 0x00, 0x3E, crc7(&[0x84, 0x00, 0x00, 0x3E])]);
+    assert_eq!(sim.targets[0], 7936);
+    let reply = sim.feed(&[0xA1, crc7(&[0xA1])]);
+    let flags = servo_link::maestro::decode_errors(&reply).unwrap();
+    assert_eq!(flags.names().collect::<Vec<_>>(), ["serial CRC error"]);
+    // Reading cleared them.
+    assert_eq!(sim.feed(&[0xA1, crc7(&[0xA1])]), [0, 0]);
+}
+
+#[test]
+fn maestro_speed_ramps_positions() {
+    use servo_link::sim::SimulatedBoard;
+    let mut sim = MaestroSim::new(12, false);
+    sim.feed(&[0x87, 0x00, 40, 0]); // speed 40 quarter-µs per 10 ms on channel 0
+    sim.feed(&[0x84, 0x00, 0x00, 0x3E]); // target 7936 quarter-µs = 1984 µs
+    assert_eq!(sim.feed(&[0x93]), [1]);
+    sim.tick(100);
+    assert_eq!(sim.feed(&[0x90, 0x00]), (6000u16 + 400).to_le_bytes());
+    sim.tick(10_000);
+    assert_eq!(sim.feed(&[0x93]), [0]);
+}
+
+#[test]
+fn ssc32_end_to_end() {
+    let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
+    let mut board = Board::new(
+        SimLink::new(Ssc32Sim::default()),
+        Protocol::Ssc32 {
+            move_time_ms: Some(1000),
+        },
+        map,
+    )
+    .unwrap();
+    board.set_angles(&ANGLES).unwrap();
+    assert!(board.moving().unwrap());
+    let mut link = board.into_link();
+    assert!(
+        link.written
+            .starts_with(b"#0P1463#1P1452#2P1585#3P1175#4P1471#5P1854T1000\r")
+    );
+    use servo_link::sim::SimulatedBoard;
+    link.board.tick(1000);
+    let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
+    let mut board = Board::new(
+        link,
+        Protocol::Ssc32 {
+            move_time_ms: Some(1000),
+        },
+        map,
+    )
+    .unwrap();
+    assert!(!board.moving().unwrap());
+    // QP reports pulse / 10, so positions come back to 10 µs.
+    let pulses = board.pulses_us().unwrap();
+    assert_eq!(pulses, vec![1460.0, 1450.0, 1580.0, 1170.0, 1470.0, 1850.0]);
+    board.go_home().unwrap();
+}
