@@ -9,8 +9,10 @@ pub mod link;
 pub mod maestro;
 pub mod sim;
 pub mod ssc32;
+mod stream;
 
 pub use board::{Board, Protocol};
 pub use calibration::{ChannelCalibration, ChannelMap};
 pub use crc7::crc7;
 pub use error::{Error, Result};
+pub use stream::PlayReport;

@@ -370,3 +370,56 @@ impl<B: SimulatedBoard> Transport for SimLink<B> {
         Ok(())
     }
 }
+
+/// Serves `board` on `port` (the master side of a pseudo-terminal, or any port) until `stop`
+/// is raised: reads what arrives, answers, and advances the board's clock by the time that
+/// passed. The port's read timeout sets how often `stop` is checked.
+pub fn serve<B: SimulatedBoard, P: Read + Write>(
+    mut board: B,
+    port: &mut P,
+    stop: &std::sync::atomic::AtomicBool,
+) -> io::Result<B> {
+    let mut buf = [0u8; 256];
+    let mut last = std::time::Instant::now();
+    while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+        let n = match port.read(&mut buf) {
+            Ok(n) => n,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::TimedOut
+                        | io::ErrorKind::WouldBlock
+                        | io::ErrorKind::Interrupted
+                ) =>
+            {
+                0
+            }
+            // No client on the other side of a pseudo-terminal (yet, or any more): wait.
+            Err(e) if is_hang_up(&e) => {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+                0
+            }
+            Err(e) => return Err(e),
+        };
+        let elapsed = last.elapsed();
+        if elapsed.as_millis() > 0 {
+            board.tick(u32::try_from(elapsed.as_millis()).unwrap_or(u32::MAX));
+            last = std::time::Instant::now();
+        }
+        if n > 0 {
+            let reply = board.feed(&buf[..n]);
+            if !reply.is_empty() {
+                match port.write_all(&reply).and_then(|()| port.flush()) {
+                    Err(e) if is_hang_up(&e) => {}
+                    other => other?,
+                }
+            }
+        }
+    }
+    Ok(board)
+}
+
+/// A pseudo-terminal whose other side is closed answers EIO or a broken pipe.
+fn is_hang_up(e: &io::Error) -> bool {
+    e.kind() == io::ErrorKind::BrokenPipe || e.raw_os_error() == Some(5)
+}
