@@ -7,7 +7,8 @@ use crate::{Error, Result};
 /// The pulse is linear in the angle between (`min_deg`, `min_us`) and (`max_deg`, `max_us`)
 /// (swapped ends when `reversed`), after adding `offset_deg`. Nothing outside
 /// [`min_deg`, `max_deg`] is ever turned into a pulse.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct ChannelCalibration {
     /// Pulse width at `min_deg` (µs).
     pub min_us: f64,
@@ -134,6 +135,36 @@ impl Default for ChannelCalibration {
 pub struct ChannelMap {
     /// `(channel, calibration)` per tendon, in the robot's tendon order.
     pub channels: Vec<(u8, ChannelCalibration)>,
+}
+
+/// One entry of a calibration file: a channel and its calibration (MG996R defaults for any
+/// field left out).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ChannelEntry {
+    /// Board channel.
+    pub channel: u8,
+    /// Its calibration.
+    #[serde(flatten)]
+    pub calibration: ChannelCalibration,
+}
+
+/// A calibration file: `[[channels]]` entries in the robot's tendon order.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CalibrationFile {
+    /// The entries, tendon 0 first.
+    pub channels: Vec<ChannelEntry>,
+}
+
+impl From<CalibrationFile> for ChannelMap {
+    fn from(f: CalibrationFile) -> Self {
+        Self {
+            channels: f
+                .channels
+                .into_iter()
+                .map(|e| (e.channel, e.calibration))
+                .collect(),
+        }
+    }
 }
 
 impl ChannelMap {

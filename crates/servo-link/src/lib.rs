@@ -12,7 +12,7 @@ pub mod ssc32;
 mod stream;
 
 pub use board::{Board, Protocol};
-pub use calibration::{ChannelCalibration, ChannelMap};
+pub use calibration::{CalibrationFile, ChannelCalibration, ChannelEntry, ChannelMap};
 pub use crc7::crc7;
 pub use error::{Error, Result};
 pub use stream::PlayReport;
