@@ -12,6 +12,7 @@ Millimetres and radians everywhere; degrees only for servo angles. Arrays are fl
 """
 
 from contikin._contikin import (
+    Board,
     IkResult,
     Robot,
     TrajectoryResult,
@@ -22,6 +23,7 @@ from contikin._contikin import (
 )
 
 __all__ = [
+    "Board",
     "IkResult",
     "Robot",
     "TrajectoryResult",

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
-__all__ = ["Robot", "IkResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "IkResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -150,3 +150,32 @@ def circle(center: ArrayLike, radius: float, n: int, normal: ArrayLike | None = 
 
 def polyline(points: ArrayLike, n: int) -> NDArray[np.float64]:
     """n points evenly by arc length along a polyline (M, 3) (mm): (n, 3)."""
+
+@final
+class Board:
+    """A servo board (Pololu Maestro or Lynxmotion SSC-32), serial or simulated in memory.
+    Angles are servo degrees in the robot's tendon order."""
+
+    @staticmethod
+    def open(
+        port: str,
+        protocol: Literal["maestro", "ssc32"] = "maestro",
+        baud: int = 115200,
+        calibration: str | None = None,
+        channels: int = 6,
+        crc: bool = False,
+        device: int | None = None,
+        model: Literal["micro6", "mini12", "mini18", "mini24"] = "mini12",
+        timeout_ms: int = 200,
+    ) -> Board: ...
+    @staticmethod
+    def simulated(protocol: Literal["maestro", "ssc32"] = "maestro", channels: int = 6, calibration: str | None = None) -> Board: ...
+    def set_angles(self, angles: ArrayLike) -> None: ...
+    def positions(self) -> NDArray[np.float64]:
+        """Reported pulse widths (us)."""
+    def angles(self) -> NDArray[np.float64]:
+        """Reported angles (deg)."""
+    def moving(self) -> bool: ...
+    def errors(self) -> list[str]: ...
+    def go_home(self) -> None: ...
+    def play(self, trajectory: TrajectoryResult | ArrayLike, dt: float, wait: bool = False) -> int: ...

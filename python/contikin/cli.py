@@ -217,6 +217,36 @@ def _trajectory(args: argparse.Namespace) -> int:
     return 0
 
 
+def _send(args: argparse.Namespace) -> int:
+    robot = _robot(args)
+    target = np.array([args.x, args.y, args.z], dtype=float)
+    if not np.all(np.isfinite(target)):
+        raise _Fail(f"target {_fmt(target, 3)} must be finite numbers (mm)")
+    r = robot.ik(target)
+    if not r.converged:
+        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm; nothing sent",
+              file=sys.stderr)
+        return 1
+    try:
+        angles = robot.servo_angles(r.q)
+    except ValueError as e:
+        raise _Fail(f"servo angles out of range for this target: {e}") from None
+    try:
+        if args.port is None:
+            board = contikin.Board.simulated(args.protocol, channels=robot.n_tendons, calibration=args.calibration)
+        else:
+            board = contikin.Board.open(args.port, args.protocol, baud=args.baud, calibration=args.calibration,
+                                        channels=robot.n_tendons)
+        board.set_angles(angles)
+        reported = board.angles()
+    except (OSError, ValueError) as e:
+        raise _Fail(str(e)) from None
+    where = args.port or f"a simulated {args.protocol} board"
+    print(f"sent {_fmt(angles, 2)} deg to {where}")
+    print(f"board reports {_fmt(reported, 2)} deg")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="contikin", description="Kinematics of tendon-driven continuum robots (mm, rad, deg).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -236,6 +266,16 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--json", action="store_true", help="print one JSON object")
     robot_option(i)
     i.set_defaults(run=_ik)
+
+    s = sub.add_parser("send", help="solve X Y Z (mm) and send the servo angles to a board")
+    for axis in "xyz":
+        s.add_argument(axis, type=float, help=f"target {axis} (mm)")
+    s.add_argument("--port", help="serial port of the board; default: a simulated board")
+    s.add_argument("--protocol", choices=["maestro", "ssc32"], default="maestro")
+    s.add_argument("--baud", type=int, default=115200)
+    s.add_argument("--calibration", metavar="FILE", help="servo calibration (TOML, as servo-link reads)")
+    robot_option(s)
+    s.set_defaults(run=_send)
 
     t = sub.add_parser("trajectory", help="solve a line or a circle, warm-started point to point")
     shapes = t.add_subparsers(dest="shape", required=True, parser_class=_Parser)

@@ -75,3 +75,11 @@ def test_unreachable_target_is_reported_with_its_residual():
     r = run("ik", "0", "0", "400")
     assert r.returncode == 1
     assert "unreachable" in r.stderr and "best residual 90" in r.stderr
+
+
+def test_send_to_a_simulated_board():
+    r = run("send", "100", "-100", "230", "--protocol", "ssc32")
+    assert r.returncode == 0, r.stderr
+    assert "sent (" in r.stdout and "board reports (" in r.stdout
+    bad = run("send", "0", "0", "400")
+    assert bad.returncode == 1 and "nothing sent" in bad.stderr

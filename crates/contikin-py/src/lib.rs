@@ -2,6 +2,7 @@
 //! kinematics live in the `contikin` crate. Imported as `contikin._contikin`.
 
 mod arrays;
+mod board;
 mod robot;
 mod solve;
 
@@ -10,6 +11,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
+    m.add_class::<board::PyBoard>()?;
     m.add_class::<solve::PyIkResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_function(wrap_pyfunction!(arrays::line, m)?)?;
