@@ -7,7 +7,7 @@ NO_STD_TARGET := thumbv7em-none-eabihf
 VENV := .venv
 PYTHON ?= python3
 
-.PHONY: help setup venv demo test lint test-rust test-python package-check rust-example no-std doc bench
+.PHONY: help setup venv demo test lint test-rust test-python package-check fuzz rust-example no-std doc bench
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -51,6 +51,9 @@ package-check: venv ## release wheel into a fresh venv, used away from the sourc
 	target/package-check/venv/bin/python -m pip install --quiet target/package-check/wheels/*.whl
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/python -c "import contikin, numpy; r = contikin.Robot.paper().ik([100, -100, 230]); assert r.converged, r; print('wheel OK:', contikin.__file__)"
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/contikin ik 100 -100 230 --json > /dev/null
+
+fuzz: ## cargo fuzz on servo-link's decoders and simulators, 60 s each (needs nightly and cargo-fuzz)
+	cd fuzz && for t in decoders maestro_sim ssc32_sim; do cargo +nightly fuzz run $$t -- -max_total_time=60 || exit 1; done
 
 rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 	$(CARGO) run --release -p contikin --example paper
