@@ -142,6 +142,29 @@ pub fn polyline(
     }))
 }
 
+/// `n` time stamps `0, dt, 2·dt, ...` (s) for a trajectory of `n` samples.
+///
+/// # Examples
+/// ```
+/// let t: Vec<f64> = contikin::timestamps(6, 0.2)?.collect(); // the paper's t = 0, 0.2, ..., 1 s
+/// assert!((t[5] - 1.0).abs() < 1e-12);
+/// assert!(contikin::timestamps(3, 0.0).is_err());
+/// # Ok::<(), contikin::Error>(())
+/// ```
+pub fn timestamps(
+    n: usize,
+    dt_s: f64,
+) -> Result<impl DoubleEndedIterator<Item = f64> + ExactSizeIterator + Clone, Error> {
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return Err(Error::NotPositive {
+            segment: 0,
+            field: "dt_s",
+            value: dt_s,
+        });
+    }
+    Ok((0..n).map(move |k| k as f64 * dt_s))
+}
+
 /// Which solver a trajectory uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solver {

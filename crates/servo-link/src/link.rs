@@ -9,6 +9,9 @@ use crate::{Error, Result};
 pub trait Transport: Read + Write {
     /// Discards whatever has arrived and not been read.
     fn clear_input(&mut self) -> io::Result<()>;
+
+    /// Bytes that have arrived and not been read yet.
+    fn pending_input(&mut self) -> io::Result<usize>;
 }
 
 impl Transport for Box<dyn serialport::SerialPort> {
@@ -16,12 +19,20 @@ impl Transport for Box<dyn serialport::SerialPort> {
         self.clear(serialport::ClearBuffer::Input)
             .map_err(io::Error::from)
     }
+
+    fn pending_input(&mut self) -> io::Result<usize> {
+        Ok(self.bytes_to_read().map_err(io::Error::from)? as usize)
+    }
 }
 
 #[cfg(unix)]
 impl Transport for serialport::TTYPort {
     fn clear_input(&mut self) -> io::Result<()> {
         serialport::SerialPort::clear(self, serialport::ClearBuffer::Input).map_err(io::Error::from)
+    }
+
+    fn pending_input(&mut self) -> io::Result<usize> {
+        Ok(serialport::SerialPort::bytes_to_read(self).map_err(io::Error::from)? as usize)
     }
 }
 
@@ -101,6 +112,11 @@ fn exchange_once<T: Transport>(link: &mut T, request: &[u8], reply_len: usize) -
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
             Err(e) => return Err(e.into()),
         }
+    }
+    // More than the reply arrived: the line is out of step (noise, or a late answer), so the
+    // bytes read cannot be trusted.
+    if reply_len > 0 && link.pending_input()? > 0 {
+        return Err(Error::Garbage { byte: reply[0] });
     }
     Ok(reply)
 }

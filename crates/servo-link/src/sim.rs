@@ -369,6 +369,10 @@ impl<B: SimulatedBoard> Transport for SimLink<B> {
         self.inbox.clear();
         Ok(())
     }
+
+    fn pending_input(&mut self) -> io::Result<usize> {
+        Ok(self.inbox.len())
+    }
 }
 
 /// Serves `board` on `port` (the master side of a pseudo-terminal, or any port) until `stop`

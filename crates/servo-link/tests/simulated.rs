@@ -103,8 +103,8 @@ fn faults_give_typed_errors_and_the_next_command_recovers() {
         assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
         link = b.into_link();
     }
-    // Garbage in front of a reply: the two bytes read are wrong, the error flags then show
-    // nothing wrong on the board's side, and a retry gets the right value.
+    // Garbage in front of a reply: more bytes arrive than the reply has, so the reply is
+    // refused as garbage instead of decoded wrong; the next query is in step again.
     link.faults.push_back(Fault::Garbage(0x55));
     let mut b = Board::new(
         link,
@@ -116,7 +116,23 @@ fn faults_give_typed_errors_and_the_next_command_recovers() {
         ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
     )
     .unwrap();
-    assert_ne!(b.pulses_us().unwrap()[0], 1500.0);
+    b.retries = 0;
+    assert_eq!(b.pulses_us().unwrap_err(), Error::Garbage { byte: 0x55 });
+    assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
+    // With retries (the default), the same fault is absorbed.
+    b.retries = 2;
+    let mut link = b.into_link();
+    link.faults.push_back(Fault::Garbage(0x55));
+    let mut b = Board::new(
+        link,
+        Protocol::Maestro {
+            model: Model::Mini12,
+            framing: Framing::Compact,
+            crc: false,
+        },
+        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
+    )
+    .unwrap();
     assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
     // A vanished port.
     let mut link = b.into_link();
