@@ -22,6 +22,25 @@ pub enum Fault {
     Closed,
 }
 
+impl Fault {
+    /// Spoils `reply` as this fault does; true when the port is to close.
+    pub fn apply(self, reply: &mut Vec<u8>) -> bool {
+        match self {
+            Self::Silence => reply.clear(),
+            Self::HalfReply => reply.truncate(reply.len() / 2),
+            Self::DropLastByte => {
+                reply.pop();
+            }
+            Self::Garbage(b) => reply.insert(0, b),
+            Self::Closed => {
+                reply.clear();
+                return true;
+            }
+        }
+        false
+    }
+}
+
 /// A board that turns request bytes into reply bytes.
 pub trait SimulatedBoard {
     /// Takes bytes from the line and returns the bytes the board answers.
@@ -321,20 +340,10 @@ impl<B: SimulatedBoard> Write for SimLink<B> {
         }
         self.written.extend_from_slice(buf);
         let mut reply = self.board.feed(buf);
-        if !reply.is_empty() {
-            match self.faults.pop_front() {
-                Some(Fault::Silence) => reply.clear(),
-                Some(Fault::HalfReply) => reply.truncate(reply.len() / 2),
-                Some(Fault::DropLastByte) => {
-                    reply.pop();
-                }
-                Some(Fault::Garbage(b)) => reply.insert(0, b),
-                Some(Fault::Closed) => {
-                    self.closed = true;
-                    reply.clear();
-                }
-                None => {}
-            }
+        if !reply.is_empty()
+            && let Some(fault) = self.faults.pop_front()
+        {
+            self.closed = fault.apply(&mut reply);
         }
         self.inbox.extend(reply);
         Ok(buf.len())
@@ -377,11 +386,13 @@ impl<B: SimulatedBoard> Transport for SimLink<B> {
 
 /// Serves `board` on `port` (the master side of a pseudo-terminal, or any port) until `stop`
 /// is raised: reads what arrives, answers, and advances the board's clock by the time that
-/// passed. The port's read timeout sets how often `stop` is checked.
+/// passed. The port's read timeout sets how often `stop` is checked. `fault` is asked before
+/// each reply and may spoil it; [`Fault::Closed`] ends serving (the port closes).
 pub fn serve<B: SimulatedBoard, P: Read + Write>(
     mut board: B,
     port: &mut P,
     stop: &std::sync::atomic::AtomicBool,
+    mut fault: impl FnMut() -> Option<Fault>,
 ) -> io::Result<B> {
     let mut buf = [0u8; 256];
     let mut last = std::time::Instant::now();
@@ -411,7 +422,13 @@ pub fn serve<B: SimulatedBoard, P: Read + Write>(
             last = std::time::Instant::now();
         }
         if n > 0 {
-            let reply = board.feed(&buf[..n]);
+            let mut reply = board.feed(&buf[..n]);
+            if !reply.is_empty()
+                && let Some(f) = fault()
+                && f.apply(&mut reply)
+            {
+                return Ok(board);
+            }
             if !reply.is_empty() {
                 match port.write_all(&reply).and_then(|()| port.flush()) {
                     Err(e) if is_hang_up(&e) => {}

@@ -21,7 +21,8 @@ fn on_pty<B: SimulatedBoard + Send + 'static>(board: B, f: impl FnOnce(TTYPort))
     slave.set_timeout(Duration::from_millis(200)).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    let server = std::thread::spawn(move || serve(board, &mut master, &flag).expect("serving"));
+    let server =
+        std::thread::spawn(move || serve(board, &mut master, &flag, || None).expect("serving"));
     f(slave);
     stop.store(true, Ordering::SeqCst);
     server.join().expect("server thread")
@@ -111,4 +112,54 @@ fn a_silent_board_times_out_instead_of_hanging() {
         }
     );
     assert!(start.elapsed() < Duration::from_secs(2));
+}
+
+#[test]
+fn faults_injected_by_the_served_simulator() {
+    let _guard = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let (mut master, mut slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(5)).unwrap();
+    slave.set_timeout(Duration::from_millis(100)).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let mut faults = vec![
+        servo_link::sim::Fault::HalfReply,
+        servo_link::sim::Fault::Silence,
+    ]
+    .into_iter();
+    let server = std::thread::spawn(move || {
+        serve(MaestroSim::new(12, false), &mut master, &flag, move || {
+            faults.next()
+        })
+        .unwrap()
+    });
+    let protocol = Protocol::Maestro {
+        model: Model::Mini12,
+        framing: Framing::Compact,
+        crc: false,
+    };
+    let mut board = Board::new(
+        slave,
+        protocol,
+        ChannelMap::identity(1, ChannelCalibration::MG996R).unwrap(),
+    )
+    .unwrap();
+    board.retries = 0;
+    assert_eq!(
+        board.pulses_us().unwrap_err(),
+        Error::ShortReply {
+            expected: 2,
+            got: 1
+        }
+    );
+    assert_eq!(
+        board.pulses_us().unwrap_err(),
+        Error::Timeout {
+            expected: 2,
+            got: 0
+        }
+    );
+    assert_eq!(board.pulses_us().unwrap(), vec![1500.0]);
+    stop.store(true, Ordering::SeqCst);
+    server.join().unwrap();
 }

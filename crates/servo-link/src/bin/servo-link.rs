@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use servo_link::maestro::{Framing, Model};
-use servo_link::sim::{MaestroSim, Ssc32Sim, serve};
+use servo_link::sim::{Fault, MaestroSim, Ssc32Sim, serve};
 use servo_link::{Board, CalibrationFile, ChannelCalibration, ChannelMap, Protocol};
 
 #[derive(Parser)]
@@ -26,6 +26,27 @@ struct Cli {
 enum Kind {
     Maestro,
     Ssc32,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FaultKind {
+    Silence,
+    HalfReply,
+    DropLastByte,
+    Garbage,
+    Close,
+}
+
+impl From<FaultKind> for Fault {
+    fn from(k: FaultKind) -> Self {
+        match k {
+            FaultKind::Silence => Fault::Silence,
+            FaultKind::HalfReply => Fault::HalfReply,
+            FaultKind::DropLastByte => Fault::DropLastByte,
+            FaultKind::Garbage => Fault::Garbage(0x55),
+            FaultKind::Close => Fault::Closed,
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -70,6 +91,12 @@ enum Command {
         /// Maestro: device number for the Pololu protocol.
         #[arg(long, default_value_t = 12)]
         device: u8,
+        /// Spoil replies: silence, half-reply, drop-last-byte, garbage, close.
+        #[arg(long, value_enum)]
+        fault: Option<FaultKind>,
+        /// With --fault: spoil every N-th reply.
+        #[arg(long, default_value_t = 1)]
+        every: u32,
     },
     /// Move the servos to angles (deg), tendon order, comma-separated.
     Send {
@@ -198,6 +225,8 @@ fn run(cli: Cli) -> Fallible<()> {
             protocol,
             crc,
             device,
+            fault,
+            every,
         } => {
             let (mut master, slave) = serialport::TTYPort::pair()
                 .map_err(|e| format!("cannot create a pseudo-terminal: {e}"))?;
@@ -218,11 +247,18 @@ fn run(cli: Cli) -> Fallible<()> {
                     Kind::Ssc32 => "SSC-32",
                 }
             );
+            let mut count = 0u32;
+            let faults = move || {
+                count += 1;
+                fault
+                    .filter(|_| count.is_multiple_of(every.max(1)))
+                    .map(Fault::from)
+            };
             let result = match protocol {
                 Kind::Maestro => {
-                    serve(MaestroSim::new(device, crc), &mut master, &stop).map(|_| ())
+                    serve(MaestroSim::new(device, crc), &mut master, &stop, faults).map(|_| ())
                 }
-                Kind::Ssc32 => serve(Ssc32Sim::default(), &mut master, &stop).map(|_| ()),
+                Kind::Ssc32 => serve(Ssc32Sim::default(), &mut master, &stop, faults).map(|_| ()),
             };
             result.map_err(|e| e.to_string())
         }
