@@ -182,6 +182,35 @@ impl<const N: usize> Chord<N> {
     }
 }
 
+/// Solves the symmetric positive definite 3 × 3 system `a·y = e` by the adjugate (one
+/// division); None when `a` is not positive definite to working precision.
+fn solve_symmetric3(a: &Matrix3<f64>, e: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let (a00, a01, a02, a11, a12, a22) = (
+        a[(0, 0)],
+        a[(0, 1)],
+        a[(0, 2)],
+        a[(1, 1)],
+        a[(1, 2)],
+        a[(2, 2)],
+    );
+    let c00 = a11 * a22 - a12 * a12;
+    let c01 = a02 * a12 - a01 * a22;
+    let c02 = a01 * a12 - a02 * a11;
+    let c11 = a00 * a22 - a02 * a02;
+    let c12 = a01 * a02 - a00 * a12;
+    let c22 = a00 * a11 - a01 * a01;
+    let det = a00 * c00 + a01 * c01 + a02 * c02;
+    if !(det > 0.0 && det.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some(Vector3::new(
+        (c00 * e.x + c01 * e.y + c02 * e.z) * inv,
+        (c01 * e.x + c11 * e.y + c12 * e.z) * inv,
+        (c02 * e.x + c12 * e.y + c22 * e.z) * inv,
+    ))
+}
+
 fn finite3(v: &Vector3<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -265,10 +294,9 @@ impl<const N: usize> Robot<N> {
             let gram = j.gram();
             let floor = 1e-12 * gram.trace();
             let a = gram + Matrix3::identity() * (mu * err * err + floor);
-            let Some(chol) = a.cholesky() else {
+            let Some(y) = solve_symmetric3(&a, &e) else {
                 break AttemptEnd::Stalled;
             };
-            let y = chol.solve(&e);
             let mut step = j.0.map(|b| b.transpose() * y);
             let largest = step.iter().fold(0.0_f64, |m, s| m.max(s.norm_squared()));
             if largest > o.max_step_rad * o.max_step_rad {

@@ -258,7 +258,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                 };
                 let (mut current, mut chord_steps) = (start, 0);
                 let mut err = (target - current.tip).norm();
-                while let Some(chord) = self.chord {
+                while let Some(chord) = &self.chord {
                     if err < o.tolerance_mm || chord_steps >= o.max_iterations.min(3) {
                         break;
                     }
