@@ -143,11 +143,16 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _ik(args: argparse.Namespace) -> int:
-    robot = _robot(args)
+def _target(args: argparse.Namespace) -> np.ndarray:
+    """The X Y Z arguments (mm), checked finite."""
     target = np.array([args.x, args.y, args.z], dtype=float)
     if not np.all(np.isfinite(target)):
         raise _Fail(f"target {_fmt(target, 3)} must be finite numbers (mm)")
+    return target
+
+
+def _ik(args: argparse.Namespace) -> int:
+    robot, target = _robot(args), _target(args)
     r = robot.ik(target, solver=cast(Literal["robust", "paper"], args.solver))
     servo = robot.servo_angles(r.q, check=False)
     if args.json:
@@ -218,10 +223,7 @@ def _trajectory(args: argparse.Namespace) -> int:
 
 
 def _send(args: argparse.Namespace) -> int:
-    robot = _robot(args)
-    target = np.array([args.x, args.y, args.z], dtype=float)
-    if not np.all(np.isfinite(target)):
-        raise _Fail(f"target {_fmt(target, 3)} must be finite numbers (mm)")
+    robot, target = _robot(args), _target(args)
     r = robot.ik(target)
     if not r.converged:
         print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm; nothing sent",

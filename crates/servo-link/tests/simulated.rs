@@ -21,6 +21,17 @@ fn maestro(model: Model, framing: Framing, crc: bool) -> Board<SimLink<MaestroSi
     .unwrap()
 }
 
+/// A Mini Maestro 12 in the Compact protocol on `link`, six MG996R channels.
+fn compact_mini12(link: SimLink<MaestroSim>) -> Board<SimLink<MaestroSim>> {
+    let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
+    let protocol = Protocol::Maestro {
+        model: Model::Mini12,
+        framing: Framing::Compact,
+        crc: false,
+    };
+    Board::new(link, protocol, map).unwrap()
+}
+
 #[test]
 fn maestro_positions_equal_the_commanded_pulses() {
     for (model, framing, crc) in [
@@ -87,16 +98,7 @@ fn faults_give_typed_errors_and_the_next_command_recovers() {
         ),
     ] {
         link.faults.push_back(fault);
-        let mut b = Board::new(
-            link,
-            Protocol::Maestro {
-                model: Model::Mini12,
-                framing: Framing::Compact,
-                crc: false,
-            },
-            ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-        )
-        .unwrap();
+        let mut b = compact_mini12(link);
         b.retries = 0;
         assert_eq!(b.pulses_us().unwrap_err(), expected, "{fault:?}");
         // Resynchronised: the next query is answered correctly.
@@ -106,16 +108,7 @@ fn faults_give_typed_errors_and_the_next_command_recovers() {
     // Garbage in front of a reply: more bytes arrive than the reply has, so the reply is
     // refused as garbage instead of decoded wrong; the next query is in step again.
     link.faults.push_back(Fault::Garbage(0x55));
-    let mut b = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    let mut b = compact_mini12(link);
     b.retries = 0;
     assert_eq!(b.pulses_us().unwrap_err(), Error::Garbage { byte: 0x55 });
     assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
@@ -123,30 +116,12 @@ fn faults_give_typed_errors_and_the_next_command_recovers() {
     b.retries = 2;
     let mut link = b.into_link();
     link.faults.push_back(Fault::Garbage(0x55));
-    let mut b = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    let mut b = compact_mini12(link);
     assert_eq!(b.pulses_us().unwrap(), vec![1500.0; 6]);
     // A vanished port.
     let mut link = b.into_link();
     link.faults.push_back(Fault::Closed);
-    let mut b = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    let mut b = compact_mini12(link);
     assert!(b.pulses_us().is_err());
     assert!(matches!(b.set_angles(&[90.0; 6]), Err(Error::Io { .. })));
 }
@@ -156,16 +131,7 @@ fn retries_cover_a_lost_reply() {
     let mut board = maestro(Model::Mini12, Framing::Compact, false);
     let mut link = board.into_link();
     link.faults.push_back(Fault::Silence);
-    board = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    board = compact_mini12(link);
     assert_eq!(board.pulses_us().unwrap(), vec![1500.0; 6]);
 }
 
