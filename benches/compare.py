@@ -136,7 +136,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--random", type=int, default=10_000, help="random reachable targets (default %(default)s)")
     p.add_argument("--reference-subset", type=int, default=500, help="targets per set for numpy/scipy (default %(default)s)")
-    p.add_argument("--repeats", type=int, default=7, help="repeats of each contikin call (default %(default)s)")
+    p.add_argument("--repeats", type=int, default=7, help="repeats of each contikin call per round (default %(default)s)")
     args = p.parse_args()
 
     robot = contikin.Robot.paper()
@@ -157,9 +157,23 @@ def main() -> int:
 
     print(f"contikin {contikin.__version__}, numpy {np.__version__}, Python {platform.python_version()}, "
           f"{platform.machine()}, {os.cpu_count()} cores", file=sys.stderr)
-    # Dense Fig. 8 line, warm-started.
-    t_traj, traj = median_call(lambda: robot.solve_trajectory(line), args.repeats)
+    # contikin from Python and the same work in Rust, measured back to back (three rounds,
+    # interleaved, medians) before the slow references run, so both see the same machine.
+    py_traj, py_b1, py_b2, rust_runs = [], [], [], []
+    for _ in range(3):
+        t_traj, traj = median_call(lambda: robot.solve_trajectory(line), args.repeats)
+        t_b1, b1 = median_call(lambda: robot.solve_batch(random_targets, threads=1), args.repeats)
+        t_b2, b2 = median_call(lambda: robot.solve_batch(random_targets, threads=2), args.repeats)
+        py_traj.append(t_traj), py_b1.append(t_b1), py_b2.append(t_b2)
+        rust_runs.append(rust_timing(random_targets, line, args.repeats))
+    t_traj, t_b1, t_b2 = float(np.median(py_traj)), float(np.median(py_b1)), float(np.median(py_b2))
+    rust = {k: float(np.median([r[k] for r in rust_runs])) for k in rust_runs[0]}
+    rust_traj = rust["trajectory_s"] / rust["trajectory_points"]
+    rust_b1 = rust["batch_1_thread_s"] / rust["batch_points"]
+    rust_b2 = rust["batch_2_threads_s"] / rust["batch_points"]
+
     row("contikin solve_trajectory", line, traj.q, traj.iterations, t_traj / len(line))
+    rows.append(("  same work in Rust", len(line), 100 * rust["trajectory_converged"] / len(line), float("nan"), rust_traj))
     # The warm references start their first point where contikin's answer is, as the paper
     # starts from a good guess.
     first = traj.q[0]
@@ -168,24 +182,15 @@ def main() -> int:
     line_numpy = ref["median_s"]
     ref = run_reference(scipy_lsq, line[:m], warm=True, first=first)
     row("scipy least_squares, warm", line[:m], ref["q"], ref["iterations"], ref["median_s"])
-    # Random targets, cold.
-    t_b1, b1 = median_call(lambda: robot.solve_batch(random_targets, threads=1), args.repeats)
-    t_b2, b2 = median_call(lambda: robot.solve_batch(random_targets, threads=2), args.repeats)
     row("contikin solve_batch, 1 thread", random_targets, b1.q, b1.iterations, t_b1 / len(random_targets))
+    rows.append(("  same work in Rust, 1 thread", len(random_targets), 100 * rust["batch_converged"] / len(random_targets), float("nan"), rust_b1))
     row("contikin solve_batch, 2 threads", random_targets, b2.q, b2.iterations, t_b2 / len(random_targets))
+    rows.append(("  same work in Rust, 2 threads", len(random_targets), float("nan"), float("nan"), rust_b2))
     ref = run_reference(numpy_paper, random_targets[:m], warm=False)
     row("numpy eq. (12), from straight", random_targets[:m], ref["q"], ref["iterations"], ref["median_s"])
     random_numpy = ref["median_s"]
     ref = run_reference(scipy_lsq, random_targets[:m], warm=False)
     row("scipy least_squares, from straight", random_targets[:m], ref["q"], ref["iterations"], ref["median_s"])
-
-    rust = rust_timing(random_targets, line, args.repeats)
-    rust_traj = rust["trajectory_s"] / rust["trajectory_points"]
-    rust_b1 = rust["batch_1_thread_s"] / rust["batch_points"]
-    rust_b2 = rust["batch_2_threads_s"] / rust["batch_points"]
-    rows.insert(1, ("  same work in Rust", len(line), 100 * rust["trajectory_converged"] / len(line), float("nan"), rust_traj))
-    rows.insert(5, ("  same work in Rust, 1 thread", len(random_targets), 100 * rust["batch_converged"] / len(random_targets), float("nan"), rust_b1))
-    rows.insert(6, ("  same work in Rust, 2 threads", len(random_targets), float("nan"), float("nan"), rust_b2))
 
     print("| solver | targets | success % | median iterations | median time per point |")
     print("| --- | ---: | ---: | ---: | ---: |")

@@ -272,6 +272,9 @@ pub struct Robot<const N: usize> {
     convention: Convention,
     coupling: Coupling,
     n_tendons: usize,
+    /// d·(cos ψ, sin ψ) per tendon, robot order (mm): derived from the segments once, since
+    /// every tendon length change is this vector dotted with a bending vector.
+    tendon_axes: heapless::Vec<nalgebra::Vector2<f64>, MAX_TENDONS>,
 }
 
 impl<const N: usize> Robot<N> {
@@ -299,11 +302,21 @@ impl<const N: usize> Robot<N> {
                 max: MAX_TENDONS,
             });
         }
+        let tendon_axes = segments
+            .iter()
+            .flat_map(|s| {
+                s.tendons.iter().map(|t| {
+                    let (sin, cos) = libm::sincos(t.hole_angle_rad);
+                    nalgebra::Vector2::new(cos, sin) * s.tendon_radius_mm
+                })
+            })
+            .collect();
         Ok(Self {
             segments,
             convention,
             coupling,
             n_tendons,
+            tendon_axes,
         })
     }
 
@@ -320,6 +333,11 @@ impl<const N: usize> Robot<N> {
     /// How tendon length changes are counted.
     pub fn coupling(&self) -> Coupling {
         self.coupling
+    }
+
+    /// d·(cos ψ, sin ψ) of every tendon, robot order (mm).
+    pub(crate) fn tendon_axes(&self) -> &[nalgebra::Vector2<f64>] {
+        &self.tendon_axes
     }
 
     /// Number of tendons (and servos) in all.

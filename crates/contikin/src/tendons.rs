@@ -22,11 +22,6 @@ pub struct TendonFit<const N: usize> {
     pub residual_mm: f64,
 }
 
-fn unit(angle: f64) -> Vector2<f64> {
-    let (s, c) = angle.sin_cos();
-    Vector2::new(c, s)
-}
-
 fn check_input(values: &[f64], expected: usize, what: &'static str) -> Result<(), Error> {
     if values.len() != expected {
         return Err(Error::WrongLength {
@@ -47,6 +42,7 @@ impl<const N: usize> Robot<N> {
     pub fn tendon_displacements_u(&self, u: &BendingVectors<N>) -> TendonValues {
         let mut out = TendonValues::new();
         let mut through = Vector2::zeros();
+        let mut axes = self.tendon_axes().iter();
         for (segment, u) in self.segments().iter().zip(u) {
             let bend = match self.coupling() {
                 Coupling::Uncoupled => *u,
@@ -55,10 +51,9 @@ impl<const N: usize> Robot<N> {
                     through
                 }
             };
-            for tendon in &segment.tendons {
-                let dl = segment.tendon_radius_mm * unit(tendon.hole_angle_rad).dot(&bend);
+            for axis in axes.by_ref().take(segment.tendons.len()) {
                 // Capacity: Robot::new checked n_tendons <= MAX_TENDONS.
-                let _ = out.push(dl);
+                let _ = out.push(axis.dot(&bend));
             }
         }
         out
@@ -81,9 +76,14 @@ impl<const N: usize> Robot<N> {
 
     /// Servo angles (deg), paper eq. (8), without checking the servo ranges.
     pub fn servo_angles_unchecked_deg(&self, q: &Config<N>) -> TendonValues {
-        let dl = self.tendon_displacements_mm(q);
+        self.servo_angles_from_displacements_deg(&self.tendon_displacements_mm(q))
+    }
+
+    /// Servo angles (deg) of tendon length changes (mm, robot order), paper eq. (8), without
+    /// checking the servo ranges.
+    pub fn servo_angles_from_displacements_deg(&self, displacements_mm: &[f64]) -> TendonValues {
         self.tendons()
-            .zip(&dl)
+            .zip(displacements_mm)
             .map(|(t, &dl)| {
                 let a = &t.actuator;
                 a.neutral_deg + a.direction.sign() * (dl / a.pulley_radius_mm) * (180.0 / PI)
@@ -160,25 +160,25 @@ impl<const N: usize> Robot<N> {
     ) -> Result<TendonFit<N>, Error> {
         check_input(displacements_mm, self.n_tendons(), "tendon displacements")?;
         let mut offset = 0;
+        let axes = self.tendon_axes();
         let mut previous = Vector2::zeros();
         let mut u = [Vector2::zeros(); N];
         let mut residual_mm: f64 = 0.0;
         for (i, segment) in self.segments().iter().enumerate() {
-            let d = segment.tendon_radius_mm;
             let count = segment.tendons.len();
             let values = &displacements_mm[offset..offset + count];
+            let axes = &axes[offset..offset + count];
             offset += count;
-            let (normal, rhs) = segment.tendons.iter().zip(values).fold(
-                (Matrix2::zeros(), Vector2::zeros()),
-                |(m, r), (t, &dl)| {
-                    let c = unit(t.hole_angle_rad) * d;
+            let (normal, rhs) = axes
+                .iter()
+                .zip(values)
+                .fold((Matrix2::zeros(), Vector2::zeros()), |(m, r), (c, &dl)| {
                     (m + c * c.transpose(), r + c * dl)
-                },
-            );
+                });
             // Invertible: Segment::validate checked the holes span every direction.
             let bend = normal.lu().solve(&rhs).unwrap_or_else(Vector2::zeros);
-            for (t, &dl) in segment.tendons.iter().zip(values) {
-                let misfit = (unit(t.hole_angle_rad).dot(&bend) * d - dl).abs();
+            for (c, &dl) in axes.iter().zip(values) {
+                let misfit = (c.dot(&bend) - dl).abs();
                 residual_mm = residual_mm.max(misfit);
             }
             u[i] = match self.coupling() {

@@ -397,8 +397,9 @@ mod with_std {
             let mut steps = Steps::default();
             let mut previous: Option<(crate::BendingVectors<N>, TendonValues)> = None;
             for (k, r) in self.points.iter().enumerate() {
-                let angles = robot.servo_angles_unchecked_deg(&r.q);
                 let u = r.q.to_bending_vectors(robot.convention());
+                let angles =
+                    robot.servo_angles_from_displacements_deg(&robot.tendon_displacements_u(&u));
                 sink(k, &angles);
                 if let Some((pu, pa)) = &previous {
                     for (a, b) in u.iter().zip(pu) {
