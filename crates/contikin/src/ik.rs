@@ -88,7 +88,8 @@ pub struct IkOptions {
     pub tolerance_mm: f64,
     /// Iterations per attempt. Default 100 (the paper's N).
     pub max_iterations: u32,
-    /// Attempts from seeded random starts after the first one fails. Default 12.
+    /// Further attempts after the first one fails: the first from the straight robot (when
+    /// the first attempt started elsewhere), then from seeded random starts. Default 12.
     pub max_restarts: u32,
     /// Initial μ in λ = μ·‖e‖² (dimensionless). Default 0.1.
     pub damping: f64,
@@ -482,7 +483,8 @@ impl<const N: usize> Robot<N> {
             );
         }
         let mut x = *q0;
-        let mut err = (target - self.tip_position(&x)).norm();
+        let mut e = target - self.tip_position(&x);
+        let mut err = e.norm();
         let mut iterations = 0;
         let mut status = IkStatus::MaxIterations;
         while iterations < options.max_iterations {
@@ -490,7 +492,6 @@ impl<const N: usize> Robot<N> {
                 status = IkStatus::Converged;
                 break;
             }
-            let e = target - self.tip_position(&x);
             let j = self.jacobian(&x);
             let y = gram_pseudo_solve(j.gram(), &e);
             let mut next = x;
@@ -500,12 +501,14 @@ impl<const N: usize> Robot<N> {
                 b.theta += d.y;
             }
             iterations += 1;
-            let next_err = (target - self.tip_position(&next)).norm();
+            let next_e = target - self.tip_position(&next);
+            let next_err = next_e.norm();
             if !next.is_finite() || !next_err.is_finite() {
                 status = IkStatus::Diverged;
                 break;
             }
             x = next;
+            e = next_e;
             err = next_err;
         }
         if status == IkStatus::MaxIterations && err < options.tolerance_mm {

@@ -126,7 +126,8 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// A segment whose tendons all use the same actuator model.
+    /// A segment whose tendons all use the same actuator model. Errors name segment 0;
+    /// [`Robot::new`] checks again and names the segment's real index.
     ///
     /// # Examples
     /// ```
