@@ -35,10 +35,11 @@ fn median_seconds(repeats: usize, mut job: impl FnMut() -> usize) -> (f64, usize
 
 /// What the binding does after solving: servo angles of every point and the largest steps.
 fn finish(robot: &Robot<2>, solution: &TrajectorySolution<2>) -> usize {
-    let steps = solution.walk(robot, |_, angles| {
-        std::hint::black_box(angles);
-    });
-    std::hint::black_box(steps);
+    let mut angles = vec![0.0; solution.points.len() * robot.n_tendons()];
+    let steps = solution
+        .servo_angles_into(robot, &mut angles)
+        .expect("sized to fit");
+    std::hint::black_box((steps, &angles));
     solution.points.iter().filter(|r| r.converged()).count()
 }
 
@@ -57,10 +58,13 @@ fn main() {
         let s = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
         finish(&robot, &s)
     });
+    // Every parallel part of the job on a pool of `threads` threads, as the binding does.
     let batch = |threads| {
         median_seconds(repeats, || {
-            let points = robot.solve_batch(&targets, None, &options, Some(threads));
-            finish(&robot, &TrajectorySolution { points })
+            contikin::on_threads(Some(threads), || {
+                let points = robot.solve_batch(&targets, None, &options, None);
+                finish(&robot, &TrajectorySolution { points })
+            })
         })
     };
     let (batch1_s, batch_ok) = batch(1);

@@ -534,8 +534,8 @@ impl PyRobot {
         let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            let results = py.detach(|| solve::trajectory(r, &targets, q0.as_ref(), choice));
-            PyTrajectoryResult::new(py, r, results)
+            let packed = py.detach(|| solve::pack(r, solve::trajectory(r, &targets, q0.as_ref(), choice)));
+            PyTrajectoryResult::new(py, packed)
         })
     }
 
@@ -566,8 +566,10 @@ impl PyRobot {
         };
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            let results = py.detach(|| r.solve_batch(&targets, q0.as_ref(), &options, threads));
-            PyTrajectoryResult::new(py, r, results)
+            let packed = py.detach(|| {
+                contikin::on_threads(threads, || solve::pack(r, r.solve_batch(&targets, q0.as_ref(), &options, None)))
+            });
+            PyTrajectoryResult::new(py, packed)
         })
     }
 }

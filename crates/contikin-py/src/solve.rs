@@ -1,7 +1,9 @@
 //! Inverse kinematics from Python: solver options, and the result classes.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Config, IkOptions, IkResult, PaperOptions, Robot, Solver, TrajectorySolution};
+use contikin::{
+    Config, IkOptions, IkResult, PaperOptions, Robot, Solver, Steps, TrajectorySolution,
+};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
@@ -154,52 +156,76 @@ pub struct PyTrajectoryResult {
     max_servo_step: f64,
 }
 
+/// Solved points packed into arrays, before they become Python objects: built without the
+/// GIL, on the caller's rayon pool.
+pub struct Packed {
+    q: Array2<f64>,
+    converged: Array1<bool>,
+    iterations: Array1<u32>,
+    restarts: Array1<u32>,
+    residual: Array1<f64>,
+    status: Vec<&'static str>,
+    servo: Array2<f64>,
+    steps: Steps,
+}
+
+/// Packs the results into arrays: one pass for the per-point values, then the servo angles
+/// and steps in parallel chunks ([`TrajectorySolution::servo_angles_into`]).
+pub fn pack<const N: usize>(
+    robot: &Robot<N>,
+    points: Vec<IkResult<N>>,
+) -> Result<Packed, contikin::Error> {
+    let n = points.len();
+    let mut q = Array2::zeros((n, 2 * N));
+    let mut converged = Array1::from_elem(n, false);
+    let mut iterations = Array1::zeros(n);
+    let mut restarts = Array1::zeros(n);
+    let mut residual = Array1::zeros(n);
+    let mut status = Vec::with_capacity(n);
+    for (k, r) in points.iter().enumerate() {
+        let row = q
+            .row_mut(k)
+            .into_slice()
+            .expect("rows of a new array are contiguous");
+        r.q.write_flat(row)?;
+        converged[k] = r.converged();
+        iterations[k] = r.iterations;
+        restarts[k] = r.restarts;
+        residual[k] = r.residual_mm;
+        status.push(r.status.as_str());
+    }
+    let mut servo = Array2::zeros((n, robot.n_tendons()));
+    let solution = TrajectorySolution { points };
+    let steps = solution.servo_angles_into(
+        robot,
+        servo.as_slice_mut().expect("a new array is contiguous"),
+    )?;
+    Ok(Packed {
+        q,
+        converged,
+        iterations,
+        restarts,
+        residual,
+        status,
+        servo,
+        steps,
+    })
+}
+
 impl PyTrajectoryResult {
-    /// Packs the results into arrays, with one pass over the points: no per-point allocation.
-    pub fn new<const N: usize>(
-        py: Python<'_>,
-        robot: &Robot<N>,
-        points: Vec<IkResult<N>>,
-    ) -> PyResult<Self> {
-        let n = points.len();
-        let tendons = robot.n_tendons();
-        let mut q = Array2::zeros((n, 2 * N));
-        let mut servo = Array2::zeros((n, tendons));
-        let mut converged = Array1::from_elem(n, false);
-        let mut iterations = Array1::zeros(n);
-        let mut restarts = Array1::zeros(n);
-        let mut residual = Array1::zeros(n);
-        let mut status = Vec::with_capacity(n);
-        for (k, r) in points.iter().enumerate() {
-            let row = q
-                .row_mut(k)
-                .into_slice()
-                .expect("rows of a new array are contiguous");
-            r.q.write_flat(row).expect("2N values");
-            converged[k] = r.converged();
-            iterations[k] = r.iterations;
-            restarts[k] = r.restarts;
-            residual[k] = r.residual_mm;
-            status.push(r.status.as_str());
-        }
-        let solution = TrajectorySolution { points };
-        let steps = solution.walk(robot, |k, angles| {
-            servo
-                .row_mut(k)
-                .into_slice()
-                .expect("contiguous")
-                .copy_from_slice(angles);
-        });
+    /// The Python object of packed results (no copy of the arrays).
+    pub fn new(py: Python<'_>, packed: Result<Packed, contikin::Error>) -> PyResult<Self> {
+        let p = packed.map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self {
-            q: q.into_pyarray(py).unbind(),
-            converged: converged.into_pyarray(py).unbind(),
-            iterations: iterations.into_pyarray(py).unbind(),
-            restarts: restarts.into_pyarray(py).unbind(),
-            residual: residual.into_pyarray(py).unbind(),
-            status,
-            servo_angles: servo.into_pyarray(py).unbind(),
-            max_joint_step: steps.max_joint_step_rad,
-            max_servo_step: steps.max_servo_step_deg,
+            q: p.q.into_pyarray(py).unbind(),
+            converged: p.converged.into_pyarray(py).unbind(),
+            iterations: p.iterations.into_pyarray(py).unbind(),
+            restarts: p.restarts.into_pyarray(py).unbind(),
+            residual: p.residual.into_pyarray(py).unbind(),
+            status: p.status,
+            servo_angles: p.servo.into_pyarray(py).unbind(),
+            max_joint_step: p.steps.max_joint_step_rad,
+            max_servo_step: p.steps.max_servo_step_deg,
         })
     }
 }

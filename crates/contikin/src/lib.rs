@@ -29,7 +29,9 @@ pub use robot::{
 pub use sampling::RandomConfigs;
 pub use tendons::TendonFit;
 #[cfg(feature = "std")]
-pub use trajectory::{MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps, TrajectorySolution};
+pub use trajectory::{
+    MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps, TrajectorySolution, on_threads,
+};
 pub use trajectory::{Solver, TrajectorySolver, circle, line, polyline, timestamps};
 
 /// The nalgebra this crate is built on, so that users get the same version.

@@ -346,6 +346,37 @@ mod with_std {
         pub max_servo_step_deg: f64,
     }
 
+    impl Steps {
+        /// The steps from one point (bending vectors, servo angles) to the next.
+        fn between<const N: usize>(
+            u0: &crate::BendingVectors<N>,
+            a0: &[f64],
+            u1: &crate::BendingVectors<N>,
+            a1: &[f64],
+        ) -> Self {
+            Self {
+                max_joint_step_rad: u0
+                    .iter()
+                    .zip(u1)
+                    .map(|(a, b)| (a - b).norm())
+                    .fold(0.0, f64::max),
+                max_servo_step_deg: a0
+                    .iter()
+                    .zip(a1)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max),
+            }
+        }
+
+        /// The larger of each.
+        fn max(self, other: Self) -> Self {
+            Self {
+                max_joint_step_rad: self.max_joint_step_rad.max(other.max_joint_step_rad),
+                max_servo_step_deg: self.max_servo_step_deg.max(other.max_servo_step_deg),
+            }
+        }
+    }
+
     /// Servo angles along a solved trajectory and how fast they change.
     #[derive(Clone, Debug, PartialEq)]
     pub struct ServoSchedule {
@@ -388,30 +419,51 @@ mod with_std {
         /// Largest change of one segment's bending vector ‖Δuᵢ‖ between neighbouring points
         /// (rad): how far the robot's shape jumps (unlike Δφ, it is small near straight).
         pub fn max_joint_step_rad(&self, robot: &Robot<N>) -> f64 {
-            self.walk(robot, |_, _| {}).max_joint_step_rad
+            let mut scratch = std::vec![0.0; self.points.len() * robot.n_tendons()];
+            self.servo_angles_into(robot, &mut scratch)
+                .map_or(0.0, |s| s.max_joint_step_rad)
         }
 
-        /// One pass over the points: hands each point's servo angles (deg, unchecked) to
-        /// `sink` with its index, and returns the largest steps between neighbours.
-        pub fn walk(&self, robot: &Robot<N>, mut sink: impl FnMut(usize, &TendonValues)) -> Steps {
-            let mut steps = Steps::default();
-            let mut previous: Option<(crate::BendingVectors<N>, TendonValues)> = None;
-            for (k, r) in self.points.iter().enumerate() {
-                let u = r.q.to_bending_vectors(robot.convention());
+        /// Writes every point's servo angles (deg, unchecked, `n_tendons` per point, row-major)
+        /// into `out`, and returns the largest steps between neighbours. Runs on rayon's pool
+        /// in chunks of points; the result does not depend on the thread count.
+        pub fn servo_angles_into(&self, robot: &Robot<N>, out: &mut [f64]) -> Result<Steps, Error> {
+            use rayon::prelude::*;
+            const CHUNK: usize = 1024;
+            let width = robot.n_tendons();
+            if out.len() != self.points.len() * width {
+                return Err(Error::WrongLength {
+                    what: "servo angle output",
+                    expected: self.points.len() * width,
+                    found: out.len(),
+                });
+            }
+            let at = |k: usize| {
+                let u = self.points[k].q.to_bending_vectors(robot.convention());
                 let angles =
                     robot.servo_angles_from_displacements_deg(&robot.tendon_displacements_u(&u));
-                sink(k, &angles);
-                if let Some((pu, pa)) = &previous {
-                    for (a, b) in u.iter().zip(pu) {
-                        steps.max_joint_step_rad = steps.max_joint_step_rad.max((a - b).norm());
+                (u, angles)
+            };
+            let steps = out
+                .par_chunks_mut((width * CHUNK).max(1))
+                .enumerate()
+                .map(|(c, rows)| {
+                    let first = c * CHUNK;
+                    let mut steps = Steps::default();
+                    // The point before the chunk, for the step across its start.
+                    let mut previous = first.checked_sub(1).map(at);
+                    for (i, row) in rows.chunks_exact_mut(width.max(1)).enumerate() {
+                        let (u, angles) = at(first + i);
+                        row.copy_from_slice(&angles);
+                        if let Some((pu, pa)) = &previous {
+                            steps = steps.max(Steps::between(pu, pa, &u, &angles));
+                        }
+                        previous = Some((u, angles));
                     }
-                    for (a, b) in angles.iter().zip(pa) {
-                        steps.max_servo_step_deg = steps.max_servo_step_deg.max((a - b).abs());
-                    }
-                }
-                previous = Some((u, angles));
-            }
-            steps
+                    steps
+                })
+                .reduce(Steps::default, Steps::max);
+            Ok(steps)
         }
 
         /// Servo angles at every point (paper eq. 8), the largest servo speed at `dt_s` (s)
@@ -422,14 +474,16 @@ mod with_std {
             dt_s: f64,
             speed_limit_deg_per_s: f64,
         ) -> ServoSchedule {
-            let mut out_of_range = None;
-            let mut angles_deg = Vec::with_capacity(self.points.len());
-            let steps = self.walk(robot, |_, angles| {
-                if out_of_range.is_none() {
-                    out_of_range = robot.check_servo_angles(angles).err();
-                }
-                angles_deg.push(angles.clone());
-            });
+            let width = robot.n_tendons();
+            let mut flat = std::vec![0.0; self.points.len() * width];
+            let steps = self.servo_angles_into(robot, &mut flat).unwrap_or_default();
+            let angles_deg: Vec<TendonValues> = flat
+                .chunks_exact(width.max(1))
+                .map(|row| row.iter().copied().collect())
+                .collect();
+            let out_of_range = angles_deg
+                .iter()
+                .find_map(|a| robot.check_servo_angles(a).err());
             let max_step = steps.max_servo_step_deg;
             ServoSchedule {
                 angles_deg,
@@ -480,23 +534,48 @@ mod with_std {
             threads: Option<usize>,
         ) -> Vec<IkResult<N>> {
             use rayon::prelude::*;
-            let work = || -> Vec<IkResult<N>> {
+            on_threads(threads, || {
                 targets
                     .par_iter()
                     .with_min_len(64)
                     .map(|p| self.solve(p, q0, options))
                     .collect()
-            };
-            match threads {
-                None => work(),
-                Some(t) => match rayon::ThreadPoolBuilder::new()
-                    .num_threads(t.max(1))
+            })
+        }
+    }
+
+    /// Runs `f` on a rayon pool of `threads` threads (rayon's global pool when `None`), so
+    /// that every parallel part of `f` uses that many. Pools are built once per thread count
+    /// and kept; if one cannot be built, `f` runs on the global pool.
+    pub fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> T {
+        use std::sync::{Arc, Mutex, OnceLock};
+        /// The pools built so far, by thread count.
+        type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
+        static POOLS: OnceLock<Pools> = OnceLock::new();
+        let Some(t) = threads.map(|t| t.max(1)) else {
+            return f();
+        };
+        let pool = {
+            let mut pools = POOLS
+                .get_or_init(Default::default)
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            match pools.iter().find(|(n, _)| *n == t) {
+                Some((_, p)) => Some(p.clone()),
+                None => rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
                     .build()
-                {
-                    Ok(pool) => pool.install(work),
-                    Err(_) => targets.iter().map(|p| self.solve(p, q0, options)).collect(),
-                },
+                    .ok()
+                    .map(|p| {
+                        let p = Arc::new(p);
+                        pools.push((t, p.clone()));
+                        p
+                    }),
             }
+        };
+        match pool {
+            Some(p) => p.install(f),
+            None => f(),
         }
     }
 }

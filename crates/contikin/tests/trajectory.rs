@@ -214,3 +214,49 @@ fn servo_schedule_flags_speeds_over_the_limit() {
         0.0
     );
 }
+
+#[test]
+fn servo_angles_and_steps_in_parallel_chunks_equal_the_plain_loop() {
+    // 3000 points: several chunks, so the steps across chunk starts are covered.
+    let robot = Robot::paper();
+    let targets =
+        contikin::circle(Vector3::new(0.0, 0.0, 250.0), 140.0, Vector3::z(), 3000).unwrap();
+    let solution = robot.solve_trajectory(targets, None, Solver::default());
+    let n = robot.n_tendons();
+    let mut flat = vec![0.0; solution.points.len() * n];
+    let steps = solution.servo_angles_into(&robot, &mut flat).unwrap();
+    let (mut joint, mut servo) = (0.0_f64, 0.0_f64);
+    for (k, r) in solution.points.iter().enumerate() {
+        let angles = robot.servo_angles_unchecked_deg(&r.q);
+        for (a, b) in angles.iter().zip(&flat[k * n..(k + 1) * n]) {
+            assert!((a - b).abs() < 1e-9);
+        }
+        if k > 0 {
+            let prev = &solution.points[k - 1];
+            let (u0, u1) = (
+                prev.q.to_bending_vectors(robot.convention()),
+                r.q.to_bending_vectors(robot.convention()),
+            );
+            for (a, b) in u0.iter().zip(&u1) {
+                joint = joint.max((a - b).norm());
+            }
+            for (a, b) in robot
+                .servo_angles_unchecked_deg(&prev.q)
+                .iter()
+                .zip(&angles)
+            {
+                servo = servo.max((a - b).abs());
+            }
+        }
+    }
+    assert!((steps.max_joint_step_rad - joint).abs() < 1e-12);
+    assert!((steps.max_servo_step_deg - servo).abs() < 1e-9);
+    assert_eq!(
+        solution.max_joint_step_rad(&robot),
+        steps.max_joint_step_rad
+    );
+    assert!(matches!(
+        solution.servo_angles_into(&robot, &mut flat[1..]),
+        Err(Error::WrongLength { .. })
+    ));
+}
