@@ -60,8 +60,14 @@ pub struct MaestroSim {
     pub targets: [u16; 24],
     /// Positions (quarter-µs), moving towards the targets.
     pub positions: [u16; 24],
-    /// Speed limits (quarter-µs per 10 ms; 0 = instant).
+    /// Speed limits (quarter-µs per 10 ms; 0 = unlimited).
     pub speeds: [u16; 24],
+    /// Acceleration limits (quarter-µs per 10 ms per 80 ms; 0 = unlimited): a moving servo's
+    /// speed grows by this much every 80 ms, up to its speed limit (deceleration is not
+    /// modelled: it stops at the target).
+    pub accelerations: [u16; 24],
+    /// Current speed of each servo (quarter-µs per 10 ms).
+    velocities: [f64; 24],
     /// The error register.
     pub errors: u16,
     /// Home targets (quarter-µs).
@@ -78,9 +84,20 @@ impl MaestroSim {
             targets: [6000; 24],
             positions: [6000; 24],
             speeds: [0; 24],
+            accelerations: [0; 24],
+            velocities: [0.0; 24],
             errors: 0,
             home: [6000; 24],
             pending: Vec::new(),
+        }
+    }
+
+    /// A new target: reached at once when the channel has neither speed nor acceleration
+    /// limits, else approached by `tick`.
+    fn set_target(&mut self, c: usize, target: u16) {
+        self.targets[c] = target;
+        if self.speeds[c] == 0 && self.accelerations[c] == 0 {
+            self.positions[c] = target;
         }
     }
 
@@ -100,25 +117,16 @@ impl MaestroSim {
         let channel_ok = |c: u8| usize::from(c) < 24;
         match code {
             0x84 | 0x87 | 0x89 if !channel_ok(data[0]) => self.errors |= 1 << 4,
-            0x84 => {
-                let c = usize::from(data[0]);
-                self.targets[c] = word(1);
-                if self.speeds[c] == 0 {
-                    self.positions[c] = self.targets[c];
-                }
-            }
+            0x84 => self.set_target(usize::from(data[0]), word(1)),
             0x87 => self.speeds[usize::from(data[0])] = word(1),
-            0x89 => {}
+            0x89 => self.accelerations[usize::from(data[0])] = word(1),
             0x9F => {
                 let (n, first) = (usize::from(data[0]), usize::from(data[1]));
                 if first + n > 24 {
                     self.errors |= 1 << 4;
                 } else {
                     for k in 0..n {
-                        self.targets[first + k] = word(2 + 2 * k);
-                        if self.speeds[first + k] == 0 {
-                            self.positions[first + k] = self.targets[first + k];
-                        }
+                        self.set_target(first + k, word(2 + 2 * k));
                     }
                 }
             }
@@ -193,15 +201,27 @@ impl SimulatedBoard for MaestroSim {
     }
 
     fn tick(&mut self, ms: u32) {
+        let ms = f64::from(ms);
         for c in 0..24 {
-            let step = u32::from(self.speeds[c]) * ms / 10;
-            let (p, t) = (u32::from(self.positions[c]), u32::from(self.targets[c]));
-            if self.speeds[c] == 0 || p.abs_diff(t) <= step {
+            let (p, t) = (f64::from(self.positions[c]), f64::from(self.targets[c]));
+            if p == t {
+                self.velocities[c] = 0.0;
+                continue;
+            }
+            let limit = match self.speeds[c] {
+                0 => f64::INFINITY,
+                s => f64::from(s),
+            };
+            self.velocities[c] = match self.accelerations[c] {
+                0 => limit,
+                a => (self.velocities[c] + f64::from(a) * ms / 80.0).min(limit),
+            };
+            let step = (self.velocities[c] * ms / 10.0).floor();
+            if (t - p).abs() <= step {
                 self.positions[c] = self.targets[c];
-            } else if p < t {
-                self.positions[c] = (p + step) as u16;
+                self.velocities[c] = 0.0;
             } else {
-                self.positions[c] = (p - step) as u16;
+                self.positions[c] = (p + step.copysign(t - p)) as u16;
             }
         }
     }

@@ -165,6 +165,25 @@ fn maestro_speed_ramps_positions() {
 }
 
 #[test]
+fn maestro_acceleration_ramps_the_speed() {
+    use servo_link::sim::SimulatedBoard;
+    let mut sim = MaestroSim::new(12, false);
+    sim.feed(&[0x89, 0x01, 8, 0]); // acceleration 8 on channel 1, speed unlimited
+    sim.feed(&[0x84, 0x01, 0x00, 0x3E]); // target 7936 quarter-µs
+    assert_eq!(sim.positions[1], 6000, "a limited channel does not jump");
+    sim.tick(80); // speed 8 quarter-µs per 10 ms after 80 ms: 64 moved in that tick
+    assert_eq!(sim.positions[1], 6064);
+    sim.tick(80); // speed 16: 128 more
+    assert_eq!(sim.positions[1], 6192);
+    sim.feed(&[0x87, 0x01, 20, 0]); // speed limit 20
+    sim.tick(80); // speed min(24, 20) = 20: 160 more
+    assert_eq!(sim.positions[1], 6352);
+    sim.tick(100_000);
+    assert_eq!(sim.positions[1], 7936);
+    assert_eq!(sim.feed(&[0x93]), [0]);
+}
+
+#[test]
 fn ssc32_end_to_end() {
     let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
     let mut board = Board::new(
