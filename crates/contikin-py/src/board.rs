@@ -12,6 +12,7 @@ use servo_link::{Board, CalibrationFile, ChannelCalibration, ChannelMap, Error, 
 use crate::arrays::rows;
 
 /// The board behind a Python `Board`: a serial port or an in-memory simulator.
+#[allow(clippy::large_enum_variant)] // one board per Python object: size does not matter
 enum AnyBoard {
     Serial(Board<Box<dyn serialport::SerialPort>>),
     Maestro(Board<SimLink<MaestroSim>>),
