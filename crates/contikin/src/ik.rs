@@ -160,20 +160,49 @@ struct Attempt<const N: usize> {
 /// points while the robot's shape changes little.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Chord<const N: usize> {
+    /// Where the Jacobian was frozen (rad).
+    frozen_at: BendingVectors<N>,
     jacobian: Jacobian<N>,
     /// (J·Jᵀ + λI)⁻¹ (1/mm²).
     inverse_gram: Matrix3<f64>,
 }
 
 impl<const N: usize> Chord<N> {
-    /// Freezes `jacobian`; λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J invertible.
-    pub(crate) fn new(jacobian: Jacobian<N>) -> Option<Self> {
+    /// Freezes the Jacobian of the robot at `at` (computing it if `at` has none);
+    /// λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J invertible.
+    pub(crate) fn new(robot: &Robot<N>, at: &Linearization<N>) -> Option<Self> {
+        let jacobian = match at.jacobian {
+            Some(j) => j,
+            None => robot.jacobian_u(&at.u),
+        };
         let gram = jacobian.gram();
         let factor = (gram + Matrix3::identity() * (1e-9 * gram.trace())).cholesky()?;
         Some(Self {
+            frozen_at: at.u,
             jacobian,
             inverse_gram: factor.inverse(),
         })
+    }
+
+    /// The part of the bending-vector change `du` (rad) that moves the tip to first order:
+    /// its projection J⁺·J·du onto the frozen Jacobian's row space. What is removed moves the
+    /// robot's shape without moving its tip (the null space of the redundant arm).
+    pub(crate) fn tip_moving_part(&self, du: &BendingVectors<N>) -> BendingVectors<N> {
+        let moved = self
+            .jacobian
+            .0
+            .iter()
+            .zip(du)
+            .fold(Vector3::zeros(), |acc, (b, d)| acc + b * d);
+        self.step(&moved)
+    }
+
+    /// Squared distance (rad²) from `u` to where the Jacobian was frozen.
+    pub(crate) fn distance_squared(&self, u: &BendingVectors<N>) -> f64 {
+        u.iter()
+            .zip(&self.frozen_at)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum()
     }
 
     /// The chord step for the task-space error `e` (mm): bending-vector change (rad).

@@ -3,7 +3,7 @@
 
 use core::f64::consts::TAU;
 
-use nalgebra::{ComplexField, Vector3};
+use nalgebra::{ComplexField, Vector2, Vector3};
 
 use crate::ik::{Chord, Linearization};
 use crate::{BendingVectors, Config, Error, IkOptions, IkResult, IkStatus, PaperOptions, Robot};
@@ -180,16 +180,62 @@ impl Default for Solver {
     }
 }
 
+/// `u + du`, segment by segment (rad).
+fn add<const N: usize>(u: &BendingVectors<N>, du: &BendingVectors<N>) -> BendingVectors<N> {
+    core::array::from_fn(|i| u[i] + du[i])
+}
+
+/// How far (rad, summed over segments in quadrature) the robot may move from where the chord
+/// Jacobian was frozen before it is frozen again: the chord step's contraction factor grows
+/// about in proportion, and stays near 1e-2 below this.
+const REFREEZE_DISTANCE_RAD: f64 = 0.01;
+
+/// The last converged solutions, newest first, each corrected by one chord step computed from
+/// its known residual (no forward kinematics): extrapolating the corrected points instead of
+/// the accepted ones keeps each accepted residual (up to the tolerance) from being amplified
+/// into the next prediction.
+#[derive(Clone, Copy, Debug)]
+struct History<const N: usize> {
+    points: [BendingVectors<N>; 3],
+    len: usize,
+}
+
+impl<const N: usize> History<N> {
+    const EMPTY: Self = Self {
+        points: [[Vector2::new(0.0, 0.0); N]; 3],
+        len: 0,
+    };
+
+    fn push(&mut self, u: BendingVectors<N>) {
+        self.points = [u, self.points[0], self.points[1]];
+        self.len = (self.len + 1).min(3);
+    }
+
+    /// The next point by polynomial extrapolation through the last two or three: the secant
+    /// `2·u₀ − u₁`, or the quadratic `3·u₀ − 3·u₁ + u₂` (rad).
+    fn predict(&self) -> Option<BendingVectors<N>> {
+        let [u0, u1, u2] = &self.points;
+        match self.len {
+            2 => Some(core::array::from_fn(|i| u0[i] * 2.0 - u1[i])),
+            3 => Some(core::array::from_fn(|i| (u0[i] - u1[i]) * 3.0 + u2[i])),
+            _ => None,
+        }
+    }
+}
+
 /// Solves targets one after another, each warm-started from the last solution (paper §4):
 /// allocation-free, for a controller loop.
 ///
-/// With the robust solver, once two neighbouring points have converged the start is the
-/// secant prediction `2·u(tₙ) − u(tₙ₋₁)` in bending vectors (when its tip is closer to the
-/// target than the last solution's), and it is corrected first by chord steps: Newton steps
-/// with a Jacobian frozen at an earlier solution, whose factorization serves many points. Only
-/// when a chord step fails to cut the error tenfold does the full solver run (and refreeze the
-/// Jacobian at its answer). On a densely sampled path that costs about one forward kinematics
-/// per iteration. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
+/// With the robust solver the start is a prediction extrapolated from the last two or three
+/// converged points (quadratic once there are three), when its tip is closer to the target
+/// than the last solution's. Only the part of the extrapolated change that moves the tip is
+/// kept, so the redundant arm's shape does not coast along the Jacobian's null space: walking
+/// a path back and forth retraces the same shapes. The start is corrected by chord steps: Newton steps with a Jacobian
+/// frozen at an earlier solution, whose factorization serves many points and is refrozen once
+/// the robot has moved [`REFREEZE_DISTANCE_RAD`] from it. Only when a chord step fails to cut
+/// the error tenfold does the full solver run (and refreeze the Jacobian at its answer). On a
+/// densely sampled path most predictions already meet the tolerance: one forward kinematics
+/// per point. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
 ///
 /// # Examples
 /// ```
@@ -206,14 +252,12 @@ impl Default for Solver {
 pub struct TrajectorySolver<'a, const N: usize> {
     robot: &'a Robot<N>,
     solver: Solver,
-    /// Warm start for the robust solver: the last solution, linearized.
+    /// Warm start for the robust solver: the last solution (or the start), linearized.
     at: Linearization<N>,
     /// The frozen Jacobian for chord steps, while it still works.
     chord: Option<Chord<N>>,
-    /// True once `at` is a converged solution rather than the start.
-    solved: bool,
-    /// The solution before `at`, while both converged one after the other (for the secant).
-    previous: Option<BendingVectors<N>>,
+    /// The converged points behind the prediction; emptied by a failed point.
+    history: History<N>,
     /// Warm start for the paper solver.
     q: Config<N>,
 }
@@ -227,8 +271,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
             solver,
             at: robot.linearize(q.to_bending_vectors(robot.convention())),
             chord: None,
-            solved: false,
-            previous: None,
+            history: History::EMPTY,
             q,
         }
     }
@@ -242,13 +285,16 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                     let q = Config::from_bending_vectors(&self.at.u, self.robot.convention());
                     return self.robot.solve(target, Some(&q), &o);
                 }
-                let start = match self.previous {
-                    Some(previous) => {
-                        // Secant: 2·u(tₙ) − u(tₙ₋₁).
-                        let mut predicted = self.at.u;
-                        for (p, q) in predicted.iter_mut().zip(&previous) {
-                            *p = *p * 2.0 - q;
-                        }
+                let start = match self.history.predict() {
+                    Some(predicted) => {
+                        let predicted = match &self.chord {
+                            Some(chord) => {
+                                let u0 = &self.history.points[0];
+                                let du = core::array::from_fn(|i| predicted[i] - u0[i]);
+                                add(u0, &chord.tip_moving_part(&du))
+                            }
+                            None => predicted,
+                        };
                         let predicted = self.robot.evaluate(predicted);
                         let closer = (target - predicted.tip).norm_squared()
                             < (target - self.at.tip).norm_squared();
@@ -262,11 +308,9 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                     if err < o.tolerance_mm || chord_steps >= o.max_iterations.min(3) {
                         break;
                     }
-                    let mut u = current.u;
-                    u.iter_mut()
-                        .zip(&chord.step(&(target - current.tip)))
-                        .for_each(|(u, d)| *u += d);
-                    let trial = self.robot.evaluate(u);
+                    let trial = self
+                        .robot
+                        .evaluate(add(&current.u, &chord.step(&(target - current.tip))));
                     let trial_err = (target - trial.tip).norm();
                     chord_steps += 1;
                     if trial_err < 0.1 * err {
@@ -288,22 +332,26 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                     let (mut result, end) = self.robot.solve_from(target, current, &o);
                     current = end;
                     if result.converged() {
-                        let jacobian = match end.jacobian {
-                            Some(j) => j,
-                            None => self.robot.jacobian_u(&end.u),
-                        };
-                        self.chord = Chord::new(jacobian);
+                        self.chord = Chord::new(self.robot, &end);
                     }
                     result.iterations += chord_steps;
                     result
                 };
-                if result.converged() {
-                    self.previous = self.solved.then_some(self.at.u);
-                    self.at = current;
-                    self.solved = true;
-                } else {
-                    self.previous = None;
+                if !result.converged() {
+                    self.history = History::EMPTY;
+                    return result;
                 }
+                let stale = self.chord.as_ref().is_some_and(|c| {
+                    c.distance_squared(&current.u) > REFREEZE_DISTANCE_RAD * REFREEZE_DISTANCE_RAD
+                });
+                if stale {
+                    self.chord = Chord::new(self.robot, &current);
+                }
+                self.history.push(match &self.chord {
+                    Some(chord) => add(&current.u, &chord.step(&(target - current.tip))),
+                    None => current.u,
+                });
+                self.at = current;
                 result
             }
             Solver::Paper(o) => {

@@ -162,6 +162,65 @@ fn jumps_and_reversals_fall_back_to_the_full_solver() {
     assert!(chord_only > 350, "{chord_only}");
 }
 
+/// The dense Fig. 8 line (10 000 points): once three points are known, the extrapolated start
+/// already meets the tolerance (zero iterations) almost everywhere, and every answer is
+/// verified by forward kinematics here, independently of the solver's own residual.
+#[test]
+fn dense_line_points_are_predicted_within_tolerance() {
+    let robot = Robot::paper();
+    let targets: Vec<_> = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        10_000,
+    )
+    .unwrap()
+    .collect();
+    let solution = robot.solve_trajectory(targets.iter().copied(), None, Solver::default());
+    assert!(solution.all_converged());
+    for (r, t) in solution.points.iter().zip(&targets) {
+        let miss = (robot.tip_position(&r.q) - t).norm();
+        assert!(miss < 1e-6 && (miss - r.residual_mm).abs() < 1e-9, "{r:?}");
+    }
+    let predicted = solution.points.iter().filter(|r| r.iterations == 0).count();
+    assert!(predicted > 9_900, "{predicted} of 10 000 predicted");
+}
+
+/// Walking a dense line back and forth returns the redundant arm to (nearly) the same shape
+/// at each end: the prediction carries no momentum in the null space of the Jacobian.
+#[test]
+fn back_and_forth_on_a_line_retraces_the_shape() {
+    let robot = Robot::paper();
+    let line: Vec<_> = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        2_000,
+    )
+    .unwrap()
+    .collect();
+    let mut solver = TrajectorySolver::new(&robot, None, Solver::default());
+    let mut at_start = Vec::new();
+    for _pass in 0..4 {
+        for t in line.iter().chain(line.iter().rev()) {
+            let r = solver.step(t);
+            assert!(r.converged(), "{t:?}: {r:?}");
+        }
+        at_start.push(
+            solver
+                .step(&line[0])
+                .q
+                .to_bending_vectors(robot.convention()),
+        );
+    }
+    for u in &at_start[1..] {
+        let moved: f64 = u
+            .iter()
+            .zip(&at_start[0])
+            .map(|(a, b)| (a - b).norm())
+            .sum();
+        assert!(moved < 1e-2, "the shape drifted by {moved} rad in one pass");
+    }
+}
+
 #[test]
 fn paper_solver_follows_the_fig8_line_from_a_good_start() {
     let robot = Robot::paper();
