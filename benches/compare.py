@@ -10,7 +10,9 @@ started) and N random reachable targets (tips of random configurations inside th
 tenth near straight, seed 2026), cold. Every answer is checked by contikin's FK: success means
 within 1e-6 mm with 0 <= theta <= pi/2. The slow references run on the first M targets of each
 set; times are medians per point. The Rust figure for the same work comes from
-`target/release/timing` (built here with cargo), so the Python overhead shows.
+`target/release/timing` (built here with cargo), so the Python overhead shows. The 2-thread
+speed-up of solve_batch is the median ratio over interleaved 1- and 2-thread pairs, so that
+both runs of a pair see the same load on a shared machine.
 """
 
 from __future__ import annotations
@@ -159,14 +161,24 @@ def main() -> int:
           f"{platform.machine()}, {os.cpu_count()} cores", file=sys.stderr)
     # contikin from Python and the same work in Rust, measured back to back (three rounds,
     # interleaved, medians) before the slow references run, so both see the same machine.
-    py_traj, py_b1, py_b2, rust_runs = [], [], [], []
+    # The 1- and 2-thread batches run in interleaved pairs (order alternating), so that both
+    # runs of a pair see the same load on a shared machine; the speed-up is the median of the
+    # pairs' ratios.
+    py_traj, py_b1, py_b2, py_speedups, rust_runs = [], [], [], [], []
     for _ in range(3):
         t_traj, traj = median_call(lambda: robot.solve_trajectory(line), args.repeats)
-        t_b1, b1 = median_call(lambda: robot.solve_batch(random_targets, threads=1), args.repeats)
-        t_b2, b2 = median_call(lambda: robot.solve_batch(random_targets, threads=2), args.repeats)
-        py_traj.append(t_traj), py_b1.append(t_b1), py_b2.append(t_b2)
+        py_traj.append(t_traj)
+        for k in range(args.repeats):
+            seconds, batches = {}, {}
+            for threads in (1, 2) if k % 2 == 0 else (2, 1):
+                start = time.perf_counter()
+                batches[threads] = robot.solve_batch(random_targets, threads=threads)
+                seconds[threads] = time.perf_counter() - start
+            py_b1.append(seconds[1]), py_b2.append(seconds[2]), py_speedups.append(seconds[1] / seconds[2])
+        b1, b2 = batches[1], batches[2]
         rust_runs.append(rust_timing(random_targets, line, args.repeats))
     t_traj, t_b1, t_b2 = float(np.median(py_traj)), float(np.median(py_b1)), float(np.median(py_b2))
+    speedup = float(np.median(py_speedups))
     rust = {k: float(np.median([r[k] for r in rust_runs])) for k in rust_runs[0]}
     rust_traj = rust["trajectory_s"] / rust["trajectory_points"]
     rust_b1 = rust["batch_1_thread_s"] / rust["batch_points"]
@@ -204,7 +216,8 @@ def main() -> int:
     print(f"- contikin vs numpy eq. (12), random targets (1 thread): {random_numpy / (t_b1 / len(random_targets)):,.0f}x faster per point")
     print(f"- Python solve_trajectory / the same work in Rust: {(t_traj / len(line)) / rust_traj:.2f}x")
     print(f"- Python solve_batch / the same work in Rust (1 thread): {(t_b1 / len(random_targets)) / rust_b1:.2f}x")
-    print(f"- solve_batch speed-up, 2 threads over 1: {t_b1 / t_b2:.2f}x (Rust alone: {rust_b1 / rust_b2:.2f}x)")
+    print(f"- solve_batch speed-up, 2 threads over 1 (median of {len(py_speedups)} interleaved pairs): "
+          f"{speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x)")
     return 0
 
 

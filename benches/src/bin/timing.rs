@@ -2,8 +2,9 @@
 //!
 //! `timing TARGETS.f64 LINE.f64 REPEATS` reads two files of little-endian f64 triples (mm):
 //! random targets for cold batch solves and a dense line for a warm-started trajectory, and
-//! prints one JSON object with the median seconds of each job over `REPEATS` runs. Each job
-//! is what the Python binding does: solve, servo angles at every point, largest joint step.
+//! prints one JSON object with the median seconds of each job over `REPEATS` runs, and the
+//! median 2-thread speed-up of the batch over interleaved 1- and 2-thread pairs. Each job is
+//! what the Python binding does: solve, servo angles at every point, largest joint step.
 
 use std::time::Instant;
 
@@ -21,6 +22,11 @@ fn read_points(path: &str) -> Vec<Vector3<f64>> {
         .collect()
 }
 
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
 fn median_seconds(repeats: usize, mut job: impl FnMut() -> usize) -> (f64, usize) {
     let mut times = Vec::with_capacity(repeats);
     let mut converged = 0;
@@ -29,8 +35,7 @@ fn median_seconds(repeats: usize, mut job: impl FnMut() -> usize) -> (f64, usize
         converged = std::hint::black_box(job());
         times.push(start.elapsed().as_secs_f64());
     }
-    times.sort_by(f64::total_cmp);
-    (times[times.len() / 2], converged)
+    (median(times), converged)
 }
 
 /// What the binding does after solving: servo angles of every point and the largest steps.
@@ -60,18 +65,36 @@ fn main() {
     });
     // Every parallel part of the job on a pool of `threads` threads, as the binding does.
     let batch = |threads| {
-        median_seconds(repeats, || {
-            contikin::on_threads(Some(threads), || {
-                let points = robot.solve_batch(&targets, None, &options, None);
-                finish(&robot, &TrajectorySolution { points })
-            })
-        })
+        let start = Instant::now();
+        let converged = contikin::on_threads(Some(threads), || {
+            let points = robot.solve_batch(&targets, None, &options, None);
+            finish(&robot, &TrajectorySolution { points })
+        });
+        (
+            start.elapsed().as_secs_f64(),
+            std::hint::black_box(converged),
+        )
     };
-    let (batch1_s, batch_ok) = batch(1);
-    let (batch2_s, _) = batch(2);
+    // 1 and 2 threads in interleaved pairs (the order alternating), so that both runs of a
+    // pair see the same load on a shared machine: the speed-up is the median of the pairs'.
+    let (mut one, mut two, mut speedups, mut batch_ok) = (vec![], vec![], vec![], 0);
+    for k in 0..repeats {
+        let (t1, t2) = if k % 2 == 0 {
+            let t1 = batch(1);
+            (t1, batch(2))
+        } else {
+            let t2 = batch(2);
+            (batch(1), t2)
+        };
+        batch_ok = t1.1;
+        one.push(t1.0);
+        two.push(t2.0);
+        speedups.push(t1.0 / t2.0);
+    }
+    let (batch1_s, batch2_s, batch_speedup) = (median(one), median(two), median(speedups));
     println!(
         "{{\"trajectory_points\": {}, \"trajectory_s\": {trajectory_s}, \"trajectory_converged\": {trajectory_ok}, \
-         \"batch_points\": {}, \"batch_1_thread_s\": {batch1_s}, \"batch_2_threads_s\": {batch2_s}, \"batch_converged\": {batch_ok}}}",
+         \"batch_points\": {}, \"batch_1_thread_s\": {batch1_s}, \"batch_2_threads_s\": {batch2_s}, \"batch_speedup\": {batch_speedup}, \"batch_converged\": {batch_ok}}}",
         line.len(),
         targets.len()
     );
