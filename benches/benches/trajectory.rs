@@ -1,4 +1,4 @@
-//! Warm-started trajectories on the dense Fig. 8 line (10 000 points):
+//! Warm-started trajectories on the dense Fig. 8 line (10 000 points), and their servo angles:
 //! `cargo bench -p contikin-benches --bench trajectory`.
 
 use std::hint::black_box;
@@ -14,6 +14,13 @@ fn trajectory(c: &mut Criterion) {
     group.throughput(Throughput::Elements(line.len() as u64));
     group.bench_function("dense_line_10000_points", |b| {
         b.iter(|| robot.solve_trajectory(black_box(line.iter().copied()), None, Solver::default()))
+    });
+    // What a binding does after solving: the servo angles of every point and the largest
+    // steps (on rayon's pool, in chunks of points).
+    let solution = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
+    let mut angles = vec![0.0; line.len() * robot.n_tendons()];
+    group.bench_function("servo_angles_10000_points", |b| {
+        b.iter(|| solution.servo_angles_into(&robot, black_box(&mut angles)))
     });
     group.throughput(Throughput::Elements(1));
     // One warm step: the solver walks the line back and forth, one point per iteration.

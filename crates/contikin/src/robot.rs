@@ -99,6 +99,20 @@ impl Actuator {
             max_deg: 180.0,
         }
     }
+
+    /// The servo angle (deg) that shortens the tendon by `displacement_mm`, paper eq. (8),
+    /// not range-checked.
+    ///
+    /// # Examples
+    /// ```
+    /// let a = contikin::Actuator::paper();
+    /// // Shortening the tendon by one pulley radius turns the servo one radian from neutral.
+    /// assert!((a.angle_deg(25.5) - (90.0 + 180.0 / std::f64::consts::PI)).abs() < 1e-12);
+    /// ```
+    pub fn angle_deg(&self, displacement_mm: f64) -> f64 {
+        self.neutral_deg
+            + self.direction.sign() * (displacement_mm / self.pulley_radius_mm) * (180.0 / PI)
+    }
 }
 
 /// One tendon: where its hole is around the segment's axis, and what pulls it.

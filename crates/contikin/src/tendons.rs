@@ -10,7 +10,7 @@ use core::f64::consts::PI;
 
 use nalgebra::{ComplexField, Matrix2, Vector2};
 
-use crate::{BendingVectors, Config, Coupling, Error, Robot, TendonValues};
+use crate::{BendingVectors, Config, Coupling, Error, Robot, Tendon, TendonValues};
 
 /// A configuration fitted to tendon length changes, with how well it fits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,8 +41,28 @@ impl<const N: usize> Robot<N> {
     /// vectors u (rad), in robot order.
     pub fn tendon_displacements_u(&self, u: &BendingVectors<N>) -> TendonValues {
         let mut out = TendonValues::new();
+        self.for_each_displacement_u(u, |_, _, dl| {
+            // Capacity: Robot::new checked n_tendons <= MAX_TENDONS.
+            let _ = out.push(dl);
+        });
+        out
+    }
+
+    /// Servo angles (deg, not range-checked) of torsion-free bending vectors u (rad), written
+    /// into `out` (`n_tendons` values): eqs. (6)–(8) in one pass, without a temporary.
+    pub(crate) fn write_servo_angles_u(&self, u: &BendingVectors<N>, out: &mut [f64]) {
+        self.for_each_displacement_u(u, |k, t, dl| out[k] = t.actuator.angle_deg(dl));
+    }
+
+    /// Calls `f(k, tendon, l − lₖ)` for every tendon k in robot order (mm, eqs. 6–7).
+    #[inline]
+    fn for_each_displacement_u(
+        &self,
+        u: &BendingVectors<N>,
+        mut f: impl FnMut(usize, &Tendon, f64),
+    ) {
         let mut through = Vector2::zeros();
-        let mut axes = self.tendon_axes().iter();
+        let mut axes = self.tendon_axes().iter().enumerate();
         for (segment, u) in self.segments().iter().zip(u) {
             let bend = match self.coupling() {
                 Coupling::Uncoupled => *u,
@@ -51,12 +71,10 @@ impl<const N: usize> Robot<N> {
                     through
                 }
             };
-            for axis in axes.by_ref().take(segment.tendons.len()) {
-                // Capacity: Robot::new checked n_tendons <= MAX_TENDONS.
-                let _ = out.push(axis.dot(&bend));
+            for (tendon, (k, axis)) in segment.tendons.iter().zip(axes.by_ref()) {
+                f(k, tendon, axis.dot(&bend));
             }
         }
-        out
     }
 
     /// Tendon length changes `l − lᵢ` (mm, positive = shortened), paper eqs. (6)–(7), in robot
@@ -84,10 +102,7 @@ impl<const N: usize> Robot<N> {
     pub fn servo_angles_from_displacements_deg(&self, displacements_mm: &[f64]) -> TendonValues {
         self.tendons()
             .zip(displacements_mm)
-            .map(|(t, &dl)| {
-                let a = &t.actuator;
-                a.neutral_deg + a.direction.sign() * (dl / a.pulley_radius_mm) * (180.0 / PI)
-            })
+            .map(|(t, &dl)| t.actuator.angle_deg(dl))
             .collect()
     }
 

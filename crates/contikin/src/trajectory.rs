@@ -486,12 +486,7 @@ mod with_std {
                     found: out.len(),
                 });
             }
-            let at = |k: usize| {
-                let u = self.points[k].q.to_bending_vectors(robot.convention());
-                let angles =
-                    robot.servo_angles_from_displacements_deg(&robot.tendon_displacements_u(&u));
-                (u, angles)
-            };
+            let bending = |k: usize| self.points[k].q.to_bending_vectors(robot.convention());
             let steps = out
                 .par_chunks_mut((width * CHUNK).max(1))
                 .enumerate()
@@ -499,14 +494,25 @@ mod with_std {
                     let first = c * CHUNK;
                     let mut steps = Steps::default();
                     // The point before the chunk, for the step across its start.
-                    let mut previous = first.checked_sub(1).map(at);
-                    for (i, row) in rows.chunks_exact_mut(width.max(1)).enumerate() {
-                        let (u, angles) = at(first + i);
-                        row.copy_from_slice(&angles);
-                        if let Some((pu, pa)) = &previous {
-                            steps = steps.max(Steps::between(pu, pa, &u, &angles));
+                    let mut before = [0.0; crate::MAX_TENDONS];
+                    let mut previous = first.checked_sub(1).map(|k| {
+                        let u = bending(k);
+                        robot.write_servo_angles_u(&u, &mut before[..width]);
+                        u
+                    });
+                    for i in 0..rows.len() / width.max(1) {
+                        let (done, rest) = rows.split_at_mut(i * width);
+                        let row = &mut rest[..width];
+                        let u = bending(first + i);
+                        robot.write_servo_angles_u(&u, row);
+                        if let Some(pu) = &previous {
+                            let pa = match i {
+                                0 => &before[..width],
+                                _ => &done[(i - 1) * width..],
+                            };
+                            steps = steps.max(Steps::between(pu, pa, &u, row));
                         }
-                        previous = Some((u, angles));
+                        previous = Some(u);
                     }
                     steps
                 })
