@@ -169,37 +169,66 @@ pub struct Packed {
     steps: Steps,
 }
 
-/// Packs the results into arrays: one pass for the per-point values, then the servo angles
-/// and steps in parallel chunks ([`TrajectorySolution::servo_angles_into`]).
+/// Packs the results into arrays in parallel chunks of points (on the caller's rayon pool):
+/// the per-point values, then the servo angles and steps
+/// ([`TrajectorySolution::servo_angles_into`]).
 pub fn pack<const N: usize>(
     robot: &Robot<N>,
     points: Vec<IkResult<N>>,
 ) -> Result<Packed, contikin::Error> {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1024;
     let n = points.len();
     let mut q = Array2::zeros((n, 2 * N));
     let mut converged = Array1::from_elem(n, false);
     let mut iterations = Array1::zeros(n);
     let mut restarts = Array1::zeros(n);
     let mut residual = Array1::zeros(n);
-    let mut status = Vec::with_capacity(n);
-    for (k, r) in points.iter().enumerate() {
-        let row = q
-            .row_mut(k)
-            .into_slice()
-            .expect("rows of a new array are contiguous");
-        r.q.write_flat(row)?;
-        converged[k] = r.converged();
-        iterations[k] = r.iterations;
-        restarts[k] = r.restarts;
-        residual[k] = r.residual_mm;
-        status.push(r.status.as_str());
-    }
+    let contiguous = "a new array is contiguous";
+    q.as_slice_mut()
+        .expect(contiguous)
+        .par_chunks_mut(2 * N * CHUNK)
+        .zip(
+            converged
+                .as_slice_mut()
+                .expect(contiguous)
+                .par_chunks_mut(CHUNK),
+        )
+        .zip(
+            iterations
+                .as_slice_mut()
+                .expect(contiguous)
+                .par_chunks_mut(CHUNK),
+        )
+        .zip(
+            restarts
+                .as_slice_mut()
+                .expect(contiguous)
+                .par_chunks_mut(CHUNK),
+        )
+        .zip(
+            residual
+                .as_slice_mut()
+                .expect(contiguous)
+                .par_chunks_mut(CHUNK),
+        )
+        .zip(points.par_chunks(CHUNK))
+        .try_for_each(
+            |(((((q, converged), iterations), restarts), residual), points)| {
+                for (k, r) in points.iter().enumerate() {
+                    r.q.write_flat(&mut q[2 * N * k..2 * N * (k + 1)])?;
+                    converged[k] = r.converged();
+                    iterations[k] = r.iterations;
+                    restarts[k] = r.restarts;
+                    residual[k] = r.residual_mm;
+                }
+                Ok::<_, contikin::Error>(())
+            },
+        )?;
+    let status = points.par_iter().map(|r| r.status.as_str()).collect();
     let mut servo = Array2::zeros((n, robot.n_tendons()));
     let solution = TrajectorySolution { points };
-    let steps = solution.servo_angles_into(
-        robot,
-        servo.as_slice_mut().expect("a new array is contiguous"),
-    )?;
+    let steps = solution.servo_angles_into(robot, servo.as_slice_mut().expect(contiguous))?;
     Ok(Packed {
         q,
         converged,
