@@ -11,8 +11,11 @@ tenth near straight, seed 2026), cold. Every answer is checked by contikin's FK:
 within 1e-6 mm with 0 <= theta <= pi/2. The slow references run on the first M targets of each
 set; times are medians per point. The Rust figure for the same work comes from
 `target/release/timing` (built here with cargo), so the Python overhead shows. The 2-thread
-speed-up of solve_batch is the median ratio over interleaved 1- and 2-thread pairs, so that
-both runs of a pair see the same load on a shared machine.
+speed-up of solve_batch comes from interleaved 1- and 2-thread pairs (so that both runs of a
+pair see the same load): the best 1-thread run over the best 2-thread run (what the code does
+when the machine gives it both cores), and the median of the pairs' ratios. On a shared VM the
+pairs' ratios are bimodal, about 1.8-2x when both cores are there and about 1x when one is
+taken, so the median says more about the machine than about the code.
 """
 
 from __future__ import annotations
@@ -179,6 +182,7 @@ def main() -> int:
         rust_runs.append(rust_timing(random_targets, line, args.repeats))
     t_traj, t_b1, t_b2 = float(np.median(py_traj)), float(np.median(py_b1)), float(np.median(py_b2))
     speedup = float(np.median(py_speedups))
+    best_speedup = min(py_b1) / min(py_b2)
     rust = {k: float(np.median([r[k] for r in rust_runs])) for k in rust_runs[0]}
     rust_traj = rust["trajectory_s"] / rust["trajectory_points"]
     rust_b1 = rust["batch_1_thread_s"] / rust["batch_points"]
@@ -216,8 +220,11 @@ def main() -> int:
     print(f"- contikin vs numpy eq. (12), random targets (1 thread): {random_numpy / (t_b1 / len(random_targets)):,.0f}x faster per point")
     print(f"- Python solve_trajectory / the same work in Rust: {(t_traj / len(line)) / rust_traj:.2f}x")
     print(f"- Python solve_batch / the same work in Rust (1 thread): {(t_b1 / len(random_targets)) / rust_b1:.2f}x")
-    print(f"- solve_batch speed-up, 2 threads over 1 (median of {len(py_speedups)} interleaved pairs): "
-          f"{speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x)")
+    print(f"- solve_batch speed-up, 2 threads over 1, best run over best run of {len(py_speedups)} interleaved pairs: "
+          f"{best_speedup:.2f}x (Rust alone: {min(r['batch_best_speedup'] for r in rust_runs):.2f}x to "
+          f"{max(r['batch_best_speedup'] for r in rust_runs):.2f}x over its 3 runs)")
+    print(f"- the same, median of the pairs' ratios: {speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x); "
+          f"pairs under 1.3x: {sum(r < 1.3 for r in py_speedups)} of {len(py_speedups)} (the machine gave one core)")
     return 0
 
 

@@ -3,7 +3,8 @@
 //! `timing TARGETS.f64 LINE.f64 REPEATS` reads two files of little-endian f64 triples (mm):
 //! random targets for cold batch solves and a dense line for a warm-started trajectory, and
 //! prints one JSON object with the median seconds of each job over `REPEATS` runs, and the
-//! median 2-thread speed-up of the batch over interleaved 1- and 2-thread pairs. Each job is
+//! 2-thread speed-up of the batch over interleaved 1- and 2-thread pairs (median of the
+//! pairs', and best 1-thread run over best 2-thread run). Each job is
 //! what the Python binding does: solve, servo angles at every point, largest joint step.
 
 use std::time::Instant;
@@ -91,10 +92,13 @@ fn main() {
         two.push(t2.0);
         speedups.push(t1.0 / t2.0);
     }
+    // Best runs: what the code does when the machine gives it both cores.
+    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let batch_best_speedup = best(&one) / best(&two);
     let (batch1_s, batch2_s, batch_speedup) = (median(one), median(two), median(speedups));
     println!(
         "{{\"trajectory_points\": {}, \"trajectory_s\": {trajectory_s}, \"trajectory_converged\": {trajectory_ok}, \
-         \"batch_points\": {}, \"batch_1_thread_s\": {batch1_s}, \"batch_2_threads_s\": {batch2_s}, \"batch_speedup\": {batch_speedup}, \"batch_converged\": {batch_ok}}}",
+         \"batch_points\": {}, \"batch_1_thread_s\": {batch1_s}, \"batch_2_threads_s\": {batch2_s}, \"batch_speedup\": {batch_speedup}, \"batch_best_speedup\": {batch_best_speedup}, \"batch_converged\": {batch_ok}}}",
         line.len(),
         targets.len()
     );
