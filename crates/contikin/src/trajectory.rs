@@ -280,80 +280,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
     /// warm start, so the next point starts from the last good configuration.
     pub fn step(&mut self, target: &Vector3<f64>) -> IkResult<N> {
         match self.solver {
-            Solver::Robust(o) => {
-                if !target.iter().all(|v| v.is_finite()) {
-                    let q = Config::from_bending_vectors(&self.at.u, self.robot.convention());
-                    return self.robot.solve(target, Some(&q), &o);
-                }
-                let start = match self.history.predict() {
-                    Some(predicted) => {
-                        let predicted = match &self.chord {
-                            Some(chord) => {
-                                let u0 = &self.history.points[0];
-                                let du = core::array::from_fn(|i| predicted[i] - u0[i]);
-                                add(u0, &chord.tip_moving_part(&du))
-                            }
-                            None => predicted,
-                        };
-                        let predicted = self.robot.evaluate(predicted);
-                        let closer = (target - predicted.tip).norm_squared()
-                            < (target - self.at.tip).norm_squared();
-                        if closer { predicted } else { self.at }
-                    }
-                    None => self.at,
-                };
-                let (mut current, mut chord_steps) = (start, 0);
-                let mut err = (target - current.tip).norm();
-                while let Some(chord) = &self.chord {
-                    if err < o.tolerance_mm || chord_steps >= o.max_iterations.min(3) {
-                        break;
-                    }
-                    let trial = self
-                        .robot
-                        .evaluate(add(&current.u, &chord.step(&(target - current.tip))));
-                    let trial_err = (target - trial.tip).norm();
-                    chord_steps += 1;
-                    if trial_err < 0.1 * err {
-                        current = trial;
-                        err = trial_err;
-                    } else {
-                        self.chord = None;
-                    }
-                }
-                let result = if err < o.tolerance_mm {
-                    IkResult {
-                        q: Config::from_bending_vectors(&current.u, self.robot.convention()),
-                        status: IkStatus::Converged,
-                        iterations: chord_steps,
-                        restarts: 0,
-                        residual_mm: err,
-                    }
-                } else {
-                    let (mut result, end) = self.robot.solve_from(target, current, &o);
-                    current = end;
-                    if result.converged() {
-                        self.chord = Chord::new(self.robot, &end);
-                    }
-                    result.iterations += chord_steps;
-                    result
-                };
-                if !result.converged() {
-                    self.history = History::EMPTY;
-                    return result;
-                }
-                let stale = self.chord.as_ref().is_some_and(|c| {
-                    c.distance_squared(&current.u) > REFREEZE_DISTANCE_RAD * REFREEZE_DISTANCE_RAD
-                });
-                if stale {
-                    self.chord = Chord::new(self.robot, &current);
-                }
-                self.history.push(match &self.chord {
-                    Some(chord) => add(&current.u, &chord.step(&(target - current.tip))),
-                    None => current.u,
-                });
-                self.at = current;
-                result
-            }
+            Solver::Robust(o) => self.step_robust(target, &o),
             Solver::Paper(o) => {
                 let result = self.robot.solve_paper(target, &self.q, &o);
                 if result.converged() {
@@ -362,6 +289,102 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                 result
             }
         }
+    }
+
+    fn step_robust(&mut self, target: &Vector3<f64>, o: &IkOptions) -> IkResult<N> {
+        if !target.iter().all(|v| v.is_finite()) {
+            let q = Config::from_bending_vectors(&self.at.u, self.robot.convention());
+            return self.robot.solve(target, Some(&q), o);
+        }
+        let start = self.start(target);
+        let (mut current, err, chord_steps) = self.chord_steps(target, start, o);
+        let result = if err < o.tolerance_mm {
+            IkResult {
+                q: Config::from_bending_vectors(&current.u, self.robot.convention()),
+                status: IkStatus::Converged,
+                iterations: chord_steps,
+                restarts: 0,
+                residual_mm: err,
+            }
+        } else {
+            let (mut result, end) = self.robot.solve_from(target, current, o);
+            current = end;
+            if result.converged() {
+                self.chord = Chord::new(self.robot, &end);
+            }
+            result.iterations += chord_steps;
+            result
+        };
+        if result.converged() {
+            self.remember(target, current);
+        } else {
+            self.history = History::EMPTY;
+        }
+        result
+    }
+
+    /// The prediction from the history, with only its tip-moving part of the change from the
+    /// newest point, if its tip is closer to `target` than the last solution's.
+    fn start(&self, target: &Vector3<f64>) -> Linearization<N> {
+        let Some(mut predicted) = self.history.predict() else {
+            return self.at;
+        };
+        if let Some(chord) = &self.chord {
+            let newest = &self.history.points[0];
+            let change = core::array::from_fn(|i| predicted[i] - newest[i]);
+            predicted = add(newest, &chord.tip_moving_part(&change));
+        }
+        let predicted = self.robot.evaluate(predicted);
+        let closer =
+            (target - predicted.tip).norm_squared() < (target - self.at.tip).norm_squared();
+        if closer { predicted } else { self.at }
+    }
+
+    /// Chord steps from `start` (at most 3) until the tolerance is met or a step fails to cut
+    /// the error tenfold (which unfreezes the Jacobian): where they ended, the error there
+    /// (mm) and how many were taken.
+    fn chord_steps(
+        &mut self,
+        target: &Vector3<f64>,
+        start: Linearization<N>,
+        o: &IkOptions,
+    ) -> (Linearization<N>, f64, u32) {
+        let (mut current, mut steps) = (start, 0);
+        let mut err = (target - current.tip).norm();
+        while let Some(chord) = &self.chord {
+            if err < o.tolerance_mm || steps >= o.max_iterations.min(3) {
+                break;
+            }
+            let trial = self
+                .robot
+                .evaluate(add(&current.u, &chord.step(&(target - current.tip))));
+            let trial_err = (target - trial.tip).norm();
+            steps += 1;
+            if trial_err < 0.1 * err {
+                current = trial;
+                err = trial_err;
+            } else {
+                self.chord = None;
+            }
+        }
+        (current, err, steps)
+    }
+
+    /// Makes the converged `solution` of `target` the warm start: refreezes the chord Jacobian
+    /// if the robot has moved too far from it, and adds the chord-corrected solution to the
+    /// history.
+    fn remember(&mut self, target: &Vector3<f64>, solution: Linearization<N>) {
+        let stale = self.chord.as_ref().is_some_and(|c| {
+            c.distance_squared(&solution.u) > REFREEZE_DISTANCE_RAD * REFREEZE_DISTANCE_RAD
+        });
+        if stale {
+            self.chord = Chord::new(self.robot, &solution);
+        }
+        self.history.push(match &self.chord {
+            Some(chord) => add(&solution.u, &chord.step(&(target - solution.tip))),
+            None => solution.u,
+        });
+        self.at = solution;
     }
 }
 
