@@ -30,9 +30,13 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+# The references solve one 4-variable point at a time, where OpenBLAS's threads do not help;
+# left on, they spin on both cores for about 0.1 s after import, under contikin's timings.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import contikin
+import numpy as np  # noqa: E402
+
+import contikin  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 L = 155.0
