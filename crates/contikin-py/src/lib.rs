@@ -8,6 +8,12 @@ mod solve;
 
 use pyo3::prelude::*;
 
+/// The extension's Rust allocations (solver results, the arrays handed to numpy) come from
+/// mimalloc, which keeps freed pages for reuse: with the system allocator every large result
+/// was a fresh mmap, page-faulted in and unmapped again on each call.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[pymodule]
 fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
