@@ -12,10 +12,11 @@ within 1e-6 mm with 0 <= theta <= pi/2. The slow references run on the first M t
 set; times are medians per point. The Rust figure for the same work comes from
 `target/release/timing` (built here with cargo), so the Python overhead shows. The 2-thread
 speed-up of solve_batch comes from interleaved 1- and 2-thread pairs (so that both runs of a
-pair see the same load): the best 1-thread run over the best 2-thread run (what the code does
-when the machine gives it both cores), and the median of the pairs' ratios. On a shared VM the
-pairs' ratios are bimodal, about 1.8-2x when both cores are there and about 1x when one is
-taken, so the median says more about the machine than about the code.
+pair see the same load): the best 1-thread run over the best 2-thread run, the median of all
+the pairs' ratios, and the median over the pairs that had the cores they asked for (process CPU
+time / wall time >= 0.8 for 1 thread, >= 1.6 for 2). On a shared VM the pairs' ratios are
+bimodal: about 1.8-2x, or about 1x when the VM runs both workers on one core (each then does
+half the work at half speed), so the median of all pairs says more about the machine.
 """
 
 from __future__ import annotations
@@ -169,23 +170,29 @@ def main() -> int:
     # contikin from Python and the same work in Rust, measured back to back (three rounds,
     # interleaved, medians) before the slow references run, so both see the same machine.
     # The 1- and 2-thread batches run in interleaved pairs (order alternating), so that both
-    # runs of a pair see the same load on a shared machine; the speed-up is the median of the
-    # pairs' ratios.
-    py_traj, py_b1, py_b2, py_speedups, rust_runs = [], [], [], [], []
+    # runs of a pair see the same load on a shared machine.
+    py_traj, py_b1, py_b2, py_speedups, py_cores, rust_runs = [], [], [], [], [], []
     for _ in range(3):
         t_traj, traj = median_call(lambda: robot.solve_trajectory(line), args.repeats)
         py_traj.append(t_traj)
         for k in range(args.repeats):
-            seconds, batches = {}, {}
+            seconds, batches, cores = {}, {}, {}
             for threads in (1, 2) if k % 2 == 0 else (2, 1):
-                start = time.perf_counter()
+                start, cpu = time.perf_counter(), time.process_time()
                 batches[threads] = robot.solve_batch(random_targets, threads=threads)
                 seconds[threads] = time.perf_counter() - start
+                cores[threads] = (time.process_time() - cpu) / seconds[threads]
             py_b1.append(seconds[1]), py_b2.append(seconds[2]), py_speedups.append(seconds[1] / seconds[2])
+            py_cores.append((cores[1], cores[2]))
         b1, b2 = batches[1], batches[2]
         rust_runs.append(rust_timing(random_targets, line, args.repeats))
     t_traj, t_b1, t_b2 = float(np.median(py_traj)), float(np.median(py_b1)), float(np.median(py_b2))
     speedup = float(np.median(py_speedups))
+    # Pairs that had the cores they asked for: process CPU time over wall time of at least 0.8
+    # for the 1-thread run and 1.6 for the 2-thread run. (When the shared VM runs both workers
+    # on one core, each does half the work at half speed and the ratio is about 1, whatever
+    # the code does.)
+    two_cores = [r for r, (c1, c2) in zip(py_speedups, py_cores) if c1 >= 0.8 and c2 >= 1.6]
     best_speedup = min(py_b1) / min(py_b2)
     rust = {k: float(np.median([r[k] for r in rust_runs])) for k in rust_runs[0]}
     rust_traj = rust["trajectory_s"] / rust["trajectory_points"]
@@ -227,8 +234,9 @@ def main() -> int:
     print(f"- solve_batch speed-up, 2 threads over 1, best run over best run of {len(py_speedups)} interleaved pairs: "
           f"{best_speedup:.2f}x (Rust alone: {min(r['batch_best_speedup'] for r in rust_runs):.2f}x to "
           f"{max(r['batch_best_speedup'] for r in rust_runs):.2f}x over its 3 runs)")
-    print(f"- the same, median of the pairs' ratios: {speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x); "
-          f"pairs under 1.3x: {sum(r < 1.3 for r in py_speedups)} of {len(py_speedups)} (the machine gave one core)")
+    print(f"- the same, median of all the pairs' ratios: {speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x); "
+          f"median over the {len(two_cores)} pairs that had their cores (CPU time / wall >= 0.8 and >= 1.6): "
+          + (f"{np.median(two_cores):.2f}x" if two_cores else "none"))
     return 0
 
 
