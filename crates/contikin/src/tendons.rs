@@ -50,6 +50,7 @@ impl<const N: usize> Robot<N> {
 
     /// Servo angles (deg, not range-checked) of torsion-free bending vectors u (rad), written
     /// into `out` (`n_tendons` values): eqs. (6)–(8) in one pass, without a temporary.
+    #[cfg(feature = "std")]
     pub(crate) fn write_servo_angles_u(&self, u: &BendingVectors<N>, out: &mut [f64]) {
         self.for_each_displacement_u(u, |k, t, dl| out[k] = t.actuator.angle_deg(dl));
     }
