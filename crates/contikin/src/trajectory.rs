@@ -232,7 +232,7 @@ impl<const N: usize> History<N> {
 /// kept, so the redundant arm's shape does not coast along the Jacobian's null space: walking
 /// a path back and forth retraces the same shapes. The start is corrected by chord steps: Newton steps with a Jacobian
 /// frozen at an earlier solution, whose factorization serves many points and is refrozen once
-/// the robot has moved [`REFREEZE_DISTANCE_RAD`] from it. Only when a chord step fails to cut
+/// the robot has moved 0.01 rad from it. Only when a chord step fails to cut
 /// the error tenfold does the full solver run (and refreeze the Jacobian at its answer). On a
 /// densely sampled path most predictions already meet the tolerance: one forward kinematics
 /// per point. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
