@@ -212,6 +212,20 @@ impl<const N: usize> Chord<N> {
     }
 }
 
+/// The damped-least-squares step `Jᵀ·(J·Jᵀ + (λ + floor)·I)⁻¹·e` in bending vectors (rad) for
+/// the task-space error `e` (mm); the floor, 1e-12·trace(J·Jᵀ), keeps a rank-deficient J
+/// solvable. None when the system is singular to working precision.
+fn damped_step<const N: usize>(
+    j: &Jacobian<N>,
+    e: &Vector3<f64>,
+    damping: f64,
+) -> Option<BendingVectors<N>> {
+    let gram = j.gram();
+    let a = gram + Matrix3::identity() * (damping + 1e-12 * gram.trace());
+    let y = solve_symmetric3(&a, e)?;
+    Some(j.0.map(|b| b.transpose() * y))
+}
+
 /// Solves the symmetric positive definite 3 × 3 system `a·y = e` by the adjugate (one
 /// division); None when `a` is not positive definite to working precision.
 fn solve_symmetric3(a: &Matrix3<f64>, e: &Vector3<f64>) -> Option<Vector3<f64>> {
@@ -269,6 +283,10 @@ impl<const N: usize> Robot<N> {
             let squared = u.norm_squared();
             if squared > s.bend_limit_rad * s.bend_limit_rad {
                 *u *= s.bend_limit_rad / squared.sqrt();
+                // Rounding may leave ‖u‖ an ulp above the limit: θ must not exceed it.
+                while u.norm() > s.bend_limit_rad {
+                    *u *= 1.0 - f64::EPSILON;
+                }
             }
         }
     }
@@ -321,13 +339,34 @@ impl<const N: usize> Robot<N> {
                 Some(j) => j,
                 None => *at.jacobian.insert(self.jacobian_u(&at.u)),
             };
-            let gram = j.gram();
-            let floor = 1e-12 * gram.trace();
-            let a = gram + Matrix3::identity() * (mu * err * err + floor);
-            let Some(y) = solve_symmetric3(&a, &e) else {
+            let damping = mu * err * err;
+            let Some(mut step) = damped_step(&j, &e, damping) else {
                 break AttemptEnd::Stalled;
             };
-            let mut step = j.0.map(|b| b.transpose() * y);
+            // A segment on its bend limit that the step pushes outward is held on the limit
+            // circle: its columns lose their radial part, so it can only slide along it (the
+            // projection would otherwise undo the step and the attempt stall there).
+            let mut held = j;
+            let mut holding = false;
+            for ((b, u), (s, segment)) in held
+                .0
+                .iter_mut()
+                .zip(&at.u)
+                .zip(step.iter().zip(self.segments()))
+            {
+                let limit = segment.bend_limit_rad;
+                if u.norm_squared() >= limit * limit * (1.0 - 1e-12) && u.dot(s) > 0.0 {
+                    let n = u / u.norm();
+                    *b -= (*b * n) * n.transpose();
+                    holding = true;
+                }
+            }
+            if holding {
+                match damped_step(&held, &e, damping) {
+                    Some(s) => step = s,
+                    None => break AttemptEnd::Stalled,
+                }
+            }
             let largest = step.iter().fold(0.0_f64, |m, s| m.max(s.norm_squared()));
             if largest > o.max_step_rad * o.max_step_rad {
                 let scale = o.max_step_rad / largest.sqrt();

@@ -3,7 +3,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use contikin::nalgebra::Vector3;
+use contikin::nalgebra::{Vector2, Vector3};
 use contikin::{Config, Error, IkStatus, PaperOptions, Robot, Solver, TrajectorySolver};
 
 #[test]
@@ -219,6 +219,43 @@ fn back_and_forth_on_a_line_retraces_the_shape() {
             .sum();
         assert!(moved < 1e-2, "the shape drifted by {moved} rad in one pass");
     }
+}
+
+/// A dense path whose first segment passes through the straight pose (its bending vector
+/// crosses zero, so φ jumps by π there) and whose second segment runs up to its bend limit:
+/// every point converges inside the limits, and the shape moves in steps of the path's size
+/// (no jumps where φ is undefined or where the limit cuts the prediction).
+#[test]
+fn dense_path_through_straight_and_to_the_bend_limit() {
+    let robot = Robot::paper();
+    let limit = robot.segments()[1].bend_limit_rad;
+    let n = 4_000;
+    let bending = |t: f64| {
+        [
+            Vector2::new(0.4 * (2.0 * t - 1.0), 0.05),
+            Vector2::new(0.3, (limit - 0.3) * t) * (limit / (0.3f64.hypot(limit - 0.3))),
+        ]
+    };
+    let targets: Vec<_> = (0..n)
+        .map(|k| robot.tip_position_u(&bending(k as f64 / (n - 1) as f64)))
+        .collect();
+    let spacing = targets
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .fold(0.0, f64::max);
+    let solution = robot.solve_trajectory(targets.iter().copied(), None, Solver::default());
+    assert!(solution.all_converged());
+    for (r, t) in solution.points.iter().zip(&targets) {
+        assert!((robot.tip_position(&r.q) - t).norm() < 1e-6, "{r:?}");
+        robot.check_limits(&r.q).unwrap();
+    }
+    // No jump to another branch of solutions (those are ~1 rad apart; the path's own steps
+    // are ~1e-3 rad, a few times more where segment 2 slides along its limit).
+    let step = solution.max_joint_step_rad(&robot);
+    assert!(
+        step < 0.02,
+        "joint step {step} rad for tip steps of {spacing} mm"
+    );
 }
 
 #[test]
