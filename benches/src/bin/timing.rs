@@ -66,8 +66,10 @@ fn main() {
     let robot = Robot::paper();
     let options = IkOptions::default();
     let (trajectory_s, trajectory_ok) = median_seconds(repeats, || {
-        let s = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
-        finish(&robot, &s)
+        contikin::on_threads(None, || {
+            let s = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
+            finish(&robot, &s)
+        })
     });
     // Every parallel part of the job on a pool of `threads` threads, as the binding does.
     let batch = |threads| {

@@ -53,7 +53,11 @@ pub fn rows<'a>(
         _ => return Err(bad()),
     };
     let view = view.into_dimensionality::<Ix2>().map_err(|_| bad())?;
-    if let Some((index, _)) = view.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+    let first_non_finite = match view.as_slice() {
+        Some(flat) => flat.iter().position(|v| !v.is_finite()),
+        None => view.iter().position(|v| !v.is_finite()),
+    };
+    if let Some(index) = first_non_finite {
         let (row, col) = (index / width, index % width);
         let at = if single {
             format!("[{col}]")
@@ -75,12 +79,19 @@ pub fn points(
 ) -> PyResult<(Vec<Vector3<f64>>, bool)> {
     let view = array.as_array();
     let r = rows(argument, &view, 3)?;
-    let out = r
-        .view
-        .rows()
-        .into_iter()
-        .map(|p| Vector3::new(p[0], p[1], p[2]))
-        .collect();
+    let out = match r.view.as_slice() {
+        // C-contiguous (the usual case): one pass over the flat data.
+        Some(flat) => flat
+            .chunks_exact(3)
+            .map(|p| Vector3::new(p[0], p[1], p[2]))
+            .collect(),
+        None => r
+            .view
+            .rows()
+            .into_iter()
+            .map(|p| Vector3::new(p[0], p[1], p[2]))
+            .collect(),
+    };
     Ok((out, r.single))
 }
 

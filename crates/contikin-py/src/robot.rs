@@ -534,7 +534,7 @@ impl PyRobot {
         let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            let packed = py.detach(|| solve::pack(r, solve::trajectory(r, &targets, q0.as_ref(), choice)));
+            let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, solve::trajectory(r, &targets, q0.as_ref(), choice))));
             PyTrajectoryResult::new(py, packed)
         })
     }

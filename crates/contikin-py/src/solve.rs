@@ -184,48 +184,35 @@ pub fn pack<const N: usize>(
     let mut iterations = Array1::zeros(n);
     let mut restarts = Array1::zeros(n);
     let mut residual = Array1::zeros(n);
+    let mut status = vec![""; n];
     let contiguous = "a new array is contiguous";
+    let columns = (
+        converged.as_slice_mut().expect(contiguous),
+        iterations.as_slice_mut().expect(contiguous),
+        restarts.as_slice_mut().expect(contiguous),
+        residual.as_slice_mut().expect(contiguous),
+    );
     q.as_slice_mut()
         .expect(contiguous)
         .par_chunks_mut(2 * N * CHUNK)
-        .zip(
-            converged
-                .as_slice_mut()
-                .expect(contiguous)
-                .par_chunks_mut(CHUNK),
-        )
-        .zip(
-            iterations
-                .as_slice_mut()
-                .expect(contiguous)
-                .par_chunks_mut(CHUNK),
-        )
-        .zip(
-            restarts
-                .as_slice_mut()
-                .expect(contiguous)
-                .par_chunks_mut(CHUNK),
-        )
-        .zip(
-            residual
-                .as_slice_mut()
-                .expect(contiguous)
-                .par_chunks_mut(CHUNK),
-        )
+        .zip(columns.0.par_chunks_mut(CHUNK))
+        .zip(columns.1.par_chunks_mut(CHUNK))
+        .zip(columns.2.par_chunks_mut(CHUNK))
+        .zip(columns.3.par_chunks_mut(CHUNK))
+        .zip(status.par_chunks_mut(CHUNK))
         .zip(points.par_chunks(CHUNK))
-        .try_for_each(
-            |(((((q, converged), iterations), restarts), residual), points)| {
-                for (k, r) in points.iter().enumerate() {
-                    r.q.write_flat(&mut q[2 * N * k..2 * N * (k + 1)])?;
-                    converged[k] = r.converged();
-                    iterations[k] = r.iterations;
-                    restarts[k] = r.restarts;
-                    residual[k] = r.residual_mm;
-                }
-                Ok::<_, contikin::Error>(())
-            },
-        )?;
-    let status = points.par_iter().map(|r| r.status.as_str()).collect();
+        .try_for_each(|chunk| {
+            let ((((((q, converged), iterations), restarts), residual), status), points) = chunk;
+            for (k, r) in points.iter().enumerate() {
+                r.q.write_flat(&mut q[2 * N * k..2 * N * (k + 1)])?;
+                converged[k] = r.converged();
+                iterations[k] = r.iterations;
+                restarts[k] = r.restarts;
+                residual[k] = r.residual_mm;
+                status[k] = r.status.as_str();
+            }
+            Ok::<_, contikin::Error>(())
+        })?;
     let mut servo = Array2::zeros((n, robot.n_tendons()));
     let solution = TrajectorySolution { points };
     let steps = solution.servo_angles_into(robot, servo.as_slice_mut().expect(contiguous))?;

@@ -19,6 +19,11 @@ pub(crate) fn wrap_angle(angle: f64) -> f64 {
         let r = angle + TAU;
         return if r >= TAU { 0.0 } else { r };
     }
+    // Sums of two wrapped angles (the paper convention's φ1 + φ2).
+    if (TAU..2.0 * TAU).contains(&angle) {
+        let r = angle - TAU;
+        return if r < 0.0 { 0.0 } else { r };
+    }
     let r = angle % TAU;
     let r = if r < 0.0 { r + TAU } else { r };
     if r >= TAU { 0.0 } else { r }
@@ -194,7 +199,18 @@ mod tests {
 
     #[test]
     fn wrap_angle_lands_in_range() {
-        for a in [-7.0 * TAU, -1e-18, 0.0, 1.0, TAU, TAU - 1e-17, 1e6] {
+        for a in [
+            -7.0 * TAU,
+            -1e-18,
+            0.0,
+            1.0,
+            TAU,
+            TAU - 1e-17,
+            TAU + 1e-15,
+            1.5 * TAU,
+            2.0 * TAU - 1e-15,
+            1e6,
+        ] {
             let w = wrap_angle(a);
             assert!((0.0..TAU).contains(&w), "{a} -> {w}");
             let d = (w - a) / TAU;

@@ -630,7 +630,9 @@ mod with_std {
         type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
         static POOLS: OnceLock<Pools> = OnceLock::new();
         let Some(t) = threads.map(|t| t.max(1)) else {
-            return f();
+            // On a worker of the global pool, like `install` below: the parallel parts of `f`
+            // are then queued inside the pool instead of each being sent in from outside.
+            return rayon::scope(|_| f());
         };
         let pool = {
             let mut pools = POOLS
