@@ -4,18 +4,17 @@
 //! random targets for cold batch solves and a dense line for a warm-started trajectory, and
 //! prints one JSON object with the median seconds of each job over `REPEATS` runs, and the
 //! 2-thread speed-up of the batch over interleaved 1- and 2-thread pairs (median of the
-//! pairs', and best 1-thread run over best 2-thread run). Each job is
-//! what the Python binding does, with its allocator (mimalloc): solve, servo angles at every
-//! point, largest joint step.
+//! pairs', and best 1-thread run over best 2-thread run). Each job is what the Python binding
+//! does, with its allocator (mimalloc): solve, servo angles at every point, largest joint step.
 
 use std::time::Instant;
+
+use contikin::nalgebra::Vector3;
+use contikin::{IkOptions, Robot, Solver, TrajectorySolution};
 
 /// The Python extension's allocator, so that the same work allocates the same way.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
-use contikin::nalgebra::Vector3;
-use contikin::{IkOptions, Robot, Solver, TrajectorySolution};
 
 fn read_points(path: &str) -> Vec<Vector3<f64>> {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));

@@ -19,10 +19,9 @@ pub(crate) fn wrap_angle(angle: f64) -> f64 {
         let r = angle + TAU;
         return if r >= TAU { 0.0 } else { r };
     }
-    // Sums of two wrapped angles (the paper convention's φ1 + φ2).
+    // Sums of two wrapped angles (the paper convention's φ1 + φ2); the difference is exact.
     if (TAU..2.0 * TAU).contains(&angle) {
-        let r = angle - TAU;
-        return if r < 0.0 { 0.0 } else { r };
+        return angle - TAU;
     }
     let r = angle % TAU;
     let r = if r < 0.0 { r + TAU } else { r };

@@ -230,12 +230,12 @@ impl<const N: usize> History<N> {
 /// converged points (quadratic once there are three), when its tip is closer to the target
 /// than the last solution's. Only the part of the extrapolated change that moves the tip is
 /// kept, so the redundant arm's shape does not coast along the Jacobian's null space: walking
-/// a path back and forth retraces the same shapes. The start is corrected by chord steps: Newton steps with a Jacobian
-/// frozen at an earlier solution, whose factorization serves many points and is refrozen once
-/// the robot has moved 0.01 rad from it. Only when a chord step fails to cut
-/// the error tenfold does the full solver run (and refreeze the Jacobian at its answer). On a
-/// densely sampled path most predictions already meet the tolerance: one forward kinematics
-/// per point. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
+/// a path back and forth retraces the same shapes. The start is corrected by chord steps:
+/// Newton steps with a Jacobian frozen at an earlier solution, whose factorization serves many
+/// points and is refrozen once the robot has moved 0.01 rad from it. Only when a chord step
+/// fails to cut the error tenfold does the full solver run (and refreeze the Jacobian at its
+/// answer). On a densely sampled path most predictions already meet the tolerance: one forward
+/// kinematics per point. The paper solver keeps the paper's X₀(tₙ₊₁) = X(tₙ).
 ///
 /// # Examples
 /// ```
