@@ -654,7 +654,7 @@ mod with_std {
         };
         match pool {
             Some(p) => p.install(f),
-            None => f(),
+            None => rayon::scope(|_| f()),
         }
     }
 }
