@@ -18,6 +18,12 @@ fn trajectory(c: &mut Criterion) {
     // What a binding does after solving: the servo angles of every point and the largest
     // steps (on rayon's pool, in chunks of points).
     let solution = robot.solve_trajectory(line.iter().copied(), None, Solver::default());
+    let predicted = solution.points.iter().filter(|r| r.iterations == 0).count();
+    println!(
+        "dense line: {predicted} of {} points solved by the prediction alone (0 iterations), all converged: {}",
+        line.len(),
+        solution.all_converged()
+    );
     let mut angles = vec![0.0; line.len() * robot.n_tendons()];
     group.bench_function("servo_angles_10000_points", |b| {
         b.iter(|| solution.servo_angles_into(&robot, black_box(&mut angles)))
