@@ -6,6 +6,16 @@
 use contikin::nalgebra::{Vector2, Vector3};
 use contikin::{Config, Error, IkStatus, PaperOptions, Robot, Solver, TrajectorySolver};
 
+/// The paper's Fig. 8 line A(201, 139, 104) → B(228, −68, 104) mm with `n` points.
+fn fig8_line(n: usize) -> impl Iterator<Item = Vector3<f64>> {
+    contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        n,
+    )
+    .unwrap()
+}
+
 #[test]
 fn line_is_evenly_spaced_from_end_to_end() {
     let (a, b) = (Vector3::new(1.0, 2.0, 3.0), Vector3::new(-4.0, 6.0, 9.0));
@@ -106,13 +116,7 @@ fn generator_errors_name_the_problem() {
 #[test]
 fn an_unreachable_point_is_flagged_and_the_path_goes_on() {
     let robot = Robot::paper();
-    let mut targets: Vec<_> = contikin::line(
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-        50,
-    )
-    .unwrap()
-    .collect();
+    let mut targets: Vec<_> = fig8_line(50).collect();
     targets[20] = Vector3::new(0.0, 0.0, 400.0);
     targets[30] = Vector3::new(f64::NAN, 0.0, 0.0);
     let solution = robot.solve_trajectory(targets.iter().copied(), None, Solver::default());
@@ -168,13 +172,7 @@ fn jumps_and_reversals_fall_back_to_the_full_solver() {
 #[test]
 fn dense_line_points_are_predicted_within_tolerance() {
     let robot = Robot::paper();
-    let targets: Vec<_> = contikin::line(
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-        10_000,
-    )
-    .unwrap()
-    .collect();
+    let targets: Vec<_> = fig8_line(10_000).collect();
     let solution = robot.solve_trajectory(targets.iter().copied(), None, Solver::default());
     assert!(solution.all_converged());
     for (r, t) in solution.points.iter().zip(&targets) {
@@ -190,13 +188,7 @@ fn dense_line_points_are_predicted_within_tolerance() {
 #[test]
 fn back_and_forth_on_a_line_retraces_the_shape() {
     let robot = Robot::paper();
-    let line: Vec<_> = contikin::line(
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-        2_000,
-    )
-    .unwrap()
-    .collect();
+    let line: Vec<_> = fig8_line(2_000).collect();
     let mut solver = TrajectorySolver::new(&robot, None, Solver::default());
     let mut at_start = Vec::new();
     for _pass in 0..4 {
@@ -261,13 +253,7 @@ fn dense_path_through_straight_and_to_the_bend_limit() {
 #[test]
 fn paper_solver_follows_the_fig8_line_from_a_good_start() {
     let robot = Robot::paper();
-    let targets: Vec<_> = contikin::line(
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-        100,
-    )
-    .unwrap()
-    .collect();
+    let targets: Vec<_> = fig8_line(100).collect();
     // Start from the robust solver's answer at A, as the paper starts from a good guess.
     let first = robot.solve(&targets[0], None, &Default::default());
     let solution = robot.solve_trajectory(
@@ -287,12 +273,7 @@ fn paper_solver_follows_the_fig8_line_from_a_good_start() {
 #[test]
 fn servo_schedule_flags_speeds_over_the_limit() {
     let robot = Robot::paper();
-    let targets = contikin::line(
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-        6,
-    )
-    .unwrap();
+    let targets = fig8_line(6);
     let solution = robot.solve_trajectory(targets, None, Solver::default());
     let fast = solution.servo_schedule(&robot, 0.2, 1e6);
     assert!(fast.feasible());
