@@ -1,4 +1,5 @@
-//! Boards driven by servo angles: calibration applied, ranges enforced, replies checked.
+//! Boards driven by servo angles: calibration applied, ranges enforced, every command
+//! confirmed by the board, replies checked.
 
 use crate::link::{Transport, exchange};
 use crate::maestro::{self, Command, ErrorFlags, Framing, Model};
@@ -24,6 +25,52 @@ pub enum Protocol {
     },
 }
 
+impl Protocol {
+    /// The protocol a command line or a binding names: `"maestro"` (with a model name, CRC,
+    /// and a device number for the Pololu framing, else the Compact one) or `"ssc32"`.
+    ///
+    /// # Examples
+    /// ```
+    /// use servo_link::Protocol;
+    /// assert!(Protocol::from_names("maestro", "mini12", false, None).is_ok());
+    /// assert!(Protocol::from_names("maestr0", "mini12", false, None).unwrap_err().to_string().contains("maestro"));
+    /// ```
+    pub fn from_names(protocol: &str, model: &str, crc: bool, device: Option<u8>) -> Result<Self> {
+        match protocol {
+            "maestro" => {
+                if let Some(device) = device.filter(|d| *d > 0x7F) {
+                    return Err(Error::BadDevice { device });
+                }
+                Ok(Self::Maestro {
+                    model: model.parse().map_err(Error::Setting)?,
+                    framing: device.map_or(Framing::Compact, |device| Framing::Pololu { device }),
+                    crc,
+                })
+            }
+            "ssc32" => Ok(Self::Ssc32 { move_time_ms: None }),
+            other => Err(Error::Setting(format!(
+                "unknown protocol '{other}' (expected maestro or ssc32)"
+            ))),
+        }
+    }
+
+    /// The pulse resolution on the wire (µs): 0.25 on the Maestro, 1 on the SSC-32.
+    pub fn pulse_step_us(self) -> f64 {
+        match self {
+            Self::Maestro { .. } => 0.25,
+            Self::Ssc32 { .. } => 1.0,
+        }
+    }
+
+    /// The protocol's name for people: `"Maestro"` or `"SSC-32"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Maestro { .. } => "Maestro",
+            Self::Ssc32 { .. } => "SSC-32",
+        }
+    }
+}
+
 /// A servo board on a link, with the robot's channel map.
 pub struct Board<T: Transport> {
     link: T,
@@ -31,6 +78,11 @@ pub struct Board<T: Transport> {
     map: ChannelMap,
     /// Extra tries of a query that timed out or came back short.
     pub retries: u32,
+    /// After every command, ask the board whether it understood (Maestro: Get Errors must be
+    /// empty; SSC-32: the motion query must be answered). On by default: it is what catches
+    /// the wrong protocol, baud rate or CRC setting.
+    pub confirm: bool,
+    stale_bytes: u64,
 }
 
 impl<T: Transport> Board<T> {
@@ -49,6 +101,8 @@ impl<T: Transport> Board<T> {
             protocol,
             map,
             retries: 2,
+            confirm: true,
+            stale_bytes: 0,
         })
     }
 
@@ -57,30 +111,52 @@ impl<T: Transport> Board<T> {
         self.link
     }
 
-    fn send(&mut self, bytes: &[u8]) -> Result<()> {
-        exchange(&mut self.link, bytes, 0, false, 0).map(|_| ())
+    /// The channel map.
+    pub fn map(&self) -> &ChannelMap {
+        &self.map
+    }
+
+    /// The protocol.
+    pub fn protocol(&self) -> Protocol {
+        self.protocol
+    }
+
+    /// Bytes that arrived unasked for (late or stray) and were dropped before an exchange,
+    /// since the board was opened. Anything but 0 means the line was out of step at times.
+    pub fn stale_bytes(&self) -> u64 {
+        self.stale_bytes
+    }
+
+    fn exchange(&mut self, request: &[u8], reply_len: usize, repeat_safe: bool) -> Result<Vec<u8>> {
+        let stale = self.link.pending_input().unwrap_or(0);
+        self.stale_bytes += stale as u64;
+        let retries = if repeat_safe { self.retries } else { 0 };
+        exchange(&mut self.link, request, reply_len, repeat_safe, retries)
     }
 
     fn maestro(&mut self, command: &Command) -> Result<Vec<u8>> {
         let Protocol::Maestro { framing, crc, .. } = self.protocol else {
-            unreachable!("only called for Maestro boards")
+            return Err(Error::Setting(
+                "a Maestro command to a board opened as SSC-32".into(),
+            ));
         };
         let bytes = maestro::encode(command, framing, crc)?;
-        exchange(
-            &mut self.link,
-            &bytes,
-            command.reply_len(),
-            command.repeat_safe(),
-            self.retries,
-        )
+        self.exchange(&bytes, command.reply_len(), command.repeat_safe())
     }
 
-    /// Moves every mapped servo to its angle (deg, robot tendon order). All angles are checked
-    /// against their calibration first: one out of range and nothing is sent.
-    pub fn set_angles(&mut self, angles_deg: &[f64]) -> Result<()> {
-        let pulses = self.map.pulses(angles_deg)?;
+    /// The bytes that move every mapped servo to its angle (deg, robot tendon order). The
+    /// whole row is checked against every channel's calibration and the protocol first: one
+    /// value wrong and there are no bytes. Nothing is sent.
+    pub fn encode_angles(&self, angles_deg: &[f64]) -> Result<Vec<u8>> {
+        let pulses = self
+            .map
+            .pulses_quantized(angles_deg, self.protocol.pulse_step_us())?;
         match self.protocol {
-            Protocol::Maestro { model, .. } => {
+            Protocol::Maestro {
+                model,
+                framing,
+                crc,
+            } => {
                 let mut targets = Vec::with_capacity(pulses.len());
                 for &(ch, us) in &pulses {
                     targets.push((ch, maestro::quarter_us(ch, us)?));
@@ -98,24 +174,70 @@ impl<T: Transport> Board<T> {
                         })
                         .collect()
                 };
+                let mut bytes = Vec::new();
                 for c in &commands {
-                    self.maestro(c)?;
+                    bytes.extend(maestro::encode(c, framing, crc)?);
                 }
-                Ok(())
+                Ok(bytes)
             }
             Protocol::Ssc32 { move_time_ms } => {
                 let moves: Vec<ssc32::Move> = pulses
                     .iter()
                     .map(|&(channel, us)| ssc32::Move {
                         channel,
-                        pulse_us: us.round() as u16,
+                        // A whole number of µs inside the calibrated range (quantized above).
+                        pulse_us: us as u16,
                         speed_us_per_s: None,
                     })
                     .collect();
-                let bytes = ssc32::group_move(&moves, move_time_ms)?;
-                self.send(&bytes)
+                ssc32::group_move(&moves, move_time_ms)
             }
         }
+    }
+
+    /// Sends bytes from [`encode_angles`](Self::encode_angles), then (with
+    /// [`confirm`](Self::confirm)) asks the board whether it understood them.
+    pub fn send_encoded(&mut self, bytes: &[u8]) -> Result<()> {
+        self.exchange(bytes, 0, false)?;
+        if self.confirm {
+            self.check_understood()?;
+        }
+        Ok(())
+    }
+
+    /// Asks the board whether it understood what it was sent: a Maestro's error register
+    /// must be empty; an SSC-32 must answer the motion query.
+    pub fn check_understood(&mut self) -> Result<()> {
+        let protocol = self.protocol.name();
+        let unconfirmed = |error: Error| match error {
+            e @ Error::Io { .. } => e,
+            e => Error::Unconfirmed {
+                protocol,
+                error: Box::new(e),
+            },
+        };
+        match self.protocol {
+            Protocol::Maestro { .. } => {
+                let flags = self.errors().map_err(unconfirmed)?;
+                if flags.is_empty() {
+                    Ok(())
+                } else {
+                    Err(Error::BoardErrors {
+                        flags: flags.0,
+                        names: flags.names().collect::<Vec<_>>().join(", "),
+                    })
+                }
+            }
+            Protocol::Ssc32 { .. } => self.moving().map(|_| ()).map_err(unconfirmed),
+        }
+    }
+
+    /// Moves every mapped servo to its angle (deg, robot tendon order). All angles are checked
+    /// against their calibration first: one out of range and nothing is sent. Then the board
+    /// is asked whether it understood (see [`confirm`](Self::confirm)).
+    pub fn set_angles(&mut self, angles_deg: &[f64]) -> Result<()> {
+        let bytes = self.encode_angles(angles_deg)?;
+        self.send_encoded(&bytes)
     }
 
     /// The pulse widths (µs) the board reports for the mapped channels, robot tendon order.
@@ -131,7 +253,7 @@ impl<T: Transport> Board<T> {
                 .collect(),
             Protocol::Ssc32 { .. } => {
                 let request = ssc32::query_pulses(&channels)?;
-                let reply = exchange(&mut self.link, &request, channels.len(), true, self.retries)?;
+                let reply = self.exchange(&request, channels.len(), true)?;
                 Ok(ssc32::decode_pulses(&reply, channels.len())?
                     .into_iter()
                     .map(f64::from)
@@ -159,7 +281,7 @@ impl<T: Transport> Board<T> {
                 maestro::decode_moving(&self.maestro(&Command::GetMovingState)?)
             }
             Protocol::Ssc32 { .. } => {
-                let reply = exchange(&mut self.link, ssc32::QUERY_MOVING, 1, true, self.retries)?;
+                let reply = self.exchange(ssc32::QUERY_MOVING, 1, true)?;
                 ssc32::decode_moving(&reply)
             }
         }
@@ -177,7 +299,13 @@ impl<T: Transport> Board<T> {
     /// middle of its calibrated range).
     pub fn go_home(&mut self) -> Result<()> {
         match self.protocol {
-            Protocol::Maestro { .. } => self.maestro(&Command::GoHome).map(|_| ()),
+            Protocol::Maestro { .. } => {
+                self.maestro(&Command::GoHome)?;
+                if self.confirm {
+                    self.check_understood()?;
+                }
+                Ok(())
+            }
             Protocol::Ssc32 { .. } => {
                 let middle: Vec<f64> = self
                     .map

@@ -8,7 +8,7 @@ use crate::{Error, Result};
 /// (swapped ends when `reversed`), after adding `offset_deg`. Nothing outside
 /// [`min_deg`, `max_deg`] is ever turned into a pulse.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ChannelCalibration {
     /// Pulse width at `min_deg` (µs).
     pub min_us: f64,
@@ -38,7 +38,8 @@ impl ChannelCalibration {
         offset_deg: 0.0,
     };
 
-    /// Checks the calibration (finite, non-empty ranges, pulses inside 500–2500 µs).
+    /// Checks the calibration (finite, non-empty ranges at least 1 µs wide, pulses inside
+    /// 500–2500 µs).
     pub fn validate(&self, channel: u8) -> Result<()> {
         let bad = |reason| Err(Error::InvalidCalibration { channel, reason });
         let all = [
@@ -54,8 +55,8 @@ impl ChannelCalibration {
         if self.min_deg >= self.max_deg {
             return bad("min_deg must be below max_deg");
         }
-        if self.min_us >= self.max_us {
-            return bad("min_us must be below max_us");
+        if self.max_us - self.min_us < 1.0 {
+            return bad("max_us must be at least 1 us above min_us");
         }
         if self.min_us < 500.0 || self.max_us > 2500.0 {
             return bad("pulses must lie within 500..=2500 us");
@@ -84,6 +85,30 @@ impl ChannelCalibration {
             });
         }
         Ok(self.pulse_of_offset_angle(angle))
+    }
+
+    /// Like [`pulse_us`](Self::pulse_us), rounded to a multiple of `step_us` (the protocol's
+    /// resolution: 1 µs on the SSC-32, 0.25 µs on the Maestro) that lies inside
+    /// [`min_us`, `max_us`]: rounding never leaves the calibrated range.
+    ///
+    /// # Examples
+    /// ```
+    /// use servo_link::ChannelCalibration;
+    /// let c = ChannelCalibration { min_us: 1000.4, ..ChannelCalibration::MG996R };
+    /// assert_eq!(c.pulse_us_quantized(0, 0.0, 1.0)?, 1001.0); // 1000 would be below min_us
+    /// # Ok::<(), servo_link::Error>(())
+    /// ```
+    pub fn pulse_us_quantized(&self, channel: u8, angle_deg: f64, step_us: f64) -> Result<f64> {
+        let us = self.pulse_us(channel, angle_deg)?;
+        let lo = (self.min_us / step_us).ceil();
+        let hi = (self.max_us / step_us).floor();
+        if lo > hi {
+            return Err(Error::InvalidCalibration {
+                channel,
+                reason: "the pulse range holds no pulse the protocol can send",
+            });
+        }
+        Ok((us / step_us).round().clamp(lo, hi) * step_us)
     }
 
     /// The pulse (µs) of an angle that already includes the offset and lies in the range.
@@ -138,21 +163,88 @@ pub struct ChannelMap {
 }
 
 /// One entry of a calibration file: a channel and its calibration (MG996R defaults for any
-/// field left out).
+/// field left out). Unknown keys are an error, so a misspelt `reversed` cannot be ignored.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ChannelEntry {
     /// Board channel.
     pub channel: u8,
-    /// Its calibration.
-    #[serde(flatten)]
-    pub calibration: ChannelCalibration,
+    /// Pulse width at `min_deg` (µs).
+    #[serde(default = "defaults::min_us")]
+    pub min_us: f64,
+    /// Pulse width at `max_deg` (µs).
+    #[serde(default = "defaults::max_us")]
+    pub max_us: f64,
+    /// Smallest angle allowed (deg).
+    #[serde(default = "defaults::min_deg")]
+    pub min_deg: f64,
+    /// Largest angle allowed (deg).
+    #[serde(default = "defaults::max_deg")]
+    pub max_deg: f64,
+    /// The servo turns the other way.
+    #[serde(default)]
+    pub reversed: bool,
+    /// Added to every angle before mapping (deg).
+    #[serde(default)]
+    pub offset_deg: f64,
+}
+
+mod defaults {
+    use super::ChannelCalibration as C;
+    pub fn min_us() -> f64 {
+        C::MG996R.min_us
+    }
+    pub fn max_us() -> f64 {
+        C::MG996R.max_us
+    }
+    pub fn min_deg() -> f64 {
+        C::MG996R.min_deg
+    }
+    pub fn max_deg() -> f64 {
+        C::MG996R.max_deg
+    }
+}
+
+impl ChannelEntry {
+    /// The entry's calibration.
+    pub fn calibration(&self) -> ChannelCalibration {
+        ChannelCalibration {
+            min_us: self.min_us,
+            max_us: self.max_us,
+            min_deg: self.min_deg,
+            max_deg: self.max_deg,
+            reversed: self.reversed,
+            offset_deg: self.offset_deg,
+        }
+    }
 }
 
 /// A calibration file: `[[channels]]` entries in the robot's tendon order.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CalibrationFile {
     /// The entries, tendon 0 first.
     pub channels: Vec<ChannelEntry>,
+}
+
+impl CalibrationFile {
+    /// Parses a TOML calibration file. Unknown keys are an error naming the nearest known one.
+    ///
+    /// # Examples
+    /// ```
+    /// use servo_link::CalibrationFile;
+    /// let err = CalibrationFile::from_toml("[[channels]]\nchannel = 0\nrevresed = true\n").unwrap_err();
+    /// assert!(err.to_string().contains("did you mean `reversed`?"), "{err}");
+    /// ```
+    pub fn from_toml(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            let at = line.map(|l| format!("line {l}: ")).unwrap_or_default();
+            Error::CalibrationFile(format!("{at}{}", crate::text::did_you_mean(e.message())))
+        })
+    }
 }
 
 impl From<CalibrationFile> for ChannelMap {
@@ -161,7 +253,7 @@ impl From<CalibrationFile> for ChannelMap {
             channels: f
                 .channels
                 .into_iter()
-                .map(|e| (e.channel, e.calibration))
+                .map(|e| (e.channel, e.calibration()))
                 .collect(),
         }
     }
@@ -170,10 +262,40 @@ impl From<CalibrationFile> for ChannelMap {
 impl ChannelMap {
     /// Tendon i on channel i, every channel with the same calibration.
     pub fn identity(tendons: usize, calibration: ChannelCalibration) -> Result<Self> {
+        if tendons == 0 || tendons > 32 {
+            return Err(Error::CalibrationFile(format!(
+                "channels: expected 1 to 32 mapped channels, got {tendons}"
+            )));
+        }
         let channels: Vec<_> = (0..tendons)
             .map(|i| (u8::try_from(i).unwrap_or(u8::MAX), calibration))
             .collect();
         let map = Self { channels };
+        map.validate()?;
+        Ok(map)
+    }
+
+    /// The channel map a command line or a binding asks for: the calibration file at `path`
+    /// (TOML, validated; its entries say how many channels), or else `channels` tendons on
+    /// channels 0, 1, … with the MG996R's nominal calibration.
+    pub fn load(path: Option<&std::path::Path>, channels: usize) -> Result<Self> {
+        let Some(path) = path else {
+            return Self::identity(channels, ChannelCalibration::MG996R);
+        };
+        let text = std::fs::read(path)
+            .map_err(|e| Error::CalibrationFile(format!("cannot read {}: {e}", path.display())))?;
+        let text = String::from_utf8(text)
+            .map_err(|_| Error::CalibrationFile(format!("{}: not UTF-8 text", path.display())))?;
+        let map =
+            Self::from(CalibrationFile::from_toml(&text).map_err(|e| {
+                Error::CalibrationFile(format!("calibration {}: {e}", path.display()))
+            })?);
+        if map.channels.is_empty() {
+            return Err(Error::CalibrationFile(format!(
+                "calibration {}: no [[channels]] entries",
+                path.display()
+            )));
+        }
         map.validate()?;
         Ok(map)
     }
@@ -192,15 +314,32 @@ impl ChannelMap {
         Ok(())
     }
 
-    /// `(channel, pulse µs)` for each tendon's angle (deg); all or nothing: one angle out of
-    /// range and nothing is returned.
-    pub fn pulses(&self, angles_deg: &[f64]) -> Result<Vec<(u8, f64)>> {
+    /// `(channel, pulse µs)` for each tendon's angle (deg), each pulse a multiple of `step_us`
+    /// inside its channel's pulse range; all or nothing: one angle out of range and nothing is
+    /// returned.
+    pub fn pulses_quantized(&self, angles_deg: &[f64], step_us: f64) -> Result<Vec<(u8, f64)>> {
+        self.check_count(angles_deg)?;
+        self.channels
+            .iter()
+            .zip(angles_deg)
+            .map(|((ch, c), &a)| Ok((*ch, c.pulse_us_quantized(*ch, a, step_us)?)))
+            .collect()
+    }
+
+    fn check_count(&self, angles_deg: &[f64]) -> Result<()> {
         if angles_deg.len() != self.channels.len() {
             return Err(Error::WrongCount {
                 expected: self.channels.len(),
                 got: angles_deg.len(),
             });
         }
+        Ok(())
+    }
+
+    /// `(channel, pulse µs)` for each tendon's angle (deg); all or nothing: one angle out of
+    /// range and nothing is returned.
+    pub fn pulses(&self, angles_deg: &[f64]) -> Result<Vec<(u8, f64)>> {
+        self.check_count(angles_deg)?;
         self.channels
             .iter()
             .zip(angles_deg)

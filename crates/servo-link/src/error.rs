@@ -1,12 +1,17 @@
 //! The crate's error type.
 
+use crate::text::G;
+
 /// What can go wrong between computed angles and a servo board.
 #[non_exhaustive]
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum Error {
     /// An angle outside a channel's calibrated range: refused, nothing was sent.
     #[error(
-        "channel {channel}: {angle_deg} deg is outside the calibrated range [{min_deg}, {max_deg}] deg"
+        "channel {channel}: {} deg is outside the calibrated range [{}, {}] deg",
+        G(*.angle_deg),
+        G(*.min_deg),
+        G(*.max_deg)
     )]
     AngleOutOfRange {
         /// Board channel.
@@ -19,7 +24,12 @@ pub enum Error {
         max_deg: f64,
     },
     /// A pulse width outside what the protocol can carry or the channel allows.
-    #[error("channel {channel}: pulse {pulse_us} us is outside [{min_us}, {max_us}] us")]
+    #[error(
+        "channel {channel}: pulse {} us is outside [{}, {}] us",
+        G(*.pulse_us),
+        G(*.min_us),
+        G(*.max_us)
+    )]
     PulseOutOfRange {
         /// Board channel.
         channel: u8,
@@ -77,13 +87,73 @@ pub enum Error {
         message: String,
     },
     /// The number of angles does not match the channel map.
-    #[error("expected {expected} angles, got {got}")]
+    #[error("expected {expected} angles (one per mapped channel), got {got}")]
     WrongCount {
         /// Number of mapped channels.
         expected: usize,
         /// Number of angles given.
         got: usize,
     },
+    /// A Pololu-protocol device number above 127.
+    #[error("device number {device} is not addressable (at most 127)")]
+    BadDevice {
+        /// The device number asked for.
+        device: u8,
+    },
+    /// A speed or acceleration limit that does not fit the protocol's 14 bits.
+    #[error("channel {channel}: {what} {value} is outside [0, {max}]")]
+    LimitOutOfRange {
+        /// Board channel.
+        channel: u8,
+        /// `"speed"` or `"acceleration"`.
+        what: &'static str,
+        /// The value asked for (protocol units).
+        value: u16,
+        /// Largest allowed.
+        max: u16,
+    },
+    /// One row of a stream is wrong: nothing of the stream was sent.
+    #[error("row {row}: {error}")]
+    InRow {
+        /// Index of the row (0 = first data row).
+        row: usize,
+        /// What is wrong with it.
+        error: Box<Error>,
+    },
+    /// The board reported errors after a command (Maestro Get Errors).
+    #[error(
+        "the board reports: {names} (error register 0x{flags:04X}); is the protocol, baud rate or CRC setting right?"
+    )]
+    BoardErrors {
+        /// The error register.
+        flags: u16,
+        /// The names of the flags set, comma-separated.
+        names: String,
+    },
+    /// The board did not answer the check that follows every command: it may not speak the
+    /// protocol the link was opened with.
+    #[error(
+        "no confirmation from the board after a command ({error}); is it an {protocol} board, on the right port and baud rate?"
+    )]
+    Unconfirmed {
+        /// The protocol the command was sent in.
+        protocol: &'static str,
+        /// What the check got.
+        error: Box<Error>,
+    },
+    /// A send schedule that cannot be kept: a period or time that is negative, not finite or
+    /// too long, or times that go backwards.
+    #[error("{0}")]
+    Timing(String),
+    /// A trajectory file that cannot be played as it is (columns, numbers, rows).
+    #[error("{0}")]
+    Table(String),
+    /// A protocol or model name, or another setting, that names nothing known.
+    #[error("{0}")]
+    Setting(String),
+    /// A calibration file that cannot be read or parsed.
+    #[error("{0}")]
+    CalibrationFile(String),
 }
 
 /// The crate's result type.

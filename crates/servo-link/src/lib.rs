@@ -10,9 +10,12 @@ pub mod maestro;
 pub mod sim;
 pub mod ssc32;
 mod stream;
+mod table;
+pub mod text;
 
 pub use board::{Board, Protocol};
 pub use calibration::{CalibrationFile, ChannelCalibration, ChannelEntry, ChannelMap};
 pub use crc7::crc7;
 pub use error::{Error, Result};
-pub use stream::PlayReport;
+pub use stream::{MAX_SCHEDULE_S, PlayReport, Timing};
+pub use table::TrajectoryTable;

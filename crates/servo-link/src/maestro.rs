@@ -6,6 +6,9 @@
 
 use crate::{Error, Result, crc7};
 
+/// The largest 14-bit value a command carries (a target of 4095.75 µs in quarter-µs).
+pub const MAX_WORD: u16 = 0x3FFF;
+
 /// The default device number of a Maestro in the Pololu protocol.
 pub const DEFAULT_DEVICE: u8 = 12;
 
@@ -45,9 +48,42 @@ impl Model {
         }
     }
 
+    /// Every model, by its name.
+    pub const ALL: [(&'static str, Self); 4] = [
+        ("micro6", Self::Micro6),
+        ("mini12", Self::Mini12),
+        ("mini18", Self::Mini18),
+        ("mini24", Self::Mini24),
+    ];
+
+    /// The model's name as the command line and the Python binding spell it.
+    pub fn as_str(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("mini12", |(n, _)| n)
+    }
+
     /// True when the model understands Set Multiple Targets (the Mini Maestros).
     pub fn supports_multiple_targets(self) -> bool {
         !matches!(self, Self::Micro6)
+    }
+}
+
+impl core::str::FromStr for Model {
+    type Err = String;
+
+    /// `micro6`, `mini12`, `mini18` or `mini24`.
+    fn from_str(name: &str) -> core::result::Result<Self, String> {
+        Self::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, m)| *m)
+            .ok_or_else(|| {
+                format!(
+                    "unknown Maestro model '{name}' (expected micro6, mini12, mini18 or mini24)"
+                )
+            })
     }
 }
 
@@ -119,9 +155,11 @@ impl Command {
         }
     }
 
-    /// True when sending it twice does what sending it once does (safe to retry).
+    /// True when sending it twice does what sending it once does (safe to retry): the
+    /// queries, except Get Errors, whose reading clears the register (a retry would answer
+    /// "no errors" for errors the lost reply carried).
     pub fn repeat_safe(&self) -> bool {
-        true
+        matches!(self, Self::GetPosition { .. } | Self::GetMovingState)
     }
 
     fn data(&self, out: &mut Vec<u8>) -> Result<()> {
@@ -135,34 +173,55 @@ impl Command {
                 })
             }
         };
-        let word = |out: &mut Vec<u8>, v: u16| -> Result<()> {
-            if v > 0x3FFF {
-                return Err(Error::PulseOutOfRange {
-                    channel: 0,
-                    pulse_us: f64::from(v) / 4.0,
-                    min_us: 0.0,
-                    max_us: 4095.75,
-                });
-            }
+        let push = |out: &mut Vec<u8>, v: u16| {
             out.push((v & 0x7F) as u8);
             out.push(((v >> 7) & 0x7F) as u8);
+        };
+        let target = |out: &mut Vec<u8>, channel: u8, v: u16| -> Result<()> {
+            if v > MAX_WORD {
+                return Err(Error::PulseOutOfRange {
+                    channel,
+                    pulse_us: f64::from(v) / 4.0,
+                    min_us: 0.0,
+                    max_us: f64::from(MAX_WORD) / 4.0,
+                });
+            }
+            push(out, v);
+            Ok(())
+        };
+        let limit = |out: &mut Vec<u8>, channel: u8, what, value: u16| -> Result<()> {
+            if value > MAX_WORD {
+                return Err(Error::LimitOutOfRange {
+                    channel,
+                    what,
+                    value,
+                    max: MAX_WORD,
+                });
+            }
+            push(out, value);
             Ok(())
         };
         match self {
             Self::SetTarget {
                 channel: c,
                 target_qus: v,
+            } => {
+                out.push(channel(*c)?);
+                target(out, *c, *v)?;
             }
-            | Self::SetSpeed {
+            Self::SetSpeed {
                 channel: c,
                 speed: v,
+            } => {
+                out.push(channel(*c)?);
+                limit(out, *c, "speed", *v)?;
             }
-            | Self::SetAcceleration {
+            Self::SetAcceleration {
                 channel: c,
                 acceleration: v,
             } => {
                 out.push(channel(*c)?);
-                word(out, *v)?;
+                limit(out, *c, "acceleration", *v)?;
             }
             Self::SetMultipleTargets { first, targets_qus } => {
                 let n = u8::try_from(targets_qus.len())
@@ -176,8 +235,8 @@ impl Command {
                 };
                 out.push(n);
                 out.push(channel(*first)?);
-                for v in targets_qus {
-                    word(out, *v)?;
+                for (v, c) in targets_qus.iter().zip(*first..) {
+                    target(out, c, *v)?;
                 }
             }
             Self::GetPosition { channel: c } => out.push(channel(*c)?),
@@ -204,10 +263,7 @@ pub fn encode(command: &Command, framing: Framing, crc: bool) -> Result<Vec<u8>>
         Framing::Compact => out.push(command.code()),
         Framing::Pololu { device } => {
             if device > 0x7F {
-                return Err(Error::BadChannel {
-                    channel: device,
-                    max: 127,
-                });
+                return Err(Error::BadDevice { device });
             }
             out.extend_from_slice(&[0xAA, device, command.code() & 0x7F]);
         }
@@ -243,9 +299,14 @@ fn two_bytes(reply: &[u8]) -> Result<u16> {
     }
 }
 
-/// The answer to Get Position: the pulse width (quarter-µs).
+/// The answer to Get Position: the pulse width (quarter-µs). A value no Maestro can hold
+/// (above 4095.75 µs: a stray or late byte shifted the reply) is [`Error::Garbage`].
 pub fn decode_position(reply: &[u8]) -> Result<u16> {
-    two_bytes(reply)
+    let v = two_bytes(reply)?;
+    if v > MAX_WORD {
+        return Err(Error::Garbage { byte: reply[1] });
+    }
+    Ok(v)
 }
 
 /// The answer to Get Moving State: true while any servo is still moving.

@@ -150,40 +150,91 @@ impl MaestroSim {
     }
 }
 
-impl SimulatedBoard for MaestroSim {
-    fn feed(&mut self, bytes: &[u8]) -> Vec<u8> {
-        let mut reply = Vec::new();
-        self.pending.extend_from_slice(bytes);
+impl MaestroSim {
+    /// Sets the protocol-error flag, as the firmware does for a byte it cannot place.
+    fn protocol_error(&mut self) {
+        self.errors |= 1 << 4;
+    }
+
+    /// Takes the next complete command from the pending bytes, as the firmware parses the
+    /// stream: bytes may arrive in any chunking; a data byte (MSB clear) where a command
+    /// byte is due is dropped with a protocol error; a command byte (MSB set) in the middle
+    /// of a command abandons the partial one (protocol error) and starts anew, so a
+    /// corrupted or truncated command never swallows the ones after it. `None` when the
+    /// pending bytes end inside a command (wait for more).
+    fn next_packet(&mut self) -> Option<(usize, u8, Vec<u8>)> {
         loop {
-            // Resynchronise on a command byte (MSB set).
             while let Some(&b) = self.pending.first() {
                 if b & 0x80 != 0 {
                     break;
                 }
                 self.pending.remove(0);
-                self.errors |= 1 << 4;
+                self.protocol_error();
             }
-            let Some(&first) = self.pending.first() else {
-                break;
-            };
-            let (header, code) = if first == 0xAA {
-                if self.pending.len() < 3 {
-                    break;
+            let first = *self.pending.first()?;
+            // A command byte after the first byte cuts the partial command short.
+            if let Some(j) = self.pending[1..].iter().position(|b| b & 0x80 != 0) {
+                let j = j + 1;
+                let complete = self.packet_len(first).is_some_and(|n| n <= j);
+                if !complete {
+                    self.pending.drain(..j);
+                    self.protocol_error();
+                    continue;
                 }
-                (3, self.pending[2] | 0x80)
-            } else {
-                (1, first)
-            };
-            let Some(n) = Self::data_len(code, &self.pending[header..]) else {
-                self.errors |= 1 << 4;
-                self.pending.remove(0);
-                continue;
-            };
-            let total = header + n + usize::from(self.crc);
-            if self.pending.len() < total {
-                break;
             }
+            let total = match self.packet_len(first) {
+                Some(n) => n,
+                None if self.known_prefix(first) => return None,
+                None => {
+                    self.pending.remove(0);
+                    self.protocol_error();
+                    continue;
+                }
+            };
+            if self.pending.len() < total {
+                return None;
+            }
+            let header = if first == 0xAA { 3 } else { 1 };
+            let code = if first == 0xAA {
+                self.pending[2] | 0x80
+            } else {
+                first
+            };
             let packet: Vec<u8> = self.pending.drain(..total).collect();
+            return Some((header, code, packet));
+        }
+    }
+
+    /// True while the pending bytes could still become a command starting with `first`
+    /// (its length is not known yet).
+    fn known_prefix(&self, first: u8) -> bool {
+        let p = &self.pending;
+        match first {
+            0xAA => p.len() < 3 || (p.len() == 3 && p[2] | 0x80 == 0x9F),
+            0x9F => p.len() < 2,
+            _ => false,
+        }
+    }
+
+    /// The whole length of the command that starts the pending bytes (header, data, CRC),
+    /// when it is known; `None` when more bytes are needed to tell, or the command is unknown.
+    fn packet_len(&self, first: u8) -> Option<usize> {
+        let (header, code) = if first == 0xAA {
+            (3, *self.pending.get(2)? | 0x80)
+        } else {
+            (1, first)
+        };
+        let n = Self::data_len(code, &self.pending[header.min(self.pending.len())..])?;
+        Some(header + n + usize::from(self.crc))
+    }
+}
+
+impl SimulatedBoard for MaestroSim {
+    fn feed(&mut self, bytes: &[u8]) -> Vec<u8> {
+        let mut reply = Vec::new();
+        self.pending.extend_from_slice(bytes);
+        while let Some((header, code, packet)) = self.next_packet() {
+            let total = packet.len();
             if self.crc && crc7(&packet[..total - 1]) != packet[total - 1] {
                 self.errors |= 1 << 3;
                 continue;
@@ -191,11 +242,8 @@ impl SimulatedBoard for MaestroSim {
             if header == 3 && packet[1] != self.device {
                 continue;
             }
-            if packet[header..header + n].iter().any(|b| b & 0x80 != 0) {
-                self.errors |= 1 << 4;
-                continue;
-            }
-            reply.extend(self.execute(code, &packet[header..header + n]));
+            let data = &packet[header..total - usize::from(self.crc)];
+            reply.extend(self.execute(code, data));
         }
         reply
     }

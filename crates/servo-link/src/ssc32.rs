@@ -91,7 +91,9 @@ pub fn decode_moving(reply: &[u8]) -> Result<bool> {
     }
 }
 
-/// The answer to `QP`: pulse widths (µs), one byte per channel holding pulse / 10.
+/// The answer to `QP`: pulse widths (µs), one byte per channel holding pulse / 10 (0 for a
+/// channel that sends no pulses). A reply of the wrong length, or a byte that stands for a
+/// pulse outside the board's 500–2500 µs, is an error: the line is out of step.
 pub fn decode_pulses(reply: &[u8], channels: usize) -> Result<Vec<u16>> {
     if reply.len() < channels {
         return Err(Error::ShortReply {
@@ -99,8 +101,16 @@ pub fn decode_pulses(reply: &[u8], channels: usize) -> Result<Vec<u16>> {
             got: reply.len(),
         });
     }
-    Ok(reply[..channels]
+    if let Some(&extra) = reply.get(channels) {
+        return Err(Error::Garbage { byte: extra });
+    }
+    let range = (PULSE_RANGE_US.0 / 10)..=(PULSE_RANGE_US.1 / 10);
+    reply
         .iter()
-        .map(|&b| u16::from(b) * 10)
-        .collect())
+        .map(|&b| match b {
+            0 => Ok(0),
+            b if range.contains(&u16::from(b)) => Ok(u16::from(b) * 10),
+            b => Err(Error::Garbage { byte: b }),
+        })
+        .collect()
 }

@@ -69,7 +69,7 @@ fn simulate_send_query_play() {
         };
         assert!(q.contains(expected), "{q}");
 
-        let bad = run(&["send", "--angles", "90,500"]);
+        let bad = run(&["send", "--angles", "90,500,90,90,90,90"]);
         assert_eq!(bad.status.code(), Some(1));
         let err = String::from_utf8(bad.stderr).unwrap();
         assert_eq!(err.lines().count(), 1, "{err}");

@@ -9,7 +9,7 @@ use std::time::Duration;
 use serialport::{SerialPort, TTYPort};
 use servo_link::maestro::{Framing, Model};
 use servo_link::sim::{MaestroSim, SimulatedBoard, Ssc32Sim, serve};
-use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol};
+use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol, Timing};
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
@@ -67,9 +67,8 @@ fn ssc32_over_a_pseudo_terminal_with_a_stream() {
         )
         .unwrap();
         let rows: Vec<Vec<f64>> = (0..5).map(|k| vec![80.0 + k as f64; 6]).collect();
-        let stop = AtomicBool::new(false);
         let report = board
-            .play(&rows, Duration::from_millis(20), true, &stop)
+            .play(&rows, &Timing::Every(0.02), true, &mut || false)
             .unwrap();
         assert_eq!((report.sent, report.stopped), (5, false));
         let pulses = board.pulses_us().unwrap();
@@ -82,9 +81,8 @@ fn a_stop_request_ends_the_stream_before_the_next_row() {
     on_pty(Ssc32Sim::default(), |port| {
         let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
         let mut board = Board::new(port, Protocol::Ssc32 { move_time_ms: None }, map).unwrap();
-        let stop = AtomicBool::new(true);
         let report = board
-            .play(&[vec![90.0; 6]], Duration::from_millis(10), false, &stop)
+            .play(&[vec![90.0; 6]], &Timing::Every(0.01), false, &mut || true)
             .unwrap();
         assert_eq!((report.sent, report.stopped), (0, true));
     });

@@ -1,5 +1,6 @@
 //! `servo-link`: simulate a board, send angles, query a board, or play a trajectory CSV.
 //! Errors are one line on stderr (exit 1); bad arguments exit 2 with clap's message.
+//! Nothing is sent unless all of it is right: every angle of every row is checked first.
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -7,9 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use servo_link::maestro::{Framing, Model};
 use servo_link::sim::{Fault, MaestroSim, Ssc32Sim, serve};
-use servo_link::{Board, CalibrationFile, ChannelCalibration, ChannelMap, Protocol};
+use servo_link::text::G;
+use servo_link::{Board, ChannelMap, Protocol, Timing, TrajectoryTable};
 
 #[derive(Parser)]
 #[command(
@@ -57,25 +58,31 @@ struct BoardArgs {
     /// Board protocol.
     #[arg(long, value_enum)]
     protocol: Kind,
-    /// Baud rate.
-    #[arg(long, default_value_t = 115_200)]
+    /// Baud rate (bits per second).
+    #[arg(long, default_value_t = 115_200, allow_negative_numbers = true)]
     baud: u32,
     /// Calibration file (TOML: [[channels]] with channel, min_us, max_us, min_deg, max_deg,
-    /// reversed, offset_deg). Default: tendon i on channel i, MG996R nominal (1000-2000 us
-    /// over 0-180 deg).
+    /// reversed, offset_deg), in tendon order; its entries say how many channels are mapped.
+    /// Default: --channels tendons on channels 0, 1, ..., MG996R nominal (1000-2000 us over
+    /// 0-180 deg).
     #[arg(long)]
-    calibration: Option<String>,
+    calibration: Option<std::path::PathBuf>,
+    /// Number of mapped channels (tendons) when no calibration file is given.
+    #[arg(long, default_value_t = 6, allow_negative_numbers = true)]
+    channels: usize,
     /// Maestro: send CRC-7 bytes (the board must have CRC enabled).
     #[arg(long)]
     crc: bool,
-    /// Maestro: use the Pololu protocol with this device number instead of the Compact one.
-    #[arg(long)]
+    /// Maestro: use the Pololu protocol with this device number (0-127) instead of the
+    /// Compact one.
+    #[arg(long, allow_negative_numbers = true)]
     device: Option<u8>,
-    /// Maestro: board model (micro6 takes no Set Multiple Targets).
+    /// Maestro: board model: micro6, mini12, mini18 or mini24 (micro6 takes no Set Multiple
+    /// Targets).
     #[arg(long, default_value = "mini12")]
     model: String,
     /// Read timeout (ms).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
     timeout_ms: u64,
 }
 
@@ -83,25 +90,28 @@ struct BoardArgs {
 enum Command {
     /// Serve a simulated board on a new pseudo-terminal; prints its path first, serves until Ctrl-C.
     Simulate {
+        /// Board protocol.
         #[arg(long, value_enum)]
         protocol: Kind,
         /// Maestro: expect CRC-7 bytes.
         #[arg(long)]
         crc: bool,
-        /// Maestro: device number for the Pololu protocol.
-        #[arg(long, default_value_t = 12)]
+        /// Maestro: device number (0-127) for the Pololu protocol.
+        #[arg(long, default_value_t = 12, allow_negative_numbers = true)]
         device: u8,
         /// Spoil replies: silence, half-reply, drop-last-byte, garbage, close.
         #[arg(long, value_enum)]
         fault: Option<FaultKind>,
-        /// With --fault: spoil every N-th reply.
-        #[arg(long, default_value_t = 1)]
+        /// With --fault: spoil every N-th reply (N >= 1).
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         every: u32,
     },
-    /// Move the servos to angles (deg), tendon order, comma-separated.
+    /// Move the servos to angles (deg), one per mapped channel in tendon order,
+    /// comma-separated.
     Send {
         #[command(flatten)]
         board: BoardArgs,
+        /// Servo angles (deg), exactly one per mapped channel.
         #[arg(
             long,
             value_delimiter = ',',
@@ -114,109 +124,60 @@ enum Command {
     Query {
         #[command(flatten)]
         board: BoardArgs,
-        /// Number of mapped channels when no calibration file is given.
-        #[arg(long, default_value_t = 6)]
-        channels: usize,
         /// One JSON object.
         #[arg(long)]
         json: bool,
     },
-    /// Send every row of a CSV (columns servo*_deg, as `contikin trajectory --csv` writes) every DT seconds.
+    /// Play a trajectory CSV as `contikin trajectory --csv` writes it: columns servo1_deg ...
+    /// matched by name, sent at the t_s column's times (or every --dt seconds). The whole file
+    /// is checked before the first row is sent.
     Play {
         #[command(flatten)]
         board: BoardArgs,
+        /// The trajectory CSV.
         #[arg(long)]
-        csv: String,
-        /// Seconds between rows.
-        #[arg(long)]
-        dt: f64,
+        csv: std::path::PathBuf,
+        /// Seconds between rows; overrides the t_s column (required when there is none).
+        #[arg(long, allow_negative_numbers = true)]
+        dt: Option<f64>,
         /// Wait at the end until the board reports no motion.
         #[arg(long)]
         wait: bool,
+        /// Play rows whose status column is not "converged" (refused by default).
+        #[arg(long)]
+        allow_unconverged: bool,
     },
 }
 
 type Fallible<T> = Result<T, String>;
 
-fn model(name: &str) -> Fallible<Model> {
-    match name {
-        "micro6" => Ok(Model::Micro6),
-        "mini12" => Ok(Model::Mini12),
-        "mini18" => Ok(Model::Mini18),
-        "mini24" => Ok(Model::Mini24),
-        other => Err(format!(
-            "unknown Maestro model '{other}' (micro6, mini12, mini18, mini24)"
-        )),
-    }
-}
-
-fn open(args: &BoardArgs, tendons: usize) -> Fallible<Board<Box<dyn serialport::SerialPort>>> {
-    let map = match &args.calibration {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("cannot read calibration {path}: {e}"))?;
-            let file: CalibrationFile = toml::from_str(&text)
-                .map_err(|e| format!("calibration {path}: {}", e.message()))?;
-            ChannelMap::from(file)
-        }
-        None => {
-            ChannelMap::identity(tendons, ChannelCalibration::MG996R).map_err(|e| e.to_string())?
-        }
-    };
-    let protocol = match args.protocol {
-        Kind::Maestro => Protocol::Maestro {
-            model: model(&args.model)?,
-            framing: args
-                .device
-                .map_or(Framing::Compact, |device| Framing::Pololu { device }),
-            crc: args.crc,
+fn open(args: &BoardArgs) -> Fallible<Board<Box<dyn serialport::SerialPort>>> {
+    let map =
+        ChannelMap::load(args.calibration.as_deref(), args.channels).map_err(|e| e.to_string())?;
+    let protocol = Protocol::from_names(
+        match args.protocol {
+            Kind::Maestro => "maestro",
+            Kind::Ssc32 => "ssc32",
         },
-        Kind::Ssc32 => Protocol::Ssc32 { move_time_ms: None },
-    };
+        &args.model,
+        args.crc,
+        args.device,
+    )
+    .map_err(|e| e.to_string())?;
+    if args.baud == 0 {
+        return Err("--baud must be > 0 (bits per second)".into());
+    }
     let port = servo_link::link::open(&args.port, args.baud, args.timeout_ms)
         .map_err(|e| e.to_string())?;
     Board::new(port, protocol, map).map_err(|e| e.to_string())
 }
 
-fn read_csv(path: &str) -> Fallible<Vec<Vec<f64>>> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or(format!("{path} is empty"))?
-        .split(',')
-        .map(str::trim)
-        .collect();
-    let servo: Vec<usize> = header
-        .iter()
-        .enumerate()
-        .filter(|(_, h)| h.starts_with("servo") && h.ends_with("_deg"))
-        .map(|(i, _)| i)
-        .collect();
-    if servo.is_empty() {
-        return Err(format!("{path}: no servo*_deg columns in the header"));
-    }
-    lines
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(row, line)| {
-            let cells: Vec<&str> = line.split(',').collect();
-            servo
-                .iter()
-                .map(|&i| {
-                    cells
-                        .get(i)
-                        .and_then(|c| c.trim().parse::<f64>().ok())
-                        .filter(|v| v.is_finite())
-                        .ok_or(format!(
-                            "{path}: row {}: column {} is not a number",
-                            row + 2,
-                            header[i]
-                        ))
-                })
-                .collect()
-        })
-        .collect()
+/// A flag raised by Ctrl-C.
+fn ctrl_c_flag() -> Fallible<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).map_err(|e| e.to_string())?;
+    Ok(stop)
 }
 
 fn run(cli: Cli) -> Fallible<()> {
@@ -236,10 +197,7 @@ fn run(cli: Cli) -> Fallible<()> {
             serialport::SerialPort::set_timeout(&mut master, Duration::from_millis(10))
                 .map_err(|e| e.to_string())?;
             println!("{path}");
-            let stop = Arc::new(AtomicBool::new(false));
-            let flag = stop.clone();
-            ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-                .map_err(|e| e.to_string())?;
+            let stop = ctrl_c_flag()?;
             eprintln!(
                 "serving a simulated {} board on {path}; Ctrl-C stops",
                 match protocol {
@@ -263,15 +221,11 @@ fn run(cli: Cli) -> Fallible<()> {
             result.map_err(|e| e.to_string())
         }
         Command::Send { board, angles } => {
-            let mut b = open(&board, angles.len())?;
+            let mut b = open(&board)?;
             b.set_angles(&angles).map_err(|e| e.to_string())
         }
-        Command::Query {
-            board,
-            channels,
-            json,
-        } => {
-            let mut b = open(&board, channels)?;
+        Command::Query { board, json } => {
+            let mut b = open(&board)?;
             let pulses = b.pulses_us().map_err(|e| e.to_string())?;
             let angles = b.angles_deg().map_err(|e| e.to_string())?;
             let moving = b.moving().map_err(|e| e.to_string())?;
@@ -279,7 +233,13 @@ fn run(cli: Cli) -> Fallible<()> {
             if json {
                 let list = |v: &[f64]| {
                     v.iter()
-                        .map(|x| format!("{x}"))
+                        .map(|x| {
+                            if x.is_finite() {
+                                format!("{x}")
+                            } else {
+                                "null".into()
+                            }
+                        })
                         .collect::<Vec<_>>()
                         .join(", ")
                 };
@@ -289,9 +249,10 @@ fn run(cli: Cli) -> Fallible<()> {
                     .collect::<Vec<_>>()
                     .join(", ");
                 println!(
-                    "{{\"pulses_us\": [{}], \"angles_deg\": [{}], \"moving\": {moving}, \"errors\": [{errs}]}}",
+                    "{{\"pulses_us\": [{}], \"angles_deg\": [{}], \"moving\": {moving}, \"errors\": [{errs}], \"stale_bytes\": {}}}",
                     list(&pulses),
-                    list(&angles)
+                    list(&angles),
+                    b.stale_bytes()
                 );
             } else {
                 for (i, (p, a)) in pulses.iter().zip(&angles).enumerate() {
@@ -314,24 +275,45 @@ fn run(cli: Cli) -> Fallible<()> {
             csv,
             dt,
             wait,
+            allow_unconverged,
         } => {
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(format!("--dt must be > 0 (s), got {dt}"));
+            if let Some(dt) = dt.filter(|dt| !(dt.is_finite() && *dt > 0.0)) {
+                return Err(format!("--dt must be finite and > 0 (s), got {}", G(dt)));
             }
-            let rows = read_csv(&csv)?;
-            let mut b = open(&board, rows[0].len())?;
-            let stop = Arc::new(AtomicBool::new(false));
-            let flag = stop.clone();
-            ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+            // Everything is read and checked before the port is opened.
+            let channels = ChannelMap::load(board.calibration.as_deref(), board.channels)
+                .map_err(|e| e.to_string())?
+                .channels
+                .len();
+            let table = TrajectoryTable::read(&csv, channels).map_err(|e| e.to_string())?;
+            table
+                .check_converged(allow_unconverged)
+                .map_err(|e| format!("{e} (--allow-unconverged)"))?;
+            let timing = match (dt, &table.times_s) {
+                (Some(dt), _) => Timing::Every(dt),
+                (None, Some(t)) => Timing::At(t.clone()),
+                (None, None) => {
+                    return Err(format!(
+                        "{} has no t_s column: give --dt (s between rows)",
+                        csv.display()
+                    ));
+                }
+            };
+            timing
+                .times_s(table.angles_deg.len())
                 .map_err(|e| e.to_string())?;
+            let mut b = open(&board)?;
+            let stop = ctrl_c_flag()?;
+            let rows = table.angles_deg.len();
             let report = b
-                .play(&rows, Duration::from_secs_f64(dt), wait, &stop)
+                .play(&table.angles_deg, &timing, wait, &mut || {
+                    stop.load(Ordering::SeqCst)
+                })
                 .map_err(|e| e.to_string())?;
             if report.stopped {
                 eprintln!(
-                    "stopped after {} of {} rows; the board holds the last row sent",
-                    report.sent,
-                    rows.len()
+                    "stopped after {} of {rows} rows; the board holds the last row sent",
+                    report.sent
                 );
             } else {
                 eprintln!("sent {} rows", report.sent);
