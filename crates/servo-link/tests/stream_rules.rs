@@ -7,8 +7,11 @@ use servo_link::maestro::{self, Command, Framing, Model};
 use servo_link::sim::{Fault, MaestroSim, SimLink, SimulatedBoard};
 use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol, Timing, crc7};
 
-/// Every golden command of DESIGN §3 with the target state it leaves (channel, quarter-µs).
-fn golden() -> Vec<(Vec<u8>, bool, Vec<(usize, u16)>)> {
+/// A command's bytes, whether it carries a CRC, and the targets it leaves (channel, quarter-µs).
+type Golden = (Vec<u8>, bool, Vec<(usize, u16)>);
+
+/// Every golden command of DESIGN §3 with the target state it leaves.
+fn golden() -> Vec<Golden> {
     vec![
         (vec![0x84, 0x02, 0x70, 0x2E], false, vec![(2, 6000)]),
         (
