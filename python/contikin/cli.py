@@ -13,13 +13,23 @@ import sys
 from pathlib import Path
 from typing import Any, Literal, NoReturn, Sequence, cast
 
+import math
+import os
+
 import numpy as np
 
 import contikin
-from contikin._contikin import Robot, TrajectoryResult
+from contikin import Robot, TrajectoryResult
 
-#: Points per call when a progress bar is shown.
+#: Points per solve call: long paths are always solved in chunks of this size, each started
+#: from the last answer, so the answer does not depend on whether a progress bar is shown.
 _CHUNK = 20_000
+
+#: Picture formats --plot can write (matplotlib's own backends).
+_PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+#: How many items a list in a message shows before "… (N more)".
+_LIST_MAX = 10
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,14 +43,65 @@ class _Fail(Exception):
     """An error to report in one line."""
 
 
+def _listed(values: Sequence[int]) -> str:
+    """The first few values, then '… (N more)'."""
+    shown = ", ".join(str(v) for v in values[:_LIST_MAX])
+    more = len(values) - _LIST_MAX
+    return f"{shown}, … ({more} more)" if more > 0 else shown
+
+
+def _json_safe(value: Any) -> Any:
+    """Non-finite floats as null (JSON has no NaN or Infinity)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def _print_json(obj: dict[str, Any]) -> None:
+    print(json.dumps(_json_safe(obj), allow_nan=False))
+
+
+def _check_writable_file(path_text: str, option: str, suffixes: Sequence[str] | None = None) -> Path:
+    """Fails now, before any work, if `path_text` cannot be written as a file."""
+    path = Path(path_text)
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise _Fail(f"{option} {path}: unknown picture format '{path.suffix}' (use {', '.join(suffixes)})")
+    if path.is_dir():
+        raise _Fail(f"{option} {path}: is a directory")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise _Fail(f"{option} {path}: folder {parent} does not exist")
+    try:
+        with open(path, "a"):
+            pass
+        with open(path, "rb+") as f:  # /dev/full and full disks fail on the first write
+            f.seek(0, os.SEEK_END)
+    except OSError as e:
+        raise _Fail(f"{option} {path}: cannot write: {e.strerror or e}") from None
+    return path
+
+
+def _write_checked(path: Path, option: str, write: Any) -> None:
+    try:
+        write()
+    except OSError as e:
+        raise _Fail(f"{option} {path}: cannot write: {e.strerror or e}") from None
+
+
 def _robot(args: argparse.Namespace) -> Robot:
     if args.robot is None:
         return Robot.paper()
     path = Path(args.robot)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise _Fail(f"cannot read robot file {path}: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise _Fail(f"robot file {path}: not UTF-8 text (expected TOML or JSON)") from None
     try:
         if path.suffix.lower() == ".json":
             return Robot.from_json(text)
@@ -54,22 +115,29 @@ def _fmt(values: Sequence[float] | np.ndarray, digits: int = 4) -> str:
 
 
 def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> TrajectoryResult | list[TrajectoryResult]:
-    """Solves in chunks with a progress bar when stderr is a terminal, in one call otherwise."""
+    """Solves in chunks of `_CHUNK` points, each warm-started from the last answer, always
+    the same way; a progress bar on stderr when it is a terminal and the path is long."""
     solver = cast(Literal["robust", "paper"], name)
-    if len(points) <= _CHUNK or not sys.stderr.isatty():
+    if len(points) <= _CHUNK:
         return robot.solve_trajectory(points, solver=solver)
-    try:
-        from tqdm import tqdm  # type: ignore[import-untyped]
-    except ImportError:
-        return robot.solve_trajectory(points, solver=solver)
+    bar: Any = None
+    if sys.stderr.isatty():
+        try:
+            from tqdm import tqdm  # type: ignore[import-untyped]
+
+            bar = tqdm(total=len(points), unit="pt", desc="solving", file=sys.stderr)
+        except ImportError:
+            pass
     parts: list[TrajectoryResult] = []
     q0 = None
-    with tqdm(total=len(points), unit="pt", desc="solving", file=sys.stderr) as bar:
-        for start in range(0, len(points), _CHUNK):
-            part = robot.solve_trajectory(points[start : start + _CHUNK], q0=q0, solver=solver)
-            parts.append(part)
-            q0 = part.q[-1]
+    for start in range(0, len(points), _CHUNK):
+        part = robot.solve_trajectory(points[start : start + _CHUNK], q0=q0, solver=solver)
+        parts.append(part)
+        q0 = part.q[-1]
+        if bar is not None:
             bar.update(len(part))
+    if bar is not None:
+        bar.close()
     return parts
 
 
@@ -88,7 +156,12 @@ def _columns(result: TrajectoryResult | list[TrajectoryResult]) -> dict[str, np.
 def _demo(args: argparse.Namespace) -> int:
     robot = _robot(args)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _Fail(f"--out {out}: cannot make the folder: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK):
+        raise _Fail(f"--out {out}: folder is not writable")
     print(f"contikin {contikin.__version__}: {robot!r}")
     print("\nInverse kinematics of the paper's target (100, -100, 230) mm:")
     target = np.array([100.0, -100.0, 230.0])
@@ -153,29 +226,67 @@ def _target(args: argparse.Namespace) -> np.ndarray:
 
 def _ik(args: argparse.Namespace) -> int:
     robot, target = _robot(args), _target(args)
-    r = robot.ik(target, solver=cast(Literal["robust", "paper"], args.solver))
-    servo = robot.servo_angles(r.q, check=False)
+    q0 = None
+    if args.q0 is not None:
+        q0 = np.array(args.q0, dtype=float)
+        if q0.shape != (robot.dof,) or not np.all(np.isfinite(q0)):
+            raise _Fail(f"--q0: expected {robot.dof} finite numbers (rad), got {len(args.q0)}")
+    try:
+        r = robot.ik(target, q0=q0, solver=cast(Literal["robust", "paper"], args.solver))
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    # A configuration the servos cannot take (outside the bend limits or the servo ranges, as
+    # when the paper's eq. (12) runs away) gets no servo angles: they would mean nothing.
+    servo: np.ndarray | None
+    try:
+        servo = robot.servo_angles(r.q) if r.status not in ("diverged", "outside-limits") else None
+    except ValueError:
+        servo = None
     if args.json:
-        print(json.dumps({
+        _print_json({
             "target_mm": target.tolist(), "status": r.status, "converged": r.converged,
             "residual_mm": r.residual, "iterations": r.iterations, "restarts": r.restarts,
-            "q_rad": r.q.tolist(), "servo_angles_deg": servo.tolist(),
-        }))
+            "q_rad": r.q.tolist(), "servo_angles_deg": None if servo is None else servo.tolist(),
+        })
     else:
         print(f"target   {_fmt(target, 3)} mm")
         print(f"status   {r.status} ({r.iterations} iterations, {r.restarts} restarts)")
         print(f"residual {r.residual:.3e} mm")
         print(f"q        {_fmt(r.q)} rad (phi1, theta1, phi2, theta2, ...)")
-        print(f"servo    {_fmt(servo, 2)} deg")
+        print(f"servo    {'none: q is outside what the servos can take' if servo is None else _fmt(servo, 2) + ' deg'}")
     if not r.converged:
-        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm",
+        hint = ""
+        if args.solver == "paper" and r.status in ("diverged", "outside-limits", "max-iterations"):
+            hint = ("; the paper's eq. (12) ran away from this start (it loses rank at the straight pose): "
+                    "start it nearer with --q0, or use --solver robust")
+        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm{hint}",
               file=sys.stderr)
         return 1
     return 0
 
 
+def _servo_range_failures(robot: Robot, q: np.ndarray) -> tuple[list[int], str]:
+    """Rows whose servo angles leave their actuators' ranges, and the first one's message."""
+    try:
+        robot.servo_angles(q)
+        return [], ""
+    except ValueError:
+        pass
+    bad: list[int] = []
+    first = ""
+    for k in range(len(q)):
+        try:
+            robot.servo_angles(q[k])
+        except ValueError as e:
+            bad.append(k)
+            first = first or str(e)
+    return bad, first
+
+
 def _trajectory(args: argparse.Namespace) -> int:
     robot = _robot(args)
+    csv_path = _check_writable_file(args.csv, "--csv") if args.csv else None
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     try:
         if args.shape == "line":
             points = contikin.line(args.start, args.end, args.n)
@@ -186,23 +297,33 @@ def _trajectory(args: argparse.Namespace) -> int:
     result = _solve_trajectory(robot, points, args.solver)
     cols = _columns(result)
     n_ok = int(cols["converged"].sum())
-    if args.csv:
-        with open(args.csv, "w", newline="") as f:
-            w = csv.writer(f)
-            dof, nt = robot.dof, robot.n_tendons
-            w.writerow(["t_s", "x_mm", "y_mm", "z_mm", "status", "residual_mm"]
-                       + [f"q{i}_rad" for i in range(dof)] + [f"servo{i + 1}_deg" for i in range(nt)])
-            for k in range(len(points)):
-                w.writerow([f"{k * args.dt:.6g}", *points[k], cols["status"][k], cols["residual"][k],
-                            *cols["q"][k], *cols["servo_angles"][k]])
-    if args.plot:
+    out_of_range, why = _servo_range_failures(robot, cols["q"])
+    if out_of_range:
+        print(f"contikin: {len(out_of_range)} of {len(points)} points need servo angles outside their range "
+              f"(points {_listed(out_of_range)}; first: {why}); nothing written", file=sys.stderr)
+        return 1
+    if csv_path is not None:
+        def write_csv() -> None:
+            with open(csv_path, "w", newline="") as f:
+                w = csv.writer(f)
+                dof, nt = robot.dof, robot.n_tendons
+                w.writerow(["t_s", "x_mm", "y_mm", "z_mm", "status", "residual_mm"]
+                           + [f"q{i}_rad" for i in range(dof)] + [f"servo{i + 1}_deg" for i in range(nt)])
+                for k in range(len(points)):
+                    w.writerow([f"{k * args.dt:.6g}", *points[k], cols["status"][k], cols["residual"][k],
+                                *cols["q"][k], *cols["servo_angles"][k]])
+
+        _write_checked(csv_path, "--csv", write_csv)
+    if plot_path is not None:
         import matplotlib
 
         matplotlib.use("Agg")
         from contikin import plot
 
         every = max(1, len(points) // 2000)
-        plot.save(plot.trajectory(robot, cols["q"][::every], points[::every]), args.plot)
+        ax = plot.trajectory(robot, cols["q"][::every], points[::every])
+        ax.set_title(f"{args.shape}: {n_ok} of {len(points)} points converged")
+        _write_checked(plot_path, "--plot", lambda: plot.save(ax, plot_path))
     servo_step = float(np.abs(np.diff(cols["servo_angles"], axis=0)).max()) if len(points) > 1 else 0.0
     summary: dict[str, Any] = {
         "points": len(points), "converged": n_ok, "max_residual_mm": float(cols["residual"].max()),
@@ -212,12 +333,13 @@ def _trajectory(args: argparse.Namespace) -> int:
     if args.json:
         summary["q_rad"] = cols["q"].tolist()
         summary["servo_angles_deg"] = cols["servo_angles"].tolist()
-        print(json.dumps(summary))
+        _print_json(summary)
     else:
         print(f"{n_ok} of {len(points)} points converged, largest residual {summary['max_residual_mm']:.2e} mm, "
               f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s")
     if n_ok < len(points):
-        print(f"contikin: {len(points) - n_ok} points not reached: {summary['failed_points'][:10]}", file=sys.stderr)
+        print(f"contikin: {len(points) - n_ok} of {len(points)} points not reached: points "
+              f"{_listed(summary['failed_points'])}", file=sys.stderr)
         return 1
     return 0
 
@@ -241,7 +363,7 @@ def _send(args: argparse.Namespace) -> int:
                                         channels=robot.n_tendons)
         board.set_angles(angles)
         reported = board.angles()
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, TypeError, OverflowError) as e:
         raise _Fail(str(e)) from None
     where = args.port or f"a simulated {args.protocol} board"
     print(f"sent {_fmt(angles, 2)} deg to {where}")
@@ -249,8 +371,29 @@ def _send(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="contikin", description="Kinematics of tendon-driven continuum robots (mm, rad, deg).")
+    p.add_argument("--version", action="version", version=f"contikin {contikin.__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def robot_option(sp: argparse.ArgumentParser) -> None:
@@ -263,18 +406,21 @@ def _parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("ik", help="solve one target X Y Z (mm)")
     for axis in "xyz":
-        i.add_argument(axis, type=float, help=f"target {axis} (mm)")
-    i.add_argument("--solver", choices=["robust", "paper"], default="robust")
-    i.add_argument("--json", action="store_true", help="print one JSON object")
+        i.add_argument(axis, type=_finite_float, help=f"target {axis} (mm)")
+    i.add_argument("--solver", choices=["robust", "paper"], default="robust",
+                   help="robust (default: damped least squares with restarts) or paper (eq. 12 as published)")
+    i.add_argument("--q0", nargs="+", type=_finite_float, metavar="RAD",
+                   help="start configuration phi1 theta1 phi2 theta2 ... (rad); default: straight")
+    i.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
     robot_option(i)
     i.set_defaults(run=_ik)
 
     s = sub.add_parser("send", help="solve X Y Z (mm) and send the servo angles to a board")
     for axis in "xyz":
-        s.add_argument(axis, type=float, help=f"target {axis} (mm)")
+        s.add_argument(axis, type=_finite_float, help=f"target {axis} (mm)")
     s.add_argument("--port", help="serial port of the board; default: a simulated board")
-    s.add_argument("--protocol", choices=["maestro", "ssc32"], default="maestro")
-    s.add_argument("--baud", type=int, default=115200)
+    s.add_argument("--protocol", choices=["maestro", "ssc32"], default="maestro", help="board protocol")
+    s.add_argument("--baud", type=_positive_int, default=115200, help="baud rate (bits per second)")
     s.add_argument("--calibration", metavar="FILE", help="servo calibration (TOML, as servo-link reads)")
     robot_option(s)
     s.set_defaults(run=_send)
@@ -282,19 +428,23 @@ def _parser() -> argparse.ArgumentParser:
     t = sub.add_parser("trajectory", help="solve a line or a circle, warm-started point to point")
     shapes = t.add_subparsers(dest="shape", required=True, parser_class=_Parser)
     line = shapes.add_parser("line", help="from START to END (mm)")
-    line.add_argument("--start", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"))
-    line.add_argument("--end", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"))
+    line.add_argument("--start", nargs=3, type=_finite_float, required=True, metavar=("X", "Y", "Z"),
+                      help="first point (mm)")
+    line.add_argument("--end", nargs=3, type=_finite_float, required=True, metavar=("X", "Y", "Z"),
+                      help="last point (mm)")
     circle = shapes.add_parser("circle", help="about CENTER with RADIUS (mm)")
-    circle.add_argument("--center", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"))
-    circle.add_argument("--radius", type=float, required=True, metavar="MM")
-    circle.add_argument("--normal", nargs=3, type=float, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"))
+    circle.add_argument("--center", nargs=3, type=_finite_float, required=True, metavar=("X", "Y", "Z"),
+                        help="centre (mm)")
+    circle.add_argument("--radius", type=_finite_float, required=True, metavar="MM", help="radius (mm)")
+    circle.add_argument("--normal", nargs=3, type=_finite_float, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"),
+                        help="normal of the circle's plane (any length; default: +z)")
     for sp in (line, circle):
-        sp.add_argument("--n", type=int, default=100, help="number of points (default: %(default)s)")
-        sp.add_argument("--dt", type=float, default=0.2, help="seconds between points (default: %(default)s)")
-        sp.add_argument("--solver", choices=["robust", "paper"], default="robust")
-        sp.add_argument("--csv", metavar="FILE", help="write every point: target, status, q, servo angles")
-        sp.add_argument("--plot", metavar="FILE", help="write a PNG of the path and the robot")
-        sp.add_argument("--json", action="store_true", help="print one JSON object")
+        sp.add_argument("--n", type=_positive_int, default=100, help="number of points (default: %(default)s)")
+        sp.add_argument("--dt", type=_finite_float, default=0.2, help="seconds between points (default: %(default)s)")
+        sp.add_argument("--solver", choices=["robust", "paper"], default="robust", help="IK solver (default: robust)")
+        sp.add_argument("--csv", metavar="FILE", help="write every point: t_s, target (mm), status, q (rad), servo angles (deg)")
+        sp.add_argument("--plot", metavar="FILE", help="write a picture of the path and the robot (.png, .pdf, .svg, .jpg)")
+        sp.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
         robot_option(sp)
         sp.set_defaults(run=_trajectory)
     return p
@@ -306,8 +456,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "dt", 1.0) <= 0:
         print("contikin: error: --dt must be > 0 (s)", file=sys.stderr)
         return 2
-    if getattr(args, "n", 1) < 1:
-        print("contikin: error: --n must be at least 1", file=sys.stderr)
+    if getattr(args, "n", 1) > 10_000_000:
+        print(f"contikin: error: --n must be at most 10000000 points per run, got {args.n}", file=sys.stderr)
         return 2
     try:
         return int(args.run(args))

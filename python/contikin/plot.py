@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin._contikin import Robot, TrajectoryResult
+from contikin import Robot, TrajectoryResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -28,7 +28,7 @@ def test_out_of_range_angles_are_refused_before_sending():
     with pytest.raises(ValueError, match=r"channel 2: 200 deg is outside the calibrated range \[0, 180\] deg"):
         board.set_angles([90, 90, 200, 90, 90, 90])
     assert_allclose(board.positions(), [1500.0] * 6)  # nothing moved
-    with pytest.raises(ValueError, match="expected 6 angles, got 2"):
+    with pytest.raises(ValueError, match=r"expected 6 angles \(one per mapped channel\), got 2"):
         board.set_angles([90, 90])
 
 
@@ -45,5 +45,5 @@ def test_play_a_solved_trajectory():
 def test_open_reports_a_missing_port_in_one_line():
     with pytest.raises(OSError, match="No such file or directory"):
         contikin.Board.open("/nonexistent/tty", "maestro")
-    with pytest.raises(ValueError, match="protocol: expected 'maestro' or 'ssc32'"):
+    with pytest.raises(ValueError, match=r"protocol: unknown protocol 'dynamixel' \(expected maestro or ssc32\)"):
         contikin.Board.simulated("dynamixel")

@@ -48,7 +48,7 @@ def test_target_and_point_shapes(robot):
 def test_bad_options(robot):
     with pytest.raises(ValueError, match="solver: expected 'robust' or 'paper'"):
         robot.ik([0, 0, 300], solver="newton")
-    with pytest.raises(ValueError, match="tol: must be finite and > 0"):
+    with pytest.raises(ValueError, match=r"tol: must be within \[3.1e-08, 3.1\] mm for this robot"):
         robot.ik([0, 0, 300], tol=0)
     with pytest.raises(ValueError, match="max_iter: must be at least 1"):
         robot.solve_trajectory([[0, 0, 300]], max_iter=0)
@@ -91,7 +91,7 @@ def test_invalid_robots_name_the_field(change, message):
 
 
 def test_invalid_robot_options():
-    with pytest.raises(ValueError, match="segments: expected 1 to 4 segments, got 0"):
+    with pytest.raises(ValueError, match="segments: a robot has 1 to 4 segments, got 0"):
         contikin.Robot([])
     with pytest.raises(ValueError, match="convention: expected 'paper' or 'torsion-free'"):
         contikin.Robot([SEG], convention="twisty")

@@ -3,9 +3,73 @@
 
 use contikin::nalgebra::Vector3;
 use numpy::ndarray::{Array2, ArrayViewD, Axis, Ix2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayLikeDyn};
-use pyo3::exceptions::PyValueError;
+use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+
+/// The most points (or frames) one call builds: a larger request is a `ValueError`, not an
+/// allocation that aborts the interpreter. Split longer paths into calls of this size.
+pub const MAX_POINTS: usize = 10_000_000;
+
+/// An argument read as an array of real numbers (float64, any shape and layout). Strings,
+/// booleans, complex numbers, `None` and other objects are a `TypeError` (which pyo3 prefixes
+/// with the argument's name), never silently converted or truncated.
+pub struct RealArray<'py>(PyReadonlyArrayDyn<'py, f64>);
+
+impl<'py> core::ops::Deref for RealArray<'py> {
+    type Target = PyReadonlyArrayDyn<'py, f64>;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for RealArray<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(array) = ob.cast::<PyArrayDyn<f64>>() {
+            return Ok(Self(array.readonly()));
+        }
+        let py = ob.py();
+        if ob.is_none() {
+            return Err(PyTypeError::new_err("expected real numbers, got None"));
+        }
+        let array = py
+            .import("numpy")?
+            .call_method1("asarray", (ob,))
+            .map_err(|e| PyTypeError::new_err(format!("expected real numbers: {e}")))?;
+        let dtype = array.getattr("dtype")?;
+        let kind: String = dtype.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "f" | "i" | "u") {
+            let what = match kind.as_str() {
+                "b" => "booleans".to_string(),
+                "c" => "complex numbers".to_string(),
+                "U" | "S" => "strings".to_string(),
+                _ => format!("values of dtype {}", dtype.str()?),
+            };
+            return Err(PyTypeError::new_err(format!(
+                "expected real numbers, got {what}"
+            )));
+        }
+        let array = array.call_method1("astype", ("float64",))?;
+        Ok(Self(array.cast_into::<PyArrayDyn<f64>>()?.readonly()))
+    }
+}
+
+/// Checks a count argument: at least `min`, at most `max`, naming it.
+pub fn count_arg(argument: &str, value: i64, min: usize, max: usize) -> PyResult<usize> {
+    match usize::try_from(value) {
+        Ok(v) if (min..=max).contains(&v) => Ok(v),
+        _ if value < min as i64 => Err(value_error(
+            argument,
+            format!("must be at least {min}, got {value}"),
+        )),
+        _ => Err(value_error(
+            argument,
+            format!("must be at most {max}, got {value}"),
+        )),
+    }
+}
 
 /// A contikin error as a Python `ValueError`, prefixed with the argument it concerns.
 pub fn value_error(argument: &str, e: impl core::fmt::Display) -> PyErr {
@@ -73,10 +137,7 @@ pub fn rows<'a>(
 }
 
 /// Points `(N, 3)` (mm) copied once into a vector, after the checks of [`rows`].
-pub fn points(
-    argument: &str,
-    array: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-) -> PyResult<(Vec<Vector3<f64>>, bool)> {
+pub fn points(argument: &str, array: &RealArray<'_>) -> PyResult<(Vec<Vector3<f64>>, bool)> {
     let view = array.as_array();
     let r = rows(argument, &view, 3)?;
     let out = match r.view.as_slice() {
@@ -96,15 +157,15 @@ pub fn points(
 }
 
 /// One point `(3,)` (mm), checked.
-pub fn point(
-    argument: &str,
-    array: &PyArrayLike1<'_, f64, AllowTypeChange>,
-) -> PyResult<Vector3<f64>> {
+pub fn point(argument: &str, array: &RealArray<'_>) -> PyResult<Vector3<f64>> {
     let a = array.as_array();
-    if a.len() != 3 {
+    if a.shape() != [3] {
         return Err(value_error(
             argument,
-            format!("expected 3 coordinates (mm), got {}", a.len()),
+            format!(
+                "expected 3 coordinates (mm) of shape (3,), got shape {}",
+                python_shape(a.shape())
+            ),
         ));
     }
     if let Some(i) = a.iter().position(|v| !v.is_finite()) {
@@ -128,20 +189,17 @@ fn to_array(
     out.into_pyarray(py)
 }
 
-fn count(n: usize) -> PyResult<usize> {
-    if n == 0 {
-        return Err(value_error("n", "must be at least 1"));
-    }
-    Ok(n)
+fn count(n: i64) -> PyResult<usize> {
+    count_arg("n", n, 1, MAX_POINTS)
 }
 
 /// `n` points evenly spaced from `a` to `b` (mm), both ends included: `(n, 3)`.
 #[pyfunction]
 pub fn line<'py>(
     py: Python<'py>,
-    a: PyArrayLike1<'py, f64, AllowTypeChange>,
-    b: PyArrayLike1<'py, f64, AllowTypeChange>,
-    n: usize,
+    a: RealArray<'py>,
+    b: RealArray<'py>,
+    n: i64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (a, b) = (point("a", &a)?, point("b", &b)?);
     let points = contikin::line(a, b, count(n)?).map_err(|e| value_error("line", e))?;
@@ -154,10 +212,10 @@ pub fn line<'py>(
 #[pyo3(signature = (center, radius, n, normal = None))]
 pub fn circle<'py>(
     py: Python<'py>,
-    center: PyArrayLike1<'py, f64, AllowTypeChange>,
+    center: RealArray<'py>,
     radius: f64,
-    n: usize,
-    normal: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+    n: i64,
+    normal: Option<RealArray<'py>>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let center = point("center", &center)?;
     let normal = match normal {
@@ -167,7 +225,7 @@ pub fn circle<'py>(
     if !(radius.is_finite() && radius > 0.0) {
         return Err(value_error(
             "radius",
-            format!("must be finite and > 0 (mm), got {radius}"),
+            format!("must be finite and > 0 (mm), got {}", servo_link::text::G(radius)),
         ));
     }
     let points = contikin::circle(center, radius, normal, count(n)?)
@@ -179,10 +237,16 @@ pub fn circle<'py>(
 #[pyfunction]
 pub fn polyline<'py>(
     py: Python<'py>,
-    points: PyArrayLike2<'py, f64, AllowTypeChange>,
-    n: usize,
+    points: RealArray<'py>,
+    n: i64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let view = points.as_array().into_dyn();
+    let view = points.as_array();
+    if view.ndim() != 2 {
+        return Err(value_error(
+            "points",
+            format!("expected shape (M, 3), got {}", python_shape(view.shape())),
+        ));
+    }
     let r = rows("points", &view, 3)?;
     let waypoints: Vec<_> = r
         .view

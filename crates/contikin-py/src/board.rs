@@ -1,15 +1,12 @@
 //! `contikin.Board`: servo angles to a real or simulated servo board (servo-link).
 
-use std::time::{Duration, Instant};
-
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLikeDyn};
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
-use servo_link::maestro::{Framing, Model};
 use servo_link::sim::{MaestroSim, SimLink, Ssc32Sim};
-use servo_link::{Board, CalibrationFile, ChannelCalibration, ChannelMap, Error, Protocol};
+use servo_link::{Board, ChannelMap, Error, Protocol, Timing};
 
-use crate::arrays::rows;
+use crate::arrays::{RealArray, count_arg, rows};
 
 /// The board behind a Python `Board`: a serial port or an in-memory simulator.
 #[allow(clippy::large_enum_variant)] // one board per Python object: size does not matter
@@ -34,48 +31,30 @@ fn board_error(e: Error) -> PyErr {
         Error::Io { .. }
         | Error::Timeout { .. }
         | Error::ShortReply { .. }
-        | Error::Garbage { .. } => PyIOError::new_err(e.to_string()),
+        | Error::Garbage { .. }
+        | Error::Unconfirmed { .. }
+        | Error::BoardErrors { .. } => PyIOError::new_err(e.to_string()),
+        Error::InRow { ref error, .. } if matches!(**error, Error::Io { .. } | Error::Timeout { .. } | Error::Unconfirmed { .. }) => {
+            PyIOError::new_err(e.to_string())
+        }
         _ => PyValueError::new_err(e.to_string()),
     }
 }
 
 fn protocol(name: &str, model: &str, crc: bool, device: Option<u8>) -> PyResult<Protocol> {
-    let model = match model {
-        "micro6" => Model::Micro6,
-        "mini12" => Model::Mini12,
-        "mini18" => Model::Mini18,
-        "mini24" => Model::Mini24,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "model: expected micro6, mini12, mini18 or mini24, got '{other}'"
-            )));
-        }
-    };
-    match name {
-        "maestro" => Ok(Protocol::Maestro {
-            model,
-            framing: device.map_or(Framing::Compact, |device| Framing::Pololu { device }),
-            crc,
-        }),
-        "ssc32" => Ok(Protocol::Ssc32 { move_time_ms: None }),
-        other => Err(PyValueError::new_err(format!(
-            "protocol: expected 'maestro' or 'ssc32', got '{other}'"
-        ))),
-    }
+    Protocol::from_names(name, model, crc, device).map_err(|e| match e {
+        Error::Setting(m) if m.contains("protocol") => PyValueError::new_err(format!("protocol: {m}")),
+        Error::Setting(m) => PyValueError::new_err(format!("model: {m}")),
+        e => PyValueError::new_err(format!("device: {e}")),
+    })
 }
 
-fn channel_map(calibration: Option<&str>, channels: usize) -> PyResult<ChannelMap> {
-    match calibration {
-        None => ChannelMap::identity(channels, ChannelCalibration::MG996R).map_err(board_error),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| PyIOError::new_err(format!("calibration {path}: {e}")))?;
-            let file: CalibrationFile = toml::from_str(&text).map_err(|e| {
-                PyValueError::new_err(format!("calibration {path}: {}", e.message()))
-            })?;
-            Ok(file.into())
-        }
-    }
+fn channel_map(calibration: Option<&str>, channels: i64) -> PyResult<ChannelMap> {
+    let channels = count_arg("channels", channels, 1, 32)?;
+    ChannelMap::load(calibration.map(std::path::Path::new), channels).map_err(|e| match e {
+        Error::CalibrationFile(m) if m.starts_with("cannot read") => PyIOError::new_err(m),
+        e => PyValueError::new_err(e.to_string()),
+    })
 }
 
 /// A servo controller board: Pololu Maestro or Lynxmotion SSC-32, over a serial port or
@@ -84,13 +63,26 @@ fn channel_map(calibration: Option<&str>, channels: usize) -> PyResult<ChannelMa
 #[pyclass(name = "Board", module = "contikin", frozen)]
 pub struct PyBoard {
     inner: std::sync::Mutex<AnyBoard>,
+    /// What `repr` shows: where the board is and what it speaks.
+    description: String,
 }
 
 impl PyBoard {
-    fn new(board: AnyBoard) -> Self {
+    fn new(board: AnyBoard, description: String) -> Self {
         Self {
             inner: std::sync::Mutex::new(board),
+            description,
         }
+    }
+
+    /// Runs `f` on the board with the GIL released: board I/O blocks up to the port's
+    /// timeout, and other Python threads keep running meanwhile.
+    fn io<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut AnyBoard) -> Result<T, Error> + Send,
+    ) -> PyResult<T> {
+        py.detach(|| f(&mut self.board())).map_err(board_error)
     }
 
     fn board(&self) -> std::sync::MutexGuard<'_, AnyBoard> {
@@ -114,24 +106,36 @@ impl PyBoard {
         protocol: &str,
         baud: u32,
         calibration: Option<&str>,
-        channels: usize,
+        channels: i64,
         crc: bool,
         device: Option<u8>,
         model: &str,
         timeout_ms: u64,
     ) -> PyResult<Self> {
+        let name = protocol;
         let protocol = self::protocol(protocol, model, crc, device)?;
         let map = channel_map(calibration, channels)?;
+        if baud == 0 {
+            return Err(PyValueError::new_err("baud: must be > 0 (bits per second)"));
+        }
         let link = servo_link::link::open(port, baud, timeout_ms).map_err(board_error)?;
+        let n = map.channels.len();
         let board = Board::new(link, protocol, map).map_err(board_error)?;
-        Ok(Self::new(AnyBoard::Serial(board)))
+        Ok(Self::new(
+            AnyBoard::Serial(board),
+            format!("Board.open({port:?}, {name:?}, baud={baud}, channels={n})"),
+        ))
     }
 
     /// A simulated board in memory, for trying things without hardware.
     #[staticmethod]
     #[pyo3(signature = (protocol = "maestro", channels = 6, calibration = None))]
-    fn simulated(protocol: &str, channels: usize, calibration: Option<&str>) -> PyResult<Self> {
+    fn simulated(protocol: &str, channels: i64, calibration: Option<&str>) -> PyResult<Self> {
         let map = channel_map(calibration, channels)?;
+        let description = format!(
+            "Board.simulated({protocol:?}, channels={})",
+            map.channels.len()
+        );
         let inner = match self::protocol(protocol, "mini24", false, None)? {
             p @ Protocol::Maestro { .. } => AnyBoard::Maestro(
                 Board::new(SimLink::new(MaestroSim::new(12, false)), p, map)
@@ -141,88 +145,112 @@ impl PyBoard {
                 Board::new(SimLink::new(Ssc32Sim::default()), p, map).map_err(board_error)?,
             ),
         };
-        Ok(Self::new(inner))
+        Ok(Self::new(inner, description))
     }
 
-    /// Moves every servo to its angle (deg): all are checked before anything is sent.
-    fn set_angles(&self, angles: PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<()> {
+    fn __repr__(&self) -> String {
+        self.description.clone()
+    }
+
+    /// Moves every servo to its angle (deg): all are checked before anything is sent, and the
+    /// board must then confirm it understood.
+    fn set_angles(&self, py: Python<'_>, angles: RealArray<'_>) -> PyResult<()> {
         let view = angles.as_array();
-        let values: Vec<f64> = view.iter().copied().collect();
         if view.ndim() != 1 {
             return Err(PyValueError::new_err(
                 "angles: expected one row of servo angles (deg)",
             ));
         }
-        with_board!(&mut *self.board(), b => b.set_angles(&values)).map_err(board_error)
+        let values: Vec<f64> = view.iter().copied().collect();
+        self.io(py, |b| with_board!(b, b => b.set_angles(&values)))
     }
 
     /// The pulse widths (us) the board reports, tendon order.
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let p = with_board!(&mut *self.board(), b => b.pulses_us()).map_err(board_error)?;
+        let p = self.io(py, |b| with_board!(b, b => b.pulses_us()))?;
         Ok(p.into_pyarray(py))
     }
 
     /// The angles (deg) the reported pulses stand for, tendon order.
     fn angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let a = with_board!(&mut *self.board(), b => b.angles_deg()).map_err(board_error)?;
+        let a = self.io(py, |b| with_board!(b, b => b.angles_deg()))?;
         Ok(a.into_pyarray(py))
     }
 
     /// True while any servo is still moving.
-    fn moving(&self) -> PyResult<bool> {
-        with_board!(&mut *self.board(), b => b.moving()).map_err(board_error)
+    fn moving(&self, py: Python<'_>) -> PyResult<bool> {
+        self.io(py, |b| with_board!(b, b => b.moving()))
     }
 
     /// The board's error flags by name (reading clears them; the SSC-32 reports none).
-    fn errors(&self) -> PyResult<Vec<&'static str>> {
-        let flags = with_board!(&mut *self.board(), b => b.errors()).map_err(board_error)?;
+    fn errors(&self, py: Python<'_>) -> PyResult<Vec<&'static str>> {
+        let flags = self.io(py, |b| with_board!(b, b => b.errors()))?;
         Ok(flags.names().collect())
     }
 
     /// Every servo to its home position.
-    fn go_home(&self) -> PyResult<()> {
-        with_board!(&mut *self.board(), b => b.go_home()).map_err(board_error)
+    fn go_home(&self, py: Python<'_>) -> PyResult<()> {
+        self.io(py, |b| with_board!(b, b => b.go_home()))
     }
 
     /// Sends each row of servo angles (a TrajectoryResult's `servo_angles`, or an (N, n)
-    /// array, deg) every `dt` seconds on a fixed schedule. Every row is checked before it is
-    /// sent; Ctrl-C (KeyboardInterrupt) or an error stops the stream with the board holding
-    /// the last row sent. Returns the number of rows sent.
-    #[pyo3(signature = (trajectory, dt, wait = false))]
+    /// array, deg) every `dt` seconds on a fixed schedule. Every row is checked before the
+    /// first is sent; a TrajectoryResult with unconverged points is refused unless
+    /// `allow_unconverged`. Ctrl-C (KeyboardInterrupt) or an error stops the stream with the
+    /// board holding the last row sent. The GIL is released while playing. Returns the number
+    /// of rows sent.
+    #[pyo3(signature = (trajectory, dt, wait = false, allow_unconverged = false))]
     fn play(
         &self,
         py: Python<'_>,
         trajectory: &Bound<'_, PyAny>,
         dt: f64,
         wait: bool,
+        allow_unconverged: bool,
     ) -> PyResult<usize> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "dt: must be finite and > 0 (s), got {dt}"
-            )));
-        }
+        let timing = Timing::Every(dt);
         let source = match trajectory.getattr("servo_angles") {
-            Ok(a) => a,
+            Ok(a) => {
+                let converged: Vec<bool> = trajectory.getattr("converged")?.extract()?;
+                let failed: Vec<usize> = (0..converged.len()).filter(|&k| !converged[k]).collect();
+                if !failed.is_empty() && !allow_unconverged {
+                    return Err(PyValueError::new_err(format!(
+                        "trajectory: {} of {} points did not converge (points {}); nothing was sent (allow_unconverged=True plays them anyway)",
+                        failed.len(),
+                        converged.len(),
+                        servo_link::table::list(&failed, 10)
+                    )));
+                }
+                a
+            }
             Err(_) => trajectory.clone(),
         };
-        let array: PyArrayLikeDyn<'_, f64, AllowTypeChange> = source.extract()?;
+        let array: RealArray<'_> = source
+            .extract()
+            .map_err(|e| PyValueError::new_err(format!("trajectory: {e}")))?;
         let view = array.as_array();
         let width = view.shape().last().copied().unwrap_or(0);
         let r = rows("servo_angles", &view, width)?;
         let table: Vec<Vec<f64>> = r.view.rows().into_iter().map(|row| row.to_vec()).collect();
-        let start = Instant::now();
-        for (k, row) in table.iter().enumerate() {
-            py.check_signals()?;
-            let due = start + Duration::from_secs_f64(dt * k as f64);
-            if let Some(wait) = due.checked_duration_since(Instant::now()) {
-                py.detach(|| std::thread::sleep(wait));
-            }
-            with_board!(&mut *self.board(), b => b.set_angles(row)).map_err(board_error)?;
+        timing
+            .times_s(table.len())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut interrupted: Option<PyErr> = None;
+        let report = py.detach(|| {
+            let mut stop = || {
+                Python::attach(|py| match py.check_signals() {
+                    Ok(()) => false,
+                    Err(e) => {
+                        interrupted = Some(e);
+                        true
+                    }
+                })
+            };
+            with_board!(&mut *self.board(), b => b.play(&table, &timing, wait, &mut stop))
+        });
+        if let Some(e) = interrupted {
+            return Err(e);
         }
-        while wait && with_board!(&mut *self.board(), b => b.moving()).map_err(board_error)? {
-            py.check_signals()?;
-            py.detach(|| std::thread::sleep(Duration::from_millis(10)));
-        }
-        Ok(table.len())
+        Ok(report.map_err(board_error)?.sent)
     }
 }

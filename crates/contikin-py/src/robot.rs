@@ -5,16 +5,36 @@ use contikin::{
     RobotDescription, Segment, Tendon,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayDyn, PyArrayLikeDyn};
+use numpy::{IntoPyArray, PyArray2, PyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::arrays::{self, rows, value_error};
+use crate::arrays::{self, MAX_POINTS, RealArray, count_arg, rows, value_error};
 use crate::solve::{self, PyIkResult, PyTrajectoryResult, SolverChoice};
 
-/// A robot of 1 to 4 segments: the Rust type has the count in its type, so it is kept as one
-/// variant per count.
+/// The most segments a Python robot has (one `AnyRobot` variant per count).
+pub const MAX_PY_SEGMENTS: usize = 4;
+
+/// Parses a robot file's text with `parse`, naming the format; an unknown key gets the
+/// nearest known one.
+fn from_text<E: core::fmt::Display>(
+    format: &str,
+    parsed: Result<RobotDescription, E>,
+) -> PyResult<PyRobot> {
+    let d = parsed.map_err(|e| {
+        value_error(
+            &format!("robot {format}"),
+            servo_link::text::did_you_mean(&e.to_string()),
+        )
+    })?;
+    let inner =
+        AnyRobot::from_description(d).map_err(|e| value_error(&format!("robot {format}"), e))?;
+    Ok(PyRobot { inner })
+}
+
+/// A robot of 1 to [`MAX_PY_SEGMENTS`] segments: the Rust type has the count in its type, so
+/// it is kept as one variant per count.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)] // one robot per Python object: size does not matter
 pub enum AnyRobot {
@@ -43,7 +63,7 @@ impl AnyRobot {
             2 => Self::S2(d.try_into()?),
             3 => Self::S3(d.try_into()?),
             4 => Self::S4(d.try_into()?),
-            found => return Err(Error::SegmentCount { expected: 4, found }),
+            found => return Err(Error::SegmentsOutOfRange { found, max: MAX_PY_SEGMENTS }),
         })
     }
 
@@ -133,7 +153,7 @@ impl PyRobot {
 /// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch.
 fn per_config<'py, const N: usize>(
     py: Python<'py>,
-    q: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    q: &RealArray<'py>,
     out: &[usize],
     f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
@@ -163,23 +183,23 @@ fn copy(dst: &mut [f64], src: &[f64]) -> Result<(), Error> {
     Ok(())
 }
 
-/// Parses an optional start configuration `(dof,)`.
-fn start<const N: usize>(
-    q0: Option<&PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
-) -> PyResult<Option<Config<N>>> {
-    let Some(q0) = q0 else { return Ok(None) };
-    let view = q0.as_array();
-    let r = rows("q0", &view, 2 * N)?;
+/// Parses one configuration `(dof,)`, naming `argument`.
+fn one_config<const N: usize>(argument: &str, q: &RealArray<'_>) -> PyResult<Config<N>> {
+    let view = q.as_array();
+    let r = rows(argument, &view, 2 * N)?;
     if !r.single {
         return Err(value_error(
-            "q0",
+            argument,
             format!("expected one configuration of shape ({},)", 2 * N),
         ));
     }
     let flat: Vec<f64> = r.view.iter().copied().collect();
-    Config::from_flat(&flat)
-        .map(Some)
-        .map_err(|e| value_error("q0", e))
+    Config::from_flat(&flat).map_err(|e| value_error(argument, e))
+}
+
+/// Parses an optional start configuration `(dof,)`.
+fn start<const N: usize>(q0: Option<&RealArray<'_>>) -> PyResult<Option<Config<N>>> {
+    q0.map(|q0| one_config("q0", q0)).transpose()
 }
 
 #[pymethods]
@@ -204,11 +224,12 @@ impl PyRobot {
             min_deg: servo_range_deg.0,
             max_deg: servo_range_deg.1,
         };
-        if segments.is_empty() || segments.len() > 4 {
-            return Err(PyValueError::new_err(format!(
-                "segments: expected 1 to 4 segments, got {}",
-                segments.len()
-            )));
+        if segments.is_empty() || segments.len() > MAX_PY_SEGMENTS {
+            let e = Error::SegmentsOutOfRange {
+                found: segments.len(),
+                max: MAX_PY_SEGMENTS,
+            };
+            return Err(value_error("segments", e));
         }
         let mut description = RobotDescription {
             segments: Default::default(),
@@ -239,18 +260,13 @@ impl PyRobot {
     /// A robot from a TOML description (the format `to_toml` writes).
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
-        let d: RobotDescription = toml::from_str(text).map_err(|e| value_error("robot TOML", e))?;
-        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot TOML", e))?;
-        Ok(Self { inner })
+        from_text("TOML", toml::from_str::<RobotDescription>(text))
     }
 
     /// A robot from a JSON description (the format `to_json` writes).
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let d: RobotDescription =
-            serde_json::from_str(text).map_err(|e| value_error("robot JSON", e))?;
-        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot JSON", e))?;
-        Ok(Self { inner })
+        from_text("JSON", serde_json::from_str::<RobotDescription>(text))
     }
 
     /// The description as TOML.
@@ -332,16 +348,13 @@ impl PyRobot {
     fn disk_frames<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        disks_per_segment: usize,
+        q: RealArray<'py>,
+        disks_per_segment: i64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        if disks_per_segment == 0 {
-            return Err(PyValueError::new_err(
-                "disks_per_segment: must be at least 1",
-            ));
-        }
+        let per_segment = MAX_POINTS / 16 / self.n_segments();
+        let disks_per_segment = count_arg("disks_per_segment", disks_per_segment, 1, per_segment)?;
         let frames = dispatch!(&self.inner, r => {
-            let c = start(Some(&q))?.expect("given");
+            let c = one_config("q", &q)?;
             r.disk_frames(&c, disks_per_segment).map(|f| f.to_homogeneous()).collect::<Vec<_>>()
         });
         let mut data = Vec::with_capacity(frames.len() * 16);
@@ -375,7 +388,7 @@ impl PyRobot {
     fn position<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         dispatch!(&self.inner, r => per_config(py, &q, &[3], |c, out| copy(out, r.tip_position(c).as_slice())))
     }
@@ -384,7 +397,7 @@ impl PyRobot {
     fn pose<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         dispatch!(&self.inner, r => per_config(py, &q, &[4, 4], |c, out| {
             let m = r.tip_pose(c).to_homogeneous();
@@ -400,7 +413,7 @@ impl PyRobot {
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let dof = self.dof();
         dispatch!(&self.inner, r => per_config(py, &q, &[3, dof], |c, out| {
@@ -417,7 +430,7 @@ impl PyRobot {
     fn tendon_displacements<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.n_tendons();
         dispatch!(&self.inner, r => per_config(py, &q, &[n], |c, out| copy(out, &r.tendon_displacements_mm(c))))
@@ -429,7 +442,7 @@ impl PyRobot {
     fn servo_angles<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        q: RealArray<'py>,
         check: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.n_tendons();
@@ -448,16 +461,14 @@ impl PyRobot {
     fn backbone<'py>(
         &self,
         py: Python<'py>,
-        q: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        points_per_segment: usize,
+        q: RealArray<'py>,
+        points_per_segment: i64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if points_per_segment == 0 {
-            return Err(PyValueError::new_err(
-                "points_per_segment: must be at least 1",
-            ));
-        }
+        let per_segment = MAX_POINTS / self.n_segments();
+        let points_per_segment =
+            count_arg("points_per_segment", points_per_segment, 1, per_segment)?;
         let config = dispatch!(&self.inner, r => {
-            let c = start(Some(&q))?.expect("given");
+            let c = one_config("q", &q)?;
             r.backbone(&c, points_per_segment).collect::<Vec<_>>()
         });
         let mut out = numpy::ndarray::Array2::zeros((config.len(), 3));
@@ -474,7 +485,7 @@ impl PyRobot {
     fn config_from_tendons<'py>(
         &self,
         py: Python<'py>,
-        displacements: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        displacements: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.n_tendons();
         dispatch!(&self.inner, r => inverse_map(py, n, "displacements", &displacements, |row| {
@@ -486,7 +497,7 @@ impl PyRobot {
     fn config_from_servo_angles<'py>(
         &self,
         py: Python<'py>,
-        angles: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        angles: RealArray<'py>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.n_tendons();
         dispatch!(&self.inner, r => inverse_map(py, n, "angles", &angles, |row| {
@@ -501,15 +512,15 @@ impl PyRobot {
     fn ik<'py>(
         &self,
         py: Python<'py>,
-        target: numpy::PyArrayLike1<'py, f64, AllowTypeChange>,
-        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        target: RealArray<'py>,
+        q0: Option<RealArray<'py>>,
         solver: &str,
         tol: f64,
-        max_iter: u32,
-        max_restarts: u32,
+        max_iter: i64,
+        max_restarts: i64,
     ) -> PyResult<PyIkResult> {
         let target = arrays::point("target", &target)?;
-        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
+        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             Ok(PyIkResult::new(py, &solve::ik(r, &target, q0.as_ref(), choice)))
@@ -523,15 +534,15 @@ impl PyRobot {
     fn solve_trajectory<'py>(
         &self,
         py: Python<'py>,
-        points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+        points: RealArray<'py>,
+        q0: Option<RealArray<'py>>,
         solver: &str,
         tol: f64,
-        max_iter: u32,
-        max_restarts: u32,
+        max_iter: i64,
+        max_restarts: i64,
     ) -> PyResult<PyTrajectoryResult> {
         let (targets, _) = arrays::points("points", &points)?;
-        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts)?;
+        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, solve::trajectory(r, &targets, q0.as_ref(), choice))));
@@ -547,20 +558,25 @@ impl PyRobot {
     fn solve_batch<'py>(
         &self,
         py: Python<'py>,
-        points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-        q0: Option<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-        threads: Option<usize>,
+        points: RealArray<'py>,
+        q0: Option<RealArray<'py>>,
+        threads: Option<i64>,
         tol: f64,
-        max_iter: u32,
-        max_restarts: u32,
+        max_iter: i64,
+        max_restarts: i64,
     ) -> PyResult<PyTrajectoryResult> {
-        if threads == Some(0) {
-            return Err(PyValueError::new_err(
-                "threads: must be at least 1 (or None for all cores)",
-            ));
-        }
+        let threads = threads
+            .map(|t| {
+                count_arg("threads", t, 1, usize::MAX).map_err(|_| {
+                    value_error(
+                        "threads",
+                        format!("must be at least 1 (or None for all cores), got {t}"),
+                    )
+                })
+            })
+            .transpose()?;
         let (targets, _) = arrays::points("points", &points)?;
-        let options = match SolverChoice::parse("robust", tol, max_iter, max_restarts)? {
+        let options = match SolverChoice::parse("robust", tol, max_iter, max_restarts, self.reach_mm())? {
             SolverChoice::Robust(o) => o,
             SolverChoice::Paper(_) => unreachable!("parsed as robust"),
         };
@@ -579,7 +595,7 @@ fn inverse_map<'py, const N: usize>(
     py: Python<'py>,
     width: usize,
     argument: &str,
-    input: &PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    input: &RealArray<'py>,
     f: impl Fn(&[f64]) -> Result<Config<N>, Error>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let view = input.as_array();

@@ -2,12 +2,14 @@
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    Config, IkOptions, IkResult, PaperOptions, Robot, Solver, Steps, TrajectorySolution,
+    Config, G, IkOptions, IkResult, PaperOptions, Robot, Solver, Steps, TrajectorySolution,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+
+use crate::arrays::{count_arg, value_error};
 
 /// The solver a call asked for, with its options.
 #[derive(Clone, Copy, Debug)]
@@ -18,26 +20,55 @@ pub enum SolverChoice {
 
 impl SolverChoice {
     /// Checks the solver name and the options, naming the argument that is wrong.
-    pub fn parse(solver: &str, tol: f64, max_iter: u32, max_restarts: u32) -> PyResult<Self> {
-        if !(tol.is_finite() && tol > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "tol: must be finite and > 0 (mm), got {tol}"
-            )));
-        }
-        if max_iter == 0 {
-            return Err(PyValueError::new_err("max_iter: must be at least 1"));
-        }
+    /// The options are checked by the core's `validate` for a robot of reach `reach_mm`
+    /// (tolerance within a band relative to the reach, at least one iteration).
+    pub fn parse(
+        solver: &str,
+        tol: f64,
+        max_iter: i64,
+        max_restarts: i64,
+        reach_mm: f64,
+    ) -> PyResult<Self> {
+        let max_iter = count_arg("max_iter", max_iter, 1, u32::MAX as usize)? as u32;
+        let max_restarts = count_arg("max_restarts", max_restarts, 0, 1000)? as u32;
+        let check = |r: Result<(), contikin::Error>| {
+            r.map_err(|e| match e {
+                contikin::Error::BadOption {
+                    name: "tolerance_mm",
+                    min,
+                    max,
+                    value,
+                } => value_error(
+                    "tol",
+                    format!(
+                        "must be within [{}, {}] mm for this robot (1e-10 to 1e-2 of its reach), got {}",
+                        G(min),
+                        G(max),
+                        G(value)
+                    ),
+                ),
+                e => value_error("options", e),
+            })
+        };
         match solver {
-            "robust" => Ok(Self::Robust(IkOptions {
-                tolerance_mm: tol,
-                max_iterations: max_iter,
-                max_restarts,
-                ..IkOptions::default()
-            })),
-            "paper" => Ok(Self::Paper(PaperOptions {
-                tolerance_mm: tol,
-                max_iterations: max_iter,
-            })),
+            "robust" => {
+                let o = IkOptions {
+                    tolerance_mm: tol,
+                    max_iterations: max_iter,
+                    max_restarts,
+                    ..IkOptions::default()
+                };
+                check(o.validate(reach_mm))?;
+                Ok(Self::Robust(o))
+            }
+            "paper" => {
+                let o = PaperOptions {
+                    tolerance_mm: tol,
+                    max_iterations: max_iter,
+                };
+                check(o.validate(reach_mm))?;
+                Ok(Self::Paper(o))
+            }
             other => Err(PyValueError::new_err(format!(
                 "solver: expected 'robust' or 'paper', got '{other}'"
             ))),

@@ -1,5 +1,7 @@
 //! The crate's one error type.
 
+use crate::text::G;
+
 /// Everything that can go wrong in contikin, with the offending value and the allowed range.
 ///
 /// A failed inverse-kinematics solve is not an error: it is an [`IkResult`](crate::IkResult)
@@ -8,7 +10,7 @@
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Error {
     /// A robot parameter that must be a finite number greater than zero is not.
-    #[error("segment {segment}: {field} must be finite and > 0, got {value}")]
+    #[error("segment {segment}: {field} must be finite and > 0, got {}", G(*.value))]
     NotPositive {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -18,7 +20,7 @@ pub enum Error {
         value: f64,
     },
     /// A robot parameter that must be finite is NaN or infinite.
-    #[error("segment {segment}: {field} must be finite, got {value}")]
+    #[error("segment {segment}: {field} must be finite, got {}", G(*.value))]
     NotFinite {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -46,7 +48,7 @@ pub enum Error {
         segment: usize,
     },
     /// The bend limit θmax is outside (0, π] rad.
-    #[error("segment {segment}: bend_limit_rad must be in (0, pi], got {theta_max}")]
+    #[error("segment {segment}: bend_limit_rad must be in (0, pi], got {}", G(*.theta_max))]
     BendLimit {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -55,7 +57,7 @@ pub enum Error {
     },
     /// A servo range is empty, or does not contain the neutral angle.
     #[error(
-        "segment {segment} tendon {tendon}: servo range [{min_deg}, {max_deg}] deg must be finite, non-empty and contain neutral {neutral_deg} deg"
+        "segment {segment} tendon {tendon}: servo range [{}, {}] deg must be finite, non-empty and contain neutral {} deg", G(*.min_deg), G(*.max_deg), G(*.neutral_deg)
     )]
     ServoRange {
         /// Index of the segment (0 = base).
@@ -70,7 +72,7 @@ pub enum Error {
         neutral_deg: f64,
     },
     /// A configuration bends a segment past its bend limit, or has a negative or non-finite θ.
-    #[error("segment {segment}: theta {theta} rad is outside [0, {max}] rad")]
+    #[error("segment {segment}: theta {} rad is outside [0, {}] rad", G(*.theta), G(*.max))]
     OutOfLimits {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -80,7 +82,7 @@ pub enum Error {
         max: f64,
     },
     /// A servo angle computed for a configuration falls outside the servo's range.
-    #[error("tendon {tendon}: servo angle {angle_deg} deg is outside [{min_deg}, {max_deg}] deg")]
+    #[error("tendon {tendon}: servo angle {} deg is outside [{}, {}] deg", G(*.angle_deg), G(*.min_deg), G(*.max_deg))]
     ServoOutOfRange {
         /// Index of the tendon in robot order (segment by segment).
         tendon: usize,
@@ -111,10 +113,41 @@ pub enum Error {
     },
     /// A target point lies off the arc family of a single segment of fixed length (eq. 4 has no
     /// exact solution there).
-    #[error("target is {residual_mm} mm from the nearest point the segment can reach")]
+    #[error("target is {} mm from the nearest point the segment can reach", G(*.residual_mm))]
     OffArc {
         /// Distance from the target to the tip of the closed-form configuration (mm).
         residual_mm: f64,
+    },
+    /// A path generator's input that cannot make a path: a count below one, a radius or a
+    /// normal of zero length, a coordinate beyond [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM).
+    #[error("{what}: {reason}, got {}", G(*.value))]
+    PathInput {
+        /// The input, e.g. `"circle radius_mm"`.
+        what: &'static str,
+        /// What it must be.
+        reason: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A solver option outside its allowed range.
+    #[error("{name} must be finite and within [{}, {}], got {}", G(*.min), G(*.max), G(*.value))]
+    BadOption {
+        /// The option's name, e.g. `"tolerance_mm"`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed.
+        min: f64,
+        /// Largest allowed.
+        max: f64,
+    },
+    /// A robot with no segments, or more than the bindings' or the crate's limit.
+    #[error("a robot has 1 to {max} segments, got {found}")]
+    SegmentsOutOfRange {
+        /// Number of segments given.
+        found: usize,
+        /// Most allowed.
+        max: usize,
     },
     /// A robot description has a different number of segments than the robot type.
     #[error("robot description has {found} segments, expected {expected}")]

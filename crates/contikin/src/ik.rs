@@ -112,6 +112,75 @@ impl Default for IkOptions {
     }
 }
 
+/// The tolerances a solve may ask for, relative to the robot's reach (mm per mm of reach):
+/// below 1e-10 the answer is at the level of floating-point rounding of the forward
+/// kinematics (reachable targets would be reported unreachable), above 1e-2 "converged" would
+/// mean a centimetre off on the paper's robot.
+pub const TOLERANCE_BAND_PER_REACH: (f64, f64) = (1e-10, 1e-2);
+
+/// Checks a tolerance (mm) and an iteration count against [`TOLERANCE_BAND_PER_REACH`].
+fn check_tolerance(
+    tolerance_mm: f64,
+    max_iterations: u32,
+    reach_mm: f64,
+) -> Result<(), crate::Error> {
+    let (lo, hi) = TOLERANCE_BAND_PER_REACH;
+    let (min, max) = (lo * reach_mm, hi * reach_mm);
+    if !(tolerance_mm.is_finite() && (min..=max).contains(&tolerance_mm)) {
+        return Err(crate::Error::BadOption {
+            name: "tolerance_mm",
+            value: tolerance_mm,
+            min,
+            max,
+        });
+    }
+    if max_iterations == 0 {
+        return Err(crate::Error::BadOption {
+            name: "max_iterations",
+            value: 0.0,
+            min: 1.0,
+            max: f64::from(u32::MAX),
+        });
+    }
+    Ok(())
+}
+
+impl IkOptions {
+    /// Checks the options for a robot of reach `reach_mm` ([`Robot::reach_mm`]): tolerance
+    /// inside [`TOLERANCE_BAND_PER_REACH`], at least one iteration, damping and step limit
+    /// finite and > 0. Every binding and command line calls this before solving.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{IkOptions, Robot};
+    /// let reach = Robot::paper().reach_mm();
+    /// assert!(IkOptions::default().validate(reach).is_ok());
+    /// let sloppy = IkOptions { tolerance_mm: 1e300, ..IkOptions::default() };
+    /// assert!(sloppy.validate(reach).unwrap_err().to_string().contains("tolerance_mm"));
+    /// ```
+    pub fn validate(&self, reach_mm: f64) -> Result<(), crate::Error> {
+        check_tolerance(self.tolerance_mm, self.max_iterations, reach_mm)?;
+        for (name, value) in [("damping", self.damping), ("max_step_rad", self.max_step_rad)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(crate::Error::BadOption {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl PaperOptions {
+    /// Checks the options for a robot of reach `reach_mm`, as [`IkOptions::validate`].
+    pub fn validate(&self, reach_mm: f64) -> Result<(), crate::Error> {
+        check_tolerance(self.tolerance_mm, self.max_iterations, reach_mm)
+    }
+}
+
 /// Settings of the paper's solver, [`Robot::solve_paper`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperOptions {

@@ -71,6 +71,7 @@ impl ServoDirection {
 /// read from a neutral position: `γ = neutral + direction·(l − lᵢ)/R`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Actuator {
     /// Pulley (flywheel) radius R (mm).
     pub pulley_radius_mm: f64,
@@ -118,6 +119,7 @@ impl Actuator {
 /// One tendon: where its hole is around the segment's axis, and what pulls it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Tendon {
     /// Angle ψ of the tendon hole around the axis, from the segment frame's x axis (rad).
     pub hole_angle_rad: f64,
@@ -128,6 +130,7 @@ pub struct Tendon {
 /// One constant-curvature segment with its tendons.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Segment {
     /// Backbone arc length L (mm); the segment does not extend.
     pub length_mm: f64,
@@ -427,6 +430,7 @@ impl Robot<2> {
 /// `Robot::<N>::try_from`.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct RobotDescription {
     /// The segments, base first.
     pub segments: heapless::Vec<Segment, MAX_SEGMENTS>,

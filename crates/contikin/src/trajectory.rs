@@ -8,19 +8,30 @@ use nalgebra::{ComplexField, Vector2, Vector3};
 use crate::ik::{Chord, Linearization};
 use crate::{BendingVectors, Config, Error, IkOptions, IkResult, IkStatus, PaperOptions, Robot};
 
+/// The largest coordinate a path generator takes (mm, 1000 km): far beyond any robot, and
+/// far below where squared distances overflow, so paths never collapse or turn NaN.
+pub const MAX_COORDINATE_MM: f64 = 1e9;
+
 fn check_point(p: &Vector3<f64>, what: &'static str) -> Result<(), Error> {
-    match p.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(Error::NonFiniteInput { what, index }),
+    if let Some(index) = p.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteInput { what, index });
+    }
+    match p.iter().find(|v| v.abs() > MAX_COORDINATE_MM) {
+        Some(&value) => Err(Error::PathInput {
+            what,
+            reason: "coordinates must lie within +-1e9 mm",
+            value,
+        }),
         None => Ok(()),
     }
 }
 
 fn check_count(n: usize) -> Result<(), Error> {
     if n == 0 {
-        return Err(Error::WrongLength {
-            what: "trajectory samples",
-            expected: 1,
-            found: 0,
+        return Err(Error::PathInput {
+            what: "n",
+            reason: "a path needs at least 1 point",
+            value: 0.0,
         });
     }
     Ok(())
@@ -70,24 +81,31 @@ pub fn circle(
     n: usize,
 ) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone, Error> {
     check_point(&center, "circle centre")?;
-    check_point(&normal, "circle normal")?;
+    if let Some(index) = normal.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFiniteInput {
+            what: "circle normal",
+            index,
+        });
+    }
     check_count(n)?;
-    if !(radius_mm.is_finite() && radius_mm > 0.0) {
-        return Err(Error::NotPositive {
-            segment: 0,
-            field: "radius_mm",
+    if !(radius_mm.is_finite() && radius_mm > 0.0 && radius_mm <= MAX_COORDINATE_MM) {
+        return Err(Error::PathInput {
+            what: "circle radius_mm",
+            reason: "must be > 0 and at most 1e9 mm",
             value: radius_mm,
         });
     }
-    let norm = normal.norm();
-    if norm.is_nan() || norm < 1e-12 {
-        return Err(Error::NotPositive {
-            segment: 0,
-            field: "normal length",
-            value: norm,
+    // Scaled by its largest component first, so that no length of a finite normal overflows.
+    let scale = normal.amax();
+    let norm = if scale > 0.0 { (normal / scale).norm() } else { 0.0 };
+    if norm.is_nan() || scale == 0.0 || scale * norm < 1e-12 {
+        return Err(Error::PathInput {
+            what: "circle normal",
+            reason: "must have a length of at least 1e-12",
+            value: scale * norm,
         });
     }
-    let n_hat = normal / norm;
+    let n_hat = normal / scale / norm;
     let seed = if n_hat.x.abs() < 0.9 {
         Vector3::x()
     } else {
@@ -140,29 +158,6 @@ pub fn polyline(
         }
         waypoints[waypoints.len() - 1]
     }))
-}
-
-/// `n` time stamps `0, dt, 2·dt, ...` (s) for a trajectory of `n` samples.
-///
-/// # Examples
-/// ```
-/// let t: Vec<f64> = contikin::timestamps(6, 0.2)?.collect(); // the paper's t = 0, 0.2, ..., 1 s
-/// assert!((t[5] - 1.0).abs() < 1e-12);
-/// assert!(contikin::timestamps(3, 0.0).is_err());
-/// # Ok::<(), contikin::Error>(())
-/// ```
-pub fn timestamps(
-    n: usize,
-    dt_s: f64,
-) -> Result<impl DoubleEndedIterator<Item = f64> + ExactSizeIterator + Clone, Error> {
-    if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err(Error::NotPositive {
-            segment: 0,
-            field: "dt_s",
-            value: dt_s,
-        });
-    }
-    Ok((0..n).map(move |k| k as f64 * dt_s))
 }
 
 /// Which solver a trajectory uses.
@@ -622,14 +617,19 @@ mod with_std {
     }
 
     /// Runs `f` on a rayon pool of `threads` threads (rayon's global pool when `None`), so
-    /// that every parallel part of `f` uses that many. Pools are built once per thread count
-    /// and kept; if one cannot be built, `f` runs on the global pool.
+    /// that every parallel part of `f` uses that many. A count above the machine's cores is
+    /// clamped to them (the answers do not depend on the count); pools are built once per
+    /// count and kept, so at most one per core count. If one cannot be built, `f` runs on the
+    /// global pool.
     pub fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> T {
         use std::sync::{Arc, Mutex, OnceLock};
         /// The pools built so far, by thread count.
         type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
         static POOLS: OnceLock<Pools> = OnceLock::new();
-        let Some(t) = threads.map(|t| t.max(1)) else {
+        // More threads than cores cannot help (the answers do not depend on the count), so the
+        // count is clamped to the cores: the cache then holds at most one pool per core count.
+        let cores = std::thread::available_parallelism().map_or(1, usize::from);
+        let Some(t) = threads.map(|t| t.clamp(1, cores)) else {
             // On a worker of the global pool, like `install` below: the parallel parts of `f`
             // are then queued inside the pool instead of each being sent in from outside.
             return rayon::scope(|_| f());

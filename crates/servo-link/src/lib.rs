@@ -10,7 +10,7 @@ pub mod maestro;
 pub mod sim;
 pub mod ssc32;
 mod stream;
-mod table;
+pub mod table;
 pub mod text;
 
 pub use board::{Board, Protocol};
