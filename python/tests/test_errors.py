@@ -60,7 +60,7 @@ def test_bad_options(robot):
         contikin.line([0, 0, 0], [1, 1, 1], 0)
     with pytest.raises(ValueError, match="radius: must be finite and > 0"):
         contikin.circle([0, 0, 0], -1.0, 5)
-    with pytest.raises(ValueError, match="normal length"):
+    with pytest.raises(ValueError, match="circle normal: must have a length of at least 1e-12"):
         contikin.circle([0, 0, 0], 1.0, 5, normal=[0, 0, 0])
 
 

@@ -61,8 +61,12 @@ impl Timing {
             }
         };
         if let Some(&last) = times.last().filter(|l| **l > MAX_SCHEDULE_S) {
+            let what = match self {
+                Self::Every(_) => "dt",
+                Self::At(_) => "t_s",
+            };
             return bad(format!(
-                "the schedule lasts {} s, longer than the {} s allowed",
+                "{what}: the schedule lasts {} s, longer than the {} s allowed",
                 G(last),
                 G(MAX_SCHEDULE_S)
             ));

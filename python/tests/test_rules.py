@@ -1,0 +1,219 @@
+"""The hardening rules (issue 11), one test per case seen, named after the rule it guards.
+
+Each failed before the fix it guards: a wrong angle sent, a panic, a NaN handed back, a
+traceback, or a message that named the wrong thing.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import contikin
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "contikin.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def one_line_error(r, needle, code=2):
+    assert r.returncode == code, r.stderr
+    assert "Traceback" not in r.stderr and "panicked" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr, r.stderr
+
+
+# Rule 1: nothing is sent unless all of it is right.
+
+
+def test_rule1_play_refuses_unconverged_points_unless_asked(robot):
+    t = robot.solve_trajectory([[201, 139, 104], [0, 0, 400], [228, -68, 104]])
+    assert not t.all_converged
+    board = contikin.Board.simulated("maestro")
+    before = board.positions().copy()
+    with pytest.raises(ValueError, match=r"1 of 3 points did not converge \(points 1\); nothing was sent"):
+        board.play(t, dt=0.001)
+    np.testing.assert_array_equal(board.positions(), before)
+    assert board.play(t, dt=0.001, allow_unconverged=True) == 3
+
+
+def test_rule1_play_checks_every_row_before_the_first():
+    board = contikin.Board.simulated("ssc32")
+    before = board.positions().copy()
+    rows = np.full((3, 6), 80.0)
+    rows[2, 2] = 190.0
+    with pytest.raises(ValueError, match=r"row 2: channel 2: 190 deg is outside the calibrated range \[0, 180\] deg"):
+        board.play(rows, dt=0.001)
+    np.testing.assert_array_equal(board.positions(), before)
+
+
+def test_rule1_trajectory_with_servo_angles_out_of_range_writes_nothing(tmp_path):
+    robot = contikin.Robot.paper()
+    text = robot.to_toml().replace('coupling = "uncoupled"', 'coupling = "pass-through"')
+    assert "pass-through" in text
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    out = tmp_path / "line.csv"
+    # The Fig. 8 line converges everywhere, but with pass-through coupling segment 2's tendons
+    # also pay for segment 1's bend: servo angles reach -23 deg and 190 deg.
+    r = run("trajectory", "line", "--start", "201", "139", "104", "--end", "228", "-68", "104", "--n", "20",
+            "--robot", str(path), "--csv", str(out))
+    one_line_error(r, "need servo angles outside their range", code=1)
+    assert "nothing written" in r.stderr
+    assert not out.exists() or out.stat().st_size == 0
+
+
+# Rule 2: a typo in a file is an error, not a default.
+
+
+def test_rule2_unknown_robot_keys_name_the_nearest_known_one():
+    text = contikin.Robot.paper().to_toml().replace("convention =", "conventoin =")
+    with pytest.raises(ValueError, match="did you mean `convention`"):
+        contikin.Robot.from_toml(text)
+    js = json.loads(contikin.Robot.paper().to_json())
+    js["segments"][0]["lenght_mm"] = js["segments"][0].pop("length_mm")
+    with pytest.raises(ValueError, match="did you mean `length_mm`"):
+        contikin.Robot.from_json(json.dumps(js))
+
+
+def test_rule2_unknown_calibration_keys_are_refused(tmp_path):
+    cal = tmp_path / "cal.toml"
+    cal.write_text("[[channels]]\nchannel = 0\nrevresed = true\n")
+    with pytest.raises(ValueError, match="did you mean `reversed`"):
+        contikin.Board.simulated("maestro", calibration=str(cal))
+
+
+# Rule 3: no input aborts, panics or hangs the process.
+
+
+def test_rule3_absurd_sizes_are_value_errors(robot):
+    q = [0.1, 0.2, 0.3, 0.4]
+    with pytest.raises(ValueError, match="points_per_segment: must be at most"):
+        robot.backbone(q, points_per_segment=10**9)
+    with pytest.raises(ValueError, match="disks_per_segment: must be at most"):
+        robot.disk_frames(q, disks_per_segment=10**9)
+    with pytest.raises(ValueError, match="n: must be at most 10000000"):
+        contikin.line([0, 0, 0], [1, 1, 1], 10**9)
+    r = run("trajectory", "line", "--start", "0", "0", "300", "--end", "1", "1", "300", "--n", "100000000")
+    one_line_error(r, "--n must be at most 10000000")
+
+
+def test_rule3_absurd_play_times_are_value_errors_not_panics():
+    board = contikin.Board.simulated("maestro")
+    for dt in (1e300, 1e20, -1.0, float("nan"), 0.0):
+        with pytest.raises(ValueError, match="dt"):
+            board.play(np.full((2, 6), 90.0), dt=dt)
+
+
+def test_rule3_thread_counts_are_checked_and_bounded(robot):
+    for bad in (0, -1):
+        with pytest.raises(ValueError, match=r"threads: must be at least 1 \(or None for all cores\)"):
+            robot.solve_batch([[0, 0, 300]], threads=bad)
+    many = robot.solve_batch([[0, 0, 300]] * 4, threads=10_000)  # clamped to the cores
+    assert many.all_converged
+
+
+def test_rule3_board_io_releases_the_gil():
+    import threading
+
+    board = contikin.Board.simulated("maestro")
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+
+    worker = threading.Thread(target=count)
+    worker.start()
+    board.play(np.full((10, 6), 90.0), dt=0.02)  # 0.18 s of waiting inside Rust
+    stop.set()
+    worker.join()
+    assert len(ticks) > 100
+
+
+# Rule 4: a finite input gives a finite answer or a clear error.
+
+
+def test_rule4_tolerances_outside_the_band_are_refused(robot):
+    for tol in (1e-300, 1e300):
+        with pytest.raises(ValueError, match=r"tol: must be within \[3.1e-08, 3.1\] mm"):
+            robot.ik([100, -100, 230], tol=tol)
+
+
+def test_rule4_huge_circle_normals_and_polyline_coordinates(robot):
+    c = contikin.circle([0, 0, 250], 140, 8, normal=[1e308, 1e308, 0])
+    assert np.all(np.isfinite(c))
+    np.testing.assert_allclose(np.linalg.norm(c - [0, 0, 250], axis=1), 140)
+    with pytest.raises(ValueError, match="coordinates must lie within"):
+        contikin.polyline([[0, 0, 0], [1e308, 0, 0]], 5)
+
+
+# Rule 6: the command line never shows a traceback and never lies.
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (("--csv", "/nonexistent/dir/x.csv"), "folder /nonexistent/dir does not exist"),
+        (("--csv", "/tmp"), "is a directory"),
+        (("--csv", "/dev/full"), "--csv /dev/full"),
+        (("--plot", "out.xyz"), "unknown picture format '.xyz'"),
+    ],
+)
+def test_rule6_unwritable_outputs_are_reported_before_solving(tmp_path, extra, needle):
+    r = run("trajectory", "line", "--start", "201", "139", "104", "--end", "228", "-68", "104", "--n", "6", *extra,
+            cwd=tmp_path)
+    one_line_error(r, needle)
+
+
+def test_rule6_demo_out_and_robot_files_are_checked(tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    one_line_error(run("demo", "--out", str(f)), "cannot make the folder")
+    bad = tmp_path / "robot.toml"
+    bad.write_bytes(b"\xff\xfe\x00garbage")
+    one_line_error(run("ik", "0", "0", "300", "--robot", str(bad)), "not UTF-8 text")
+    one_line_error(run("send", "0", "0", "300", "--baud", "-1"), "argument --baud: must be at least 1")
+
+
+def test_rule6_version_and_paper_runaway():
+    r = run("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"contikin {contikin.__version__}"
+    r = run("ik", "100", "-100", "230", "--solver", "paper", "--json")
+    out = json.loads(r.stdout)  # valid JSON, whatever the solver did
+    assert r.returncode == 1 and not out["converged"]
+    assert out["servo_angles_deg"] is None
+    assert "--q0" in r.stderr
+    r = run("ik", "100", "-100", "230", "--solver", "paper", "--q0", "5.8", "0.3", "5.8", "1.4")
+    assert r.returncode == 0, r.stderr
+
+
+# Rule 7: messages name the argument, the unit and the limit.
+
+
+@pytest.mark.parametrize("bad", [["1", "2", "3"], [True, False, True], [1 + 2j, 0, 0], None, "xyz"])
+def test_rule7_non_real_coordinates_are_refused_naming_the_argument(robot, bad):
+    with pytest.raises(TypeError, match="(?s)expected real numbers, got .*'target'"):
+        robot.ik(bad)
+
+
+def test_rule7_messages_name_the_argument(robot):
+    with pytest.raises(ValueError, match=r"target: expected 3 coordinates \(mm\) of shape \(3,\), got shape \(1, 3\)"):
+        robot.ik([[1, 2, 3]])
+    with pytest.raises(ValueError, match="max_iter: must be at least 1, got -1"):
+        robot.ik([0, 0, 300], max_iter=-1)
+    with pytest.raises(ValueError, match=r"q: expected shape \(4,\)"):
+        robot.backbone([1, 2])
+    with pytest.raises(ValueError, match="a robot has 1 to 4 segments, got 0"):
+        contikin.Robot.from_json('{"segments": []}')
+    with pytest.raises(ValueError, match=r"channels: must be at most 32, got 300"):
+        contikin.Board.simulated("maestro", channels=300)
+    with pytest.raises(ValueError, match=r"got 1e\+300"):
+        robot.ik([0, 0, 300], tol=1e300)
+
+
+def test_board_repr_says_what_it_is():
+    assert repr(contikin.Board.simulated("ssc32", channels=3)) == 'Board.simulated("ssc32", channels=3)'
