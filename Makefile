@@ -19,7 +19,8 @@ setup: ## install what the build needs: Rust components and the no_std target
 venv: ## build the Python package into .venv (pip install ".[test]"; maturin compiles the core)
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV)/bin/python -m pip install --quiet ".[test]"
+	@echo "building the Python package (maturin compiles the Rust core in release mode: a few minutes on a fresh machine)"
+	$(VENV)/bin/python -m pip install --progress-bar on ".[test]"
 
 demo: venv ## the main job: the paper's robot, tables and PNG pictures in out/demo
 	$(VENV)/bin/contikin demo --out out/demo
@@ -52,8 +53,8 @@ package-check: venv ## release wheel into a fresh venv, used away from the sourc
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/python -c "import contikin, numpy; r = contikin.Robot.paper().ik([100, -100, 230]); assert r.converged, r; print('wheel OK:', contikin.__file__)"
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/contikin ik 100 -100 230 --json > /dev/null
 
-fuzz: ## cargo fuzz on servo-link's decoders and simulators, 60 s each (needs nightly and cargo-fuzz)
-	cd fuzz && for t in decoders maestro_sim ssc32_sim; do cargo +nightly fuzz run $$t -- -max_total_time=60 || exit 1; done
+fuzz: ## cargo fuzz on servo-link's decoders, simulators and file parsers, 60 s each (needs nightly and cargo-fuzz)
+	cd fuzz && for t in decoders maestro_sim ssc32_sim files; do cargo +nightly fuzz run $$t -- -max_total_time=60 || exit 1; done
 
 rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 	$(CARGO) run --release -p contikin --example paper

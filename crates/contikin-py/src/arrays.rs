@@ -225,7 +225,10 @@ pub fn circle<'py>(
     if !(radius.is_finite() && radius > 0.0) {
         return Err(value_error(
             "radius",
-            format!("must be finite and > 0 (mm), got {}", servo_link::text::G(radius)),
+            format!(
+                "must be finite and > 0 (mm), got {}",
+                servo_link::text::G(radius)
+            ),
         ));
     }
     let points = contikin::circle(center, radius, normal, count(n)?)

@@ -34,7 +34,12 @@ fn board_error(e: Error) -> PyErr {
         | Error::Garbage { .. }
         | Error::Unconfirmed { .. }
         | Error::BoardErrors { .. } => PyIOError::new_err(e.to_string()),
-        Error::InRow { ref error, .. } if matches!(**error, Error::Io { .. } | Error::Timeout { .. } | Error::Unconfirmed { .. }) => {
+        Error::InRow { ref error, .. }
+            if matches!(
+                **error,
+                Error::Io { .. } | Error::Timeout { .. } | Error::Unconfirmed { .. }
+            ) =>
+        {
             PyIOError::new_err(e.to_string())
         }
         _ => PyValueError::new_err(e.to_string()),
@@ -43,7 +48,9 @@ fn board_error(e: Error) -> PyErr {
 
 fn protocol(name: &str, model: &str, crc: bool, device: Option<u8>) -> PyResult<Protocol> {
     Protocol::from_names(name, model, crc, device).map_err(|e| match e {
-        Error::Setting(m) if m.contains("protocol") => PyValueError::new_err(format!("protocol: {m}")),
+        Error::Setting(m) if m.contains("protocol") => {
+            PyValueError::new_err(format!("protocol: {m}"))
+        }
         Error::Setting(m) => PyValueError::new_err(format!("model: {m}")),
         e => PyValueError::new_err(format!("device: {e}")),
     })

@@ -63,7 +63,12 @@ impl AnyRobot {
             2 => Self::S2(d.try_into()?),
             3 => Self::S3(d.try_into()?),
             4 => Self::S4(d.try_into()?),
-            found => return Err(Error::SegmentsOutOfRange { found, max: MAX_PY_SEGMENTS }),
+            found => {
+                return Err(Error::SegmentsOutOfRange {
+                    found,
+                    max: MAX_PY_SEGMENTS,
+                });
+            }
         })
     }
 
@@ -576,10 +581,11 @@ impl PyRobot {
             })
             .transpose()?;
         let (targets, _) = arrays::points("points", &points)?;
-        let options = match SolverChoice::parse("robust", tol, max_iter, max_restarts, self.reach_mm())? {
-            SolverChoice::Robust(o) => o,
-            SolverChoice::Paper(_) => unreachable!("parsed as robust"),
-        };
+        let options =
+            match SolverChoice::parse("robust", tol, max_iter, max_restarts, self.reach_mm())? {
+                SolverChoice::Robust(o) => o,
+                SolverChoice::Paper(_) => unreachable!("parsed as robust"),
+            };
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let packed = py.detach(|| {

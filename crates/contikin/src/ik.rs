@@ -160,7 +160,10 @@ impl IkOptions {
     /// ```
     pub fn validate(&self, reach_mm: f64) -> Result<(), crate::Error> {
         check_tolerance(self.tolerance_mm, self.max_iterations, reach_mm)?;
-        for (name, value) in [("damping", self.damping), ("max_step_rad", self.max_step_rad)] {
+        for (name, value) in [
+            ("damping", self.damping),
+            ("max_step_rad", self.max_step_rad),
+        ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(crate::Error::BadOption {
                     name,

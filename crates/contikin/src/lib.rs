@@ -22,7 +22,6 @@ mod trajectory;
 pub use config::{Bend, Config};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, TOLERANCE_BAND_PER_REACH};
-pub use text::G;
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use robot::{
     Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
@@ -30,12 +29,11 @@ pub use robot::{
 };
 pub use sampling::RandomConfigs;
 pub use tendons::TendonFit;
+pub use text::G;
+pub use trajectory::{MAX_COORDINATE_MM, Solver, TrajectorySolver, circle, line, polyline};
 #[cfg(feature = "std")]
 pub use trajectory::{
     MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps, TrajectorySolution, on_threads,
-};
-pub use trajectory::{
-    MAX_COORDINATE_MM, Solver, TrajectorySolver, circle, line, polyline,
 };
 
 /// The nalgebra this crate is built on, so that users get the same version.

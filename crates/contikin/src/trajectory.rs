@@ -97,7 +97,11 @@ pub fn circle(
     }
     // Scaled by its largest component first, so that no length of a finite normal overflows.
     let scale = normal.amax();
-    let norm = if scale > 0.0 { (normal / scale).norm() } else { 0.0 };
+    let norm = if scale > 0.0 {
+        (normal / scale).norm()
+    } else {
+        0.0
+    };
     if norm.is_nan() || scale == 0.0 || scale * norm < 1e-12 {
         return Err(Error::PathInput {
             what: "circle normal",

@@ -76,13 +76,9 @@ fn polyline_is_spaced_by_arc_length() {
 #[test]
 fn generator_errors_name_the_problem() {
     let z = Vector3::zeros();
-    assert!(matches!(
-        contikin::line(z, z, 0),
-        Err(Error::WrongLength {
-            what: "trajectory samples",
-            ..
-        })
-    ));
+    let e = contikin::line(z, z, 0).err().unwrap();
+    assert!(matches!(e, Error::PathInput { what: "n", .. }));
+    assert_eq!(e.to_string(), "n: a path needs at least 1 point, got 0");
     assert!(matches!(
         contikin::line(Vector3::new(f64::NAN, 0.0, 0.0), z, 3),
         Err(Error::NonFiniteInput {
@@ -90,19 +86,27 @@ fn generator_errors_name_the_problem() {
             index: 0
         })
     ));
+    let e = contikin::circle(z, 0.0, Vector3::z(), 3).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "circle radius_mm: must be > 0 and at most 1e9 mm, got 0"
+    );
+    let e = contikin::circle(z, 1.0, z, 3).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "circle normal: must have a length of at least 1e-12, got 0"
+    );
+    // Rule 4: a huge but finite normal is scaled, not overflowed; huge coordinates are refused.
+    let big = Vector3::new(1e308, 1e308, 0.0);
+    let c = Vector3::new(0.0, 0.0, 250.0);
+    assert!(
+        contikin::circle(c, 140.0, big, 8)
+            .unwrap()
+            .all(|p| ((p - c).norm() - 140.0).abs() < 1e-9)
+    );
     assert!(matches!(
-        contikin::circle(z, 0.0, Vector3::z(), 3),
-        Err(Error::NotPositive {
-            field: "radius_mm",
-            ..
-        })
-    ));
-    assert!(matches!(
-        contikin::circle(z, 1.0, z, 3),
-        Err(Error::NotPositive {
-            field: "normal length",
-            ..
-        })
+        contikin::polyline(&[z, Vector3::new(1e308, 0.0, 0.0)], 3).err(),
+        Some(Error::PathInput { value, .. }) if value == 1e308
     ));
     assert!(matches!(
         contikin::polyline(&[], 3),

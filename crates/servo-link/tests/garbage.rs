@@ -37,3 +37,24 @@ proptest! {
         prop_assert!(s.targets.iter().all(|t| (500..=2500).contains(t)));
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// The file parsers on arbitrary bytes and on near-valid tables (the stable twin of the
+    /// `files` fuzz target): no panic, and whatever parses is whole and finite.
+    #[test]
+    fn file_parsers_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..200), channels in 1usize..8) {
+        if let Ok(t) = servo_link::TrajectoryTable::parse(&bytes, channels) {
+            prop_assert!(t.angles_deg.iter().all(|r| r.len() == channels && r.iter().all(|v| v.is_finite())));
+        }
+        let _ = servo_link::CalibrationFile::from_toml(&String::from_utf8_lossy(&bytes));
+    }
+
+    #[test]
+    fn near_valid_tables_never_panic(text in "(t_s|servo[0-9]_deg|status|x_mm|q0_rad)(,(t_s|servo[0-9]_deg|status|x_mm|q0_rad)){0,7}\n([0-9.eE+-]{0,6}(,[0-9.eE+a-z-]{0,6}){0,8}\n){0,4}") {
+        if let Ok(t) = servo_link::TrajectoryTable::parse(text.as_bytes(), 3) {
+            prop_assert!(t.angles_deg.iter().all(|r| r.len() == 3 && r.iter().all(|v| v.is_finite())));
+        }
+    }
+}

@@ -1,16 +1,13 @@
 //! With one real board: `SERVO_LINK_PORT=/dev/ttyACM0 SERVO_LINK_PROTOCOL=maestro cargo test -p
-//! servo-link --features hardware-tests -- --ignored`. Moves channel 0 to 1500 µs and reads it
-//! back; nothing else. Always compiled (so it cannot rot); ignored unless the
-//! `hardware-tests` feature is on.
+//! servo-link --test hardware -- --ignored`. Moves channel 0 to 1500 µs and reads it back;
+//! nothing else. Always compiled (so it cannot rot), and always ignored unless asked for by
+//! name: `make test` builds with every feature, so a feature gate would run it there.
 
 use servo_link::maestro::{Framing, Model};
 use servo_link::{Board, ChannelCalibration, ChannelMap, Protocol};
 
 #[test]
-#[cfg_attr(
-    not(feature = "hardware-tests"),
-    ignore = "needs a real board on SERVO_LINK_PORT and --features hardware-tests"
-)]
+#[ignore = "needs a real board on SERVO_LINK_PORT (run with -- --ignored)"]
 fn one_channel_goes_to_the_middle_and_reports_it() {
     let port = std::env::var("SERVO_LINK_PORT").expect("SERVO_LINK_PORT");
     let protocol = match std::env::var("SERVO_LINK_PROTOCOL").as_deref() {
