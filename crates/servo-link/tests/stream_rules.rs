@@ -142,8 +142,13 @@ fn rule1_rounding_at_a_fractional_limit_stays_inside() {
 }
 
 fn mini12() -> Board<SimLink<MaestroSim>> {
+    mini12_on(SimLink::new(MaestroSim::new(12, false)))
+}
+
+/// A Mini Maestro 12 (Compact protocol, six MG996R channels) on an existing link.
+fn mini12_on(link: SimLink<MaestroSim>) -> Board<SimLink<MaestroSim>> {
     Board::new(
-        SimLink::new(MaestroSim::new(12, false)),
+        link,
         Protocol::Maestro {
             model: Model::Mini12,
             framing: Framing::Compact,
@@ -210,16 +215,7 @@ fn rule5_stray_and_late_bytes_never_decode_to_a_position() {
     board.set_angles(&[90.0; 6]).unwrap();
     let mut link = board.into_link();
     link.faults.push_back(Fault::Garbage(0x55));
-    let mut board = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    let mut board = mini12_on(link);
     board.retries = 0;
     assert!(matches!(board.pulses_us(), Err(Error::Garbage { .. })));
     // An SSC-32 QP byte that stands for no pulse the board can make.
@@ -240,16 +236,7 @@ fn rule5_late_bytes_are_drained_and_counted() {
     let mut link = board.into_link();
     // Two bytes arrive that nobody asked for (a late reply).
     std::io::Write::write_all(&mut link, &[0x90, 0x00]).unwrap();
-    let mut board = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    let mut board = mini12_on(link);
     assert_eq!(board.pulses_us().unwrap(), vec![1500.0; 6]);
     assert_eq!(board.stale_bytes(), 2);
 }
@@ -259,16 +246,7 @@ fn rule1_board_errors_after_a_command_are_reported() {
     let mut board = mini12();
     let mut link = board.into_link();
     link.board.errors = 1 << 4; // a protocol error left by a bad command
-    board = Board::new(
-        link,
-        Protocol::Maestro {
-            model: Model::Mini12,
-            framing: Framing::Compact,
-            crc: false,
-        },
-        ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap(),
-    )
-    .unwrap();
+    board = mini12_on(link);
     let err = board.set_angles(&[90.0; 6]).unwrap_err();
     assert!(
         matches!(err, Error::BoardErrors { flags: 0x10, .. }),
