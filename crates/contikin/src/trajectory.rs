@@ -632,8 +632,11 @@ mod with_std {
         static POOLS: OnceLock<Pools> = OnceLock::new();
         // More threads than cores cannot help (the answers do not depend on the count), so the
         // count is clamped to the cores: the cache then holds at most one pool per core count.
-        let cores = std::thread::available_parallelism().map_or(1, usize::from);
-        let Some(t) = threads.map(|t| t.clamp(1, cores)) else {
+        // Looked up once: on Linux it reads the cgroup quota files.
+        static CORES: OnceLock<usize> = OnceLock::new();
+        let cores =
+            || *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, usize::from));
+        let Some(t) = threads.map(|t| t.clamp(1, cores())) else {
             // On a worker of the global pool, like `install` below: the parallel parts of `f`
             // are then queued inside the pool instead of each being sent in from outside.
             return rayon::scope(|_| f());
