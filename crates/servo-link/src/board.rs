@@ -130,8 +130,14 @@ impl<T: Transport> Board<T> {
     fn exchange(&mut self, request: &[u8], reply_len: usize, repeat_safe: bool) -> Result<Vec<u8>> {
         let stale = self.link.pending_input().unwrap_or(0);
         self.stale_bytes += stale as u64;
-        let retries = if repeat_safe { self.retries } else { 0 };
-        exchange(&mut self.link, request, reply_len, repeat_safe, retries)
+        // `exchange` retries only repeat-safe commands.
+        exchange(
+            &mut self.link,
+            request,
+            reply_len,
+            repeat_safe,
+            self.retries,
+        )
     }
 
     fn maestro(&mut self, command: &Command) -> Result<Vec<u8>> {
