@@ -136,8 +136,13 @@ def test_tendon_and_servo_maps_round_trip(b, coupling):
     q = np.array([v for pair in b for v in pair])
     back = robot.config_from_tendons(robot.tendon_displacements(q))
     assert_allclose(robot.position(back), robot.position(q), atol=1e-9)
-    back = robot.config_from_servo_angles(robot.servo_angles(q, check=False))
-    assert_allclose(robot.position(back), robot.position(q), atol=1e-9)
+    angles = robot.servo_angles(q, check=False)
+    if np.all((angles >= 0) & (angles <= 180)):
+        back = robot.config_from_servo_angles(angles)
+        assert_allclose(robot.position(back), robot.position(q), atol=1e-9)
+    else:  # pass-through coupling can ask for angles no servo turns to
+        with pytest.raises(ValueError, match="servo angle .* deg is outside"):
+            robot.config_from_servo_angles(angles)
 
 
 @given(st.lists(bends, min_size=2, max_size=2))

@@ -151,6 +151,29 @@ def test_rule4_huge_circle_normals_and_polyline_coordinates(robot):
         contikin.polyline([[0, 0, 0], [1e308, 0, 0]], 5)
 
 
+def test_rule4_huge_bend_angles_are_refused_naming_the_value(robot):
+    # Was NaN: theta^2 overflowed.
+    with pytest.raises(ValueError, match=r"q: configuration: value 1 is 1e\+200 rad, beyond .*1e\+06 rad"):
+        robot.position([0, 1e200, 0, 0])
+    # Up to the bound, every forward map is finite.
+    q = [1e6, -1e6, 3.0, 1e6]
+    for f in (robot.position, robot.pose, robot.jacobian, robot.tendon_displacements):
+        assert np.all(np.isfinite(f(q)))
+    assert np.all(np.isfinite(robot.backbone(q)))
+
+
+def test_rule4_tendon_and_servo_inputs_that_no_bend_produces_are_refused(robot):
+    # Was theta = inf.
+    with pytest.raises(ValueError, match=r"displacements: configuration fitted to tendon displacements: value \d is .* rad, beyond"):
+        robot.config_from_tendons(np.ones(6) * 1e300)
+    # Was theta = 1.3e7 rad: a servo at -1e9 deg.
+    with pytest.raises(ValueError, match=r"angles: tendon 5: servo angle -1e\+09 deg is outside \[0, 180\] deg"):
+        robot.config_from_servo_angles([90] * 5 + [-1e9])
+    # In range, the map still inverts eq. (8).
+    q = robot.config_from_servo_angles(robot.servo_angles([1.0, 0.4, 2.0, 0.9]))
+    np.testing.assert_allclose(robot.servo_angles(q), robot.servo_angles([1.0, 0.4, 2.0, 0.9]), atol=1e-9)
+
+
 # Rule 6: the command line never shows a traceback and never lies.
 
 

@@ -163,32 +163,62 @@ mod tests {
         assert_eq!(c.db, -1.0 / 6.0);
     }
 
-    /// The series against the closed forms where the closed forms are accurate (θ ≥ 1 rad,
-    /// up to the bend limit π), and at θ = 0.3 rad where they still have about 11 good digits.
+    /// At θ = 0.3 rad, just inside the series, the closed forms still have about 11 good
+    /// digits: the series must agree with them there.
     #[test]
-    fn series_match_closed_forms() {
-        for (theta, tol) in [
-            (0.3_f64, 1e-11),
-            (1.0, 1e-13),
-            (2.0, 1e-13),
-            (3.0, 1e-13),
-            (core::f64::consts::PI, 1e-13),
-        ] {
+    fn series_match_closed_forms_inside_the_series_range() {
+        let theta = 0.3_f64;
+        let s = theta * theta;
+        let c = ArcCoefficientsWithDerivatives::new(s);
+        let (sin, cos) = (theta.sin(), theta.cos());
+        let tol = 1e-11;
+        assert!((c.a - (1.0 - cos) / s).abs() < tol);
+        assert!((c.b - sin / theta).abs() < tol);
+        assert!((c.c - (theta - sin) / (s * theta)).abs() < tol);
+    }
+
+    /// Identities that tie the three functions together, on both branches: `b = 1 − s·c`
+    /// (from c's definition) and `a(s) = b(s/4)²/2` (from 1 − cos θ = 2 sin²(θ/2)). Each side
+    /// comes from different coefficients or a different branch, so a wrong coefficient, a
+    /// wrong closed form or a wrong switch breaks one of them.
+    #[test]
+    fn coefficients_satisfy_trigonometric_identities() {
+        for k in 1..=64 {
+            let theta = core::f64::consts::PI * f64::from(k) / 64.0;
             let s = theta * theta;
             let c = ArcCoefficientsWithDerivatives::new(s);
-            let (sin, cos) = (theta.sin(), theta.cos());
-            assert!((c.a - (1.0 - cos) / s).abs() < tol, "a at {theta}");
-            assert!((c.b - sin / theta).abs() < tol, "b at {theta}");
+            let half = ArcCoefficients::new(s / 4.0);
             assert!(
-                (c.c - (theta - sin) / (s * theta)).abs() < tol,
-                "c at {theta}"
+                (c.b - (1.0 - s * c.c)).abs() < 1e-14,
+                "b = 1 - s c at {theta}"
             );
-            let da = (theta * sin - 2.0 * (1.0 - cos)) / (2.0 * s * s);
-            assert!((c.da - da).abs() < tol, "da at {theta}");
-            let db = (theta * cos - sin) / (2.0 * s * theta);
-            assert!((c.db - db).abs() < tol, "db at {theta}");
+            assert!(
+                (c.a - half.b * half.b / 2.0).abs() < 1e-14,
+                "a = b(s/4)^2/2 at {theta}"
+            );
             let plain = ArcCoefficients::new(s);
             assert_eq!((plain.a, plain.b), (c.a, c.b));
+        }
+    }
+
+    /// The derivatives against central differences of `a` and `b` (step 1e-5 rad², truncation
+    /// about 1e-11), on both branches.
+    #[test]
+    fn derivatives_match_central_differences() {
+        let h = 1e-5;
+        for k in 1..=32 {
+            let theta = core::f64::consts::PI * f64::from(k) / 32.0;
+            let s = theta * theta;
+            let c = ArcCoefficientsWithDerivatives::new(s);
+            let (up, down) = (ArcCoefficients::new(s + h), ArcCoefficients::new(s - h));
+            assert!(
+                (c.da - (up.a - down.a) / (2.0 * h)).abs() < 1e-9,
+                "da at {theta}"
+            );
+            assert!(
+                (c.db - (up.b - down.b) / (2.0 * h)).abs() < 1e-9,
+                "db at {theta}"
+            );
         }
     }
 }

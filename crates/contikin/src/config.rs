@@ -9,6 +9,14 @@ use nalgebra::{ComplexField, Vector2};
 
 use crate::{Convention, Error};
 
+/// Largest |φ| or |θ| (rad) a configuration may hold.
+///
+/// No bend reaches it (a bend limit is at most π), and below it every kinematic quantity of a
+/// robot whose lengths are within [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM) is finite:
+/// the forward maps take any configuration [`Config::from_flat`] accepts and return finite
+/// values, and configurations fitted from tendons are held to the same bound.
+pub const MAX_ANGLE_RAD: f64 = 1e6;
+
 /// Wraps an angle into [0, 2π) rad.
 pub(crate) fn wrap_angle(angle: f64) -> f64 {
     // Fast paths for what atan2 and differences of wrapped angles give.
@@ -53,15 +61,25 @@ impl Bend {
     /// The bend of a bending vector u (rad): θ = ‖u‖, φ = atan2(u_y, u_x) in [0, 2π)
     /// (0 for the straight segment).
     pub fn from_vector(u: Vector2<f64>) -> Self {
+        let norm = u.norm();
         Self {
             phi: wrap_angle(libm::atan2(u.y, u.x)),
-            theta: u.norm(),
+            // The plain norm (the solvers clamp with it, so θ stays within their limit to the
+            // last bit); hypot only where u.x² overflows.
+            theta: if norm.is_finite() {
+                norm
+            } else {
+                libm::hypot(u.x, u.y)
+            },
         }
     }
 }
 
 /// A configuration of an `N`-segment robot: one [`Bend`] per segment, base first, in the
 /// robot's [`Convention`]. Flat order is the paper's X = (φ1, θ1, φ2, θ2, ...).
+///
+/// [`from_flat`](Self::from_flat) checks the values; one built from its public field should
+/// pass [`check_angles`](Self::check_angles) before the forward maps are trusted with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config<const N: usize>(pub [Bend; N]);
 
@@ -77,13 +95,15 @@ impl<const N: usize> Config<N> {
         Self([Bend::new(0.0, 0.0); N])
     }
 
-    /// From the flat form (φ1, θ1, φ2, θ2, ...) (rad); checks the length and finiteness.
+    /// From the flat form (φ1, θ1, φ2, θ2, ...) (rad); checks the length, finiteness and that
+    /// every value is within ±[`MAX_ANGLE_RAD`].
     ///
     /// # Examples
     /// ```
     /// let q = contikin::Config::<2>::from_flat(&[5.8336, 0.3105, 5.7595, 1.4306])?;
     /// assert_eq!(q.0[1].theta, 1.4306);
     /// assert!(contikin::Config::<2>::from_flat(&[0.0, f64::NAN, 0.0, 0.0]).is_err());
+    /// assert!(contikin::Config::<2>::from_flat(&[0.0, 1e200, 0.0, 0.0]).is_err());
     /// # Ok::<(), contikin::Error>(())
     /// ```
     pub fn from_flat(values: &[f64]) -> Result<Self, Error> {
@@ -94,15 +114,31 @@ impl<const N: usize> Config<N> {
                 found: values.len(),
             });
         }
-        if let Some(index) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFiniteInput {
-                what: "configuration",
-                index,
-            });
-        }
-        Ok(Self(core::array::from_fn(|i| {
+        let config = Self(core::array::from_fn(|i| {
             Bend::new(values[2 * i], values[2 * i + 1])
-        })))
+        }));
+        config.check_angles("configuration")?;
+        Ok(config)
+    }
+
+    /// Checks that every φ and θ is finite and within ±[`MAX_ANGLE_RAD`]; `what` names the
+    /// input in the error.
+    pub fn check_angles(&self, what: &'static str) -> Result<(), Error> {
+        let values = self.0.iter().flat_map(|b| [b.phi, b.theta]);
+        for (index, value) in values.enumerate() {
+            if !value.is_finite() {
+                return Err(Error::NonFiniteInput { what, index });
+            }
+            if value.abs() > MAX_ANGLE_RAD {
+                return Err(Error::AngleTooLarge {
+                    what,
+                    index,
+                    value,
+                    max: MAX_ANGLE_RAD,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Writes the flat form (φ1, θ1, φ2, θ2, ...) into `out`, which must hold 2N values.

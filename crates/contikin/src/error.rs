@@ -9,8 +9,9 @@ use crate::text::G;
 #[non_exhaustive]
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Error {
-    /// A robot parameter that must be a finite number greater than zero is not.
-    #[error("segment {segment}: {field} must be finite and > 0, got {}", G(*.value))]
+    /// A robot length (mm) that must be a finite number greater than zero and at most
+    /// [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM) is not.
+    #[error("segment {segment}: {field} must be finite, > 0 and at most {}, got {}", G(crate::MAX_COORDINATE_MM), G(*.value))]
     NotPositive {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -110,6 +111,18 @@ pub enum Error {
         what: &'static str,
         /// Index of the first non-finite value.
         index: usize,
+    },
+    /// A configuration angle beyond [`MAX_ANGLE_RAD`](crate::MAX_ANGLE_RAD) in magnitude.
+    #[error("{what}: value {index} is {} rad, beyond the largest angle allowed, ±{} rad", G(*.value), G(*.max))]
+    AngleTooLarge {
+        /// What the input holds, e.g. `"configuration"`.
+        what: &'static str,
+        /// Index of the value in the flat form (φ1, θ1, φ2, ...).
+        index: usize,
+        /// The value given (rad).
+        value: f64,
+        /// The largest magnitude allowed (rad).
+        max: f64,
     },
     /// A target point lies off the arc family of a single segment of fixed length (eq. 4 has no
     /// exact solution there).

@@ -19,7 +19,7 @@ mod tendons;
 mod text;
 mod trajectory;
 
-pub use config::{Bend, Config};
+pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};

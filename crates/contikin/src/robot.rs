@@ -189,7 +189,7 @@ impl Segment {
     /// Checks every field; `index` is the segment's place in the robot, for the error.
     pub fn validate(&self, index: usize) -> Result<(), Error> {
         let positive = |field, value: f64| {
-            if value.is_finite() && value > 0.0 {
+            if value > 0.0 && value <= crate::MAX_COORDINATE_MM {
                 Ok(())
             } else {
                 Err(Error::NotPositive {

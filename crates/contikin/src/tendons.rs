@@ -142,12 +142,14 @@ impl<const N: usize> Robot<N> {
         Ok(())
     }
 
-    /// Tendon length changes (mm) from servo angles (deg): eq. (8) inverted.
+    /// Tendon length changes (mm) from servo angles (deg): eq. (8) inverted. An angle outside
+    /// its servo's range is an error naming the tendon (no servo turns there).
     pub fn tendon_displacements_from_servo_angles(
         &self,
         angles_deg: &[f64],
     ) -> Result<TendonValues, Error> {
         check_input(angles_deg, self.n_tendons(), "servo angles")?;
+        self.check_servo_angles(angles_deg)?;
         Ok(self
             .tendons()
             .zip(angles_deg)
@@ -159,7 +161,9 @@ impl<const N: usize> Robot<N> {
     }
 
     /// The configuration whose tendon length changes (mm, robot order) fit the given ones best
-    /// (least squares per segment), with the largest misfit.
+    /// (least squares per segment), with the largest misfit. A fit whose angles are beyond
+    /// ±[`MAX_ANGLE_RAD`](crate::MAX_ANGLE_RAD) is an error; a θ past the bend limit is not
+    /// (check it with [`Robot::check_limits`]).
     ///
     /// # Examples
     /// ```
@@ -203,14 +207,26 @@ impl<const N: usize> Robot<N> {
             };
             previous = bend;
         }
+        let config = Config::from_bending_vectors(&u, self.convention());
+        config.check_angles("configuration fitted to tendon displacements")?;
         Ok(TendonFit {
-            config: Config::from_bending_vectors(&u, self.convention()),
+            config,
             residual_mm,
         })
     }
 
     /// The configuration that servo angles (deg, robot order) produce, via eq. (8) and
-    /// [`config_from_tendon_displacements`](Self::config_from_tendon_displacements).
+    /// [`config_from_tendon_displacements`](Self::config_from_tendon_displacements). Angles
+    /// outside their servo's range are an error.
+    ///
+    /// # Examples
+    /// ```
+    /// let robot = contikin::Robot::paper();
+    /// let fit = robot.config_from_servo_angles(&[90.0; 6])?;
+    /// assert_eq!(fit.config.0[0].theta, 0.0);
+    /// assert!(robot.config_from_servo_angles(&[90.0, 90.0, 90.0, 90.0, 90.0, -1e9]).is_err());
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
     pub fn config_from_servo_angles(&self, angles_deg: &[f64]) -> Result<TendonFit<N>, Error> {
         let dl = self.tendon_displacements_from_servo_angles(angles_deg)?;
         self.config_from_tendon_displacements(&dl)

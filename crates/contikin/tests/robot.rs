@@ -20,7 +20,7 @@ fn robot_with(s: Segment) -> Result<Robot<2>, Error> {
 
 #[test]
 fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
-    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1.1e9] {
         let err = Segment::new(bad, 22.0, 1.0, &holes(), Actuator::paper()).unwrap_err();
         assert!(
             matches!(
@@ -73,7 +73,7 @@ fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
     );
     assert_eq!(
         err.to_string(),
-        "segment 1: length_mm must be finite and > 0, got -3"
+        "segment 1: length_mm must be finite, > 0 and at most 1e+09, got -3"
     );
 }
 
@@ -264,4 +264,82 @@ fn loading_validates() {
         robot.segments()[0].tendons[2].actuator.direction,
         contikin::ServoDirection::Reversed
     );
+}
+
+mod rule4 {
+    //! Rule 4 (issue 11): a finite input gives a finite answer or a clear error.
+    use contikin::{Config, Error, MAX_ANGLE_RAD, Robot};
+    use proptest::prelude::*;
+
+    fn angle() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -MAX_ANGLE_RAD..=MAX_ANGLE_RAD,
+            Just(MAX_ANGLE_RAD),
+            Just(-MAX_ANGLE_RAD),
+            -4.0..4.0f64,
+        ]
+    }
+
+    proptest! {
+        /// Every configuration `from_flat` accepts has finite forward maps, and a fitted
+        /// configuration is either within the bound or an error.
+        #[test]
+        fn rule4_accepted_configurations_have_finite_forward_maps(
+            flat in proptest::array::uniform4(angle()),
+        ) {
+            let robot = Robot::paper();
+            let q = Config::<2>::from_flat(&flat).unwrap();
+            prop_assert!(robot.tip_position(&q).iter().all(|v| v.is_finite()));
+            prop_assert!(robot.tip_pose(&q).to_homogeneous().iter().all(|v| v.is_finite()));
+            let j = robot.jacobian(&q);
+            prop_assert!((0..3).all(|r| (0..4).all(|c| j.get(r, c).is_finite())));
+            let dl = robot.tendon_displacements_mm(&q);
+            prop_assert!(dl.iter().all(|v| v.is_finite()));
+            prop_assert!(robot.backbone(&q, 5).all(|p| p.iter().all(|v| v.is_finite())));
+            match robot.config_from_tendon_displacements(&dl) {
+                Ok(fit) => prop_assert!(fit.config.check_angles("fit").is_ok()),
+                Err(e) => prop_assert!(matches!(e, Error::AngleTooLarge { .. }), "{e}"),
+            }
+        }
+
+        /// Beyond the bound, or not finite, is an error naming the value's place.
+        #[test]
+        fn rule4_angles_beyond_the_bound_are_refused(
+            index in 0usize..4,
+            value in prop_oneof![
+                (1.0f64..300.0).prop_map(|e| 10f64.powf(e) * MAX_ANGLE_RAD.signum()),
+                Just(f64::NAN),
+                Just(f64::NEG_INFINITY),
+            ],
+        ) {
+            let mut flat = [0.1; 4];
+            flat[index] = if value.is_finite() { MAX_ANGLE_RAD * (1.0 + value) } else { value };
+            let err = Config::<2>::from_flat(&flat).unwrap_err();
+            let named = match err {
+                Error::AngleTooLarge { index: i, .. } | Error::NonFiniteInput { index: i, .. } => i,
+                other => return Err(TestCaseError::fail(format!("{other:?}"))),
+            };
+            prop_assert_eq!(named, index);
+        }
+    }
+
+    #[test]
+    fn rule4_huge_tendon_or_servo_inputs_are_errors() {
+        let robot = Robot::paper();
+        let err = robot
+            .config_from_tendon_displacements(&[1e300; 6])
+            .unwrap_err();
+        assert!(matches!(err, Error::AngleTooLarge { .. }), "{err:?}");
+        let mut angles = [90.0; 6];
+        angles[5] = -1e9;
+        assert_eq!(
+            robot.config_from_servo_angles(&angles).unwrap_err(),
+            Error::ServoOutOfRange {
+                tendon: 5,
+                angle_deg: -1e9,
+                min_deg: 0.0,
+                max_deg: 180.0
+            }
+        );
+    }
 }

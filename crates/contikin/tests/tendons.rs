@@ -69,9 +69,16 @@ proptest! {
         // Same shape: same bending vectors (φ of a straight segment is arbitrary).
         let (a, b) = (q.to_bending_vectors(convention), fit.config.to_bending_vectors(convention));
         for (x, y) in a.iter().zip(&b) { prop_assert!((x - y).norm() < 1e-10); }
-        let via_servo = robot.config_from_servo_angles(&robot.servo_angles_unchecked_deg(&q)).unwrap();
-        let c2 = via_servo.config.to_bending_vectors(convention);
-        for (x, y) in a.iter().zip(&c2) { prop_assert!((x - y).norm() < 1e-10); }
+        let angles = robot.servo_angles_unchecked_deg(&q);
+        match robot.check_servo_angles(&angles) {
+            Ok(()) => {
+                let via_servo = robot.config_from_servo_angles(&angles).unwrap();
+                let c2 = via_servo.config.to_bending_vectors(convention);
+                for (x, y) in a.iter().zip(&c2) { prop_assert!((x - y).norm() < 1e-10); }
+            }
+            // Pass-through coupling can ask for angles no servo turns to: refused, not fitted.
+            Err(e) => prop_assert_eq!(robot.config_from_servo_angles(&angles), Err(e)),
+        }
     }
 
     #[test]
