@@ -12,6 +12,7 @@ Millimetres and radians everywhere; degrees only for servo angles. Arrays are fl
 """
 
 from contikin._contikin import (
+    BatchResult,
     Board,
     IkResult,
     Robot,
@@ -23,6 +24,7 @@ from contikin._contikin import (
 )
 
 __all__ = [
+    "BatchResult",
     "Board",
     "IkResult",
     "Robot",

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
-__all__ = ["Robot", "Board", "IkResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -29,36 +29,46 @@ class IkResult:
     @property
     def status(self) -> _Status: ...
 
-@final
-class TrajectoryResult:
-    """A solved list of targets: one row per point."""
+class BatchResult:
+    """Independently solved targets: one row per point."""
 
     @property
     def q(self) -> NDArray[np.float64]:
         """Configurations (N, dof) (rad)."""
     @property
-    def converged(self) -> NDArray[np.bool_]: ...
+    def converged(self) -> NDArray[np.bool_]:
+        """Which points converged (N,)."""
     @property
-    def iterations(self) -> NDArray[np.uint32]: ...
+    def iterations(self) -> NDArray[np.uint32]:
+        """Iterations per point (N,)."""
     @property
-    def restarts(self) -> NDArray[np.uint32]: ...
+    def restarts(self) -> NDArray[np.uint32]:
+        """Restarts from other starts per point (N,)."""
     @property
     def residual(self) -> NDArray[np.float64]:
         """Distance from each tip to its target (N,) (mm)."""
     @property
-    def status(self) -> list[_Status]: ...
+    def status(self) -> list[_Status]:
+        """Status of each point, as in IkResult.status."""
     @property
     def servo_angles(self) -> NDArray[np.float64]:
         """Servo angles (N, n_tendons) (deg), not range-checked."""
+    @property
+    def all_converged(self) -> bool:
+        """True when every point converged."""
+    def __len__(self) -> int: ...
+
+@final
+class TrajectoryResult(BatchResult):
+    """A solved path: the rows of a BatchResult and how far the solution moves between
+    neighbouring points."""
+
     @property
     def max_joint_step(self) -> float:
         """Largest change of one segment's bending vector between neighbours (rad)."""
     @property
     def max_servo_step(self) -> float:
         """Largest change of one servo angle between neighbours (deg)."""
-    @property
-    def all_converged(self) -> bool: ...
-    def __len__(self) -> int: ...
 
 @final
 class Robot:
@@ -140,7 +150,7 @@ class Robot:
         tol: float = 1e-6,
         max_iter: int = 100,
         max_restarts: int = 12,
-    ) -> TrajectoryResult: ...
+    ) -> BatchResult: ...
 
 def line(a: ArrayLike, b: ArrayLike, n: int) -> NDArray[np.float64]:
     """n points from a to b (mm), both ends included: (n, 3)."""

@@ -10,6 +10,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import contikin
 
@@ -105,6 +107,45 @@ def test_rule3_absurd_play_times_are_value_errors_not_panics():
     for dt in (1e300, 1e20, -1.0, float("nan"), 0.0):
         with pytest.raises(ValueError, match="dt"):
             board.play(np.full((2, 6), 90.0), dt=dt)
+
+
+PAPER_FILES = (
+    (contikin.Robot.paper().to_toml(), contikin.Robot.from_toml),
+    (contikin.Robot.paper().to_json(), contikin.Robot.from_json),
+)
+
+
+def parses_or_refuses(text, parse):
+    """A robot file parses to a robot that round-trips and has finite kinematics, or is a
+    one-line ValueError: nothing else escapes."""
+    try:
+        robot = parse(text)
+    except ValueError as e:
+        assert str(e) and "panicked" not in str(e)
+        return
+    again = contikin.Robot.from_toml(robot.to_toml())
+    assert again.to_toml() == robot.to_toml()
+    q = np.tile([0.3, 0.2], robot.n_segments)
+    assert np.all(np.isfinite(robot.position(q)))
+    assert np.all(np.isfinite(robot.servo_angles(q, check=False)))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=300))
+def test_rule3_robot_parsers_take_any_text(text):
+    for _, parse in PAPER_FILES:
+        parses_or_refuses(text, parse)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_rule3_robot_parsers_take_any_edit_of_a_valid_file(data):
+    numbers = st.sampled_from(["0", "-0", "1e308", "-1e308", "1e-320", "nan", "inf", "3.5", "-7", "1e9", "2e9", "[]", '"x"'])
+    for base, parse in PAPER_FILES:
+        start = data.draw(st.integers(0, len(base)))
+        end = data.draw(st.integers(start, min(len(base), start + 12)))
+        insert = data.draw(st.one_of(numbers, st.text(max_size=8)))
+        parses_or_refuses(base[:start] + insert + base[end:], parse)
 
 
 def test_rule3_thread_counts_are_checked_and_bounded(robot):
@@ -240,3 +281,13 @@ def test_rule7_messages_name_the_argument(robot):
 
 def test_board_repr_says_what_it_is():
     assert repr(contikin.Board.simulated("ssc32", channels=3)) == 'Board.simulated("ssc32", channels=3)'
+
+
+def test_batches_have_their_own_result_without_path_steps(robot):
+    points = robot.position([[5.8336, 0.3105, 5.7595, 1.4306], [0, 0, 0, 0], [2.0, 0.8, 1.0, 0.5]])
+    batch = robot.solve_batch(points, threads=1)
+    assert type(batch) is contikin.BatchResult and not hasattr(batch, "max_joint_step")
+    assert repr(batch) == "BatchResult(3 of 3 points converged)"
+    path = robot.solve_trajectory(points)
+    assert isinstance(path, contikin.BatchResult) and path.max_joint_step > 0.1
+    np.testing.assert_allclose(robot.position(batch.q), points, atol=1e-6)

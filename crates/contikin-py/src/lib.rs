@@ -19,6 +19,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<board::PyBoard>()?;
     m.add_class::<solve::PyIkResult>()?;
+    m.add_class::<solve::PyBatchResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_function(wrap_pyfunction!(arrays::line, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::circle, m)?)?;

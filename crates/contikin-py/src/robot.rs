@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{self, MAX_POINTS, RealArray, count_arg, rows, value_error};
-use crate::solve::{self, PyIkResult, PyTrajectoryResult, SolverChoice};
+use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult, SolverChoice};
 
 /// The most segments a Python robot has (one `AnyRobot` variant per count).
 pub const MAX_PY_SEGMENTS: usize = 4;
@@ -545,7 +545,7 @@ impl PyRobot {
         tol: f64,
         max_iter: i64,
         max_restarts: i64,
-    ) -> PyResult<PyTrajectoryResult> {
+    ) -> PyResult<Py<PyTrajectoryResult>> {
         let (targets, _) = arrays::points("points", &points)?;
         let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
@@ -569,7 +569,7 @@ impl PyRobot {
         tol: f64,
         max_iter: i64,
         max_restarts: i64,
-    ) -> PyResult<PyTrajectoryResult> {
+    ) -> PyResult<Py<PyBatchResult>> {
         let threads = threads
             .map(|t| {
                 count_arg("threads", t, 1, usize::MAX).map_err(|_| {
@@ -591,7 +591,7 @@ impl PyRobot {
             let packed = py.detach(|| {
                 contikin::on_threads(threads, || solve::pack(r, r.solve_batch(&targets, q0.as_ref(), &options, None)))
             });
-            PyTrajectoryResult::new(py, packed)
+            PyBatchResult::new(py, packed)
         })
     }
 }

@@ -164,9 +164,9 @@ impl PyIkResult {
     }
 }
 
-/// A solved list of targets: one row per point.
-#[pyclass(name = "TrajectoryResult", module = "contikin", frozen, get_all)]
-pub struct PyTrajectoryResult {
+/// Independently solved targets: one row per point.
+#[pyclass(name = "BatchResult", module = "contikin", frozen, get_all, subclass)]
+pub struct PyBatchResult {
     /// Configurations `(N, dof)` (rad).
     q: Py<PyArray2<f64>>,
     /// Which points converged `(N,)`.
@@ -181,6 +181,12 @@ pub struct PyTrajectoryResult {
     status: Vec<&'static str>,
     /// Servo angles at every point `(N, n_tendons)` (deg), not range-checked.
     servo_angles: Py<PyArray2<f64>>,
+}
+
+/// A solved path: the per-point rows of a [`PyBatchResult`] and how far the solution moves
+/// between neighbouring points (which means nothing for independent targets).
+#[pyclass(name = "TrajectoryResult", module = "contikin", frozen, get_all, extends = PyBatchResult)]
+pub struct PyTrajectoryResult {
     /// Largest change of one segment's bending vector between neighbouring points (rad).
     max_joint_step: f64,
     /// Largest change of one servo angle between neighbouring points (deg).
@@ -259,11 +265,10 @@ pub fn pack<const N: usize>(
     })
 }
 
-impl PyTrajectoryResult {
-    /// The Python object of packed results (no copy of the arrays).
-    pub fn new(py: Python<'_>, packed: Result<Packed, contikin::Error>) -> PyResult<Self> {
-        let p = packed.map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Self {
+impl PyBatchResult {
+    /// The per-point rows of packed results (no copy of the arrays), and the steps.
+    fn from_packed(py: Python<'_>, p: Packed) -> (Self, Steps) {
+        let rows = Self {
             q: p.q.into_pyarray(py).unbind(),
             converged: p.converged.into_pyarray(py).unbind(),
             iterations: p.iterations.into_pyarray(py).unbind(),
@@ -271,14 +276,36 @@ impl PyTrajectoryResult {
             residual: p.residual.into_pyarray(py).unbind(),
             status: p.status,
             servo_angles: p.servo.into_pyarray(py).unbind(),
-            max_joint_step: p.steps.max_joint_step_rad,
-            max_servo_step: p.steps.max_servo_step_deg,
-        })
+        };
+        (rows, p.steps)
+    }
+
+    /// The Python object of independently solved points.
+    pub fn new(py: Python<'_>, packed: Result<Packed, contikin::Error>) -> PyResult<Py<Self>> {
+        let p = packed.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Py::new(py, Self::from_packed(py, p).0)
+    }
+
+    fn converged_count(&self) -> usize {
+        self.status.iter().filter(|s| **s == "converged").count()
+    }
+}
+
+impl PyTrajectoryResult {
+    /// The Python object of a solved path.
+    pub fn new(py: Python<'_>, packed: Result<Packed, contikin::Error>) -> PyResult<Py<Self>> {
+        let p = packed.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (rows, steps) = PyBatchResult::from_packed(py, p);
+        let path = Self {
+            max_joint_step: steps.max_joint_step_rad,
+            max_servo_step: steps.max_servo_step_deg,
+        };
+        Py::new(py, PyClassInitializer::from(rows).add_subclass(path))
     }
 }
 
 #[pymethods]
-impl PyTrajectoryResult {
+impl PyBatchResult {
     fn __len__(&self) -> usize {
         self.status.len()
     }
@@ -286,16 +313,28 @@ impl PyTrajectoryResult {
     /// True when every point converged.
     #[getter]
     fn all_converged(&self) -> bool {
-        self.status.iter().all(|s| *s == "converged")
+        self.converged_count() == self.status.len()
     }
 
     fn __repr__(&self) -> String {
-        let ok = self.status.iter().filter(|s| **s == "converged").count();
         format!(
-            "TrajectoryResult({ok} of {} points converged, max_joint_step={:.4} rad, max_servo_step={:.2} deg)",
-            self.status.len(),
-            self.max_joint_step,
-            self.max_servo_step
+            "BatchResult({} of {} points converged)",
+            self.converged_count(),
+            self.status.len()
+        )
+    }
+}
+
+#[pymethods]
+impl PyTrajectoryResult {
+    fn __repr__(slf: PyRef<'_, Self>) -> String {
+        let rows = slf.as_super();
+        format!(
+            "TrajectoryResult({} of {} points converged, max_joint_step={:.4} rad, max_servo_step={:.2} deg)",
+            rows.converged_count(),
+            rows.status.len(),
+            slf.max_joint_step,
+            slf.max_servo_step
         )
     }
 }
