@@ -1,9 +1,11 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
-from typing import Any, Literal, final
+from typing import Literal, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from contikin.schema import Segment, SegmentShorthand
 
 __version__: str
 __all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
@@ -76,7 +78,7 @@ class Robot:
 
     def __new__(
         cls,
-        segments: list[dict[str, Any]],
+        segments: list[Segment | SegmentShorthand],
         convention: Literal["paper", "torsion-free"] = "paper",
         coupling: Literal["uncoupled", "pass-through"] = "uncoupled",
         pulley_radius_mm: float = 25.5,
@@ -105,7 +107,9 @@ class Robot:
     @property
     def reach_mm(self) -> float: ...
     @property
-    def segments(self) -> list[dict[str, Any]]: ...
+    def segments(self) -> list[Segment]:
+        """The segments, base first, in the robot files' schema: ``Robot(robot.segments,
+        robot.convention, robot.coupling)`` rebuilds the robot."""
     @property
     def bend_limits_rad(self) -> list[float]: ...
     def position(self, q: ArrayLike) -> NDArray[np.float64]:

@@ -199,17 +199,18 @@ def _demo(args: argparse.Namespace) -> int:
         return 0
     written = []
     ax = plot.robot(robot, r.q)
-    ax.scatter(*target, color="tab:red", s=30, label="target")
-    ax.set_title("Paper's target (100, -100, 230) mm")
+    ax.scatter(*target, color="tab:red", s=40, marker="*", label="target (100, -100, 230) mm", zorder=5)
+    ax.legend(loc="upper left", fontsize="small")
+    ax.set_title(f"Paper's target reached: residual {r.residual:.1e} mm")
     written.append(plot.save(ax, out / "paper_target.png"))
-    ax = plot.trajectory(robot, tl, line, instants=6)
-    ax.set_title("Fig. 8 line, t = 0 ... 1 s")
+    ax = plot.trajectory(robot, tl, line, instants=6, dt=0.2)
+    ax.set_title("Fig. 8 line A(201, 139, 104) → B(228, -68, 104) mm, 1 s")
     written.append(plot.save(ax, out / "line_trajectory.png"))
-    ax2 = plot.servo_angles(tl, 0.2)
-    ax2.set_title("Servo angles along the Fig. 8 line")
+    ax2 = plot.servo_angles(tl, 0.2, model=robot)
+    ax2.set_title("Servo angles along the Fig. 8 line (paper eq. 8)")
     written.append(plot.save(ax2, out / "line_servo_angles.png"))
     ax = plot.trajectory(robot, tc, circle, instants=6)
-    ax.set_title("Circle r = 140 mm at z = 250 mm")
+    ax.set_title(f"Circle r = 140 mm at z = 250 mm: {ok} of {len(tc)} points converged")
     written.append(plot.save(ax, out / "circle_trajectory.png"))
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
@@ -321,7 +322,7 @@ def _trajectory(args: argparse.Namespace) -> int:
         from contikin import plot
 
         every = max(1, len(points) // 2000)
-        ax = plot.trajectory(robot, cols["q"][::every], points[::every])
+        ax = plot.trajectory(robot, cols["q"][::every], points[::every], dt=args.dt * every)
         ax.set_title(f"{args.shape}: {n_ok} of {len(points)} points converged")
         _write_checked(plot_path, "--plot", lambda: plot.save(ax, plot_path))
     servo_step = float(np.abs(np.diff(cols["servo_angles"], axis=0)).max()) if len(points) > 1 else 0.0

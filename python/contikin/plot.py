@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import Robot, TrajectoryResult
+from contikin import BatchResult, Robot
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -32,16 +32,24 @@ def _axes3d(ax: Axes3D | None) -> Axes3D:
     return fig.add_subplot(projection="3d")  # type: ignore[return-value]
 
 
-def _equal_aspect(ax: Axes3D, points: np.ndarray) -> None:
+def _equal_aspect(ax: Axes3D, points: np.ndarray, margin: float = 0.08) -> None:
+    """Equal scales on every axis around ``points`` (mm), with ``margin`` (a share of the
+    span) on every side so that nothing sits on the edge of the box."""
     lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
+    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0) * (1.0 + margin)
+    z_lo = max(0.0, centre[2] - half) if lo[2] >= 0.0 else centre[2] - half
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(max(0.0, centre[2] - half), centre[2] + half)
-    ax.set_box_aspect((1.0, 1.0, (centre[2] + half - max(0.0, centre[2] - half)) / (2 * half)))
+    ax.set_zlim(z_lo, centre[2] + half)
+    ax.set_box_aspect((1.0, 1.0, (centre[2] + half - z_lo) / (2 * half)))
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
+
+
+def _tendons(model: Robot) -> list[tuple[int, int, float]]:
+    """(segment, tendon within it, hole angle in rad) of every tendon, in robot order."""
+    return [(i, k, t["hole_angle_rad"]) for i, seg in enumerate(model.segments) for k, t in enumerate(seg["tendons"])]
 
 
 def save(ax: Axes | Axes3D, path: str | Path, dpi: int = 110) -> Path:
@@ -59,9 +67,11 @@ def robot(
     disks_per_segment: int = 5,
     tendons: bool = True,
     alpha: float = 1.0,
-    label: str | None = None,
+    legend: bool = True,
 ) -> Axes3D:
-    """Draws the robot at configuration ``q`` (rad): backbone, disks and tendons (Fig. 6)."""
+    """Draws the robot at configuration ``q`` (rad): backbone (one colour per segment),
+    disks and tendons (dashed, in their segment's colour) (Fig. 6). With ``legend``, the
+    segments are named in the legend."""
     ax = _axes3d(ax)
     q = np.asarray(q, dtype=float)
     frames = model.disk_frames(q, disks_per_segment)
@@ -70,7 +80,8 @@ def robot(
     per = 10 * disks_per_segment
     for i in range(model.n_segments):
         part = backbone[i * per : (i + 1) * per + 1]
-        ax.plot(*part.T, color=_SEGMENT_COLOURS[i % 4], lw=2.5, alpha=alpha, label=label if i == 0 else None)
+        name = f"segment {i + 1}" if legend else None
+        ax.plot(*part.T, color=_SEGMENT_COLOURS[i % 4], lw=2.5, alpha=alpha, label=name)
     circle = np.linspace(0.0, 2 * np.pi, 40)
     for k, frame in enumerate(frames):
         index = min(max(k - 1, 0) // disks_per_segment, model.n_segments - 1)
@@ -78,53 +89,91 @@ def robot(
         ring = np.stack([r * np.cos(circle), r * np.sin(circle), 0 * circle, 1 + 0 * circle])
         ax.plot(*(frame @ ring)[:3], color="0.4", lw=0.8, alpha=alpha)
     if tendons:
-        for i, seg in enumerate(segments):
+        for i, k, psi in _tendons(model):
+            d = segments[i]["tendon_radius_mm"]
             last = (i + 1) * disks_per_segment + 1
-            for psi in seg["hole_angles_rad"]:
-                hole = np.array([seg["tendon_radius_mm"] * np.cos(psi), seg["tendon_radius_mm"] * np.sin(psi), 0.0, 1.0])
-                path = np.array([f @ hole for f in frames[:last]])[:, :3]
-                ax.plot(*path.T, color=_SEGMENT_COLOURS[i % 4], lw=0.7, ls="--", alpha=0.8 * alpha)
+            hole = np.array([d * np.cos(psi), d * np.sin(psi), 0.0, 1.0])
+            path = np.array([f @ hole for f in frames[:last]])[:, :3]
+            name = "tendons" if legend and i == 0 and k == 0 else None
+            ax.plot(*path.T, color=_SEGMENT_COLOURS[i % 4], lw=0.7, ls="--", alpha=0.8 * alpha, label=name)
     _equal_aspect(ax, np.vstack([backbone, [[0.0, 0.0, 0.0]]]))
     return ax
 
 
 def trajectory(
     model: Robot,
-    result: TrajectoryResult | np.ndarray,
+    result: BatchResult | np.ndarray,
     targets: np.ndarray,
     ax: Axes3D | None = None,
     *,
     instants: int = 5,
+    dt: float | None = None,
 ) -> Axes3D:
-    """Draws the targets, the tip path of ``result`` (a TrajectoryResult or its ``q``,
-    ``(N, dof)``) and the robot at ``instants`` points spread along it (Fig. 7)."""
+    """Draws the targets (rings), the tip path of ``result`` (a TrajectoryResult or its
+    ``q``, ``(N, dof)``) and the robot at ``instants`` points spread along it, each labelled
+    with its time (``dt`` seconds between points) or its point number (Fig. 7). Points that
+    did not converge are crossed out. On a closed path (one that ends where it starts, or a
+    step before) the poses are spread over one lap."""
     ax = _axes3d(ax)
     targets = np.asarray(targets, dtype=float)
     q = np.asarray(getattr(result, "q", result), dtype=float)
     tips = model.position(q)
-    ax.plot(*targets.T, color="k", lw=1, ls=":", label="targets")
-    ax.plot(*tips.T, color="tab:red", lw=1.5, label="tip")
-    picks = np.unique(np.linspace(0, len(targets) - 1, max(instants, 1)).round().astype(int))
+    n = len(targets)
+    # A closed path ends at (or one step before) its start: spread the poses over one lap.
+    step = float(np.median(np.linalg.norm(np.diff(targets, axis=0), axis=1))) if n > 1 else 0.0
+    closed = n > 2 and float(np.linalg.norm(targets[0] - targets[-1])) <= 1.5 * step
+    picks = np.unique(np.linspace(0, n - 1, max(instants, 1), endpoint=not closed).round().astype(int))
     for j, k in enumerate(picks):
-        robot(model, q[k], ax, tendons=False, alpha=0.35 + 0.65 * (j + 1) / len(picks))
+        robot(model, q[k], ax, tendons=False, alpha=0.35 + 0.65 * (j + 1) / len(picks), legend=j == len(picks) - 1)
+        when = f"t = {k * dt:g} s" if dt is not None else f"point {k}"
+        ax.text(*tips[k], "  " + when, fontsize="small", color="0.2")
+    ax.plot(*tips.T, color="tab:red", lw=1.5, label="tip path", zorder=4)
+    every = max(1, n // 40)
+    ax.plot(*targets[::every].T, ls="none", marker="o", ms=4, mfc="none", mec="k", mew=0.8,
+            label="targets" if every == 1 else f"targets (every {every}th)", zorder=5)
+    converged = getattr(result, "converged", None)
+    if converged is not None and not np.all(converged):
+        bad = ~np.asarray(converged)
+        ax.plot(*targets[bad].T, ls="none", marker="x", ms=7, color="tab:red", label=f"not converged ({bad.sum()})", zorder=6)
     _equal_aspect(ax, np.vstack([targets, tips, [[0.0, 0.0, 0.0]]]))
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper left", fontsize="small")
     return ax
 
 
-def servo_angles(result: TrajectoryResult | np.ndarray, dt: float, ax: Axes | None = None) -> Axes:
+_TENDON_STYLES = ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 1)), (0, (3, 1, 1, 1)), (0, (5, 3))]
+
+
+def servo_angles(
+    result: BatchResult | np.ndarray,
+    dt: float,
+    ax: Axes | None = None,
+    *,
+    model: Robot | None = None,
+) -> Axes:
     """Plots every servo angle (deg) against time (s), ``dt`` seconds between points (Fig. 8);
-    ``result`` is a TrajectoryResult or its ``servo_angles``, ``(N, n_tendons)``."""
+    ``result`` is a TrajectoryResult or its ``servo_angles``, ``(N, n_tendons)``. With the
+    ``model``, each curve is named and coloured by its segment and tendon (hole angle) and the
+    servos' ranges are drawn."""
     if ax is None:
         import matplotlib.pyplot as plt
 
-        _, ax = plt.subplots(figsize=(7, 4))
+        _, ax = plt.subplots(figsize=(7.5, 4.5))
     angles = np.asarray(getattr(result, "servo_angles", result), dtype=float)
     t = np.arange(len(angles)) * dt
-    for i, column in enumerate(angles.T):
-        ax.plot(t, column, marker="o" if len(t) <= 30 else None, label=f"servo {i + 1}")
+    marker = "o" if len(t) <= 30 else None
+    if model is not None:
+        for column, (i, k, psi) in zip(angles.T, _tendons(model)):
+            ax.plot(t, column, marker=marker, color=_SEGMENT_COLOURS[i % 4], ls=_TENDON_STYLES[k % 8],
+                    label=f"segment {i + 1}, tendon {k + 1} ({np.degrees(psi):.0f}°)")
+        ranges = {(a["min_deg"], a["max_deg"]) for seg in model.segments for a in (t["actuator"] for t in seg["tendons"])}
+        for j, (lo, hi) in enumerate(sorted(ranges)):
+            for limit in (lo, hi):
+                ax.axhline(limit, color="0.3", lw=1, ls=(0, (6, 3)), label="servo range" if j == 0 and limit == lo else None)
+    else:
+        for i, column in enumerate(angles.T):
+            ax.plot(t, column, marker=marker, label=f"servo {i + 1}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("servo angle (deg)")
     ax.grid(alpha=0.3)
-    ax.legend(ncol=3, fontsize="small")
+    ax.legend(ncol=2, fontsize="x-small", loc="best")
     return ax

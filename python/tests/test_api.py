@@ -1,6 +1,8 @@
 """Shapes, dtypes, memory layouts, batch = loop of singles, parallel = sequential, and
 hypothesis round trips."""
 
+import json
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -114,6 +116,26 @@ def test_generators():
     assert_allclose(np.linalg.norm(c[:, :2], axis=1), 140)
     p = contikin.polyline([[0, 0, 0], [30, 0, 0], [30, 10, 0]], 5)
     assert_allclose(p[3], [30, 0, 0])
+
+
+def test_keyword_robots_use_the_file_schema_and_round_trip():
+    # Per-tendon actuators (a reversed servo with its own range) load from a file ...
+    js = json.loads(contikin.Robot.paper().to_json())
+    js["segments"][1]["tendons"][2]["actuator"].update(direction="reversed", min_deg=10.0, pulley_radius_mm=20.0)
+    from_file = contikin.Robot.from_json(json.dumps(js))
+    # ... and the keyword form rebuilds the same robot from what `segments` returns.
+    segs = from_file.segments
+    assert segs[1]["tendons"][2]["actuator"] == {"pulley_radius_mm": 20.0, "neutral_deg": 90.0, "direction": "reversed", "min_deg": 10.0, "max_deg": 180.0}
+    rebuilt = contikin.Robot(segs, from_file.convention, from_file.coupling)
+    assert rebuilt.to_json() == from_file.to_json()
+    q = [1.0, 0.4, 2.0, 0.9]
+    paper = contikin.Robot.paper().servo_angles(q)
+    # The reversed servo turns the other way about neutral, by the pulley ratio.
+    assert_allclose(rebuilt.servo_angles(q)[5], 90 - (paper[5] - 90) * 25.5 / 20.0)
+    # The shorthand takes arrays and expands to the same schema.
+    short = contikin.Robot([{"length_mm": 155.0, "tendon_radius_mm": 22.0, "bend_limit_rad": np.pi / 2,
+                             "hole_angles_rad": np.radians([90, 210, 330])}] * 2)
+    assert short.to_json() == contikin.Robot.paper().to_json()
 
 
 def test_custom_robot_and_files():

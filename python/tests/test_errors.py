@@ -81,7 +81,8 @@ def test_servo_angles_out_of_range_are_reported(robot):
         ({"hole_angles_rad": [0.0, 1.0]}, "segment 1: 2 tendons given, allowed 3..=8"),
         ({"hole_angles_rad": [0.0, 0.3, 0.6]}, "do not span every bending direction"),
         ({"hole_angles_rad": [0.0, float("nan"), 3.0]}, "hole_angle_rad must be finite"),
-        ({"lenght_mm": 1.0}, "segments\\[1\\]: unknown key 'lenght_mm'"),
+        ({"lenght_mm": 1.0}, "segments\\[1\\]: unknown field `lenght_mm`.*did you mean `length_mm`"),
+        ({"tendons": []}, "segments\\[1\\]: give either 'hole_angles_rad' .* or 'tendons', not both"),
     ],
 )
 def test_invalid_robots_name_the_field(change, message):
@@ -99,7 +100,7 @@ def test_invalid_robot_options():
         contikin.Robot([SEG], coupling="both")
     with pytest.raises(ValueError, match="servo range"):
         contikin.Robot([SEG], servo_range_deg=(100.0, 180.0))
-    with pytest.raises(ValueError, match="segments\\[0\\]: missing key 'bend_limit_rad'"):
+    with pytest.raises(ValueError, match="segments\\[0\\]: missing field `bend_limit_rad`"):
         contikin.Robot([{k: v for k, v in SEG.items() if k != "bend_limit_rad"}])
     with pytest.raises(TypeError, match="segments\\[0\\]: expected a dict"):
         contikin.Robot([[1, 2, 3]])

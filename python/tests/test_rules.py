@@ -291,3 +291,32 @@ def test_batches_have_their_own_result_without_path_steps(robot):
     path = robot.solve_trajectory(points)
     assert isinstance(path, contikin.BatchResult) and path.max_joint_step > 0.1
     np.testing.assert_allclose(robot.position(batch.q), points, atol=1e-6)
+
+
+def test_demo_pictures_explain_themselves(robot):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from contikin import plot
+
+    circle = contikin.circle([0, 0, 250], 140, 400)
+    ax = plot.trajectory(robot, robot.solve_trajectory(circle), circle, instants=6)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert {"segment 1", "segment 2", "tip path", "targets (every 10th)"} <= set(legend)
+    # Six poses over one lap: the last is not the first again.
+    assert [t.get_text().strip() for t in ax.texts] == [f"point {k}" for k in (0, 66, 133, 200, 266, 332)]
+    # Nothing on the edge of the box: the circle is inside the x limits with a margin.
+    lo, hi = ax.get_xlim()
+    assert lo < -140 - 5 and hi > 140 + 5
+    line = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 6)
+    tl = robot.solve_trajectory(line)
+    ax = plot.trajectory(robot, tl, line, instants=6, dt=0.2)
+    assert [t.get_text().strip() for t in ax.texts] == [f"t = {0.2 * k:g} s" for k in range(6)]
+    ax = plot.servo_angles(tl, 0.2, model=robot)
+    labels = [l.get_label() for l in ax.get_lines()]
+    assert "segment 2, tendon 3 (330°)" in labels and "servo range" in labels
+    # axhline: x in axes coordinates, 0 to 1.
+    limits = sorted(l.get_ydata()[0] for l in ax.get_lines() if list(l.get_xdata()) == [0, 1])
+    assert limits == [0.0, 180.0]
+    plt.close("all")

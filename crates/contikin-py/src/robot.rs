@@ -1,8 +1,8 @@
 //! `contikin.Robot`: the robot description and its per-configuration kinematics.
 
 use contikin::{
-    Actuator, Config, Convention, Coupling, Error, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT, Robot,
-    RobotDescription, Segment, Tendon,
+    Actuator, Config, Error, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT, Robot, RobotDescription,
+    Segment, Tendon,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray2, PyArrayDyn};
@@ -77,69 +77,60 @@ impl AnyRobot {
     }
 }
 
-fn parse_convention(s: &str) -> PyResult<Convention> {
-    match s {
-        "paper" => Ok(Convention::Paper),
-        "torsion-free" => Ok(Convention::TorsionFree),
-        other => Err(PyValueError::new_err(format!(
-            "convention: expected 'paper' or 'torsion-free', got '{other}'"
-        ))),
-    }
+/// Parses a setting's name (`"paper"`, `"pass-through"`, ...) with the core's `FromStr`; the
+/// message names the setting, its names and the value given.
+fn parse_name<T: core::str::FromStr<Err = Error>>(s: &str) -> PyResult<T> {
+    s.parse()
+        .map_err(|e| PyValueError::new_err(format!("{e}, got '{s}'")))
 }
 
-fn parse_coupling(s: &str) -> PyResult<Coupling> {
-    match s {
-        "uncoupled" => Ok(Coupling::Uncoupled),
-        "pass-through" => Ok(Coupling::PassThrough),
-        other => Err(PyValueError::new_err(format!(
-            "coupling: expected 'uncoupled' or 'pass-through', got '{other}'"
-        ))),
-    }
-}
-
-const SEGMENT_KEYS: [&str; 4] = [
-    "length_mm",
-    "tendon_radius_mm",
-    "hole_angles_rad",
-    "bend_limit_rad",
-];
-
-fn segment_from_dict(index: usize, d: &Bound<'_, PyDict>, actuator: Actuator) -> PyResult<Segment> {
-    for key in d.keys() {
-        let key: String = key.extract()?;
-        if !SEGMENT_KEYS.contains(&key.as_str()) {
-            return Err(PyValueError::new_err(format!(
-                "segments[{index}]: unknown key '{key}'; expected {}",
-                SEGMENT_KEYS.join(", ")
-            )));
-        }
-    }
-    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(key)?
-            .ok_or_else(|| PyValueError::new_err(format!("segments[{index}]: missing key '{key}'")))
+/// One segment of the `Robot(...)` keyword form, read through the same serde schema as the
+/// robot files (unknown keys name the nearest known one). The shorthand `hole_angles_rad`
+/// (a list of angles, every tendon on `actuator`) stands for the schema's `tendons` list.
+fn segment_from_dict(
+    index: usize,
+    d: &Bound<'_, PyDict>,
+    actuator: &Actuator,
+) -> PyResult<Segment> {
+    let at = |e: &dyn core::fmt::Display| {
+        PyValueError::new_err(format!(
+            "segments[{index}]: {}",
+            servo_link::text::did_you_mean(&e.to_string())
+        ))
     };
-    let holes: Vec<f64> = get("hole_angles_rad")?.extract()?;
-    if holes.len() > MAX_TENDONS_PER_SEGMENT {
-        let e = Error::TendonCount {
-            segment: index,
-            count: holes.len(),
-            max: MAX_TENDONS_PER_SEGMENT,
-        };
-        return Err(value_error("robot", e));
+    let d = d.copy()?;
+    if let Some(holes) = d.get_item("hole_angles_rad")? {
+        if d.contains("tendons")? {
+            return Err(at(
+                &"give either 'hole_angles_rad' (every tendon on the robot-wide actuator) or 'tendons', not both",
+            ));
+        }
+        let holes: Vec<f64> = holes
+            .extract()
+            .map_err(|_| at(&"hole_angles_rad: expected a list of angles (rad)"))?;
+        if holes.len() > MAX_TENDONS_PER_SEGMENT {
+            let e = Error::TendonCount {
+                segment: index,
+                count: holes.len(),
+                max: MAX_TENDONS_PER_SEGMENT,
+            };
+            return Err(value_error("robot", e));
+        }
+        let tendons: Vec<Tendon> = holes
+            .into_iter()
+            .map(|hole_angle_rad| Tendon {
+                hole_angle_rad,
+                actuator: *actuator,
+            })
+            .collect();
+        d.del_item("hole_angles_rad")?;
+        d.set_item(
+            "tendons",
+            pythonize::pythonize(d.py(), &tendons).map_err(|e| at(&e))?,
+        )?;
     }
     // Validated with the segment's index by Robot::new.
-    Ok(Segment {
-        length_mm: get("length_mm")?.extract()?,
-        tendon_radius_mm: get("tendon_radius_mm")?.extract()?,
-        bend_limit_rad: get("bend_limit_rad")?.extract()?,
-        tendons: holes
-            .iter()
-            .map(|&hole_angle_rad| Tendon {
-                hole_angle_rad,
-                actuator,
-            })
-            .collect(),
-    })
+    pythonize::depythonize(d.as_any()).map_err(|e| at(&e))
 }
 
 /// A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad).
@@ -238,8 +229,8 @@ impl PyRobot {
         }
         let mut description = RobotDescription {
             segments: Default::default(),
-            convention: parse_convention(convention)?,
-            coupling: parse_coupling(coupling)?,
+            convention: parse_name(convention)?,
+            coupling: parse_name(coupling)?,
         };
         for (i, item) in segments.iter().enumerate() {
             let d = item.cast::<PyDict>().map_err(|_| {
@@ -247,7 +238,7 @@ impl PyRobot {
             })?;
             let _ = description
                 .segments
-                .push(segment_from_dict(i, d, actuator)?);
+                .push(segment_from_dict(i, d, &actuator)?);
         }
         let inner = AnyRobot::from_description(description).map_err(|e| value_error("robot", e))?;
         Ok(Self { inner })
@@ -305,19 +296,13 @@ impl PyRobot {
     /// `"paper"` or `"torsion-free"`.
     #[getter]
     fn convention(&self) -> &'static str {
-        match dispatch!(&self.inner, r => r.convention()) {
-            Convention::Paper => "paper",
-            Convention::TorsionFree => "torsion-free",
-        }
+        dispatch!(&self.inner, r => r.convention()).as_str()
     }
 
     /// `"uncoupled"` or `"pass-through"`.
     #[getter]
     fn coupling(&self) -> &'static str {
-        match dispatch!(&self.inner, r => r.coupling()) {
-            Coupling::Uncoupled => "uncoupled",
-            Coupling::PassThrough => "pass-through",
-        }
+        dispatch!(&self.inner, r => r.coupling()).as_str()
     }
 
     /// Segment lengths added up (mm): nothing farther from the base is reachable.
@@ -326,24 +311,13 @@ impl PyRobot {
         dispatch!(&self.inner, r => r.reach_mm())
     }
 
-    /// The segments, base first: dicts with `length_mm`, `tendon_radius_mm`,
-    /// `hole_angles_rad`, `bend_limit_rad`.
+    /// The segments, base first, as the robot files hold them: dicts with `length_mm`,
+    /// `tendon_radius_mm`, `bend_limit_rad` and `tendons` (each with `hole_angle_rad` and its
+    /// `actuator`). `Robot(robot.segments, robot.convention, robot.coupling)` rebuilds the robot.
     #[getter]
-    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        let description = self.inner.description();
-        description
-            .segments
-            .iter()
-            .map(|s| {
-                let d = PyDict::new(py);
-                d.set_item("length_mm", s.length_mm)?;
-                d.set_item("tendon_radius_mm", s.tendon_radius_mm)?;
-                let holes: Vec<f64> = s.tendons.iter().map(|t| t.hole_angle_rad).collect();
-                d.set_item("hole_angles_rad", holes)?;
-                d.set_item("bend_limit_rad", s.bend_limit_rad)?;
-                Ok(d)
-            })
-            .collect()
+    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pythonize::pythonize(py, &self.inner.description().segments)
+            .map_err(|e| value_error("segments", e))
     }
 
     /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4

@@ -154,6 +154,14 @@ pub enum Error {
         /// Largest allowed.
         max: f64,
     },
+    /// A name that is not one of a setting's names, e.g. a convention of `"papre"`.
+    #[error("{what}: expected {}", ExpectedNames(.expected))]
+    UnknownName {
+        /// The setting, e.g. `"convention"`.
+        what: &'static str,
+        /// Its names, e.g. `["paper", "torsion-free"]`.
+        expected: &'static [&'static str],
+    },
     /// A robot with no segments, or more than the bindings' or the crate's limit.
     #[error("a robot has 1 to {max} segments, got {found}")]
     SegmentsOutOfRange {
@@ -170,4 +178,21 @@ pub enum Error {
         /// Number in the description.
         found: usize,
     },
+}
+
+/// `'a', 'b' or 'c'`.
+struct ExpectedNames<'a>(&'a [&'a str]);
+
+impl core::fmt::Display for ExpectedNames<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for (i, name) in self.0.iter().enumerate() {
+            match i {
+                0 => {}
+                _ if i + 1 == self.0.len() => f.write_str(" or ")?,
+                _ => f.write_str(", ")?,
+            }
+            write!(f, "'{name}'")?;
+        }
+        Ok(())
+    }
 }

@@ -57,6 +57,49 @@ pub enum ServoDirection {
     Reversed,
 }
 
+/// The names of an enum's variants as the robot files spell them (kebab-case, the serde
+/// names): `as_str`, `FromStr` and `NAMES`, so that bindings and command lines parse the
+/// same words the files hold.
+macro_rules! named_variants {
+    ($ty:ident, $what:literal, $($variant:ident => $name:literal),+ $(,)?) => {
+        impl $ty {
+            /// Every variant's name, as robot files spell it.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            /// The variant's name, as robot files spell it.
+            pub const fn as_str(self) -> &'static str {
+                match self {
+                    $(Self::$variant => $name),+
+                }
+            }
+        }
+
+        impl core::str::FromStr for $ty {
+            type Err = Error;
+
+            fn from_str(s: &str) -> Result<Self, Error> {
+                match s {
+                    $($name => Ok(Self::$variant),)+
+                    _ => Err(Error::UnknownName {
+                        what: $what,
+                        expected: Self::NAMES,
+                    }),
+                }
+            }
+        }
+
+        impl core::fmt::Display for $ty {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+
+named_variants!(Convention, "convention", Paper => "paper", TorsionFree => "torsion-free");
+named_variants!(Coupling, "coupling", Uncoupled => "uncoupled", PassThrough => "pass-through");
+named_variants!(ServoDirection, "direction", Normal => "normal", Reversed => "reversed");
+
 impl ServoDirection {
     /// +1 for [`Normal`](Self::Normal), −1 for [`Reversed`](Self::Reversed).
     pub fn sign(self) -> f64 {

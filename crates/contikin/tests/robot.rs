@@ -343,3 +343,30 @@ mod rule4 {
         );
     }
 }
+
+/// The names `as_str`/`FromStr` use are the ones serde writes into robot files.
+#[test]
+fn setting_names_are_the_file_names() {
+    use contikin::ServoDirection;
+    use std::str::FromStr;
+    fn check<T>(all: &[T])
+    where
+        T: Copy + PartialEq + std::fmt::Debug + serde::Serialize + FromStr<Err = Error>,
+        T: std::fmt::Display,
+    {
+        for &v in all {
+            let json = serde_json::to_string(&v).unwrap();
+            assert_eq!(json, format!("\"{v}\""));
+            assert_eq!(T::from_str(&v.to_string()), Ok(v));
+        }
+    }
+    check(&[Convention::Paper, Convention::TorsionFree]);
+    check(&[Coupling::Uncoupled, Coupling::PassThrough]);
+    check(&[ServoDirection::Normal, ServoDirection::Reversed]);
+    assert_eq!(Convention::NAMES, ["paper", "torsion-free"]);
+    let err = "papre".parse::<Convention>().unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "convention: expected 'paper' or 'torsion-free'"
+    );
+}
