@@ -213,8 +213,8 @@ pub fn pack<const N: usize>(
     robot: &Robot<N>,
     points: Vec<IkResult<N>>,
 ) -> Result<Packed, contikin::Error> {
+    use contikin::CHUNK_POINTS as CHUNK;
     use rayon::prelude::*;
-    const CHUNK: usize = 1024;
     let n = points.len();
     let mut q = Array2::zeros((n, 2 * N));
     let mut converged = Array1::from_elem(n, false);

@@ -14,9 +14,8 @@
 //! costs at most two digits there. (A longer series over the whole range was measured slower:
 //! its Horner chain is longer than a sine and cosine.)
 
-// Float maths (sin, atan2, ...) come from these traits (libm) without std.
-#[cfg_attr(feature = "std", allow(unused_imports))]
-use nalgebra::ComplexField;
+#[cfg(not(feature = "std"))]
+use nalgebra::ComplexField; // float maths (libm) without std
 
 /// Below this s = θ² (rad²) the series are used.
 const SERIES_BELOW: f64 = 0.25;

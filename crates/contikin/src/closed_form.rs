@@ -1,8 +1,8 @@
 //! Closed-form inverse of one segment, paper eq. (4).
 
-// Float maths (sin, atan2, ...) come from these traits (libm) without std.
-#[cfg_attr(feature = "std", allow(unused_imports))]
-use nalgebra::{ComplexField, RealField, Vector2, Vector3};
+#[cfg(not(feature = "std"))]
+use nalgebra::{ComplexField, RealField}; // float maths (libm) without std
+use nalgebra::{Vector2, Vector3};
 
 use crate::arc::ArcCoefficients;
 use crate::config::wrap_angle;

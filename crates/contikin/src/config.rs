@@ -3,9 +3,7 @@
 
 use core::f64::consts::TAU;
 
-// Float maths (sin, atan2, ...) come from these traits (libm) without std.
-#[cfg_attr(feature = "std", allow(unused_imports))]
-use nalgebra::{ComplexField, Vector2};
+use nalgebra::Vector2;
 
 use crate::{Convention, Error};
 

@@ -7,9 +7,8 @@
 //! paper's twisting chain differs only by a turn of the frames about their own axes
 //! (DESIGN §1), applied where frames are returned.
 
-// Float maths come from ComplexField (libm) without std.
-#[cfg_attr(feature = "std", allow(unused_imports))]
-use nalgebra::ComplexField;
+#[cfg(not(feature = "std"))]
+use nalgebra::ComplexField; // float maths (libm) without std
 use nalgebra::{IsometryMatrix3, Matrix3, Matrix3x2, Rotation3, Translation3, Vector2, Vector3};
 
 use crate::arc::{ArcCoefficients, ArcCoefficientsWithDerivatives};
@@ -305,5 +304,51 @@ impl<const N: usize> Iterator for DiskFrames<'_, N> {
             Translation3::from(point),
             Rotation3::from_matrix_unchecked(rotation),
         ))
+    }
+}
+
+/// The robot at u: the tip (mm) there and, once needed, the bending-vector Jacobian (mm/rad).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Linearization<const N: usize> {
+    pub(crate) u: BendingVectors<N>,
+    pub(crate) tip: Vector3<f64>,
+    pub(crate) jacobian: Option<Jacobian<N>>,
+}
+
+/// Model operations the solvers share: the bend-limit projection and linearization.
+impl<const N: usize> Robot<N> {
+    /// Projects each bending vector onto its segment's bend-limit disk ‖u‖ ≤ θmax (exact).
+    pub(crate) fn project(&self, u: &mut BendingVectors<N>) {
+        for (u, s) in u.iter_mut().zip(self.segments()) {
+            let squared = u.norm_squared();
+            if squared > s.bend_limit_rad * s.bend_limit_rad {
+                *u *= s.bend_limit_rad / squared.sqrt();
+                // Rounding may leave ‖u‖ an ulp above the limit: θ must not exceed it.
+                while u.norm() > s.bend_limit_rad {
+                    *u *= 1.0 - f64::EPSILON;
+                }
+            }
+        }
+    }
+
+    /// The robot linearized at u (projected onto the bend limits first).
+    pub(crate) fn linearize(&self, mut u: BendingVectors<N>) -> Linearization<N> {
+        self.project(&mut u);
+        let (tip, jacobian) = self.tip_position_and_jacobian_u(&u);
+        Linearization {
+            u,
+            tip,
+            jacobian: Some(jacobian),
+        }
+    }
+
+    /// The robot at u (projected onto the bend limits first), Jacobian left for later.
+    pub(crate) fn evaluate(&self, mut u: BendingVectors<N>) -> Linearization<N> {
+        self.project(&mut u);
+        Linearization {
+            u,
+            tip: self.tip_position_u(&u),
+            jacobian: None,
+        }
     }
 }

@@ -13,8 +13,13 @@ mod config;
 mod error;
 mod ik;
 mod kinematics;
+#[cfg(feature = "std")]
+mod parallel;
+mod path;
 mod robot;
 mod sampling;
+#[cfg(feature = "std")]
+mod schedule;
 mod tendons;
 mod text;
 mod trajectory;
@@ -23,18 +28,21 @@ pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
+#[cfg(feature = "std")]
+pub use parallel::{CHUNK_POINTS, on_threads};
+pub use path::{MAX_COORDINATE_MM, circle, line, polyline};
 pub use robot::{
     Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
     RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
 };
 pub use sampling::RandomConfigs;
+#[cfg(feature = "std")]
+pub use schedule::{MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps};
 pub use tendons::TendonFit;
 pub use text::G;
-pub use trajectory::{MAX_COORDINATE_MM, Solver, TrajectorySolver, circle, line, polyline};
 #[cfg(feature = "std")]
-pub use trajectory::{
-    MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps, TrajectorySolution, on_threads,
-};
+pub use trajectory::TrajectorySolution;
+pub use trajectory::{Solver, TrajectorySolver};
 
 /// The nalgebra this crate is built on, so that users get the same version.
 pub use nalgebra;

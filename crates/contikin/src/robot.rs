@@ -401,6 +401,11 @@ impl<const N: usize> Robot<N> {
         &self.tendon_axes
     }
 
+    /// Sum of the segment lengths (mm): no point farther from the base is reachable.
+    pub fn reach_mm(&self) -> f64 {
+        self.segments().iter().map(|s| s.length_mm).sum()
+    }
+
     /// Number of tendons (and servos) in all.
     pub fn n_tendons(&self) -> usize {
         self.n_tendons

@@ -8,7 +8,9 @@
 
 use core::f64::consts::PI;
 
-use nalgebra::{ComplexField, Matrix2, Vector2};
+#[cfg(not(feature = "std"))]
+use nalgebra::ComplexField; // float maths (libm) without std
+use nalgebra::{Matrix2, Vector2};
 
 use crate::{BendingVectors, Config, Coupling, Error, Robot, Tendon, TendonValues};
 

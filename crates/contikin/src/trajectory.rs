@@ -1,168 +1,11 @@
-//! Task-space trajectories (lines, circles, polylines) and solving them point by point with
-//! warm starts, the paper's X₀(tₙ₊₁) = X(tₙ) (§4).
+//! Solving a path point by point with warm starts, the paper's X₀(tₙ₊₁) = X(tₙ) (§4).
 
-use core::f64::consts::TAU;
+#[cfg(not(feature = "std"))]
+use nalgebra::ComplexField; // float maths (libm) without std
+use nalgebra::{Matrix3, Vector2, Vector3};
 
-use nalgebra::{ComplexField, Vector2, Vector3};
-
-use crate::ik::{Chord, Linearization};
-use crate::{BendingVectors, Config, Error, IkOptions, IkResult, IkStatus, PaperOptions, Robot};
-
-/// The largest coordinate a path generator takes (mm, 1000 km): far beyond any robot, and
-/// far below where squared distances overflow, so paths never collapse or turn NaN.
-pub const MAX_COORDINATE_MM: f64 = 1e9;
-
-fn check_point(p: &Vector3<f64>, what: &'static str) -> Result<(), Error> {
-    if let Some(index) = p.iter().position(|v| !v.is_finite()) {
-        return Err(Error::NonFiniteInput { what, index });
-    }
-    match p.iter().find(|v| v.abs() > MAX_COORDINATE_MM) {
-        Some(&value) => Err(Error::PathInput {
-            what,
-            reason: "coordinates must lie within +-1e9 mm",
-            value,
-        }),
-        None => Ok(()),
-    }
-}
-
-fn check_count(n: usize) -> Result<(), Error> {
-    if n == 0 {
-        return Err(Error::PathInput {
-            what: "n",
-            reason: "a path needs at least 1 point",
-            value: 0.0,
-        });
-    }
-    Ok(())
-}
-
-/// `n` points evenly spaced on the segment from `a` to `b` (mm), both ends included (`n = 1`
-/// gives `a`).
-///
-/// # Examples
-/// ```
-/// use nalgebra::Vector3;
-/// // The paper's Fig. 8 line, at t = 0, 0.2, ..., 1 s.
-/// let points: Vec<_> = contikin::line(Vector3::new(201.0, 139.0, 104.0), Vector3::new(228.0, -68.0, 104.0), 6)?.collect();
-/// assert_eq!(points.len(), 6);
-/// assert!((points[5] - Vector3::new(228.0, -68.0, 104.0)).norm() < 1e-12);
-/// # Ok::<(), contikin::Error>(())
-/// ```
-pub fn line(
-    a: Vector3<f64>,
-    b: Vector3<f64>,
-    n: usize,
-) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone, Error> {
-    check_point(&a, "line start")?;
-    check_point(&b, "line end")?;
-    check_count(n)?;
-    let denominator = (n.max(2) - 1) as f64;
-    Ok((0..n).map(move |k| a.lerp(&b, k as f64 / denominator)))
-}
-
-/// `n` points evenly spaced around the circle of `radius` (mm) about `center` (mm) in the
-/// plane normal to `normal`, counter-clockwise seen from the side `normal` points to, starting
-/// on the in-plane axis nearest to +x (+y when `normal` is nearly x). The start is not repeated.
-///
-/// # Examples
-/// ```
-/// use nalgebra::Vector3;
-/// let c = Vector3::new(0.0, 0.0, 250.0);
-/// let points: Vec<_> = contikin::circle(c, 140.0, Vector3::z(), 8)?.collect();
-/// assert!(points.iter().all(|p| ((p - c).norm() - 140.0).abs() < 1e-12));
-/// assert!((points[0] - Vector3::new(140.0, 0.0, 250.0)).norm() < 1e-12);
-/// # Ok::<(), contikin::Error>(())
-/// ```
-pub fn circle(
-    center: Vector3<f64>,
-    radius_mm: f64,
-    normal: Vector3<f64>,
-    n: usize,
-) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone, Error> {
-    check_point(&center, "circle centre")?;
-    if let Some(index) = normal.iter().position(|v| !v.is_finite()) {
-        return Err(Error::NonFiniteInput {
-            what: "circle normal",
-            index,
-        });
-    }
-    check_count(n)?;
-    if !(radius_mm.is_finite() && radius_mm > 0.0 && radius_mm <= MAX_COORDINATE_MM) {
-        return Err(Error::PathInput {
-            what: "circle radius_mm",
-            reason: "must be > 0 and at most 1e9 mm",
-            value: radius_mm,
-        });
-    }
-    // Scaled by its largest component first, so that no length of a finite normal overflows.
-    let scale = normal.amax();
-    let norm = if scale > 0.0 {
-        (normal / scale).norm()
-    } else {
-        0.0
-    };
-    if norm.is_nan() || scale == 0.0 || scale * norm < 1e-12 {
-        return Err(Error::PathInput {
-            what: "circle normal",
-            reason: "must have a length of at least 1e-12",
-            value: scale * norm,
-        });
-    }
-    let n_hat = normal / scale / norm;
-    let seed = if n_hat.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let e1 = (seed - n_hat * seed.dot(&n_hat)).normalize();
-    let e2 = n_hat.cross(&e1);
-    Ok((0..n).map(move |k| {
-        let (s, c) = (TAU * k as f64 / n as f64).sin_cos();
-        center + (e1 * c + e2 * s) * radius_mm
-    }))
-}
-
-/// `n` points evenly spaced by arc length along the polyline through `waypoints` (mm), both
-/// ends included.
-///
-/// # Examples
-/// ```
-/// use nalgebra::Vector3;
-/// let w = [Vector3::zeros(), Vector3::new(10.0, 0.0, 0.0), Vector3::new(10.0, 10.0, 0.0)];
-/// let points: Vec<_> = contikin::polyline(&w, 5)?.collect();
-/// assert!((points[2] - Vector3::new(10.0, 0.0, 0.0)).norm() < 1e-12);
-/// # Ok::<(), contikin::Error>(())
-/// ```
-pub fn polyline(
-    waypoints: &[Vector3<f64>],
-    n: usize,
-) -> Result<impl DoubleEndedIterator<Item = Vector3<f64>> + ExactSizeIterator + Clone + '_, Error> {
-    check_count(n)?;
-    if waypoints.is_empty() {
-        return Err(Error::WrongLength {
-            what: "waypoints",
-            expected: 1,
-            found: 0,
-        });
-    }
-    for p in waypoints {
-        check_point(p, "waypoint")?;
-    }
-    let total: f64 = waypoints.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    let denominator = (n.max(2) - 1) as f64;
-    Ok((0..n).map(move |k| {
-        let mut wanted = total * k as f64 / denominator;
-        for w in waypoints.windows(2) {
-            let length = (w[1] - w[0]).norm();
-            if wanted <= length && length > 0.0 {
-                return w[0].lerp(&w[1], wanted / length);
-            }
-            wanted -= length;
-        }
-        waypoints[waypoints.len() - 1]
-    }))
-}
+use crate::kinematics::Linearization;
+use crate::{BendingVectors, Config, IkOptions, IkResult, IkStatus, Jacobian, PaperOptions, Robot};
 
 /// Which solver a trajectory uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -387,6 +230,63 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
     }
 }
 
+/// A frozen Jacobian with its inverted damped Gram matrix, for chord (simplified Newton) steps
+/// `Δu = Jᵀ·(J·Jᵀ + λI)⁻¹·e` along a densely sampled path: one factorization serves many
+/// points while the robot's shape changes little.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Chord<const N: usize> {
+    /// Where the Jacobian was frozen (rad).
+    frozen_at: BendingVectors<N>,
+    jacobian: Jacobian<N>,
+    /// (J·Jᵀ + λI)⁻¹ (1/mm²).
+    inverse_gram: Matrix3<f64>,
+}
+
+impl<const N: usize> Chord<N> {
+    /// Freezes the Jacobian of the robot at `at` (computing it if `at` has none);
+    /// λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J invertible.
+    pub(crate) fn new(robot: &Robot<N>, at: &Linearization<N>) -> Option<Self> {
+        let jacobian = match at.jacobian {
+            Some(j) => j,
+            None => robot.jacobian_u(&at.u),
+        };
+        let gram = jacobian.gram();
+        let factor = (gram + Matrix3::identity() * (1e-9 * gram.trace())).cholesky()?;
+        Some(Self {
+            frozen_at: at.u,
+            jacobian,
+            inverse_gram: factor.inverse(),
+        })
+    }
+
+    /// The part of the bending-vector change `du` (rad) that moves the tip to first order:
+    /// its projection J⁺·J·du onto the frozen Jacobian's row space. What is removed moves the
+    /// robot's shape without moving its tip (the null space of the redundant arm).
+    pub(crate) fn tip_moving_part(&self, du: &BendingVectors<N>) -> BendingVectors<N> {
+        let moved = self
+            .jacobian
+            .0
+            .iter()
+            .zip(du)
+            .fold(Vector3::zeros(), |acc, (b, d)| acc + b * d);
+        self.step(&moved)
+    }
+
+    /// Squared distance (rad²) from `u` to where the Jacobian was frozen.
+    pub(crate) fn distance_squared(&self, u: &BendingVectors<N>) -> f64 {
+        u.iter()
+            .zip(&self.frozen_at)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum()
+    }
+
+    /// The chord step for the task-space error `e` (mm): bending-vector change (rad).
+    pub(crate) fn step(&self, e: &Vector3<f64>) -> BendingVectors<N> {
+        let y = self.inverse_gram * e;
+        self.jacobian.0.map(|b| b.transpose() * y)
+    }
+}
+
 #[cfg(feature = "std")]
 pub use with_std::*;
 
@@ -394,81 +294,15 @@ pub use with_std::*;
 mod with_std {
     use std::vec::Vec;
 
-    use super::*;
-    use crate::TendonValues;
+    use nalgebra::Vector3;
 
-    /// The MG996R's no-load speed, about 60° in 0.17 s (deg/s).
-    pub const MG996R_SPEED_DEG_PER_S: f64 = 60.0 / 0.17;
+    use crate::{Config, IkResult, Robot, Solver, TrajectorySolver};
 
     /// A solved trajectory: one result per target, in order.
     #[derive(Clone, Debug, PartialEq)]
     pub struct TrajectorySolution<const N: usize> {
         /// One result per target; failed points are kept and flagged by their status.
         pub points: Vec<IkResult<N>>,
-    }
-
-    /// The largest changes between neighbouring points of a solved trajectory.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
-    pub struct Steps {
-        /// Largest ‖Δuᵢ‖ of one segment's bending vector (rad).
-        pub max_joint_step_rad: f64,
-        /// Largest |Δγ| of one servo (deg).
-        pub max_servo_step_deg: f64,
-    }
-
-    impl Steps {
-        /// The steps from one point (bending vectors, servo angles) to the next.
-        fn between<const N: usize>(
-            u0: &crate::BendingVectors<N>,
-            a0: &[f64],
-            u1: &crate::BendingVectors<N>,
-            a1: &[f64],
-        ) -> Self {
-            Self {
-                max_joint_step_rad: u0
-                    .iter()
-                    .zip(u1)
-                    .map(|(a, b)| (a - b).norm())
-                    .fold(0.0, f64::max),
-                max_servo_step_deg: a0
-                    .iter()
-                    .zip(a1)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max),
-            }
-        }
-
-        /// The larger of each.
-        fn max(self, other: Self) -> Self {
-            Self {
-                max_joint_step_rad: self.max_joint_step_rad.max(other.max_joint_step_rad),
-                max_servo_step_deg: self.max_servo_step_deg.max(other.max_servo_step_deg),
-            }
-        }
-    }
-
-    /// Servo angles along a solved trajectory and how fast they change.
-    #[derive(Clone, Debug, PartialEq)]
-    pub struct ServoSchedule {
-        /// Servo angles (deg) per point, robot tendon order.
-        pub angles_deg: Vec<TendonValues>,
-        /// Time between points (s).
-        pub dt_s: f64,
-        /// Largest |Δγ| over neighbouring points and servos (deg).
-        pub max_step_deg: f64,
-        /// Largest |Δγ|/dt over neighbouring points and servos (deg/s).
-        pub max_speed_deg_per_s: f64,
-        /// The speed limit compared against (deg/s).
-        pub speed_limit_deg_per_s: f64,
-        /// The first servo angle outside its range, if any.
-        pub out_of_range: Option<Error>,
-    }
-
-    impl ServoSchedule {
-        /// True when no servo must turn faster than the limit and none leaves its range.
-        pub fn feasible(&self) -> bool {
-            self.max_speed_deg_per_s <= self.speed_limit_deg_per_s && self.out_of_range.is_none()
-        }
     }
 
     impl<const N: usize> TrajectorySolution<N> {
@@ -484,91 +318,6 @@ mod with_std {
                 .enumerate()
                 .filter(|(_, r)| !r.converged())
                 .map(|(i, _)| i)
-        }
-
-        /// Largest change of one segment's bending vector ‖Δuᵢ‖ between neighbouring points
-        /// (rad): how far the robot's shape jumps (unlike Δφ, it is small near straight).
-        pub fn max_joint_step_rad(&self, robot: &Robot<N>) -> f64 {
-            let mut scratch = std::vec![0.0; self.points.len() * robot.n_tendons()];
-            self.servo_angles_into(robot, &mut scratch)
-                .map_or(0.0, |s| s.max_joint_step_rad)
-        }
-
-        /// Writes every point's servo angles (deg, unchecked, `n_tendons` per point, row-major)
-        /// into `out`, and returns the largest steps between neighbours. Runs on rayon's pool
-        /// in chunks of points; the result does not depend on the thread count.
-        pub fn servo_angles_into(&self, robot: &Robot<N>, out: &mut [f64]) -> Result<Steps, Error> {
-            use rayon::prelude::*;
-            const CHUNK: usize = 1024;
-            let width = robot.n_tendons();
-            if out.len() != self.points.len() * width {
-                return Err(Error::WrongLength {
-                    what: "servo angle output",
-                    expected: self.points.len() * width,
-                    found: out.len(),
-                });
-            }
-            let bending = |k: usize| self.points[k].q.to_bending_vectors(robot.convention());
-            let steps = out
-                .par_chunks_mut((width * CHUNK).max(1))
-                .enumerate()
-                .map(|(c, rows)| {
-                    let first = c * CHUNK;
-                    let mut steps = Steps::default();
-                    // The point before the chunk, for the step across its start.
-                    let mut before = [0.0; crate::MAX_TENDONS];
-                    let mut previous = first.checked_sub(1).map(|k| {
-                        let u = bending(k);
-                        robot.write_servo_angles_u(&u, &mut before[..width]);
-                        u
-                    });
-                    for i in 0..rows.len() / width.max(1) {
-                        let (done, rest) = rows.split_at_mut(i * width);
-                        let row = &mut rest[..width];
-                        let u = bending(first + i);
-                        robot.write_servo_angles_u(&u, row);
-                        if let Some(pu) = &previous {
-                            let pa = match i {
-                                0 => &before[..width],
-                                _ => &done[(i - 1) * width..],
-                            };
-                            steps = steps.max(Steps::between(pu, pa, &u, row));
-                        }
-                        previous = Some(u);
-                    }
-                    steps
-                })
-                .reduce(Steps::default, Steps::max);
-            Ok(steps)
-        }
-
-        /// Servo angles at every point (paper eq. 8), the largest servo speed at `dt_s` (s)
-        /// between points, checked against `speed_limit_deg_per_s` and the servo ranges.
-        pub fn servo_schedule(
-            &self,
-            robot: &Robot<N>,
-            dt_s: f64,
-            speed_limit_deg_per_s: f64,
-        ) -> ServoSchedule {
-            let width = robot.n_tendons();
-            let mut flat = std::vec![0.0; self.points.len() * width];
-            let steps = self.servo_angles_into(robot, &mut flat).unwrap_or_default();
-            let angles_deg: Vec<TendonValues> = flat
-                .chunks_exact(width.max(1))
-                .map(|row| row.iter().copied().collect())
-                .collect();
-            let out_of_range = angles_deg
-                .iter()
-                .find_map(|a| robot.check_servo_angles(a).err());
-            let max_step = steps.max_servo_step_deg;
-            ServoSchedule {
-                angles_deg,
-                dt_s,
-                max_step_deg: max_step,
-                max_speed_deg_per_s: max_step / dt_s,
-                speed_limit_deg_per_s,
-                out_of_range,
-            }
         }
     }
 
@@ -597,71 +346,6 @@ mod with_std {
             TrajectorySolution {
                 points: targets.into_iter().map(|p| s.step(&p)).collect(),
             }
-        }
-
-        /// Solves every target (mm) independently from `q0` or the straight robot, in parallel
-        /// on `threads` threads (all cores when `None`). Each result equals what
-        /// [`solve`](Self::solve) returns for that target alone, whatever the thread count.
-        pub fn solve_batch(
-            &self,
-            targets: &[Vector3<f64>],
-            q0: Option<&Config<N>>,
-            options: &IkOptions,
-            threads: Option<usize>,
-        ) -> Vec<IkResult<N>> {
-            use rayon::prelude::*;
-            on_threads(threads, || {
-                targets
-                    .par_iter()
-                    .with_min_len(64)
-                    .map(|p| self.solve(p, q0, options))
-                    .collect()
-            })
-        }
-    }
-
-    /// Runs `f` on a rayon pool of `threads` threads (rayon's global pool when `None`), so
-    /// that every parallel part of `f` uses that many. A count above the machine's cores is
-    /// clamped to them (the answers do not depend on the count); pools are built once per
-    /// count and kept, so at most one per core count. If one cannot be built, `f` runs on the
-    /// global pool.
-    pub fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> T {
-        use std::sync::{Arc, Mutex, OnceLock};
-        /// The pools built so far, by thread count.
-        type Pools = Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>>;
-        static POOLS: OnceLock<Pools> = OnceLock::new();
-        // More threads than cores cannot help (the answers do not depend on the count), so the
-        // count is clamped to the cores: the cache then holds at most one pool per core count.
-        // Looked up once: on Linux it reads the cgroup quota files.
-        static CORES: OnceLock<usize> = OnceLock::new();
-        let cores =
-            || *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, usize::from));
-        let Some(t) = threads.map(|t| t.clamp(1, cores())) else {
-            // On a worker of the global pool, like `install` below: the parallel parts of `f`
-            // are then queued inside the pool instead of each being sent in from outside.
-            return rayon::scope(|_| f());
-        };
-        let pool = {
-            let mut pools = POOLS
-                .get_or_init(Default::default)
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            match pools.iter().find(|(n, _)| *n == t) {
-                Some((_, p)) => Some(p.clone()),
-                None => rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build()
-                    .ok()
-                    .map(|p| {
-                        let p = Arc::new(p);
-                        pools.push((t, p.clone()));
-                        p
-                    }),
-            }
-        };
-        match pool {
-            Some(p) => p.install(f),
-            None => rayon::scope(|_| f()),
         }
     }
 }
