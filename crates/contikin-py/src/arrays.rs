@@ -1,9 +1,10 @@
-//! numpy in and out: shape checks that name the argument, any memory layout, and the
-//! trajectory generators.
+//! numpy in and out: real-number arrays of any layout, shape checks that name the argument,
+//! and configurations read and evaluated row by row.
 
 use contikin::nalgebra::Vector3;
-use numpy::ndarray::{Array2, ArrayViewD, Axis, Ix2};
-use numpy::{IntoPyArray, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use contikin::{Config, Error, MAX_SEGMENTS};
+use numpy::ndarray::{ArrayD, ArrayViewD, Axis, Ix2, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -177,86 +178,84 @@ pub fn point(argument: &str, array: &RealArray<'_>) -> PyResult<Vector3<f64>> {
     Ok(Vector3::new(a[0], a[1], a[2]))
 }
 
-fn to_array(
-    py: Python<'_>,
-    points: impl ExactSizeIterator<Item = Vector3<f64>>,
-) -> Bound<'_, PyArray2<f64>> {
-    let n = points.len();
-    let mut out = Array2::zeros((n, 3));
-    for (mut row, p) in out.rows_mut().into_iter().zip(points) {
-        row.assign(&numpy::ndarray::arr1(&[p.x, p.y, p.z]));
+/// Evaluates `f` for every configuration row of `q` into an array of shape `out` per row:
+/// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch.
+pub fn per_config<'py, const N: usize>(
+    py: Python<'py>,
+    q: &RealArray<'py>,
+    out: &[usize],
+    f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let view = q.as_array();
+    let r = rows("q", &view, 2 * N)?;
+    let width: usize = out.iter().product();
+    let mut data = vec![0.0; r.view.nrows() * width];
+    let mut flat = [0.0; 2 * MAX_SEGMENTS];
+    for (row, chunk) in r.view.rows().into_iter().zip(data.chunks_exact_mut(width)) {
+        for (b, v) in flat.iter_mut().zip(row.iter()) {
+            *b = *v;
+        }
+        let config = Config::<N>::from_flat(&flat[..2 * N]).map_err(|e| value_error("q", e))?;
+        f(&config, chunk).map_err(|e| value_error("q", e))?;
     }
-    out.into_pyarray(py)
+    let mut shape = Vec::with_capacity(out.len() + 1);
+    if !r.single {
+        shape.push(r.view.nrows());
+    }
+    shape.extend_from_slice(out);
+    let array = ArrayD::from_shape_vec(IxDyn(&shape), data).expect("shape matches data");
+    Ok(array.into_pyarray(py))
 }
 
-fn count(n: i64) -> PyResult<usize> {
-    count_arg("n", n, 1, MAX_POINTS)
+pub fn copy(dst: &mut [f64], src: &[f64]) -> Result<(), Error> {
+    dst.copy_from_slice(src);
+    Ok(())
 }
 
-/// `n` points evenly spaced from `a` to `b` (mm), both ends included: `(n, 3)`.
-#[pyfunction]
-pub fn line<'py>(
+/// Parses one configuration `(dof,)`, naming `argument`.
+pub fn one_config<const N: usize>(argument: &str, q: &RealArray<'_>) -> PyResult<Config<N>> {
+    let view = q.as_array();
+    let r = rows(argument, &view, 2 * N)?;
+    if !r.single {
+        return Err(value_error(
+            argument,
+            format!("expected one configuration of shape ({},)", 2 * N),
+        ));
+    }
+    let flat: Vec<f64> = r.view.iter().copied().collect();
+    Config::from_flat(&flat).map_err(|e| value_error(argument, e))
+}
+
+/// Parses an optional start configuration `(dof,)`.
+pub fn start<const N: usize>(q0: Option<&RealArray<'_>>) -> PyResult<Option<Config<N>>> {
+    q0.map(|q0| one_config("q0", q0)).transpose()
+}
+
+/// Applies an inverse map row by row: `(width,)` → `(dof,)`, `(N, width)` → `(N, dof)`.
+pub fn inverse_map<'py, const N: usize>(
     py: Python<'py>,
-    a: RealArray<'py>,
-    b: RealArray<'py>,
-    n: i64,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (a, b) = (point("a", &a)?, point("b", &b)?);
-    let points = contikin::line(a, b, count(n)?).map_err(|e| value_error("line", e))?;
-    Ok(to_array(py, points))
-}
-
-/// `n` points evenly around the circle of `radius` (mm) about `center` (mm), in the plane
-/// normal to `normal`: `(n, 3)`.
-#[pyfunction]
-#[pyo3(signature = (center, radius, n, normal = None))]
-pub fn circle<'py>(
-    py: Python<'py>,
-    center: RealArray<'py>,
-    radius: f64,
-    n: i64,
-    normal: Option<RealArray<'py>>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let center = point("center", &center)?;
-    let normal = match normal {
-        Some(n) => point("normal", &n)?,
-        None => Vector3::z(),
+    width: usize,
+    argument: &str,
+    input: &RealArray<'py>,
+    f: impl Fn(&[f64]) -> Result<Config<N>, Error>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let view = input.as_array();
+    let r = rows(argument, &view, width)?;
+    let dof = 2 * N;
+    let mut data = vec![0.0; r.view.nrows() * dof];
+    for (row, out) in r.view.rows().into_iter().zip(data.chunks_exact_mut(dof)) {
+        let values: Vec<f64> = row.iter().copied().collect();
+        let config = f(&values).map_err(|e| value_error(argument, e))?;
+        config
+            .write_flat(out)
+            .map_err(|e| value_error(argument, e))?;
+    }
+    let shape: Vec<usize> = if r.single {
+        vec![dof]
+    } else {
+        vec![r.view.nrows(), dof]
     };
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(value_error(
-            "radius",
-            format!(
-                "must be finite and > 0 (mm), got {}",
-                servo_link::text::G(radius)
-            ),
-        ));
-    }
-    let points = contikin::circle(center, radius, normal, count(n)?)
-        .map_err(|e| value_error("circle", e))?;
-    Ok(to_array(py, points))
-}
-
-/// `n` points evenly spaced by arc length along the polyline through `points` `(M, 3)` (mm).
-#[pyfunction]
-pub fn polyline<'py>(
-    py: Python<'py>,
-    points: RealArray<'py>,
-    n: i64,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let view = points.as_array();
-    if view.ndim() != 2 {
-        return Err(value_error(
-            "points",
-            format!("expected shape (M, 3), got {}", python_shape(view.shape())),
-        ));
-    }
-    let r = rows("points", &view, 3)?;
-    let waypoints: Vec<_> = r
-        .view
-        .rows()
-        .into_iter()
-        .map(|p| Vector3::new(p[0], p[1], p[2]))
-        .collect();
-    let out = contikin::polyline(&waypoints, count(n)?).map_err(|e| value_error("polyline", e))?;
-    Ok(to_array(py, out))
+    Ok(ArrayD::from_shape_vec(IxDyn(&shape), data)
+        .expect("shape matches")
+        .into_pyarray(py))
 }

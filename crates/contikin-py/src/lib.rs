@@ -1,8 +1,10 @@
 //! Python bindings for contikin: thin wrappers that convert numpy arrays and errors; the
 //! kinematics live in the `contikin` crate. Imported as `contikin._contikin`.
 
+mod any_robot;
 mod arrays;
 mod board;
+mod paths;
 mod robot;
 mod solve;
 
@@ -21,9 +23,9 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyIkResult>()?;
     m.add_class::<solve::PyBatchResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
-    m.add_function(wrap_pyfunction!(arrays::line, m)?)?;
-    m.add_function(wrap_pyfunction!(arrays::circle, m)?)?;
-    m.add_function(wrap_pyfunction!(arrays::polyline, m)?)?;
+    m.add_function(wrap_pyfunction!(paths::line, m)?)?;
+    m.add_function(wrap_pyfunction!(paths::circle, m)?)?;
+    m.add_function(wrap_pyfunction!(paths::polyline, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,8 +1,8 @@
 //! `contikin.Robot`: the robot description and its per-configuration kinematics.
 
 use contikin::{
-    Actuator, Config, Error, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT, Robot, RobotDescription,
-    Segment, Tendon,
+    Actuator, Error, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT, Robot, RobotDescription, Segment,
+    Tendon,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray2, PyArrayDyn};
@@ -10,11 +10,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::arrays::{self, MAX_POINTS, RealArray, count_arg, rows, value_error};
-use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult, SolverChoice};
-
-/// The most segments a Python robot has (one `AnyRobot` variant per count).
-pub const MAX_PY_SEGMENTS: usize = 4;
+use crate::any_robot::{AnyRobot, dispatch};
+use crate::arrays::{
+    self, MAX_POINTS, RealArray, copy, count_arg, inverse_map, one_config, per_config, start,
+    value_error,
+};
+use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult};
 
 /// Parses a robot file's text with `parse`, naming the format; an unknown key gets the
 /// nearest known one.
@@ -31,50 +32,6 @@ fn from_text<E: core::fmt::Display>(
     let inner =
         AnyRobot::from_description(d).map_err(|e| value_error(&format!("robot {format}"), e))?;
     Ok(PyRobot { inner })
-}
-
-/// A robot of 1 to [`MAX_PY_SEGMENTS`] segments: the Rust type has the count in its type, so
-/// it is kept as one variant per count.
-#[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)] // one robot per Python object: size does not matter
-pub enum AnyRobot {
-    S1(Robot<1>),
-    S2(Robot<2>),
-    S3(Robot<3>),
-    S4(Robot<4>),
-}
-
-/// Runs `$body` with `$r` bound to the robot of whichever segment count it has.
-macro_rules! dispatch {
-    ($any:expr, $r:ident => $body:expr) => {
-        match $any {
-            AnyRobot::S1($r) => $body,
-            AnyRobot::S2($r) => $body,
-            AnyRobot::S3($r) => $body,
-            AnyRobot::S4($r) => $body,
-        }
-    };
-}
-
-impl AnyRobot {
-    fn from_description(d: RobotDescription) -> Result<Self, Error> {
-        Ok(match d.segments.len() {
-            1 => Self::S1(d.try_into()?),
-            2 => Self::S2(d.try_into()?),
-            3 => Self::S3(d.try_into()?),
-            4 => Self::S4(d.try_into()?),
-            found => {
-                return Err(Error::SegmentsOutOfRange {
-                    found,
-                    max: MAX_PY_SEGMENTS,
-                });
-            }
-        })
-    }
-
-    fn description(&self) -> RobotDescription {
-        dispatch!(self, r => r.clone().into())
-    }
 }
 
 /// Parses a setting's name (`"paper"`, `"pass-through"`, ...) with the core's `FromStr`; the
@@ -145,59 +102,6 @@ impl PyRobot {
     }
 }
 
-/// Evaluates `f` for every configuration row of `q` into an array of shape `out` per row:
-/// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch.
-fn per_config<'py, const N: usize>(
-    py: Python<'py>,
-    q: &RealArray<'py>,
-    out: &[usize],
-    f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error>,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let view = q.as_array();
-    let r = rows("q", &view, 2 * N)?;
-    let width: usize = out.iter().product();
-    let mut data = vec![0.0; r.view.nrows() * width];
-    let mut flat = [0.0; 2 * MAX_SEGMENTS];
-    for (row, chunk) in r.view.rows().into_iter().zip(data.chunks_exact_mut(width)) {
-        for (b, v) in flat.iter_mut().zip(row.iter()) {
-            *b = *v;
-        }
-        let config = Config::<N>::from_flat(&flat[..2 * N]).map_err(|e| value_error("q", e))?;
-        f(&config, chunk).map_err(|e| value_error("q", e))?;
-    }
-    let mut shape = Vec::with_capacity(out.len() + 1);
-    if !r.single {
-        shape.push(r.view.nrows());
-    }
-    shape.extend_from_slice(out);
-    let array = ArrayD::from_shape_vec(IxDyn(&shape), data).expect("shape matches data");
-    Ok(array.into_pyarray(py))
-}
-
-fn copy(dst: &mut [f64], src: &[f64]) -> Result<(), Error> {
-    dst.copy_from_slice(src);
-    Ok(())
-}
-
-/// Parses one configuration `(dof,)`, naming `argument`.
-fn one_config<const N: usize>(argument: &str, q: &RealArray<'_>) -> PyResult<Config<N>> {
-    let view = q.as_array();
-    let r = rows(argument, &view, 2 * N)?;
-    if !r.single {
-        return Err(value_error(
-            argument,
-            format!("expected one configuration of shape ({},)", 2 * N),
-        ));
-    }
-    let flat: Vec<f64> = r.view.iter().copied().collect();
-    Config::from_flat(&flat).map_err(|e| value_error(argument, e))
-}
-
-/// Parses an optional start configuration `(dof,)`.
-fn start<const N: usize>(q0: Option<&RealArray<'_>>) -> PyResult<Option<Config<N>>> {
-    q0.map(|q0| one_config("q0", q0)).transpose()
-}
-
 #[pymethods]
 impl PyRobot {
     /// A robot from segment descriptions: each a dict with `length_mm`, `tendon_radius_mm`,
@@ -220,10 +124,10 @@ impl PyRobot {
             min_deg: servo_range_deg.0,
             max_deg: servo_range_deg.1,
         };
-        if segments.is_empty() || segments.len() > MAX_PY_SEGMENTS {
+        if segments.is_empty() || segments.len() > MAX_SEGMENTS {
             let e = Error::SegmentsOutOfRange {
                 found: segments.len(),
-                max: MAX_PY_SEGMENTS,
+                max: MAX_SEGMENTS,
             };
             return Err(value_error("segments", e));
         }
@@ -499,10 +403,10 @@ impl PyRobot {
         max_restarts: i64,
     ) -> PyResult<PyIkResult> {
         let target = arrays::point("target", &target)?;
-        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts, self.reach_mm())?;
+        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            Ok(PyIkResult::new(py, &solve::ik(r, &target, q0.as_ref(), choice)))
+            Ok(PyIkResult::new(py, &r.solve_with(&target, q0.as_ref(), &solver)))
         })
     }
 
@@ -521,10 +425,10 @@ impl PyRobot {
         max_restarts: i64,
     ) -> PyResult<Py<PyTrajectoryResult>> {
         let (targets, _) = arrays::points("points", &points)?;
-        let choice = SolverChoice::parse(solver, tol, max_iter, max_restarts, self.reach_mm())?;
+        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, solve::trajectory(r, &targets, q0.as_ref(), choice))));
+            let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, r.solve_trajectory(targets.iter().copied(), q0.as_ref(), solver).points)));
             PyTrajectoryResult::new(py, packed)
         })
     }
@@ -555,11 +459,7 @@ impl PyRobot {
             })
             .transpose()?;
         let (targets, _) = arrays::points("points", &points)?;
-        let options =
-            match SolverChoice::parse("robust", tol, max_iter, max_restarts, self.reach_mm())? {
-                SolverChoice::Robust(o) => o,
-                SolverChoice::Paper(_) => unreachable!("parsed as robust"),
-            };
+        let options = solve::robust_options(tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let packed = py.detach(|| {
@@ -568,33 +468,4 @@ impl PyRobot {
             PyBatchResult::new(py, packed)
         })
     }
-}
-
-/// Applies an inverse map row by row: `(width,)` → `(dof,)`, `(N, width)` → `(N, dof)`.
-fn inverse_map<'py, const N: usize>(
-    py: Python<'py>,
-    width: usize,
-    argument: &str,
-    input: &RealArray<'py>,
-    f: impl Fn(&[f64]) -> Result<Config<N>, Error>,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let view = input.as_array();
-    let r = rows(argument, &view, width)?;
-    let dof = 2 * N;
-    let mut data = vec![0.0; r.view.nrows() * dof];
-    for (row, out) in r.view.rows().into_iter().zip(data.chunks_exact_mut(dof)) {
-        let values: Vec<f64> = row.iter().copied().collect();
-        let config = f(&values).map_err(|e| value_error(argument, e))?;
-        config
-            .write_flat(out)
-            .map_err(|e| value_error(argument, e))?;
-    }
-    let shape: Vec<usize> = if r.single {
-        vec![dof]
-    } else {
-        vec![r.view.nrows(), dof]
-    };
-    Ok(ArrayD::from_shape_vec(IxDyn(&shape), data)
-        .expect("shape matches")
-        .into_pyarray(py))
 }

@@ -1,6 +1,5 @@
 //! Inverse kinematics from Python: solver options, and the result classes.
 
-use contikin::nalgebra::Vector3;
 use contikin::{
     Config, G, IkOptions, IkResult, PaperOptions, Robot, Solver, Steps, TrajectorySolution,
 };
@@ -11,101 +10,73 @@ use pyo3::prelude::*;
 
 use crate::arrays::{count_arg, value_error};
 
-/// The solver a call asked for, with its options.
-#[derive(Clone, Copy, Debug)]
-pub enum SolverChoice {
-    Robust(IkOptions),
-    Paper(PaperOptions),
-}
-
-impl SolverChoice {
-    /// Checks the solver name and the options, naming the argument that is wrong.
-    /// The options are checked by the core's `validate` for a robot of reach `reach_mm`
-    /// (tolerance within a band relative to the reach, at least one iteration).
-    pub fn parse(
-        solver: &str,
-        tol: f64,
-        max_iter: i64,
-        max_restarts: i64,
-        reach_mm: f64,
-    ) -> PyResult<Self> {
-        let max_iter = count_arg("max_iter", max_iter, 1, u32::MAX as usize)? as u32;
-        let max_restarts = count_arg("max_restarts", max_restarts, 0, 1000)? as u32;
-        let check = |r: Result<(), contikin::Error>| {
-            r.map_err(|e| match e {
-                contikin::Error::BadOption {
-                    name: "tolerance_mm",
-                    min,
-                    max,
-                    value,
-                } => value_error(
-                    "tol",
-                    format!(
-                        "must be within [{}, {}] mm for this robot (1e-10 to 1e-2 of its reach), got {}",
-                        G(min),
-                        G(max),
-                        G(value)
-                    ),
+/// The solver a call asked for (`"robust"` or `"paper"`), with its options checked by the
+/// core's `validate` for a robot of reach `reach_mm` (tolerance within a band relative to the
+/// reach, at least one iteration); every message names the Python argument.
+pub fn solver(
+    name: &str,
+    tol: f64,
+    max_iter: i64,
+    max_restarts: i64,
+    reach_mm: f64,
+) -> PyResult<Solver> {
+    let max_iter = count_arg("max_iter", max_iter, 1, u32::MAX as usize)? as u32;
+    let max_restarts = count_arg("max_restarts", max_restarts, 0, 1000)? as u32;
+    let check = |r: Result<(), contikin::Error>| {
+        r.map_err(|e| match e {
+            contikin::Error::BadOption {
+                name: "tolerance_mm",
+                min,
+                max,
+                value,
+            } => value_error(
+                "tol",
+                format!(
+                    "must be within [{}, {}] mm for this robot (1e-10 to 1e-2 of its reach), got {}",
+                    G(min),
+                    G(max),
+                    G(value)
                 ),
-                e => value_error("options", e),
-            })
-        };
-        match solver {
-            "robust" => {
-                let o = IkOptions {
-                    tolerance_mm: tol,
-                    max_iterations: max_iter,
-                    max_restarts,
-                    ..IkOptions::default()
-                };
-                check(o.validate(reach_mm))?;
-                Ok(Self::Robust(o))
-            }
-            "paper" => {
-                let o = PaperOptions {
-                    tolerance_mm: tol,
-                    max_iterations: max_iter,
-                };
-                check(o.validate(reach_mm))?;
-                Ok(Self::Paper(o))
-            }
-            other => Err(PyValueError::new_err(format!(
-                "solver: expected 'robust' or 'paper', got '{other}'"
-            ))),
+            ),
+            e => value_error("options", e),
+        })
+    };
+    match name {
+        "robust" => {
+            let o = IkOptions {
+                tolerance_mm: tol,
+                max_iterations: max_iter,
+                max_restarts,
+                ..IkOptions::default()
+            };
+            check(o.validate(reach_mm))?;
+            Ok(Solver::Robust(o))
         }
-    }
-
-    fn solver(self) -> Solver {
-        match self {
-            Self::Robust(o) => Solver::Robust(o),
-            Self::Paper(o) => Solver::Paper(o),
+        "paper" => {
+            let o = PaperOptions {
+                tolerance_mm: tol,
+                max_iterations: max_iter,
+            };
+            check(o.validate(reach_mm))?;
+            Ok(Solver::Paper(o))
         }
+        other => Err(PyValueError::new_err(format!(
+            "solver: expected 'robust' or 'paper', got '{other}'"
+        ))),
     }
 }
 
-/// One solve; the paper solver starts from `q0` or the straight robot.
-pub fn ik<const N: usize>(
-    robot: &Robot<N>,
-    target: &Vector3<f64>,
-    q0: Option<&Config<N>>,
-    choice: SolverChoice,
-) -> IkResult<N> {
-    match choice {
-        SolverChoice::Robust(o) => robot.solve(target, q0, &o),
-        SolverChoice::Paper(o) => robot.solve_paper(target, &q0.copied().unwrap_or_default(), &o),
+/// The robust solver's options (batches use no other), checked as [`solver`] does.
+pub fn robust_options(
+    tol: f64,
+    max_iter: i64,
+    max_restarts: i64,
+    reach_mm: f64,
+) -> PyResult<IkOptions> {
+    match solver("robust", tol, max_iter, max_restarts, reach_mm)? {
+        Solver::Robust(o) => Ok(o),
+        Solver::Paper(_) => unreachable!("asked for the robust solver"),
     }
-}
-
-/// Warm-started solves in order.
-pub fn trajectory<const N: usize>(
-    robot: &Robot<N>,
-    targets: &[Vector3<f64>],
-    q0: Option<&Config<N>>,
-    choice: SolverChoice,
-) -> Vec<IkResult<N>> {
-    robot
-        .solve_trajectory(targets.iter().copied(), q0, choice.solver())
-        .points
 }
 
 fn flat<const N: usize>(q: &Config<N>) -> Vec<f64> {

@@ -162,7 +162,7 @@ pub enum Error {
         /// Its names, e.g. `["paper", "torsion-free"]`.
         expected: &'static [&'static str],
     },
-    /// A robot with no segments, or more than the bindings' or the crate's limit.
+    /// A robot with no segments, or more than [`MAX_SEGMENTS`](crate::MAX_SEGMENTS).
     #[error("a robot has 1 to {max} segments, got {found}")]
     SegmentsOutOfRange {
         /// Number of segments given.

@@ -26,7 +26,7 @@ mod trajectory;
 
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use error::Error;
-pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, TOLERANCE_BAND_PER_REACH};
+pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 #[cfg(feature = "std")]
 pub use parallel::{CHUNK_POINTS, on_threads};
@@ -42,7 +42,7 @@ pub use tendons::TendonFit;
 pub use text::G;
 #[cfg(feature = "std")]
 pub use trajectory::TrajectorySolution;
-pub use trajectory::{Solver, TrajectorySolver};
+pub use trajectory::TrajectorySolver;
 
 /// The nalgebra this crate is built on, so that users get the same version.
 pub use nalgebra;

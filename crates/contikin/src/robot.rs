@@ -7,10 +7,11 @@ use crate::Error;
 
 /// Most tendons one segment may have.
 pub const MAX_TENDONS_PER_SEGMENT: usize = 8;
-/// Most segments a [`RobotDescription`] may hold.
-pub const MAX_SEGMENTS: usize = 8;
-/// Most tendons a robot may have in all.
-pub const MAX_TENDONS: usize = 32;
+/// Most segments a robot (and a [`RobotDescription`]) may have, in Rust and in Python alike:
+/// the multi-segment tendon robots of the literature have two or three.
+pub const MAX_SEGMENTS: usize = 4;
+/// Most tendons a robot may have in all: every segment at [`MAX_TENDONS_PER_SEGMENT`].
+pub const MAX_TENDONS: usize = MAX_SEGMENTS * MAX_TENDONS_PER_SEGMENT;
 
 /// One value per tendon of the robot, in robot order (segment 0's tendons first).
 pub type TendonValues = heapless::Vec<f64, MAX_TENDONS>;
@@ -346,22 +347,16 @@ impl<const N: usize> Robot<N> {
         coupling: Coupling,
     ) -> Result<Self, Error> {
         if N == 0 || N > MAX_SEGMENTS {
-            return Err(Error::SegmentCount {
-                expected: MAX_SEGMENTS,
+            return Err(Error::SegmentsOutOfRange {
                 found: N,
+                max: MAX_SEGMENTS,
             });
         }
         let mut n_tendons = 0;
         for (i, s) in segments.iter().enumerate() {
             s.validate(i)?;
+            // At most MAX_TENDONS in all: each segment has at most MAX_TENDONS_PER_SEGMENT.
             n_tendons += s.tendons.len();
-        }
-        if n_tendons > MAX_TENDONS {
-            return Err(Error::TendonCount {
-                segment: N - 1,
-                count: n_tendons,
-                max: MAX_TENDONS,
-            });
         }
         let tendon_axes = segments
             .iter()
@@ -480,7 +475,9 @@ impl Robot<2> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct RobotDescription {
-    /// The segments, base first.
+    /// The segments, base first (1 to [`MAX_SEGMENTS`]; a file with more or none is refused
+    /// with [`Error::SegmentsOutOfRange`]'s message).
+    #[cfg_attr(feature = "serde", serde(deserialize_with = "segments_in_range"))]
     pub segments: heapless::Vec<Segment, MAX_SEGMENTS>,
     /// How φ is measured.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -488,6 +485,53 @@ pub struct RobotDescription {
     /// How tendon length changes are counted.
     #[cfg_attr(feature = "serde", serde(default))]
     pub coupling: Coupling,
+}
+
+/// Reads a robot file's segment list, refusing an empty one or one longer than
+/// [`MAX_SEGMENTS`] with the count (the rest of the list is read only to count it).
+#[cfg(feature = "serde")]
+fn segments_in_range<'de, D: serde::Deserializer<'de>>(
+    deserializer: D,
+) -> Result<heapless::Vec<Segment, MAX_SEGMENTS>, D::Error> {
+    struct Segments;
+    impl<'de> serde::de::Visitor<'de> for Segments {
+        type Value = heapless::Vec<Segment, MAX_SEGMENTS>;
+
+        fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            write!(f, "a list of 1 to {MAX_SEGMENTS} segments")
+        }
+
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(
+            self,
+            mut seq: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut segments = heapless::Vec::new();
+            let mut found = 0;
+            while found < MAX_SEGMENTS {
+                match seq.next_element::<Segment>()? {
+                    Some(s) => {
+                        let _ = segments.push(s);
+                        found += 1;
+                    }
+                    None => break,
+                }
+            }
+            if found == MAX_SEGMENTS {
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    found += 1;
+                }
+            }
+            if found == 0 || found > MAX_SEGMENTS {
+                let e = Error::SegmentsOutOfRange {
+                    found,
+                    max: MAX_SEGMENTS,
+                };
+                return Err(serde::de::Error::custom(e));
+            }
+            Ok(segments)
+        }
+    }
+    deserializer.deserialize_seq(Segments)
 }
 
 impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {

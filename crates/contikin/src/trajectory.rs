@@ -5,22 +5,7 @@ use nalgebra::ComplexField; // float maths (libm) without std
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::kinematics::Linearization;
-use crate::{BendingVectors, Config, IkOptions, IkResult, IkStatus, Jacobian, PaperOptions, Robot};
-
-/// Which solver a trajectory uses.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Solver {
-    /// The robust default, [`Robot::solve`].
-    Robust(IkOptions),
-    /// The paper's eq. (12), [`Robot::solve_paper`].
-    Paper(PaperOptions),
-}
-
-impl Default for Solver {
-    fn default() -> Self {
-        Self::Robust(IkOptions::default())
-    }
-}
+use crate::{BendingVectors, Config, IkOptions, IkResult, IkStatus, Jacobian, Robot, Solver};
 
 /// `u + du`, segment by segment (rad).
 fn add<const N: usize>(u: &BendingVectors<N>, du: &BendingVectors<N>) -> BendingVectors<N> {

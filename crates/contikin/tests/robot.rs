@@ -194,13 +194,9 @@ fn servo_ranges_are_checked() {
 
 #[test]
 fn segment_counts_are_checked() {
-    assert_eq!(
-        Robot::<0>::new([], Convention::Paper, Coupling::Uncoupled).unwrap_err(),
-        Error::SegmentCount {
-            expected: 8,
-            found: 0
-        }
-    );
+    let none = Robot::<0>::new([], Convention::Paper, Coupling::Uncoupled).unwrap_err();
+    assert_eq!(none, Error::SegmentsOutOfRange { found: 0, max: 4 });
+    assert_eq!(none.to_string(), "a robot has 1 to 4 segments, got 0");
     let mut eight = segment();
     eight.tendons = (0..8)
         .map(|k| contikin::Tendon {
@@ -208,14 +204,28 @@ fn segment_counts_are_checked() {
             actuator: Actuator::paper(),
         })
         .collect();
+    // Four segments of eight tendons is the most there is, and it is a valid robot.
+    let most = core::array::from_fn::<_, 4, _>(|_| eight.clone());
+    assert_eq!(
+        Robot::new(most, Convention::Paper, Coupling::Uncoupled)
+            .unwrap()
+            .n_tendons(),
+        contikin::MAX_TENDONS
+    );
     let too_many = core::array::from_fn::<_, 5, _>(|_| eight.clone());
     assert_eq!(
         Robot::new(too_many, Convention::Paper, Coupling::Uncoupled).unwrap_err(),
-        Error::TendonCount {
-            segment: 4,
-            count: 40,
-            max: 32
-        }
+        Error::SegmentsOutOfRange { found: 5, max: 4 }
+    );
+    // A file with five segments is refused by the same limit.
+    let five = serde_json::json!({ "segments": vec![serde_json::to_value(segment()).unwrap(); 5] });
+    let err = serde_json::from_value::<RobotDescription>(five).unwrap_err();
+    assert_eq!(err.to_string(), "a robot has 1 to 4 segments, got 5");
+    let err = serde_json::from_str::<RobotDescription>(r#"{"segments": []}"#).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("a robot has 1 to 4 segments, got 0"),
+        "{err}"
     );
     let description: RobotDescription = Robot::paper().into();
     assert_eq!(

@@ -207,7 +207,46 @@ impl Default for PaperOptions {
     }
 }
 
+/// Which solver to use, with its options: for [`Robot::solve_with`], trajectories and the
+/// bindings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Solver {
+    /// The robust default, [`Robot::solve`].
+    Robust(IkOptions),
+    /// The paper's eq. (12), [`Robot::solve_paper`].
+    Paper(PaperOptions),
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self::Robust(IkOptions::default())
+    }
+}
+
 impl<const N: usize> Robot<N> {
+    /// Solves `target` (mm) with `solver`: [`solve`](Self::solve) from `q0` or the straight
+    /// robot, or [`solve_paper`](Self::solve_paper) from `q0` or the straight robot (from
+    /// which eq. 12 often runs away: give it a start).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Robot, Solver};
+    /// let robot = Robot::paper();
+    /// let r = robot.solve_with(&nalgebra::Vector3::new(100.0, -100.0, 230.0), None, &Solver::default());
+    /// assert!(r.converged());
+    /// ```
+    pub fn solve_with(
+        &self,
+        target: &Vector3<f64>,
+        q0: Option<&Config<N>>,
+        solver: &Solver,
+    ) -> IkResult<N> {
+        match solver {
+            Solver::Robust(o) => self.solve(target, q0, o),
+            Solver::Paper(o) => self.solve_paper(target, &q0.copied().unwrap_or_default(), o),
+        }
+    }
+
     /// The result for a target or start that is not finite: the start (or the straight
     /// robot) as it is, with a finite residual or +∞.
     pub(crate) fn non_finite_result(&self, target: &Vector3<f64>, q: Config<N>) -> IkResult<N> {

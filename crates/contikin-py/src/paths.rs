@@ -1,0 +1,92 @@
+//! The path generators (`contikin.line`, `circle`, `polyline`): points as `(n, 3)` arrays (mm).
+
+use contikin::nalgebra::Vector3;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2};
+use pyo3::prelude::*;
+
+use crate::arrays::{MAX_POINTS, RealArray, count_arg, point, python_shape, rows, value_error};
+
+fn to_array(
+    py: Python<'_>,
+    points: impl ExactSizeIterator<Item = Vector3<f64>>,
+) -> Bound<'_, PyArray2<f64>> {
+    let n = points.len();
+    let mut out = Array2::zeros((n, 3));
+    for (mut row, p) in out.rows_mut().into_iter().zip(points) {
+        row.assign(&numpy::ndarray::arr1(&[p.x, p.y, p.z]));
+    }
+    out.into_pyarray(py)
+}
+
+fn count(n: i64) -> PyResult<usize> {
+    count_arg("n", n, 1, MAX_POINTS)
+}
+
+/// `n` points evenly spaced from `a` to `b` (mm), both ends included: `(n, 3)`.
+#[pyfunction]
+pub fn line<'py>(
+    py: Python<'py>,
+    a: RealArray<'py>,
+    b: RealArray<'py>,
+    n: i64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b) = (point("a", &a)?, point("b", &b)?);
+    let points = contikin::line(a, b, count(n)?).map_err(|e| value_error("line", e))?;
+    Ok(to_array(py, points))
+}
+
+/// `n` points evenly around the circle of `radius` (mm) about `center` (mm), in the plane
+/// normal to `normal`: `(n, 3)`.
+#[pyfunction]
+#[pyo3(signature = (center, radius, n, normal = None))]
+pub fn circle<'py>(
+    py: Python<'py>,
+    center: RealArray<'py>,
+    radius: f64,
+    n: i64,
+    normal: Option<RealArray<'py>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let center = point("center", &center)?;
+    let normal = match normal {
+        Some(n) => point("normal", &n)?,
+        None => Vector3::z(),
+    };
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(value_error(
+            "radius",
+            format!(
+                "must be finite and > 0 (mm), got {}",
+                servo_link::text::G(radius)
+            ),
+        ));
+    }
+    let points = contikin::circle(center, radius, normal, count(n)?)
+        .map_err(|e| value_error("circle", e))?;
+    Ok(to_array(py, points))
+}
+
+/// `n` points evenly spaced by arc length along the polyline through `points` `(M, 3)` (mm).
+#[pyfunction]
+pub fn polyline<'py>(
+    py: Python<'py>,
+    points: RealArray<'py>,
+    n: i64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let view = points.as_array();
+    if view.ndim() != 2 {
+        return Err(value_error(
+            "points",
+            format!("expected shape (M, 3), got {}", python_shape(view.shape())),
+        ));
+    }
+    let r = rows("points", &view, 3)?;
+    let waypoints: Vec<_> = r
+        .view
+        .rows()
+        .into_iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    let out = contikin::polyline(&waypoints, count(n)?).map_err(|e| value_error("polyline", e))?;
+    Ok(to_array(py, out))
+}
