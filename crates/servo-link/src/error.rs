@@ -56,6 +56,16 @@ pub enum Error {
         /// The largest channel.
         max: u8,
     },
+    /// A Set Multiple Targets with no targets, or more than the channels from `first` on.
+    #[error("Set Multiple Targets from channel {first}: {count} targets given, allowed 1..={max}")]
+    TargetCount {
+        /// The first channel.
+        first: u8,
+        /// Number of targets given.
+        count: usize,
+        /// Most targets from `first` (to channel 127).
+        max: usize,
+    },
     /// A reply that is shorter than the protocol says.
     #[error("short reply: expected {expected} bytes, got {got}")]
     ShortReply {

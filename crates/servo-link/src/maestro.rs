@@ -224,18 +224,15 @@ impl Command {
                 limit(out, *c, "acceleration", *v)?;
             }
             Self::SetMultipleTargets { first, targets_qus } => {
-                let n = u8::try_from(targets_qus.len())
-                    .ok()
-                    .filter(|n| *n >= 1 && first.saturating_add(*n) <= 0x80);
-                let Some(n) = n else {
-                    return Err(Error::BadChannel {
-                        channel: first.saturating_add(targets_qus.len() as u8),
-                        max: 127,
-                    });
-                };
-                out.push(n);
-                out.push(channel(*first)?);
-                for (v, c) in targets_qus.iter().zip(*first..) {
+                let first = channel(*first)?;
+                let max = 0x80 - usize::from(first);
+                let count = targets_qus.len();
+                if !(1..=max).contains(&count) {
+                    return Err(Error::TargetCount { first, count, max });
+                }
+                out.push(count as u8); // at most 128
+                out.push(first);
+                for (v, c) in targets_qus.iter().zip(first..) {
                     target(out, c, *v)?;
                 }
             }

@@ -92,6 +92,72 @@ fn maestro_limits_are_refused() {
     assert_eq!(maestro::quarter_us(1, 1500.0).unwrap(), 6000);
 }
 
+/// Each refusal names what is wrong: the channel of a speed or acceleration (not channel 0),
+/// and the count of a Set Multiple Targets (300 targets were "channel 255").
+#[test]
+fn maestro_errors_name_the_right_thing() {
+    let enc = |c: &Command| maestro::encode(c, Framing::Compact, false).unwrap_err();
+    assert_eq!(
+        enc(&Command::SetSpeed {
+            channel: 5,
+            speed: 0x4000
+        })
+        .to_string(),
+        "channel 5: speed 16384 is outside [0, 16383]"
+    );
+    assert!(matches!(
+        enc(&Command::SetAcceleration {
+            channel: 9,
+            acceleration: 0x4000
+        }),
+        Error::LimitOutOfRange {
+            channel: 9,
+            what: "acceleration",
+            ..
+        }
+    ));
+    let many = Command::SetMultipleTargets {
+        first: 0,
+        targets_qus: vec![6000; 300],
+    };
+    assert_eq!(
+        enc(&many).to_string(),
+        "Set Multiple Targets from channel 0: 300 targets given, allowed 1..=128"
+    );
+    let none = Command::SetMultipleTargets {
+        first: 120,
+        targets_qus: vec![],
+    };
+    assert_eq!(
+        enc(&none),
+        Error::TargetCount {
+            first: 120,
+            count: 0,
+            max: 8
+        }
+    );
+    let past = Command::SetMultipleTargets {
+        first: 120,
+        targets_qus: vec![6000; 9],
+    };
+    assert_eq!(
+        enc(&past),
+        Error::TargetCount {
+            first: 120,
+            count: 9,
+            max: 8
+        }
+    );
+    let exactly = Command::SetMultipleTargets {
+        first: 120,
+        targets_qus: vec![6000; 8],
+    };
+    assert_eq!(
+        maestro::encode(&exactly, Framing::Compact, false).unwrap()[1],
+        8
+    );
+}
+
 #[test]
 fn maestro_replies() {
     assert_eq!(maestro::decode_position(&[0x70, 0x17]).unwrap(), 0x1770);
