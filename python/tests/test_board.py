@@ -19,7 +19,10 @@ def test_angles_round_trip_through_a_simulated_board(protocol):
     assert_allclose(pulses, expected, atol=0.125 if protocol == "maestro" else 10)
     assert_allclose(board.angles(), PAPER_ANGLES, atol=0.05 if protocol == "maestro" else 1.8)
     assert board.errors() == []
+    # Home is every channel at its neutral pulse (1500 us, 90 deg on these calibrations).
     board.go_home()
+    assert_allclose(board.positions(), [1500.0] * 6, atol=0.125 if protocol == "maestro" else 10)
+    assert_allclose(board.angles(), [90.0] * 6, atol=0.05 if protocol == "maestro" else 1.8)
 
 
 def test_out_of_range_angles_are_refused_before_sending():

@@ -149,8 +149,23 @@ fn paper_target_servo_schedule_is_within_mg996r_speed_at_the_papers_rate() {
         }
     }
     assert!((schedule.max_speed_deg_per_s - largest).abs() < 1e-9);
-    assert_eq!(
-        schedule.feasible(),
-        largest <= 60.0 / 0.17 && schedule.out_of_range.is_none()
-    );
+    // Each angle is eq. (8) of eq. (6) written out by hand: 90° + (180/π)·d·θ·cos(ψ − φ)/R,
+    // with φ of segment 2 measured in its own base frame (φ1 + φ2 in the paper's chain).
+    let holes = [90f64, 210.0, 330.0].map(f64::to_radians);
+    for (r, angles) in solution.points.iter().zip(&schedule.angles_deg) {
+        let [b1, b2] = r.q.0;
+        let phis = [b1.phi, b1.phi + b2.phi];
+        for (k, angle) in angles.iter().enumerate() {
+            let (segment, psi) = (k / 3, holes[k % 3]);
+            let theta = [b1.theta, b2.theta][segment];
+            let dl = 22.0 * theta * (psi - phis[segment]).cos();
+            assert!((angle - (90.0 + (dl / 25.5).to_degrees())).abs() < 1e-9);
+        }
+    }
+    // The physical claim: at the paper's 0.2 s per point no servo outruns an MG996R
+    // (60° in 0.17 s), with room to spare; ten times faster, some would.
+    assert!(largest < 0.5 * 60.0 / 0.17, "{largest} deg/s");
+    assert!(schedule.feasible());
+    let fast = solution.servo_schedule(&robot, 0.02, contikin::MG996R_SPEED_DEG_PER_S);
+    assert!(fast.max_speed_deg_per_s > 60.0 / 0.17 && !fast.feasible());
 }
