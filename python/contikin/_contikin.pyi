@@ -84,7 +84,11 @@ class Robot:
         pulley_radius_mm: float = 25.5,
         servo_neutral_deg: float = 90.0,
         servo_range_deg: tuple[float, float] = ...,  # (0.0, 180.0)
-    ) -> Robot: ...
+        servo_speed_deg_per_s: float = ...,  # the MG996R's, 60 deg in 0.17 s
+    ) -> Robot:
+        """A robot from segment dicts (see contikin.schema): the files' schema, or the
+        shorthand ``hole_angles_rad`` with every tendon on the actuator the other arguments
+        describe (pulley radius in mm, servo neutral, range in deg, speed in deg/s)."""
     @staticmethod
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""

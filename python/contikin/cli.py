@@ -338,6 +338,13 @@ def _trajectory(args: argparse.Namespace) -> int:
     else:
         print(f"{n_ok} of {len(points)} points converged, largest residual {summary['max_residual_mm']:.2e} mm, "
               f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s")
+    limits = np.array([t["actuator"].get("speed_deg_per_s", 60 / 0.17) for seg in robot.segments for t in seg["tendons"]])
+    speeds = np.abs(np.diff(cols["servo_angles"], axis=0)).max(axis=0) / args.dt if len(points) > 1 else 0 * limits
+    if np.any(speeds > limits):
+        k = int(np.argmax(speeds / limits))
+        print(f"contikin: warning: at dt = {args.dt} s servo {k + 1} turns at {speeds[k]:.0f} deg/s, above its "
+              f"actuator's {limits[k]:.0f} deg/s: the robot will lag the schedule (a larger --dt or more points help)",
+              file=sys.stderr)
     if n_ok < len(points):
         print(f"contikin: {len(points) - n_ok} of {len(points)} points not reached: points "
               f"{_listed(summary['failed_points'])}", file=sys.stderr)

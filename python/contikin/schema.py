@@ -22,10 +22,11 @@ class _ActuatorRequired(TypedDict):
 
 class Actuator(_ActuatorRequired, total=False):
     """The servo and pulley of one tendon (paper eq. 8): pulley radius (mm), the servo angle
-    at the straight robot (deg), its range (deg) and which way it turns to shorten the tendon
-    (``"normal"`` when left out)."""
+    at the straight robot (deg), its range (deg), which way it turns to shorten the tendon
+    (``"normal"`` when left out) and its speed (deg/s, the MG996R's when left out)."""
 
     direction: Literal["normal", "reversed"]
+    speed_deg_per_s: float
 
 
 class Tendon(TypedDict):

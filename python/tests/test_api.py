@@ -125,7 +125,8 @@ def test_keyword_robots_use_the_file_schema_and_round_trip():
     from_file = contikin.Robot.from_json(json.dumps(js))
     # ... and the keyword form rebuilds the same robot from what `segments` returns.
     segs = from_file.segments
-    assert segs[1]["tendons"][2]["actuator"] == {"pulley_radius_mm": 20.0, "neutral_deg": 90.0, "direction": "reversed", "min_deg": 10.0, "max_deg": 180.0}
+    assert segs[1]["tendons"][2]["actuator"] == {"pulley_radius_mm": 20.0, "neutral_deg": 90.0, "direction": "reversed",
+                                                 "min_deg": 10.0, "max_deg": 180.0, "speed_deg_per_s": 60 / 0.17}
     rebuilt = contikin.Robot(segs, from_file.convention, from_file.coupling)
     assert rebuilt.to_json() == from_file.to_json()
     q = [1.0, 0.4, 2.0, 0.9]

@@ -83,3 +83,13 @@ def test_send_to_a_simulated_board():
     assert "sent (" in r.stdout and "board reports (" in r.stdout
     bad = run("send", "0", "0", "400")
     assert bad.returncode == 1 and "nothing sent" in bad.stderr
+
+
+def test_trajectory_warns_when_a_servo_cannot_keep_up():
+    line = ("trajectory", "line", "--start", "201", "139", "104", "--end", "228", "-68", "104", "--n", "6")
+    r = run(*line, "--dt", "0.2")
+    assert r.returncode == 0 and "warning" not in r.stderr, r.stderr
+    # Ten times faster: the fastest servo needs more than the MG996R's 353 deg/s.
+    r = run(*line, "--dt", "0.02")
+    assert r.returncode == 0, r.stderr
+    assert "warning: at dt = 0.02 s servo" in r.stderr and "above its actuator's 353 deg/s" in r.stderr

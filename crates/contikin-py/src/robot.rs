@@ -108,7 +108,7 @@ impl PyRobot {
     /// `hole_angles_rad` (3 to 8 angles) and `bend_limit_rad` (in (0, pi]). Every tendon gets
     /// the same actuator: pulley radius (mm), servo neutral (deg), servo range (deg).
     #[new]
-    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0)))]
+    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S))]
     fn new(
         segments: &Bound<'_, PyList>,
         convention: &str,
@@ -116,6 +116,7 @@ impl PyRobot {
         pulley_radius_mm: f64,
         servo_neutral_deg: f64,
         servo_range_deg: (f64, f64),
+        servo_speed_deg_per_s: f64,
     ) -> PyResult<Self> {
         let actuator = Actuator {
             pulley_radius_mm,
@@ -123,6 +124,7 @@ impl PyRobot {
             direction: Default::default(),
             min_deg: servo_range_deg.0,
             max_deg: servo_range_deg.1,
+            speed_deg_per_s: servo_speed_deg_per_s,
         };
         if segments.is_empty() || segments.len() > MAX_SEGMENTS {
             let e = Error::SegmentsOutOfRange {

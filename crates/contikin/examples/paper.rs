@@ -89,12 +89,12 @@ fn main() {
     for (k, (t, r)) in targets.iter().zip(&solution.points).enumerate() {
         row(&robot, &format!("t = {:.1} s", 0.2 * k as f64), t, r);
     }
-    let schedule = solution.servo_schedule(&robot, 0.2, contikin::MG996R_SPEED_DEG_PER_S);
+    let schedule = solution.servo_schedule(&robot, 0.2);
     println!(
         "  largest joint step {:.3} rad, largest servo speed {:.0} deg/s (MG996R ~{:.0} deg/s): {}",
         solution.max_joint_step_rad(&robot),
         schedule.max_speed_deg_per_s,
-        schedule.speed_limit_deg_per_s,
+        contikin::MG996R_SPEED_DEG_PER_S,
         if schedule.feasible() {
             "feasible"
         } else {

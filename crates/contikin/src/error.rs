@@ -9,8 +9,8 @@ use crate::text::G;
 #[non_exhaustive]
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Error {
-    /// A robot length (mm) that must be a finite number greater than zero and at most
-    /// [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM) is not.
+    /// A robot parameter (a length in mm, a servo speed in deg/s) that must be a finite number
+    /// greater than zero and at most [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM) is not.
     #[error("segment {segment}: {field} must be finite, > 0 and at most {}, got {}", G(crate::MAX_COORDINATE_MM), G(*.value))]
     NotPositive {
         /// Index of the segment (0 = base).
@@ -93,6 +93,16 @@ pub enum Error {
         min_deg: f64,
         /// Upper end of the range (deg).
         max_deg: f64,
+    },
+    /// A schedule asks a servo to turn faster than its actuator's speed.
+    #[error("tendon {tendon}: servo speed {} deg/s is above its actuator's {} deg/s", G(*.speed_deg_per_s), G(*.limit_deg_per_s))]
+    ServoTooFast {
+        /// Index of the tendon in robot order.
+        tendon: usize,
+        /// The fastest the schedule turns it (deg/s).
+        speed_deg_per_s: f64,
+        /// Its actuator's speed (deg/s).
+        limit_deg_per_s: f64,
     },
     /// A slice has the wrong number of values.
     #[error("{what}: expected {expected} values, got {found}")]

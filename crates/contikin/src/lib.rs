@@ -32,12 +32,12 @@ pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use parallel::{CHUNK_POINTS, on_threads};
 pub use path::{MAX_COORDINATE_MM, circle, line, polyline};
 pub use robot::{
-    Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT, Robot,
-    RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
+    Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT,
+    MG996R_SPEED_DEG_PER_S, Robot, RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
 };
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
-pub use schedule::{MG996R_SPEED_DEG_PER_S, ServoSchedule, Steps};
+pub use schedule::{ServoSchedule, Steps};
 pub use tendons::TendonFit;
 pub use text::G;
 #[cfg(feature = "std")]

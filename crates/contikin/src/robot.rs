@@ -128,10 +128,24 @@ pub struct Actuator {
     pub min_deg: f64,
     /// Largest servo angle allowed (deg).
     pub max_deg: f64,
+    /// The fastest the servo turns (deg/s): a schedule asking more is not feasible
+    /// ([`ServoSchedule`](crate::ServoSchedule)). Files that leave it out get the MG996R's,
+    /// [`MG996R_SPEED_DEG_PER_S`].
+    #[cfg_attr(feature = "serde", serde(default = "mg996r_speed"))]
+    pub speed_deg_per_s: f64,
+}
+
+/// The MG996R's no-load speed, about 60° in 0.17 s at 4.8 V (deg/s): the paper's servo.
+pub const MG996R_SPEED_DEG_PER_S: f64 = 60.0 / 0.17;
+
+#[cfg(feature = "serde")]
+fn mg996r_speed() -> f64 {
+    MG996R_SPEED_DEG_PER_S
 }
 
 impl Actuator {
-    /// The paper's actuator: an MG996R servo (0–180°, neutral 90°) on a pulley of 25.5 mm.
+    /// The paper's actuator: an MG996R servo (0–180°, neutral 90°, 353 deg/s) on a pulley of
+    /// 25.5 mm.
     ///
     /// The paper does not print R; 25.5 mm (any value in 25.50–25.56 mm) reproduces its six
     /// printed servo angles exactly after rounding.
@@ -142,6 +156,7 @@ impl Actuator {
             direction: ServoDirection::Normal,
             min_deg: 0.0,
             max_deg: 180.0,
+            speed_deg_per_s: MG996R_SPEED_DEG_PER_S,
         }
     }
 
@@ -276,6 +291,7 @@ impl Segment {
                     value: a.neutral_deg,
                 });
             }
+            positive("speed_deg_per_s", a.speed_deg_per_s)?;
             let range_ok = a.min_deg.is_finite()
                 && a.max_deg.is_finite()
                 && a.min_deg < a.max_deg

@@ -6,9 +6,6 @@ use std::vec::Vec;
 use crate::parallel::CHUNK_POINTS;
 use crate::{Error, Robot, TendonValues, TrajectorySolution};
 
-/// The MG996R's no-load speed, about 60° in 0.17 s (deg/s).
-pub const MG996R_SPEED_DEG_PER_S: f64 = 60.0 / 0.17;
-
 /// The largest changes between neighbouring points of a solved trajectory.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Steps {
@@ -60,16 +57,16 @@ pub struct ServoSchedule {
     pub max_step_deg: f64,
     /// Largest |Δγ|/dt over neighbouring points and servos (deg/s).
     pub max_speed_deg_per_s: f64,
-    /// The speed limit compared against (deg/s).
-    pub speed_limit_deg_per_s: f64,
+    /// The first servo (robot order) turned faster than its actuator's `speed_deg_per_s`.
+    pub too_fast: Option<Error>,
     /// The first servo angle outside its range, if any.
     pub out_of_range: Option<Error>,
 }
 
 impl ServoSchedule {
-    /// True when no servo must turn faster than the limit and none leaves its range.
+    /// True when no servo must turn faster than its actuator can and none leaves its range.
     pub fn feasible(&self) -> bool {
-        self.max_speed_deg_per_s <= self.speed_limit_deg_per_s && self.out_of_range.is_none()
+        self.too_fast.is_none() && self.out_of_range.is_none()
     }
 }
 
@@ -129,14 +126,9 @@ impl<const N: usize> TrajectorySolution<N> {
         Ok(steps)
     }
 
-    /// Servo angles at every point (paper eq. 8), the largest servo speed at `dt_s` (s)
-    /// between points, checked against `speed_limit_deg_per_s` and the servo ranges.
-    pub fn servo_schedule(
-        &self,
-        robot: &Robot<N>,
-        dt_s: f64,
-        speed_limit_deg_per_s: f64,
-    ) -> ServoSchedule {
+    /// Servo angles at every point (paper eq. 8) with `dt_s` (s) between points, checked
+    /// against every actuator's speed and range.
+    pub fn servo_schedule(&self, robot: &Robot<N>, dt_s: f64) -> ServoSchedule {
         let width = robot.n_tendons();
         let mut flat = std::vec![0.0; self.points.len() * width];
         let steps = self.servo_angles_into(robot, &mut flat).unwrap_or_default();
@@ -147,13 +139,26 @@ impl<const N: usize> TrajectorySolution<N> {
         let out_of_range = angles_deg
             .iter()
             .find_map(|a| robot.check_servo_angles(a).err());
+        let too_fast = robot.tendons().enumerate().find_map(|(tendon, t)| {
+            let largest = angles_deg
+                .windows(2)
+                .map(|w| (w[1][tendon] - w[0][tendon]).abs())
+                .fold(0.0, f64::max);
+            let speed_deg_per_s = largest / dt_s;
+            let limit_deg_per_s = t.actuator.speed_deg_per_s;
+            (speed_deg_per_s > limit_deg_per_s).then_some(Error::ServoTooFast {
+                tendon,
+                speed_deg_per_s,
+                limit_deg_per_s,
+            })
+        });
         let max_step = steps.max_servo_step_deg;
         ServoSchedule {
             angles_deg,
             dt_s,
             max_step_deg: max_step,
             max_speed_deg_per_s: max_step / dt_s,
-            speed_limit_deg_per_s,
+            too_fast,
             out_of_range,
         }
     }

@@ -139,7 +139,7 @@ fn paper_target_servo_schedule_is_within_mg996r_speed_at_the_papers_rate() {
     )
     .unwrap();
     let solution = robot.solve_trajectory(targets, None, Solver::Robust(IkOptions::default()));
-    let schedule = solution.servo_schedule(&robot, 0.2, contikin::MG996R_SPEED_DEG_PER_S);
+    let schedule = solution.servo_schedule(&robot, 0.2);
     assert_eq!(schedule.angles_deg.len(), 6);
     // Independent: the speed is the largest angle change over dt, from the angles themselves.
     let mut largest: f64 = 0.0;
@@ -166,6 +166,6 @@ fn paper_target_servo_schedule_is_within_mg996r_speed_at_the_papers_rate() {
     // (60° in 0.17 s), with room to spare; ten times faster, some would.
     assert!(largest < 0.5 * 60.0 / 0.17, "{largest} deg/s");
     assert!(schedule.feasible());
-    let fast = solution.servo_schedule(&robot, 0.02, contikin::MG996R_SPEED_DEG_PER_S);
+    let fast = solution.servo_schedule(&robot, 0.02);
     assert!(fast.max_speed_deg_per_s > 60.0 / 0.17 && !fast.feasible());
 }

@@ -43,6 +43,21 @@ fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
             ),
             "{err:?}"
         );
+        let slow = Actuator {
+            speed_deg_per_s: bad,
+            ..Actuator::paper()
+        };
+        let err = Segment::new(155.0, 22.0, 1.0, &holes(), slow).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NotPositive {
+                    field: "speed_deg_per_s",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
         let actuator = Actuator {
             pulley_radius_mm: bad,
             ..Actuator::paper()

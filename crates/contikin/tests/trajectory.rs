@@ -275,25 +275,46 @@ fn paper_solver_follows_the_fig8_line_from_a_good_start() {
 }
 
 #[test]
-fn servo_schedule_flags_speeds_over_the_limit() {
-    let robot = Robot::paper();
+fn servo_schedule_flags_servos_faster_than_their_actuator() {
     let targets = fig8_line(6);
+    let robot = Robot::paper();
     let solution = robot.solve_trajectory(targets, None, Solver::default());
-    let fast = solution.servo_schedule(&robot, 0.2, 1e6);
-    assert!(fast.feasible());
-    let slow = solution.servo_schedule(&robot, 0.2, 10.0);
-    assert!(!slow.feasible());
-    assert_eq!(slow.max_speed_deg_per_s, fast.max_speed_deg_per_s);
+    let schedule = solution.servo_schedule(&robot, 0.2);
+    assert!(schedule.feasible(), "{:?}", schedule.too_fast);
+    // The fastest servo, found from the angles themselves.
+    let (fastest, speed) = (0..6)
+        .map(|k| {
+            let s = schedule
+                .angles_deg
+                .windows(2)
+                .map(|w| (w[1][k] - w[0][k]).abs())
+                .fold(0.0, f64::max);
+            (k, s / 0.2)
+        })
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    assert!((schedule.max_speed_deg_per_s - speed).abs() < 1e-9);
+    // Give only that servo an actuator just slower than it is asked to turn: it alone is named.
+    let mut segments = robot.segments().clone();
+    let tendon = &mut segments[fastest / 3].tendons[fastest % 3];
+    tendon.actuator.speed_deg_per_s = 0.99 * speed;
+    let slowed = Robot::new(segments, robot.convention(), robot.coupling()).unwrap();
+    let schedule = solution.servo_schedule(&slowed, 0.2);
+    assert!(!schedule.feasible());
+    assert_eq!(
+        schedule.too_fast,
+        Some(contikin::Error::ServoTooFast {
+            tendon: fastest,
+            speed_deg_per_s: speed,
+            limit_deg_per_s: 0.99 * speed
+        })
+    );
     // Straight robot, all servos at neutral: zero speed.
     let still = robot.solve_trajectory(
         [Vector3::new(0.0, 0.0, 310.0); 3],
         Some(&Config::straight()),
         Solver::default(),
     );
-    assert_eq!(
-        still.servo_schedule(&robot, 0.1, 1.0).max_speed_deg_per_s,
-        0.0
-    );
+    assert_eq!(still.servo_schedule(&robot, 0.1).max_speed_deg_per_s, 0.0);
 }
 
 #[test]
