@@ -5,7 +5,7 @@ Millimetres and radians everywhere; degrees only for servo angles. Arrays are fl
 >>> import contikin
 >>> robot = contikin.Robot.paper()
 >>> r = robot.ik([100.0, -100.0, 230.0])
->>> r.converged, bool(r.residual < 1e-6)
+>>> r.converged, bool(r.residual_mm < 1e-6)
 (True, True)
 >>> robot.servo_angles([5.8336, 0.3105, 5.7595, 1.4306]).round().tolist()
 [83.0, 81.0, 105.0, 32.0, 85.0, 154.0]

@@ -20,16 +20,23 @@ class IkResult:
     def q(self) -> NDArray[np.float64]:
         """Configuration (dof,) (rad; phi in [0, 2 pi)): the best one when not converged."""
     @property
-    def converged(self) -> bool: ...
+    def converged(self) -> bool:
+        """True when the residual is below the tolerance inside the bend limits."""
     @property
-    def iterations(self) -> int: ...
+    def iterations(self) -> int:
+        """Iterations used, over every attempt."""
     @property
-    def restarts(self) -> int: ...
+    def restarts(self) -> int:
+        """Restarts from other starts (0 when the first attempt succeeded)."""
     @property
-    def residual(self) -> float:
+    def residual_mm(self) -> float:
         """Distance from the tip of q to the target (mm)."""
     @property
-    def status(self) -> _Status: ...
+    def residual(self) -> float:
+        """Deprecated name of residual_mm (warns)."""
+    @property
+    def status(self) -> _Status:
+        """How the solve ended; only "converged" is a solution."""
 
 class BatchResult:
     """Independently solved targets: one row per point."""
@@ -47,8 +54,11 @@ class BatchResult:
     def restarts(self) -> NDArray[np.uint32]:
         """Restarts from other starts per point (N,)."""
     @property
-    def residual(self) -> NDArray[np.float64]:
+    def residual_mm(self) -> NDArray[np.float64]:
         """Distance from each tip to its target (N,) (mm)."""
+    @property
+    def residual(self) -> NDArray[np.float64]:
+        """Deprecated name of residual_mm (warns)."""
     @property
     def status(self) -> list[_Status]:
         """Status of each point, as in IkResult.status."""
@@ -58,7 +68,8 @@ class BatchResult:
     @property
     def all_converged(self) -> bool:
         """True when every point converged."""
-    def __len__(self) -> int: ...
+    def __len__(self) -> int:
+        """Number of points."""
 
 @final
 class TrajectoryResult(BatchResult):
@@ -93,29 +104,40 @@ class Robot:
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""
     @staticmethod
-    def from_toml(text: str) -> Robot: ...
+    def from_toml(text: str) -> Robot:
+        """A robot from a TOML description (as to_toml writes); unknown keys are errors."""
     @staticmethod
-    def from_json(text: str) -> Robot: ...
-    def to_toml(self) -> str: ...
-    def to_json(self) -> str: ...
+    def from_json(text: str) -> Robot:
+        """A robot from a JSON description (as to_json writes); unknown keys are errors."""
+    def to_toml(self) -> str:
+        """The description as TOML (the format --robot reads)."""
+    def to_json(self) -> str:
+        """The description as JSON."""
     @property
-    def n_segments(self) -> int: ...
+    def n_segments(self) -> int:
+        """Number of segments (1 to 4)."""
     @property
-    def dof(self) -> int: ...
+    def dof(self) -> int:
+        """Configuration variables: (phi, theta) per segment."""
     @property
-    def n_tendons(self) -> int: ...
+    def n_tendons(self) -> int:
+        """Tendons (and servos) in all."""
     @property
-    def convention(self) -> Literal["paper", "torsion-free"]: ...
+    def convention(self) -> Literal["paper", "torsion-free"]:
+        """How phi is measured: the paper's twisting chain or the torsion-free one."""
     @property
-    def coupling(self) -> Literal["uncoupled", "pass-through"]: ...
+    def coupling(self) -> Literal["uncoupled", "pass-through"]:
+        """Whether a tendon also changes length with the segments it passes through."""
     @property
-    def reach_mm(self) -> float: ...
+    def reach_mm(self) -> float:
+        """Segment lengths added up (mm): nothing farther from the base is reachable."""
     @property
     def segments(self) -> list[Segment]:
         """The segments, base first, in the robot files' schema: ``Robot(robot.segments,
         robot.convention, robot.coupling)`` rebuilds the robot."""
     @property
-    def bend_limits_rad(self) -> list[float]: ...
+    def bend_limits_rad(self) -> list[float]:
+        """Each segment's largest bend angle theta_max (rad)."""
     def position(self, q: ArrayLike) -> NDArray[np.float64]:
         """Tip position (mm): (3,) for q (dof,), (N, 3) for (N, dof)."""
     def pose(self, q: ArrayLike) -> NDArray[np.float64]:
@@ -130,41 +152,65 @@ class Robot:
         """Backbone points (M, 3) (mm), base first."""
     def disk_frames(self, q: ArrayLike, disks_per_segment: int = 5) -> NDArray[np.float64]:
         """Torsion-free disk frames (M, 4, 4) (mm), base first."""
-    def config_from_tendons(self, displacements: ArrayLike) -> NDArray[np.float64]: ...
-    def config_from_servo_angles(self, angles: ArrayLike) -> NDArray[np.float64]: ...
+    def config_from_tendons(self, displacements: ArrayLike) -> NDArray[np.float64]:
+        """The configuration whose tendon length changes (mm) fit best: (n_tendons,) gives
+        (dof,), (N, n_tendons) gives (N, dof)."""
+    def config_from_servo_angles(self, angles: ArrayLike) -> NDArray[np.float64]:
+        """The configuration servo angles (deg) produce; angles outside a servo's range raise
+        ValueError. Shapes as config_from_tendons."""
     def ik(
         self,
         target: ArrayLike,
         q0: ArrayLike | None = None,
         solver: Literal["robust", "paper"] = "robust",
-        tol: float = 1e-6,
+        tolerance_mm: float = 1e-6,
         max_iter: int = 100,
         max_restarts: int = 12,
-    ) -> IkResult: ...
+        *,
+        tol: float | None = None,
+    ) -> IkResult:
+        """Inverse kinematics of one target (mm): "robust" (damped least squares with restarts,
+        inside the bend limits) or "paper" (eq. 12 as published, from q0)."""
     def solve_trajectory(
         self,
         points: ArrayLike,
         q0: ArrayLike | None = None,
         solver: Literal["robust", "paper"] = "robust",
-        tol: float = 1e-6,
+        tolerance_mm: float = 1e-6,
         max_iter: int = 100,
         max_restarts: int = 12,
-    ) -> TrajectoryResult: ...
+        *,
+        tol: float | None = None,
+    ) -> TrajectoryResult:
+        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer."""
     def solve_batch(
         self,
         points: ArrayLike,
         q0: ArrayLike | None = None,
         threads: int | None = None,
-        tol: float = 1e-6,
+        tolerance_mm: float = 1e-6,
         max_iter: int = 100,
         max_restarts: int = 12,
-    ) -> BatchResult: ...
+        *,
+        tol: float | None = None,
+    ) -> BatchResult:
+        """Solves every point (N, 3) (mm) independently on `threads` threads (all cores when
+        None); the answers do not depend on the thread count."""
 
 def line(a: ArrayLike, b: ArrayLike, n: int) -> NDArray[np.float64]:
     """n points from a to b (mm), both ends included: (n, 3)."""
 
-def circle(center: ArrayLike, radius: float, n: int, normal: ArrayLike | None = None) -> NDArray[np.float64]:
-    """n points around a circle (mm) in the plane normal to `normal` (default z): (n, 3)."""
+def circle(
+    center: ArrayLike,
+    radius_mm: float | None = None,
+    n: int | None = None,
+    normal: ArrayLike | None = None,
+    *,
+    radius: float | None = None,
+) -> NDArray[np.float64]:
+    """n points around the circle of radius_mm about center (mm) in the plane normal to
+    `normal` (default z): (n, 3). radius_mm and n are required (`radius` is the deprecated
+    name of radius_mm)."""
 
 def polyline(points: ArrayLike, n: int) -> NDArray[np.float64]:
     """n points evenly by arc length along a polyline (M, 3) (mm): (n, 3)."""
@@ -185,21 +231,41 @@ class Board:
         device: int | None = None,
         model: Literal["micro6", "mini12", "mini18", "mini24"] = "mini12",
         timeout_ms: int = 200,
-    ) -> Board: ...
+    ) -> Board:
+        """Opens a board on a serial port; `calibration` is a TOML file of [[channels]], else
+        tendon i on channel i with the MG996R's nominal 1000-2000 us over 0-180 deg. Every
+        command is confirmed by the board."""
     @staticmethod
-    def simulated(protocol: Literal["maestro", "ssc32"] = "maestro", channels: int = 6, calibration: str | None = None) -> Board: ...
-    def set_angles(self, angles: ArrayLike) -> None: ...
+    def simulated(protocol: Literal["maestro", "ssc32"] = "maestro", channels: int = 6, calibration: str | None = None) -> Board:
+        """A board simulated in memory, speaking the same bytes as the real one."""
+    def set_angles(self, angles: ArrayLike) -> None:
+        """Moves every servo (deg, tendon order); nothing is sent unless every angle is inside
+        its channel's calibrated range."""
     def positions(self) -> NDArray[np.float64]:
         """Reported pulse widths (us)."""
     def angles(self) -> NDArray[np.float64]:
         """Reported angles (deg)."""
-    def moving(self) -> bool: ...
-    def errors(self) -> list[str]: ...
-    def go_home(self) -> None: ...
+    def moving(self) -> bool:
+        """True while a servo is still moving to its target."""
+    def errors(self) -> list[str]:
+        """The board's error flags by name (reading clears them; the SSC-32 reports none)."""
+    def go_home(self) -> None:
+        """Every servo to its home position."""
+    def check_robot(self, robot: Robot) -> None:
+        """Raises ValueError unless the board maps one channel per tendon of `robot` and every
+        actuator's range (the robot file's, what the kinematics may ask for) lies inside its
+        channel's calibrated range (what the board sends)."""
     def play(
-        self, trajectory: TrajectoryResult | ArrayLike, dt: float, wait: bool = False, allow_unconverged: bool = False
+        self,
+        trajectory: BatchResult | ArrayLike,
+        dt_s: float | None = None,
+        wait: bool = False,
+        allow_unconverged: bool = False,
+        *,
+        dt: float | None = None,
     ) -> int:
-        """Sends each row of servo angles (deg) every `dt` seconds. Every row is checked before the
+        """Sends each row of servo angles (deg) every `dt_s` seconds (required; `dt` is its
+        deprecated name). Every row is checked before the
         first is sent; a TrajectoryResult with unconverged points is refused (ValueError) unless
         `allow_unconverged`. The GIL is released; Ctrl-C stops the stream. Returns the rows sent."""
         ...

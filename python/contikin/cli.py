@@ -147,7 +147,7 @@ def _columns(result: TrajectoryResult | list[TrajectoryResult]) -> dict[str, np.
         "q": np.vstack([p.q for p in parts]),
         "converged": np.concatenate([p.converged for p in parts]),
         "iterations": np.concatenate([p.iterations for p in parts]),
-        "residual": np.concatenate([p.residual for p in parts]),
+        "residual": np.concatenate([p.residual_mm for p in parts]),
         "servo_angles": np.vstack([p.servo_angles for p in parts]),
         "status": np.array([s for p in parts for s in p.status]),
     }
@@ -166,7 +166,7 @@ def _demo(args: argparse.Namespace) -> int:
     print("\nInverse kinematics of the paper's target (100, -100, 230) mm:")
     target = np.array([100.0, -100.0, 230.0])
     r = robot.ik(target)
-    print(f"  {r.status}, residual {r.residual:.2e} mm, {r.iterations} iterations")
+    print(f"  {r.status}, residual {r.residual_mm:.2e} mm, {r.iterations} iterations")
     print(f"  q = {_fmt(r.q)} rad")
     print(f"  servo angles = {_fmt(robot.servo_angles(r.q, check=False), 1)} deg")
 
@@ -176,7 +176,7 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"  {'t (s)':>5}  {'target (mm)':>24}  {'residual (mm)':>13}  {'q (rad)':>34}  servo angles (deg)")
     for k in range(len(line)):
         print(
-            f"  {0.2 * k:5.1f}  {_fmt(line[k], 1):>24}  {tl.residual[k]:13.2e}  "
+            f"  {0.2 * k:5.1f}  {_fmt(line[k], 1):>24}  {tl.residual_mm[k]:13.2e}  "
             f"{_fmt(tl.q[k]):>34}  {_fmt(tl.servo_angles[k], 1)}"
         )
     print(f"  largest servo step {tl.max_servo_step:.1f} deg in 0.2 s = {tl.max_servo_step / 0.2:.0f} deg/s")
@@ -185,7 +185,7 @@ def _demo(args: argparse.Namespace) -> int:
     tc = robot.solve_trajectory(circle)
     ok = int(tc.converged.sum())
     print(f"\nCircle r = 140 mm about (0, 0, 250) mm: {ok} of {len(tc)} points converged, "
-          f"largest joint step {tc.max_joint_step:.4f} rad, largest residual {tc.residual.max():.1e} mm")
+          f"largest joint step {tc.max_joint_step:.4f} rad, largest residual {tc.residual_mm.max():.1e} mm")
 
     try:
         import matplotlib
@@ -201,9 +201,9 @@ def _demo(args: argparse.Namespace) -> int:
     ax = plot.robot(robot, r.q)
     ax.scatter(*target, color="tab:red", s=40, marker="*", label="target (100, -100, 230) mm", zorder=5)
     ax.legend(loc="upper left", fontsize="small")
-    ax.set_title(f"Paper's target reached: residual {r.residual:.1e} mm")
+    ax.set_title(f"Paper's target reached: residual {r.residual_mm:.1e} mm")
     written.append(plot.save(ax, out / "paper_target.png"))
-    ax = plot.trajectory(robot, tl, line, instants=6, dt=0.2)
+    ax = plot.trajectory(robot, tl, line, instants=6, dt_s=0.2)
     ax.set_title("Fig. 8 line A(201, 139, 104) → B(228, -68, 104) mm, 1 s")
     written.append(plot.save(ax, out / "line_trajectory.png"))
     ax2 = plot.servo_angles(tl, 0.2, model=robot)
@@ -246,13 +246,13 @@ def _ik(args: argparse.Namespace) -> int:
     if args.json:
         _print_json({
             "target_mm": target.tolist(), "status": r.status, "converged": r.converged,
-            "residual_mm": r.residual, "iterations": r.iterations, "restarts": r.restarts,
+            "residual_mm": r.residual_mm, "iterations": r.iterations, "restarts": r.restarts,
             "q_rad": r.q.tolist(), "servo_angles_deg": None if servo is None else servo.tolist(),
         })
     else:
         print(f"target   {_fmt(target, 3)} mm")
         print(f"status   {r.status} ({r.iterations} iterations, {r.restarts} restarts)")
-        print(f"residual {r.residual:.3e} mm")
+        print(f"residual {r.residual_mm:.3e} mm")
         print(f"q        {_fmt(r.q)} rad (phi1, theta1, phi2, theta2, ...)")
         print(f"servo    {'none: q is outside what the servos can take' if servo is None else _fmt(servo, 2) + ' deg'}")
     if not r.converged:
@@ -260,7 +260,7 @@ def _ik(args: argparse.Namespace) -> int:
         if args.solver == "paper" and r.status in ("diverged", "outside-limits", "max-iterations"):
             hint = ("; the paper's eq. (12) ran away from this start (it loses rank at the straight pose): "
                     "start it nearer with --q0, or use --solver robust")
-        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm{hint}",
+        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual_mm:.3g} mm{hint}",
               file=sys.stderr)
         return 1
     return 0
@@ -322,7 +322,7 @@ def _trajectory(args: argparse.Namespace) -> int:
         from contikin import plot
 
         every = max(1, len(points) // 2000)
-        ax = plot.trajectory(robot, cols["q"][::every], points[::every], dt=args.dt * every)
+        ax = plot.trajectory(robot, cols["q"][::every], points[::every], dt_s=args.dt * every)
         ax.set_title(f"{args.shape}: {n_ok} of {len(points)} points converged")
         _write_checked(plot_path, "--plot", lambda: plot.save(ax, plot_path))
     servo_step = float(np.abs(np.diff(cols["servo_angles"], axis=0)).max()) if len(points) > 1 else 0.0
@@ -356,7 +356,7 @@ def _send(args: argparse.Namespace) -> int:
     robot, target = _robot(args), _target(args)
     r = robot.ik(target)
     if not r.converged:
-        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual:.3g} mm; nothing sent",
+        print(f"contikin: target {_fmt(target, 3)} mm not reached ({r.status}): best residual {r.residual_mm:.3g} mm; nothing sent",
               file=sys.stderr)
         return 1
     try:
@@ -369,6 +369,7 @@ def _send(args: argparse.Namespace) -> int:
         else:
             board = contikin.Board.open(args.port, args.protocol, baud=args.baud, calibration=args.calibration,
                                         channels=robot.n_tendons)
+        board.check_robot(robot)
         board.set_angles(angles)
         reported = board.angles()
     except (OSError, ValueError, TypeError, OverflowError) as e:
@@ -396,6 +397,13 @@ def _finite_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
     return value
 
 
@@ -443,7 +451,7 @@ def _parser() -> argparse.ArgumentParser:
     circle = shapes.add_parser("circle", help="about CENTER with RADIUS (mm)")
     circle.add_argument("--center", nargs=3, type=_finite_float, required=True, metavar=("X", "Y", "Z"),
                         help="centre (mm)")
-    circle.add_argument("--radius", type=_finite_float, required=True, metavar="MM", help="radius (mm)")
+    circle.add_argument("--radius", type=_positive_float, required=True, metavar="MM", help="radius (mm)")
     circle.add_argument("--normal", nargs=3, type=_finite_float, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"),
                         help="normal of the circle's plane (any length; default: +z)")
     for sp in (line, circle):

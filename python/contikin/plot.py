@@ -6,6 +6,7 @@ given (or new ones) and returns them; coordinates are in mm, time in s, servo an
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence, cast
 
@@ -107,11 +108,11 @@ def trajectory(
     ax: Axes3D | None = None,
     *,
     instants: int = 5,
-    dt: float | None = None,
+    dt_s: float | None = None,
 ) -> Axes3D:
     """Draws the targets (rings), the tip path of ``result`` (a TrajectoryResult or its
     ``q``, ``(N, dof)``) and the robot at ``instants`` points spread along it, each labelled
-    with its time (``dt`` seconds between points) or its point number (Fig. 7). Points that
+    with its time (``dt_s`` seconds between points) or its point number (Fig. 7). Points that
     did not converge are crossed out. On a closed path (one that ends where it starts, or a
     step before) the poses are spread over one lap."""
     ax = _axes3d(ax)
@@ -125,7 +126,7 @@ def trajectory(
     picks = np.unique(np.linspace(0, n - 1, max(instants, 1), endpoint=not closed).round().astype(int))
     for j, k in enumerate(picks):
         robot(model, q[k], ax, tendons=False, alpha=0.35 + 0.65 * (j + 1) / len(picks), legend=j == len(picks) - 1)
-        when = f"t = {k * dt:g} s" if dt is not None else f"point {k}"
+        when = f"t = {k * dt_s:g} s" if dt_s is not None else f"point {k}"
         ax.text(*tips[k], "  " + when, fontsize="small", color="0.2")
     ax.plot(*tips.T, color="tab:red", lw=1.5, label="tip path", zorder=4)
     every = max(1, n // 40)
@@ -145,12 +146,14 @@ _TENDON_STYLES = ["-", "--", ":", "-.", (0, (5, 1)), (0, (1, 1)), (0, (3, 1, 1, 
 
 def servo_angles(
     result: BatchResult | np.ndarray,
-    dt: float,
+    dt_s: float | None = None,
     ax: Axes | None = None,
     *,
     model: Robot | None = None,
+    dt: float | None = None,
 ) -> Axes:
-    """Plots every servo angle (deg) against time (s), ``dt`` seconds between points (Fig. 8);
+    """Plots every servo angle (deg) against time (s), ``dt_s`` seconds between points (Fig. 8;
+    ``dt`` is its deprecated name);
     ``result`` is a TrajectoryResult or its ``servo_angles``, ``(N, n_tendons)``. With the
     ``model``, each curve is named and coloured by its segment and tendon (hole angle) and the
     servos' ranges are drawn."""
@@ -158,8 +161,13 @@ def servo_angles(
         import matplotlib.pyplot as plt
 
         _, ax = plt.subplots(figsize=(7.5, 4.5))
+    if dt is not None:
+        warnings.warn("'dt' is deprecated, use 'dt_s' (the name carries the unit)", DeprecationWarning, stacklevel=2)
+        dt_s = dt if dt_s is None else dt_s
+    if dt_s is None:
+        raise TypeError("servo_angles() missing required argument 'dt_s' (s between points)")
     angles = np.asarray(getattr(result, "servo_angles", result), dtype=float)
-    t = np.arange(len(angles)) * dt
+    t = np.arange(len(angles)) * dt_s
     marker = "o" if len(t) <= 30 else None
     if model is not None:
         for column, (i, k, psi) in zip(angles.T, _tendons(model)):

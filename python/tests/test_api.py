@@ -73,13 +73,13 @@ def test_disk_frames_and_backbone(robot):
 
 def test_ik_result(robot):
     r = robot.ik([100, -100, 230])
-    assert r.converged and r.status == "converged" and r.residual < 1e-6
+    assert r.converged and r.status == "converged" and r.residual_mm < 1e-6
     assert r.q.shape == (4,) and r.q.dtype == np.float64
     assert_allclose(robot.position(r.q), [100, -100, 230], atol=1e-6)
     assert "converged" in repr(r)
     far = robot.ik([0, 0, 400])
     assert not far.converged and far.status == "unreachable"
-    assert abs(far.residual - 90.0) < 1e-6
+    assert abs(far.residual_mm - 90.0) < 1e-6
     p = robot.ik([100, -100, 230], q0=Q_PAPER, solver="paper")
     assert p.converged and p.iterations <= 5
 
@@ -176,3 +176,40 @@ def test_ik_round_trip(b):
     assert r.converged
     assert np.linalg.norm(robot.position(r.q) - target) < 1e-6
     assert np.all(r.q[1::2] <= np.pi / 2 + 1e-12) and np.all(r.q[1::2] >= 0)
+
+
+def test_old_unit_less_names_still_work_with_a_deprecation_warning(robot):
+    target = [100.0, -100.0, 230.0]
+    with pytest.warns(DeprecationWarning, match="'tol' is deprecated, use 'tolerance_mm'"):
+        old = robot.ik(target, tol=1e-3)
+    new = robot.ik(target, tolerance_mm=1e-3)
+    assert_array_equal(old.q, new.q)
+    assert_array_equal(robot.ik(target, None, "robust", 1e-3).q, new.q)  # positional as before
+    with pytest.warns(DeprecationWarning, match="'residual' is deprecated, use 'residual_mm'"):
+        assert old.residual == old.residual_mm
+    with pytest.raises(TypeError, match="give 'tolerance_mm' or its old name 'tol', not both"):
+        robot.ik(target, tolerance_mm=1e-3, tol=1e-4)
+    for solve in (robot.solve_trajectory, robot.solve_batch):
+        with pytest.warns(DeprecationWarning, match="'tol'"):
+            r = solve([target], tol=1e-3)
+        with pytest.warns(DeprecationWarning, match="'residual'"):
+            assert_array_equal(r.residual, r.residual_mm)
+    with pytest.warns(DeprecationWarning, match="'radius' is deprecated, use 'radius_mm'"):
+        assert_array_equal(contikin.circle([0, 0, 250], n=8, radius=140), contikin.circle([0, 0, 250], 140, 8))
+    with pytest.raises(TypeError, match="missing required argument 'radius_mm'"):
+        contikin.circle([0, 0, 250], n=8)
+    board = contikin.Board.simulated("maestro")
+    with pytest.warns(DeprecationWarning, match="'dt' is deprecated, use 'dt_s'"):
+        assert board.play(np.full((2, 6), 90.0), dt=0.001) == 2
+    with pytest.raises(TypeError, match="missing required argument 'dt_s'"):
+        board.play(np.full((2, 6), 90.0))
+
+
+def test_board_checks_that_a_robot_fits_its_calibration(robot, tmp_path):
+    contikin.Board.simulated("maestro").check_robot(robot)  # 0-180 deg both sides
+    with pytest.raises(ValueError, match="robot: 6 tendons, but the board maps 3 channels"):
+        contikin.Board.simulated("maestro", channels=3).check_robot(robot)
+    cal = tmp_path / "cal.toml"
+    cal.write_text("".join(f"[[channels]]\nchannel = {k}\n" + ("min_deg = 20.0\n" if k == 4 else "") for k in range(6)))
+    with pytest.raises(ValueError, match=r"tendon 4's servo range \[0, 180\] deg is outside channel 4's calibrated range \[20, 180\] deg"):
+        contikin.Board.simulated("maestro", calibration=str(cal)).check_robot(robot)

@@ -51,7 +51,7 @@ def test_trajectory_csv_and_plot(tmp_path):
         (("ik", "0", "0", "300", "--solver", "magic"), "invalid choice: 'magic'"),
         (("ik", "0", "0", "300", "--robot", "/nonexistent/robot.toml"), "cannot read robot file"),
         (("ik", "nan", "0", "300"), "must be finite"),
-        (("trajectory", "circle", "--center", "0", "0", "250", "--radius", "-3"), "radius: must be finite and > 0"),
+        (("trajectory", "circle", "--center", "0", "0", "250", "--radius", "-3"), "argument --radius: must be finite and > 0, got -3"),
         (("trajectory", "line", "--start", "0", "0", "0", "--end", "1", "1", "1", "--n", "0"), "argument --n: must be at least 1, got 0"),
         (("frobnicate",), "invalid choice: 'frobnicate'"),
     ],

@@ -19,3 +19,16 @@ def test_readme_python_blocks_run():
 def test_docstring_examples():
     failures, tried = doctest.testmod(contikin, verbose=False)
     assert tried > 0 and failures == 0
+
+
+def test_every_public_name_in_the_stubs_is_documented():
+    import ast
+
+    stub = Path(contikin.__file__).with_name("_contikin.pyi")
+    tree = ast.parse(stub.read_text())
+    missing = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.ClassDef, ast.FunctionDef)) and not node.name.startswith("_"):
+            if ast.get_docstring(node) is None:
+                missing.append(node.name)
+    assert missing == []

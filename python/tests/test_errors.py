@@ -48,8 +48,8 @@ def test_target_and_point_shapes(robot):
 def test_bad_options(robot):
     with pytest.raises(ValueError, match="solver: expected 'robust' or 'paper'"):
         robot.ik([0, 0, 300], solver="newton")
-    with pytest.raises(ValueError, match=r"tol: must be within \[3.1e-08, 3.1\] mm for this robot"):
-        robot.ik([0, 0, 300], tol=0)
+    with pytest.raises(ValueError, match=r"tolerance_mm: must be within \[3.1e-08, 3.1\] mm for this robot"):
+        robot.ik([0, 0, 300], tolerance_mm=0)
     with pytest.raises(ValueError, match="max_iter: must be at least 1"):
         robot.solve_trajectory([[0, 0, 300]], max_iter=0)
     with pytest.raises(ValueError, match="threads: must be at least 1"):
@@ -58,7 +58,7 @@ def test_bad_options(robot):
         robot.backbone([0, 0, 0, 0], points_per_segment=0)
     with pytest.raises(ValueError, match="n: must be at least 1"):
         contikin.line([0, 0, 0], [1, 1, 1], 0)
-    with pytest.raises(ValueError, match="radius: must be finite and > 0"):
+    with pytest.raises(ValueError, match=r"radius_mm: must be finite and > 0 \(mm\)"):
         contikin.circle([0, 0, 0], -1.0, 5)
     with pytest.raises(ValueError, match="circle normal: must have a length of at least 1e-12"):
         contikin.circle([0, 0, 0], 1.0, 5, normal=[0, 0, 0])

@@ -36,9 +36,9 @@ def test_rule1_play_refuses_unconverged_points_unless_asked(robot):
     board = contikin.Board.simulated("maestro")
     before = board.positions().copy()
     with pytest.raises(ValueError, match=r"1 of 3 points did not converge \(points 1\); nothing was sent"):
-        board.play(t, dt=0.001)
+        board.play(t, dt_s=0.001)
     np.testing.assert_array_equal(board.positions(), before)
-    assert board.play(t, dt=0.001, allow_unconverged=True) == 3
+    assert board.play(t, dt_s=0.001, allow_unconverged=True) == 3
 
 
 def test_rule1_play_checks_every_row_before_the_first():
@@ -47,7 +47,7 @@ def test_rule1_play_checks_every_row_before_the_first():
     rows = np.full((3, 6), 80.0)
     rows[2, 2] = 190.0
     with pytest.raises(ValueError, match=r"row 2: channel 2: 190 deg is outside the calibrated range \[0, 180\] deg"):
-        board.play(rows, dt=0.001)
+        board.play(rows, dt_s=0.001)
     np.testing.assert_array_equal(board.positions(), before)
 
 
@@ -106,7 +106,7 @@ def test_rule3_absurd_play_times_are_value_errors_not_panics():
     board = contikin.Board.simulated("maestro")
     for dt in (1e300, 1e20, -1.0, float("nan"), 0.0):
         with pytest.raises(ValueError, match="dt"):
-            board.play(np.full((2, 6), 90.0), dt=dt)
+            board.play(np.full((2, 6), 90.0), dt_s=dt)
 
 
 PAPER_FILES = (
@@ -169,7 +169,7 @@ def test_rule3_board_io_releases_the_gil():
 
     worker = threading.Thread(target=count)
     worker.start()
-    board.play(np.full((10, 6), 90.0), dt=0.02)  # 0.18 s of waiting inside Rust
+    board.play(np.full((10, 6), 90.0), dt_s=0.02)  # 0.18 s of waiting inside Rust
     stop.set()
     worker.join()
     assert len(ticks) > 100
@@ -180,8 +180,8 @@ def test_rule3_board_io_releases_the_gil():
 
 def test_rule4_tolerances_outside_the_band_are_refused(robot):
     for tol in (1e-300, 1e300):
-        with pytest.raises(ValueError, match=r"tol: must be within \[3.1e-08, 3.1\] mm"):
-            robot.ik([100, -100, 230], tol=tol)
+        with pytest.raises(ValueError, match=r"tolerance_mm: must be within \[3.1e-08, 3.1\] mm"):
+            robot.ik([100, -100, 230], tolerance_mm=tol)
 
 
 def test_rule4_huge_circle_normals_and_polyline_coordinates(robot):
@@ -276,7 +276,7 @@ def test_rule7_messages_name_the_argument(robot):
     with pytest.raises(ValueError, match=r"channels: must be at most 32, got 300"):
         contikin.Board.simulated("maestro", channels=300)
     with pytest.raises(ValueError, match=r"got 1e\+300"):
-        robot.ik([0, 0, 300], tol=1e300)
+        robot.ik([0, 0, 300], tolerance_mm=1e300)
 
 
 def test_board_repr_says_what_it_is():
@@ -311,7 +311,7 @@ def test_demo_pictures_explain_themselves(robot):
     assert lo < -140 - 5 and hi > 140 + 5
     line = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 6)
     tl = robot.solve_trajectory(line)
-    ax = plot.trajectory(robot, tl, line, instants=6, dt=0.2)
+    ax = plot.trajectory(robot, tl, line, instants=6, dt_s=0.2)
     assert [t.get_text().strip() for t in ax.texts] == [f"t = {0.2 * k:g} s" for k in range(6)]
     ax = plot.servo_angles(tl, 0.2, model=robot)
     labels = [l.get_label() for l in ax.get_lines()]

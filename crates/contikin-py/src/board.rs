@@ -4,6 +4,7 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use servo_link::sim::{MaestroSim, SimLink, Ssc32Sim};
+use servo_link::text::G;
 use servo_link::{Board, ChannelMap, Error, Protocol, Timing};
 
 use crate::arrays::{RealArray, count_arg, rows};
@@ -195,27 +196,65 @@ impl PyBoard {
         Ok(flags.names().collect())
     }
 
+    /// Checks that `robot` fits this board: one channel per tendon, and every actuator's
+    /// servo range (the robot file's `min_deg`..`max_deg`, what the kinematics may ask for)
+    /// inside its channel's calibrated range (what the board will send). The robot file is
+    /// the source of the ranges; the calibration must cover them. ValueError naming the
+    /// tendon and the channel otherwise.
+    fn check_robot(&self, robot: &crate::robot::PyRobot) -> PyResult<()> {
+        let description = robot.inner.description();
+        let actuators: Vec<contikin::Actuator> = description
+            .segments
+            .iter()
+            .flat_map(|s| s.tendons.iter().map(|t| t.actuator))
+            .collect();
+        let board = self.board();
+        let channels = with_board!(&*board, b => b.map().channels.clone());
+        if channels.len() != actuators.len() {
+            return Err(PyValueError::new_err(format!(
+                "robot: {} tendons, but the board maps {} channels (channels={} or a calibration file with one entry per tendon)",
+                actuators.len(),
+                channels.len(),
+                actuators.len()
+            )));
+        }
+        for (tendon, (a, (channel, c))) in actuators.iter().zip(&channels).enumerate() {
+            if a.min_deg < c.min_deg || a.max_deg > c.max_deg {
+                return Err(PyValueError::new_err(format!(
+                    "robot: tendon {tendon}'s servo range [{}, {}] deg is outside channel {channel}'s calibrated range [{}, {}] deg",
+                    G(a.min_deg),
+                    G(a.max_deg),
+                    G(c.min_deg),
+                    G(c.max_deg)
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Every servo to its home position.
     fn go_home(&self, py: Python<'_>) -> PyResult<()> {
         self.io(py, |b| with_board!(b, b => b.go_home()))
     }
 
     /// Sends each row of servo angles (a TrajectoryResult's `servo_angles`, or an (N, n)
-    /// array, deg) every `dt` seconds on a fixed schedule. Every row is checked before the
+    /// array, deg) every `dt_s` seconds on a fixed schedule. Every row is checked before the
     /// first is sent; a TrajectoryResult with unconverged points is refused unless
     /// `allow_unconverged`. Ctrl-C (KeyboardInterrupt) or an error stops the stream with the
     /// board holding the last row sent. The GIL is released while playing. Returns the number
-    /// of rows sent.
-    #[pyo3(signature = (trajectory, dt, wait = false, allow_unconverged = false))]
+    /// of rows sent. (`dt` is the deprecated name of `dt_s`.)
+    #[pyo3(signature = (trajectory, dt_s = None, wait = false, allow_unconverged = false, *, dt = None))]
     fn play(
         &self,
         py: Python<'_>,
         trajectory: &Bound<'_, PyAny>,
-        dt: f64,
+        dt_s: Option<f64>,
         wait: bool,
         allow_unconverged: bool,
+        dt: Option<f64>,
     ) -> PyResult<usize> {
-        let timing = Timing::Every(dt);
+        let dt_s = crate::renamed::required(py, "play", ("dt_s", dt_s), ("dt", dt))?;
+        let timing = Timing::Every(dt_s);
         let source = match trajectory.getattr("servo_angles") {
             Ok(a) => {
                 let converged: Vec<bool> = trajectory.getattr("converged")?.extract()?;

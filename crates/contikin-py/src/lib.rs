@@ -5,6 +5,7 @@ mod any_robot;
 mod arrays;
 mod board;
 mod paths;
+mod renamed;
 mod robot;
 mod solve;
 

@@ -3,9 +3,11 @@
 use contikin::nalgebra::Vector3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use crate::arrays::{MAX_POINTS, RealArray, count_arg, point, python_shape, rows, value_error};
+use crate::renamed;
 
 fn to_array(
     py: Python<'_>,
@@ -36,17 +38,20 @@ pub fn line<'py>(
     Ok(to_array(py, points))
 }
 
-/// `n` points evenly around the circle of `radius` (mm) about `center` (mm), in the plane
-/// normal to `normal`: `(n, 3)`.
+/// `n` points evenly around the circle of `radius_mm` about `center` (mm), in the plane
+/// normal to `normal`: `(n, 3)`. (`radius` is the deprecated name of `radius_mm`.)
 #[pyfunction]
-#[pyo3(signature = (center, radius, n, normal = None))]
+#[pyo3(signature = (center, radius_mm = None, n = None, normal = None, *, radius = None))]
 pub fn circle<'py>(
     py: Python<'py>,
     center: RealArray<'py>,
-    radius: f64,
-    n: i64,
+    radius_mm: Option<f64>,
+    n: Option<i64>,
     normal: Option<RealArray<'py>>,
+    radius: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let radius = renamed::required(py, "circle", ("radius_mm", radius_mm), ("radius", radius))?;
+    let n = n.ok_or_else(|| PyTypeError::new_err("circle() missing required argument 'n'"))?;
     let center = point("center", &center)?;
     let normal = match normal {
         Some(n) => point("normal", &n)?,
@@ -54,7 +59,7 @@ pub fn circle<'py>(
     };
     if !(radius.is_finite() && radius > 0.0) {
         return Err(value_error(
-            "radius",
+            "radius_mm",
             format!(
                 "must be finite and > 0 (mm), got {}",
                 servo_link::text::G(radius)

@@ -15,6 +15,7 @@ use crate::arrays::{
     self, MAX_POINTS, RealArray, copy, count_arg, inverse_map, one_config, per_config, start,
     value_error,
 };
+use crate::renamed;
 use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult};
 
 /// Parses a robot file's text with `parse`, naming the format; an unknown key gets the
@@ -392,7 +393,7 @@ impl PyRobot {
 
     /// Inverse kinematics of one target (mm). `solver`: `"robust"` (default; damped least
     /// squares with restarts, inside the bend limits) or `"paper"` (eq. 12 as published).
-    #[pyo3(signature = (target, q0 = None, solver = "robust", tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[pyo3(signature = (target, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &self,
@@ -400,11 +401,13 @@ impl PyRobot {
         target: RealArray<'py>,
         q0: Option<RealArray<'py>>,
         solver: &str,
-        tol: f64,
+        tolerance_mm: f64,
         max_iter: i64,
         max_restarts: i64,
+        tol: Option<f64>,
     ) -> PyResult<PyIkResult> {
         let target = arrays::point("target", &target)?;
+        let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
         let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
@@ -414,7 +417,7 @@ impl PyRobot {
 
     /// Solves `points` `(N, 3)` (mm) in order, each warm-started from the previous answer
     /// (the paper's method for trajectories). The GIL is released while solving.
-    #[pyo3(signature = (points, q0 = None, solver = "robust", tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_trajectory<'py>(
         &self,
@@ -422,11 +425,13 @@ impl PyRobot {
         points: RealArray<'py>,
         q0: Option<RealArray<'py>>,
         solver: &str,
-        tol: f64,
+        tolerance_mm: f64,
         max_iter: i64,
         max_restarts: i64,
+        tol: Option<f64>,
     ) -> PyResult<Py<PyTrajectoryResult>> {
         let (targets, _) = arrays::points("points", &points)?;
+        let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
         let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
@@ -438,7 +443,7 @@ impl PyRobot {
     /// Solves every point of `points` `(N, 3)` (mm) independently from `q0` or the straight
     /// robot, in parallel on `threads` threads (all cores when None); the answers do not
     /// depend on the thread count. Robust solver only. The GIL is released while solving.
-    #[pyo3(signature = (points, q0 = None, threads = None, tol = 1e-6, max_iter = 100, max_restarts = 12))]
+    #[pyo3(signature = (points, q0 = None, threads = None, tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_batch<'py>(
         &self,
@@ -446,9 +451,10 @@ impl PyRobot {
         points: RealArray<'py>,
         q0: Option<RealArray<'py>>,
         threads: Option<i64>,
-        tol: f64,
+        tolerance_mm: f64,
         max_iter: i64,
         max_restarts: i64,
+        tol: Option<f64>,
     ) -> PyResult<Py<PyBatchResult>> {
         let threads = threads
             .map(|t| {
@@ -461,6 +467,7 @@ impl PyRobot {
             })
             .transpose()?;
         let (targets, _) = arrays::points("points", &points)?;
+        let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
         let options = solve::robust_options(tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;

@@ -9,6 +9,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::arrays::{count_arg, value_error};
+use crate::renamed;
 
 /// The solver a call asked for (`"robust"` or `"paper"`), with its options checked by the
 /// core's `validate` for a robot of reach `reach_mm` (tolerance within a band relative to the
@@ -30,7 +31,7 @@ pub fn solver(
                 max,
                 value,
             } => value_error(
-                "tol",
+                "tolerance_mm",
                 format!(
                     "must be within [{}, {}] mm for this robot (1e-10 to 1e-2 of its reach), got {}",
                     G(min),
@@ -98,7 +99,7 @@ pub struct PyIkResult {
     /// Restarts used.
     restarts: u32,
     /// Distance from the tip of `q` to the target (mm).
-    residual: f64,
+    residual_mm: f64,
     /// "converged", "max-iterations", "unreachable", "non-finite-input", "diverged" or
     /// "outside-limits".
     status: &'static str,
@@ -111,7 +112,7 @@ impl PyIkResult {
             converged: r.converged(),
             iterations: r.iterations,
             restarts: r.restarts,
-            residual: r.residual_mm,
+            residual_mm: r.residual_mm,
             status: r.status.as_str(),
         }
     }
@@ -119,11 +120,18 @@ impl PyIkResult {
 
 #[pymethods]
 impl PyIkResult {
+    /// Deprecated name of `residual_mm`.
+    #[getter]
+    fn residual(&self, py: Python<'_>) -> PyResult<f64> {
+        renamed::warn(py, "residual", "residual_mm")?;
+        Ok(self.residual_mm)
+    }
+
     fn __repr__(&self, py: Python<'_>) -> String {
         format!(
-            "IkResult(status={:?}, residual={:.3e} mm, iterations={}, restarts={}, q={})",
+            "IkResult(status={:?}, residual_mm={:.3e}, iterations={}, restarts={}, q={})",
             self.status,
-            self.residual,
+            self.residual_mm,
             self.iterations,
             self.restarts,
             self.q
@@ -147,7 +155,7 @@ pub struct PyBatchResult {
     /// Restarts per point `(N,)`.
     restarts: Py<PyArray1<u32>>,
     /// Distance from each tip to its target `(N,)` (mm).
-    residual: Py<PyArray1<f64>>,
+    residual_mm: Py<PyArray1<f64>>,
     /// Status of each point, as in `IkResult.status`.
     status: Vec<&'static str>,
     /// Servo angles at every point `(N, n_tendons)` (deg), not range-checked.
@@ -244,7 +252,7 @@ impl PyBatchResult {
             converged: p.converged.into_pyarray(py).unbind(),
             iterations: p.iterations.into_pyarray(py).unbind(),
             restarts: p.restarts.into_pyarray(py).unbind(),
-            residual: p.residual.into_pyarray(py).unbind(),
+            residual_mm: p.residual.into_pyarray(py).unbind(),
             status: p.status,
             servo_angles: p.servo.into_pyarray(py).unbind(),
         };
@@ -277,6 +285,13 @@ impl PyTrajectoryResult {
 
 #[pymethods]
 impl PyBatchResult {
+    /// Deprecated name of `residual_mm`.
+    #[getter]
+    fn residual(&self, py: Python<'_>) -> PyResult<Py<PyArray1<f64>>> {
+        renamed::warn(py, "residual", "residual_mm")?;
+        Ok(self.residual_mm.clone_ref(py))
+    }
+
     fn __len__(&self) -> usize {
         self.status.len()
     }
