@@ -1,5 +1,6 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
+from collections.abc import Callable
 from typing import Literal, final
 
 import numpy as np
@@ -181,8 +182,10 @@ class Robot:
         max_restarts: int = 12,
         *,
         tol: float | None = None,
+        progress: Callable[[int, int], object] | None = None,
     ) -> TrajectoryResult:
-        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer."""
+        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer.
+        Every 1024 points `progress(done, total)` is called (when given) and Ctrl-C checked."""
     def solve_batch(
         self,
         points: ArrayLike,

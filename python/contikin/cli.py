@@ -21,9 +21,8 @@ import numpy as np
 import contikin
 from contikin import Robot, TrajectoryResult
 
-#: Points per solve call: long paths are always solved in chunks of this size, each started
-#: from the last answer, so the answer does not depend on whether a progress bar is shown.
-_CHUNK = 20_000
+#: Paths longer than this many points show a progress bar (when stderr is a terminal).
+_PROGRESS_FROM = 20_000
 
 #: Picture formats --plot can write (matplotlib's own backends).
 _PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
@@ -114,42 +113,33 @@ def _fmt(values: Sequence[float] | np.ndarray, digits: int = 4) -> str:
     return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
 
 
-def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> TrajectoryResult | list[TrajectoryResult]:
-    """Solves in chunks of `_CHUNK` points, each warm-started from the last answer, always
-    the same way; a progress bar on stderr when it is a terminal and the path is long."""
+def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> TrajectoryResult:
+    """Solves the whole path with one warm-started solver; a progress bar on stderr when it
+    is a terminal and the path is long, driven by the solver's own progress calls (so the
+    answer is the same with or without it)."""
     solver = cast(Literal["robust", "paper"], name)
-    if len(points) <= _CHUNK:
-        return robot.solve_trajectory(points, solver=solver)
     bar: Any = None
-    if sys.stderr.isatty():
+    if sys.stderr.isatty() and len(points) > _PROGRESS_FROM:
         try:
             from tqdm import tqdm  # type: ignore[import-untyped]
 
             bar = tqdm(total=len(points), unit="pt", desc="solving", file=sys.stderr)
         except ImportError:
             pass
-    parts: list[TrajectoryResult] = []
-    q0 = None
-    for start in range(0, len(points), _CHUNK):
-        part = robot.solve_trajectory(points[start : start + _CHUNK], q0=q0, solver=solver)
-        parts.append(part)
-        q0 = part.q[-1]
-        if bar is not None:
-            bar.update(len(part))
-    if bar is not None:
-        bar.close()
-    return parts
+    if bar is None:
+        return robot.solve_trajectory(points, solver=solver)
+    with bar:
+        return robot.solve_trajectory(points, solver=solver, progress=lambda done, _total: bar.update(done - bar.n))
 
 
-def _columns(result: TrajectoryResult | list[TrajectoryResult]) -> dict[str, np.ndarray]:
-    parts = result if isinstance(result, list) else [result]
+def _columns(result: TrajectoryResult) -> dict[str, np.ndarray]:
     return {
-        "q": np.vstack([p.q for p in parts]),
-        "converged": np.concatenate([p.converged for p in parts]),
-        "iterations": np.concatenate([p.iterations for p in parts]),
-        "residual": np.concatenate([p.residual_mm for p in parts]),
-        "servo_angles": np.vstack([p.servo_angles for p in parts]),
-        "status": np.array([s for p in parts for s in p.status]),
+        "q": result.q,
+        "converged": result.converged,
+        "iterations": result.iterations,
+        "residual": result.residual_mm,
+        "servo_angles": result.servo_angles,
+        "status": np.array(result.status),
     }
 
 

@@ -213,3 +213,17 @@ def test_board_checks_that_a_robot_fits_its_calibration(robot, tmp_path):
     cal.write_text("".join(f"[[channels]]\nchannel = {k}\n" + ("min_deg = 20.0\n" if k == 4 else "") for k in range(6)))
     with pytest.raises(ValueError, match=r"tendon 4's servo range \[0, 180\] deg is outside channel 4's calibrated range \[20, 180\] deg"):
         contikin.Board.simulated("maestro", calibration=str(cal)).check_robot(robot)
+
+
+def test_solve_trajectory_reports_progress_without_changing_the_answer(robot):
+    circle = contikin.circle([0, 0, 250], 140, 3000)
+    calls = []
+    with_bar = robot.solve_trajectory(circle, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1024, 3000), (2048, 3000), (3000, 3000)]
+    assert_array_equal(with_bar.q, robot.solve_trajectory(circle).q)
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        robot.solve_trajectory(circle, progress=stop)

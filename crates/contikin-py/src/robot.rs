@@ -416,8 +416,10 @@ impl PyRobot {
     }
 
     /// Solves `points` `(N, 3)` (mm) in order, each warm-started from the previous answer
-    /// (the paper's method for trajectories). The GIL is released while solving.
-    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
+    /// (the paper's method for trajectories). The GIL is released while solving; every 1024
+    /// points `progress(done, total)` is called (when given) and Ctrl-C is checked, so a long
+    /// path can show a progress bar and be interrupted without changing the answer.
+    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None, progress = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_trajectory<'py>(
         &self,
@@ -429,13 +431,16 @@ impl PyRobot {
         max_iter: i64,
         max_restarts: i64,
         tol: Option<f64>,
+        progress: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Py<PyTrajectoryResult>> {
         let (targets, _) = arrays::points("points", &points)?;
         let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
         let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
+        let progress = progress.map(Bound::unbind);
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
-            let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, r.solve_trajectory(targets.iter().copied(), q0.as_ref(), solver).points)));
+            let solved = py.detach(|| solve::trajectory_with_progress(r, &targets, q0.as_ref(), solver, progress.as_ref()))?;
+            let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, solved)));
             PyTrajectoryResult::new(py, packed)
         })
     }

@@ -80,6 +80,31 @@ pub fn robust_options(
     }
 }
 
+/// Solves `targets` in order with one warm-started solver (no thread of the GIL held), and
+/// every [`contikin::CHUNK_POINTS`] points takes the GIL to call `progress(done, total)` and
+/// check for Ctrl-C: an exception from either stops the solve and is raised.
+pub fn trajectory_with_progress<const N: usize>(
+    robot: &Robot<N>,
+    targets: &[contikin::nalgebra::Vector3<f64>],
+    q0: Option<&Config<N>>,
+    solver: Solver,
+    progress: Option<&Py<PyAny>>,
+) -> PyResult<Vec<IkResult<N>>> {
+    let mut s = contikin::TrajectorySolver::new(robot, q0, solver);
+    let mut points = Vec::with_capacity(targets.len());
+    for chunk in targets.chunks(contikin::CHUNK_POINTS) {
+        points.extend(chunk.iter().map(|t| s.step(t)));
+        Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(f) = progress {
+                f.call1(py, (points.len(), targets.len()))?;
+            }
+            Ok::<_, PyErr>(())
+        })?;
+    }
+    Ok(points)
+}
+
 fn flat<const N: usize>(q: &Config<N>) -> Vec<f64> {
     let mut out = vec![0.0; 2 * N];
     q.write_flat(&mut out).expect("2N values");
