@@ -32,3 +32,28 @@ def test_every_public_name_in_the_stubs_is_documented():
             if ast.get_docstring(node) is None:
                 missing.append(node.name)
     assert missing == []
+
+
+def test_readme_layout_table_names_every_source_file():
+    """Each crate's rows (its own and the indented ones under it) name every file in its src/."""
+    root = README.parent
+    layout = README.read_text().split("## Layout", 1)[1].split("\n## ", 1)[0]
+    named: dict[str, set[str]] = {}
+    crate = None
+    for row in (line for line in layout.splitlines() if line.startswith("| `")):
+        head = re.match(r"\| `crates/([\w-]+)`", row)
+        if head:
+            crate = head.group(1)
+        elif not row.startswith("| `  "):
+            crate = None
+        if crate is not None:
+            tokens = {t.strip().removeprefix("src/") for t in re.findall(r"`([^`]+)`", row)}
+            named.setdefault(crate, set()).update(tokens)
+    for crate in ("contikin", "servo-link", "contikin-py"):
+        src = root / "crates" / crate / "src"
+        for f in sorted(src.rglob("*.rs")):
+            name = f.relative_to(src).as_posix()
+            if name == "lib.rs" and crate != "contikin-py":
+                continue
+            in_dir = name.split("/")[0] + "/" in named[crate]
+            assert name in named[crate] or in_dir, (crate, name)

@@ -273,6 +273,12 @@ def test_rule7_messages_name_the_argument(robot):
         robot.backbone([1, 2])
     with pytest.raises(ValueError, match="a robot has 1 to 4 segments, got 0"):
         contikin.Robot.from_json('{"segments": []}')
+    six = json.loads(contikin.Robot.paper().to_json())
+    six["segments"] *= 3
+    with pytest.raises(ValueError, match="robot JSON: a robot has 1 to 4 segments, got 6"):
+        contikin.Robot.from_json(json.dumps(six))
+    with pytest.raises(ValueError, match="segments: a robot has 1 to 4 segments, got 6"):
+        contikin.Robot(contikin.Robot.paper().segments * 3)
     with pytest.raises(ValueError, match=r"channels: must be at most 32, got 300"):
         contikin.Board.simulated("maestro", channels=300)
     with pytest.raises(ValueError, match=r"got 1e\+300"):
