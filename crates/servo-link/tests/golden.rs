@@ -124,30 +124,12 @@ fn maestro_errors_name_the_right_thing() {
         enc(&many).to_string(),
         "Set Multiple Targets from channel 0: 300 targets given, allowed 1..=128"
     );
-    let none = Command::SetMultipleTargets {
-        first: 120,
-        targets_qus: vec![],
-    };
-    assert_eq!(
-        enc(&none),
-        Error::TargetCount {
-            first: 120,
-            count: 0,
-            max: 8
-        }
-    );
-    let past = Command::SetMultipleTargets {
-        first: 120,
-        targets_qus: vec![6000; 9],
-    };
-    assert_eq!(
-        enc(&past),
-        Error::TargetCount {
-            first: 120,
-            count: 9,
-            max: 8
-        }
-    );
+    // (first channel, targets given, most allowed from there)
+    for (first, count, max) in [(120, 0, 8), (120, 9, 8), (127, 2, 1)] {
+        let targets_qus = vec![6000; count];
+        let command = Command::SetMultipleTargets { first, targets_qus };
+        assert_eq!(enc(&command), Error::TargetCount { first, count, max });
+    }
     let exactly = Command::SetMultipleTargets {
         first: 120,
         targets_qus: vec![6000; 8],
