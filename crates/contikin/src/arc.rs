@@ -39,7 +39,7 @@ const fn alternating_inverse_factorials(offset: usize) -> [f64; TERMS] {
     out
 }
 
-/// The coefficients of d/ds Σ coef[k]·s^k = Σ (k + 1)·coef[k + 1]·s^k (last one 0).
+/// The coefficients of `d/ds Σ coef[k]·s^k = Σ (k + 1)·coef[k + 1]·s^k` (last one 0).
 const fn derivative(coef: [f64; TERMS]) -> [f64; TERMS] {
     let mut out = [0.0; TERMS];
     let mut k = 0;
@@ -56,7 +56,7 @@ const C_COEF: [f64; TERMS] = alternating_inverse_factorials(3);
 const DA_COEF: [f64; TERMS] = derivative(A_COEF);
 const DB_COEF: [f64; TERMS] = derivative(B_COEF);
 
-/// Σ coef[k]·s^k by Horner's rule.
+/// `Σ coef[k]·s^k` by Horner's rule.
 fn series(coef: &[f64; TERMS], s: f64) -> f64 {
     coef.iter().rev().fold(0.0, |acc, &c| acc * s + c)
 }

@@ -17,6 +17,18 @@ fn add<const N: usize>(u: &BendingVectors<N>, du: &BendingVectors<N>) -> Bending
 /// about in proportion, and stays near 1e-2 below this.
 const REFREEZE_DISTANCE_RAD: f64 = 0.01;
 
+/// Most chord steps per point: a good prediction needs one or two; more would cost what a
+/// fresh Newton solve costs.
+const MAX_CHORD_STEPS: u32 = 3;
+
+/// A chord step is kept only when it cuts the error by this factor (tenfold): a contraction
+/// weaker than that means the frozen Jacobian is too far from the current shape.
+const CHORD_CONTRACTION: f64 = 0.1;
+
+/// λ of the frozen Gram matrix, as a share of its trace: invertible where J loses rank, and
+/// nine digits below the step's scale elsewhere.
+const CHORD_DAMPING_PER_TRACE: f64 = 1e-9;
+
 /// The last converged solutions, newest first, each corrected by one chord step computed from
 /// its known residual (no forward kinematics): extrapolating the corrected points instead of
 /// the accepted ones keeps each accepted residual (up to the tolerance) from being amplified
@@ -167,8 +179,8 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
         if closer { predicted } else { self.at }
     }
 
-    /// Chord steps from `start` (at most 3) until the tolerance is met or a step fails to cut
-    /// the error tenfold (which unfreezes the Jacobian): where they ended, the error there
+    /// Chord steps from `start` (at most [`MAX_CHORD_STEPS`]) until the tolerance is met or a
+    /// step fails to cut the error by [`CHORD_CONTRACTION`] (which unfreezes the Jacobian): where they ended, the error there
     /// (mm) and how many were taken.
     fn chord_steps(
         &mut self,
@@ -179,7 +191,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
         let (mut current, mut steps) = (start, 0);
         let mut err = (target - current.tip).norm();
         while let Some(chord) = &self.chord {
-            if err < o.tolerance_mm || steps >= o.max_iterations.min(3) {
+            if err < o.tolerance_mm || steps >= o.max_iterations.min(MAX_CHORD_STEPS) {
                 break;
             }
             let trial = self
@@ -187,7 +199,7 @@ impl<'a, const N: usize> TrajectorySolver<'a, N> {
                 .evaluate(add(&current.u, &chord.step(&(target - current.tip))));
             let trial_err = (target - trial.tip).norm();
             steps += 1;
-            if trial_err < 0.1 * err {
+            if trial_err < CHORD_CONTRACTION * err {
                 current = trial;
                 err = trial_err;
             } else {
@@ -229,14 +241,15 @@ pub(crate) struct Chord<const N: usize> {
 
 impl<const N: usize> Chord<N> {
     /// Freezes the Jacobian of the robot at `at` (computing it if `at` has none);
-    /// λ = 1e-9·trace(J·Jᵀ) keeps a rank-deficient J invertible.
+    /// λ = [`CHORD_DAMPING_PER_TRACE`]·trace(J·Jᵀ) keeps a rank-deficient J invertible.
     pub(crate) fn new(robot: &Robot<N>, at: &Linearization<N>) -> Option<Self> {
         let jacobian = match at.jacobian {
             Some(j) => j,
             None => robot.jacobian_u(&at.u),
         };
         let gram = jacobian.gram();
-        let factor = (gram + Matrix3::identity() * (1e-9 * gram.trace())).cholesky()?;
+        let factor =
+            (gram + Matrix3::identity() * (CHORD_DAMPING_PER_TRACE * gram.trace())).cholesky()?;
         Some(Self {
             frozen_at: at.u,
             jacobian,
