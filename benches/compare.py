@@ -98,7 +98,9 @@ def scipy_lsq(target: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, int]:
 
 def verified(robot: contikin.Robot, q: np.ndarray, targets: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
-    finite = np.all(np.isfinite(q), axis=1)
+    # A runaway iterate (eq. 12 from a bad start reaches 1e9 rad) is no answer, and the
+    # package refuses angles beyond 1e6 rad (contikin.MAX_ANGLE_RAD in Rust).
+    finite = np.all(np.isfinite(q), axis=1) & np.all(np.abs(q) <= 1e6, axis=1)
     ok = np.zeros(len(q), dtype=bool)
     if finite.any():
         tips = robot.position(q[finite])
