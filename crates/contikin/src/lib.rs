@@ -20,6 +20,7 @@ mod robot;
 mod sampling;
 #[cfg(feature = "std")]
 mod schedule;
+mod statics;
 mod tendons;
 mod text;
 mod trajectory;
@@ -38,6 +39,7 @@ pub use robot::{
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
 pub use schedule::{ServoSchedule, Steps};
+pub use statics::{Backbone, Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness};
 pub use tendons::TendonFit;
 pub use text::G;
 #[cfg(feature = "std")]
