@@ -1,0 +1,136 @@
+//! Load-aware statics: the Cosserat rod with tendons of Rucker & Webster (IEEE T-RO 2011).
+//!
+//! Where the constant-curvature model is geometry only, this one balances forces: each
+//! segment's backbone is an elastic rod (bending, torsion, extension and shear, with the
+//! [`Stiffness`] of its [`Backbone`]), loaded by its own weight, a tip force and moment, and
+//! its tendons. A tendon of segment k runs through segments 0…k at its own hole radius and
+//! angle (straight routing, parallel to the backbone), loads the rod along the way by the
+//! distributed force and moment of its curved path, and pulls on segment k's end disk with its
+//! tension.
+//!
+//! - [`rod`]: the equations, per point of the backbone (the state, its derivative, the
+//!   tendon path lengths) and at the segment ends (the tendons that end there).
+//! - [`shooting`]: the boundary-value problem: integrate from the base with a guessed base
+//!   force and moment, and correct the guess by Newton steps until the tip is in equilibrium.
+//!
+//! Units: mm, N, N·mm, N·mm² (bending), MPa (= N/mm²) for moduli; masses in g, gravity in
+//! m/s² (1 g · 1 m/s² = 1e-3 N).
+//!
+//! One simplification, shared with the published reference implementation (tdcr-modeling's
+//! `CosseratRodModel`, Rao et al. 2021): at a segment end, a tendon that runs on into the next
+//! segment changes direction with the jump in the rod's strains but exerts no point force on
+//! the disk for it; only the tendons that end there do.
+
+mod rod;
+mod shooting;
+
+pub use rod::Rod;
+pub use shooting::{StaticsOptions, StaticsResult, StaticsStatus};
+
+use core::f64::consts::PI;
+
+use crate::Error;
+
+/// The backbone's stiffness (per segment): bending EI and torsion GJ (N·mm²), extension EA
+/// and shear GA (N). Straight and unstrained at rest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct Stiffness {
+    /// EI, about either bending axis (N·mm²).
+    pub bending_nmm2: f64,
+    /// GJ, about the backbone's axis (N·mm²).
+    pub torsional_nmm2: f64,
+    /// EA (N).
+    pub axial_n: f64,
+    /// GA, in either shear direction (N).
+    pub shear_n: f64,
+}
+
+impl Stiffness {
+    /// A solid round rod of `radius_mm` of an isotropic material: EI = E·πr⁴/4, GJ = 2·G·I,
+    /// EA = E·πr², GA = G·πr², with G = E/(2(1 + ν)).
+    ///
+    /// # Examples
+    /// ```
+    /// // The tdcr-modeling robot's NiTi backbone: E = 60 GPa, ν = 0.3, r = 0.5 mm.
+    /// let k = contikin::Stiffness::round_rod(60e3, 0.3, 0.5)?;
+    /// assert!((k.bending_nmm2 - 60e3 * core::f64::consts::PI * 0.5f64.powi(4) / 4.0).abs() < 1e-9);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn round_rod(
+        youngs_modulus_mpa: f64,
+        poisson_ratio: f64,
+        radius_mm: f64,
+    ) -> Result<Self, Error> {
+        let bad = |name, value, min, max| Error::BadOption {
+            name,
+            value,
+            min,
+            max,
+        };
+        if !(youngs_modulus_mpa.is_finite() && youngs_modulus_mpa > 0.0) {
+            return Err(bad(
+                "youngs_modulus_mpa",
+                youngs_modulus_mpa,
+                0.0,
+                f64::INFINITY,
+            ));
+        }
+        if !(poisson_ratio > -1.0 && poisson_ratio < 0.5) {
+            return Err(bad("poisson_ratio", poisson_ratio, -1.0, 0.5));
+        }
+        if !(radius_mm.is_finite() && radius_mm > 0.0) {
+            return Err(bad("radius_mm", radius_mm, 0.0, f64::INFINITY));
+        }
+        let shear_modulus = youngs_modulus_mpa / (2.0 * (1.0 + poisson_ratio));
+        let area = PI * radius_mm * radius_mm;
+        let inertia = area * radius_mm * radius_mm / 4.0;
+        Ok(Self {
+            bending_nmm2: youngs_modulus_mpa * inertia,
+            torsional_nmm2: 2.0 * shear_modulus * inertia,
+            axial_n: youngs_modulus_mpa * area,
+            shear_n: shear_modulus * area,
+        })
+    }
+
+    /// Checks that every value is finite and > 0; `segment` names the segment in the error.
+    pub fn validate(&self, segment: usize) -> Result<(), Error> {
+        for (field, value) in [
+            ("bending_stiffness_nmm2", self.bending_nmm2),
+            ("torsional_stiffness_nmm2", self.torsional_nmm2),
+            ("axial_stiffness_n", self.axial_n),
+            ("shear_stiffness_n", self.shear_n),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::NotFinite {
+                    segment,
+                    field,
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One segment's backbone for the statics: its stiffness and its mass, spread evenly along it
+/// (disks included).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Backbone {
+    /// The rod's stiffness.
+    pub stiffness: Stiffness,
+    /// The segment's mass (g); 0 for a weightless rod.
+    pub mass_g: f64,
+}
+
+/// What loads the robot besides its tendons: a tip force and moment (base frame) and gravity.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Loads {
+    /// Force on the tip (N, base frame).
+    pub tip_force_n: nalgebra::Vector3<f64>,
+    /// Moment on the tip (N·mm, base frame).
+    pub tip_moment_nmm: nalgebra::Vector3<f64>,
+    /// Gravity (m/s², base frame), e.g. (0, 0, −9.81) for a robot pointing up.
+    pub gravity_mps2: nalgebra::Vector3<f64>,
+}

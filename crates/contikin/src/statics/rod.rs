@@ -1,0 +1,298 @@
+//! The Cosserat rod with tendons: the backbone state, its derivative along the arc length, and
+//! the point loads where tendons end.
+//!
+//! The state at arc length s is the position p (mm), the rotation R (body → base), and the
+//! strains v (extension and shear, 1 at rest along the body z axis) and u (bending and torsion,
+//! rad/mm), all in the body frame. The internal force and moment (base frame) are
+//! n = R·Kse·(v − e₃) and m = R·Kbt·u. Rucker & Webster's equilibrium with tendon i at body
+//! offset rᵢ (straight routing), tension τᵢ and path tangent wᵢ = v + u × rᵢ gives, at every
+//! s, the 6 × 6 linear system
+//!
+//! ```text
+//! [Kse + A   G     ] [v′]   [d]      Aᵢ = (τᵢ/‖wᵢ‖)(I − tᵢtᵢᵀ), tᵢ = wᵢ/‖wᵢ‖
+//! [B         Kbt + H] [u′] = [c]      G = −Σ Aᵢr̂ᵢ, B = Σ r̂ᵢAᵢ, H = −Σ r̂ᵢAᵢr̂ᵢ
+//!                                     a = Σ Aᵢ(u × wᵢ), b = Σ rᵢ × Aᵢ(u × wᵢ)
+//! d = −u × Kse(v − e₃) − Rᵀf − a,    c = −u × Kbt·u − v × Kse(v − e₃) − b
+//! ```
+//!
+//! with f the distributed force (the weight, N/mm); p′ = R·v and R′ = R·û.
+
+use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
+
+use super::{Backbone, Stiffness};
+use crate::{Error, MAX_TENDONS, Robot};
+
+/// Size of the integrated state: p (3), R (9, by columns), v (3), u (3).
+pub(super) const STATE: usize = 18;
+
+/// The integrated state, flat: p, R by columns, v, u.
+pub(super) type State = SVector<f64, STATE>;
+
+/// The skew matrix x̂ with x̂·y = x × y.
+fn hat(x: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -x.z, x.y, x.z, 0.0, -x.x, -x.y, x.x, 0.0)
+}
+
+/// One segment of the rod.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct RodSegment {
+    /// Arc length (mm).
+    pub length_mm: f64,
+    /// Kse = diag(GA, GA, EA) (N).
+    pub kse: Vector3<f64>,
+    /// Kbt = diag(EI, EI, GJ) (N·mm²).
+    pub kbt: Vector3<f64>,
+    /// Mass per length (g/mm).
+    pub mass_per_mm: f64,
+}
+
+/// One tendon of the rod.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct RodTendon {
+    /// Offset from the backbone in the body frame (mm), constant (straight routing).
+    pub offset: Vector3<f64>,
+    /// The segment at whose end it is tied (it runs through every segment up to it).
+    pub last_segment: usize,
+}
+
+/// A robot's backbone and tendons as a Cosserat rod: the robot's geometry (lengths, tendon
+/// holes) with a [`Backbone`] per segment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rod<const N: usize> {
+    pub(super) segments: [RodSegment; N],
+    pub(super) tendons: heapless::Vec<RodTendon, MAX_TENDONS>,
+}
+
+/// The derivative of the state and of every active tendon's path length at one point.
+pub(super) struct Derivative {
+    pub state: State,
+    /// d(path length)/ds of each tendon (1 at rest), robot order; 0 for tendons not in the
+    /// segment.
+    pub path_rates: [f64; MAX_TENDONS],
+}
+
+impl<const N: usize> Rod<N> {
+    /// The rod of `robot` with `backbones[i]` for segment i. A segment's tendons are at its
+    /// `tendon_radius_mm` and hole angles, in the frame where the constant-curvature model
+    /// measures them (x towards ψ = 0, z along the backbone).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Backbone, Robot, Rod, Stiffness};
+    /// let backbone = Backbone { stiffness: Stiffness::round_rod(60e3, 0.3, 0.5)?, mass_g: 0.0 };
+    /// let rod = Rod::new(&Robot::paper(), [backbone; 2])?;
+    /// assert_eq!(rod.n_tendons(), 6);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn new(robot: &Robot<N>, backbones: [Backbone; N]) -> Result<Self, Error> {
+        let mut segments = [RodSegment {
+            length_mm: 0.0,
+            kse: Vector3::zeros(),
+            kbt: Vector3::zeros(),
+            mass_per_mm: 0.0,
+        }; N];
+        for (i, ((out, s), b)) in segments
+            .iter_mut()
+            .zip(robot.segments())
+            .zip(&backbones)
+            .enumerate()
+        {
+            b.stiffness.validate(i)?;
+            if !(b.mass_g.is_finite() && b.mass_g >= 0.0) {
+                return Err(Error::NotFinite {
+                    segment: i,
+                    field: "mass_g (finite and >= 0)",
+                    value: b.mass_g,
+                });
+            }
+            let Stiffness {
+                bending_nmm2,
+                torsional_nmm2,
+                axial_n,
+                shear_n,
+            } = b.stiffness;
+            *out = RodSegment {
+                length_mm: s.length_mm,
+                kse: Vector3::new(shear_n, shear_n, axial_n),
+                kbt: Vector3::new(bending_nmm2, bending_nmm2, torsional_nmm2),
+                mass_per_mm: b.mass_g / s.length_mm,
+            };
+        }
+        let mut tendons = heapless::Vec::new();
+        for (k, s) in robot.segments().iter().enumerate() {
+            for t in &s.tendons {
+                let (sin, cos) = libm::sincos(t.hole_angle_rad);
+                let offset = Vector3::new(cos, sin, 0.0) * s.tendon_radius_mm;
+                // Capacity: the robot has at most MAX_TENDONS tendons.
+                let _ = tendons.push(RodTendon {
+                    offset,
+                    last_segment: k,
+                });
+            }
+        }
+        Ok(Self { segments, tendons })
+    }
+
+    /// Number of tendons, robot order.
+    pub fn n_tendons(&self) -> usize {
+        self.tendons.len()
+    }
+
+    /// Total arc length (mm).
+    pub fn length_mm(&self) -> f64 {
+        self.segments.iter().map(|s| s.length_mm).sum()
+    }
+
+    /// The tendons acting along segment `segment`, with their tensions (N), robot order.
+    pub(super) fn active<'t>(
+        &'t self,
+        segment: usize,
+        tensions_n: &'t [f64],
+    ) -> impl Iterator<Item = (usize, &'t RodTendon, f64)> + 't {
+        self.tendons
+            .iter()
+            .zip(tensions_n)
+            .enumerate()
+            .filter(move |(_, (t, _))| t.last_segment >= segment)
+            .map(|(i, (t, &tau))| (i, t, tau))
+    }
+
+    /// The state's derivative along segment `segment` (distributed force `weight_n_per_mm`,
+    /// base frame), and every active tendon's path-length rate ‖wᵢ‖.
+    pub(super) fn derivative(
+        &self,
+        segment: usize,
+        y: &State,
+        tensions_n: &[f64],
+        weight_n_per_mm: &Vector3<f64>,
+    ) -> Derivative {
+        let s = &self.segments[segment];
+        let r = rotation(y);
+        let v = Vector3::new(y[12], y[13], y[14]);
+        let u = Vector3::new(y[15], y[16], y[17]);
+        let mut a_sum = Matrix3::zeros();
+        let mut g_sum = Matrix3::zeros();
+        let mut b_sum = Matrix3::zeros();
+        let mut h_sum = Matrix3::zeros();
+        let mut a_vec = Vector3::zeros();
+        let mut b_vec = Vector3::zeros();
+        let mut path_rates = [0.0; MAX_TENDONS];
+        for (i, tendon, tau) in self.active(segment, tensions_n) {
+            let ri = &tendon.offset;
+            let w = v + u.cross(ri);
+            let norm = w.norm();
+            path_rates[i] = norm;
+            if tau == 0.0 {
+                continue;
+            }
+            let t = w / norm;
+            let ai = (Matrix3::identity() - t * t.transpose()) * (tau / norm);
+            let rh = hat(ri);
+            let ai_rh = ai * rh;
+            a_sum += ai;
+            g_sum -= ai_rh;
+            b_sum += rh * ai;
+            h_sum -= rh * ai_rh;
+            let ai_uw = ai * u.cross(&w);
+            a_vec += ai_uw;
+            b_vec += ri.cross(&ai_uw);
+        }
+        let strain = v - Vector3::z();
+        let kse_strain = s.kse.component_mul(&strain);
+        let kbt_u = s.kbt.component_mul(&u);
+        let d = -u.cross(&kse_strain) - r.transpose() * weight_n_per_mm - a_vec;
+        let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - b_vec;
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::from_diagonal(&s.kse) + a_sum));
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&g_sum);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_sum);
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::from_diagonal(&s.kbt) + h_sum));
+        let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
+        // Symmetric (B = Gᵀ, since each Aᵢ is symmetric and r̂ᵢ skew) and positive definite
+        // for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): Cholesky. A failure (only on an
+        // unphysical state) gives NaN, which the solver reports as not converged.
+        let dvu = m
+            .cholesky()
+            .map_or_else(|| Vector6::repeat(f64::NAN), |c| c.solve(&rhs));
+        let dp = r * v;
+        let dr = r * hat(&u);
+        let mut out = State::zeros();
+        out.fixed_rows_mut::<3>(0).copy_from(&dp);
+        for col in 0..3 {
+            out.fixed_rows_mut::<3>(3 + 3 * col)
+                .copy_from(&dr.column(col));
+        }
+        out.fixed_rows_mut::<6>(12).copy_from(&dvu);
+        Derivative {
+            state: out,
+            path_rates,
+        }
+    }
+
+    /// The force (N) and moment about the backbone point (N·mm), base frame, with which the
+    /// tendons tied at the end of `segment` pull on its end disk: −τᵢ along each one's tangent.
+    pub(super) fn end_loads(
+        &self,
+        segment: usize,
+        y: &State,
+        tensions_n: &[f64],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let r = rotation(y);
+        let v = Vector3::new(y[12], y[13], y[14]);
+        let u = Vector3::new(y[15], y[16], y[17]);
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for (t, &tau) in self.tendons.iter().zip(tensions_n) {
+            if t.last_segment != segment || tau == 0.0 {
+                continue;
+            }
+            let w = r * (v + u.cross(&t.offset));
+            let f = w * (-tau / w.norm());
+            force += f;
+            moment += (r * t.offset).cross(&f);
+        }
+        (force, moment)
+    }
+
+    /// The internal force n = R·Kse·(v − e₃) (N) and moment m = R·Kbt·u (N·mm) in the base
+    /// frame, in segment `segment`.
+    pub(super) fn wrench(&self, segment: usize, y: &State) -> (Vector3<f64>, Vector3<f64>) {
+        let s = &self.segments[segment];
+        let r = rotation(y);
+        let v = Vector3::new(y[12], y[13], y[14]);
+        let u = Vector3::new(y[15], y[16], y[17]);
+        (
+            r * s.kse.component_mul(&(v - Vector3::z())),
+            r * s.kbt.component_mul(&u),
+        )
+    }
+
+    /// Sets the strains of `y` in segment `segment` from a base-frame force n (N) and moment
+    /// m (N·mm): v = e₃ + Kse⁻¹Rᵀn, u = Kbt⁻¹Rᵀm.
+    pub(super) fn set_wrench(
+        &self,
+        segment: usize,
+        y: &mut State,
+        n: &Vector3<f64>,
+        m: &Vector3<f64>,
+    ) {
+        let s = &self.segments[segment];
+        let rt = rotation(y).transpose();
+        let v = Vector3::z() + (rt * n).component_div(&s.kse);
+        let u = (rt * m).component_div(&s.kbt);
+        y.fixed_rows_mut::<3>(12).copy_from(&v);
+        y.fixed_rows_mut::<3>(15).copy_from(&u);
+    }
+}
+
+/// The rotation R of a state (its columns are stored in order).
+pub(super) fn rotation(y: &State) -> Matrix3<f64> {
+    Matrix3::from_column_slice(&y.as_slice()[3..12])
+}
+
+/// The position p (mm) of a state.
+pub(super) fn position(y: &State) -> Vector3<f64> {
+    Vector3::new(y[0], y[1], y[2])
+}

@@ -1,0 +1,471 @@
+//! The boundary-value problem by shooting: guess the force and moment at the base, integrate
+//! the rod to the tip (classic Runge–Kutta, fixed steps, the tendon loads handed over at each
+//! segment end), and correct the guess by Newton steps until the tip is in equilibrium with
+//! its tendons and the tip load.
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+use super::Loads;
+use super::rod::{Rod, STATE, State, position, rotation};
+use crate::{Error, MAX_TENDONS, TendonValues};
+
+/// Grams times m/s² to newtons.
+const GRAM_MPS2_TO_N: f64 = 1e-3;
+
+/// Relative step of the forward differences: about the square root of the shot's rounding
+/// (its residual carries ~1e-14 of the load scale).
+const FD_STEP: f64 = 1e-7;
+
+/// Halvings of a step before the line search gives up on it.
+const LINE_SEARCH_HALVINGS: usize = 12;
+
+/// Newton iterations of the direct attempt at the full loads before continuation takes over.
+const DIRECT_ITERATIONS: u32 = 12;
+
+/// The first load increment of the continuation, as a share of the full loads.
+const CONTINUATION_FIRST_SHARE: f64 = 0.25;
+
+/// The continuation gives up when the increment falls below this share of the loads.
+const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
+
+/// Settings of the statics solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticsOptions {
+    /// Runge–Kutta steps per segment. Default 32: on the tdcr-modeling robot at 5 N the tip
+    /// moves by less than 1e-6 mm from 32 to 256 steps (see the accuracy test).
+    pub steps_per_segment: usize,
+    /// Stop when every force residual at the tip is below this share of the load scale
+    /// (1 N + the tensions + the tip force + the tip moment per length + the weight).
+    /// Default 1e-10.
+    pub tolerance: f64,
+    /// Newton iterations at most (per continuation stage). Default 50.
+    pub max_iterations: u32,
+}
+
+impl Default for StaticsOptions {
+    fn default() -> Self {
+        Self {
+            steps_per_segment: 32,
+            tolerance: 1e-10,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// How a statics solve ended.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StaticsStatus {
+    /// The tip is in equilibrium to the tolerance.
+    Converged,
+    /// The iterations ran out first (the result is the best found).
+    MaxIterations,
+    /// No Newton step reduced the residual, also after load continuation.
+    Stalled,
+}
+
+impl StaticsStatus {
+    /// `"converged"`, `"max-iterations"` or `"stalled"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::MaxIterations => "max-iterations",
+            Self::Stalled => "stalled",
+        }
+    }
+}
+
+/// What a statics solve found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticsResult {
+    /// Tip position (mm, base frame).
+    pub tip_mm: Vector3<f64>,
+    /// Tip rotation (body → base).
+    pub tip_rotation: Matrix3<f64>,
+    /// Internal force at the base (N, base frame): the shooting unknown.
+    pub base_force_n: Vector3<f64>,
+    /// Internal moment at the base (N·mm, base frame): the shooting unknown.
+    pub base_moment_nmm: Vector3<f64>,
+    /// Each tendon's length change, its straight length minus its path length (mm, positive =
+    /// shortened, as in the constant-curvature mapping), robot order.
+    pub tendon_displacements_mm: TendonValues,
+    /// How the solve ended.
+    pub status: StaticsStatus,
+    /// Largest tip equilibrium error, force (N) or moment per total length (N·mm/mm).
+    pub residual_n: f64,
+    /// Newton iterations, over every continuation stage.
+    pub iterations: u32,
+}
+
+impl StaticsResult {
+    /// True when the status is [`StaticsStatus::Converged`].
+    pub fn converged(&self) -> bool {
+        self.status == StaticsStatus::Converged
+    }
+}
+
+/// The end of one integration from the base.
+struct Shot {
+    tip: State,
+    /// Tip equilibrium error: force (N) and moment / total length (N).
+    residual: Vector6<f64>,
+    path_lengths_mm: [f64; MAX_TENDONS],
+}
+
+impl<const N: usize> Rod<N> {
+    /// Integrates from the base wrench `unknowns` = (n(0) in N, m(0)/ℓ in N, ℓ the total
+    /// length), calling `visit(s, state)` at the base and after every step.
+    fn shoot(
+        &self,
+        unknowns: &Vector6<f64>,
+        tensions_n: &[f64],
+        loads: &Loads,
+        steps: usize,
+        mut visit: impl FnMut(f64, &State),
+    ) -> Shot {
+        let scale = self.length_mm();
+        let mut y = State::zeros();
+        y[3] = 1.0;
+        y[7] = 1.0;
+        y[11] = 1.0;
+        let n0 = Vector3::new(unknowns[0], unknowns[1], unknowns[2]);
+        let m0 = Vector3::new(unknowns[3], unknowns[4], unknowns[5]) * scale;
+        self.set_wrench(0, &mut y, &n0, &m0);
+        let mut paths = [0.0; MAX_TENDONS];
+        let mut s = 0.0;
+        visit(s, &y);
+        for (k, segment) in self.segments.iter().enumerate() {
+            let h = segment.length_mm / steps as f64;
+            let weight = loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N);
+            for _ in 0..steps {
+                let k1 = self.derivative(k, &y, tensions_n, &weight);
+                let y2 = y + k1.state * (0.5 * h);
+                let k2 = self.derivative(k, &y2, tensions_n, &weight);
+                let y3 = y + k2.state * (0.5 * h);
+                let k3 = self.derivative(k, &y3, tensions_n, &weight);
+                let y4 = y + k3.state * h;
+                let k4 = self.derivative(k, &y4, tensions_n, &weight);
+                y += (k1.state + (k2.state + k3.state) * 2.0 + k4.state) * (h / 6.0);
+                for (i, p) in paths.iter_mut().enumerate().take(self.n_tendons()) {
+                    *p += (k1.path_rates[i]
+                        + 2.0 * (k2.path_rates[i] + k3.path_rates[i])
+                        + k4.path_rates[i])
+                        * (h / 6.0);
+                }
+                s += h;
+                visit(s, &y);
+            }
+            let (force, moment) = self.end_loads(k, &y, tensions_n);
+            let (n, m) = self.wrench(k, &y);
+            if k + 1 < N {
+                // The disk carries the tendons tied to it: the internal wrench jumps by their
+                // pull, and the next segment's strains follow from it with its own stiffness.
+                self.set_wrench(k + 1, &mut y, &(n - force), &(m - moment));
+            } else {
+                let f = n - force - loads.tip_force_n;
+                let l = (m - moment - loads.tip_moment_nmm) / scale;
+                return Shot {
+                    tip: y,
+                    residual: Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z),
+                    path_lengths_mm: paths,
+                };
+            }
+        }
+        unreachable!("a rod has at least one segment")
+    }
+
+    /// The base wrench of the straight rod in equilibrium with `tensions_n` and `loads`
+    /// (every tendon pulling along the axis, the weight and tip load at their straight
+    /// positions): the cold start, as unknowns.
+    fn straight_guess(&self, tensions_n: &[f64], loads: &Loads) -> Vector6<f64> {
+        let length = self.length_mm();
+        let mut n = loads.tip_force_n;
+        let tip = Vector3::new(0.0, 0.0, length);
+        let mut m = loads.tip_moment_nmm + tip.cross(&loads.tip_force_n);
+        let mut start = 0.0;
+        for segment in &self.segments {
+            let weight =
+                loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N * segment.length_mm);
+            let middle = Vector3::new(0.0, 0.0, start + segment.length_mm / 2.0);
+            n += weight;
+            m += middle.cross(&weight);
+            start += segment.length_mm;
+        }
+        for (t, &tau) in self.tendons.iter().zip(tensions_n) {
+            let pull = Vector3::new(0.0, 0.0, -tau);
+            n += pull;
+            m += t.offset.cross(&pull);
+        }
+        let m = m / length;
+        Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
+    }
+
+    /// The load scale (N) the tolerance is relative to.
+    fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
+        let weight: f64 = self
+            .segments
+            .iter()
+            .map(|s| s.mass_per_mm * s.length_mm * GRAM_MPS2_TO_N)
+            .sum::<f64>()
+            * loads.gravity_mps2.norm();
+        1.0 + tensions_n.iter().sum::<f64>()
+            + loads.tip_force_n.norm()
+            + loads.tip_moment_nmm.norm() / self.length_mm()
+            + weight
+    }
+
+    /// Checks the inputs of a solve.
+    fn check(&self, tensions_n: &[f64], loads: &Loads) -> Result<(), Error> {
+        if tensions_n.len() != self.n_tendons() {
+            return Err(Error::WrongLength {
+                what: "tendon tensions",
+                expected: self.n_tendons(),
+                found: tensions_n.len(),
+            });
+        }
+        if let Some(index) = tensions_n
+            .iter()
+            .position(|t| !(t.is_finite() && *t >= 0.0))
+        {
+            return Err(Error::PathInput {
+                what: "tendon tensions",
+                reason: "a tendon can only pull: tensions must be finite and >= 0 N",
+                value: tensions_n[index],
+            });
+        }
+        let all = loads
+            .tip_force_n
+            .iter()
+            .chain(&loads.tip_moment_nmm)
+            .chain(&loads.gravity_mps2);
+        if let Some(index) = all.clone().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                what: "loads (tip force, tip moment, gravity)",
+                index,
+            });
+        }
+        Ok(())
+    }
+
+    /// The shooting residual's Jacobian at `x` by forward differences (each step scaled to
+    /// its unknown): six more shots.
+    fn jacobian(
+        &self,
+        x: &Vector6<f64>,
+        at: &Vector6<f64>,
+        shoot: impl Fn(&Vector6<f64>) -> Shot,
+    ) -> Matrix6<f64> {
+        let mut j = Matrix6::zeros();
+        for c in 0..6 {
+            let h = FD_STEP * (1.0 + x[c].abs());
+            let mut xc = *x;
+            xc[c] += h;
+            j.set_column(c, &((shoot(&xc).residual - at) / h));
+        }
+        j
+    }
+
+    /// Quasi-Newton on the base wrench from `start` (unknowns): the Jacobian by forward
+    /// differences, then Broyden's rank-one updates after each step; a backtracking line
+    /// search on the squared residual; a fresh Jacobian when a step fails, and a stall when
+    /// a fresh one fails too. Returns the unknowns, the last shot, the iterations, and how it
+    /// ended.
+    fn newton(
+        &self,
+        start: Vector6<f64>,
+        tensions_n: &[f64],
+        loads: &Loads,
+        options: &StaticsOptions,
+        tolerance_n: f64,
+    ) -> (Vector6<f64>, Shot, u32, StaticsStatus) {
+        let steps = options.steps_per_segment.max(1);
+        let shoot = |x: &Vector6<f64>| self.shoot(x, tensions_n, loads, steps, |_, _| {});
+        let mut x = start;
+        let mut shot = shoot(&x);
+        let mut iterations = 0;
+        let mut j: Option<Matrix6<f64>> = None;
+        loop {
+            let err = shot.residual.amax();
+            if err <= tolerance_n {
+                return (x, shot, iterations, StaticsStatus::Converged);
+            }
+            if iterations >= options.max_iterations || !err.is_finite() {
+                return (x, shot, iterations, StaticsStatus::MaxIterations);
+            }
+            iterations += 1;
+            let fresh = j.is_none();
+            let jac = match j {
+                Some(j) => j,
+                None => self.jacobian(&x, &shot.residual, shoot),
+            };
+            let step = jac.lu().solve(&(-shot.residual));
+            let current = shot.residual.norm_squared();
+            let mut accepted = None;
+            if let Some(step) = step {
+                let mut t = 1.0;
+                for _ in 0..LINE_SEARCH_HALVINGS {
+                    let trial = x + step * t;
+                    let trial_shot = shoot(&trial);
+                    if trial_shot.residual.norm_squared() < current {
+                        accepted = Some((trial, trial_shot));
+                        break;
+                    }
+                    t *= 0.5;
+                }
+            }
+            match accepted {
+                Some((trial, trial_shot)) => {
+                    // Broyden: the secant condition J·Δx = Δr along the step taken.
+                    let dx = trial - x;
+                    let dr = trial_shot.residual - shot.residual;
+                    let norm = dx.norm_squared();
+                    j = (norm > 0.0).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
+                    x = trial;
+                    shot = trial_shot;
+                }
+                None if fresh => return (x, shot, iterations, StaticsStatus::Stalled),
+                // The updated Jacobian has drifted: differences again from here.
+                None => j = None,
+            }
+        }
+    }
+
+    /// Solves the statics for tendon `tensions_n` (N, robot order) and `loads`, from
+    /// `start` (the base wrench of a nearby solution, e.g. the previous point of a path) or
+    /// from the straight rod. When a cold solve fails, the loads are applied in four stages,
+    /// each started from the last. Inputs that are not finite, negative tensions or a wrong
+    /// count are errors; a solve that does not converge is a result whose status says so.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Backbone, Loads, Robot, Rod, StaticsOptions, Stiffness};
+    /// let backbone = Backbone { stiffness: Stiffness::round_rod(60e3, 0.3, 0.5)?, mass_g: 0.0 };
+    /// let rod = Rod::new(&Robot::paper(), [backbone; 2])?;
+    /// let r = rod.solve(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0], &Loads::default(), None, &StaticsOptions::default())?;
+    /// assert!(r.converged());
+    /// // Pulling the tendon at 90° bends the robot towards +y.
+    /// assert!(r.tip_mm.y > 10.0);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn solve(
+        &self,
+        tensions_n: &[f64],
+        loads: &Loads,
+        start: Option<(&Vector3<f64>, &Vector3<f64>)>,
+        options: &StaticsOptions,
+    ) -> Result<StaticsResult, Error> {
+        self.check(tensions_n, loads)?;
+        let length = self.length_mm();
+        let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
+        let guess = match start {
+            Some((n, m)) if n.iter().chain(m.iter()).all(|v| v.is_finite()) => {
+                Vector6::new(n.x, n.y, n.z, m.x / length, m.y / length, m.z / length)
+            }
+            _ => self.straight_guess(tensions_n, loads),
+        };
+        // Newton converges in a handful of iterations or not soon: past that, continuation
+        // is the faster way.
+        let first = StaticsOptions {
+            max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
+            ..*options
+        };
+        let (mut x, mut shot, mut iterations, mut status) =
+            self.newton(guess, tensions_n, loads, &first, tolerance_n);
+        if status != StaticsStatus::Converged {
+            // Load continuation: the loads applied in stages from the unloaded straight rod,
+            // each stage started from the last solution; a stage that fails is retried with
+            // half the increment, a stage that succeeds lets the next one grow. Only a stage
+            // at the full loads is an answer, so a failure leaves the first attempt's result.
+            let count = self.n_tendons();
+            let mut at = self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
+            let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
+            while increment >= CONTINUATION_SMALLEST_SHARE {
+                let share = (done + increment).min(1.0);
+                let mut staged_tensions = [0.0; MAX_TENDONS];
+                for (s, t) in staged_tensions.iter_mut().zip(tensions_n) {
+                    *s = t * share;
+                }
+                let taus = &staged_tensions[..count];
+                let staged = Loads {
+                    tip_force_n: loads.tip_force_n * share,
+                    tip_moment_nmm: loads.tip_moment_nmm * share,
+                    gravity_mps2: loads.gravity_mps2 * share,
+                };
+                let tol = options.tolerance * self.load_scale(taus, &staged);
+                let (xs, ss, its, st) = self.newton(at, taus, &staged, options, tol);
+                iterations += its;
+                if st != StaticsStatus::Converged {
+                    increment *= 0.5;
+                    continue;
+                }
+                at = xs;
+                done = share;
+                increment *= 1.5;
+                if share >= 1.0 {
+                    (x, shot, status) = (xs, ss, st);
+                    break;
+                }
+            }
+        }
+        let base_force_n = Vector3::new(x[0], x[1], x[2]);
+        let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
+        let tendon_displacements_mm = self
+            .tendons
+            .iter()
+            .zip(&shot.path_lengths_mm)
+            .map(|(t, path)| {
+                let straight: f64 = self.segments[..=t.last_segment]
+                    .iter()
+                    .map(|s| s.length_mm)
+                    .sum();
+                straight - path
+            })
+            .collect();
+        let residual_n = shot.residual.amax();
+        Ok(StaticsResult {
+            tip_mm: position(&shot.tip),
+            tip_rotation: rotation(&shot.tip),
+            base_force_n,
+            base_moment_nmm,
+            tendon_displacements_mm,
+            status,
+            residual_n: if residual_n.is_finite() {
+                residual_n
+            } else {
+                f64::INFINITY
+            },
+            iterations,
+        })
+    }
+
+    /// Backbone points of a solution: calls `visit(s, p)` with the arc length s (mm) and the
+    /// position p (mm, base frame) at the base and after every integration step (`steps`
+    /// per segment), for the base wrench of `result`.
+    pub fn backbone(
+        &self,
+        tensions_n: &[f64],
+        loads: &Loads,
+        result: &StaticsResult,
+        steps_per_segment: usize,
+        mut visit: impl FnMut(f64, Vector3<f64>),
+    ) -> Result<(), Error> {
+        self.check(tensions_n, loads)?;
+        let length = self.length_mm();
+        let m = result.base_moment_nmm / length;
+        let x = Vector6::new(
+            result.base_force_n.x,
+            result.base_force_n.y,
+            result.base_force_n.z,
+            m.x,
+            m.y,
+            m.z,
+        );
+        self.shoot(&x, tensions_n, loads, steps_per_segment.max(1), |s, y| {
+            visit(s, position(y))
+        });
+        Ok(())
+    }
+}
+
+// The state layout is the one `rod` defines.
+const _: () = assert!(STATE == 18);

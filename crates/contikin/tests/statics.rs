@@ -1,0 +1,310 @@
+//! The Cosserat statics against closed forms, the constant-curvature model, and the published
+//! C++ reference (tdcr-modeling's `CosseratRodModel`) on its own robot.
+
+use contikin::nalgebra::Vector3;
+use contikin::{
+    Actuator, Backbone, Convention, Coupling, Loads, Robot, Rod, Segment, StaticsOptions, Stiffness,
+};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// The tdcr-modeling robot: two 100 mm segments, NiTi backbone (E = 60 GPa, ν = 0.3, r =
+/// 0.5 mm), tendons at 8 mm (segment 1) and 6 mm (segment 2), holes at 90°, −30°, 210°.
+fn tdcr() -> (Robot<2>, Rod<2>) {
+    let holes = [90.0 * DEG, -30.0 * DEG, 210.0 * DEG];
+    let segment =
+        |d| Segment::new(100.0, d, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
+    let robot = Robot::new(
+        [segment(8.0), segment(6.0)],
+        Convention::TorsionFree,
+        Coupling::PassThrough,
+    )
+    .unwrap();
+    let backbone = Backbone {
+        stiffness: niti(),
+        mass_g: 0.0,
+    };
+    let rod = Rod::new(&robot, [backbone; 2]).unwrap();
+    (robot, rod)
+}
+
+fn niti() -> Stiffness {
+    Stiffness::round_rod(60e3, 0.3, 0.5).unwrap()
+}
+
+/// One segment of `length` mm with three tendons at `radius` mm, holes at 90°, 210°, 330°.
+fn one_segment(length: f64, radius: f64, mass_g: f64) -> (Robot<1>, Rod<1>) {
+    let holes = [90.0 * DEG, 210.0 * DEG, 330.0 * DEG];
+    let s = Segment::new(
+        length,
+        radius,
+        std::f64::consts::PI,
+        &holes,
+        Actuator::paper(),
+    )
+    .unwrap();
+    let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
+    let rod = Rod::new(
+        &robot,
+        [Backbone {
+            stiffness: niti(),
+            mass_g,
+        }],
+    )
+    .unwrap();
+    (robot, rod)
+}
+
+/// The tip of an arc of reference length `length`, curvature `kappa` per reference length
+/// and axial stretch `stretch`, bent towards +y.
+fn arc_tip(length: f64, kappa: f64, stretch: f64) -> Vector3<f64> {
+    let theta = kappa * length;
+    let rho = stretch / kappa;
+    Vector3::new(0.0, rho * (1.0 - theta.cos()), rho * theta.sin())
+}
+
+#[test]
+fn one_tendon_bends_one_segment_into_an_arc_of_curvature_tau_r_over_ei() {
+    let (_, rod) = one_segment(150.0, 8.0, 0.0);
+    let k = niti();
+    for tau in [0.5, 2.0, 5.0] {
+        let r = rod
+            .solve(
+                &[tau, 0.0, 0.0],
+                &Loads::default(),
+                None,
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(r.converged(), "{r:?}");
+        // Exactly an arc: the tendon's moment τ·d is the same everywhere, and the backbone is
+        // shortened by τ/EA along it (shear stays 0).
+        let expected = arc_tip(150.0, tau * 8.0 / k.bending_nmm2, 1.0 - tau / k.axial_n);
+        // 32 Runge–Kutta steps: 3.4e-5 mm off at τ = 5 N (θ = 2 rad), measured.
+        let error = (r.tip_mm - expected).norm();
+        assert!(
+            error < 1e-4,
+            "tau {tau}: tip {:?} vs {expected:?}, {error:e} mm",
+            r.tip_mm
+        );
+        // Without the axial strain the tip would be off by about L·τ/EA.
+        let inextensible = arc_tip(150.0, tau * 8.0 / k.bending_nmm2, 1.0);
+        assert!((r.tip_mm - inextensible).norm() > 0.5 * 150.0 * tau / k.axial_n);
+    }
+}
+
+#[test]
+fn small_tip_force_deflects_a_cantilever_by_f_l3_over_3ei() {
+    let (_, rod) = one_segment(200.0, 8.0, 0.0);
+    let k = niti();
+    let f = 1e-3; // N: a deflection of about 0.9 mm on 200 mm
+    let loads = Loads {
+        tip_force_n: Vector3::new(f, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let r = rod
+        .solve(&[0.0; 3], &loads, None, &StaticsOptions::default())
+        .unwrap();
+    assert!(r.converged());
+    // Euler–Bernoulli plus the shear term F·L/GA; the geometric nonlinearity is of relative
+    // size (δ/L)² ≈ 2e-5.
+    let expected = f * 200f64.powi(3) / (3.0 * k.bending_nmm2) + f * 200.0 / k.shear_n;
+    assert!(
+        ((r.tip_mm.x - expected) / expected).abs() < 1e-4,
+        "{} vs {expected}",
+        r.tip_mm.x
+    );
+}
+
+#[test]
+fn small_uniform_weight_deflects_a_cantilever_by_q_l4_over_8ei() {
+    let mass_g = 0.05; // g over 200 mm, gravity across the rod: about 0.2 mm of sag
+    let (_, rod) = one_segment(200.0, 8.0, mass_g);
+    let k = niti();
+    let loads = Loads {
+        gravity_mps2: Vector3::new(-9.81, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let r = rod
+        .solve(&[0.0; 3], &loads, None, &StaticsOptions::default())
+        .unwrap();
+    assert!(r.converged());
+    let q = mass_g * 1e-3 * 9.81 / 200.0; // N/mm
+    let expected =
+        -(q * 200f64.powi(4) / (8.0 * k.bending_nmm2) + q * 200f64.powi(2) / (2.0 * k.shear_n));
+    assert!(
+        ((r.tip_mm.x - expected) / expected).abs() < 1e-4,
+        "{} vs {expected}",
+        r.tip_mm.x
+    );
+}
+
+#[test]
+fn pure_tip_moment_bends_a_rod_into_a_circle() {
+    let (_, rod) = one_segment(150.0, 8.0, 0.0);
+    let k = niti();
+    let m = 20.0; // N·mm about −x: bends towards +y, θ ≈ 1 rad
+    let loads = Loads {
+        tip_moment_nmm: Vector3::new(-m, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let r = rod
+        .solve(&[0.0; 3], &loads, None, &StaticsOptions::default())
+        .unwrap();
+    assert!(r.converged());
+    let expected = arc_tip(150.0, m / k.bending_nmm2, 1.0);
+    // 1.3e-6 mm off with 32 steps (measured); 1e-9 mm with 512.
+    assert!(
+        (r.tip_mm - expected).norm() < 1e-5,
+        "{:?} vs {expected:?}",
+        r.tip_mm
+    );
+    let fine = StaticsOptions {
+        steps_per_segment: 512,
+        ..StaticsOptions::default()
+    };
+    let r = rod.solve(&[0.0; 3], &loads, None, &fine).unwrap();
+    assert!(
+        (r.tip_mm - expected).norm() < 1e-8,
+        "{:?} vs {expected:?}",
+        r.tip_mm
+    );
+}
+
+/// With no load but the tendons, a segment pulled by one tendon is the constant-curvature
+/// arc of its tendon displacements, once the backbone's shortening is taken out of them.
+#[test]
+fn unloaded_shape_agrees_with_the_cc_model_up_to_the_extension() {
+    let (robot, rod) = one_segment(150.0, 8.0, 0.0);
+    let k = niti();
+    let tau = 3.0;
+    let r = rod
+        .solve(
+            &[tau, 0.0, 0.0],
+            &Loads::default(),
+            None,
+            &StaticsOptions::default(),
+        )
+        .unwrap();
+    // Every tendon is shortened by the backbone's compression τ·L/EA, plus its bending part.
+    let shortening = tau * 150.0 / k.axial_n;
+    let bending: Vec<f64> = r
+        .tendon_displacements_mm
+        .iter()
+        .map(|d| d - shortening)
+        .collect();
+    let fit = robot.config_from_tendon_displacements(&bending).unwrap();
+    assert!(fit.residual_mm < 1e-6, "{}", fit.residual_mm);
+    let cc_tip = robot.tip_position(&fit.config);
+    // The CC model is inextensible: its tip differs from the Cosserat one by the compression.
+    let diff = (cc_tip - r.tip_mm).norm();
+    assert!(
+        diff < 1.5 * shortening && diff > 0.5 * shortening,
+        "{diff} vs {shortening}"
+    );
+}
+
+#[test]
+fn more_steps_move_the_tip_by_less_than_a_tenth_of_a_micrometre() {
+    let (_, rod) = tdcr();
+    let tensions = [5.0, 0.0, 0.0, 0.0, 2.0, 0.0];
+    let loads = Loads {
+        tip_force_n: Vector3::new(0.1, -0.2, 0.0),
+        ..Loads::default()
+    };
+    let fine = StaticsOptions {
+        steps_per_segment: 256,
+        ..StaticsOptions::default()
+    };
+    let a = rod
+        .solve(&tensions, &loads, None, &StaticsOptions::default())
+        .unwrap();
+    let b = rod.solve(&tensions, &loads, None, &fine).unwrap();
+    assert!(a.converged() && b.converged());
+    // Measured: 4.1e-6 mm between 32 and 256 steps per segment.
+    assert!(
+        (a.tip_mm - b.tip_mm).norm() < 1e-4,
+        "{:e}",
+        (a.tip_mm - b.tip_mm).norm()
+    );
+}
+
+#[test]
+fn bad_inputs_are_errors_and_never_a_false_converged() {
+    let (_, rod) = tdcr();
+    let o = StaticsOptions::default();
+    assert!(rod.solve(&[1.0; 5], &Loads::default(), None, &o).is_err());
+    assert!(
+        rod.solve(
+            &[1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+            &Loads::default(),
+            None,
+            &o
+        )
+        .is_err()
+    );
+    assert!(
+        rod.solve(
+            &[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+            &Loads::default(),
+            None,
+            &o
+        )
+        .is_err()
+    );
+    let nan = Loads {
+        tip_force_n: Vector3::new(f64::NAN, 0.0, 0.0),
+        ..Loads::default()
+    };
+    assert!(rod.solve(&[0.0; 6], &nan, None, &o).is_err());
+    // One iteration cannot reach 1e-10 from the straight guess under a large side load (with
+    // tendons alone it can: the straight guess is then nearly exact, the base only reacting to
+    // the tendons' pull).
+    let short = StaticsOptions {
+        max_iterations: 1,
+        ..o
+    };
+    let side = Loads {
+        tip_force_n: Vector3::new(0.5, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let r = rod
+        .solve(&[5.0, 0.0, 0.0, 0.0, 5.0, 0.0], &side, None, &short)
+        .unwrap();
+    assert!(!r.converged() && r.residual_n.is_finite() && r.tip_mm.iter().all(|v| v.is_finite()));
+}
+
+/// The 40 cases of `tests/data/tdcr_reference.csv`: every one converges cold (the reference
+/// converged on 26), and where the reference converged tightly (sum of squared residuals below
+/// 1e-12; looser ones are off by up to 2 mm, the reference's own residual times the tip's
+/// compliance) the tips agree to micrometres.
+#[test]
+fn tips_agree_with_the_published_reference_to_micrometres() {
+    let (_, rod) = tdcr();
+    let text = include_str!("data/tdcr_reference.csv");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 40);
+    let (mut compared, mut worst) = (0, 0.0_f64);
+    for row in &rows {
+        let loads = Loads {
+            tip_force_n: Vector3::new(row[6], row[7], row[8]),
+            ..Loads::default()
+        };
+        let r = rod
+            .solve(&row[..6], &loads, None, &StaticsOptions::default())
+            .unwrap();
+        assert!(r.converged(), "{row:?}: {r:?}");
+        if row[9] == 1.0 && row[10] < 1e-12 {
+            let reference = Vector3::new(row[11], row[12], row[13]);
+            worst = worst.max((r.tip_mm - reference).norm());
+            compared += 1;
+        }
+    }
+    // Measured: 23 cases compared, largest difference 2.3e-3 mm.
+    assert!(compared >= 20, "{compared}");
+    assert!(worst < 5e-3, "largest difference {worst} mm");
+}
