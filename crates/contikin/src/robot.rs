@@ -484,6 +484,28 @@ impl Robot<2> {
     }
 }
 
+impl Robot<2> {
+    /// The robot of tdcr-modeling (Rao et al. 2021), the published reference for the
+    /// load-aware statics: two 100 mm segments, tendons 8 mm (segment 1) and 6 mm (segment 2)
+    /// from the axis, holes at 90°, −30°, 210° in both, θ up to π, torsion-free frames and
+    /// pass-through tendons (its tendons run through the segments before their own). Its
+    /// backbone is [`Rod::tdcr_modeling`](crate::Rod::tdcr_modeling)'s.
+    pub fn tdcr_modeling() -> Self {
+        let deg = PI / 180.0;
+        let holes = [90.0 * deg, -30.0 * deg, 210.0 * deg];
+        let segment = |radius_mm| {
+            Segment::new(100.0, radius_mm, PI, &holes, Actuator::paper())
+                .expect("the tdcr-modeling segment is valid")
+        };
+        Self::new(
+            [segment(8.0), segment(6.0)],
+            Convention::TorsionFree,
+            Coupling::PassThrough,
+        )
+        .expect("the tdcr-modeling robot is valid")
+    }
+}
+
 /// A robot description whose segment count is known only at run time (up to
 /// [`MAX_SEGMENTS`]): what a TOML or JSON file holds. Turn it into a [`Robot`] with
 /// `Robot::<N>::try_from`.

@@ -8,24 +8,9 @@ use contikin::{
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// The tdcr-modeling robot: two 100 mm segments, NiTi backbone (E = 60 GPa, ν = 0.3, r =
-/// 0.5 mm), tendons at 8 mm (segment 1) and 6 mm (segment 2), holes at 90°, −30°, 210°.
+/// The tdcr-modeling robot and rod (the presets).
 fn tdcr() -> (Robot<2>, Rod<2>) {
-    let holes = [90.0 * DEG, -30.0 * DEG, 210.0 * DEG];
-    let segment =
-        |d| Segment::new(100.0, d, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
-    let robot = Robot::new(
-        [segment(8.0), segment(6.0)],
-        Convention::TorsionFree,
-        Coupling::PassThrough,
-    )
-    .unwrap();
-    let backbone = Backbone {
-        stiffness: niti(),
-        mass_g: 0.0,
-    };
-    let rod = Rod::new(&robot, [backbone; 2]).unwrap();
-    (robot, rod)
+    (Robot::tdcr_modeling(), Rod::tdcr_modeling())
 }
 
 fn niti() -> Stiffness {

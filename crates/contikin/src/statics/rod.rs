@@ -71,6 +71,19 @@ pub(super) struct Derivative {
     pub path_rates: [f64; MAX_TENDONS],
 }
 
+impl Rod<2> {
+    /// The rod of [`Robot::tdcr_modeling`]: a NiTi backbone (E = 60 GPa, ν = 0.3, radius
+    /// 0.5 mm), weightless, as the reference models it.
+    pub fn tdcr_modeling() -> Self {
+        let stiffness = Stiffness::round_rod(60e3, 0.3, 0.5).expect("valid material");
+        let backbone = Backbone {
+            stiffness,
+            mass_g: 0.0,
+        };
+        Self::new(&Robot::tdcr_modeling(), [backbone; 2]).expect("valid rod")
+    }
+}
+
 impl<const N: usize> Rod<N> {
     /// The rod of `robot` with `backbones[i]` for segment i. A segment's tendons are at its
     /// `tendon_radius_mm` and hole angles, in the frame where the constant-curvature model

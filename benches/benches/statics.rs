@@ -1,0 +1,93 @@
+//! The Cosserat statics on the tdcr-modeling robot: cold solves of the 40 reference cases
+//! (`crates/contikin/tests/data/tdcr_reference.csv`, where the published C++ reference takes
+//! a median 60 ms each) and warm-started steps along a tension ramp:
+//! `cargo bench -p contikin-benches --bench statics`. The accuracy test beside it is
+//! `tips_agree_with_the_published_reference_to_micrometres` in `crates/contikin/tests/statics.rs`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use contikin::nalgebra::Vector3;
+use contikin::{Loads, Rod, StaticsOptions};
+use criterion::Criterion;
+
+/// (tensions in N, tip loads) of the reference cases.
+fn cases() -> Vec<([f64; 6], Loads)> {
+    include_str!("../../crates/contikin/tests/data/tdcr_reference.csv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
+            let tensions = [v[0], v[1], v[2], v[3], v[4], v[5]];
+            let loads = Loads {
+                tip_force_n: Vector3::new(v[6], v[7], v[8]),
+                ..Loads::default()
+            };
+            (tensions, loads)
+        })
+        .collect()
+}
+
+/// Median cold time, convergence and iterations over the cases, printed once.
+fn report(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
+    let options = StaticsOptions::default();
+    let mut times = Vec::new();
+    let mut iterations = Vec::new();
+    let mut ok = 0;
+    for (tensions, loads) in cases {
+        let start = Instant::now();
+        let r = black_box(rod.solve(tensions, loads, None, &options).expect("valid input"));
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        iterations.push(r.iterations);
+        ok += usize::from(r.converged());
+    }
+    times.sort_by(f64::total_cmp);
+    iterations.sort_unstable();
+    println!(
+        "tdcr cold solves: {ok} of {} converged, median {:.0} us (max {:.0} us), median {} iterations",
+        cases.len(),
+        times[times.len() / 2],
+        times[times.len() - 1],
+        iterations[iterations.len() / 2]
+    );
+}
+
+fn main() {
+    let rod = Rod::tdcr_modeling();
+    let cases = cases();
+    report(&rod, &cases);
+    let options = StaticsOptions::default();
+    let mut c = Criterion::default().configure_from_args();
+    c.bench_function("statics/cold_tdcr_40_reference_cases", |b| {
+        b.iter(|| {
+            for (tensions, loads) in &cases {
+                black_box(rod.solve(tensions, loads, None, &options).expect("valid input"));
+            }
+        })
+    });
+    // A slow ramp: tendon 1 from 0 to 4 N and back with a 0.2 N side load, each point started
+    // from the base wrench of the one before (as a trajectory would).
+    let loads = Loads {
+        tip_force_n: Vector3::new(0.2, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let ramp: Vec<[f64; 6]> = (0..200)
+        .map(|k| {
+            let t = 4.0 * (1.0 - (f64::from(k) / 100.0 - 1.0).abs());
+            [t, 0.0, 0.0, 0.0, 0.5, 0.0]
+        })
+        .collect();
+    c.bench_function("statics/warm_step_tension_ramp", |b| {
+        let mut previous = rod.solve(&ramp[0], &loads, None, &options).expect("valid input");
+        let mut k = 0;
+        b.iter(|| {
+            k += 1;
+            let start = (&previous.base_force_n, &previous.base_moment_nmm);
+            previous = rod
+                .solve(&ramp[k % ramp.len()], &loads, Some(start), &options)
+                .expect("valid input");
+            black_box(previous.tip_mm)
+        })
+    });
+    c.final_summary();
+}
