@@ -36,7 +36,10 @@ fn report(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
     let mut ok = 0;
     for (tensions, loads) in cases {
         let start = Instant::now();
-        let r = black_box(rod.solve(tensions, loads, None, &options).expect("valid input"));
+        let r = black_box(
+            rod.solve(tensions, loads, None, &options)
+                .expect("valid input"),
+        );
         times.push(start.elapsed().as_secs_f64() * 1e6);
         iterations.push(r.iterations);
         ok += usize::from(r.converged());
@@ -61,7 +64,10 @@ fn main() {
     c.bench_function("statics/cold_tdcr_40_reference_cases", |b| {
         b.iter(|| {
             for (tensions, loads) in &cases {
-                black_box(rod.solve(tensions, loads, None, &options).expect("valid input"));
+                black_box(
+                    rod.solve(tensions, loads, None, &options)
+                        .expect("valid input"),
+                );
             }
         })
     });
@@ -78,13 +84,14 @@ fn main() {
         })
         .collect();
     c.bench_function("statics/warm_step_tension_ramp", |b| {
-        let mut previous = rod.solve(&ramp[0], &loads, None, &options).expect("valid input");
+        let mut previous = rod
+            .solve(&ramp[0], &loads, None, &options)
+            .expect("valid input");
         let mut k = 0;
         b.iter(|| {
             k += 1;
-            let start = (&previous.base_force_n, &previous.base_moment_nmm);
             previous = rod
-                .solve(&ramp[k % ramp.len()], &loads, Some(start), &options)
+                .solve(&ramp[k % ramp.len()], &loads, Some(&previous), &options)
                 .expect("valid input");
             black_box(previous.tip_mm)
         })

@@ -185,7 +185,6 @@ impl<const N: usize> Rod<N> {
         let u = Vector3::new(y[15], y[16], y[17]);
         let mut a_sum = Matrix3::zeros();
         let mut g_sum = Matrix3::zeros();
-        let mut b_sum = Matrix3::zeros();
         let mut h_sum = Matrix3::zeros();
         let mut a_vec = Vector3::zeros();
         let mut b_vec = Vector3::zeros();
@@ -198,15 +197,20 @@ impl<const N: usize> Rod<N> {
             if tau == 0.0 {
                 continue;
             }
+            // With α = τ/‖w‖ and c = r × t, in outer products instead of 3 × 3 products:
+            // Aᵢ = α(I − ttᵀ), Aᵢr̂ = α(r̂ + t·cᵀ), r̂Aᵢr̂ = α(r̂² + c·cᵀ), r̂² = rrᵀ − ‖r‖²I.
             let t = w / norm;
-            let ai = (Matrix3::identity() - t * t.transpose()) * (tau / norm);
+            let alpha = tau / norm;
+            let c = ri.cross(&t);
             let rh = hat(ri);
-            let ai_rh = ai * rh;
-            a_sum += ai;
-            g_sum -= ai_rh;
-            b_sum += rh * ai;
-            h_sum -= rh * ai_rh;
-            let ai_uw = ai * u.cross(&w);
+            let t_ct = t * c.transpose();
+            a_sum += (Matrix3::identity() - t * t.transpose()) * alpha;
+            g_sum -= (rh + t_ct) * alpha;
+            let rr = ri * ri.transpose() - Matrix3::identity() * ri.norm_squared();
+            h_sum -= (rr + c * c.transpose()) * alpha;
+            // Aᵢ(u × w) = α((u × w) − t·(t·(u × w)))
+            let uw = u.cross(&w);
+            let ai_uw = (uw - t * t.dot(&uw)) * alpha;
             a_vec += ai_uw;
             b_vec += ri.cross(&ai_uw);
         }
@@ -219,7 +223,7 @@ impl<const N: usize> Rod<N> {
         m.fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&(Matrix3::from_diagonal(&s.kse) + a_sum));
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&g_sum);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_sum);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&g_sum.transpose()); // B = Gᵀ
         m.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(Matrix3::from_diagonal(&s.kbt) + h_sum));
         let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);

@@ -95,6 +95,9 @@ pub struct StaticsResult {
     pub residual_n: f64,
     /// Newton iterations, over every continuation stage.
     pub iterations: u32,
+    /// The shooting Jacobian at the answer (tip residual per base wrench, in the solver's
+    /// scaling), kept so that a warm start from this result needs no finite differences.
+    pub shooting_jacobian: Option<Matrix6<f64>>,
 }
 
 impl StaticsResult {
@@ -102,6 +105,16 @@ impl StaticsResult {
     pub fn converged(&self) -> bool {
         self.status == StaticsStatus::Converged
     }
+}
+
+/// Where a quasi-Newton run ended: the unknowns, the last shot, the iterations, the Jacobian
+/// it last used (for a warm start), and how it ended.
+struct Newton {
+    x: Vector6<f64>,
+    shot: Shot,
+    iterations: u32,
+    jacobian: Option<Matrix6<f64>>,
+    status: StaticsStatus,
 }
 
 /// The end of one integration from the base.
@@ -272,25 +285,32 @@ impl<const N: usize> Rod<N> {
     /// ended.
     fn newton(
         &self,
-        start: Vector6<f64>,
+        (start, start_jacobian): (Vector6<f64>, Option<Matrix6<f64>>),
         tensions_n: &[f64],
         loads: &Loads,
         options: &StaticsOptions,
         tolerance_n: f64,
-    ) -> (Vector6<f64>, Shot, u32, StaticsStatus) {
+    ) -> Newton {
         let steps = options.steps_per_segment.max(1);
         let shoot = |x: &Vector6<f64>| self.shoot(x, tensions_n, loads, steps, |_, _| {});
         let mut x = start;
         let mut shot = shoot(&x);
         let mut iterations = 0;
-        let mut j: Option<Matrix6<f64>> = None;
+        let mut j = start_jacobian;
+        let end = |x, shot, iterations, jacobian, status| Newton {
+            x,
+            shot,
+            iterations,
+            jacobian,
+            status,
+        };
         loop {
             let err = shot.residual.amax();
             if err <= tolerance_n {
-                return (x, shot, iterations, StaticsStatus::Converged);
+                return end(x, shot, iterations, j, StaticsStatus::Converged);
             }
             if iterations >= options.max_iterations || !err.is_finite() {
-                return (x, shot, iterations, StaticsStatus::MaxIterations);
+                return end(x, shot, iterations, j, StaticsStatus::MaxIterations);
             }
             iterations += 1;
             let fresh = j.is_none();
@@ -323,7 +343,7 @@ impl<const N: usize> Rod<N> {
                     x = trial;
                     shot = trial_shot;
                 }
-                None if fresh => return (x, shot, iterations, StaticsStatus::Stalled),
+                None if fresh => return end(x, shot, iterations, None, StaticsStatus::Stalled),
                 // The updated Jacobian has drifted: differences again from here.
                 None => j = None,
             }
@@ -332,8 +352,8 @@ impl<const N: usize> Rod<N> {
 
     /// Solves the statics for tendon `tensions_n` (N, robot order) and `loads`, from
     /// `start` (the base wrench of a nearby solution, e.g. the previous point of a path) or
-    /// from the straight rod. When a cold solve fails, the loads are applied in four stages,
-    /// each started from the last. Inputs that are not finite, negative tensions or a wrong
+    /// from the straight rod (a warm start also reuses its shooting Jacobian). When a cold
+    /// solve fails, the loads are applied in growing stages, each started from the last. Inputs that are not finite, negative tensions or a wrong
     /// count are errors; a solve that does not converge is a result whose status says so.
     ///
     /// # Examples
@@ -351,17 +371,26 @@ impl<const N: usize> Rod<N> {
         &self,
         tensions_n: &[f64],
         loads: &Loads,
-        start: Option<(&Vector3<f64>, &Vector3<f64>)>,
+        start: Option<&StaticsResult>,
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
         self.check(tensions_n, loads)?;
         let length = self.length_mm();
         let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
         let guess = match start {
-            Some((n, m)) if n.iter().chain(m.iter()).all(|v| v.is_finite()) => {
-                Vector6::new(n.x, n.y, n.z, m.x / length, m.y / length, m.z / length)
+            Some(r)
+                if r.base_force_n
+                    .iter()
+                    .chain(&r.base_moment_nmm)
+                    .all(|v| v.is_finite()) =>
+            {
+                let (n, m) = (r.base_force_n, r.base_moment_nmm / length);
+                (
+                    Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z),
+                    r.shooting_jacobian,
+                )
             }
-            _ => self.straight_guess(tensions_n, loads),
+            _ => (self.straight_guess(tensions_n, loads), None),
         };
         // Newton converges in a handful of iterations or not soon: past that, continuation
         // is the faster way.
@@ -369,15 +398,17 @@ impl<const N: usize> Rod<N> {
             max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
             ..*options
         };
-        let (mut x, mut shot, mut iterations, mut status) =
-            self.newton(guess, tensions_n, loads, &first, tolerance_n);
-        if status != StaticsStatus::Converged {
+        let mut result = self.newton(guess, tensions_n, loads, &first, tolerance_n);
+        if result.status != StaticsStatus::Converged {
             // Load continuation: the loads applied in stages from the unloaded straight rod,
             // each stage started from the last solution; a stage that fails is retried with
             // half the increment, a stage that succeeds lets the next one grow. Only a stage
             // at the full loads is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
-            let mut at = self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
+            let mut at = (
+                self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default()),
+                None,
+            );
             let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
             while increment >= CONTINUATION_SMALLEST_SHARE {
                 let share = (done + increment).min(1.0);
@@ -392,21 +423,32 @@ impl<const N: usize> Rod<N> {
                     gravity_mps2: loads.gravity_mps2 * share,
                 };
                 let tol = options.tolerance * self.load_scale(taus, &staged);
-                let (xs, ss, its, st) = self.newton(at, taus, &staged, options, tol);
-                iterations += its;
-                if st != StaticsStatus::Converged {
+                let stage = self.newton(at, taus, &staged, options, tol);
+                result.iterations += stage.iterations;
+                if stage.status != StaticsStatus::Converged {
                     increment *= 0.5;
                     continue;
                 }
-                at = xs;
+                at = (stage.x, stage.jacobian);
                 done = share;
                 increment *= 1.5;
                 if share >= 1.0 {
-                    (x, shot, status) = (xs, ss, st);
+                    let iterations = result.iterations;
+                    result = Newton {
+                        iterations,
+                        ..stage
+                    };
                     break;
                 }
             }
         }
+        let Newton {
+            x,
+            shot,
+            iterations,
+            jacobian,
+            status,
+        } = result;
         let base_force_n = Vector3::new(x[0], x[1], x[2]);
         let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
         let tendon_displacements_mm = self
@@ -435,6 +477,7 @@ impl<const N: usize> Rod<N> {
                 f64::INFINITY
             },
             iterations,
+            shooting_jacobian: jacobian,
         })
     }
 
