@@ -293,3 +293,86 @@ fn tips_agree_with_the_published_reference_to_micrometres() {
     assert!(compared >= 20, "{compared}");
     assert!(worst < 5e-3, "largest difference {worst} mm");
 }
+
+mod displacement_control {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Solve with tensions, command the displacements that produced, solve again: the
+        /// same tensions and tip. Tendons that were slack are commanded 0.5 mm less, so they
+        /// stay slack with no tension.
+        #[test]
+        fn displacement_control_reproduces_the_tension_controlled_solution(
+            taus in proptest::array::uniform6(prop_oneof![Just(0.0), 0.2..4.0f64]),
+            fx in -0.2..0.2f64,
+        ) {
+            let (_, rod) = tdcr();
+            let loads = Loads { tip_force_n: Vector3::new(fx, 0.0, 0.0), ..Loads::default() };
+            let o = StaticsOptions::default();
+            let by_tension = rod.solve(&taus, &loads, None, &o).unwrap();
+            prop_assert!(by_tension.converged());
+            let commands: Vec<f64> = taus
+                .iter()
+                .zip(&by_tension.tendon_displacements_mm)
+                .map(|(t, d)| if *t == 0.0 { d - 0.5 } else { *d })
+                .collect();
+            let by_displacement = rod.solve_displacements(&commands, &loads, None, &o).unwrap();
+            prop_assert!(by_displacement.converged(), "{:?}", by_displacement);
+            for (a, b) in by_displacement.tensions_n.iter().zip(&taus) {
+                prop_assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+            }
+            prop_assert!((by_displacement.tip_mm - by_tension.tip_mm).norm() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_tendon_let_out_further_than_its_path_goes_slack() {
+        let (_, rod) = tdcr();
+        let o = StaticsOptions::default();
+        // Tendon 1 pulled in 3 mm bends segment 1; tendon 2 let out 5 mm, far more than the
+        // bend lengthens its path.
+        let r = rod
+            .solve_displacements(
+                &[3.0, -5.0, 0.0, 0.0, 0.0, 0.0],
+                &Loads::default(),
+                None,
+                &o,
+            )
+            .unwrap();
+        assert!(r.converged());
+        assert_eq!(r.tensions_n[1], 0.0);
+        assert!(
+            r.tendon_displacements_mm[1] > -5.0,
+            "{:?}",
+            r.tendon_displacements_mm
+        );
+        assert!((r.tendon_displacements_mm[0] - 3.0).abs() < 1e-6);
+        // Tendon 3 (at 210°, on the far side) was commanded 0: the bend would lengthen its
+        // path, so it is taut and holds back.
+        assert!(r.tensions_n[2] > 0.0 && (r.tendon_displacements_mm[2]).abs() < 1e-6);
+    }
+
+    #[test]
+    fn warm_starts_follow_a_displacement_ramp() {
+        let (_, rod) = tdcr();
+        let o = StaticsOptions::default();
+        let mut previous = None::<contikin::StaticsResult>;
+        for k in 0..=20 {
+            let d = 0.2 * f64::from(k);
+            let r = rod
+                .solve_displacements(
+                    &[d, 0.0, 0.0, 0.0, d / 2.0, 0.0],
+                    &Loads::default(),
+                    previous.as_ref(),
+                    &o,
+                )
+                .unwrap();
+            assert!(r.converged(), "step {k}: {r:?}");
+            assert!((r.tendon_displacements_mm[0] - d).abs() < 1e-6);
+            previous = Some(r);
+        }
+    }
+}

@@ -11,7 +11,10 @@
 //! - [`rod`]: the equations, per point of the backbone (the state, its derivative, the
 //!   tendon path lengths) and at the segment ends (the tendons that end there).
 //! - [`shooting`]: the boundary-value problem: integrate from the base with a guessed base
-//!   force and moment, and correct the guess by Newton steps until the tip is in equilibrium.
+//!   force and moment, and correct the guess until the tip is in equilibrium.
+//! - [`displacement`]: displacement control, the tensions found with the shape (each tendon
+//!   taut or slack).
+//! - [`newton`]: the quasi-Newton solver and the load continuation both use.
 //!
 //! Units: mm, N, N·mm, N·mm² (bending), MPa (= N/mm²) for moduli; masses in g, gravity in
 //! m/s² (1 g · 1 m/s² = 1e-3 N).
@@ -21,6 +24,8 @@
 //! segment changes direction with the jump in the rod's strains but exerts no point force on
 //! the disk for it; only the tendons that end there do.
 
+mod displacement;
+mod newton;
 mod rod;
 mod shooting;
 
@@ -133,4 +138,15 @@ pub struct Loads {
     pub tip_moment_nmm: nalgebra::Vector3<f64>,
     /// Gravity (m/s², base frame), e.g. (0, 0, −9.81) for a robot pointing up.
     pub gravity_mps2: nalgebra::Vector3<f64>,
+}
+
+impl Loads {
+    /// Every load times `share`.
+    pub(crate) fn scaled(&self, share: f64) -> Self {
+        Self {
+            tip_force_n: self.tip_force_n * share,
+            tip_moment_nmm: self.tip_moment_nmm * share,
+            gravity_mps2: self.gravity_mps2 * share,
+        }
+    }
 }

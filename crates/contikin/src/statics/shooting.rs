@@ -5,28 +5,15 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
-use super::Loads;
 use super::rod::{Rod, STATE, State, position, rotation};
+use super::{Loads, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
 /// Grams times m/s² to newtons.
 const GRAM_MPS2_TO_N: f64 = 1e-3;
 
-/// Relative step of the forward differences: about the square root of the shot's rounding
-/// (its residual carries ~1e-14 of the load scale).
-const FD_STEP: f64 = 1e-7;
-
-/// Halvings of a step before the line search gives up on it.
-const LINE_SEARCH_HALVINGS: usize = 12;
-
 /// Newton iterations of the direct attempt at the full loads before continuation takes over.
-const DIRECT_ITERATIONS: u32 = 12;
-
-/// The first load increment of the continuation, as a share of the full loads.
-const CONTINUATION_FIRST_SHARE: f64 = 0.25;
-
-/// The continuation gives up when the increment falls below this share of the loads.
-const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
+pub(super) const DIRECT_ITERATIONS: u32 = 12;
 
 /// Settings of the statics solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,6 +73,9 @@ pub struct StaticsResult {
     pub base_force_n: Vector3<f64>,
     /// Internal moment at the base (N·mm, base frame): the shooting unknown.
     pub base_moment_nmm: Vector3<f64>,
+    /// Each tendon's tension (N), robot order: the input under tension control, the answer
+    /// under displacement control (0 for a slack tendon).
+    pub tensions_n: TendonValues,
     /// Each tendon's length change, its straight length minus its path length (mm, positive =
     /// shortened, as in the constant-curvature mapping), robot order.
     pub tendon_displacements_mm: TendonValues,
@@ -107,28 +97,21 @@ impl StaticsResult {
     }
 }
 
-/// Where a quasi-Newton run ended: the unknowns, the last shot, the iterations, the Jacobian
-/// it last used (for a warm start), and how it ended.
-struct Newton {
-    x: Vector6<f64>,
-    shot: Shot,
-    iterations: u32,
-    jacobian: Option<Matrix6<f64>>,
-    status: StaticsStatus,
-}
+/// A quasi-Newton run on the base wrench, with the rod integrated at its end.
+pub(super) type Newton = newton::Outcome<6, Shot>;
 
 /// The end of one integration from the base.
-struct Shot {
-    tip: State,
+pub(super) struct Shot {
+    pub tip: State,
     /// Tip equilibrium error: force (N) and moment / total length (N).
-    residual: Vector6<f64>,
-    path_lengths_mm: [f64; MAX_TENDONS],
+    pub residual: Vector6<f64>,
+    pub path_lengths_mm: [f64; MAX_TENDONS],
 }
 
 impl<const N: usize> Rod<N> {
     /// Integrates from the base wrench `unknowns` = (n(0) in N, m(0)/ℓ in N, ℓ the total
     /// length), calling `visit(s, state)` at the base and after every step.
-    fn shoot(
+    pub(super) fn shoot(
         &self,
         unknowns: &Vector6<f64>,
         tensions_n: &[f64],
@@ -190,7 +173,7 @@ impl<const N: usize> Rod<N> {
     /// The base wrench of the straight rod in equilibrium with `tensions_n` and `loads`
     /// (every tendon pulling along the axis, the weight and tip load at their straight
     /// positions): the cold start, as unknowns.
-    fn straight_guess(&self, tensions_n: &[f64], loads: &Loads) -> Vector6<f64> {
+    pub(super) fn straight_guess(&self, tensions_n: &[f64], loads: &Loads) -> Vector6<f64> {
         let length = self.length_mm();
         let mut n = loads.tip_force_n;
         let tip = Vector3::new(0.0, 0.0, length);
@@ -214,7 +197,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// The load scale (N) the tolerance is relative to.
-    fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
+    pub(super) fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
         let weight: f64 = self
             .segments
             .iter()
@@ -228,7 +211,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// Checks the inputs of a solve.
-    fn check(&self, tensions_n: &[f64], loads: &Loads) -> Result<(), Error> {
+    pub(super) fn check(&self, tensions_n: &[f64], loads: &Loads) -> Result<(), Error> {
         if tensions_n.len() != self.n_tendons() {
             return Err(Error::WrongLength {
                 what: "tendon tensions",
@@ -260,94 +243,21 @@ impl<const N: usize> Rod<N> {
         Ok(())
     }
 
-    /// The shooting residual's Jacobian at `x` by forward differences (each step scaled to
-    /// its unknown): six more shots.
-    fn jacobian(
-        &self,
-        x: &Vector6<f64>,
-        at: &Vector6<f64>,
-        shoot: impl Fn(&Vector6<f64>) -> Shot,
-    ) -> Matrix6<f64> {
-        let mut j = Matrix6::zeros();
-        for c in 0..6 {
-            let h = FD_STEP * (1.0 + x[c].abs());
-            let mut xc = *x;
-            xc[c] += h;
-            j.set_column(c, &((shoot(&xc).residual - at) / h));
-        }
-        j
-    }
-
-    /// Quasi-Newton on the base wrench from `start` (unknowns): the Jacobian by forward
-    /// differences, then Broyden's rank-one updates after each step; a backtracking line
-    /// search on the squared residual; a fresh Jacobian when a step fails, and a stall when
-    /// a fresh one fails too. Returns the unknowns, the last shot, the iterations, and how it
-    /// ended.
+    /// Quasi-Newton ([`newton::solve`]) on the base wrench from `start` (unknowns, and a
+    /// Jacobian from a nearby solution).
     fn newton(
         &self,
-        (start, start_jacobian): (Vector6<f64>, Option<Matrix6<f64>>),
+        start: (Vector6<f64>, Option<Matrix6<f64>>),
         tensions_n: &[f64],
         loads: &Loads,
         options: &StaticsOptions,
         tolerance_n: f64,
     ) -> Newton {
         let steps = options.steps_per_segment.max(1);
-        let shoot = |x: &Vector6<f64>| self.shoot(x, tensions_n, loads, steps, |_, _| {});
-        let mut x = start;
-        let mut shot = shoot(&x);
-        let mut iterations = 0;
-        let mut j = start_jacobian;
-        let end = |x, shot, iterations, jacobian, status| Newton {
-            x,
-            shot,
-            iterations,
-            jacobian,
-            status,
-        };
-        loop {
-            let err = shot.residual.amax();
-            if err <= tolerance_n {
-                return end(x, shot, iterations, j, StaticsStatus::Converged);
-            }
-            if iterations >= options.max_iterations || !err.is_finite() {
-                return end(x, shot, iterations, j, StaticsStatus::MaxIterations);
-            }
-            iterations += 1;
-            let fresh = j.is_none();
-            let jac = match j {
-                Some(j) => j,
-                None => self.jacobian(&x, &shot.residual, shoot),
-            };
-            let step = jac.lu().solve(&(-shot.residual));
-            let current = shot.residual.norm_squared();
-            let mut accepted = None;
-            if let Some(step) = step {
-                let mut t = 1.0;
-                for _ in 0..LINE_SEARCH_HALVINGS {
-                    let trial = x + step * t;
-                    let trial_shot = shoot(&trial);
-                    if trial_shot.residual.norm_squared() < current {
-                        accepted = Some((trial, trial_shot));
-                        break;
-                    }
-                    t *= 0.5;
-                }
-            }
-            match accepted {
-                Some((trial, trial_shot)) => {
-                    // Broyden: the secant condition J·Δx = Δr along the step taken.
-                    let dx = trial - x;
-                    let dr = trial_shot.residual - shot.residual;
-                    let norm = dx.norm_squared();
-                    j = (norm > 0.0).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
-                    x = trial;
-                    shot = trial_shot;
-                }
-                None if fresh => return end(x, shot, iterations, None, StaticsStatus::Stalled),
-                // The updated Jacobian has drifted: differences again from here.
-                None => j = None,
-            }
-        }
+        newton::solve(start, 6, options.max_iterations, tolerance_n, |x| {
+            let shot = self.shoot(x, tensions_n, loads, steps, |_, _| {});
+            (shot.residual, shot)
+        })
     }
 
     /// Solves the statics for tendon `tensions_n` (N, robot order) and `loads`, from
@@ -400,55 +310,44 @@ impl<const N: usize> Rod<N> {
         };
         let mut result = self.newton(guess, tensions_n, loads, &first, tolerance_n);
         if result.status != StaticsStatus::Converged {
-            // Load continuation: the loads applied in stages from the unloaded straight rod,
-            // each stage started from the last solution; a stage that fails is retried with
-            // half the increment, a stage that succeeds lets the next one grow. Only a stage
-            // at the full loads is an answer, so a failure leaves the first attempt's result.
+            // Load continuation from the unloaded straight rod. Only a stage at the full loads
+            // is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
-            let mut at = (
-                self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default()),
-                None,
-            );
-            let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
-            while increment >= CONTINUATION_SMALLEST_SHARE {
-                let share = (done + increment).min(1.0);
+            let unloaded = self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
+            let staged = newton::continuation(unloaded, |share, at| {
                 let mut staged_tensions = [0.0; MAX_TENDONS];
                 for (s, t) in staged_tensions.iter_mut().zip(tensions_n) {
                     *s = t * share;
                 }
                 let taus = &staged_tensions[..count];
-                let staged = Loads {
-                    tip_force_n: loads.tip_force_n * share,
-                    tip_moment_nmm: loads.tip_moment_nmm * share,
-                    gravity_mps2: loads.gravity_mps2 * share,
-                };
+                let staged = loads.scaled(share);
                 let tol = options.tolerance * self.load_scale(taus, &staged);
-                let stage = self.newton(at, taus, &staged, options, tol);
-                result.iterations += stage.iterations;
-                if stage.status != StaticsStatus::Converged {
-                    increment *= 0.5;
-                    continue;
-                }
-                at = (stage.x, stage.jacobian);
-                done = share;
-                increment *= 1.5;
-                if share >= 1.0 {
-                    let iterations = result.iterations;
+                self.newton(at, taus, &staged, options, tol)
+            });
+            match staged {
+                Ok(full) => {
                     result = Newton {
-                        iterations,
-                        ..stage
-                    };
-                    break;
+                        iterations: result.iterations + full.iterations,
+                        ..full
+                    }
                 }
+                Err(spent) => result.iterations += spent,
             }
         }
+        Ok(self.result(result, tensions_n))
+    }
+
+    /// The public result of a run at `tensions_n`.
+    pub(super) fn result(&self, run: Newton, tensions_n: &[f64]) -> StaticsResult {
+        let length = self.length_mm();
         let Newton {
             x,
-            shot,
+            payload: shot,
             iterations,
             jacobian,
             status,
-        } = result;
+            ..
+        } = run;
         let base_force_n = Vector3::new(x[0], x[1], x[2]);
         let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
         let tendon_displacements_mm = self
@@ -464,7 +363,7 @@ impl<const N: usize> Rod<N> {
             })
             .collect();
         let residual_n = shot.residual.amax();
-        Ok(StaticsResult {
+        StaticsResult {
             tip_mm: position(&shot.tip),
             tip_rotation: rotation(&shot.tip),
             base_force_n,
@@ -478,7 +377,8 @@ impl<const N: usize> Rod<N> {
             },
             iterations,
             shooting_jacobian: jacobian,
-        })
+            tensions_n: tensions_n.iter().copied().collect(),
+        }
     }
 
     /// Backbone points of a solution: calls `visit(s, p)` with the arc length s (mm) and the

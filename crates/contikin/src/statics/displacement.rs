@@ -1,0 +1,195 @@
+//! Displacement control: the servos command how far each tendon is pulled in, not its
+//! tension. The tensions become unknowns beside the base wrench, one condition per tendon:
+//! either taut (tension ≥ 0 and its path exactly as long as the command leaves it) or slack
+//! (tension 0 and its path no longer). That complementarity is written as the
+//! Fischer–Burmeister equation φ(τ, k·g) = τ + k·g − √(τ² + (k·g)²) = 0, with g the measured
+//! minus the commanded shortening (mm) and k a tension per millimetre of the tendon's segment
+//! (EI/(r²·L)), so that the quasi-Newton solver sees one smooth-enough square system.
+
+use nalgebra::{SMatrix, SVector, Vector6};
+
+use super::newton::{self, Outcome};
+use super::shooting::{DIRECT_ITERATIONS, Shot};
+use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
+use crate::{Error, MAX_TENDONS, Rod};
+
+/// Unknowns: the base wrench (6, scaled as the shooting scales it), then one tension per
+/// tendon (N), padded to the most tendons a robot has.
+const D: usize = 6 + MAX_TENDONS;
+
+/// The Fischer–Burmeister function: zero exactly when a ≥ 0, b ≥ 0 and a·b = 0.
+fn fischer_burmeister(a: f64, b: f64) -> f64 {
+    a + b - libm::hypot(a, b)
+}
+
+impl<const N: usize> Rod<N> {
+    /// Tension per millimetre of shortening (N/mm) of each tendon: EI/(r²·L) of the segment
+    /// it ends in, what a tendon alone bending that segment needs (κ = τr/EI, δ = r·κ·L).
+    fn tension_per_mm(&self, i: usize) -> f64 {
+        let t = &self.tendons[i];
+        let s = &self.segments[t.last_segment];
+        s.kbt.x / (t.offset.norm_squared() * s.length_mm)
+    }
+
+    /// The conditions at the unknowns `x` for `commands_mm`: the tip equilibrium (6) and
+    /// each tendon's complementarity (N), with the rod integrated.
+    fn displacement_residual(
+        &self,
+        x: &SVector<f64, D>,
+        commands_mm: &[f64],
+        loads: &Loads,
+        steps: usize,
+    ) -> (SVector<f64, D>, Shot) {
+        let count = self.n_tendons();
+        let wrench = Vector6::from_column_slice(&x.as_slice()[..6]);
+        // Negative tensions are not physical: the rod is integrated with them clamped at 0,
+        // while φ keeps the unknown itself (so that Newton sees which way to go).
+        let mut tensions = [0.0; MAX_TENDONS];
+        for (t, v) in tensions.iter_mut().zip(&x.as_slice()[6..6 + count]) {
+            *t = v.max(0.0);
+        }
+        let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
+        let mut r = SVector::<f64, D>::zeros();
+        r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
+        for i in 0..count {
+            let straight: f64 = self.segments[..=self.tendons[i].last_segment]
+                .iter()
+                .map(|s| s.length_mm)
+                .sum();
+            let shortening = straight - shot.path_lengths_mm[i];
+            let gap = (shortening - commands_mm[i]) * self.tension_per_mm(i);
+            r[6 + i] = fischer_burmeister(x[6 + i], gap);
+        }
+        (r, shot)
+    }
+
+    /// Solves the statics for commanded tendon shortenings `displacements_mm` (mm, positive =
+    /// pulled in, as the constant-curvature mapping counts them; robot order): the tensions
+    /// are found with the shape, each tendon taut or slack. From `start` (a nearby solution)
+    /// or from the straight rod with each tendon at the tension that would bend its segment
+    /// alone that far; a cold solve that fails is retried by load continuation.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Loads, Rod, StaticsOptions};
+    /// let rod = Rod::tdcr_modeling();
+    /// // Pull tendon 1 in by 2 mm and let the others out by 1 mm: they go slack.
+    /// let r = rod.solve_displacements(&[2.0, -1.0, -1.0, 0.0, 0.0, 0.0], &Loads::default(), None, &StaticsOptions::default())?;
+    /// assert!(r.converged());
+    /// assert!(r.tensions_n[0] > 0.0 && r.tensions_n[1] == 0.0);
+    /// assert!((r.tendon_displacements_mm[0] - 2.0).abs() < 1e-6);
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn solve_displacements(
+        &self,
+        displacements_mm: &[f64],
+        loads: &Loads,
+        start: Option<&StaticsResult>,
+        options: &StaticsOptions,
+    ) -> Result<StaticsResult, Error> {
+        let count = self.n_tendons();
+        if displacements_mm.len() != count {
+            return Err(Error::WrongLength {
+                what: "tendon displacements",
+                expected: count,
+                found: displacements_mm.len(),
+            });
+        }
+        if let Some(index) = displacements_mm.iter().position(|d| !d.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                what: "tendon displacements",
+                index,
+            });
+        }
+        self.check(&[0.0; MAX_TENDONS][..count], loads)?;
+        let steps = options.steps_per_segment.max(1);
+        let length = self.length_mm();
+        let guess_tensions: heapless::Vec<f64, MAX_TENDONS> = (0..count)
+            .map(|i| (displacements_mm[i] * self.tension_per_mm(i)).max(0.0))
+            .collect();
+        let cold = |tensions: &[f64], loads: &Loads| {
+            let mut x = SVector::<f64, D>::zeros();
+            x.fixed_rows_mut::<6>(0)
+                .copy_from(&self.straight_guess(tensions, loads));
+            for (k, t) in tensions.iter().enumerate() {
+                x[6 + k] = *t;
+            }
+            x
+        };
+        let guess: (SVector<f64, D>, Option<SMatrix<f64, D, D>>) = match start {
+            Some(r) if r.tensions_n.len() == count => {
+                let mut x = SVector::<f64, D>::zeros();
+                let m = r.base_moment_nmm / length;
+                x.fixed_rows_mut::<6>(0).copy_from(&Vector6::new(
+                    r.base_force_n.x,
+                    r.base_force_n.y,
+                    r.base_force_n.z,
+                    m.x,
+                    m.y,
+                    m.z,
+                ));
+                for (k, t) in r.tensions_n.iter().enumerate() {
+                    x[6 + k] = *t;
+                }
+                (x, None)
+            }
+            _ => (cold(&guess_tensions, loads), None),
+        };
+        let scale = |commands: &[f64], loads: &Loads| {
+            let pull: f64 = (0..count)
+                .map(|i| commands[i].abs() * self.tension_per_mm(i))
+                .sum();
+            self.load_scale(&[0.0; MAX_TENDONS][..count], loads) + pull
+        };
+        let solve = |start, commands: &[f64], loads: &Loads, iterations| {
+            let tol = options.tolerance * scale(commands, loads);
+            newton::solve(start, 6 + count, iterations, tol, |x| {
+                self.displacement_residual(x, commands, loads, steps)
+            })
+        };
+        let mut run = solve(
+            guess,
+            displacements_mm,
+            loads,
+            options.max_iterations.min(DIRECT_ITERATIONS),
+        );
+        if run.status != StaticsStatus::Converged {
+            let straight = cold(&[0.0; MAX_TENDONS][..count], &Loads::default());
+            let staged = newton::continuation(straight, |share, at| {
+                let mut commands = [0.0; MAX_TENDONS];
+                for (c, d) in commands.iter_mut().zip(displacements_mm) {
+                    *c = d * share;
+                }
+                solve(
+                    at,
+                    &commands[..count],
+                    &loads.scaled(share),
+                    options.max_iterations,
+                )
+            });
+            match staged {
+                Ok(full) => {
+                    run = Outcome {
+                        iterations: run.iterations + full.iterations,
+                        ..full
+                    }
+                }
+                Err(spent) => run.iterations += spent,
+            }
+        }
+        let tensions: heapless::Vec<f64, MAX_TENDONS> =
+            (0..count).map(|k| run.x[6 + k].max(0.0)).collect();
+        let wrench = Outcome {
+            x: Vector6::from_column_slice(&run.x.as_slice()[..6]),
+            residual: Vector6::from_column_slice(&run.residual.as_slice()[..6]),
+            payload: run.payload,
+            iterations: run.iterations,
+            jacobian: None,
+            status: run.status,
+        };
+        let mut result = self.result(wrench, &tensions);
+        // The largest of every condition, the tendons' included.
+        result.residual_n = run.residual.amax();
+        Ok(result)
+    }
+}

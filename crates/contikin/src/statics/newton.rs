@@ -1,0 +1,169 @@
+//! A quasi-Newton solver for the square systems of the statics (the 6 tip conditions in the
+//! base wrench; with displacement control, also one condition per tendon in its tension):
+//! the Jacobian by forward differences, then Broyden's rank-one updates after each step, a
+//! backtracking line search on the squared residual, a fresh Jacobian when a step fails, and a
+//! stall when a fresh one fails too.
+
+use nalgebra::{Const, DimMin, SMatrix, SVector};
+
+use super::StaticsStatus;
+
+/// Relative step of the forward differences: about the square root of the residual's
+/// rounding (a shot's residual carries ~1e-14 of the load scale).
+const FD_STEP: f64 = 1e-7;
+
+/// Halvings of a step before the line search gives up on it.
+const LINE_SEARCH_HALVINGS: usize = 12;
+
+/// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
+/// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
+/// ended.
+pub(super) struct Outcome<const D: usize, S> {
+    pub x: SVector<f64, D>,
+    pub residual: SVector<f64, D>,
+    pub payload: S,
+    pub iterations: u32,
+    pub jacobian: Option<SMatrix<f64, D, D>>,
+    pub status: StaticsStatus,
+}
+
+/// Solves `eval(x).0 = 0` from `start` until every component is within `tolerance` or
+/// `max_iterations` have run. Only the first `active` unknowns move: the rest (padding of a
+/// fixed-size system) keep an identity Jacobian and a zero residual. `start_jacobian`, from
+/// a nearby solution, saves the first finite differences.
+pub(super) fn solve<const D: usize, S>(
+    (start, start_jacobian): (SVector<f64, D>, Option<SMatrix<f64, D, D>>),
+    active: usize,
+    max_iterations: u32,
+    tolerance: f64,
+    eval: impl Fn(&SVector<f64, D>) -> (SVector<f64, D>, S),
+) -> Outcome<D, S>
+where
+    Const<D>: DimMin<Const<D>, Output = Const<D>>,
+{
+    let mut x = start;
+    let (mut residual, mut payload) = eval(&x);
+    let mut iterations = 0;
+    let mut j = start_jacobian;
+    loop {
+        let err = residual.amax();
+        let status = if err <= tolerance {
+            Some(StaticsStatus::Converged)
+        } else if iterations >= max_iterations || !err.is_finite() {
+            Some(StaticsStatus::MaxIterations)
+        } else {
+            None
+        };
+        if let Some(status) = status {
+            return Outcome {
+                x,
+                residual,
+                payload,
+                iterations,
+                jacobian: j,
+                status,
+            };
+        }
+        iterations += 1;
+        let fresh = j.is_none();
+        let jac = match j {
+            Some(j) => j,
+            None => differences(&x, &residual, active, &eval),
+        };
+        let current = residual.norm_squared();
+        let mut accepted = None;
+        if let Some(step) = jac.lu().solve(&(-residual)) {
+            let mut t = 1.0;
+            for _ in 0..LINE_SEARCH_HALVINGS {
+                let trial = x + step * t;
+                let (r, p) = eval(&trial);
+                if r.norm_squared() < current {
+                    accepted = Some((trial, r, p));
+                    break;
+                }
+                t *= 0.5;
+            }
+        }
+        match accepted {
+            Some((trial, r, p)) => {
+                // Broyden: the secant condition J·Δx = Δr along the step taken.
+                let dx = trial - x;
+                let dr = r - residual;
+                let norm = dx.norm_squared();
+                j = (norm > 0.0).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
+                x = trial;
+                residual = r;
+                payload = p;
+            }
+            None if fresh => {
+                return Outcome {
+                    x,
+                    residual,
+                    payload,
+                    iterations,
+                    jacobian: None,
+                    status: StaticsStatus::Stalled,
+                };
+            }
+            // The updated Jacobian has drifted: differences again from here.
+            None => j = None,
+        }
+    }
+}
+
+/// The Jacobian at `x` by forward differences in the first `active` unknowns (one evaluation
+/// each); identity in the rest.
+fn differences<const D: usize, S>(
+    x: &SVector<f64, D>,
+    at: &SVector<f64, D>,
+    active: usize,
+    eval: &impl Fn(&SVector<f64, D>) -> (SVector<f64, D>, S),
+) -> SMatrix<f64, D, D> {
+    let mut j = SMatrix::<f64, D, D>::identity();
+    for c in 0..active {
+        let h = FD_STEP * (1.0 + x[c].abs());
+        let mut xc = *x;
+        xc[c] += h;
+        j.set_column(c, &((eval(&xc).0 - at) / h));
+    }
+    j
+}
+
+/// The first load increment of a continuation, as a share of the full loads.
+const CONTINUATION_FIRST_SHARE: f64 = 0.25;
+
+/// A continuation gives up when its increment falls below this share of the loads.
+const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
+
+/// Load continuation: `stage(share, start)` solves the problem with every load scaled by
+/// `share` (0 to 1) from `start`; the shares grow from 0 to 1, each stage started from the
+/// last solution; a failed stage is retried with half the increment, a success lets the next
+/// one grow by half. Returns the full-load solution (with the iterations of every stage), or
+/// `None` with the iterations spent when the increment got too small.
+pub(super) fn continuation<const D: usize, S>(
+    start: SVector<f64, D>,
+    mut stage: impl FnMut(f64, (SVector<f64, D>, Option<SMatrix<f64, D, D>>)) -> Outcome<D, S>,
+) -> Result<Outcome<D, S>, u32> {
+    let mut at = (start, None);
+    let mut iterations = 0;
+    let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
+    while increment >= CONTINUATION_SMALLEST_SHARE {
+        let share = (done + increment).min(1.0);
+        let outcome = stage(share, at);
+        iterations += outcome.iterations;
+        if outcome.status != StaticsStatus::Converged {
+            increment *= 0.5;
+            continue;
+        }
+        if share >= 1.0 {
+            return Ok(Outcome {
+                iterations,
+                ..outcome
+            });
+        }
+        at = (outcome.x, outcome.jacobian);
+        done = share;
+        increment *= 1.5;
+    }
+    Err(iterations)
+}
