@@ -72,7 +72,10 @@ where
         };
         let current = residual.norm_squared();
         let mut accepted = None;
-        if let Some(step) = jac.lu().solve(&(-residual)) {
+        let rhs: SVector<f64, D> = -residual;
+        // The dimensions spelled out: inference picks the wrong ones for a generic D.
+        let step = jac.lu().solve::<Const<D>, Const<1>, _>(&rhs);
+        if let Some(step) = step {
             let mut t = 1.0;
             for _ in 0..LINE_SEARCH_HALVINGS {
                 let trial = x + step * t;
