@@ -55,10 +55,55 @@ fn report(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
     );
 }
 
+/// The displacements each case's tension solve produces, the slack tendons commanded 0.5 mm
+/// less (so that they stay slack): the same robots under displacement control.
+fn displacement_cases(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) -> Vec<([f64; 6], Loads)> {
+    let options = StaticsOptions::default();
+    cases
+        .iter()
+        .map(|(tensions, loads)| {
+            let r = rod
+                .solve(tensions, loads, None, &options)
+                .expect("valid input");
+            let mut commands = [0.0; 6];
+            for (k, c) in commands.iter_mut().enumerate() {
+                let d = r.tendon_displacements_mm[k];
+                *c = if tensions[k] == 0.0 { d - 0.5 } else { d };
+            }
+            (commands, *loads)
+        })
+        .collect()
+}
+
+/// Median cold time and convergence of the displacement-controlled solves.
+fn report_displacements(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
+    let options = StaticsOptions::default();
+    let mut times = Vec::new();
+    let mut ok = 0;
+    for (commands, loads) in cases {
+        let start = Instant::now();
+        let r = black_box(
+            rod.solve_displacements(commands, loads, None, &options)
+                .expect("valid input"),
+        );
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        ok += usize::from(r.converged());
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "tdcr cold solves under displacement control: {ok} of {} converged, median {:.0} us (max {:.0} us)",
+        cases.len(),
+        times[times.len() / 2],
+        times[times.len() - 1]
+    );
+}
+
 fn main() {
     let rod = Rod::tdcr_modeling();
     let cases = cases();
     report(&rod, &cases);
+    let by_displacement = displacement_cases(&rod, &cases);
+    report_displacements(&rod, &by_displacement);
     let options = StaticsOptions::default();
     let mut c = Criterion::default().configure_from_args();
     c.bench_function("statics/cold_tdcr_40_reference_cases", |b| {
@@ -66,6 +111,16 @@ fn main() {
             for (tensions, loads) in &cases {
                 black_box(
                     rod.solve(tensions, loads, None, &options)
+                        .expect("valid input"),
+                );
+            }
+        })
+    });
+    c.bench_function("statics/cold_tdcr_40_cases_by_displacement", |b| {
+        b.iter(|| {
+            for (commands, loads) in &by_displacement {
+                black_box(
+                    rod.solve_displacements(commands, loads, None, &options)
                         .expect("valid input"),
                 );
             }
