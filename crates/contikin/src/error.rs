@@ -20,6 +20,14 @@ pub enum Error {
         /// The value given.
         value: f64,
     },
+    /// A backbone description that gives no stiffness, or an incomplete or mixed one.
+    #[error("segment {segment}: backbone: {reason}")]
+    Backbone {
+        /// Index of the segment (0 = base).
+        segment: usize,
+        /// What is missing or wrong.
+        reason: &'static str,
+    },
     /// A robot parameter that must be finite is NaN or infinite.
     #[error("segment {segment}: {field} must be finite, got {}", G(*.value))]
     NotFinite {

@@ -39,7 +39,10 @@ pub use robot::{
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
 pub use schedule::{ServoSchedule, Steps};
-pub use statics::{Backbone, Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness};
+pub use statics::{
+    Backbone, BackboneDescription, Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus,
+    Stiffness,
+};
 pub use tendons::TendonFit;
 pub use text::G;
 #[cfg(feature = "std")]

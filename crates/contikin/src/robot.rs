@@ -3,7 +3,7 @@
 
 use core::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use crate::Error;
+use crate::{BackboneDescription, Error};
 
 /// Most tendons one segment may have.
 pub const MAX_TENDONS_PER_SEGMENT: usize = 8;
@@ -199,6 +199,16 @@ pub struct Segment {
     pub bend_limit_rad: f64,
     /// The segment's tendons, 3 to [`MAX_TENDONS_PER_SEGMENT`].
     pub tendons: heapless::Vec<Tendon, MAX_TENDONS_PER_SEGMENT>,
+    /// The segment's mass (g), disks included, spread evenly along it: its weight for the
+    /// statics. 0 when left out.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub mass_g: f64,
+    /// The segment's own backbone, when it differs from the robot's.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub backbone: Option<BackboneDescription>,
 }
 
 impl Segment {
@@ -240,6 +250,8 @@ impl Segment {
             tendon_radius_mm,
             bend_limit_rad,
             tendons,
+            mass_g: 0.0,
+            backbone: None,
         };
         segment.validate(0)?;
         Ok(segment)
@@ -306,6 +318,16 @@ impl Segment {
                 });
             }
         }
+        if !(self.mass_g.is_finite() && (0.0..=crate::MAX_COORDINATE_MM).contains(&self.mass_g)) {
+            return Err(Error::NotFinite {
+                segment: index,
+                field: "mass_g (finite and >= 0)",
+                value: self.mass_g,
+            });
+        }
+        if let Some(b) = &self.backbone {
+            b.stiffness(index)?;
+        }
         if !holes_span_all_directions(self.tendons.iter().map(|t| t.hole_angle_rad)) {
             return Err(Error::DegenerateHoles { segment: index });
         }
@@ -349,6 +371,8 @@ pub struct Robot<const N: usize> {
     segments: [Segment; N],
     convention: Convention,
     coupling: Coupling,
+    /// The backbone of every segment without its own, for the statics.
+    backbone: Option<BackboneDescription>,
     n_tendons: usize,
     /// d·(cos ψ, sin ψ) per tendon, robot order (mm): derived from the segments once, since
     /// every tendon length change is this vector dotted with a bending vector.
@@ -387,6 +411,7 @@ impl<const N: usize> Robot<N> {
             segments,
             convention,
             coupling,
+            backbone: None,
             n_tendons,
             tendon_axes,
         })
@@ -453,6 +478,40 @@ impl<const N: usize> Robot<N> {
         self
     }
 
+    /// The same robot with `backbone` for every segment that has none of its own (for the
+    /// statics); checked.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{BackboneDescription, Robot};
+    /// // The paper does not give its spring backbone's stiffness: assume one.
+    /// let spring = BackboneDescription {
+    ///     bending_stiffness_nmm2: Some(5e4),
+    ///     torsional_stiffness_nmm2: Some(4e4),
+    ///     axial_stiffness_n: Some(2e3),
+    ///     shear_stiffness_n: Some(1e3),
+    ///     ..BackboneDescription::default()
+    /// };
+    /// let robot = Robot::paper().with_backbone(spring)?;
+    /// assert!(contikin::Rod::from_robot(&robot).is_ok());
+    /// assert!(contikin::Rod::from_robot(&Robot::paper()).is_err()); // names what is missing
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn with_backbone(mut self, backbone: BackboneDescription) -> Result<Self, Error> {
+        for (i, s) in self.segments.iter().enumerate() {
+            if s.backbone.is_none() {
+                backbone.stiffness(i)?;
+            }
+        }
+        self.backbone = Some(backbone);
+        Ok(self)
+    }
+
+    /// The robot-wide backbone, if any.
+    pub fn backbone_description(&self) -> Option<&BackboneDescription> {
+        self.backbone.as_ref()
+    }
+
     /// The same robot with another tendon routing.
     pub fn with_coupling(mut self, coupling: Coupling) -> Self {
         self.coupling = coupling;
@@ -473,8 +532,11 @@ impl Robot<2> {
     pub fn paper() -> Self {
         let deg = PI / 180.0;
         let holes = [90.0 * deg, 210.0 * deg, 330.0 * deg];
-        let segment = Segment::new(155.0, 22.0, FRAC_PI_2, &holes, Actuator::paper())
+        let mut segment = Segment::new(155.0, 22.0, FRAC_PI_2, &holes, Actuator::paper())
             .expect("the paper's segment is valid");
+        // Table 1: 37.6 g per segment. Its spring backbone's stiffness is not given: the
+        // statics ask for one (`with_backbone`).
+        segment.mass_g = 37.6;
         Self::new(
             [segment.clone(), segment],
             Convention::Paper,
@@ -488,8 +550,8 @@ impl Robot<2> {
     /// The robot of tdcr-modeling (Rao et al. 2021), the published reference for the
     /// load-aware statics: two 100 mm segments, tendons 8 mm (segment 1) and 6 mm (segment 2)
     /// from the axis, holes at 90°, −30°, 210° in both, θ up to π, torsion-free frames and
-    /// pass-through tendons (its tendons run through the segments before their own). Its
-    /// backbone is [`Rod::tdcr_modeling`](crate::Rod::tdcr_modeling)'s.
+    /// pass-through tendons (its tendons run through the segments before their own), and its
+    /// weightless NiTi backbone (E = 60 GPa, ν = 0.3, radius 0.5 mm).
     pub fn tdcr_modeling() -> Self {
         let deg = PI / 180.0;
         let holes = [90.0 * deg, -30.0 * deg, 210.0 * deg];
@@ -502,6 +564,7 @@ impl Robot<2> {
             Convention::TorsionFree,
             Coupling::PassThrough,
         )
+        .and_then(|r| r.with_backbone(BackboneDescription::round_rod(60e3, 0.3, 0.5)))
         .expect("the tdcr-modeling robot is valid")
     }
 }
@@ -523,6 +586,12 @@ pub struct RobotDescription {
     /// How tendon length changes are counted.
     #[cfg_attr(feature = "serde", serde(default))]
     pub coupling: Coupling,
+    /// The backbone of every segment without its own (for the statics).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub backbone: Option<BackboneDescription>,
 }
 
 /// Reads a robot file's segment list, refusing an empty one or one longer than
@@ -581,7 +650,11 @@ impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {
             .segments
             .into_array()
             .map_err(|_| Error::SegmentCount { expected: N, found })?;
-        Self::new(segments, d.convention, d.coupling)
+        let robot = Self::new(segments, d.convention, d.coupling)?;
+        match d.backbone {
+            Some(b) => robot.with_backbone(b),
+            None => Ok(robot),
+        }
     }
 }
 
@@ -591,6 +664,7 @@ impl<const N: usize> From<Robot<N>> for RobotDescription {
             segments: r.segments.into_iter().collect(),
             convention: r.convention,
             coupling: r.coupling,
+            backbone: r.backbone,
         }
     }
 }

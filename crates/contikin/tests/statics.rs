@@ -376,3 +376,75 @@ mod displacement_control {
         }
     }
 }
+
+mod robot_files {
+    use contikin::{BackboneDescription, Error, Robot, RobotDescription, Rod};
+
+    #[test]
+    fn a_robot_file_carries_the_backbone_and_the_masses() {
+        let text = Robot::tdcr_modeling().segments()[0].clone();
+        assert_eq!(text.mass_g, 0.0);
+        let toml_text = toml::to_string(&RobotDescription::from(Robot::tdcr_modeling())).unwrap();
+        assert!(
+            toml_text.contains("[backbone]") && toml_text.contains("youngs_modulus_mpa = 60000.0"),
+            "{toml_text}"
+        );
+        let back: Robot<2> = toml::from_str(&toml_text).unwrap();
+        assert_eq!(back, Robot::tdcr_modeling());
+        assert_eq!(Rod::from_robot(&back).unwrap(), Rod::tdcr_modeling());
+        // A segment's own backbone wins over the robot's: twice the radius, 16 times EI.
+        let mut d = RobotDescription::from(Robot::tdcr_modeling());
+        d.segments[1].backbone = Some(BackboneDescription::round_rod(60e3, 0.3, 1.0));
+        d.segments[1].mass_g = 2.0;
+        let stiff: Robot<2> = d.try_into().unwrap();
+        let rod = Rod::from_robot(&stiff).unwrap();
+        assert_ne!(rod, Rod::tdcr_modeling());
+    }
+
+    #[test]
+    fn the_papers_robot_says_which_stiffness_it_lacks() {
+        let paper = Robot::paper();
+        assert_eq!(paper.segments()[0].mass_g, 37.6); // Table 1
+        let err = Rod::from_robot(&paper).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("segment 0: backbone: no backbone stiffness"),
+            "{text}"
+        );
+        for name in ["youngs_modulus_mpa", "bending_stiffness_nmm2", "[backbone]"] {
+            assert!(text.contains(name), "{text}");
+        }
+    }
+
+    #[test]
+    fn incomplete_mixed_or_misspelt_backbones_are_errors() {
+        let half = BackboneDescription {
+            youngs_modulus_mpa: Some(60e3),
+            ..BackboneDescription::default()
+        };
+        assert!(matches!(
+            half.stiffness(1),
+            Err(Error::Backbone { segment: 1, .. })
+        ));
+        let mixed = BackboneDescription {
+            bending_stiffness_nmm2: Some(1e4),
+            ..BackboneDescription::round_rod(60e3, 0.3, 0.5)
+        };
+        assert!(
+            mixed
+                .stiffness(0)
+                .unwrap_err()
+                .to_string()
+                .contains("not both")
+        );
+        let negative = BackboneDescription::round_rod(-1.0, 0.3, 0.5);
+        assert!(Robot::paper().with_backbone(negative).is_err());
+        let typo = toml::to_string(&RobotDescription::from(Robot::tdcr_modeling()))
+            .unwrap()
+            .replace("poisson_ratio", "poisson_ration");
+        let err = toml::from_str::<RobotDescription>(&typo)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown field `poisson_ration`"), "{err}");
+    }
+}

@@ -119,6 +119,121 @@ impl Stiffness {
     }
 }
 
+/// A backbone's stiffness as a robot file gives it (`[backbone]` for the whole robot, or a
+/// segment's own `backbone`): a solid round rod of one material (`youngs_modulus_mpa`,
+/// `poisson_ratio`, `radius_mm`), or the four stiffnesses measured (`bending_stiffness_nmm2`,
+/// `torsional_stiffness_nmm2`, `axial_stiffness_n`, `shear_stiffness_n`) — for a spring
+/// backbone like the paper's, whose effective stiffness is not the wire's.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct BackboneDescription {
+    /// Young's modulus E (MPa = N/mm²) of a round rod.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub youngs_modulus_mpa: Option<f64>,
+    /// Poisson's ratio ν of a round rod.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub poisson_ratio: Option<f64>,
+    /// Radius of a round rod (mm).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub radius_mm: Option<f64>,
+    /// EI (N·mm²), given directly.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub bending_stiffness_nmm2: Option<f64>,
+    /// GJ (N·mm²), given directly.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub torsional_stiffness_nmm2: Option<f64>,
+    /// EA (N), given directly.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub axial_stiffness_n: Option<f64>,
+    /// GA (N), given directly.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub shear_stiffness_n: Option<f64>,
+}
+
+impl BackboneDescription {
+    /// A round rod of one material (E in MPa, ν, radius in mm).
+    pub const fn round_rod(youngs_modulus_mpa: f64, poisson_ratio: f64, radius_mm: f64) -> Self {
+        Self {
+            youngs_modulus_mpa: Some(youngs_modulus_mpa),
+            poisson_ratio: Some(poisson_ratio),
+            radius_mm: Some(radius_mm),
+            bending_stiffness_nmm2: None,
+            torsional_stiffness_nmm2: None,
+            axial_stiffness_n: None,
+            shear_stiffness_n: None,
+        }
+    }
+
+    /// The stiffness this describes; `segment` names the segment in the error. Either all
+    /// three material fields or all four stiffnesses, not a mix.
+    pub fn stiffness(&self, segment: usize) -> Result<Stiffness, Error> {
+        let bad = |reason| Error::Backbone { segment, reason };
+        let material = [self.youngs_modulus_mpa, self.poisson_ratio, self.radius_mm];
+        let direct = [
+            self.bending_stiffness_nmm2,
+            self.torsional_stiffness_nmm2,
+            self.axial_stiffness_n,
+            self.shear_stiffness_n,
+        ];
+        let given = |v: &[Option<f64>]| v.iter().filter(|x| x.is_some()).count();
+        match (given(&material), given(&direct)) {
+            (3, 0) => {
+                let [e, nu, r] = material.map(|v| v.unwrap_or_default());
+                Stiffness::round_rod(e, nu, r).map_err(|_| {
+                    bad("youngs_modulus_mpa and radius_mm must be finite and > 0, poisson_ratio in (-1, 0.5)")
+                })
+            }
+            (0, 4) => {
+                let [bending_nmm2, torsional_nmm2, axial_n, shear_n] =
+                    direct.map(|v| v.unwrap_or_default());
+                let k = Stiffness {
+                    bending_nmm2,
+                    torsional_nmm2,
+                    axial_n,
+                    shear_n,
+                };
+                k.validate(segment)?;
+                Ok(k)
+            }
+            (0, 0) => Err(bad(NO_BACKBONE)),
+            (m, 0) if m > 0 => Err(bad(
+                "a round rod needs all of youngs_modulus_mpa, poisson_ratio and radius_mm",
+            )),
+            (0, _) => Err(bad(
+                "given directly, the stiffness needs all of bending_stiffness_nmm2, torsional_stiffness_nmm2, axial_stiffness_n and shear_stiffness_n",
+            )),
+            _ => Err(bad(
+                "give a round rod's material (youngs_modulus_mpa, poisson_ratio, radius_mm) or the four stiffnesses, not both",
+            )),
+        }
+    }
+}
+
+/// What a robot without a backbone stiffness is told: which parameters to give.
+pub(crate) const NO_BACKBONE: &str = "no backbone stiffness: the statics need youngs_modulus_mpa, poisson_ratio and radius_mm (a round rod), or bending_stiffness_nmm2, torsional_stiffness_nmm2, axial_stiffness_n and shear_stiffness_n (measured), in the robot's [backbone] or the segment's own";
+
 /// One segment's backbone for the statics: its stiffness and its mass, spread evenly along it
 /// (disks included).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -72,15 +72,9 @@ pub(super) struct Derivative {
 }
 
 impl Rod<2> {
-    /// The rod of [`Robot::tdcr_modeling`]: a NiTi backbone (E = 60 GPa, ν = 0.3, radius
-    /// 0.5 mm), weightless, as the reference models it.
+    /// The rod of [`Robot::tdcr_modeling`], the published reference's robot.
     pub fn tdcr_modeling() -> Self {
-        let stiffness = Stiffness::round_rod(60e3, 0.3, 0.5).expect("valid material");
-        let backbone = Backbone {
-            stiffness,
-            mass_g: 0.0,
-        };
-        Self::new(&Robot::tdcr_modeling(), [backbone; 2]).expect("valid rod")
+        Self::from_robot(&Robot::tdcr_modeling()).expect("the preset has a backbone")
     }
 }
 
@@ -144,6 +138,36 @@ impl<const N: usize> Rod<N> {
             }
         }
         Ok(Self { segments, tendons })
+    }
+
+    /// The rod a robot's description gives: each segment's own backbone or the robot's, and
+    /// each segment's `mass_g`. A segment with neither backbone is an error saying which
+    /// parameters to give.
+    pub fn from_robot(robot: &Robot<N>) -> Result<Self, Error> {
+        let mut backbones = [Backbone {
+            stiffness: Stiffness {
+                bending_nmm2: 0.0,
+                torsional_nmm2: 0.0,
+                axial_n: 0.0,
+                shear_n: 0.0,
+            },
+            mass_g: 0.0,
+        }; N];
+        for (i, (b, s)) in backbones.iter_mut().zip(robot.segments()).enumerate() {
+            let description =
+                s.backbone
+                    .as_ref()
+                    .or(robot.backbone_description())
+                    .ok_or(Error::Backbone {
+                        segment: i,
+                        reason: super::NO_BACKBONE,
+                    })?;
+            *b = Backbone {
+                stiffness: description.stiffness(i)?,
+                mass_g: s.mass_g,
+            };
+        }
+        Self::new(robot, backbones)
     }
 
     /// Number of tendons, robot order.
