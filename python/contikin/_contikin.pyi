@@ -6,10 +6,10 @@ from typing import Literal, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contikin.schema import Segment, SegmentShorthand
+from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -85,6 +85,38 @@ class TrajectoryResult(BatchResult):
         """Largest change of one servo angle between neighbours (deg)."""
 
 @final
+class StaticsResult:
+    """What Robot.statics found: one solve, or a batch with a leading row axis N."""
+
+    @property
+    def tip_mm(self) -> NDArray[np.float64]:
+        """Tip position (mm, base frame): (3,) or (N, 3)."""
+    @property
+    def tip_rotation(self) -> NDArray[np.float64]:
+        """Tip rotation, body to base: (3, 3) or (N, 3, 3)."""
+    @property
+    def backbone_mm(self) -> NDArray[np.float64]:
+        """Backbone points (mm, base frame), base first: (M, 3) or (N, M, 3)."""
+    @property
+    def tensions_n(self) -> NDArray[np.float64]:
+        """Tendon tensions (N): the input, or the answer under displacement control."""
+    @property
+    def tendon_displacements_mm(self) -> NDArray[np.float64]:
+        """Tendon shortenings (mm, positive = pulled in)."""
+    @property
+    def converged(self) -> bool | NDArray[np.bool_]:
+        """Whether each solve converged."""
+    @property
+    def status(self) -> str | list[str]:
+        """"converged", "max-iterations" or "stalled" (a list for a batch)."""
+    @property
+    def residual_n(self) -> float | NDArray[np.float64]:
+        """Largest equilibrium error (N; moments per total length)."""
+    @property
+    def iterations(self) -> int | NDArray[np.uint32]:
+        """Quasi-Newton iterations."""
+
+@final
 class Robot:
     """A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad)."""
 
@@ -97,6 +129,7 @@ class Robot:
         servo_neutral_deg: float = 90.0,
         servo_range_deg: tuple[float, float] = ...,  # (0.0, 180.0)
         servo_speed_deg_per_s: float = ...,  # the MG996R's, 60 deg in 0.17 s
+        backbone: BackboneDescription | None = None,
     ) -> Robot:
         """A robot from segment dicts (see contikin.schema): the files' schema, or the
         shorthand ``hole_angles_rad`` with every tendon on the actuator the other arguments
@@ -104,6 +137,9 @@ class Robot:
     @staticmethod
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""
+    @staticmethod
+    def tdcr_modeling() -> Robot:
+        """The robot of tdcr-modeling (the statics' published reference), NiTi backbone."""
     @staticmethod
     def from_toml(text: str) -> Robot:
         """A robot from a TOML description (as to_toml writes); unknown keys are errors."""
@@ -136,6 +172,22 @@ class Robot:
     def segments(self) -> list[Segment]:
         """The segments, base first, in the robot files' schema: ``Robot(robot.segments,
         robot.convention, robot.coupling)`` rebuilds the robot."""
+    @property
+    def backbone_description(self) -> BackboneDescription | None:
+        """The robot-wide backbone (for the statics), as backbone= took it."""
+    def statics(
+        self,
+        tensions_n: ArrayLike | None = None,
+        tendon_displacements_mm: ArrayLike | None = None,
+        servo_angles_deg: ArrayLike | None = None,
+        tip_force_n: ArrayLike | None = None,
+        tip_moment_nmm: ArrayLike | None = None,
+        gravity_mps2: ArrayLike | None = None,
+    ) -> StaticsResult:
+        """Load-aware statics (Cosserat rod with tendons): exactly one of tensions_n (N),
+        tendon_displacements_mm (mm; tensions found, each tendon taut or slack) or
+        servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads (3,) or (N, 3) in the
+        base frame. Needs a backbone stiffness. Rows run in parallel, GIL released."""
     @property
     def bend_limits_rad(self) -> list[float]:
         """Each segment's largest bend angle theta_max (rad)."""

@@ -10,7 +10,7 @@ from typing import Literal, TypedDict
 
 from numpy.typing import ArrayLike
 
-__all__ = ["Actuator", "Tendon", "Segment", "SegmentShorthand"]
+__all__ = ["Actuator", "Tendon", "BackboneDescription", "Segment", "SegmentShorthand"]
 
 
 class _ActuatorRequired(TypedDict):
@@ -36,19 +36,38 @@ class Tendon(TypedDict):
     actuator: Actuator
 
 
-class Segment(TypedDict):
-    """One segment as the robot files hold it (what ``Robot.segments`` returns)."""
+class BackboneDescription(TypedDict, total=False):
+    """A backbone's stiffness for the statics: a round rod's material (all of
+    youngs_modulus_mpa in MPa, poisson_ratio, radius_mm) or the four stiffnesses measured
+    (bending and torsional in N mm^2, axial and shear in N)."""
 
+    youngs_modulus_mpa: float
+    poisson_ratio: float
+    radius_mm: float
+    bending_stiffness_nmm2: float
+    torsional_stiffness_nmm2: float
+    axial_stiffness_n: float
+    shear_stiffness_n: float
+
+
+class _SegmentRequired(TypedDict):
     length_mm: float
     tendon_radius_mm: float
     bend_limit_rad: float
+
+
+class Segment(_SegmentRequired, total=False):
+    """One segment as the robot files hold it (what ``Robot.segments`` returns): its tendons,
+    its mass (g, 0 when left out) and its own backbone when it differs from the robot's."""
+
     tendons: list[Tendon]
+    mass_g: float
+    backbone: BackboneDescription
 
 
-class SegmentShorthand(TypedDict):
+class SegmentShorthand(_SegmentRequired, total=False):
     """A segment whose tendons all use the robot-wide actuator of ``Robot(...)``."""
 
-    length_mm: float
-    tendon_radius_mm: float
-    bend_limit_rad: float
     hole_angles_rad: ArrayLike
+    mass_g: float
+    backbone: BackboneDescription

@@ -135,7 +135,7 @@ def test_keyword_robots_use_the_file_schema_and_round_trip():
     assert_allclose(rebuilt.servo_angles(q)[5], 90 - (paper[5] - 90) * 25.5 / 20.0)
     # The shorthand takes arrays and expands to the same schema.
     short = contikin.Robot([{"length_mm": 155.0, "tendon_radius_mm": 22.0, "bend_limit_rad": np.pi / 2,
-                             "hole_angles_rad": np.radians([90, 210, 330])}] * 2)
+                             "hole_angles_rad": np.radians([90, 210, 330]), "mass_g": 37.6}] * 2)
     assert short.to_json() == contikin.Robot.paper().to_json()
 
 

@@ -75,8 +75,8 @@ def test_servo_angles_out_of_range_are_reported(robot):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"length_mm": -1.0}, "robot: segment 1: length_mm must be finite, > 0 and at most 1e\\+09"),
-        ({"tendon_radius_mm": 0.0}, "tendon_radius_mm must be finite, > 0"),
+        ({"length_mm": -1.0}, "robot: segment 1: length_mm must be finite, within \\[1e-06, 1e\\+09\\]"),
+        ({"tendon_radius_mm": 0.0}, "tendon_radius_mm must be finite, within"),
         ({"bend_limit_rad": 4.0}, "bend_limit_rad must be in \\(0, pi\\]"),
         ({"hole_angles_rad": [0.0, 1.0]}, "segment 1: 2 tendons given, allowed 3..=8"),
         ({"hole_angles_rad": [0.0, 0.3, 0.6]}, "do not span every bending direction"),

@@ -8,6 +8,7 @@ mod paths;
 mod renamed;
 mod robot;
 mod solve;
+mod statics;
 
 use pyo3::prelude::*;
 
@@ -24,6 +25,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyIkResult>()?;
     m.add_class::<solve::PyBatchResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
+    m.add_class::<statics::PyStaticsResult>()?;
     m.add_function(wrap_pyfunction!(paths::line, m)?)?;
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;
     m.add_function(wrap_pyfunction!(paths::polyline, m)?)?;

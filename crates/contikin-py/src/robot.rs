@@ -105,11 +105,16 @@ impl PyRobot {
 
 #[pymethods]
 impl PyRobot {
-    /// A robot from segment descriptions: each a dict with `length_mm`, `tendon_radius_mm`,
-    /// `hole_angles_rad` (3 to 8 angles) and `bend_limit_rad` (in (0, pi]). Every tendon gets
-    /// the same actuator: pulley radius (mm), servo neutral (deg), servo range (deg).
+    /// A robot from segment descriptions (the robot files' schema, see `contikin.schema`):
+    /// each a dict with `length_mm`, `tendon_radius_mm`, `bend_limit_rad` (in (0, pi]),
+    /// `tendons` or the shorthand `hole_angles_rad` (3 to 8 angles, every tendon on the
+    /// actuator the other arguments give: pulley radius in mm, servo neutral, range in deg,
+    /// speed in deg/s), and optionally `mass_g` and its own `backbone`. `backbone` (a dict:
+    /// `youngs_modulus_mpa`, `poisson_ratio`, `radius_mm`, or the four stiffnesses) is every
+    /// other segment's, for the statics.
     #[new]
-    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S))]
+    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S, backbone = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         segments: &Bound<'_, PyList>,
         convention: &str,
@@ -118,6 +123,7 @@ impl PyRobot {
         servo_neutral_deg: f64,
         servo_range_deg: (f64, f64),
         servo_speed_deg_per_s: f64,
+        backbone: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let actuator = Actuator {
             pulley_radius_mm,
@@ -134,10 +140,21 @@ impl PyRobot {
             };
             return Err(value_error("segments", e));
         }
+        let backbone = backbone
+            .map(|b| {
+                pythonize::depythonize::<contikin::BackboneDescription>(b.as_any()).map_err(|e| {
+                    PyValueError::new_err(format!(
+                        "backbone: {}",
+                        servo_link::text::did_you_mean(&e.to_string())
+                    ))
+                })
+            })
+            .transpose()?;
         let mut description = RobotDescription {
             segments: Default::default(),
             convention: parse_name(convention)?,
             coupling: parse_name(coupling)?,
+            backbone,
         };
         for (i, item) in segments.iter().enumerate() {
             let d = item.cast::<PyDict>().map_err(|_| {
@@ -157,6 +174,16 @@ impl PyRobot {
     fn paper() -> Self {
         Self {
             inner: AnyRobot::S2(Robot::paper()),
+        }
+    }
+
+    /// The robot of tdcr-modeling (Rao et al. 2021), the published reference of the
+    /// statics: two 100 mm segments, tendons at 8 mm and 6 mm, holes at 90, -30 and 210 deg,
+    /// a weightless NiTi backbone (E = 60 GPa, nu = 0.3, radius 0.5 mm).
+    #[staticmethod]
+    fn tdcr_modeling() -> Self {
+        Self {
+            inner: AnyRobot::S2(Robot::tdcr_modeling()),
         }
     }
 
@@ -225,6 +252,55 @@ impl PyRobot {
     fn segments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         pythonize::pythonize(py, &self.inner.description().segments)
             .map_err(|e| value_error("segments", e))
+    }
+
+    /// The robot-wide backbone (for the statics) as a dict, or None: what `backbone=` took.
+    #[getter]
+    fn backbone_description<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.inner
+            .description()
+            .backbone
+            .map(|b| pythonize::pythonize(py, &b).map_err(|e| value_error("backbone", e)))
+            .transpose()
+    }
+
+    /// Load-aware statics (the Cosserat rod with tendons): give exactly one of `tensions_n`
+    /// (N), `tendon_displacements_mm` (mm, positive = pulled in; the tensions are then found,
+    /// each tendon taut or slack) or `servo_angles_deg` (deg, through the pulleys), of shape
+    /// `(n_tendons,)` or `(N, n_tendons)`. Loads in the base frame, `(3,)` for every row or
+    /// `(N, 3)`: `tip_force_n` (N), `tip_moment_nmm` (N mm), `gravity_mps2` (m/s^2, acting on
+    /// each segment's `mass_g`). Needs a backbone stiffness (`backbone=` or the robot file's
+    /// `[backbone]`). Rows are solved in parallel with the GIL released.
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn statics<'py>(
+        &self,
+        py: Python<'py>,
+        tensions_n: Option<RealArray<'py>>,
+        tendon_displacements_mm: Option<RealArray<'py>>,
+        servo_angles_deg: Option<RealArray<'py>>,
+        tip_force_n: Option<RealArray<'py>>,
+        tip_moment_nmm: Option<RealArray<'py>>,
+        gravity_mps2: Option<RealArray<'py>>,
+    ) -> PyResult<crate::statics::PyStaticsResult> {
+        use crate::statics::{PyStaticsResult, drive, load, solve_rows, statics_error};
+        dispatch!(&self.inner, r => {
+            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
+            let count = match &drive {
+                crate::statics::Drive::Tensions(rows) | crate::statics::Drive::Displacements(rows) => rows.len(),
+            };
+            let forces = load("tip_force_n", tip_force_n.as_ref(), count)?;
+            let moments = load("tip_moment_nmm", tip_moment_nmm.as_ref(), count)?;
+            let gravity = load("gravity_mps2", gravity_mps2.as_ref(), count)?;
+            let loads: Vec<contikin::Loads> = (0..count)
+                .map(|k| contikin::Loads { tip_force_n: forces[k], tip_moment_nmm: moments[k], gravity_mps2: gravity[k] })
+                .collect();
+            let solved = py
+                .detach(|| contikin::on_threads(None, || solve_rows(&rod, &drive, &loads)))
+                .map_err(statics_error)?;
+            PyStaticsResult::new(py, solved, single, r.n_tendons())
+        })
     }
 
     /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4

@@ -9,9 +9,9 @@ use crate::text::G;
 #[non_exhaustive]
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum Error {
-    /// A robot parameter (a length in mm, a servo speed in deg/s) that must be a finite number
-    /// greater than zero and at most [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM) is not.
-    #[error("segment {segment}: {field} must be finite, > 0 and at most {}, got {}", G(crate::MAX_COORDINATE_MM), G(*.value))]
+    /// A robot parameter (a length in mm, a servo speed in deg/s) outside
+    /// [[`MIN_PARAMETER`](crate::MIN_PARAMETER), [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM)].
+    #[error("segment {segment}: {field} must be finite, within [{}, {}], got {}", G(crate::MIN_PARAMETER), G(crate::MAX_COORDINATE_MM), G(*.value))]
     NotPositive {
         /// Index of the segment (0 = base).
         segment: usize,

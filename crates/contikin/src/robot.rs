@@ -13,6 +13,11 @@ pub const MAX_SEGMENTS: usize = 4;
 /// Most tendons a robot may have in all: every segment at [`MAX_TENDONS_PER_SEGMENT`].
 pub const MAX_TENDONS: usize = MAX_SEGMENTS * MAX_TENDONS_PER_SEGMENT;
 
+/// The smallest length (mm) or servo speed (deg/s) a robot may have: a nanometre keeps every
+/// ratio the kinematics form (a displacement over a pulley radius, a length over a radius)
+/// finite.
+pub const MIN_PARAMETER: f64 = 1e-6;
+
 /// One value per tendon of the robot, in robot order (segment 0's tendons first).
 pub type TendonValues = heapless::Vec<f64, MAX_TENDONS>;
 
@@ -260,7 +265,7 @@ impl Segment {
     /// Checks every field; `index` is the segment's place in the robot, for the error.
     pub fn validate(&self, index: usize) -> Result<(), Error> {
         let positive = |field, value: f64| {
-            if value > 0.0 && value <= crate::MAX_COORDINATE_MM {
+            if (MIN_PARAMETER..=crate::MAX_COORDINATE_MM).contains(&value) {
                 Ok(())
             } else {
                 Err(Error::NotPositive {

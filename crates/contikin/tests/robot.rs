@@ -20,7 +20,7 @@ fn robot_with(s: Segment) -> Result<Robot<2>, Error> {
 
 #[test]
 fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
-    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1.1e9] {
+    for bad in [0.0, 1e-320, -1.0, f64::NAN, f64::INFINITY, 1.1e9] {
         let err = Segment::new(bad, 22.0, 1.0, &holes(), Actuator::paper()).unwrap_err();
         assert!(
             matches!(
@@ -88,7 +88,7 @@ fn non_positive_or_non_finite_lengths_and_radii_are_rejected() {
     );
     assert_eq!(
         err.to_string(),
-        "segment 1: length_mm must be finite, > 0 and at most 1e+09, got -3"
+        "segment 1: length_mm must be finite, within [1e-06, 1e+09], got -3"
     );
 }
 

@@ -1,0 +1,266 @@
+//! `Robot.statics`: the load-aware Cosserat statics from Python, one row or a batch in
+//! parallel with the GIL released.
+
+use contikin::nalgebra::Vector3;
+use contikin::{Error, Loads, Robot, Rod, StaticsOptions, StaticsResult};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::arrays::{MAX_POINTS, RealArray, rows, value_error};
+
+/// What drives the tendons, one row per solve.
+pub enum Drive {
+    /// Tensions (N).
+    Tensions(Vec<Vec<f64>>),
+    /// Shortenings (mm), from the argument of that name or from servo angles.
+    Displacements(Vec<Vec<f64>>),
+}
+
+/// Reads the one tendon input given, `(n_tendons,)` or `(N, n_tendons)`: the rows, whether
+/// it was a single row, and the drive. Servo angles become shortenings through eq. (8),
+/// range-checked.
+pub fn drive<const N: usize>(
+    robot: &Robot<N>,
+    tensions_n: Option<&RealArray<'_>>,
+    tendon_displacements_mm: Option<&RealArray<'_>>,
+    servo_angles_deg: Option<&RealArray<'_>>,
+) -> PyResult<(Drive, bool)> {
+    let width = robot.n_tendons();
+    let read = |name: &str, a: &RealArray<'_>| -> PyResult<(Vec<Vec<f64>>, bool)> {
+        let view = a.as_array();
+        let r = rows(name, &view, width)?;
+        if r.view.nrows() > MAX_POINTS {
+            return Err(value_error(
+                name,
+                format!("at most {MAX_POINTS} rows per call"),
+            ));
+        }
+        Ok((
+            r.view.rows().into_iter().map(|row| row.to_vec()).collect(),
+            r.single,
+        ))
+    };
+    match (tensions_n, tendon_displacements_mm, servo_angles_deg) {
+        (Some(t), None, None) => {
+            let (rows, single) = read("tensions_n", t)?;
+            Ok((Drive::Tensions(rows), single))
+        }
+        (None, Some(d), None) => {
+            let (rows, single) = read("tendon_displacements_mm", d)?;
+            Ok((Drive::Displacements(rows), single))
+        }
+        (None, None, Some(a)) => {
+            let (rows, single) = read("servo_angles_deg", a)?;
+            let shortenings = rows
+                .iter()
+                .map(|row| {
+                    robot
+                        .tendon_displacements_from_servo_angles(row)
+                        .map(|d| d.to_vec())
+                        .map_err(|e| value_error("servo_angles_deg", e))
+                })
+                .collect::<PyResult<_>>()?;
+            Ok((Drive::Displacements(shortenings), single))
+        }
+        _ => Err(PyTypeError::new_err(
+            "statics() takes exactly one of tensions_n, tendon_displacements_mm and servo_angles_deg",
+        )),
+    }
+}
+
+/// Reads a load `(3,)` (every row) or `(rows, 3)` (one per row), naming it; None is zero.
+pub fn load(name: &str, a: Option<&RealArray<'_>>, count: usize) -> PyResult<Vec<Vector3<f64>>> {
+    let Some(a) = a else {
+        return Ok(vec![Vector3::zeros(); count]);
+    };
+    let view = a.as_array();
+    let r = rows(name, &view, 3)?;
+    let each: Vec<Vector3<f64>> = r
+        .view
+        .rows()
+        .into_iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    match each.len() {
+        1 => Ok(vec![each[0]; count]),
+        n if n == count => Ok(each),
+        n => Err(value_error(
+            name,
+            format!("expected shape (3,) or ({count}, 3) to match the tendon rows, got ({n}, 3)"),
+        )),
+    }
+}
+
+/// One solve's answer with its backbone points.
+pub struct Solved {
+    result: StaticsResult,
+    backbone: Vec<Vector3<f64>>,
+}
+
+/// Solves every row (in parallel on rayon's pool): tension or displacement control.
+pub fn solve_rows<const N: usize>(
+    rod: &Rod<N>,
+    drive: &Drive,
+    loads: &[Loads],
+) -> Result<Vec<Solved>, Error> {
+    use rayon::prelude::*;
+    let options = StaticsOptions::default();
+    let (values, by_tension) = match drive {
+        Drive::Tensions(rows) => (rows, true),
+        Drive::Displacements(rows) => (rows, false),
+    };
+    values
+        .par_iter()
+        .zip(loads)
+        .map(|(row, loads)| {
+            let result = if by_tension {
+                rod.solve(row, loads, None, &options)?
+            } else {
+                rod.solve_displacements(row, loads, None, &options)?
+            };
+            let mut backbone = Vec::with_capacity(N * options.steps_per_segment + 1);
+            rod.backbone(
+                &result.tensions_n,
+                loads,
+                &result,
+                options.steps_per_segment,
+                |_, p| backbone.push(p),
+            )?;
+            Ok(Solved { result, backbone })
+        })
+        .collect()
+}
+
+/// The answer of `Robot.statics`: one solve, or a batch with a leading row axis.
+#[pyclass(name = "StaticsResult", module = "contikin", frozen, get_all)]
+pub struct PyStaticsResult {
+    /// Tip position (mm, base frame): `(3,)` or `(N, 3)`.
+    tip_mm: Py<PyArrayDyn<f64>>,
+    /// Tip rotation (body to base): `(3, 3)` or `(N, 3, 3)`.
+    tip_rotation: Py<PyArrayDyn<f64>>,
+    /// Backbone points (mm, base frame), base first: `(M, 3)` or `(N, M, 3)`.
+    backbone_mm: Py<PyArrayDyn<f64>>,
+    /// Tendon tensions (N): the input, or the answer under displacement control.
+    tensions_n: Py<PyArrayDyn<f64>>,
+    /// Tendon shortenings (mm, positive = pulled in).
+    tendon_displacements_mm: Py<PyArrayDyn<f64>>,
+    /// Whether each solve converged: a bool, or `(N,)`.
+    converged: Py<PyAny>,
+    /// "converged", "max-iterations" or "stalled" (a list for a batch).
+    status: Py<PyAny>,
+    /// Largest equilibrium error (N; moments per total length): a float or `(N,)`.
+    residual_n: Py<PyAny>,
+    /// Quasi-Newton iterations: an int or `(N,)`.
+    iterations: Py<PyAny>,
+}
+
+/// `values` (row-major, `width` per solve) as an array of shape `inner` per solve, with a
+/// leading axis for a batch.
+fn stacked(
+    py: Python<'_>,
+    values: Vec<f64>,
+    inner: &[usize],
+    rows: usize,
+    single: bool,
+) -> Py<PyArrayDyn<f64>> {
+    let mut shape = Vec::with_capacity(inner.len() + 1);
+    if !single {
+        shape.push(rows);
+    }
+    shape.extend_from_slice(inner);
+    ArrayD::from_shape_vec(IxDyn(&shape), values)
+        .expect("shape matches the values")
+        .into_pyarray(py)
+        .unbind()
+}
+
+impl PyStaticsResult {
+    pub fn new(
+        py: Python<'_>,
+        solved: Vec<Solved>,
+        single: bool,
+        n_tendons: usize,
+    ) -> PyResult<Self> {
+        let rows = solved.len();
+        let points = solved.first().map_or(0, |s| s.backbone.len());
+        let mut tip = Vec::with_capacity(3 * rows);
+        let mut rotation = Vec::with_capacity(9 * rows);
+        let mut backbone = Vec::with_capacity(3 * points * rows);
+        let mut tensions = Vec::with_capacity(n_tendons * rows);
+        let mut displacements = Vec::with_capacity(n_tendons * rows);
+        for s in &solved {
+            tip.extend(s.result.tip_mm.iter());
+            for r in 0..3 {
+                for c in 0..3 {
+                    rotation.push(s.result.tip_rotation[(r, c)]);
+                }
+            }
+            backbone.extend(s.backbone.iter().flat_map(|p| [p.x, p.y, p.z]));
+            tensions.extend(s.result.tensions_n.iter());
+            displacements.extend(s.result.tendon_displacements_mm.iter());
+        }
+        let converged: Vec<bool> = solved.iter().map(|s| s.result.converged()).collect();
+        let status: Vec<&str> = solved.iter().map(|s| s.result.status.as_str()).collect();
+        let residual: Vec<f64> = solved.iter().map(|s| s.result.residual_n).collect();
+        let iterations: Vec<u32> = solved.iter().map(|s| s.result.iterations).collect();
+        let scalar_or_list = |single: bool| single;
+        let (converged, status, residual_n, iterations) = if scalar_or_list(single) {
+            (
+                converged[0]
+                    .into_pyobject(py)?
+                    .to_owned()
+                    .into_any()
+                    .unbind(),
+                status[0].into_pyobject(py)?.into_any().unbind(),
+                residual[0].into_pyobject(py)?.into_any().unbind(),
+                iterations[0].into_pyobject(py)?.into_any().unbind(),
+            )
+        } else {
+            (
+                numpy::PyArray1::from_vec(py, converged).into_any().unbind(),
+                status.into_pyobject(py)?.into_any().unbind(),
+                numpy::PyArray1::from_vec(py, residual).into_any().unbind(),
+                numpy::PyArray1::from_vec(py, iterations)
+                    .into_any()
+                    .unbind(),
+            )
+        };
+        Ok(Self {
+            tip_mm: stacked(py, tip, &[3], rows, single),
+            tip_rotation: stacked(py, rotation, &[3, 3], rows, single),
+            backbone_mm: stacked(py, backbone, &[points, 3], rows, single),
+            tensions_n: stacked(py, tensions, &[n_tendons], rows, single),
+            tendon_displacements_mm: stacked(py, displacements, &[n_tendons], rows, single),
+            converged,
+            status,
+            residual_n,
+            iterations,
+        })
+    }
+}
+
+#[pymethods]
+impl PyStaticsResult {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let status = self
+            .status
+            .bind(py)
+            .repr()
+            .map(|r| r.to_string())
+            .unwrap_or_default();
+        let tip = self
+            .tip_mm
+            .bind(py)
+            .repr()
+            .map(|r| r.to_string())
+            .unwrap_or_default();
+        format!("StaticsResult(status={status}, tip_mm={tip})")
+    }
+}
+
+/// A statics error for Python: bad input is a ValueError naming the argument.
+pub fn statics_error(e: Error) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}

@@ -1,0 +1,92 @@
+"""Robot.statics: the load-aware Cosserat statics from Python, against the published C++
+reference's numbers, the Rust answers row by row, and its own inputs' round trips."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import contikin
+
+REFERENCE = Path(__file__).resolve().parents[2] / "crates/contikin/tests/data/tdcr_reference.csv"
+
+
+def reference_cases():
+    rows = [line.split(",") for line in REFERENCE.read_text().splitlines() if not line.startswith(("#", "tau1"))]
+    return np.array(rows, dtype=float)
+
+
+def test_tips_agree_with_the_published_reference():
+    robot = contikin.Robot.tdcr_modeling()
+    cases = reference_cases()
+    r = robot.statics(tensions_n=cases[:, :6], tip_force_n=cases[:, 6:9])
+    assert np.all(r.converged) and r.tip_mm.shape == (40, 3)
+    tight = (cases[:, 9] == 1) & (cases[:, 10] < 1e-12)
+    assert tight.sum() >= 20
+    # Measured: within 2.3 um of every case the reference solved tightly.
+    assert np.abs(r.tip_mm[tight] - cases[tight, 11:14]).max() < 5e-3
+
+
+def test_a_batch_is_the_rows_solved_one_by_one():
+    robot = contikin.Robot.tdcr_modeling()
+    tensions = np.array([[1.0, 0, 0, 0, 0.5, 0], [0, 2.0, 0, 1.0, 0, 0], [0, 0, 3.0, 0, 0, 0.2]])
+    force = np.array([[0.05, 0, 0], [0, -0.1, 0], [0, 0, 0]])
+    batch = robot.statics(tensions_n=tensions, tip_force_n=force)
+    assert batch.backbone_mm.shape == (3, 2 * 32 + 1, 3) and batch.tip_rotation.shape == (3, 3, 3)
+    for k in range(3):
+        one = robot.statics(tensions_n=tensions[k], tip_force_n=force[k])
+        assert one.converged is True and isinstance(one.status, str)
+        assert_allclose(one.tip_mm, batch.tip_mm[k], rtol=0, atol=1e-12)
+        assert_allclose(one.backbone_mm[-1], one.tip_mm, atol=1e-12)
+        rot = one.tip_rotation
+        assert_allclose(rot @ rot.T, np.eye(3), atol=1e-9)
+
+
+def test_displacements_and_servo_angles_reproduce_the_tensions():
+    robot = contikin.Robot.tdcr_modeling()
+    tensions = np.array([2.0, 0.0, 0.0, 0.0, 1.0, 0.0])
+    by_tension = robot.statics(tensions_n=tensions)
+    commands = np.where(tensions > 0, by_tension.tendon_displacements_mm, by_tension.tendon_displacements_mm - 0.5)
+    by_displacement = robot.statics(tendon_displacements_mm=commands)
+    assert_allclose(by_displacement.tensions_n, tensions, atol=1e-6)
+    assert_allclose(by_displacement.tip_mm, by_tension.tip_mm, atol=1e-6)
+    # Servo angles are eq. (8) away from the displacements: 90 deg + d / 25.5 mm.
+    angles = 90.0 + np.degrees(commands / 25.5)
+    by_servo = robot.statics(servo_angles_deg=angles)
+    assert_allclose(by_servo.tip_mm, by_displacement.tip_mm, atol=1e-9)
+
+
+def test_gravity_sags_the_papers_robot_by_its_table_1_mass():
+    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e3, "shear_stiffness_n": 1e3}
+    robot = contikin.Robot(contikin.Robot.paper().segments, backbone=spring)
+    assert robot.backbone_description == spring
+    level = robot.statics(tensions_n=np.zeros(6))
+    assert_allclose(level.tip_mm, [0, 0, 310], atol=1e-9)
+    # Lying along x with gravity across: 2 x 37.6 g sag it by about w L^4 / (8 EI) + the
+    # outer segment's weight as a point load at its middle... a few cm, as DESIGN says.
+    sideways = robot.statics(tensions_n=np.zeros(6), gravity_mps2=[-9.81, 0, 0])
+    assert sideways.converged
+    q = 2 * 37.6e-3 * 9.81 / 310  # N/mm
+    euler_bernoulli = q * 310**4 / (8 * 5e4)
+    assert 0.8 * euler_bernoulli < -sideways.tip_mm[0] < 1.2 * euler_bernoulli
+
+
+def test_bad_statics_calls_name_the_argument():
+    robot = contikin.Robot.tdcr_modeling()
+    with pytest.raises(TypeError, match="exactly one of tensions_n, tendon_displacements_mm and servo_angles_deg"):
+        robot.statics()
+    with pytest.raises(TypeError, match="exactly one of"):
+        robot.statics(tensions_n=np.zeros(6), servo_angles_deg=np.full(6, 90.0))
+    with pytest.raises(ValueError, match=r"tensions_n: expected shape \(6,\) or \(N, 6\), got \(5,\)"):
+        robot.statics(tensions_n=np.zeros(5))
+    with pytest.raises(ValueError, match="a tendon can only pull"):
+        robot.statics(tensions_n=[-1.0, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"tip_force_n: expected shape \(3,\) or \(2, 3\)"):
+        robot.statics(tensions_n=np.zeros((2, 6)), tip_force_n=np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="servo_angles_deg: tendon 0: servo angle 200 deg is outside"):
+        robot.statics(servo_angles_deg=[200.0, 90, 90, 90, 90, 90])
+    with pytest.raises(ValueError, match="robot: segment 0: backbone: no backbone stiffness"):
+        contikin.Robot.paper().statics(tensions_n=np.zeros(6))
+    with pytest.raises(ValueError, match="backbone: unknown field `poisson_ration`.*did you mean `poisson_ratio`"):
+        contikin.Robot(contikin.Robot.paper().segments, backbone={"youngs_modulus_mpa": 1.0, "poisson_ration": 0.3, "radius_mm": 1.0})
