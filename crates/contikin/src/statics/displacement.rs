@@ -4,12 +4,14 @@
 //! (tension 0 and its path no longer). That complementarity is written as the
 //! Fischer–Burmeister equation φ(τ, k·g) = τ + k·g − √(τ² + (k·g)²) = 0, with g the measured
 //! minus the commanded shortening (mm) and k a tension per millimetre of the tendon's segment
-//! (EI/(r²·L)), so that the quasi-Newton solver sees one smooth-enough square system.
+//! (EI/(r²·L)), so that the quasi-Newton solver sees one smooth-enough square system. The
+//! fast path is an active-set method (which tendons are taut is guessed, the smooth system
+//! solved, the guess corrected); the smoothed system and load continuation are the fallback.
 
 use nalgebra::{SMatrix, SVector, Vector6};
 
 use super::newton::{self, Outcome};
-use super::shooting::{DIRECT_ITERATIONS, Shot};
+use super::shooting::{DIRECT_ITERATIONS, Shot, jacobian_steps};
 use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{Error, MAX_TENDONS, Rod};
 
@@ -61,6 +63,128 @@ impl<const N: usize> Rod<N> {
             r[6 + i] = fischer_burmeister(x[6 + i], gap);
         }
         (r, shot)
+    }
+
+    /// Each tendon's shortening (mm) in an integrated rod: its straight length minus its path.
+    fn shortenings(&self, shot: &Shot) -> [f64; MAX_TENDONS] {
+        let mut out = [0.0; MAX_TENDONS];
+        for (i, t) in self.tendons.iter().enumerate() {
+            let straight: f64 = self.segments[..=t.last_segment]
+                .iter()
+                .map(|s| s.length_mm)
+                .sum();
+            out[i] = straight - shot.path_lengths_mm[i];
+        }
+        out
+    }
+
+    /// Active-set Newton: guess which tendons are taut, solve the smooth square system in
+    /// which those meet their commands exactly and the others carry nothing, then move every
+    /// tendon that broke its side of the complementarity (a taut one pushing, a slack one
+    /// stretched past its command) to the other set, and solve again from there. The usual
+    /// case settles in one or two rounds of quadratic convergence; `None` when a round fails
+    /// or the sets do not settle (the caller then falls back to the smoothed system).
+    fn active_set(
+        &self,
+        commands_mm: &[f64],
+        loads: &Loads,
+        start: &SVector<f64, D>,
+        options: &StaticsOptions,
+        tolerance: f64,
+    ) -> Option<Outcome<D, Shot>> {
+        let count = self.n_tendons();
+        let steps = options.steps_per_segment.max(1);
+        let mut x = *start;
+        let mut taut = [false; MAX_TENDONS];
+        for (i, t) in taut.iter_mut().enumerate().take(count) {
+            *t = x[6 + i] > 0.0;
+        }
+        let mut iterations = 0;
+        for _ in 0..2 * count + 2 {
+            // Unknowns in order: the wrench, the taut tendons' tensions, then the slack ones
+            // (pinned at 0 by their residual, so their Jacobian columns are never differenced).
+            let order: heapless::Vec<usize, MAX_TENDONS> = (0..count)
+                .filter(|&i| taut[i])
+                .chain((0..count).filter(|&i| !taut[i]))
+                .collect();
+            let n_taut = order.iter().filter(|&&i| taut[i]).count();
+            let mut y = SVector::<f64, D>::zeros();
+            y.fixed_rows_mut::<6>(0).copy_from(&x.fixed_rows::<6>(0));
+            for (p, &i) in order.iter().enumerate() {
+                y[6 + p] = if taut[i] { x[6 + i].max(0.0) } else { 0.0 };
+            }
+            let eval = |y: &SVector<f64, D>, coarse: bool| {
+                let wrench = Vector6::from_column_slice(&y.as_slice()[..6]);
+                let mut tensions = [0.0; MAX_TENDONS];
+                for (p, &i) in order.iter().enumerate() {
+                    tensions[i] = y[6 + p].max(0.0);
+                }
+                let steps = if coarse { jacobian_steps(steps) } else { steps };
+                let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
+                let shortening = self.shortenings(&shot);
+                let mut r = SVector::<f64, D>::zeros();
+                r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
+                for (p, &i) in order.iter().enumerate() {
+                    r[6 + p] = if taut[i] {
+                        (shortening[i] - commands_mm[i]) * self.tension_per_mm(i)
+                    } else {
+                        y[6 + p]
+                    };
+                }
+                (r, shot)
+            };
+            let run = newton::solve(
+                (y, None),
+                6 + n_taut,
+                options.max_iterations,
+                tolerance,
+                eval,
+            );
+            iterations += run.iterations;
+            if run.status != StaticsStatus::Converged {
+                return None;
+            }
+            // Back to robot order, and the complementarity checked.
+            let mut next = SVector::<f64, D>::zeros();
+            next.fixed_rows_mut::<6>(0)
+                .copy_from(&run.x.fixed_rows::<6>(0));
+            for (p, &i) in order.iter().enumerate() {
+                next[6 + i] = run.x[6 + p];
+            }
+            let shortening = self.shortenings(&run.payload);
+            let mut settled = true;
+            for i in 0..count {
+                let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
+                if taut[i] && next[6 + i] < -tolerance {
+                    taut[i] = false;
+                    settled = false;
+                } else if !taut[i] && gap < -tolerance {
+                    taut[i] = true;
+                    settled = false;
+                }
+            }
+            x = next;
+            if settled {
+                let mut residual = SVector::<f64, D>::zeros();
+                residual
+                    .fixed_rows_mut::<6>(0)
+                    .copy_from(&run.payload.residual);
+                for i in 0..count {
+                    let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
+                    residual[6 + i] = fischer_burmeister(x[6 + i].max(0.0), gap);
+                    x[6 + i] = x[6 + i].max(0.0);
+                }
+                return Some(Outcome {
+                    x,
+                    residual,
+                    payload: run.payload,
+                    iterations,
+                    jacobian: None,
+                    status: StaticsStatus::Converged,
+                });
+            }
+        }
+        None
     }
 
     /// Solves the statics for commanded tendon shortenings `displacements_mm` (mm, positive =
@@ -143,16 +267,22 @@ impl<const N: usize> Rod<N> {
         };
         let solve = |start, commands: &[f64], loads: &Loads, iterations| {
             let tol = options.tolerance * scale(commands, loads);
-            newton::solve(start, 6 + count, iterations, tol, |x| {
+            newton::solve(start, 6 + count, iterations, tol, |x, coarse| {
+                let steps = if coarse { jacobian_steps(steps) } else { steps };
                 self.displacement_residual(x, commands, loads, steps)
             })
         };
-        let mut run = solve(
-            guess,
-            displacements_mm,
-            loads,
-            options.max_iterations.min(DIRECT_ITERATIONS),
-        );
+        let tolerance = options.tolerance * scale(displacements_mm, loads);
+        let fast = self.active_set(displacements_mm, loads, &guess.0, options, tolerance);
+        let mut run = match fast {
+            Some(run) => run,
+            None => solve(
+                guess,
+                displacements_mm,
+                loads,
+                options.max_iterations.min(DIRECT_ITERATIONS),
+            ),
+        };
         if run.status != StaticsStatus::Converged {
             let straight = cold(&[0.0; MAX_TENDONS][..count], &Loads::default());
             let staged = newton::continuation(straight, |share, at| {

@@ -27,8 +27,10 @@ pub(super) struct Outcome<const D: usize, S> {
     pub status: StaticsStatus,
 }
 
-/// Solves `eval(x).0 = 0` from `start` until every component is within `tolerance` or
-/// `max_iterations` have run. Only the first `active` unknowns move: the rest (padding of a
+/// Solves `eval(x, false).0 = 0` from `start` until every component is within `tolerance`
+/// or `max_iterations` have run. `eval(x, true)` is a cheaper, coarser evaluation of the same
+/// residual, used only for the finite-difference Jacobian: the iteration needs its direction,
+/// not its last digits, and Broyden's updates correct it with full evaluations. Only the first `active` unknowns move: the rest (padding of a
 /// fixed-size system) keep an identity Jacobian and a zero residual. `start_jacobian`, from
 /// a nearby solution, saves the first finite differences.
 pub(super) fn solve<const D: usize, S>(
@@ -36,13 +38,13 @@ pub(super) fn solve<const D: usize, S>(
     active: usize,
     max_iterations: u32,
     tolerance: f64,
-    eval: impl Fn(&SVector<f64, D>) -> (SVector<f64, D>, S),
+    eval: impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, D>, S),
 ) -> Outcome<D, S>
 where
     Const<D>: DimMin<Const<D>, Output = Const<D>>,
 {
     let mut x = start;
-    let (mut residual, mut payload) = eval(&x);
+    let (mut residual, mut payload) = eval(&x, false);
     let mut iterations = 0;
     let mut j = start_jacobian;
     loop {
@@ -68,7 +70,7 @@ where
         let fresh = j.is_none();
         let jac = match j {
             Some(j) => j,
-            None => differences(&x, &residual, active, &eval),
+            None => differences(&x, active, &eval),
         };
         let current = residual.norm_squared();
         let mut accepted = None;
@@ -79,7 +81,7 @@ where
             let mut t = 1.0;
             for _ in 0..LINE_SEARCH_HALVINGS {
                 let trial = x + step * t;
-                let (r, p) = eval(&trial);
+                let (r, p) = eval(&trial, false);
                 if r.norm_squared() < current {
                     accepted = Some((trial, r, p));
                     break;
@@ -114,20 +116,20 @@ where
     }
 }
 
-/// The Jacobian at `x` by forward differences in the first `active` unknowns (one evaluation
-/// each); identity in the rest.
+/// The Jacobian at `x` by forward differences of the coarse evaluation in the first
+/// `active` unknowns (one more evaluation each); identity in the rest.
 fn differences<const D: usize, S>(
     x: &SVector<f64, D>,
-    at: &SVector<f64, D>,
     active: usize,
-    eval: &impl Fn(&SVector<f64, D>) -> (SVector<f64, D>, S),
+    eval: &impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, D>, S),
 ) -> SMatrix<f64, D, D> {
+    let at = eval(x, true).0;
     let mut j = SMatrix::<f64, D, D>::identity();
     for c in 0..active {
         let h = FD_STEP * (1.0 + x[c].abs());
         let mut xc = *x;
         xc[c] += h;
-        j.set_column(c, &((eval(&xc).0 - at) / h));
+        j.set_column(c, &((eval(&xc, true).0 - at) / h));
     }
     j
 }

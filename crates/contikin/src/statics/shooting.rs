@@ -12,6 +12,12 @@ use crate::{Error, MAX_TENDONS, TendonValues};
 /// Grams times m/s² to newtons.
 const GRAM_MPS2_TO_N: f64 = 1e-3;
 
+/// Runge–Kutta steps per segment of the shots behind a finite-difference Jacobian: a quarter
+/// of the solve's (at least 4), whose error in the Jacobian costs an iteration at most.
+pub(super) fn jacobian_steps(steps: usize) -> usize {
+    (steps / 4).max(4).min(steps)
+}
+
 /// Newton iterations of the direct attempt at the full loads before continuation takes over.
 pub(super) const DIRECT_ITERATIONS: u32 = 12;
 
@@ -254,10 +260,17 @@ impl<const N: usize> Rod<N> {
         tolerance_n: f64,
     ) -> Newton {
         let steps = options.steps_per_segment.max(1);
-        newton::solve(start, 6, options.max_iterations, tolerance_n, |x| {
-            let shot = self.shoot(x, tensions_n, loads, steps, |_, _| {});
-            (shot.residual, shot)
-        })
+        newton::solve(
+            start,
+            6,
+            options.max_iterations,
+            tolerance_n,
+            |x, coarse| {
+                let steps = if coarse { jacobian_steps(steps) } else { steps };
+                let shot = self.shoot(x, tensions_n, loads, steps, |_, _| {});
+                (shot.residual, shot)
+            },
+        )
     }
 
     /// Solves the statics for tendon `tensions_n` (N, robot order) and `loads`, from
