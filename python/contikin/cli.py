@@ -21,6 +21,11 @@ import numpy as np
 import contikin
 from contikin import Robot, TrajectoryResult
 
+#: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
+#: bending and torsion in N mm^2, extension and shear in N.
+_ASSUMED_SPRING = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
+                   "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+
 #: Paths longer than this many points show a progress bar (when stderr is a terminal).
 _PROGRESS_FROM = 20_000
 
@@ -177,6 +182,21 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"\nCircle r = 140 mm about (0, 0, 250) mm: {ok} of {len(tc)} points converged, "
           f"largest joint step {tc.max_joint_step:.4f} rad, largest residual {tc.residual_mm.max():.1e} mm")
 
+    # The paper's robot under load, with an assumed spring stiffness (the paper gives none):
+    # the CC answer's servo commands, held by displacement-controlled tendons.
+    rod_robot = Robot(robot.segments, robot.convention, "pass-through", backbone=_ASSUMED_SPRING)
+    commands = rod_robot.tendon_displacements(r.q)
+    level = rod_robot.statics(tendon_displacements_mm=commands)
+    weighed = rod_robot.statics(tendon_displacements_mm=commands, gravity_mps2=[0.0, 0.0, -9.81])
+    print("\nThe same target under load (Cosserat rod with tendons), assuming a spring backbone of "
+          f"EI = {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2, EA = {_ASSUMED_SPRING['axial_stiffness_n']:g} N "
+          "(the paper gives no stiffness) and Table 1's 37.6 g per segment,")
+    print("  the constant-curvature answer's tendon displacements, held by the servos, put the tip")
+    for name, result in (("without gravity", level), ("under its own weight", weighed)):
+        miss = float(np.linalg.norm(result.tip_mm - target))
+        print(f"    {name:>20}: {_fmt(result.tip_mm, 1)} mm, {miss:.1f} mm from the target "
+              f"({result.status}; tensions {_fmt(result.tensions_n, 1)} N)")
+
     try:
         import matplotlib
 
@@ -202,6 +222,9 @@ def _demo(args: argparse.Namespace) -> int:
     ax = plot.trajectory(robot, tc, circle, instants=6)
     ax.set_title(f"Circle r = 140 mm at z = 250 mm: {ok} of {len(tc)} points converged")
     written.append(plot.save(ax, out / "circle_trajectory.png"))
+    ax = plot.statics(robot, r.q, [level, weighed], labels=["rod, no gravity", "rod, own weight"], target=target)
+    ax.set_title("CC answer held by the servos, on an assumed spring backbone")
+    written.append(plot.save(ax, out / "paper_statics.png"))
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0

@@ -12,14 +12,14 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import BatchResult, Robot
+from contikin import BatchResult, Robot, StaticsResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -184,4 +184,35 @@ def servo_angles(
     ax.set_ylabel("servo angle (deg)")
     ax.grid(alpha=0.3)
     ax.legend(ncol=2, fontsize="x-small", loc="best")
+    return ax
+
+
+def statics(
+    model: Robot,
+    q: Sequence[float] | np.ndarray,
+    loaded: StaticsResult | Sequence[StaticsResult],
+    ax: Axes3D | None = None,
+    *,
+    labels: Sequence[str] | None = None,
+    target: Sequence[float] | None = None,
+) -> Axes3D:
+    """Draws the constant-curvature shape of ``q`` (rad, dashed) beside the load-aware
+    backbones of ``loaded`` (``Robot.statics`` results of one row each, solid), with their
+    tips and the ``target`` (mm) when given: how far the loads move the robot."""
+    ax = _axes3d(ax)
+    results = [loaded] if isinstance(loaded, StaticsResult) else list(loaded)
+    names = list(labels) if labels is not None else [f"load-aware {k + 1}" for k in range(len(results))]
+    cc = model.backbone(np.asarray(q, dtype=float), points_per_segment=40)
+    ax.plot(*cc.T, color="0.35", lw=2, ls="--", label="constant curvature")
+    points = [cc]
+    for k, (result, name) in enumerate(zip(results, names)):
+        backbone = np.asarray(result.backbone_mm)
+        ax.plot(*backbone.T, color=_SEGMENT_COLOURS[(k + 1) % 4], lw=2.5, label=name)
+        ax.scatter(*backbone[-1], color=_SEGMENT_COLOURS[(k + 1) % 4], s=18)
+        points.append(backbone)
+    if target is not None:
+        ax.scatter(*np.asarray(target, dtype=float), color="tab:red", marker="*", s=60, label="target", zorder=5)
+        points.append(np.asarray(target, dtype=float)[None, :])
+    _equal_aspect(ax, np.vstack(points + [np.zeros((1, 3))]))
+    ax.legend(loc="upper left", fontsize="small")
     return ax
