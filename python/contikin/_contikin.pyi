@@ -1,6 +1,6 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Literal, final
 
 import numpy as np
@@ -122,7 +122,7 @@ class Robot:
 
     def __new__(
         cls,
-        segments: list[Segment | SegmentShorthand],
+        segments: Sequence[Segment | SegmentShorthand],
         convention: Literal["paper", "torsion-free"] = "paper",
         coupling: Literal["uncoupled", "pass-through"] = "uncoupled",
         pulley_radius_mm: float = 25.5,

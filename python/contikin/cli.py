@@ -20,10 +20,11 @@ import numpy as np
 
 import contikin
 from contikin import Robot, TrajectoryResult
+from contikin.schema import BackboneDescription
 
 #: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
 #: bending and torsion in N mm^2, extension and shear in N.
-_ASSUMED_SPRING = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
+_ASSUMED_SPRING: BackboneDescription = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
                    "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
 
 #: Paths longer than this many points show a progress bar (when stderr is a terminal).

@@ -194,7 +194,7 @@ def statics(
     ax: Axes3D | None = None,
     *,
     labels: Sequence[str] | None = None,
-    target: Sequence[float] | None = None,
+    target: Sequence[float] | np.ndarray | None = None,
 ) -> Axes3D:
     """Draws the constant-curvature shape of ``q`` (rad, dashed) beside the load-aware
     backbones of ``loaded`` (``Robot.statics`` results of one row each, solid), with their
