@@ -280,6 +280,38 @@ def _ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _statics(args: argparse.Namespace) -> int:
+    robot = _robot(args) if args.robot is not None else Robot.tdcr_modeling()
+    given = [(name, v) for name, v in (("tensions_n", args.tensions), ("tendon_displacements_mm", args.displacements),
+                                       ("servo_angles_deg", args.servo_angles)) if v is not None]
+    if len(given) != 1:
+        raise _Fail("give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg)")
+    name, values = given[0]
+    if len(values) != robot.n_tendons:
+        raise _Fail(f"--{name.split('_')[0].replace('tendon', 'displacements')}: expected {robot.n_tendons} values "
+                    f"(one per tendon), got {len(values)}")
+    try:
+        r = robot.statics(**{name: np.array(values, dtype=float)}, tip_force_n=args.tip_force,
+                          tip_moment_nmm=args.tip_moment, gravity_mps2=args.gravity)
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    if args.json:
+        _print_json({
+            "status": r.status, "converged": r.converged, "residual_n": r.residual_n, "iterations": r.iterations,
+            "tip_mm": r.tip_mm.tolist(), "tip_rotation": r.tip_rotation.tolist(), "tensions_n": r.tensions_n.tolist(),
+            "tendon_displacements_mm": r.tendon_displacements_mm.tolist(),
+        })
+    else:
+        print(f"status         {r.status} ({r.iterations} iterations, residual {r.residual_n:.1e} N)")
+        print(f"tip            {_fmt(r.tip_mm, 3)} mm")
+        print(f"tensions       {_fmt(r.tensions_n, 3)} N")
+        print(f"displacements  {_fmt(r.tendon_displacements_mm, 3)} mm (positive = pulled in)")
+    if not r.converged:
+        print(f"contikin: the statics did not converge ({r.status}, residual {r.residual_n:.3g} N)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _servo_range_failures(robot: Robot, q: np.ndarray) -> tuple[list[int], str]:
     """Rows whose servo angles leave their actuators' ranges, and the first one's message."""
     try:
@@ -454,6 +486,22 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--calibration", metavar="FILE", help="servo calibration (TOML, as servo-link reads)")
     robot_option(s)
     s.set_defaults(run=_send)
+
+    st = sub.add_parser("statics", help="load-aware shape (Cosserat rod with tendons) for tendon tensions, "
+                        "displacements or servo angles, with tip loads and gravity")
+    st.add_argument("--tensions", nargs="+", type=_finite_float, metavar="N", help="one tension per tendon (N)")
+    st.add_argument("--displacements", nargs="+", type=_finite_float, metavar="MM",
+                    help="one shortening per tendon (mm, positive = pulled in); the tensions are found")
+    st.add_argument("--servo-angles", nargs="+", type=_finite_float, metavar="DEG", help="one servo angle per tendon (deg)")
+    st.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"), help="force on the tip (N, base frame)")
+    st.add_argument("--tip-moment", nargs=3, type=_finite_float, metavar=("MX", "MY", "MZ"),
+                    help="moment on the tip (N mm, base frame)")
+    st.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
+                    help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+    st.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
+    st.add_argument("--robot", metavar="FILE",
+                    help="robot description with a [backbone] (.toml or .json); default: the tdcr-modeling robot")
+    st.set_defaults(run=_statics)
 
     t = sub.add_parser("trajectory", help="solve a line or a circle, warm-started point to point")
     shapes = t.add_subparsers(dest="shape", required=True, parser_class=_Parser)

@@ -94,3 +94,31 @@ def test_trajectory_warns_when_a_servo_cannot_keep_up():
     r = run(*line, "--dt", "0.02")
     assert r.returncode == 0, r.stderr
     assert "warning: at dt = 0.02 s servo" in r.stderr and "above its actuator's 353 deg/s" in r.stderr
+
+
+def test_statics_command_matches_the_python_api():
+    r = run("statics", "--tensions", "4", "0", "0", "0", "2", "0", "--tip-force", "0", "0.1", "0", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    import contikin
+    import numpy as np
+
+    same = contikin.Robot.tdcr_modeling().statics(tensions_n=[4, 0, 0, 0, 2, 0], tip_force_n=[0, 0.1, 0])
+    assert out["converged"] and np.allclose(out["tip_mm"], same.tip_mm, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("statics",), "give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg)"),
+        (("statics", "--tensions", "1", "2"), "--tensions: expected 6 values (one per tendon), got 2"),
+        (("statics", "--tensions", "-1", "0", "0", "0", "0", "0"), "a tendon can only pull"),
+        (("statics", "--servo-angles", "200", "90", "90", "90", "90", "90"), "servo angle 200 deg is outside"),
+        (("statics", "--tensions", "1", "1", "1", "1", "1", "1", "--robot", "/dev/null"), "robot TOML: line 1: missing field `segments`"),
+    ],
+)
+def test_bad_statics_input_is_one_line(args, needle):
+    r = run(*args)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert needle in r.stderr, r.stderr

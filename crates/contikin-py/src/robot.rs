@@ -190,7 +190,18 @@ impl PyRobot {
     /// A robot from a TOML description (the format `to_toml` writes).
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
-        from_text("TOML", toml::from_str::<RobotDescription>(text))
+        // toml's own message draws the line with a caret under it; one line is kept: the
+        // message and where it is.
+        let parsed = toml::from_str::<RobotDescription>(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            match line {
+                Some(line) => format!("line {line}: {}", e.message().trim()),
+                None => e.message().trim().to_string(),
+            }
+        });
+        from_text("TOML", parsed)
     }
 
     /// A robot from a JSON description (the format `to_json` writes).
