@@ -239,6 +239,15 @@ def main() -> int:
     print(f"- the same, median of all the pairs' ratios: {speedup:.2f}x (Rust alone: {rust['batch_speedup']:.2f}x); "
           f"median over the {len(two_cores)} pairs that had their cores (CPU time / wall >= 0.8 and >= 1.6): "
           + (f"{np.median(two_cores):.2f}x" if two_cores else "none"))
+    print()
+    import compare_statics
+
+    print("| statics solver (tdcr robot) | cases | converged % | median time per solve |")
+    print("| --- | ---: | ---: | ---: |")
+    statics = compare_statics.rows()
+    for name, n, ok, s in statics:
+        print(f"| {name} | {n} | {ok:.0f} | {s * 1e3:.2f} ms |")
+    print(f"- contikin vs scipy on the statics: {statics[1][3] / statics[0][3]:,.0f}x faster per solve")
     return 0
 
 
