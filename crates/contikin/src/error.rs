@@ -149,6 +149,13 @@ pub enum Error {
         /// Distance from the target to the tip of the closed-form configuration (mm).
         residual_mm: f64,
     },
+    /// A target outside the robot's constant-curvature workspace (the start of the inverse
+    /// statics).
+    #[error("target is {} mm from the nearest point the robot can reach", G(*.residual_mm))]
+    UnreachableTarget {
+        /// Distance from the target to the closest tip found (mm).
+        residual_mm: f64,
+    },
     /// A path generator's input that cannot make a path: a count below one, a radius or a
     /// normal of zero length, a coordinate beyond [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM).
     #[error("{what}: {reason}, got {}", G(*.value))]

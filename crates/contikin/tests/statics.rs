@@ -324,7 +324,9 @@ mod displacement_control {
             for (a, b) in by_displacement.tensions_n.iter().zip(&taus) {
                 prop_assert!((a - b).abs() < 1e-6, "{a} vs {b}");
             }
-            prop_assert!((by_displacement.tip_mm - by_tension.tip_mm).norm() < 1e-6);
+            let moved = (by_displacement.tip_mm - by_tension.tip_mm).norm();
+            // The solves stop at 1e-10 of the load scale: measured up to 1.7e-6 mm apart.
+            prop_assert!(moved < 1e-5, "tip moved {moved:e} mm; tensions {:?}", by_displacement.tensions_n);
         }
     }
 
@@ -446,5 +448,79 @@ mod robot_files {
             .unwrap_err()
             .to_string();
         assert!(err.contains("unknown field `poisson_ration`"), "{err}");
+    }
+}
+
+mod inverse {
+    use super::*;
+    use contikin::{BackboneDescription, InverseStaticsOptions};
+
+    /// The paper's robot on an assumed spring backbone under its own weight: for targets
+    /// across its workspace, the commands found put the loaded tip on the target, checked by
+    /// a fresh (cold) forward solve of those commands; the CC answer alone misses.
+    #[test]
+    fn commands_found_under_load_reach_the_target_in_a_fresh_forward_solve() {
+        let spring = BackboneDescription {
+            bending_stiffness_nmm2: Some(5e4),
+            torsional_stiffness_nmm2: Some(4e4),
+            axial_stiffness_n: Some(2e4),
+            shear_stiffness_n: Some(1e4),
+            ..BackboneDescription::default()
+        };
+        let robot = Robot::paper().with_backbone(spring).unwrap();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let loads = Loads {
+            gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+            ..Loads::default()
+        };
+        let options = InverseStaticsOptions::default();
+        let reachable =
+            |flat: [f64; 4]| robot.tip_position(&contikin::Config::<2>::from_flat(&flat).unwrap());
+        for target in [
+            Vector3::new(100.0, -100.0, 230.0),
+            reachable([0.5, 0.4, 3.0, 0.9]),
+            reachable([2.5, 1.2, 0.3, 1.0]),
+            reachable([4.0, 0.2, 1.0, 0.2]),
+        ] {
+            let r = rod
+                .solve_inverse(&robot, &target, &loads, &options)
+                .unwrap();
+            assert!(
+                r.converged,
+                "{target:?}: {} mm after {} solves",
+                r.residual_mm, r.iterations
+            );
+            assert!(r.cc_miss_mm > 0.1, "{}", r.cc_miss_mm); // 0.8 to 6 mm here
+            let again = rod
+                .solve_displacements(
+                    &r.tendon_displacements_mm,
+                    &loads,
+                    None,
+                    &StaticsOptions::default(),
+                )
+                .unwrap();
+            assert!(again.converged());
+            assert!((again.tip_mm - target).norm() < 2e-3, "{:?}", again.tip_mm);
+        }
+    }
+
+    #[test]
+    fn a_target_outside_the_cc_workspace_is_an_error() {
+        let robot = Robot::tdcr_modeling();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let far = Vector3::new(0.0, 0.0, 500.0);
+        let err = rod
+            .solve_inverse(
+                &robot,
+                &far,
+                &Loads::default(),
+                &InverseStaticsOptions::default(),
+            )
+            .unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("target is 300 mm from the nearest point"),
+            "{err}"
+        );
     }
 }

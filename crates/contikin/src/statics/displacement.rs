@@ -115,9 +115,11 @@ impl<const N: usize> Rod<N> {
             }
             let eval = |y: &SVector<f64, D>, coarse: bool| {
                 let wrench = Vector6::from_column_slice(&y.as_slice()[..6]);
+                // A taut tendon's tension is not clamped here: where the set is wrong it goes
+                // negative (a tendon would have to push), and that is how the round says so.
                 let mut tensions = [0.0; MAX_TENDONS];
                 for (p, &i) in order.iter().enumerate() {
-                    tensions[i] = y[6 + p].max(0.0);
+                    tensions[i] = if taut[i] { y[6 + p] } else { 0.0 };
                 }
                 let steps = if coarse { jacobian_steps(steps) } else { steps };
                 let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
@@ -133,16 +135,35 @@ impl<const N: usize> Rod<N> {
                 }
                 (r, shot)
             };
-            let run = newton::solve(
+            let mut run = newton::solve(
                 (y, None),
                 6 + n_taut,
                 options.max_iterations,
                 tolerance,
-                eval,
+                &eval,
             );
             iterations += run.iterations;
             if run.status != StaticsStatus::Converged {
-                return None;
+                // Once more from the straight rod in equilibrium with the taut set's
+                // tensions: a round started where the last set left off can start too far.
+                let mut tensions = [0.0; MAX_TENDONS];
+                for (p, &i) in order.iter().enumerate() {
+                    tensions[i] = y[6 + p];
+                }
+                let mut cold = y;
+                cold.fixed_rows_mut::<6>(0)
+                    .copy_from(&self.straight_guess(&tensions[..count], loads));
+                run = newton::solve(
+                    (cold, None),
+                    6 + n_taut,
+                    options.max_iterations,
+                    tolerance,
+                    &eval,
+                );
+                iterations += run.iterations;
+                if run.status != StaticsStatus::Converged {
+                    return None;
+                }
             }
             // Back to robot order, and the complementarity checked.
             let mut next = SVector::<f64, D>::zeros();

@@ -14,6 +14,7 @@
 //!   force and moment, and correct the guess until the tip is in equilibrium.
 //! - [`displacement`]: displacement control, the tensions found with the shape (each tendon
 //!   taut or slack).
+//! - [`inverse`]: the tendon commands that put the loaded tip on a target.
 //! - [`newton`]: the quasi-Newton solver and the load continuation both use.
 //!
 //! Units: mm, N, N·mm, N·mm² (bending), MPa (= N/mm²) for moduli; masses in g, gravity in
@@ -25,10 +26,12 @@
 //! the disk for it; only the tendons that end there do.
 
 mod displacement;
+mod inverse;
 mod newton;
 mod rod;
 mod shooting;
 
+pub use inverse::{InverseStaticsOptions, InverseStaticsResult};
 pub use rod::Rod;
 pub use shooting::{StaticsOptions, StaticsResult, StaticsStatus};
 

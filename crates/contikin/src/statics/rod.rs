@@ -254,9 +254,15 @@ impl<const N: usize> Rod<N> {
         // Symmetric (B = Gᵀ, since each Aᵢ is symmetric and r̂ᵢ skew) and positive definite
         // for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): Cholesky. A failure (only on an
         // unphysical state) gives NaN, which the solver reports as not converged.
-        let dvu = m
-            .cholesky()
-            .map_or_else(|| Vector6::repeat(f64::NAN), |c| c.solve(&rhs));
+        // (With a negative tension, which only the active-set rounds of displacement control
+        // try, it can lose definiteness: LU then, and NaN only if that fails too.)
+        let dvu = match m.cholesky() {
+            Some(c) => c.solve(&rhs),
+            None => m
+                .lu()
+                .solve(&rhs)
+                .unwrap_or_else(|| Vector6::repeat(f64::NAN)),
+        };
         let dp = r * v;
         let dr = r * hat(&u);
         let mut out = State::zeros();
