@@ -140,7 +140,7 @@ impl<const N: usize> Rod<N> {
                 6 + n_taut,
                 options.max_iterations,
                 tolerance,
-                &eval,
+                eval,
             );
             iterations += run.iterations;
             if run.status != StaticsStatus::Converged {
@@ -158,7 +158,7 @@ impl<const N: usize> Rod<N> {
                     6 + n_taut,
                     options.max_iterations,
                     tolerance,
-                    &eval,
+                    eval,
                 );
                 iterations += run.iterations;
                 if run.status != StaticsStatus::Converged {
