@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -117,6 +117,41 @@ class StaticsResult:
         """Quasi-Newton iterations."""
 
 @final
+class InverseStaticsResult:
+    """What Robot.inverse_statics found: the tendon commands for a target under load."""
+
+    @property
+    def servo_angles_deg(self) -> NDArray[np.float64]:
+        """Servo angles (deg) that hold the commands (eq. 8); see servo_angles_in_range."""
+    @property
+    def servo_angles_in_range(self) -> bool:
+        """Whether every servo angle is inside its actuator's range."""
+    @property
+    def tendon_displacements_mm(self) -> NDArray[np.float64]:
+        """Commanded tendon shortenings (mm, positive = pulled in)."""
+    @property
+    def tensions_n(self) -> NDArray[np.float64]:
+        """Tendon tensions at those commands (N)."""
+    @property
+    def tip_mm(self) -> NDArray[np.float64]:
+        """The loaded tip (mm)."""
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """The commanded bend (dof,) (rad, the robot's convention)."""
+    @property
+    def residual_mm(self) -> float:
+        """Distance from the loaded tip to the target (mm)."""
+    @property
+    def cc_miss_mm(self) -> float:
+        """How far the constant-curvature answer alone puts the loaded tip from the target (mm)."""
+    @property
+    def converged(self) -> bool:
+        """True when the residual is within the tolerance and the statics converged."""
+    @property
+    def iterations(self) -> int:
+        """Statics solves used."""
+
+@final
 class Robot:
     """A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad)."""
 
@@ -188,6 +223,16 @@ class Robot:
         tendon_displacements_mm (mm; tensions found, each tendon taut or slack) or
         servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads (3,) or (N, 3) in the
         base frame. Needs a backbone stiffness. Rows run in parallel, GIL released."""
+    def inverse_statics(
+        self,
+        target_mm: ArrayLike,
+        tip_force_n: ArrayLike | None = None,
+        tip_moment_nmm: ArrayLike | None = None,
+        gravity_mps2: ArrayLike | None = None,
+        tolerance_mm: float = 1e-3,
+    ) -> InverseStaticsResult:
+        """The tendon commands and servo angles that put the tip on target_mm (mm) under the
+        loads, from the constant-curvature answer (cc_miss_mm: how far that alone misses)."""
     @property
     def bend_limits_rad(self) -> list[float]:
         """Each segment's largest bend angle theta_max (rad)."""

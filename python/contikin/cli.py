@@ -197,6 +197,10 @@ def _demo(args: argparse.Namespace) -> int:
         miss = float(np.linalg.norm(result.tip_mm - target))
         print(f"    {name:>20}: {_fmt(result.tip_mm, 1)} mm, {miss:.1f} mm from the target "
               f"({result.status}; tensions {_fmt(result.tensions_n, 1)} N)")
+    fixed = rod_robot.inverse_statics(target, gravity_mps2=[0.0, 0.0, -9.81])
+    shift = float(np.abs(fixed.servo_angles_deg - rod_robot.servo_angles(r.q, check=False)).max())
+    print(f"  the load-aware answer (inverse statics, {fixed.iterations} solves): residual {fixed.residual_mm:.1e} mm; "
+          f"servo angles {_fmt(fixed.servo_angles_deg, 1)} deg, up to {shift:.1f} deg from the CC ones")
 
     try:
         import matplotlib

@@ -90,3 +90,19 @@ def test_bad_statics_calls_name_the_argument():
         contikin.Robot.paper().statics(tensions_n=np.zeros(6))
     with pytest.raises(ValueError, match="backbone: unknown field `poisson_ration`.*did you mean `poisson_ratio`"):
         contikin.Robot(contikin.Robot.paper().segments, backbone={"youngs_modulus_mpa": 1.0, "poisson_ration": 0.3, "radius_mm": 1.0})
+
+
+def test_inverse_statics_puts_the_loaded_tip_on_the_target():
+    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    robot = contikin.Robot(contikin.Robot.paper().segments, coupling="pass-through", backbone=spring)
+    target = np.array([100.0, -100.0, 230.0])
+    r = robot.inverse_statics(target, gravity_mps2=[0, 0, -9.81])
+    assert r.converged and r.residual_mm < 1e-3 and r.cc_miss_mm > 1.0
+    # A fresh forward solve of the commands found lands on the target ...
+    again = robot.statics(tendon_displacements_mm=r.tendon_displacements_mm, gravity_mps2=[0, 0, -9.81])
+    assert np.linalg.norm(again.tip_mm - target) < 2e-3
+    # ... and the servo angles are eq. (8) of those commands.
+    assert_allclose(r.servo_angles_deg, 90 + np.degrees(r.tendon_displacements_mm / 25.5), atol=1e-9)
+    assert r.servo_angles_in_range
+    with pytest.raises(ValueError, match="target_mm: target is .* mm from the nearest point the robot can reach"):
+        robot.inverse_statics([0, 0, 400])

@@ -26,6 +26,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyBatchResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_class::<statics::PyStaticsResult>()?;
+    m.add_class::<statics::PyInverseStaticsResult>()?;
     m.add_function(wrap_pyfunction!(paths::line, m)?)?;
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;
     m.add_function(wrap_pyfunction!(paths::polyline, m)?)?;

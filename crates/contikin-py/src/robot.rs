@@ -314,6 +314,48 @@ impl PyRobot {
         })
     }
 
+    /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm) under the
+    /// given loads (base frame; as in `statics`), started from the constant-curvature answer:
+    /// how far that answer alone misses is `cc_miss_mm`. Needs a backbone stiffness.
+    #[pyo3(signature = (target_mm, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, tolerance_mm = 1e-3))]
+    fn inverse_statics<'py>(
+        &self,
+        py: Python<'py>,
+        target_mm: RealArray<'py>,
+        tip_force_n: Option<RealArray<'py>>,
+        tip_moment_nmm: Option<RealArray<'py>>,
+        gravity_mps2: Option<RealArray<'py>>,
+        tolerance_mm: f64,
+    ) -> PyResult<crate::statics::PyInverseStaticsResult> {
+        use crate::statics::{PyInverseStaticsResult, load, statics_error};
+        let target = arrays::point("target_mm", &target_mm)?;
+        if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
+            return Err(value_error(
+                "tolerance_mm",
+                format!("must be finite and > 0 (mm), got {tolerance_mm}"),
+            ));
+        }
+        let loads = contikin::Loads {
+            tip_force_n: load("tip_force_n", tip_force_n.as_ref(), 1)?[0],
+            tip_moment_nmm: load("tip_moment_nmm", tip_moment_nmm.as_ref(), 1)?[0],
+            gravity_mps2: load("gravity_mps2", gravity_mps2.as_ref(), 1)?[0],
+        };
+        let options = contikin::InverseStaticsOptions {
+            tolerance_mm,
+            ..Default::default()
+        };
+        dispatch!(&self.inner, r => {
+            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            let found = py
+                .detach(|| rod.solve_inverse(r, &target, &loads, &options))
+                .map_err(|e| match e {
+                    contikin::Error::UnreachableTarget { .. } => value_error("target_mm", e),
+                    e => statics_error(e),
+                })?;
+            Ok(PyInverseStaticsResult::new(py, r, &found))
+        })
+    }
+
     /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4
     /// matrices (mm): `(n_segments * disks_per_segment + 1, 4, 4)`, base first. Torsion-free:
     /// a tendon hole at angle psi and radius d sits at `frame @ (d cos psi, d sin psi, 0, 1)`.

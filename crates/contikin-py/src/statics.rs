@@ -264,3 +264,67 @@ impl PyStaticsResult {
 pub fn statics_error(e: Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
+
+/// The answer of `Robot.inverse_statics`: the tendon commands for a target under load.
+#[pyclass(name = "InverseStaticsResult", module = "contikin", frozen, get_all)]
+pub struct PyInverseStaticsResult {
+    /// Servo angles (deg) that hold those commands, eq. (8); see `servo_angles_in_range`.
+    servo_angles_deg: Py<numpy::PyArray1<f64>>,
+    /// Whether every servo angle is inside its actuator's range.
+    servo_angles_in_range: bool,
+    /// Commanded tendon shortenings (mm, positive = pulled in).
+    tendon_displacements_mm: Py<numpy::PyArray1<f64>>,
+    /// Tendon tensions at those commands (N).
+    tensions_n: Py<numpy::PyArray1<f64>>,
+    /// The loaded tip (mm).
+    tip_mm: Py<numpy::PyArray1<f64>>,
+    /// The commanded bend (dof,) (rad, the robot's convention).
+    q: Py<numpy::PyArray1<f64>>,
+    /// Distance from the loaded tip to the target (mm).
+    residual_mm: f64,
+    /// How far the constant-curvature answer alone puts the loaded tip from the target (mm).
+    cc_miss_mm: f64,
+    /// True when the residual is within the tolerance and the statics converged.
+    converged: bool,
+    /// Statics solves used.
+    iterations: u32,
+}
+
+impl PyInverseStaticsResult {
+    pub fn new<const N: usize>(
+        py: Python<'_>,
+        robot: &Robot<N>,
+        r: &contikin::InverseStaticsResult<N>,
+    ) -> Self {
+        let angles = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
+        let in_range = robot.check_servo_angles(&angles).is_ok();
+        let mut q = vec![0.0; 2 * N];
+        r.config.write_flat(&mut q).expect("2N values for 2N slots");
+        let array = |v: Vec<f64>| numpy::PyArray1::from_vec(py, v).unbind();
+        Self {
+            servo_angles_deg: array(angles.to_vec()),
+            servo_angles_in_range: in_range,
+            tendon_displacements_mm: array(r.tendon_displacements_mm.to_vec()),
+            tensions_n: array(r.statics.tensions_n.to_vec()),
+            tip_mm: array(r.statics.tip_mm.iter().copied().collect()),
+            q: array(q),
+            residual_mm: r.residual_mm,
+            cc_miss_mm: r.cc_miss_mm,
+            converged: r.converged,
+            iterations: r.iterations,
+        }
+    }
+}
+
+#[pymethods]
+impl PyInverseStaticsResult {
+    fn __repr__(&self) -> String {
+        format!(
+            "InverseStaticsResult(converged={}, residual_mm={:.3e}, cc_miss_mm={:.3}, iterations={})",
+            if self.converged { "True" } else { "False" },
+            self.residual_mm,
+            self.cc_miss_mm,
+            self.iterations
+        )
+    }
+}
