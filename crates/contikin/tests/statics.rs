@@ -40,6 +40,15 @@ fn one_segment(length: f64, radius: f64, mass_g: f64) -> (Robot<1>, Rod<1>) {
     (robot, rod)
 }
 
+/// `actual` within `tolerance` of `expected`, relative.
+fn assert_relative(actual: f64, expected: f64, tolerance: f64) {
+    let error = ((actual - expected) / expected).abs();
+    assert!(
+        error < tolerance,
+        "{actual} vs {expected}: {error:e} relative"
+    );
+}
+
 /// The tip of an arc of reference length `length`, curvature `kappa` per reference length
 /// and axial stretch `stretch`, bent towards +y.
 fn arc_tip(length: f64, kappa: f64, stretch: f64) -> Vector3<f64> {
@@ -94,11 +103,7 @@ fn small_tip_force_deflects_a_cantilever_by_f_l3_over_3ei() {
     // Euler–Bernoulli plus the shear term F·L/GA; the geometric nonlinearity is of relative
     // size (δ/L)² ≈ 2e-5.
     let expected = f * 200f64.powi(3) / (3.0 * k.bending_nmm2) + f * 200.0 / k.shear_n;
-    assert!(
-        ((r.tip_mm.x - expected) / expected).abs() < 1e-4,
-        "{} vs {expected}",
-        r.tip_mm.x
-    );
+    assert_relative(r.tip_mm.x, expected, 1e-4);
 }
 
 #[test]
@@ -117,11 +122,7 @@ fn small_uniform_weight_deflects_a_cantilever_by_q_l4_over_8ei() {
     let q = mass_g * 1e-3 * 9.81 / 200.0; // N/mm
     let expected =
         -(q * 200f64.powi(4) / (8.0 * k.bending_nmm2) + q * 200f64.powi(2) / (2.0 * k.shear_n));
-    assert!(
-        ((r.tip_mm.x - expected) / expected).abs() < 1e-4,
-        "{} vs {expected}",
-        r.tip_mm.x
-    );
+    assert_relative(r.tip_mm.x, expected, 1e-4);
 }
 
 #[test]

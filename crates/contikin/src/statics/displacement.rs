@@ -135,13 +135,16 @@ impl<const N: usize> Rod<N> {
                 }
                 (r, shot)
             };
-            let mut run = newton::solve(
-                (y, None),
-                6 + n_taut,
-                options.max_iterations,
-                tolerance,
-                eval,
-            );
+            let round = |start| {
+                newton::solve(
+                    (start, None),
+                    6 + n_taut,
+                    options.max_iterations,
+                    tolerance,
+                    eval,
+                )
+            };
+            let mut run = round(y);
             iterations += run.iterations;
             if run.status != StaticsStatus::Converged {
                 // Once more from the straight rod in equilibrium with the taut set's
@@ -153,13 +156,7 @@ impl<const N: usize> Rod<N> {
                 let mut cold = y;
                 cold.fixed_rows_mut::<6>(0)
                     .copy_from(&self.straight_guess(&tensions[..count], loads));
-                run = newton::solve(
-                    (cold, None),
-                    6 + n_taut,
-                    options.max_iterations,
-                    tolerance,
-                    eval,
-                );
+                run = round(cold);
                 iterations += run.iterations;
                 if run.status != StaticsStatus::Converged {
                     return None;
@@ -306,7 +303,7 @@ impl<const N: usize> Rod<N> {
         };
         if run.status != StaticsStatus::Converged {
             let straight = cold(&[0.0; MAX_TENDONS][..count], &Loads::default());
-            let staged = newton::continuation(straight, |share, at| {
+            run = newton::continuation(run, straight, |share, at| {
                 let mut commands = [0.0; MAX_TENDONS];
                 for (c, d) in commands.iter_mut().zip(displacements_mm) {
                     *c = d * share;
@@ -318,15 +315,6 @@ impl<const N: usize> Rod<N> {
                     options.max_iterations,
                 )
             });
-            match staged {
-                Ok(full) => {
-                    run = Outcome {
-                        iterations: run.iterations + full.iterations,
-                        ..full
-                    }
-                }
-                Err(spent) => run.iterations += spent,
-            }
         }
         let tensions: heapless::Vec<f64, MAX_TENDONS> =
             (0..count).map(|k| run.x[6 + k].max(0.0)).collect();

@@ -140,17 +140,19 @@ const CONTINUATION_FIRST_SHARE: f64 = 0.25;
 /// A continuation gives up when its increment falls below this share of the loads.
 const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
 
-/// Load continuation: `stage(share, start)` solves the problem with every load scaled by
-/// `share` (0 to 1) from `start`; the shares grow from 0 to 1, each stage started from the
-/// last solution; a failed stage is retried with half the increment, a success lets the next
-/// one grow by half. Returns the full-load solution (with the iterations of every stage), or
-/// `None` with the iterations spent when the increment got too small.
+/// Load continuation after a failed `first` attempt: `stage(share, start)` solves the
+/// problem with every load scaled by `share` (0 to 1) from `start`; the shares grow from 0 to
+/// 1, each stage started from the last solution; a failed stage is retried with half the
+/// increment, a success lets the next one grow by half. Returns the full-load solution, or the
+/// first attempt when the increment got too small (only a stage at the full loads is an
+/// answer); either way with the iterations of every stage added.
 pub(super) fn continuation<const D: usize, S>(
+    first: Outcome<D, S>,
     start: SVector<f64, D>,
     mut stage: impl FnMut(f64, (SVector<f64, D>, Option<SMatrix<f64, D, D>>)) -> Outcome<D, S>,
-) -> Result<Outcome<D, S>, u32> {
+) -> Outcome<D, S> {
     let mut at = (start, None);
-    let mut iterations = 0;
+    let mut iterations = first.iterations;
     let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
     while increment >= CONTINUATION_SMALLEST_SHARE {
         let share = (done + increment).min(1.0);
@@ -161,14 +163,17 @@ pub(super) fn continuation<const D: usize, S>(
             continue;
         }
         if share >= 1.0 {
-            return Ok(Outcome {
+            return Outcome {
                 iterations,
                 ..outcome
-            });
+            };
         }
         at = (outcome.x, outcome.jacobian);
         done = share;
         increment *= 1.5;
     }
-    Err(iterations)
+    Outcome {
+        iterations,
+        ..first
+    }
 }

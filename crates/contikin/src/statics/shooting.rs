@@ -327,7 +327,7 @@ impl<const N: usize> Rod<N> {
             // is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
             let unloaded = self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
-            let staged = newton::continuation(unloaded, |share, at| {
+            result = newton::continuation(result, unloaded, |share, at| {
                 let mut staged_tensions = [0.0; MAX_TENDONS];
                 for (s, t) in staged_tensions.iter_mut().zip(tensions_n) {
                     *s = t * share;
@@ -337,15 +337,6 @@ impl<const N: usize> Rod<N> {
                 let tol = options.tolerance * self.load_scale(taus, &staged);
                 self.newton(at, taus, &staged, options, tol)
             });
-            match staged {
-                Ok(full) => {
-                    result = Newton {
-                        iterations: result.iterations + full.iterations,
-                        ..full
-                    }
-                }
-                Err(spent) => result.iterations += spent,
-            }
         }
         Ok(self.result(result, tensions_n))
     }
