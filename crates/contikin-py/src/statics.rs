@@ -31,10 +31,12 @@ pub fn drive<const N: usize>(
     let read = |name: &str, a: &RealArray<'_>| -> PyResult<(Vec<Vec<f64>>, bool)> {
         let view = a.as_array();
         let r = rows(name, &view, width)?;
-        if r.view.nrows() > MAX_POINTS {
+        // Each row returns its backbone: the points of all rows are held to MAX_POINTS.
+        let most = MAX_POINTS / (N * StaticsOptions::default().steps_per_segment + 1);
+        if r.view.nrows() > most {
             return Err(value_error(
                 name,
-                format!("at most {MAX_POINTS} rows per call"),
+                format!("at most {most} rows per call (each returns its backbone)"),
             ));
         }
         Ok((
@@ -205,8 +207,7 @@ impl PyStaticsResult {
         let status: Vec<&str> = solved.iter().map(|s| s.result.status.as_str()).collect();
         let residual: Vec<f64> = solved.iter().map(|s| s.result.residual_n).collect();
         let iterations: Vec<u32> = solved.iter().map(|s| s.result.iterations).collect();
-        let scalar_or_list = |single: bool| single;
-        let (converged, status, residual_n, iterations) = if scalar_or_list(single) {
+        let (converged, status, residual_n, iterations) = if single {
             (
                 converged[0]
                     .into_pyobject(py)?
