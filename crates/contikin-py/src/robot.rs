@@ -298,9 +298,7 @@ impl PyRobot {
         dispatch!(&self.inner, r => {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
-            let count = match &drive {
-                crate::statics::Drive::Tensions(rows) | crate::statics::Drive::Displacements(rows) => rows.len(),
-            };
+            let count = drive.rows().len();
             let forces = load("tip_force_n", tip_force_n.as_ref(), count)?;
             let moments = load("tip_moment_nmm", tip_moment_nmm.as_ref(), count)?;
             let gravity = load("gravity_mps2", gravity_mps2.as_ref(), count)?;

@@ -18,6 +18,15 @@ pub enum Drive {
     Displacements(Vec<Vec<f64>>),
 }
 
+impl Drive {
+    /// The rows, whatever drives them.
+    pub fn rows(&self) -> &[Vec<f64>] {
+        match self {
+            Self::Tensions(rows) | Self::Displacements(rows) => rows,
+        }
+    }
+}
+
 /// Reads the one tendon input given, `(n_tendons,)` or `(N, n_tendons)`: the rows, whether
 /// it was a single row, and the drive. Servo angles become shortenings through eq. (8),
 /// range-checked.
@@ -109,11 +118,9 @@ pub fn solve_rows<const N: usize>(
 ) -> Result<Vec<Solved>, Error> {
     use rayon::prelude::*;
     let options = StaticsOptions::default();
-    let (values, by_tension) = match drive {
-        Drive::Tensions(rows) => (rows, true),
-        Drive::Displacements(rows) => (rows, false),
-    };
-    values
+    let by_tension = matches!(drive, Drive::Tensions(_));
+    drive
+        .rows()
         .par_iter()
         .zip(loads)
         .map(|(row, loads)| {
