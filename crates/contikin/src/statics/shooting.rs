@@ -308,10 +308,15 @@ impl<const N: usize> Rod<N> {
                     .all(|v| v.is_finite()) =>
             {
                 let (n, m) = (r.base_force_n, r.base_moment_nmm / length);
-                (
-                    Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z),
-                    r.shooting_jacobian,
-                )
+                let mut x = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+                // The tensions' own change carried over as the straight rod feels it (the
+                // base reacts to each tendon's pull almost exactly so): the warm start then
+                // starts nearer than the old answer.
+                if r.tensions_n.len() == tensions_n.len() {
+                    x += self.straight_guess(tensions_n, loads)
+                        - self.straight_guess(&r.tensions_n, loads);
+                }
+                (x, r.shooting_jacobian)
             }
             _ => (self.straight_guess(tensions_n, loads), None),
         };
