@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use contikin::nalgebra::Vector3;
-use contikin::{Loads, Rod, StaticsOptions};
+use contikin::{Loads, Rod, StaticsOptions, StaticsResult};
 use criterion::Criterion;
 
 /// (tensions in N, tip loads) of the reference cases.
@@ -28,18 +28,19 @@ fn cases() -> Vec<([f64; 6], Loads)> {
         .collect()
 }
 
-/// Median cold time, convergence and iterations over the cases, printed once.
-fn report(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
-    let options = StaticsOptions::default();
+/// Median cold time, convergence and iterations of `solve` over the cases, printed once
+/// under `name`.
+fn report(
+    name: &str,
+    cases: &[([f64; 6], Loads)],
+    solve: impl Fn(&[f64; 6], &Loads) -> StaticsResult,
+) {
     let mut times = Vec::new();
     let mut iterations = Vec::new();
     let mut ok = 0;
-    for (tensions, loads) in cases {
+    for (inputs, loads) in cases {
         let start = Instant::now();
-        let r = black_box(
-            rod.solve(tensions, loads, None, &options)
-                .expect("valid input"),
-        );
+        let r = black_box(solve(inputs, loads));
         times.push(start.elapsed().as_secs_f64() * 1e6);
         iterations.push(r.iterations);
         ok += usize::from(r.converged());
@@ -47,7 +48,7 @@ fn report(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
     times.sort_by(f64::total_cmp);
     iterations.sort_unstable();
     println!(
-        "tdcr cold solves: {ok} of {} converged, median {:.0} us (max {:.0} us), median {} iterations",
+        "{name}: {ok} of {} converged, median {:.0} us (max {:.0} us), median {} iterations",
         cases.len(),
         times[times.len() / 2],
         times[times.len() - 1],
@@ -75,36 +76,22 @@ fn displacement_cases(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) -> Vec<([f64; 6
         .collect()
 }
 
-/// Median cold time and convergence of the displacement-controlled solves.
-fn report_displacements(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) {
-    let options = StaticsOptions::default();
-    let mut times = Vec::new();
-    let mut ok = 0;
-    for (commands, loads) in cases {
-        let start = Instant::now();
-        let r = black_box(
-            rod.solve_displacements(commands, loads, None, &options)
-                .expect("valid input"),
-        );
-        times.push(start.elapsed().as_secs_f64() * 1e6);
-        ok += usize::from(r.converged());
-    }
-    times.sort_by(f64::total_cmp);
-    println!(
-        "tdcr cold solves under displacement control: {ok} of {} converged, median {:.0} us (max {:.0} us)",
-        cases.len(),
-        times[times.len() / 2],
-        times[times.len() - 1]
-    );
-}
-
 fn main() {
     let rod = Rod::tdcr_modeling();
     let cases = cases();
-    report(&rod, &cases);
-    let by_displacement = displacement_cases(&rod, &cases);
-    report_displacements(&rod, &by_displacement);
     let options = StaticsOptions::default();
+    report("tdcr cold solves", &cases, |t, l| {
+        rod.solve(t, l, None, &options).expect("valid input")
+    });
+    let by_displacement = displacement_cases(&rod, &cases);
+    report(
+        "tdcr cold solves under displacement control",
+        &by_displacement,
+        |d, l| {
+            rod.solve_displacements(d, l, None, &options)
+                .expect("valid input")
+        },
+    );
     let mut c = Criterion::default().configure_from_args();
     c.bench_function("statics/cold_tdcr_40_reference_cases", |b| {
         b.iter(|| {

@@ -51,31 +51,14 @@ impl<const N: usize> Rod<N> {
             *t = v.max(0.0);
         }
         let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
+        let shortening = self.shortenings(&shot);
         let mut r = SVector::<f64, D>::zeros();
         r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
         for i in 0..count {
-            let straight: f64 = self.segments[..=self.tendons[i].last_segment]
-                .iter()
-                .map(|s| s.length_mm)
-                .sum();
-            let shortening = straight - shot.path_lengths_mm[i];
-            let gap = (shortening - commands_mm[i]) * self.tension_per_mm(i);
+            let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
             r[6 + i] = fischer_burmeister(x[6 + i], gap);
         }
         (r, shot)
-    }
-
-    /// Each tendon's shortening (mm) in an integrated rod: its straight length minus its path.
-    fn shortenings(&self, shot: &Shot) -> [f64; MAX_TENDONS] {
-        let mut out = [0.0; MAX_TENDONS];
-        for (i, t) in self.tendons.iter().enumerate() {
-            let straight: f64 = self.segments[..=t.last_segment]
-                .iter()
-                .map(|s| s.length_mm)
-                .sum();
-            out[i] = straight - shot.path_lengths_mm[i];
-        }
-        out
     }
 
     /// Active-set Newton: guess which tendons are taut, solve the smooth square system in

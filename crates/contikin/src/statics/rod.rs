@@ -53,6 +53,8 @@ pub(super) struct RodTendon {
     pub offset: Vector3<f64>,
     /// The segment at whose end it is tied (it runs through every segment up to it).
     pub last_segment: usize,
+    /// Its path length on the straight rod (mm): the lengths of the segments it runs through.
+    pub straight_mm: f64,
 }
 
 /// A robot's backbone and tendons as a Cosserat rod: the robot's geometry (lengths, tendon
@@ -131,9 +133,11 @@ impl<const N: usize> Rod<N> {
                 let (sin, cos) = libm::sincos(t.hole_angle_rad);
                 let offset = Vector3::new(cos, sin, 0.0) * s.tendon_radius_mm;
                 // Capacity: the robot has at most MAX_TENDONS tendons.
+                let straight_mm = robot.segments()[..=k].iter().map(|s| s.length_mm).sum();
                 let _ = tendons.push(RodTendon {
                     offset,
                     last_segment: k,
+                    straight_mm,
                 });
             }
         }

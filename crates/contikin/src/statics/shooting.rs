@@ -346,6 +346,16 @@ impl<const N: usize> Rod<N> {
         Ok(self.result(result, tensions_n))
     }
 
+    /// Each tendon's shortening (mm, positive = pulled in) in an integrated rod: its straight
+    /// length minus its path.
+    pub(super) fn shortenings(&self, shot: &Shot) -> [f64; MAX_TENDONS] {
+        let mut out = [0.0; MAX_TENDONS];
+        for ((o, t), path) in out.iter_mut().zip(&self.tendons).zip(&shot.path_lengths_mm) {
+            *o = t.straight_mm - path;
+        }
+        out
+    }
+
     /// The public result of a run at `tensions_n`.
     pub(super) fn result(&self, run: Newton, tensions_n: &[f64]) -> StaticsResult {
         let length = self.length_mm();
@@ -359,17 +369,9 @@ impl<const N: usize> Rod<N> {
         } = run;
         let base_force_n = Vector3::new(x[0], x[1], x[2]);
         let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
-        let tendon_displacements_mm = self
-            .tendons
+        let tendon_displacements_mm = self.shortenings(&shot)[..self.n_tendons()]
             .iter()
-            .zip(&shot.path_lengths_mm)
-            .map(|(t, path)| {
-                let straight: f64 = self.segments[..=t.last_segment]
-                    .iter()
-                    .map(|s| s.length_mm)
-                    .sum();
-                straight - path
-            })
+            .copied()
             .collect();
         let residual_n = shot.residual.amax();
         StaticsResult {
