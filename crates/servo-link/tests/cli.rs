@@ -1,35 +1,15 @@
 //! The `servo-link` command against its own simulator on a pseudo-terminal.
 #![cfg(all(unix, feature = "cli"))]
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+mod common;
 
-fn servo_link() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_servo-link"))
-}
+use common::{Sim, servo_link};
 
 #[test]
 fn simulate_send_query_play() {
     for protocol in ["maestro", "ssc32"] {
-        let mut sim = servo_link()
-            .args(["simulate", "--protocol", protocol])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let mut first = String::new();
-        BufReader::new(sim.stdout.take().unwrap())
-            .read_line(&mut first)
-            .unwrap();
-        let port = first.trim().to_string();
-        assert!(port.starts_with("/dev/"), "{port}");
-        let run = |args: &[&str]| {
-            servo_link()
-                .args(args)
-                .args(["--port", &port, "--protocol", protocol])
-                .output()
-                .unwrap()
-        };
+        let sim = Sim::new(protocol);
+        let run = |args: &[&str]| sim.run(args);
 
         let sent = run(&["send", "--angles", "0,45,90,135,180,90"]);
         assert!(
@@ -77,8 +57,7 @@ fn simulate_send_query_play() {
             err.contains("channel 1: 500 deg is outside the calibrated range"),
             "{err}"
         );
-        sim.kill().unwrap();
-        sim.wait().unwrap();
+        drop(sim);
         let _ = std::fs::remove_file(csv);
     }
 }

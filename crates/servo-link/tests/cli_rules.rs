@@ -4,73 +4,12 @@
 //! the board then holds.
 #![cfg(all(unix, feature = "cli"))]
 
-use std::io::{BufRead, BufReader};
+mod common;
+
 use std::path::PathBuf;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::Output;
 
-fn servo_link() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_servo-link"))
-}
-
-/// A `servo-link simulate` process, killed on drop.
-struct Sim {
-    child: Child,
-    port: String,
-    protocol: &'static str,
-}
-
-impl Sim {
-    fn new(protocol: &'static str) -> Self {
-        let mut child = servo_link()
-            .args(["simulate", "--protocol", protocol])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let mut first = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut first)
-            .unwrap();
-        Self {
-            child,
-            port: first.trim().to_string(),
-            protocol,
-        }
-    }
-
-    /// Runs a subcommand against this board, speaking `protocol`.
-    fn run_as(&self, protocol: &str, args: &[&str]) -> Output {
-        servo_link()
-            .args(args)
-            .args(["--port", &self.port, "--protocol", protocol])
-            .output()
-            .unwrap()
-    }
-
-    fn run(&self, args: &[&str]) -> Output {
-        self.run_as(self.protocol, args)
-    }
-
-    /// The pulse widths (µs) the board holds, from `query --json`.
-    fn pulses(&self) -> String {
-        let out = self.run(&["query", "--json"]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = String::from_utf8(out.stdout).unwrap();
-        let start = text.find("\"pulses_us\": [").unwrap() + 14;
-        text[start..start + text[start..].find(']').unwrap()].to_string()
-    }
-}
-
-impl Drop for Sim {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use common::Sim;
 
 /// Fails with exit 1 and one line on stderr containing `needle`.
 fn refused(out: &Output, needle: &str) {
