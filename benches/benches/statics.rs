@@ -28,7 +28,7 @@ fn cases() -> Vec<([f64; 6], Loads)> {
         .collect()
 }
 
-/// Median cold time, convergence and iterations of `solve` over the cases, printed once
+/// Median and mean cold time, convergence and iterations of `solve` over the cases, printed once
 /// under `name`.
 fn report(
     name: &str,
@@ -45,10 +45,11 @@ fn report(
         iterations.push(r.iterations);
         ok += usize::from(r.converged());
     }
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
     times.sort_by(f64::total_cmp);
     iterations.sort_unstable();
     println!(
-        "{name}: {ok} of {} converged, median {:.0} us (max {:.0} us), median {} iterations",
+        "{name}: {ok} of {} converged, median {:.0} us, mean {mean:.0} us (max {:.0} us), median {} iterations",
         cases.len(),
         times[times.len() / 2],
         times[times.len() - 1],

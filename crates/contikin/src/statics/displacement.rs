@@ -286,7 +286,7 @@ impl<const N: usize> Rod<N> {
         };
         if run.status != StaticsStatus::Converged {
             let straight = cold(&[0.0; MAX_TENDONS][..count], &Loads::default());
-            run = newton::continuation(run, straight, |share, at| {
+            run = newton::continuation(run, straight, |share, _, at| {
                 let mut commands = [0.0; MAX_TENDONS];
                 for (c, d) in commands.iter_mut().zip(displacements_mm) {
                     *c = d * share;

@@ -1,8 +1,8 @@
 //! A quasi-Newton solver for the square systems of the statics (the 6 tip conditions in the
 //! base wrench; with displacement control, also one condition per tendon in its tension):
 //! the Jacobian by forward differences, then Broyden's rank-one updates after each step, a
-//! backtracking line search on the squared residual, a fresh Jacobian when a step fails, and a
-//! stall when a fresh one fails too.
+//! backtracking line search on the squared residual, a fresh Jacobian when a step fails or an
+//! updated one makes slow progress, and a stall when a fresh one fails too.
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
@@ -14,6 +14,14 @@ const FD_STEP: f64 = 1e-7;
 
 /// Halvings of a step before the line search gives up on it.
 const LINE_SEARCH_HALVINGS: usize = 12;
+
+/// A step by an updated (not freshly differenced) Jacobian that leaves more than this share
+/// of the squared residual (less than halves the residual) sends the next iteration back to
+/// differences: far from the answer of a strongly bent rod, Broyden's updates can creep on for
+/// dozens of iterations that one fresh Jacobian ends. On the tdcr-modeling reference cases this
+/// took the mean cold solve from 1.9 to 0.9 ms with the continuation's predictor (bench,
+/// 2026-12-13); warm starts along a ramp never trip it.
+const SLOW_PROGRESS: f64 = 0.25;
 
 /// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
 /// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
@@ -95,7 +103,8 @@ where
                 let dx = trial - x;
                 let dr = r - residual;
                 let norm = dx.norm_squared();
-                j = (norm > 0.0).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
+                let slow = !fresh && r.norm_squared() > SLOW_PROGRESS * current;
+                j = (norm > 0.0 && !slow).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
                 x = trial;
                 residual = r;
                 payload = p;
@@ -140,8 +149,9 @@ const CONTINUATION_FIRST_SHARE: f64 = 0.25;
 /// A continuation gives up when its increment falls below this share of the loads.
 const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
 
-/// Load continuation after a failed `first` attempt: `stage(share, start)` solves the
-/// problem with every load scaled by `share` (0 to 1) from `start`; the shares grow from 0 to
+/// Load continuation after a failed `first` attempt: `stage(share, done, start)` solves the
+/// problem with every load scaled by `share` (0 to 1) from `start`, the answer at share `done`
+/// (so that the stage can predict the change); the shares grow from 0 to
 /// 1, each stage started from the last solution; a failed stage is retried with half the
 /// increment, a success lets the next one grow by half. Returns the full-load solution, or the
 /// first attempt when the increment got too small (only a stage at the full loads is an
@@ -149,14 +159,14 @@ const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
 pub(super) fn continuation<const D: usize, S>(
     first: Outcome<D, S>,
     start: SVector<f64, D>,
-    mut stage: impl FnMut(f64, (SVector<f64, D>, Option<SMatrix<f64, D, D>>)) -> Outcome<D, S>,
+    mut stage: impl FnMut(f64, f64, (SVector<f64, D>, Option<SMatrix<f64, D, D>>)) -> Outcome<D, S>,
 ) -> Outcome<D, S> {
     let mut at = (start, None);
     let mut iterations = first.iterations;
     let (mut done, mut increment) = (0.0_f64, CONTINUATION_FIRST_SHARE);
     while increment >= CONTINUATION_SMALLEST_SHARE {
         let share = (done + increment).min(1.0);
-        let outcome = stage(share, at);
+        let outcome = stage(share, done, at);
         iterations += outcome.iterations;
         if outcome.status != StaticsStatus::Converged {
             increment *= 0.5;

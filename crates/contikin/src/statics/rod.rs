@@ -247,25 +247,26 @@ impl<const N: usize> Rod<N> {
         let kbt_u = s.kbt.component_mul(&u);
         let d = -u.cross(&kse_strain) - r.transpose() * weight_n_per_mm - a_vec;
         let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - b_vec;
-        let mut m = Matrix6::zeros();
-        m.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::from_diagonal(&s.kse) + a_sum));
-        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&g_sum);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&g_sum.transpose()); // B = Gᵀ
-        m.fixed_view_mut::<3, 3>(3, 3)
-            .copy_from(&(Matrix3::from_diagonal(&s.kbt) + h_sum));
-        let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
-        // Symmetric (B = Gᵀ, since each Aᵢ is symmetric and r̂ᵢ skew) and positive definite
-        // for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): Cholesky. A failure (only on an
-        // unphysical state) gives NaN, which the solver reports as not converged.
-        // (With a negative tension, which only the active-set rounds of displacement control
-        // try, it can lose definiteness: LU then, and NaN only if that fails too.)
-        let dvu = match m.cholesky() {
-            Some(c) => c.solve(&rhs),
-            None => m
-                .lu()
-                .solve(&rhs)
-                .unwrap_or_else(|| Vector6::repeat(f64::NAN)),
+        let p = Matrix3::from_diagonal(&s.kse) + a_sum;
+        let q = Matrix3::from_diagonal(&s.kbt) + h_sum;
+        // The system is symmetric (B = Gᵀ, since each Aᵢ is symmetric and r̂ᵢ skew) and
+        // positive definite for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): block elimination
+        // through its two 3 × 3 blocks. With a negative tension, which only the active-set
+        // rounds of displacement control try, it can lose definiteness: LU on the whole system
+        // then, and NaN (reported as not converged) only if that fails too.
+        let dvu = match solve_blocks(&p, &g_sum, &q, &d, &c) {
+            Some(x) => x,
+            None => {
+                let mut m = Matrix6::zeros();
+                m.fixed_view_mut::<3, 3>(0, 0).copy_from(&p);
+                m.fixed_view_mut::<3, 3>(0, 3).copy_from(&g_sum);
+                m.fixed_view_mut::<3, 3>(3, 0).copy_from(&g_sum.transpose());
+                m.fixed_view_mut::<3, 3>(3, 3).copy_from(&q);
+                let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
+                m.lu()
+                    .solve(&rhs)
+                    .unwrap_or_else(|| Vector6::repeat(f64::NAN))
+            }
         };
         let dp = r * v;
         let dr = r * hat(&u);
@@ -338,6 +339,54 @@ impl<const N: usize> Rod<N> {
     }
 }
 
+/// Solves the symmetric system [p g; gᵀ q]·[x; y] = [d; c] (3 × 3 blocks) by block
+/// elimination: y from the Schur complement q − gᵀp⁻¹g, then x = p⁻¹(d − g·y), with both
+/// inverses in closed form. Written out because nalgebra's generic 6 × 6 Cholesky was 60 % of
+/// a shot's time (perf, 2026-12-13); this takes two divisions and no square root. `None` when
+/// either block is not safely positive definite (then the caller pivots).
+fn solve_blocks(
+    p: &Matrix3<f64>,
+    g: &Matrix3<f64>,
+    q: &Matrix3<f64>,
+    d: &Vector3<f64>,
+    c: &Vector3<f64>,
+) -> Option<Vector6<f64>> {
+    let p_inv = spd_inverse(p)?;
+    let pg = p_inv * g;
+    let schur = q - g.transpose() * pg;
+    let schur_inv = spd_inverse(&schur)?;
+    let pd = p_inv * d;
+    let y = schur_inv * (c - g.transpose() * pd);
+    let x = pd - pg * y;
+    Some(Vector6::new(x.x, x.y, x.z, y.x, y.y, y.z))
+}
+
+/// Determinant of a positive definite matrix below this share of its diagonal's product
+/// (Hadamard's bound: it is at most that product) counts as too near singular for a closed-form
+/// inverse.
+const MIN_DETERMINANT_SHARE: f64 = 1e-9;
+
+/// The inverse of a symmetric 3 × 3 matrix by cofactors, or `None` unless its diagonal is
+/// positive and its determinant is a safe share of the diagonal's product (every positive
+/// definite matrix that is not nearly singular passes).
+fn spd_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let (a, b, c) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
+    let (e, f, i) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
+    let c00 = e * i - f * f;
+    let c01 = c * f - b * i;
+    let c02 = b * f - c * e;
+    let det = a * c00 + b * c01 + c * c02;
+    let diagonal = a * e * i;
+    if !(a > 0.0 && e > 0.0 && i > 0.0 && det > MIN_DETERMINANT_SHARE * diagonal) {
+        return None;
+    }
+    let c11 = a * i - c * c;
+    let c12 = b * c - a * f;
+    let c22 = a * e - b * b;
+    let inv = 1.0 / det;
+    Some(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) * inv)
+}
+
 /// The rotation R of a state (its columns are stored in order).
 pub(super) fn rotation(y: &State) -> Matrix3<f64> {
     Matrix3::from_column_slice(&y.as_slice()[3..12])
@@ -346,4 +395,46 @@ pub(super) fn rotation(y: &State) -> Matrix3<f64> {
 /// The position p (mm) of a state.
 pub(super) fn position(y: &State) -> Vector3<f64> {
     Vector3::new(y[0], y[1], y[2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The block elimination agrees with a pivoted LU of the whole system on symmetric
+    /// positive definite systems of the rod's scales (stiff extension blocks, softer bending
+    /// blocks, tendon coupling), and declines an indefinite one.
+    #[test]
+    fn block_elimination_matches_lu_and_declines_indefinite_systems() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..200 {
+            let f = Matrix6::from_fn(|_, _| next());
+            let scales = Vector6::new(2e4, 2e4, 5e4, 3e3, 3e3, 2e3);
+            // Σ = D + F·Fᵀ·c: positive definite, with off-diagonal blocks of tendon size.
+            let m = Matrix6::from_diagonal(&scales) + f * f.transpose() * 400.0;
+            let rhs = Vector6::from_fn(|_, _| next() * 10.0);
+            let p = m.fixed_view::<3, 3>(0, 0).into_owned();
+            let g = m.fixed_view::<3, 3>(0, 3).into_owned();
+            let q = m.fixed_view::<3, 3>(3, 3).into_owned();
+            let d = rhs.fixed_rows::<3>(0).into_owned();
+            let c = rhs.fixed_rows::<3>(3).into_owned();
+            let blocks = solve_blocks(&p, &g, &q, &d, &c).expect("positive definite");
+            let lu = m.lu().solve(&rhs).expect("invertible");
+            assert!(
+                (blocks - lu).norm() <= 1e-12 * lu.norm(),
+                "{blocks} vs {lu}"
+            );
+        }
+        let indefinite = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+        let zero = Matrix3::zeros();
+        let v = Vector3::new(1.0, 2.0, 3.0);
+        assert!(solve_blocks(&indefinite, &zero, &Matrix3::identity(), &v, &v).is_none());
+        assert!(solve_blocks(&Matrix3::identity(), &zero, &indefinite, &v, &v).is_none());
+    }
 }

@@ -332,7 +332,10 @@ impl<const N: usize> Rod<N> {
             // is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
             let unloaded = self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
-            result = newton::continuation(result, unloaded, |share, at| {
+            // Each stage starts from the last one's answer moved by the straight rod's response
+            // to the loads added since (linear in them): the tensions' pull, mostly.
+            let full = self.straight_guess(tensions_n, loads);
+            result = newton::continuation(result, unloaded, |share, done, (x, j)| {
                 let mut staged_tensions = [0.0; MAX_TENDONS];
                 for (s, t) in staged_tensions.iter_mut().zip(tensions_n) {
                     *s = t * share;
@@ -340,7 +343,8 @@ impl<const N: usize> Rod<N> {
                 let taus = &staged_tensions[..count];
                 let staged = loads.scaled(share);
                 let tol = options.tolerance * self.load_scale(taus, &staged);
-                self.newton(at, taus, &staged, options, tol)
+                let predicted = x + full * (share - done);
+                self.newton((predicted, j), taus, &staged, options, tol)
             });
         }
         Ok(self.result(result, tensions_n))
