@@ -1,7 +1,7 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
 from collections.abc import Callable, Sequence
-from typing import Literal, final
+from typing import Literal, final, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -118,38 +118,42 @@ class StaticsResult:
 
 @final
 class InverseStaticsResult:
-    """What Robot.inverse_statics found: the tendon commands for a target under load."""
+    """What Robot.inverse_statics (or solve_trajectory(model="statics")) found: the tendon
+    commands for targets under load, one or a batch with a leading row axis N."""
 
     @property
     def servo_angles_deg(self) -> NDArray[np.float64]:
-        """Servo angles (deg) that hold the commands (eq. 8); see servo_angles_in_range."""
+        """Servo angles (deg) that hold the commands (eq. 8): (n_tendons,) or (N, n_tendons);
+        see servo_angles_in_range."""
     @property
-    def servo_angles_in_range(self) -> bool:
+    def servo_angles_in_range(self) -> bool | NDArray[np.bool_]:
         """Whether every servo angle is inside its actuator's range."""
     @property
     def tendon_displacements_mm(self) -> NDArray[np.float64]:
         """Commanded tendon shortenings (mm, positive = pulled in)."""
     @property
     def tensions_n(self) -> NDArray[np.float64]:
-        """Tendon tensions at those commands (N)."""
+        """Tendon tensions at those commands (N), each at least min_tension_n."""
     @property
     def tip_mm(self) -> NDArray[np.float64]:
-        """The loaded tip (mm)."""
+        """The loaded tip (mm): (3,) or (N, 3)."""
     @property
-    def q(self) -> NDArray[np.float64]:
-        """The commanded bend (dof,) (rad, the robot's convention)."""
+    def cc_q(self) -> NDArray[np.float64]:
+        """The constant-curvature answer for the target (rad, the robot's convention): (dof,)
+        or (N, dof); the start of the solve."""
     @property
-    def residual_mm(self) -> float:
+    def residual_mm(self) -> float | NDArray[np.float64]:
         """Distance from the loaded tip to the target (mm)."""
     @property
-    def cc_miss_mm(self) -> float:
-        """How far the constant-curvature answer alone puts the loaded tip from the target (mm)."""
+    def cc_miss_mm(self) -> float | NDArray[np.float64] | None:
+        """How far the constant-curvature answer's commands put the loaded tip from the
+        target (mm); None along a path (solve_trajectory), where it is not solved."""
     @property
-    def converged(self) -> bool:
+    def converged(self) -> bool | NDArray[np.bool_]:
         """True when the residual is within the tolerance and the statics converged."""
     @property
-    def iterations(self) -> int:
-        """Statics solves used."""
+    def iterations(self) -> int | NDArray[np.uint32]:
+        """Newton iterations."""
 
 @final
 class Robot:
@@ -230,9 +234,12 @@ class Robot:
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
         tolerance_mm: float = 1e-3,
+        min_tension_n: float = 0.1,
     ) -> InverseStaticsResult:
-        """The tendon commands and servo angles that put the tip on target_mm (mm) under the
-        loads, from the constant-curvature answer (cc_miss_mm: how far that alone misses)."""
+        """The tendon commands and servo angles that put the tip on target_mm (mm, (3,) or
+        (N, 3) in parallel) under the loads, every tendon at min_tension_n (N) or more (the
+        least total tension per segment), from the constant-curvature answer (cc_miss_mm: how
+        far that alone misses)."""
     @property
     def bend_limits_rad(self) -> list[float]:
         """Each segment's largest bend angle theta_max (rad)."""
@@ -269,20 +276,44 @@ class Robot:
     ) -> IkResult:
         """Inverse kinematics of one target (mm): "robust" (damped least squares with restarts,
         inside the bend limits) or "paper" (eq. 12 as published, from q0)."""
+    @overload
     def solve_trajectory(
         self,
         points: ArrayLike,
         q0: ArrayLike | None = None,
         solver: Literal["robust", "paper"] = "robust",
-        tolerance_mm: float = 1e-6,
+        tolerance_mm: float | None = None,
         max_iter: int = 100,
         max_restarts: int = 12,
         *,
         tol: float | None = None,
         progress: Callable[[int, int], object] | None = None,
+        model: Literal["cc"] = "cc",
     ) -> TrajectoryResult:
-        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer.
-        Every 1024 points `progress(done, total)` is called (when given) and Ctrl-C checked."""
+        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer:
+        constant-curvature inverse kinematics (tolerance_mm default 1e-6). Every 1024 points
+        `progress(done, total)` is called (when given) and Ctrl-C checked."""
+    @overload
+    def solve_trajectory(
+        self,
+        points: ArrayLike,
+        q0: None = None,
+        solver: Literal["robust", "paper"] = "robust",
+        tolerance_mm: float | None = None,
+        max_iter: int = 100,
+        max_restarts: int = 12,
+        *,
+        tol: float | None = None,
+        progress: Callable[[int, int], object] | None = None,
+        model: Literal["statics"],
+        tip_force_n: ArrayLike | None = None,
+        tip_moment_nmm: ArrayLike | None = None,
+        gravity_mps2: ArrayLike | None = None,
+        min_tension_n: float = 0.1,
+    ) -> InverseStaticsResult:
+        """model="statics": the inverse statics of inverse_statics at every point under the
+        loads ((3,) or (N, 3)), each from the point before (tolerance_mm default 1e-3;
+        q0, solver, max_iter and max_restarts do not apply; cc_miss_mm is None)."""
     def solve_batch(
         self,
         points: ArrayLike,

@@ -199,7 +199,8 @@ def _demo(args: argparse.Namespace) -> int:
               f"({result.status}; tensions {_fmt(result.tensions_n, 1)} N)")
     fixed = rod_robot.inverse_statics(target, gravity_mps2=[0.0, 0.0, -9.81])
     shift = float(np.abs(fixed.servo_angles_deg - rod_robot.servo_angles(r.q, check=False)).max())
-    print(f"  the load-aware answer (inverse statics, {fixed.iterations} solves): residual {fixed.residual_mm:.1e} mm; "
+    print(f"  the load-aware answer (inverse statics, {fixed.iterations} iterations): residual {fixed.residual_mm:.1e} mm, "
+          f"tensions {_fmt(fixed.tensions_n, 2)} N (at least the 0.1 N pretension); "
           f"servo angles {_fmt(fixed.servo_angles_deg, 1)} deg, up to {shift:.1f} deg from the CC ones")
 
     try:

@@ -104,5 +104,45 @@ def test_inverse_statics_puts_the_loaded_tip_on_the_target():
     # ... and the servo angles are eq. (8) of those commands.
     assert_allclose(r.servo_angles_deg, 90 + np.degrees(r.tendon_displacements_mm / 25.5), atol=1e-9)
     assert r.servo_angles_in_range
+    # Every tendon holds the pretension, and in each segment one holds exactly it (the least
+    # total tension for the segment's bend).
+    assert r.tensions_n.min() >= 0.1 - 1e-12
+    assert_allclose(r.tensions_n.reshape(2, 3).min(axis=1), [0.1, 0.1], atol=1e-9)
+    assert r.cc_q.shape == (4,)
     with pytest.raises(ValueError, match="target_mm: target is .* mm from the nearest point the robot can reach"):
         robot.inverse_statics([0, 0, 400])
+    with pytest.raises(ValueError, match="min_tension_n: must be finite and >= 0"):
+        robot.inverse_statics(target, min_tension_n=-1.0)
+
+
+def test_inverse_statics_batches_and_paths_under_load():
+    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    robot = contikin.Robot(contikin.Robot.paper().segments, coupling="pass-through", backbone=spring)
+    # Targets the robot reaches: tips of configurations along a line in configuration space.
+    s = np.linspace(0.0, 1.0, 12)[:, None]
+    q = np.array([0.5, 0.6, 2.0, 0.7]) + s * np.array([0.3, 0.0, 0.2, -0.1])
+    targets = robot.position(q)
+    gravity = [0.0, 0.0, -9.81]
+    batch = robot.inverse_statics(targets, gravity_mps2=gravity)
+    assert batch.tip_mm.shape == (12, 3) and batch.tensions_n.shape == (12, 6)
+    assert batch.converged.all() and (batch.residual_mm < 1e-3).all()
+    assert batch.cc_miss_mm.shape == (12,) and (batch.cc_miss_mm > 0.1).all()
+    # The same targets as a path: each point from the one before, fewer iterations, the same
+    # tips; the CC miss is not solved along a path.
+    calls = []
+    path = robot.solve_trajectory(targets, model="statics", gravity_mps2=gravity, progress=lambda d, t: calls.append((d, t)))
+    assert isinstance(path, contikin.InverseStaticsResult)
+    assert path.converged.all() and path.cc_miss_mm is None
+    assert_allclose(path.tip_mm, targets, atol=1e-3)
+    assert path.iterations[1:].sum() < batch.iterations[1:].sum()
+    assert calls == [(12, 12)]
+    # Each row is the answer a single call gives.
+    one = robot.inverse_statics(targets[3], gravity_mps2=gravity)
+    assert_allclose(one.tip_mm, batch.tip_mm[3], atol=1e-12)
+    assert_allclose(one.tensions_n, batch.tensions_n[3], atol=1e-12)
+    with pytest.raises(ValueError, match='model: unknown model "static"'):
+        robot.solve_trajectory(targets, model="static")
+    with pytest.raises(ValueError, match="q0: applies to model=\"cc\""):
+        robot.solve_trajectory(targets, q0=[0.1, 0.1, 0.1, 0.1], model="statics")
+    with pytest.raises(ValueError, match='loads .* need model="statics"'):
+        robot.solve_trajectory(targets, gravity_mps2=gravity)

@@ -101,6 +101,27 @@ impl PyRobot {
     fn dof(&self) -> usize {
         dispatch!(&self.inner, r => r.dof())
     }
+
+    /// Inverse statics of `targets` with the robot's rod: a path (warm-started, with its
+    /// progress callback) or an independent batch; the GIL released while solving.
+    fn inverse_statics_rows(
+        &self,
+        py: Python<'_>,
+        targets: &[contikin::nalgebra::Vector3<f64>],
+        loads: &[contikin::Loads],
+        options: &contikin::InverseStaticsOptions,
+        single: bool,
+        path: Option<Option<&Py<PyAny>>>,
+    ) -> PyResult<crate::statics::PyInverseStaticsResult> {
+        use crate::statics::{PyInverseStaticsResult, solve_inverse_rows};
+        dispatch!(&self.inner, r => {
+            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            let found = py.detach(|| {
+                contikin::on_threads(None, || solve_inverse_rows(r, &rod, targets, loads, options, path))
+            })?;
+            PyInverseStaticsResult::new(py, r, &found, single)
+        })
+    }
 }
 
 #[pymethods]
@@ -312,10 +333,14 @@ impl PyRobot {
         })
     }
 
-    /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm) under the
-    /// given loads (base frame; as in `statics`), started from the constant-curvature answer:
-    /// how far that answer alone misses is `cc_miss_mm`. Needs a backbone stiffness.
-    #[pyo3(signature = (target_mm, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, tolerance_mm = 1e-3))]
+    /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm, `(3,)` or
+    /// `(N, 3)`, solved independently in parallel) under the given loads (base frame; `(3,)`
+    /// for every target or `(N, 3)`, as in `statics`), every tendon at `min_tension_n` (N) or
+    /// more: the least total tension for each segment's bend, the remaining freedom resolved
+    /// by the least change from the constant-curvature answer, whose miss under the same loads
+    /// is `cc_miss_mm`. Needs a backbone stiffness.
+    #[pyo3(signature = (target_mm, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, tolerance_mm = 1e-3, min_tension_n = 0.1))]
+    #[allow(clippy::too_many_arguments)]
     fn inverse_statics<'py>(
         &self,
         py: Python<'py>,
@@ -324,34 +349,12 @@ impl PyRobot {
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
         tolerance_mm: f64,
+        min_tension_n: f64,
     ) -> PyResult<crate::statics::PyInverseStaticsResult> {
-        use crate::statics::{PyInverseStaticsResult, load, statics_error};
-        let target = arrays::point("target_mm", &target_mm)?;
-        if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
-            return Err(value_error(
-                "tolerance_mm",
-                format!("must be finite and > 0 (mm), got {tolerance_mm}"),
-            ));
-        }
-        let loads = contikin::Loads {
-            tip_force_n: load("tip_force_n", tip_force_n.as_ref(), 1)?[0],
-            tip_moment_nmm: load("tip_moment_nmm", tip_moment_nmm.as_ref(), 1)?[0],
-            gravity_mps2: load("gravity_mps2", gravity_mps2.as_ref(), 1)?[0],
-        };
-        let options = contikin::InverseStaticsOptions {
-            tolerance_mm,
-            ..Default::default()
-        };
-        dispatch!(&self.inner, r => {
-            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
-            let found = py
-                .detach(|| rod.solve_inverse(r, &target, &loads, &options))
-                .map_err(|e| match e {
-                    contikin::Error::UnreachableTarget { .. } => value_error("target_mm", e),
-                    e => statics_error(e),
-                })?;
-            Ok(PyInverseStaticsResult::new(py, r, &found))
-        })
+        let (targets, single) = arrays::points("target_mm", &target_mm)?;
+        let loads = per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
+        let options = inverse_statics_options(tolerance_mm, min_tension_n, true)?;
+        self.inverse_statics_rows(py, &targets, &loads, &options, single, None)
     }
 
     /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4
@@ -546,7 +549,14 @@ impl PyRobot {
     /// (the paper's method for trajectories). The GIL is released while solving; every 1024
     /// points `progress(done, total)` is called (when given) and Ctrl-C is checked, so a long
     /// path can show a progress bar and be interrupted without changing the answer.
-    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None, progress = None))]
+    ///
+    /// `model="cc"` (default): constant-curvature inverse kinematics, a `TrajectoryResult`;
+    /// `tolerance_mm` defaults to 1e-6. `model="statics"`: the load-aware inverse statics of
+    /// `inverse_statics` at every point under the loads (`(3,)` or `(N, 3)`), each started from
+    /// the point before, an `InverseStaticsResult` with `(N, ...)` rows (`cc_miss_mm` is
+    /// None); `tolerance_mm` defaults to 1e-3, and `q0`, `solver`, `max_iter` and
+    /// `max_restarts` do not apply.
+    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = None, max_iter = 100, max_restarts = 12, *, tol = None, progress = None, model = "cc", tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, min_tension_n = 0.1))]
     #[allow(clippy::too_many_arguments)]
     fn solve_trajectory<'py>(
         &self,
@@ -554,21 +564,76 @@ impl PyRobot {
         points: RealArray<'py>,
         q0: Option<RealArray<'py>>,
         solver: &str,
-        tolerance_mm: f64,
+        tolerance_mm: Option<f64>,
         max_iter: i64,
         max_restarts: i64,
         tol: Option<f64>,
         progress: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Py<PyTrajectoryResult>> {
+        model: &str,
+        tip_force_n: Option<RealArray<'py>>,
+        tip_moment_nmm: Option<RealArray<'py>>,
+        gravity_mps2: Option<RealArray<'py>>,
+        min_tension_n: f64,
+    ) -> PyResult<Py<PyAny>> {
         let (targets, _) = arrays::points("points", &points)?;
-        let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
-        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         let progress = progress.map(Bound::unbind);
+        let statics = match model {
+            "cc" => false,
+            "statics" => true,
+            other => {
+                return Err(value_error(
+                    "model",
+                    format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
+                ));
+            }
+        };
+        let loads_given = [&tip_force_n, &tip_moment_nmm, &gravity_mps2]
+            .iter()
+            .any(|l| l.is_some());
+        if statics {
+            if q0.is_some() {
+                return Err(value_error(
+                    "q0",
+                    "applies to model=\"cc\"; the statics start from the CC answer",
+                ));
+            }
+            let tolerance_mm = renamed::keyword(
+                py,
+                ("tolerance_mm", tolerance_mm, None),
+                ("tol", tol.map(Some)),
+            )?
+            .unwrap_or(1e-3);
+            let loads =
+                per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
+            let options = inverse_statics_options(tolerance_mm, min_tension_n, false)?;
+            let found = self.inverse_statics_rows(
+                py,
+                &targets,
+                &loads,
+                &options,
+                false,
+                Some(progress.as_ref()),
+            )?;
+            return Ok(Py::new(py, found)?.into_any());
+        }
+        if loads_given {
+            return Err(value_error(
+                "model",
+                "loads (tip_force_n, tip_moment_nmm, gravity_mps2) need model=\"statics\"",
+            ));
+        }
+        let tol = renamed::keyword(
+            py,
+            ("tolerance_mm", tolerance_mm, None),
+            ("tol", tol.map(Some)),
+        )?
+        .unwrap_or(1e-6);
+        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let solved = py.detach(|| solve::trajectory_with_progress(r, &targets, q0.as_ref(), solver, progress.as_ref()))?;
             let packed = py.detach(|| contikin::on_threads(None, || solve::pack(r, solved)));
-            PyTrajectoryResult::new(py, packed)
+            Ok(PyTrajectoryResult::new(py, packed)?.into_any())
         })
     }
 
@@ -609,4 +674,50 @@ impl PyRobot {
             PyBatchResult::new(py, packed)
         })
     }
+}
+
+/// The loads of `count` targets from the optional `(3,)` or `(count, 3)` arrays.
+fn per_target_loads(
+    tip_force_n: &Option<RealArray<'_>>,
+    tip_moment_nmm: &Option<RealArray<'_>>,
+    gravity_mps2: &Option<RealArray<'_>>,
+    count: usize,
+) -> PyResult<Vec<contikin::Loads>> {
+    use crate::statics::load;
+    let forces = load("tip_force_n", tip_force_n.as_ref(), count)?;
+    let moments = load("tip_moment_nmm", tip_moment_nmm.as_ref(), count)?;
+    let gravity = load("gravity_mps2", gravity_mps2.as_ref(), count)?;
+    Ok((0..count)
+        .map(|k| contikin::Loads {
+            tip_force_n: forces[k],
+            tip_moment_nmm: moments[k],
+            gravity_mps2: gravity[k],
+        })
+        .collect())
+}
+
+/// The inverse-statics settings from Python's arguments, checked.
+fn inverse_statics_options(
+    tolerance_mm: f64,
+    min_tension_n: f64,
+    report_cc_miss: bool,
+) -> PyResult<contikin::InverseStaticsOptions> {
+    if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
+        return Err(value_error(
+            "tolerance_mm",
+            format!("must be finite and > 0 (mm), got {tolerance_mm}"),
+        ));
+    }
+    if !(min_tension_n.is_finite() && min_tension_n >= 0.0) {
+        return Err(value_error(
+            "min_tension_n",
+            format!("must be finite and >= 0 (N), got {min_tension_n}"),
+        ));
+    }
+    Ok(contikin::InverseStaticsOptions {
+        tolerance_mm,
+        min_tension_n,
+        report_cc_miss,
+        ..Default::default()
+    })
 }

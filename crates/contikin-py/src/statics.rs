@@ -2,9 +2,13 @@
 //! parallel with the GIL released.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Error, Loads, Robot, Rod, StaticsOptions, StaticsResult};
+use contikin::{
+    Error, InverseStaticsOptions, InverseStaticsResult, Loads, Robot, Rod, StaticsOptions,
+    StaticsResult,
+};
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn};
+use pyo3::IntoPyObjectExt;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -273,66 +277,153 @@ pub fn statics_error(e: Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// The answer of `Robot.inverse_statics`: the tendon commands for a target under load.
+/// Solves the inverse statics of every target: in order, each from the answer before (a
+/// path; `progress(done, total)` called and Ctrl-C checked every `CHUNK_POINTS` points), or
+/// independently in parallel on rayon's pool (a batch; the answers do not depend on the
+/// thread count).
+pub fn solve_inverse_rows<const N: usize>(
+    robot: &Robot<N>,
+    rod: &Rod<N>,
+    targets: &[Vector3<f64>],
+    loads: &[Loads],
+    options: &InverseStaticsOptions,
+    path: Option<Option<&Py<PyAny>>>,
+) -> PyResult<Vec<InverseStaticsResult<N>>> {
+    use rayon::prelude::*;
+    let solve = |target: &Vector3<f64>, loads: &Loads, start: Option<&InverseStaticsResult<N>>| {
+        rod.solve_inverse(robot, target, loads, start, options)
+            .map_err(|e| match e {
+                Error::UnreachableTarget { .. } => value_error("target_mm", e),
+                e => statics_error(e),
+            })
+    };
+    let Some(progress) = path else {
+        return targets
+            .par_iter()
+            .zip(loads)
+            .map(|(t, l)| solve(t, l, None))
+            .collect();
+    };
+    let mut out: Vec<InverseStaticsResult<N>> = Vec::with_capacity(targets.len());
+    for (chunk, chunk_loads) in targets
+        .chunks(contikin::CHUNK_POINTS)
+        .zip(loads.chunks(contikin::CHUNK_POINTS))
+    {
+        for (t, l) in chunk.iter().zip(chunk_loads) {
+            let next = solve(t, l, out.last())?;
+            out.push(next);
+        }
+        Python::attach(|py| {
+            py.check_signals()?;
+            if let Some(f) = progress {
+                f.call1(py, (out.len(), targets.len()))?;
+            }
+            Ok::<_, PyErr>(())
+        })?;
+    }
+    Ok(out)
+}
+
+/// The answer of `Robot.inverse_statics` (and of `Robot.solve_trajectory(model="statics")`):
+/// the tendon commands for targets under load, one or a batch with a leading row axis.
 #[pyclass(name = "InverseStaticsResult", module = "contikin", frozen, get_all)]
 pub struct PyInverseStaticsResult {
-    /// Servo angles (deg) that hold those commands, eq. (8); see `servo_angles_in_range`.
-    servo_angles_deg: Py<numpy::PyArray1<f64>>,
-    /// Whether every servo angle is inside its actuator's range.
-    servo_angles_in_range: bool,
+    /// Servo angles (deg) that hold the commands, eq. (8): `(n_tendons,)` or `(N, n_tendons)`;
+    /// see `servo_angles_in_range`.
+    servo_angles_deg: Py<PyArrayDyn<f64>>,
+    /// Whether every servo angle is inside its actuator's range: a bool or `(N,)`.
+    servo_angles_in_range: Py<PyAny>,
     /// Commanded tendon shortenings (mm, positive = pulled in).
-    tendon_displacements_mm: Py<numpy::PyArray1<f64>>,
-    /// Tendon tensions at those commands (N).
-    tensions_n: Py<numpy::PyArray1<f64>>,
-    /// The loaded tip (mm).
-    tip_mm: Py<numpy::PyArray1<f64>>,
-    /// The commanded bend (dof,) (rad, the robot's convention).
-    q: Py<numpy::PyArray1<f64>>,
-    /// Distance from the loaded tip to the target (mm).
-    residual_mm: f64,
-    /// How far the constant-curvature answer alone puts the loaded tip from the target (mm).
-    cc_miss_mm: f64,
-    /// True when the residual is within the tolerance and the statics converged.
-    converged: bool,
-    /// Statics solves used.
-    iterations: u32,
+    tendon_displacements_mm: Py<PyArrayDyn<f64>>,
+    /// Tendon tensions at those commands (N), each at least `min_tension_n`.
+    tensions_n: Py<PyArrayDyn<f64>>,
+    /// The loaded tip (mm): `(3,)` or `(N, 3)`.
+    tip_mm: Py<PyArrayDyn<f64>>,
+    /// The constant-curvature answer for the target (rad, the robot's convention): `(dof,)`
+    /// or `(N, dof)`; the start of the solve.
+    cc_q: Py<PyArrayDyn<f64>>,
+    /// Distance from the loaded tip to the target (mm): a float or `(N,)`.
+    residual_mm: Py<PyAny>,
+    /// How far the constant-curvature answer's commands put the loaded tip from the target
+    /// (mm): a float or `(N,)`; None along a path (`solve_trajectory`), where it is not solved.
+    cc_miss_mm: Py<PyAny>,
+    /// True when the residual is within the tolerance and the statics converged: a bool or
+    /// `(N,)`.
+    converged: Py<PyAny>,
+    /// Newton iterations: an int or `(N,)`.
+    iterations: Py<PyAny>,
+}
+
+/// One value per row: the value itself for a single solve, else a 1-D array.
+fn per_row<'py, T>(py: Python<'py>, values: Vec<T>, single: bool) -> PyResult<Py<PyAny>>
+where
+    T: numpy::Element + IntoPyObject<'py> + Copy,
+{
+    Ok(if single {
+        values[0].into_py_any(py)?
+    } else {
+        numpy::PyArray1::from_vec(py, values).into_any().unbind()
+    })
 }
 
 impl PyInverseStaticsResult {
     pub fn new<const N: usize>(
         py: Python<'_>,
         robot: &Robot<N>,
-        r: &contikin::InverseStaticsResult<N>,
-    ) -> Self {
-        let angles = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
-        let in_range = robot.check_servo_angles(&angles).is_ok();
-        let mut q = vec![0.0; 2 * N];
-        r.config.write_flat(&mut q).expect("2N values for 2N slots");
-        let array = |v: Vec<f64>| numpy::PyArray1::from_vec(py, v).unbind();
-        Self {
-            servo_angles_deg: array(angles.to_vec()),
-            servo_angles_in_range: in_range,
-            tendon_displacements_mm: array(r.tendon_displacements_mm.to_vec()),
-            tensions_n: array(r.statics.tensions_n.to_vec()),
-            tip_mm: array(r.statics.tip_mm.iter().copied().collect()),
-            q: array(q),
-            residual_mm: r.residual_mm,
-            cc_miss_mm: r.cc_miss_mm,
-            converged: r.converged,
-            iterations: r.iterations,
+        found: &[InverseStaticsResult<N>],
+        single: bool,
+    ) -> PyResult<Self> {
+        let rows = found.len();
+        let width = robot.n_tendons();
+        let (mut angles, mut in_range) = (Vec::with_capacity(rows * width), Vec::new());
+        let (mut displacements, mut tensions) = (Vec::new(), Vec::new());
+        let (mut tip, mut cc_q) = (Vec::new(), Vec::new());
+        for r in found {
+            let a = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
+            in_range.push(robot.check_servo_angles(&a).is_ok());
+            angles.extend(a.iter());
+            displacements.extend(r.tendon_displacements_mm.iter());
+            tensions.extend(r.statics.tensions_n.iter());
+            tip.extend(r.statics.tip_mm.iter());
+            let mut q = [0.0; 2 * contikin::MAX_SEGMENTS];
+            r.cc_config
+                .write_flat(&mut q[..2 * N])
+                .expect("2N values for 2N slots");
+            cc_q.extend_from_slice(&q[..2 * N]);
         }
+        let misses: Option<Vec<f64>> = found
+            .iter()
+            .map(|r| r.cc_miss_mm)
+            .collect::<Option<Vec<f64>>>();
+        let cc_miss_mm = match misses {
+            Some(m) if !m.is_empty() => per_row(py, m, single)?,
+            _ => py.None(),
+        };
+        Ok(Self {
+            servo_angles_deg: stacked(py, angles, &[width], rows, single),
+            servo_angles_in_range: per_row(py, in_range, single)?,
+            tendon_displacements_mm: stacked(py, displacements, &[width], rows, single),
+            tensions_n: stacked(py, tensions, &[width], rows, single),
+            tip_mm: stacked(py, tip, &[3], rows, single),
+            cc_q: stacked(py, cc_q, &[2 * N], rows, single),
+            residual_mm: per_row(py, found.iter().map(|r| r.residual_mm).collect(), single)?,
+            cc_miss_mm,
+            converged: per_row(py, found.iter().map(|r| r.converged).collect(), single)?,
+            iterations: per_row(py, found.iter().map(|r| r.iterations).collect(), single)?,
+        })
     }
 }
 
 #[pymethods]
 impl PyInverseStaticsResult {
-    fn __repr__(&self) -> String {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let show = |v: &Py<PyAny>| v.bind(py).repr().map(|r| r.to_string()).unwrap_or_default();
         format!(
-            "InverseStaticsResult(converged={}, residual_mm={:.3e}, cc_miss_mm={:.3}, iterations={})",
-            if self.converged { "True" } else { "False" },
-            self.residual_mm,
-            self.cc_miss_mm,
-            self.iterations
+            "InverseStaticsResult(converged={}, residual_mm={}, cc_miss_mm={}, iterations={})",
+            show(&self.converged),
+            show(&self.residual_mm),
+            show(&self.cc_miss_mm),
+            show(&self.iterations)
         )
     }
 }

@@ -456,11 +456,7 @@ mod inverse {
     use super::*;
     use contikin::{BackboneDescription, InverseStaticsOptions};
 
-    /// The paper's robot on an assumed spring backbone under its own weight: for targets
-    /// across its workspace, the commands found put the loaded tip on the target, checked by
-    /// a fresh (cold) forward solve of those commands; the CC answer alone misses.
-    #[test]
-    fn commands_found_under_load_reach_the_target_in_a_fresh_forward_solve() {
+    fn spring_robot() -> (Robot<2>, Rod<2>) {
         let spring = BackboneDescription {
             bending_stiffness_nmm2: Some(5e4),
             torsional_stiffness_nmm2: Some(4e4),
@@ -470,10 +466,25 @@ mod inverse {
         };
         let robot = Robot::paper().with_backbone(spring).unwrap();
         let rod = Rod::from_robot(&robot).unwrap();
-        let loads = Loads {
+        (robot, rod)
+    }
+
+    fn gravity() -> Loads {
+        Loads {
             gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
             ..Loads::default()
-        };
+        }
+    }
+
+    /// The paper's robot on an assumed spring backbone under its own weight: for targets
+    /// across its workspace, the commands found put the loaded tip on the target, checked by
+    /// a fresh (cold) forward solve of those commands; every tendon holds at least the
+    /// pretension, one per segment exactly it (the least total tension); the CC answer
+    /// alone misses.
+    #[test]
+    fn commands_found_under_load_reach_the_target_in_a_fresh_forward_solve() {
+        let (robot, rod) = spring_robot();
+        let loads = gravity();
         let options = InverseStaticsOptions::default();
         let reachable =
             |flat: [f64; 4]| robot.tip_position(&contikin::Config::<2>::from_flat(&flat).unwrap());
@@ -484,14 +495,19 @@ mod inverse {
             reachable([4.0, 0.2, 1.0, 0.2]),
         ] {
             let r = rod
-                .solve_inverse(&robot, &target, &loads, &options)
+                .solve_inverse(&robot, &target, &loads, None, &options)
                 .unwrap();
             assert!(
                 r.converged,
-                "{target:?}: {} mm after {} solves",
+                "{target:?}: {} mm after {} iterations",
                 r.residual_mm, r.iterations
             );
-            assert!(r.cc_miss_mm > 0.1, "{}", r.cc_miss_mm); // 0.8 to 6 mm here
+            let miss = r.cc_miss_mm.unwrap();
+            assert!(miss > 0.1, "{miss}"); // 0.8 to 6 mm here
+            for group in r.statics.tensions_n.chunks(3) {
+                let least = group.iter().copied().fold(f64::INFINITY, f64::min);
+                assert!((least - options.min_tension_n).abs() < 1e-12, "{group:?}");
+            }
             let again = rod
                 .solve_displacements(
                     &r.tendon_displacements_mm,
@@ -502,26 +518,86 @@ mod inverse {
                 .unwrap();
             assert!(again.converged());
             assert!((again.tip_mm - target).norm() < 2e-3, "{:?}", again.tip_mm);
+            for (a, b) in again.tensions_n.iter().zip(&r.statics.tensions_n) {
+                assert!((a - b).abs() < 1e-4, "{a} vs {b} N");
+            }
         }
     }
 
+    /// Along a path, each point started from the one before: every point converges, in fewer
+    /// iterations than a cold start, to the answer a cold start finds for the same target
+    /// within the tolerance of the tips (the redundancy may resolve differently, the tip not).
     #[test]
-    fn a_target_outside_the_cc_workspace_is_an_error() {
+    fn warm_starts_follow_a_line_under_load() {
+        let (robot, rod) = spring_robot();
+        let loads = gravity();
+        let options = InverseStaticsOptions {
+            report_cc_miss: false,
+            ..InverseStaticsOptions::default()
+        };
+        let mut previous = None;
+        let (mut warm_iterations, mut cold_iterations) = (0, 0);
+        // A path inside the workspace: the tips of configurations moving along a straight
+        // line in configuration space (about 1.5 mm apart).
+        for k in 0..20 {
+            let s = f64::from(k) / 19.0;
+            let q = [0.5 + 0.3 * s, 0.6, 2.0 + 0.2 * s, 0.7 - 0.1 * s];
+            let target = robot.tip_position(&contikin::Config::<2>::from_flat(&q).unwrap());
+            let r = rod
+                .solve_inverse(&robot, &target, &loads, previous.as_ref(), &options)
+                .unwrap();
+            assert!(r.converged, "point {k}: {} mm", r.residual_mm);
+            assert!(r.cc_miss_mm.is_none());
+            let cold = rod
+                .solve_inverse(&robot, &target, &loads, None, &options)
+                .unwrap();
+            assert!(cold.converged);
+            assert!((cold.statics.tip_mm - r.statics.tip_mm).norm() < 2e-3);
+            if k > 0 {
+                warm_iterations += r.iterations;
+                cold_iterations += cold.iterations;
+            }
+            previous = Some(r);
+        }
+        assert!(
+            warm_iterations * 2 < cold_iterations,
+            "{warm_iterations} warm vs {cold_iterations} cold"
+        );
+    }
+
+    #[test]
+    fn a_target_outside_the_cc_workspace_or_bad_options_are_errors() {
         let robot = Robot::tdcr_modeling();
         let rod = Rod::from_robot(&robot).unwrap();
         let far = Vector3::new(0.0, 0.0, 500.0);
+        let o = InverseStaticsOptions::default();
         let err = rod
-            .solve_inverse(
-                &robot,
-                &far,
-                &Loads::default(),
-                &InverseStaticsOptions::default(),
-            )
+            .solve_inverse(&robot, &far, &Loads::default(), None, &o)
             .unwrap_err();
         assert!(
             err.to_string()
                 .starts_with("target is 300 mm from the nearest point"),
             "{err}"
         );
+        let near = Vector3::new(40.0, 30.0, 170.0);
+        for bad in [
+            InverseStaticsOptions {
+                min_tension_n: -1.0,
+                ..o
+            },
+            InverseStaticsOptions {
+                tolerance_mm: 0.0,
+                ..o
+            },
+            InverseStaticsOptions {
+                min_tension_n: f64::NAN,
+                ..o
+            },
+        ] {
+            assert!(
+                rod.solve_inverse(&robot, &near, &Loads::default(), None, &bad)
+                    .is_err()
+            );
+        }
     }
 }

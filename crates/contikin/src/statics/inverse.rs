@@ -1,28 +1,60 @@
-//! Inverse statics: the tendon commands that put the loaded tip on a target.
+//! Inverse statics: the tendon commands that put the loaded tip on a target, with every
+//! tendon at or above a pretension.
 //!
-//! The commands are parameterised as the constant-curvature model parameterises them: a bend
-//! per segment (bending vectors u, rad), mapped to tendon shortenings by the robot's tendon
-//! map with pass-through tendons (as the rod routes them). Each iteration solves the
-//! displacement-controlled statics (warm-started) and corrects u by a damped least-squares
-//! step through an approximate Jacobian of the loaded tip: the constant-curvature one at the
-//! start, then Broyden-updated from the measured moves. The redundancy (2N bends for a 3-D
-//! target) is resolved as the CC solver resolves it: the least change from the CC answer.
+//! The tensions are parameterised per segment by a pull direction p (2 values): every tendon
+//! at the pretension τ₀, plus a smoothed share for each tendon whose lever points within a
+//! quarter turn of p ([`Rod::tensions_for`]); with 3 or 4 evenly spaced tendons that is the
+//! least total tension for the moment it makes. Newton steps move the 2N pulls to put the tip
+//! on the target (3 conditions), each iterate a converged forward solve of the statics (the
+//! rod in equilibrium), the tip's Jacobian in the pulls reduced through the equilibrium,
+//! G = P_p − P_w·J_w⁻¹·J_p (finite differences of the shot in the base wrench w and the pulls,
+//! then Broyden's updates). The 2N − 3 remaining freedoms are resolved by the least change from
+//! the start (Moore–Penrose steps, as the paper's eq. 12): the constant-curvature answer's
+//! moments, or the previous point of a path. The commands are the shortenings of the solved
+//! shape; [`Rod::solve_displacements`] of them gives the same rod.
 
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
 
+use super::newton::{self, LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
+use super::shooting::jacobian_steps;
 use super::{Loads, StaticsOptions, StaticsResult};
 use crate::{
-    BendingVectors, Config, Coupling, Error, IkOptions, IkStatus, Robot, Rod, TendonValues,
+    Config, Coupling, Error, IkOptions, IkStatus, MAX_SEGMENTS, MAX_TENDONS, Robot, Rod,
+    TendonValues,
 };
+
+/// The pulls of every segment (2 each), padded to the most segments a robot has.
+const P: usize = 2 * MAX_SEGMENTS;
+
+/// The shot's unknowns and the pulls: the columns of the differenced Jacobian.
+const D: usize = 6 + P;
+
+/// The shot's conditions: the tip equilibrium (6) and the tip position (3).
+const R: usize = 9;
+
+/// Damping of the least-change step, as a share of the reduced Jacobian's scale: keeps a step
+/// finite where two pulls act alike.
+const DAMPING: f64 = 1e-10;
+
+/// The width (N) over which a tendon's extra pull rounds off to none
+/// ([`Rod::tensions_for`]): an idle tendon carries at most w·ln 2 = 0.014 N above the
+/// pretension.
+const TENSION_SMOOTHING_N: f64 = 0.02;
 
 /// Settings of [`Rod::solve_inverse`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InverseStaticsOptions {
     /// Stop when the loaded tip is this close to the target (mm). Default 1e-3.
     pub tolerance_mm: f64,
-    /// Statics solves at most. Default 30.
+    /// Newton iterations at most. Default 60.
     pub max_iterations: u32,
-    /// The statics solver's own settings.
+    /// The least tension of every tendon (N), so that none goes slack. Default 0.1.
+    pub min_tension_n: f64,
+    /// Also solve the constant-curvature answer's commands under the loads, to report how far
+    /// that answer alone misses ([`InverseStaticsResult::cc_miss_mm`]): one more
+    /// displacement-controlled solve. Default true.
+    pub report_cc_miss: bool,
+    /// The statics solver's own settings (steps, equilibrium tolerance).
     pub statics: StaticsOptions,
 }
 
@@ -30,7 +62,9 @@ impl Default for InverseStaticsOptions {
     fn default() -> Self {
         Self {
             tolerance_mm: 1e-3,
-            max_iterations: 30,
+            max_iterations: 60,
+            min_tension_n: 0.1,
+            report_cc_miss: true,
             statics: StaticsOptions::default(),
         }
     }
@@ -39,28 +73,136 @@ impl Default for InverseStaticsOptions {
 /// What [`Rod::solve_inverse`] found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InverseStaticsResult<const N: usize> {
-    /// The commanded bend (robot's convention) whose tendon map gives the commands.
-    pub config: Config<N>,
-    /// The commanded tendon shortenings (mm, robot order): what the servos hold.
+    /// The commanded tendon shortenings (mm, robot order, positive = pulled in): what the
+    /// servos hold.
     pub tendon_displacements_mm: TendonValues,
-    /// The statics at those commands: tip, tensions, shape.
+    /// The statics at those commands: tip, tensions (each ≥ the pretension), shape.
     pub statics: StaticsResult,
     /// How far the loaded tip is from the target (mm).
     pub residual_mm: f64,
-    /// How far the constant-curvature answer's commands put the loaded tip from the target
-    /// (mm): what the CC model alone would miss by.
-    pub cc_miss_mm: f64,
+    /// The constant-curvature answer for the target (robot's convention): the start.
+    pub cc_config: Config<N>,
+    /// How far the constant-curvature answer's commands, held by displacement-controlled
+    /// tendons under the same loads, put the tip from the target (mm): what the CC model alone
+    /// would miss by. `None` unless [`InverseStaticsOptions::report_cc_miss`].
+    pub cc_miss_mm: Option<f64>,
     /// True when the residual is within the tolerance and the statics converged.
     pub converged: bool,
-    /// Statics solves used.
+    /// Newton iterations.
     pub iterations: u32,
+    /// The pulls and the reduced Jacobian at the answer: a warm start from it.
+    warm: (SVector<f64, P>, Option<SMatrix<f64, 3, P>>),
 }
 
 impl<const N: usize> Rod<N> {
-    /// The tendon commands (mm) that put the tip of the loaded rod on `target` (mm), started
-    /// from the constant-curvature answer of `robot` (the robot this rod was built from).
-    /// An unreachable target for the CC model is an error; a target the loads keep the tip
-    /// from is a result that is not converged, with its residual.
+    /// The moment per newton of each tendon's pull on the straight rod (N·mm/N, body x and y):
+    /// r × (−e₃) for its offset r.
+    fn lever(&self, tendon: usize) -> Vector2<f64> {
+        let r = self.tendons[tendon].offset;
+        Vector2::new(-r.y, r.x)
+    }
+
+    /// Checks that every segment's tendons can make a moment in any direction (their pulls,
+    /// seen from the axis, leave no gap of half a turn or more): what the tension rule needs.
+    fn check_spans(&self) -> Result<(), Error> {
+        for k in 0..N {
+            let mut angles: heapless::Vec<f64, MAX_TENDONS> = (0..self.n_tendons())
+                .filter(|&i| self.tendons[i].last_segment == k)
+                .map(|i| {
+                    let a = self.lever(i);
+                    libm::atan2(a.y, a.x)
+                })
+                .collect();
+            angles.sort_unstable_by(f64::total_cmp);
+            let widest = match (angles.first(), angles.last()) {
+                (Some(first), Some(last)) => angles
+                    .windows(2)
+                    .map(|w| w[1] - w[0])
+                    .fold(first + core::f64::consts::TAU - last, f64::max),
+                _ => core::f64::consts::TAU,
+            };
+            if widest >= core::f64::consts::PI - 1e-9 {
+                return Err(Error::Backbone {
+                    segment: k,
+                    reason: "inverse statics needs tendons that can bend the segment every way: \
+                             at least 3 holes, no two neighbours half a turn or more apart",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The tensions (N, robot order) for the pull directions `pulls[k]` (N/mm, body x and y)
+    /// of each segment k: every tendon of the segment at `min_tension_n`, plus
+    /// w·ln(1 + exp(aᵢ·p/w)) for its lever aᵢ (mm): the tendons whose lever lies within a
+    /// quarter turn of p pull, in proportion to how directly, smoothed over w
+    /// ([`TENSION_SMOOTHING_N`]) so that Newton sees no kink. With 3 or 4 evenly spaced
+    /// tendons at most the two that bracket the moment pull, which is the least total tension
+    /// for that moment.
+    fn tensions_for(&self, pulls: &[Vector2<f64>], min_tension_n: f64) -> [f64; MAX_TENDONS] {
+        let w = TENSION_SMOOTHING_N;
+        let mut tensions = [0.0; MAX_TENDONS];
+        for (i, t) in tensions.iter_mut().enumerate().take(self.n_tendons()) {
+            let x = self.lever(i).dot(&pulls[self.tendons[i].last_segment]) / w;
+            let softplus = if x > 40.0 {
+                x
+            } else {
+                libm::log1p(libm::exp(x))
+            };
+            *t = min_tension_n + w * softplus;
+        }
+        tensions
+    }
+
+    /// The tip's Jacobian in the pulls (mm per pull unit, 3 × P) through the equilibrium at
+    /// `statics`: finite differences of the coarse shot in the base wrench and the pulls,
+    /// reduced as G = P_p − P_w·J_w⁻¹·J_p. Also returns how the base wrench follows the pulls
+    /// (−J_w⁻¹·J_p, shooting units) and the shooting Jacobian J_w, for the forward solves.
+    fn reduced_jacobian(
+        &self,
+        statics: &StaticsResult,
+        pulls: &SVector<f64, P>,
+        loads: &Loads,
+        steps: usize,
+        tensions: impl Fn(&SVector<f64, P>) -> [f64; MAX_TENDONS],
+    ) -> (SMatrix<f64, 3, P>, (SMatrix<f64, 6, P>, Matrix6<f64>)) {
+        let length = self.length_mm();
+        let m = statics.base_moment_nmm / length;
+        let n = statics.base_force_n;
+        let mut x = SVector::<f64, D>::zeros();
+        x.fixed_rows_mut::<6>(0)
+            .copy_from(&Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z));
+        x.fixed_rows_mut::<P>(6).copy_from(pulls);
+        let count = self.n_tendons();
+        let coarse = jacobian_steps(steps);
+        let j: SMatrix<f64, R, D> =
+            newton::differences(&x, 6 + 2 * N, &|x: &SVector<f64, D>, _| {
+                let p = x.fixed_rows::<P>(6).into_owned();
+                let taus = tensions(&p);
+                let wrench = x.fixed_rows::<6>(0).into_owned();
+                let shot = self.shoot(&wrench, &taus[..count], loads, coarse, |_, _| {});
+                let mut r = SVector::<f64, R>::zeros();
+                r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
+                r.fixed_rows_mut::<3>(6)
+                    .copy_from(&super::rod::position(&shot.tip));
+                (r, ())
+            });
+        let j_w = j.fixed_view::<6, 6>(0, 0).into_owned();
+        let j_p = j.fixed_view::<6, P>(0, 6).into_owned();
+        let p_w = j.fixed_view::<3, 6>(6, 0).into_owned();
+        let p_p = j.fixed_view::<3, P>(6, 6).into_owned();
+        let follow = j_w
+            .lu()
+            .solve(&-j_p)
+            .unwrap_or_else(SMatrix::<f64, 6, P>::zeros);
+        (p_p + p_w * follow, (follow, j_w))
+    }
+
+    /// The tendon commands (mm) that put the tip of the loaded rod on `target` (mm) with every
+    /// tendon at or above the pretension, started from `start` (the answer for a nearby target,
+    /// e.g. the previous point of a path) or from the constant-curvature answer of `robot`
+    /// (the robot this rod was built from). A target the CC model cannot reach is an error; a
+    /// target the loads keep the tip from is a result that is not converged, with its residual.
     ///
     /// # Examples
     /// ```
@@ -69,9 +211,14 @@ impl<const N: usize> Rod<N> {
     /// let robot = Robot::tdcr_modeling();
     /// let rod = Rod::from_robot(&robot)?;
     /// let loads = Loads { tip_force_n: Vector3::new(0.0, 0.0, -0.05), ..Loads::default() };
-    /// let r = rod.solve_inverse(&robot, &Vector3::new(40.0, 30.0, 170.0), &loads, &InverseStaticsOptions::default())?;
+    /// let o = InverseStaticsOptions::default();
+    /// let r = rod.solve_inverse(&robot, &Vector3::new(40.0, 30.0, 170.0), &loads, None, &o)?;
     /// assert!(r.converged && r.residual_mm < 1e-3);
-    /// assert!(r.cc_miss_mm > 1.0); // the CC answer alone misses by millimetres
+    /// assert!(r.statics.tensions_n.iter().all(|&t| t >= 0.1 - 1e-12)); // the pretension
+    /// assert!(r.cc_miss_mm.unwrap() > 1.0); // the CC answer alone misses by millimetres
+    /// // The next point of a path, from this one.
+    /// let next = rod.solve_inverse(&robot, &Vector3::new(41.0, 30.0, 170.0), &loads, Some(&r), &o)?;
+    /// assert!(next.converged && next.iterations < r.iterations);
     /// # Ok::<(), contikin::Error>(())
     /// ```
     pub fn solve_inverse(
@@ -79,6 +226,7 @@ impl<const N: usize> Rod<N> {
         robot: &Robot<N>,
         target: &Vector3<f64>,
         loads: &Loads,
+        start: Option<&InverseStaticsResult<N>>,
         options: &InverseStaticsOptions,
     ) -> Result<InverseStaticsResult<N>, Error> {
         if let Some(index) = target.iter().position(|v| !v.is_finite()) {
@@ -87,6 +235,28 @@ impl<const N: usize> Rod<N> {
                 index,
             });
         }
+        for (what, value, low) in [
+            (
+                "tolerance_mm (finite and > 0)",
+                options.tolerance_mm,
+                f64::MIN_POSITIVE,
+            ),
+            (
+                "min_tension_n (finite and >= 0)",
+                options.min_tension_n,
+                0.0,
+            ),
+        ] {
+            if !(value.is_finite() && value >= low) {
+                return Err(Error::PathInput {
+                    what: "inverse statics options",
+                    reason: what,
+                    value,
+                });
+            }
+        }
+        self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
+        self.check_spans()?;
         let map = robot.clone().with_coupling(Coupling::PassThrough);
         let cc = map.solve(target, None, &IkOptions::default());
         if cc.status != IkStatus::Converged {
@@ -94,65 +264,136 @@ impl<const N: usize> Rod<N> {
                 residual_mm: cc.residual_mm,
             });
         }
-        let mut u = cc.q.to_bending_vectors(map.convention());
-        let mut commands = map.tendon_displacements_u(&u);
-        let mut statics = self.solve_displacements(&commands, loads, None, &options.statics)?;
-        let cc_miss_mm = (statics.tip_mm - target).norm();
-        // The approximate Jacobian of the loaded tip in u: the CC one to start with.
-        let cc_jacobian = map.jacobian_u(&u);
-        let mut j = SMatrix::<f64, 3, 8>::zeros();
-        for (k, block) in cc_jacobian.0.iter().enumerate() {
-            j.fixed_view_mut::<3, 2>(0, 2 * k).copy_from(block);
-        }
-        let mut iterations = 1;
-        let mut error = target - statics.tip_mm;
-        while error.norm() > options.tolerance_mm && iterations < options.max_iterations {
-            // Damped least squares: Δu = Jᵀ(JJᵀ + λI)⁻¹e, λ small against JJᵀ (the columns
-            // past 2N stay zero: the Broyden steps never move them).
-            let gram = j * j.transpose();
-            let damped = gram + Matrix3::identity() * (1e-9 * gram.trace());
-            let Some(y) = damped.cholesky().map(|c| c.solve(&error)) else {
+        let u = cc.q.to_bending_vectors(map.convention());
+        // The pulls (N/mm) as unknowns in N: times the largest lever (mm).
+        let length = self.length_mm();
+        let pull_scale = (0..self.n_tendons())
+            .map(|i| self.lever(i).norm())
+            .fold(0.0, f64::max);
+        let cc_miss_mm = if options.report_cc_miss {
+            let commands = map.tendon_displacements_u(&u);
+            let open_loop = self.solve_displacements(&commands, loads, None, &options.statics)?;
+            open_loop
+                .converged()
+                .then(|| (open_loop.tip_mm - target).norm())
+        } else {
+            None
+        };
+        let min_tension = options.min_tension_n;
+        let pulls_of = |x: &SVector<f64, P>| -> [Vector2<f64>; N] {
+            core::array::from_fn(|k| Vector2::new(x[2 * k], x[2 * k + 1]) / pull_scale)
+        };
+        let count = self.n_tendons();
+        let (mut pulls, mut g, from) = match start {
+            Some(previous) => (previous.warm.0, previous.warm.1, Some(&previous.statics)),
+            None => {
+                // Each segment's moment EI·κ from its CC bend (curvature θ/L about the axis a
+                // quarter turn from the bending direction), the tendons of the segments beyond
+                // it making their share; a pull along a lever a makes about |a|²·p.
+                let mut x = SVector::<f64, P>::zeros();
+                let mut beyond = Vector2::zeros();
+                for k in (0..N).rev() {
+                    let s = &self.segments[k];
+                    let bend = u[k] * (s.kbt.x / s.length_mm);
+                    let total = Vector2::new(-bend.y, bend.x);
+                    let own = total - beyond;
+                    beyond = total;
+                    let lever = (0..count)
+                        .filter(|&i| self.tendons[i].last_segment == k)
+                        .map(|i| self.lever(i).norm_squared())
+                        .fold(0.0, f64::max);
+                    let pull = own / lever * pull_scale;
+                    x[2 * k] = pull.x;
+                    x[2 * k + 1] = pull.y;
+                }
+                (x, None, None)
+            }
+        };
+        let tensions = self.tensions_for(&pulls_of(&pulls), min_tension);
+        let mut statics = self.solve(&tensions[..count], loads, from, &options.statics)?;
+        let steps = options.statics.steps_per_segment.max(1);
+        let mut iterations = 0;
+        let mut error = statics.tip_mm - target;
+        while statics.converged()
+            && error.norm() > options.tolerance_mm
+            && iterations < options.max_iterations
+        {
+            iterations += 1;
+            let fresh = g.is_none();
+            let (reduced, wrench_response) = match g {
+                Some(g) => (g, None),
+                None => {
+                    let (g, response) =
+                        self.reduced_jacobian(&statics, &pulls, loads, steps, |x| {
+                            self.tensions_for(&pulls_of(x), min_tension)
+                        });
+                    (g, Some(response))
+                }
+            };
+            // The least change of pulls that moves the linearised tip onto the target.
+            let gram = reduced * reduced.transpose();
+            let damped = gram + Matrix3::identity() * (DAMPING * gram.trace());
+            let Some(y) = damped.cholesky().map(|c| c.solve(&-error)) else {
                 break;
             };
-            let du = j.transpose() * y;
-            let mut next: BendingVectors<N> = u;
-            for (k, v) in next.iter_mut().enumerate() {
-                v.x += du[2 * k];
-                v.y += du[2 * k + 1];
+            let step = reduced.transpose() * y;
+            let mut accepted = None;
+            let mut t = 1.0;
+            for _ in 0..LINE_SEARCH_HALVINGS {
+                let trial = pulls + step * t;
+                let trial_tensions = self.tensions_for(&pulls_of(&trial), min_tension);
+                let mut from = statics.clone();
+                if let Some(response) = &wrench_response {
+                    // The wrench the pulls' change calls for at the linearisation, and the
+                    // shooting Jacobian just differenced: the forward solve starts there.
+                    let (dw, j_w): &(SMatrix<f64, 6, P>, Matrix6<f64>) = response;
+                    let w = dw * (step * t);
+                    from.base_force_n += Vector3::new(w[0], w[1], w[2]);
+                    from.base_moment_nmm += Vector3::new(w[3], w[4], w[5]) * length;
+                    from.tensions_n = trial_tensions[..count].iter().copied().collect();
+                    from.shooting_jacobian = Some(*j_w);
+                }
+                let next = self.solve(
+                    &trial_tensions[..count],
+                    loads,
+                    Some(&from),
+                    &options.statics,
+                )?;
+                let next_error = next.tip_mm - target;
+                if next.converged() && next_error.norm_squared() < error.norm_squared() {
+                    accepted = Some((trial, next, next_error));
+                    break;
+                }
+                t *= 0.5;
             }
-            map.project(&mut next);
-            let next_commands = map.tendon_displacements_u(&next);
-            let next_statics =
-                self.solve_displacements(&next_commands, loads, Some(&statics), &options.statics)?;
-            iterations += 1;
-            if !next_statics.converged() {
-                break;
+            match accepted {
+                Some((trial, next, next_error)) => {
+                    let dp = trial - pulls;
+                    let moved = next.tip_mm - statics.tip_mm;
+                    let slow =
+                        !fresh && next_error.norm_squared() > SLOW_PROGRESS * error.norm_squared();
+                    let norm = dp.norm_squared();
+                    g = (norm > 0.0 && !slow)
+                        .then(|| reduced + (moved - reduced * dp) * (dp.transpose() / norm));
+                    pulls = trial;
+                    statics = next;
+                    error = next_error;
+                }
+                None if fresh => break,
+                None => g = None,
             }
-            // Broyden: the measured tip move along the step taken.
-            let mut step = SMatrix::<f64, 8, 1>::zeros();
-            for k in 0..N {
-                step[2 * k] = next[k].x - u[k].x;
-                step[2 * k + 1] = next[k].y - u[k].y;
-            }
-            let moved = next_statics.tip_mm - statics.tip_mm;
-            let norm = step.norm_squared();
-            if norm > 0.0 {
-                j += (moved - j * step) * (step.transpose() / norm);
-            }
-            u = next;
-            commands = next_commands;
-            statics = next_statics;
-            error = target - statics.tip_mm;
         }
         let residual_mm = error.norm();
+        let converged = statics.converged() && residual_mm <= options.tolerance_mm;
         Ok(InverseStaticsResult {
-            config: Config::from_bending_vectors(&u, robot.convention()),
-            tendon_displacements_mm: commands,
-            converged: residual_mm <= options.tolerance_mm && statics.converged(),
-            statics,
+            tendon_displacements_mm: statics.tendon_displacements_mm.clone(),
             residual_mm,
+            cc_config: cc.q,
             cc_miss_mm,
+            converged,
             iterations,
+            warm: (pulls, g),
+            statics,
         })
     }
 }

@@ -13,7 +13,7 @@ use super::StaticsStatus;
 const FD_STEP: f64 = 1e-7;
 
 /// Halvings of a step before the line search gives up on it.
-const LINE_SEARCH_HALVINGS: usize = 12;
+pub(super) const LINE_SEARCH_HALVINGS: usize = 12;
 
 /// A step by an updated (not freshly differenced) Jacobian that leaves more than this share
 /// of the squared residual (less than halves the residual) sends the next iteration back to
@@ -21,7 +21,7 @@ const LINE_SEARCH_HALVINGS: usize = 12;
 /// dozens of iterations that one fresh Jacobian ends. On the tdcr-modeling reference cases this
 /// took the mean cold solve from 1.9 to 0.9 ms with the continuation's predictor (bench,
 /// 2026-12-13); warm starts along a ramp never trip it.
-const SLOW_PROGRESS: f64 = 0.25;
+pub(super) const SLOW_PROGRESS: f64 = 0.25;
 
 /// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
 /// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
@@ -126,14 +126,18 @@ where
 }
 
 /// The Jacobian at `x` by forward differences of the coarse evaluation in the first
-/// `active` unknowns (one more evaluation each); identity in the rest.
-fn differences<const D: usize, S>(
+/// `active` unknowns (one more evaluation each); in the rest identity for a square system,
+/// zero otherwise.
+pub(super) fn differences<const D: usize, S, const R: usize>(
     x: &SVector<f64, D>,
     active: usize,
-    eval: &impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, D>, S),
-) -> SMatrix<f64, D, D> {
+    eval: &impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, R>, S),
+) -> SMatrix<f64, R, D> {
     let at = eval(x, true).0;
-    let mut j = SMatrix::<f64, D, D>::identity();
+    let mut j = SMatrix::<f64, R, D>::zeros();
+    if R == D {
+        j.fill_with_identity();
+    }
     for c in 0..active {
         let h = FD_STEP * (1.0 + x[c].abs());
         let mut xc = *x;
