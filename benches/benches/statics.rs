@@ -1,14 +1,18 @@
 //! The Cosserat statics on the tdcr-modeling robot: cold solves of the 40 reference cases
 //! (`crates/contikin/tests/data/tdcr_reference.csv`, where the published C++ reference takes
-//! a median 60 ms each) and warm-started steps along a tension ramp:
-//! `cargo bench -p contikin-benches --bench statics`. The accuracy test beside it is
+//! a median 60 ms each) and warm-started steps along a tension ramp; the inverse statics of
+//! the paper's robot (an assumed spring backbone) under its weight, cold and along a dense
+//! path: `cargo bench -p contikin-benches --bench statics`. The accuracy test beside it is
 //! `tips_agree_with_the_published_reference_to_micrometres` in `crates/contikin/tests/statics.rs`.
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use contikin::nalgebra::Vector3;
-use contikin::{Loads, Rod, StaticsOptions, StaticsResult};
+use contikin::{
+    BackboneDescription, Config, InverseStaticsOptions, Loads, Robot, Rod, StaticsOptions,
+    StaticsResult,
+};
 use criterion::Criterion;
 
 /// (tensions in N, tip loads) of the reference cases.
@@ -137,6 +141,65 @@ fn main() {
                 .solve(&ramp[k % ramp.len()], &loads, Some(&previous), &options)
                 .expect("valid input");
             black_box(previous.tip_mm)
+        })
+    });
+    // Inverse statics: the paper's robot on the spring of the demo, under its own weight.
+    let spring = BackboneDescription {
+        bending_stiffness_nmm2: Some(5e4),
+        torsional_stiffness_nmm2: Some(4e4),
+        axial_stiffness_n: Some(2e4),
+        shear_stiffness_n: Some(1e4),
+        ..BackboneDescription::default()
+    };
+    let paper = Robot::paper()
+        .with_backbone(spring)
+        .expect("a complete backbone");
+    let paper_rod = Rod::from_robot(&paper).expect("a backbone");
+    let weight = Loads {
+        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+        ..Loads::default()
+    };
+    let along = InverseStaticsOptions {
+        report_cc_miss: false,
+        ..InverseStaticsOptions::default()
+    };
+    // 400 points 0.07 mm apart: the tips of configurations along a line in configuration space.
+    let path: Vec<Vector3<f64>> = (0..400)
+        .map(|k| {
+            let s = f64::from(k) / 399.0;
+            let q = [0.5 + 0.3 * s, 0.6, 2.0 + 0.2 * s, 0.7 - 0.1 * s];
+            paper.tip_position(&Config::<2>::from_flat(&q).expect("4 values"))
+        })
+        .collect();
+    c.bench_function("statics/inverse_cold_paper_under_weight", |b| {
+        let mut k = 0;
+        b.iter(|| {
+            k = (k + 37) % path.len();
+            black_box(
+                paper_rod
+                    .solve_inverse(&paper, &path[k], &weight, None, &along)
+                    .expect("reachable"),
+            )
+        })
+    });
+    c.bench_function("statics/inverse_warm_path_point_paper_under_weight", |b| {
+        let mut previous = paper_rod
+            .solve_inverse(&paper, &path[0], &weight, None, &along)
+            .expect("reachable");
+        let mut k = 0;
+        b.iter(|| {
+            // Forward along the path and back, so that every step is a neighbour's.
+            k += 1;
+            let i = k % (2 * path.len() - 2);
+            let i = if i < path.len() {
+                i
+            } else {
+                2 * path.len() - 2 - i
+            };
+            previous = paper_rod
+                .solve_inverse(&paper, &path[i], &weight, Some(&previous), &along)
+                .expect("reachable");
+            black_box(previous.residual_mm)
         })
     });
     c.final_summary();

@@ -565,6 +565,35 @@ mod inverse {
         );
     }
 
+    /// A ten times softer axial spring (EA = 2e3 N: the backbone shortens by 1.5 % under the
+    /// tendons): the CC answer misses by 32 mm, and the previous iteration (displacement
+    /// solves through a Broyden-updated CC Jacobian) stopped 19 mm off; the reduced Newton
+    /// iteration, whose Jacobian comes from the rod, gets there.
+    #[test]
+    fn a_soft_axial_spring_far_from_the_cc_model_still_converges() {
+        let spring = BackboneDescription {
+            bending_stiffness_nmm2: Some(5e4),
+            torsional_stiffness_nmm2: Some(4e4),
+            axial_stiffness_n: Some(2e3),
+            shear_stiffness_n: Some(1e4),
+            ..BackboneDescription::default()
+        };
+        let robot = Robot::paper().with_backbone(spring).unwrap();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let target = Vector3::new(100.0, -100.0, 230.0);
+        let r = rod
+            .solve_inverse(
+                &robot,
+                &target,
+                &gravity(),
+                None,
+                &InverseStaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(r.converged, "{} mm", r.residual_mm);
+        assert!(r.cc_miss_mm.unwrap() > 30.0, "{:?}", r.cc_miss_mm);
+    }
+
     #[test]
     fn a_target_outside_the_cc_workspace_or_bad_options_are_errors() {
         let robot = Robot::tdcr_modeling();
