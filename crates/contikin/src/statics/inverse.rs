@@ -13,10 +13,9 @@
 //! moments, or the previous point of a path. The commands are the shortenings of the solved
 //! shape; [`Rod::solve_displacements`] of them gives the same rod.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
-use super::newton::{self, LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
-use super::shooting::jacobian_steps;
+use super::newton::{LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
 use super::{Loads, StaticsOptions, StaticsResult};
 use crate::{
     Config, Coupling, Error, IkOptions, IkStatus, MAX_SEGMENTS, MAX_TENDONS, Robot, Rod,
@@ -25,12 +24,6 @@ use crate::{
 
 /// The pulls of every segment (2 each), padded to the most segments a robot has.
 const P: usize = 2 * MAX_SEGMENTS;
-
-/// The shot's unknowns and the pulls: the columns of the differenced Jacobian.
-const D: usize = 6 + P;
-
-/// The shot's conditions: the tip equilibrium (6) and the tip position (3).
-const R: usize = 9;
 
 /// Damping of the least-change step, as a share of the reduced Jacobian's scale: keeps a step
 /// finite where two pulls act alike.
@@ -154,50 +147,6 @@ impl<const N: usize> Rod<N> {
         tensions
     }
 
-    /// The tip's Jacobian in the pulls (mm per pull unit, 3 × P) through the equilibrium at
-    /// `statics`: finite differences of the coarse shot in the base wrench and the pulls,
-    /// reduced as G = P_p − P_w·J_w⁻¹·J_p. Also returns how the base wrench follows the pulls
-    /// (−J_w⁻¹·J_p, shooting units) and the shooting Jacobian J_w, for the forward solves.
-    fn reduced_jacobian(
-        &self,
-        statics: &StaticsResult,
-        pulls: &SVector<f64, P>,
-        loads: &Loads,
-        steps: usize,
-        tensions: impl Fn(&SVector<f64, P>) -> [f64; MAX_TENDONS],
-    ) -> (SMatrix<f64, 3, P>, (SMatrix<f64, 6, P>, Matrix6<f64>)) {
-        let length = self.length_mm();
-        let m = statics.base_moment_nmm / length;
-        let n = statics.base_force_n;
-        let mut x = SVector::<f64, D>::zeros();
-        x.fixed_rows_mut::<6>(0)
-            .copy_from(&Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z));
-        x.fixed_rows_mut::<P>(6).copy_from(pulls);
-        let count = self.n_tendons();
-        let coarse = jacobian_steps(steps);
-        let j: SMatrix<f64, R, D> =
-            newton::differences(&x, 6 + 2 * N, &|x: &SVector<f64, D>, _| {
-                let p = x.fixed_rows::<P>(6).into_owned();
-                let taus = tensions(&p);
-                let wrench = x.fixed_rows::<6>(0).into_owned();
-                let shot = self.shoot(&wrench, &taus[..count], loads, coarse, |_, _| {});
-                let mut r = SVector::<f64, R>::zeros();
-                r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
-                r.fixed_rows_mut::<3>(6)
-                    .copy_from(&super::rod::position(&shot.tip));
-                (r, ())
-            });
-        let j_w = j.fixed_view::<6, 6>(0, 0).into_owned();
-        let j_p = j.fixed_view::<6, P>(0, 6).into_owned();
-        let p_w = j.fixed_view::<3, 6>(6, 0).into_owned();
-        let p_p = j.fixed_view::<3, P>(6, 6).into_owned();
-        let follow = j_w
-            .lu()
-            .solve(&-j_p)
-            .unwrap_or_else(SMatrix::<f64, 6, P>::zeros);
-        (p_p + p_w * follow, (follow, j_w))
-    }
-
     /// The tendon commands (mm) that put the tip of the loaded rod on `target` (mm) with every
     /// tendon at or above the pretension, started from `start` (the answer for a nearby target,
     /// e.g. the previous point of a path) or from the constant-curvature answer of `robot`
@@ -266,7 +215,6 @@ impl<const N: usize> Rod<N> {
         }
         let u = cc.q.to_bending_vectors(map.convention());
         // The pulls (N/mm) as unknowns in N: times the largest lever (mm).
-        let length = self.length_mm();
         let pull_scale = (0..self.n_tendons())
             .map(|i| self.lever(i).norm())
             .fold(0.0, f64::max);
@@ -320,14 +268,18 @@ impl<const N: usize> Rod<N> {
         {
             iterations += 1;
             let fresh = g.is_none();
-            let (reduced, wrench_response) = match g {
+            let (reduced, differenced) = match g {
                 Some(g) => (g, None),
                 None => {
-                    let (g, response) =
-                        self.reduced_jacobian(&statics, &pulls, loads, steps, |x| {
-                            self.tensions_for(&pulls_of(x), min_tension)
-                        });
-                    (g, Some(response))
+                    let r = self.reduced_jacobian(
+                        &statics,
+                        (&pulls, 2 * N),
+                        loads,
+                        steps,
+                        |x| self.tensions_for(&pulls_of(x), min_tension),
+                        |shot| super::rod::position(&shot.tip),
+                    );
+                    (r.jacobian, Some(r))
                 }
             };
             // The least change of pulls that moves the linearised tip onto the target.
@@ -342,17 +294,13 @@ impl<const N: usize> Rod<N> {
             for _ in 0..LINE_SEARCH_HALVINGS {
                 let trial = pulls + step * t;
                 let trial_tensions = self.tensions_for(&pulls_of(&trial), min_tension);
-                let mut from = statics.clone();
-                if let Some(response) = &wrench_response {
-                    // The wrench the pulls' change calls for at the linearisation, and the
-                    // shooting Jacobian just differenced: the forward solve starts there.
-                    let (dw, j_w): &(SMatrix<f64, 6, P>, Matrix6<f64>) = response;
-                    let w = dw * (step * t);
-                    from.base_force_n += Vector3::new(w[0], w[1], w[2]);
-                    from.base_moment_nmm += Vector3::new(w[3], w[4], w[5]) * length;
-                    from.tensions_n = trial_tensions[..count].iter().copied().collect();
-                    from.shooting_jacobian = Some(*j_w);
-                }
+                // A fresh Jacobian also says where the base wrench goes.
+                let from = match &differenced {
+                    Some(r) => {
+                        self.predicted_start(&statics, r, &(step * t), &trial_tensions[..count])
+                    }
+                    None => statics.clone(),
+                };
                 let next = self.solve(
                     &trial_tensions[..count],
                     loads,

@@ -10,7 +10,7 @@ use super::StaticsStatus;
 
 /// Relative step of the forward differences: about the square root of the residual's
 /// rounding (a shot's residual carries ~1e-14 of the load scale).
-const FD_STEP: f64 = 1e-7;
+pub(super) const FD_STEP: f64 = 1e-7;
 
 /// Halvings of a step before the line search gives up on it.
 pub(super) const LINE_SEARCH_HALVINGS: usize = 12;

@@ -3,7 +3,7 @@
 //! segment end), and correct the guess by Newton steps until the tip is in equilibrium with
 //! its tendons and the tip load.
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 use super::rod::{Rod, STATE, State, position, rotation};
 use super::{Loads, newton};
@@ -422,6 +422,92 @@ impl<const N: usize> Rod<N> {
             visit(s, position(y))
         });
         Ok(())
+    }
+}
+
+/// How Q quantities of the shot respond to E extra unknowns that set the tensions, with the
+/// rod held in equilibrium (its base wrench following): the reduced Jacobian of the outer
+/// iterations of inverse statics and of displacement control.
+pub(super) struct Reduced<const Q: usize, const E: usize> {
+    /// d(quantities)/d(extra) through the equilibrium: G = Y_e − Y_w·J_w⁻¹·J_e.
+    pub jacobian: SMatrix<f64, Q, E>,
+    /// How the base wrench follows the extra unknowns: −J_w⁻¹·J_e (shooting units).
+    pub wrench_follows: SMatrix<f64, 6, E>,
+    /// The shooting Jacobian J_w at the equilibrium.
+    pub shooting: Matrix6<f64>,
+}
+
+impl<const N: usize> Rod<N> {
+    /// The [`Reduced`] Jacobian at the equilibrium `statics`, by forward differences of the
+    /// coarse shot in the base wrench and in the first `active` of the `extra` unknowns
+    /// (`tensions` maps them to the tendons' tensions, `quantities` reads the shot).
+    pub(super) fn reduced_jacobian<const Q: usize, const E: usize>(
+        &self,
+        statics: &StaticsResult,
+        (extra, active): (&SVector<f64, E>, usize),
+        loads: &Loads,
+        steps: usize,
+        tensions: impl Fn(&SVector<f64, E>) -> [f64; MAX_TENDONS],
+        quantities: impl Fn(&Shot) -> SVector<f64, Q>,
+    ) -> Reduced<Q, E> {
+        let length = self.length_mm();
+        let (n, m) = (statics.base_force_n, statics.base_moment_nmm / length);
+        let wrench = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+        let count = self.n_tendons();
+        let coarse = jacobian_steps(steps);
+        let eval = |w: &Vector6<f64>, e: &SVector<f64, E>| {
+            let shot = self.shoot(w, &tensions(e)[..count], loads, coarse, |_, _| {});
+            (shot.residual, quantities(&shot))
+        };
+        let (r0, y0) = eval(&wrench, extra);
+        let mut j_w = Matrix6::zeros();
+        let mut y_w = SMatrix::<f64, Q, 6>::zeros();
+        for c in 0..6 {
+            let h = newton::FD_STEP * (1.0 + wrench[c].abs());
+            let mut w = wrench;
+            w[c] += h;
+            let (r, y) = eval(&w, extra);
+            j_w.set_column(c, &((r - r0) / h));
+            y_w.set_column(c, &((y - y0) / h));
+        }
+        let mut j_e = SMatrix::<f64, 6, E>::zeros();
+        let mut y_e = SMatrix::<f64, Q, E>::zeros();
+        for c in 0..active {
+            let h = newton::FD_STEP * (1.0 + extra[c].abs());
+            let mut e = *extra;
+            e[c] += h;
+            let (r, y) = eval(&wrench, &e);
+            j_e.set_column(c, &((r - r0) / h));
+            y_e.set_column(c, &((y - y0) / h));
+        }
+        let wrench_follows = j_w
+            .lu()
+            .solve(&-j_e)
+            .unwrap_or_else(SMatrix::<f64, 6, E>::zeros);
+        Reduced {
+            jacobian: y_e + y_w * wrench_follows,
+            wrench_follows,
+            shooting: j_w,
+        }
+    }
+
+    /// `statics` as the start of a forward solve at `tensions_n` after the outer unknowns
+    /// moved by `step`: the base wrench moved as [`Reduced::wrench_follows`] predicts, and the
+    /// shooting Jacobian just differenced.
+    pub(super) fn predicted_start<const Q: usize, const E: usize>(
+        &self,
+        statics: &StaticsResult,
+        reduced: &Reduced<Q, E>,
+        step: &SVector<f64, E>,
+        tensions_n: &[f64],
+    ) -> StaticsResult {
+        let w = reduced.wrench_follows * step;
+        let mut from = statics.clone();
+        from.base_force_n += Vector3::new(w[0], w[1], w[2]);
+        from.base_moment_nmm += Vector3::new(w[3], w[4], w[5]) * self.length_mm();
+        from.tensions_n = tensions_n.iter().copied().collect();
+        from.shooting_jacobian = Some(reduced.shooting);
+        from
     }
 }
 
