@@ -513,3 +513,53 @@ impl<const N: usize> Rod<N> {
 
 // The state layout is the one `rod` defines.
 const _: () = assert!(STATE == 18);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+
+        /// The tip's Jacobian in the tensions through the equilibrium (coarse forward
+        /// differences of the shot, reduced), which the outer iterations of displacement
+        /// control and inverse statics step with, against central differences of converged forward
+        /// solves at the full step count: measured within 2.9e-4 of the Jacobian's size over 16
+        /// cases (the coarse integration's share), asserted within 1e-2.
+        #[test]
+        fn the_reduced_jacobian_matches_central_differences_of_forward_solves(
+            taus in proptest::array::uniform6(0.0..3.0f64),
+            fx in -0.2..0.2f64,
+            fy in -0.2..0.2f64,
+        ) {
+            let rod = Rod::tdcr_modeling();
+            let loads = Loads { tip_force_n: Vector3::new(fx, fy, 0.0), ..Loads::default() };
+            let options = StaticsOptions::default();
+            let at = rod.solve(&taus, &loads, None, &options).unwrap();
+            prop_assume!(at.converged());
+            let extra = SVector::<f64, 6>::from_column_slice(&taus);
+            let reduced = rod.reduced_jacobian(
+                &at,
+                (&extra, 6),
+                &loads,
+                options.steps_per_segment,
+                |t| core::array::from_fn(|i| if i < 6 { t[i] } else { 0.0 }),
+                |shot| super::super::rod::position(&shot.tip),
+            );
+            let h = 1e-4;
+            let mut central = SMatrix::<f64, 3, 6>::zeros();
+            for c in 0..6 {
+                let (mut up, mut down) = (taus, taus);
+                up[c] += h;
+                down[c] = (down[c] - h).max(0.0);
+                let a = rod.solve(&up, &loads, Some(&at), &options).unwrap();
+                let b = rod.solve(&down, &loads, Some(&at), &options).unwrap();
+                prop_assume!(a.converged() && b.converged());
+                central.set_column(c, &((a.tip_mm - b.tip_mm) / (up[c] - down[c])));
+            }
+            let error = (reduced.jacobian - central).norm() / central.norm();
+            prop_assert!(error < 1e-2, "relative error {error:e}\n{}\n{}", reduced.jacobian, central);
+        }
+    }
+}
