@@ -104,10 +104,10 @@ def test_inverse_statics_puts_the_loaded_tip_on_the_target():
     # ... and the servo angles are eq. (8) of those commands.
     assert_allclose(r.servo_angles_deg, 90 + np.degrees(r.tendon_displacements_mm / 25.5), atol=1e-9)
     assert r.servo_angles_in_range
-    # Every tendon holds the pretension, and in each segment one holds exactly it (the least
-    # total tension for the segment's bend).
+    # Every tendon holds the pretension, and in each segment one holds about it (the least
+    # total tension for the segment's bend, up to the rule's smoothing of 0.014 N at most).
     assert r.tensions_n.min() >= 0.1 - 1e-12
-    assert_allclose(r.tensions_n.reshape(2, 3).min(axis=1), [0.1, 0.1], atol=1e-9)
+    assert (r.tensions_n.reshape(2, 3).min(axis=1) - 0.1 < 0.014).all()
     assert r.cc_q.shape == (4,)
     with pytest.raises(ValueError, match="target_mm: target is .* mm from the nearest point the robot can reach"):
         robot.inverse_statics([0, 0, 400])

@@ -292,16 +292,17 @@ pub fn solve_inverse_rows<const N: usize>(
     use rayon::prelude::*;
     let solve = |target: &Vector3<f64>, loads: &Loads, start: Option<&InverseStaticsResult<N>>| {
         rod.solve_inverse(robot, target, loads, start, options)
-            .map_err(|e| match e {
-                Error::UnreachableTarget { .. } => value_error("target_mm", e),
-                e => statics_error(e),
-            })
+    };
+    // An unreachable target is the argument's fault, named with its row along a path.
+    let error = |e: Error, argument: &str| match e {
+        Error::UnreachableTarget { .. } => value_error(argument, e),
+        e => statics_error(e),
     };
     let Some(progress) = path else {
         return targets
             .par_iter()
             .zip(loads)
-            .map(|(t, l)| solve(t, l, None))
+            .map(|(t, l)| solve(t, l, None).map_err(|e| error(e, "target_mm")))
             .collect();
     };
     let mut out: Vec<InverseStaticsResult<N>> = Vec::with_capacity(targets.len());
@@ -310,7 +311,8 @@ pub fn solve_inverse_rows<const N: usize>(
         .zip(loads.chunks(contikin::CHUNK_POINTS))
     {
         for (t, l) in chunk.iter().zip(chunk_loads) {
-            let next = solve(t, l, out.last())?;
+            let next =
+                solve(t, l, out.last()).map_err(|e| error(e, &format!("points[{}]", out.len())))?;
             out.push(next);
         }
         Python::attach(|py| {

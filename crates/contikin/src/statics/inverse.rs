@@ -147,6 +147,34 @@ impl<const N: usize> Rod<N> {
         tensions
     }
 
+    /// The pull p (N/mm) whose tensions ([`Rod::tensions_for`], up to the smoothing) make
+    /// moment `moment` (N·mm) with segment `segment`'s tendons: the least-total-tension pair
+    /// of pulls that brackets what the pretension leaves, σᵢ and σⱼ ≥ 0 (a 2 × 2 programme),
+    /// then p from aᵢ·p = σᵢ, aⱼ·p = σⱼ. Zero when no pair brackets it.
+    fn pull_for(&self, segment: usize, moment: &Vector2<f64>, min_tension_n: f64) -> Vector2<f64> {
+        let group =
+            || (0..self.n_tendons()).filter(move |&i| self.tendons[i].last_segment == segment);
+        let rest = group().fold(*moment, |m, i| m - self.lever(i) * min_tension_n);
+        let mut best: Option<(f64, Vector2<f64>)> = None;
+        for i in group() {
+            for j in group().filter(|&j| j > i) {
+                let (a, b) = (self.lever(i), self.lever(j));
+                let det = a.x * b.y - a.y * b.x;
+                if det.abs() <= 1e-12 * a.norm_squared().max(b.norm_squared()) {
+                    continue;
+                }
+                let si = (rest.x * b.y - rest.y * b.x) / det;
+                let sj = (a.x * rest.y - a.y * rest.x) / det;
+                if si >= 0.0 && sj >= 0.0 && best.is_none_or(|(total, _)| si + sj < total) {
+                    // aᵢ·p = σᵢ, aⱼ·p = σⱼ.
+                    let p = Vector2::new(si * b.y - sj * a.y, sj * a.x - si * b.x) / det;
+                    best = Some((si + sj, p));
+                }
+            }
+        }
+        best.map_or_else(Vector2::zeros, |(_, p)| p)
+    }
+
     /// The tendon commands (mm) that put the tip of the loaded rod on `target` (mm) with every
     /// tendon at or above the pretension, started from `start` (the answer for a nearby target,
     /// e.g. the previous point of a path) or from the constant-curvature answer of `robot`
@@ -207,7 +235,8 @@ impl<const N: usize> Rod<N> {
         self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
         self.check_spans()?;
         let map = robot.clone().with_coupling(Coupling::PassThrough);
-        let cc = map.solve(target, None, &IkOptions::default());
+        // The CC answer, from the previous point's along a path.
+        let cc = map.solve(target, start.map(|s| &s.cc_config), &IkOptions::default());
         if cc.status != IkStatus::Converged {
             return Err(Error::UnreachableTarget {
                 residual_mm: cc.residual_mm,
@@ -246,11 +275,7 @@ impl<const N: usize> Rod<N> {
                     let total = Vector2::new(-bend.y, bend.x);
                     let own = total - beyond;
                     beyond = total;
-                    let lever = (0..count)
-                        .filter(|&i| self.tendons[i].last_segment == k)
-                        .map(|i| self.lever(i).norm_squared())
-                        .fold(0.0, f64::max);
-                    let pull = own / lever * pull_scale;
+                    let pull = self.pull_for(k, &own, min_tension) * pull_scale;
                     x[2 * k] = pull.x;
                     x[2 * k + 1] = pull.y;
                 }
