@@ -187,6 +187,24 @@ pub enum Error {
         /// Its names, e.g. `["paper", "torsion-free"]`.
         expected: &'static [&'static str],
     },
+    /// Calibration input that cannot be fitted as asked.
+    #[error("calibration: {reason}")]
+    Calibration {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// Fewer samples than the calibration's parameters need.
+    #[error(
+        "calibrating {parameters} parameters needs at least {needed} samples with finite values in the fit, got {found}"
+    )]
+    TooFewSamples {
+        /// Parameters asked for.
+        parameters: usize,
+        /// Samples needed.
+        needed: usize,
+        /// Samples in the fit (finite rows not held out).
+        found: usize,
+    },
     /// A robot with no segments, or more than [`MAX_SEGMENTS`](crate::MAX_SEGMENTS).
     #[error("a robot has 1 to {max} segments, got {found}")]
     SegmentsOutOfRange {

@@ -8,6 +8,8 @@
 extern crate std;
 
 mod arc;
+#[cfg(feature = "std")]
+mod calibration;
 mod closed_form;
 mod config;
 mod error;
@@ -25,6 +27,8 @@ mod tendons;
 mod text;
 mod trajectory;
 
+#[cfg(feature = "std")]
+pub use calibration::{Calibration, CalibrationOptions, FittedParameter, Group, Loss, calibrate};
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};

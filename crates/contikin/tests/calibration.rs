@@ -1,0 +1,280 @@
+//! Calibration against synthetic data from a perturbed robot, with the perturbations known.
+
+use contikin::nalgebra::{Rotation3, Vector3};
+use contikin::{CalibrationOptions, Group, Loss, Robot, RobotDescription, calibrate};
+use proptest::prelude::*;
+
+/// A small deterministic generator: uniform in [0, 1) and Gaussian (Box–Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn gaussian(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
+    }
+}
+
+/// The paper's robot with its pulleys 4 % larger, servo offsets of a few degrees (summing to
+/// zero per segment: a common offset of a segment's three servos moves its tendons alike,
+/// which the constant-curvature model cannot see) and both lengths off by millimetres.
+fn perturbed() -> (Robot<2>, [f64; 6]) {
+    let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
+    let mut d = RobotDescription::from(Robot::paper());
+    d.segments[0].length_mm += 2.0;
+    d.segments[1].length_mm -= 1.5;
+    let mut k = 0;
+    for s in d.segments.iter_mut() {
+        for t in s.tendons.iter_mut() {
+            t.actuator.pulley_radius_mm *= 1.04;
+            t.actuator.neutral_deg -= offsets[k];
+            k += 1;
+        }
+    }
+    (Robot::try_from(d).unwrap(), offsets)
+}
+
+/// `count` samples of servo angles within 30° of neutral and the tips `truth` puts through
+/// the base pose (rotation vector, translation), with Gaussian noise of `sigma` mm per axis.
+fn samples(
+    truth: &Robot<2>,
+    count: usize,
+    pose: (Vector3<f64>, Vector3<f64>),
+    sigma: f64,
+    noise: &mut Noise,
+) -> (Vec<f64>, Vec<Vector3<f64>>) {
+    let rotation = Rotation3::new(pose.0);
+    let mut angles = Vec::new();
+    let mut tips = Vec::new();
+    for _ in 0..count {
+        let row: Vec<f64> = (0..6).map(|_| 60.0 + 60.0 * noise.uniform()).collect();
+        let q = truth.config_from_servo_angles(&row).unwrap().config;
+        let tip = rotation * truth.tip_position(&q) + pose.1;
+        let measured =
+            tip + Vector3::new(noise.gaussian(), noise.gaussian(), noise.gaussian()) * sigma;
+        angles.extend(row);
+        tips.push(measured);
+    }
+    (angles, tips)
+}
+
+/// 500 samples, σ = 0.1 mm, 5 gross outliers (20 mm), a base pose, 20 % held out: every
+/// fitted parameter lands within 3 of its reported standard deviations of the truth, the
+/// held-out error falls to the noise (within 20 % of σ√3, the RMS of 3-D noise), the outliers
+/// are the ones flagged, and the common offset of each segment's servos (which the model
+/// cannot see) is named.
+#[test]
+fn a_perturbed_robot_is_recovered_within_three_reported_deviations() {
+    let (truth, offsets) = perturbed();
+    let sigma = 0.1;
+    let pose = (
+        Vector3::new(0.02, -0.03, 0.05),
+        Vector3::new(5.0, -3.0, 10.0),
+    );
+    let mut noise = Noise(0x9e37_79b9_7f4a_7c15);
+    let (angles, mut tips) = samples(&truth, 500, pose, sigma, &mut noise);
+    let gross = [17, 123, 250, 333, 480];
+    for &g in &gross {
+        tips[g] += Vector3::new(20.0, -20.0, 10.0);
+    }
+    let options = CalibrationOptions {
+        groups: vec![
+            Group::ServoOffsetDeg,
+            Group::PulleyRadiusMm,
+            Group::LengthMm,
+            Group::BasePose,
+        ],
+        loss: Loss::SoftL1,
+        loss_scale_mm: 0.3,
+        holdout: 0.2,
+        ..CalibrationOptions::default()
+    };
+    let fit = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+    let rotation = pose.0;
+    let mut expected = Vec::new();
+    expected.extend(offsets);
+    expected.push(25.5 * 1.04);
+    expected.extend([157.0, 153.5]);
+    expected.extend([
+        rotation.x, rotation.y, rotation.z, pose.1.x, pose.1.y, pose.1.z,
+    ]);
+    assert_eq!(fit.parameters.len(), expected.len());
+    for (p, truth) in fit.parameters.iter().zip(&expected) {
+        assert!(
+            (p.value - truth).abs() <= 3.0 * p.std,
+            "{}: {} vs the truth {truth}, σ {}",
+            p.name(),
+            p.value,
+            p.std
+        );
+        assert!(p.std < 0.5, "{}: σ {}", p.name(), p.std);
+    }
+    let noise_rms = sigma * 3f64.sqrt();
+    let held = fit.holdout_rms_mm.unwrap();
+    assert!(
+        (held - noise_rms).abs() < 0.2 * noise_rms,
+        "held-out RMS {held} mm against the noise's {noise_rms}"
+    );
+    assert!(fit.rms_mm_before > 5.0, "{}", fit.rms_mm_before);
+    let mut flagged = fit.outliers.clone();
+    flagged.sort_unstable();
+    assert_eq!(flagged, gross);
+    assert_eq!(fit.warnings.len(), 2, "{:?}", fit.warnings);
+    assert!(
+        fit.warnings
+            .iter()
+            .any(|w| w
+                .starts_with("servo_offset_deg[0], servo_offset_deg[1], servo_offset_deg[2] move")),
+        "{:?}",
+        fit.warnings
+    );
+    // The calibrated robot file reproduces the truth's tips through the fitted pose.
+    let q = fit
+        .robot
+        .config_from_servo_angles(&[100.0, 80.0, 95.0, 70.0, 110.0, 90.0])
+        .unwrap();
+    let t = truth
+        .config_from_servo_angles(&[100.0, 80.0, 95.0, 70.0, 110.0, 90.0])
+        .unwrap();
+    let moved = (fit.base_pose * fit.robot.tip_position(&q.config).push(1.0)).xyz();
+    let real = Rotation3::new(pose.0) * truth.tip_position(&t.config) + pose.1;
+    assert!((moved - real).norm() < 0.1, "{moved} vs {real}");
+}
+
+/// A servo that never moved from neutral leaves its own pulley radius invisible: reported as
+/// not determined, with an infinite deviation, not a confident value.
+#[test]
+fn a_pulley_whose_servo_never_moved_is_reported_unidentifiable() {
+    let (truth, _) = perturbed();
+    let mut noise = Noise(7);
+    let (mut angles, _) = samples(
+        &truth,
+        60,
+        (Vector3::zeros(), Vector3::zeros()),
+        0.0,
+        &mut noise,
+    );
+    for row in angles.chunks_mut(6) {
+        row[2] = 90.0;
+    }
+    let tips: Vec<Vector3<f64>> = angles
+        .chunks(6)
+        .map(|row| truth.tip_position(&truth.config_from_servo_angles(row).unwrap().config))
+        .collect();
+    let options = CalibrationOptions {
+        groups: vec![Group::PulleyRadiusMmPerTendon],
+        ..CalibrationOptions::default()
+    };
+    let fit = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+    let blind = &fit.parameters[2];
+    assert!(blind.std.is_infinite() && blind.value == 25.5, "{blind:?}");
+    assert!(
+        fit.warnings
+            .iter()
+            .any(|w| w.starts_with("pulley_radius_mm/tendon[2] has no effect")),
+        "{:?}",
+        fit.warnings
+    );
+    assert!(
+        fit.parameters
+            .iter()
+            .enumerate()
+            .all(|(i, p)| i == 2 || p.std.is_finite())
+    );
+}
+
+#[test]
+fn too_few_samples_bad_rows_and_bad_options_are_errors_or_counted() {
+    let robot = Robot::paper();
+    let options = CalibrationOptions {
+        groups: vec![Group::ServoOffsetDeg, Group::BasePose],
+        ..CalibrationOptions::default()
+    };
+    let angles = vec![90.0; 6 * 3];
+    let tips = vec![Vector3::new(0.0, 0.0, 310.0); 3];
+    let e = calibrate(&robot, &angles, &tips, &options).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "calibrating 12 parameters needs at least 6 samples with finite values in the fit, got 3"
+    );
+    let e = calibrate(&robot, &angles[..12], &tips, &options).unwrap_err();
+    assert!(e.to_string().contains("expected 18"), "{e}");
+    let twice = CalibrationOptions {
+        groups: vec![Group::LengthMm, Group::LengthMm],
+        ..CalibrationOptions::default()
+    };
+    assert!(calibrate(&robot, &angles, &tips, &twice).is_err());
+    assert!("servo_ofset_deg".parse::<Group>().is_err());
+    assert_eq!(
+        "pulley_radius_mm/tendon".parse::<Group>().unwrap(),
+        Group::PulleyRadiusMmPerTendon
+    );
+    // A row with a NaN is skipped and counted.
+    let (truth, _) = perturbed();
+    let mut noise = Noise(11);
+    let (mut angles, mut tips) = samples(
+        &truth,
+        30,
+        (Vector3::zeros(), Vector3::zeros()),
+        0.0,
+        &mut noise,
+    );
+    angles[6 * 4 + 1] = f64::NAN;
+    tips[9].y = f64::NAN;
+    let pulley = CalibrationOptions {
+        groups: vec![Group::PulleyRadiusMm],
+        ..CalibrationOptions::default()
+    };
+    let fit = calibrate(&robot, &angles, &tips, &pulley).unwrap();
+    assert_eq!(fit.skipped, 2);
+    assert!(fit.residuals_mm[4].is_none() && fit.residuals_mm[9].is_none());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    /// Exact, noiseless data from the nominal robot: the fit stays at the nominal values.
+    #[test]
+    fn noiseless_nominal_data_give_the_nominal_parameters(seed in 1u64..u64::MAX) {
+        let robot = Robot::paper();
+        let mut noise = Noise(seed);
+        let (angles, tips) = samples(&robot, 40, (Vector3::zeros(), Vector3::zeros()), 0.0, &mut noise);
+        let options = CalibrationOptions {
+            groups: vec![Group::LengthMm, Group::PulleyRadiusMm, Group::TendonRadiusMm],
+            ..CalibrationOptions::default()
+        };
+        let fit = calibrate(&robot, &angles, &tips, &options).unwrap();
+        for p in &fit.parameters {
+            prop_assert!((p.value - p.nominal).abs() < 1e-6, "{}: {} vs {}", p.name(), p.value, p.nominal);
+        }
+        prop_assert!(fit.rms_mm < 1e-9);
+    }
+
+    /// A rigid transform of every measured tip is absorbed by the base pose alone.
+    #[test]
+    fn a_rigid_transform_of_the_tips_is_absorbed_by_the_base_pose(
+        w in proptest::array::uniform3(-0.3..0.3f64),
+        t in proptest::array::uniform3(-50.0..50.0f64),
+        seed in 1u64..u64::MAX,
+    ) {
+        let robot = Robot::paper();
+        let mut noise = Noise(seed);
+        let pose = (Vector3::from(w), Vector3::from(t));
+        let (angles, tips) = samples(&robot, 30, pose, 0.0, &mut noise);
+        let options = CalibrationOptions {
+            groups: vec![Group::BasePose],
+            ..CalibrationOptions::default()
+        };
+        let fit = calibrate(&robot, &angles, &tips, &options).unwrap();
+        prop_assert!(fit.rms_mm < 1e-6, "rms {} mm", fit.rms_mm);
+        let expected = [w[0], w[1], w[2], t[0], t[1], t[2]];
+        for (p, e) in fit.parameters.iter().zip(expected) {
+            prop_assert!((p.value - e).abs() < 1e-6, "{}: {} vs {e}", p.name(), p.value);
+        }
+    }
+}
