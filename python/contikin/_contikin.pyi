@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -154,6 +154,71 @@ class InverseStaticsResult:
     @property
     def iterations(self) -> int | NDArray[np.uint32]:
         """Newton iterations."""
+
+@final
+class CalibrationResult:
+    """What contikin.calibrate found."""
+
+    @property
+    def robot(self) -> Robot:
+        """The calibrated robot (servo offsets as shifted neutral angles)."""
+    @property
+    def base_pose(self) -> NDArray[np.float64]:
+        """Base frame to measurement frame (4 x 4, mm); identity unless "base_pose" was fitted."""
+    @property
+    def values(self) -> dict[str, float | NDArray[np.float64]]:
+        """Fitted values by group name: a float, an array per segment or tendon, or the 4 x 4 base pose."""
+    @property
+    def std(self) -> dict[str, float | NDArray[np.float64]]:
+        """Standard deviations by group name ("base_pose": its rotation vector in rad, then translation in
+        mm); inf where the data cannot see a parameter."""
+    @property
+    def nominal(self) -> dict[str, float | NDArray[np.float64]]:
+        """The values the fit started from."""
+    @property
+    def rms_mm_before(self) -> float:
+        """RMS tip error of the fitted samples with the nominal parameters (mm)."""
+    @property
+    def rms_mm(self) -> float:
+        """RMS tip error of the fitted samples with the fitted parameters (mm), outliers left out."""
+    @property
+    def holdout_rms_mm(self) -> float | None:
+        """RMS tip error of the held-out samples (mm, outliers left out); None without holdout."""
+    @property
+    def residuals_mm(self) -> NDArray[np.float64]:
+        """Each sample's tip error, model minus measured (M, 3) (mm); NaN rows were skipped."""
+    @property
+    def outliers(self) -> NDArray[np.intp]:
+        """Rows whose error is beyond 4 robust standard deviations."""
+    @property
+    def held_out(self) -> NDArray[np.intp]:
+        """Rows held out of the fit."""
+    @property
+    def warnings(self) -> list[str]:
+        """What the data could not determine, by parameter name."""
+    @property
+    def skipped(self) -> int:
+        """Rows skipped for values that are not finite."""
+    @property
+    def iterations(self) -> int:
+        """Levenberg-Marquardt iterations."""
+
+def calibrate(
+    robot: Robot,
+    servo_angles_deg: ArrayLike,
+    tips_mm: ArrayLike,
+    fit: Sequence[str] = ...,
+    model: Literal["cc"] = "cc",
+    holdout: float = 0.0,
+    loss: Literal["linear", "huber", "soft_l1"] = "soft_l1",
+    loss_scale_mm: float = 1.0,
+    max_iterations: int = 100,
+) -> CalibrationResult:
+    """Fits the robot's parameter groups (length_mm, tendon_radius_mm, hole_angle_offset_rad,
+    pulley_radius_mm or pulley_radius_mm/tendon, servo_offset_deg, base_pose) to commanded servo
+    angles (M, n_tendons) (deg) and measured tips (M, 3) (mm; NaN rows skipped); fit defaults to
+    ("servo_offset_deg", "pulley_radius_mm"). By
+    Levenberg-Marquardt on the constant-curvature model with a robust loss."""
 
 @final
 class Robot:

@@ -431,6 +431,84 @@ def _send(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.ndarray]:
+    """The servo angles (M, n_tendons) and measured tips (M, 3) of a CSV with the columns
+    servo1_deg..servoN_deg and x_mm, y_mm, z_mm (any order; other columns ignored; an empty
+    cell is NaN, and its row is skipped by the fit)."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except OSError as e:
+        raise _Fail(f"cannot read {path}: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise _Fail(f"{path}: not UTF-8 text (expected CSV)") from None
+    if not rows:
+        raise _Fail(f"{path}: empty (expected a header servo1_deg, ..., x_mm, y_mm, z_mm)")
+    header = [h.strip() for h in rows[0]]
+    wanted = [f"servo{i + 1}_deg" for i in range(n_tendons)] + ["x_mm", "y_mm", "z_mm"]
+    missing = [w for w in wanted if w not in header]
+    if missing:
+        raise _Fail(f"{path}: missing column(s) {', '.join(missing)} (the robot has {n_tendons} servos)")
+    index = [header.index(w) for w in wanted]
+    values = np.full((len(rows) - 1, len(wanted)), np.nan)
+    for r, row in enumerate(rows[1:]):
+        for c, i in enumerate(index):
+            cell = row[i].strip() if i < len(row) else ""
+            if cell == "":
+                continue
+            try:
+                values[r, c] = float(cell)
+            except ValueError:
+                raise _Fail(f"{path}: line {r + 2}, column {wanted[c]}: not a number: '{cell}'") from None
+    return values[:, :n_tendons], values[:, n_tendons:]
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    robot = _robot(args)
+    out = _check_writable_file(args.out, "--out") if args.out else None
+    angles, tips = _read_calibration_csv(Path(args.data), robot.n_tendons)
+    try:
+        fit = contikin.calibrate(robot, angles, tips, fit=args.fit, holdout=args.holdout, loss=args.loss,
+                                 loss_scale_mm=args.loss_scale)
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    used = len(tips) - fit.skipped - len(fit.held_out)
+    print(f"calibrated {', '.join(args.fit)} from {used} samples ({fit.skipped} skipped, "
+          f"{len(fit.held_out)} held out), {fit.iterations} iterations")
+    print(f"  {'parameter':<28} {'nominal':>12} {'fitted':>12} {'+/- sigma':>12}")
+    for group in args.fit:
+        nominal, value, std = fit.nominal[group], fit.values[group], fit.std[group]
+        if group == "base_pose":
+            pose = np.asarray(value)
+            rotvec = _rotation_vector(pose[:3, :3])
+            value = np.concatenate([rotvec, pose[:3, 3]])
+            nominal = np.zeros(6)
+        values = np.atleast_1d(value)
+        for k in range(len(values)):
+            name = group if np.ndim(fit.values[group]) == 0 else f"{group}[{k}]"
+            print(f"  {name:<28} {np.atleast_1d(nominal)[k]:12.5g} {values[k]:12.5g} {np.atleast_1d(std)[k]:12.3g}")
+    print(f"  RMS tip error: {fit.rms_mm_before:.4f} mm before, {fit.rms_mm:.4f} mm after"
+          + (f", {fit.holdout_rms_mm:.4f} mm on the held-out samples" if fit.holdout_rms_mm is not None else ""))
+    if len(fit.outliers):
+        print(f"  outliers (rows, 0 = first data row): {_listed([int(i) for i in fit.outliers])}")
+    for w in fit.warnings:
+        print(f"  warning: {w}")
+    if out is not None:
+        text = fit.robot.to_toml()
+        _write_checked(out, "--out", lambda: out.write_text(text, encoding="utf-8"))
+        print(f"wrote the calibrated robot to {out}")
+    return 0
+
+
+def _rotation_vector(r: np.ndarray) -> np.ndarray:
+    """The rotation vector (rad) of a rotation matrix."""
+    angle = math.acos(max(-1.0, min(1.0, (float(np.trace(r)) - 1.0) / 2.0)))
+    if angle < 1e-12:
+        return np.zeros(3)
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * math.sin(angle))
+    return axis * angle
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -507,6 +585,22 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--robot", metavar="FILE",
                     help="robot description with a [backbone] (.toml or .json); default: the tdcr-modeling robot")
     st.set_defaults(run=_statics)
+
+    c = sub.add_parser("calibrate", help="fit the robot's parameters to measured tips (CSV) and write the calibrated robot")
+    c.add_argument("data", metavar="DATA.csv",
+                   help="samples: columns servo1_deg..servoN_deg (commanded) and x_mm, y_mm, z_mm (measured)")
+    c.add_argument("--fit", nargs="+", default=["servo_offset_deg", "pulley_radius_mm"], metavar="GROUP",
+                   choices=["length_mm", "tendon_radius_mm", "hole_angle_offset_rad", "pulley_radius_mm",
+                            "pulley_radius_mm/tendon", "servo_offset_deg", "base_pose"],
+                   help="parameter groups (default: servo_offset_deg pulley_radius_mm): length_mm, tendon_radius_mm, "
+                        "hole_angle_offset_rad, pulley_radius_mm, pulley_radius_mm/tendon, servo_offset_deg, base_pose")
+    c.add_argument("--holdout", type=_finite_float, default=0.0, help="share of samples held out of the fit (0 to 0.9)")
+    c.add_argument("--loss", choices=["linear", "huber", "soft_l1"], default="soft_l1", help="how errors count (default: soft_l1)")
+    c.add_argument("--loss-scale", type=_positive_float, default=1.0, metavar="MM",
+                   help="error beyond which the robust losses stop counting it squared (mm, default 1)")
+    c.add_argument("--out", metavar="FILE", help="write the calibrated robot (TOML) here")
+    robot_option(c)
+    c.set_defaults(run=_calibrate)
 
     t = sub.add_parser("trajectory", help="solve a line or a circle, warm-started point to point")
     shapes = t.add_subparsers(dest="shape", required=True, parser_class=_Parser)

@@ -4,6 +4,7 @@
 mod any_robot;
 mod arrays;
 mod board;
+mod calibration;
 mod paths;
 mod renamed;
 mod robot;
@@ -27,6 +28,8 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_class::<statics::PyStaticsResult>()?;
     m.add_class::<statics::PyInverseStaticsResult>()?;
+    m.add_class::<calibration::PyCalibrationResult>()?;
+    m.add_function(wrap_pyfunction!(calibration::calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(paths::line, m)?)?;
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;
     m.add_function(wrap_pyfunction!(paths::polyline, m)?)?;

@@ -205,13 +205,13 @@ pub struct Calibration<const N: usize> {
     pub base_pose: Matrix4<f64>,
     /// Every fitted parameter, in the order of the groups asked for.
     pub parameters: Vec<FittedParameter>,
-    /// RMS tip error of the fitted samples with the nominal parameters (mm).
+    /// RMS tip error of the fitted samples with the nominal parameters (mm), every one.
     pub rms_mm_before: f64,
-    /// RMS tip error of the fitted samples with the fitted parameters (mm), outliers
-    /// included.
+    /// RMS tip error of the fitted samples with the fitted parameters (mm), outliers left
+    /// out.
     pub rms_mm: f64,
-    /// RMS tip error of the held-out samples with the fitted parameters (mm), when some were
-    /// held out.
+    /// RMS tip error of the held-out samples with the fitted parameters (mm), outliers left
+    /// out, when some were held out.
     pub holdout_rms_mm: Option<f64>,
     /// Each input row's tip error, model minus measured (mm); `None` for a row skipped for
     /// values that are not finite.
@@ -664,18 +664,24 @@ pub fn calibrate<const N: usize>(
         .iter()
         .filter_map(|&r| residuals_mm[r])
         .collect();
-    let held_errors: Vec<Vector3<f64>> =
-        held_rows.iter().filter_map(|&r| residuals_mm[r]).collect();
     let mut sizes: Vec<f64> = fit_errors.iter().map(|e| e.norm()).collect();
     sizes.sort_by(f64::total_cmp);
     let sigma = sizes[sizes.len() / 2] / MAXWELL_MEDIAN;
-    let outliers = finite
+    let outlier = |e: &Vector3<f64>| e.norm() > OUTLIER_SIGMAS * sigma && e.norm() > 1e-9;
+    let outliers: Vec<usize> = finite
         .iter()
         .copied()
-        .filter(|&r| {
-            residuals_mm[r].is_some_and(|e| e.norm() > OUTLIER_SIGMAS * sigma && e.norm() > 1e-9)
-        })
+        .filter(|&r| residuals_mm[r].is_some_and(|e| outlier(&e)))
         .collect();
+    // The RMS errors of the samples that are not outliers.
+    let inliers = |rows: &[usize]| -> Vec<Vector3<f64>> {
+        rows.iter()
+            .filter_map(|&r| residuals_mm[r])
+            .filter(|e| !outlier(e))
+            .collect()
+    };
+    let fit_inliers = inliers(&fitted.rows);
+    let held_inliers = inliers(&held_rows);
     let mut base_pose = Matrix4::identity();
     base_pose
         .fixed_view_mut::<3, 3>(0, 0)
@@ -697,8 +703,8 @@ pub fn calibrate<const N: usize>(
         base_pose,
         parameters,
         rms_mm_before,
-        rms_mm: rms(&fit_errors),
-        holdout_rms_mm: (!held_errors.is_empty()).then(|| rms(&held_errors)),
+        rms_mm: rms(&fit_inliers),
+        holdout_rms_mm: (!held_rows.is_empty()).then(|| rms(&held_inliers)),
         residuals_mm,
         outliers,
         held_out: held_rows,

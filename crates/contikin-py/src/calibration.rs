@@ -1,0 +1,219 @@
+//! `contikin.calibrate`: the robot's parameters fitted to measured tips, from Python.
+
+use contikin::nalgebra::Vector3;
+use contikin::{Calibration, CalibrationOptions, Group, Loss};
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::IntoPyObjectExt;
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::any_robot::{AnyRobot, dispatch};
+use crate::arrays::{RealArray, python_shape, value_error};
+use crate::robot::PyRobot;
+
+/// Reads `(M, width)` values (NaN allowed: such rows are skipped), row-major.
+fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>, usize)> {
+    let view = a.as_array();
+    let shape = view.shape();
+    if shape.len() != 2 || shape[1] != width {
+        return Err(value_error(
+            argument,
+            format!("expected shape (M, {width}), got {}", python_shape(shape)),
+        ));
+    }
+    Ok((view.iter().copied().collect(), shape[0]))
+}
+
+/// What `contikin.calibrate` found.
+#[pyclass(name = "CalibrationResult", module = "contikin", frozen, get_all)]
+pub struct PyCalibrationResult {
+    /// The calibrated robot (servo offsets as shifted neutral angles): what `Robot.to_toml`
+    /// writes and every command takes with `--robot`.
+    robot: Py<PyRobot>,
+    /// Base frame to measurement frame (4 x 4, mm): identity unless "base_pose" was fitted.
+    base_pose: Py<PyArray2<f64>>,
+    /// Fitted values by group name: a float ("pulley_radius_mm"), an array (per segment or
+    /// tendon), or the 4 x 4 transform ("base_pose").
+    values: Py<PyDict>,
+    /// Standard deviations by group name (same shapes; "base_pose": its 6 parameters, the
+    /// rotation vector in rad then the translation in mm); inf where the data cannot see it.
+    std: Py<PyDict>,
+    /// The values the fit started from (the robot's; 0 for offsets and the base pose).
+    nominal: Py<PyDict>,
+    /// RMS tip error of the fitted samples with the nominal parameters (mm).
+    rms_mm_before: f64,
+    /// RMS tip error of the fitted samples with the fitted parameters (mm), outliers left out.
+    rms_mm: f64,
+    /// RMS tip error of the held-out samples (mm, outliers left out), None without `holdout`.
+    holdout_rms_mm: Option<f64>,
+    /// Each sample's tip error, model minus measured `(M, 3)` (mm); NaN rows were skipped.
+    residuals_mm: Py<PyArray2<f64>>,
+    /// Rows whose error is beyond 4 robust standard deviations.
+    outliers: Py<PyArray1<usize>>,
+    /// Rows held out of the fit.
+    held_out: Py<PyArray1<usize>>,
+    /// What the data could not determine, by parameter name.
+    warnings: Vec<String>,
+    /// Rows skipped for values that are not finite.
+    skipped: usize,
+    /// Levenberg-Marquardt iterations.
+    iterations: u32,
+}
+
+#[pymethods]
+impl PyCalibrationResult {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "CalibrationResult(rms_mm_before={:.4}, rms_mm={:.4}, holdout_rms_mm={}, outliers={}, warnings={})",
+            self.rms_mm_before,
+            self.rms_mm,
+            self.holdout_rms_mm
+                .map_or("None".to_string(), |v| format!("{v:.4}")),
+            self.outliers.bind(py).len().unwrap_or(0),
+            self.warnings.len()
+        )
+    }
+}
+
+/// Group name -> value: a float for a one-parameter group, an array otherwise; the base
+/// pose as `pose` (its 4 x 4) when given, else its 6 values.
+fn by_group<'py>(
+    py: Python<'py>,
+    fit: &[contikin::FittedParameter],
+    value: impl Fn(&contikin::FittedParameter) -> f64,
+    pose: Option<&contikin::nalgebra::Matrix4<f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    let mut groups: Vec<Group> = Vec::new();
+    for p in fit {
+        if !groups.contains(&p.group) {
+            groups.push(p.group);
+        }
+    }
+    for g in groups {
+        let values: Vec<f64> = fit.iter().filter(|p| p.group == g).map(&value).collect();
+        let item = match (g, pose) {
+            (Group::PulleyRadiusMm, _) => values[0].into_py_any(py)?,
+            (Group::BasePose, Some(m)) => Array2::from_shape_fn((4, 4), |(r, c)| m[(r, c)])
+                .into_pyarray(py)
+                .into_py_any(py)?,
+            _ => Array1::from_vec(values).into_pyarray(py).into_py_any(py)?,
+        };
+        out.set_item(g.as_str(), item)?;
+    }
+    Ok(out)
+}
+
+fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyCalibrationResult> {
+    let mut residuals = Array2::from_elem((found.residuals_mm.len(), 3), f64::NAN);
+    for (row, e) in found.residuals_mm.iter().enumerate() {
+        if let Some(e) = e {
+            for k in 0..3 {
+                residuals[(row, k)] = e[k];
+            }
+        }
+    }
+    let pose = found.base_pose;
+    let nominal_pose = contikin::nalgebra::Matrix4::identity();
+    Ok(PyCalibrationResult {
+        robot: Py::new(
+            py,
+            PyRobot {
+                inner: AnyRobot::from_description(found.robot.clone().into())
+                    .map_err(|e| value_error("robot", e))?,
+            },
+        )?,
+        base_pose: Array2::from_shape_fn((4, 4), |(r, c)| pose[(r, c)])
+            .into_pyarray(py)
+            .unbind(),
+        values: by_group(py, &found.parameters, |p| p.value, Some(&pose))?.unbind(),
+        std: by_group(py, &found.parameters, |p| p.std, None)?.unbind(),
+        nominal: by_group(py, &found.parameters, |p| p.nominal, Some(&nominal_pose))?.unbind(),
+        rms_mm_before: found.rms_mm_before,
+        rms_mm: found.rms_mm,
+        holdout_rms_mm: found.holdout_rms_mm,
+        residuals_mm: residuals.into_pyarray(py).unbind(),
+        outliers: Array1::from_vec(found.outliers).into_pyarray(py).unbind(),
+        held_out: Array1::from_vec(found.held_out).into_pyarray(py).unbind(),
+        warnings: found.warnings,
+        skipped: found.skipped,
+        iterations: found.iterations,
+    })
+}
+
+/// Fits the robot's parameters to measured tips: `servo_angles_deg` `(M, n_tendons)` (deg,
+/// as commanded), `tips_mm` `(M, 3)` (mm, in the tracker's frame; rows with NaN are skipped
+/// and counted). `fit` names the parameter groups: "length_mm", "tendon_radius_mm",
+/// "hole_angle_offset_rad" (per segment), "pulley_radius_mm" (one for all) or
+/// "pulley_radius_mm/tendon", "servo_offset_deg" (per servo: the angle it really turns to
+/// minus the commanded one), "base_pose" (base frame to measurement frame). `loss`: "linear",
+/// "huber" or "soft_l1" (robust beyond `loss_scale_mm`); `holdout`: the share of samples held
+/// out of the fit and evaluated on its answer. The constant-curvature model (`model="cc"`).
+#[pyfunction]
+#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100))]
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    servo_angles_deg: RealArray<'py>,
+    tips_mm: RealArray<'py>,
+    fit: Vec<String>,
+    model: &str,
+    holdout: f64,
+    loss: &str,
+    loss_scale_mm: f64,
+    max_iterations: i64,
+) -> PyResult<PyCalibrationResult> {
+    if model != "cc" {
+        return Err(value_error(
+            "model",
+            format!(
+                "unknown model {model:?}: expected \"cc\" (calibrating the load-aware \"statics\" model is not built yet)"
+            ),
+        ));
+    }
+    let groups = fit
+        .iter()
+        .map(|name| {
+            name.parse::<Group>()
+                .map_err(|e| value_error("fit", format!("{e}, got '{name}'")))
+        })
+        .collect::<PyResult<Vec<Group>>>()?;
+    if groups.is_empty() {
+        return Err(PyTypeError::new_err(
+            "fit: name at least one parameter group",
+        ));
+    }
+    let loss: Loss = loss
+        .parse()
+        .map_err(|e| value_error("loss", format!("{e}, got '{loss}'")))?;
+    let max_iterations =
+        crate::arrays::count_arg("max_iterations", max_iterations, 1, 100_000)? as u32;
+    let options = CalibrationOptions {
+        groups,
+        loss,
+        loss_scale_mm,
+        holdout,
+        max_iterations,
+    };
+    dispatch!(&robot.inner, r => {
+        let (angles, rows) = table("servo_angles_deg", &servo_angles_deg, r.n_tendons())?;
+        let (flat_tips, tip_rows) = table("tips_mm", &tips_mm, 3)?;
+        if rows != tip_rows {
+            return Err(value_error(
+                "tips_mm",
+                format!("{tip_rows} rows for {rows} rows of servo angles"),
+            ));
+        }
+        let tips: Vec<Vector3<f64>> = flat_tips
+            .chunks_exact(3)
+            .map(|p| Vector3::new(p[0], p[1], p[2]))
+            .collect();
+        let found = py
+            .detach(|| contikin::calibrate(r, &angles, &tips, &options))
+            .map_err(|e| value_error("calibrate", e))?;
+        result(py, found)
+    })
+}

@@ -1,0 +1,117 @@
+"""contikin.calibrate and `contikin calibrate`: synthetic data from a robot whose parameters are
+known, measured with noise, through a tracker pose, with a few gross outliers."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import contikin
+
+OFFSETS_DEG = np.array([2.0, -3.0, 1.0, -1.5, 2.5, -1.0])  # zero sum per segment (see below)
+PULLEY_MM = 25.5 * 1.04
+LENGTHS_MM = np.array([157.0, 153.5])
+
+
+def _truth() -> contikin.Robot:
+    """The paper's robot with 4 % larger pulleys, servo offsets, and lengths off by mm."""
+    segments = contikin.Robot.paper().segments
+    k = 0
+    for s, length in zip(segments, LENGTHS_MM):
+        s["length_mm"] = float(length)
+        for t in s["tendons"]:
+            t["actuator"]["pulley_radius_mm"] = PULLEY_MM
+            t["actuator"]["neutral_deg"] = 90.0 - OFFSETS_DEG[k]
+            k += 1
+    return contikin.Robot(segments)
+
+
+def _data(count: int, sigma: float, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    truth = _truth()
+    angles = 60.0 + 60.0 * rng.random((count, 6))
+    tips = truth.position(truth.config_from_servo_angles(angles))
+    rotation_vector = np.array([0.02, -0.03, 0.05])
+    shift = np.array([5.0, -3.0, 10.0])
+    theta = np.linalg.norm(rotation_vector)
+    k = rotation_vector / theta
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    rotation = np.eye(3) + np.sin(theta) * kx + (1 - np.cos(theta)) * kx @ kx
+    measured = tips @ rotation.T + shift + rng.normal(0.0, sigma, tips.shape)
+    return angles, measured, rotation, shift
+
+
+def test_a_perturbed_robot_is_recovered_and_its_outliers_flagged():
+    sigma = 0.1
+    angles, tips, rotation, shift = _data(500, sigma, seed=3)
+    gross = [17, 123, 250, 333, 480]
+    tips[gross] += [20.0, -20.0, 10.0]
+    tips[40, 1] = np.nan  # a missing measurement: skipped and counted
+    fit = contikin.calibrate(contikin.Robot.paper(), angles, tips,
+                             fit=["servo_offset_deg", "pulley_radius_mm", "length_mm", "base_pose"],
+                             holdout=0.2, loss="soft_l1", loss_scale_mm=0.3)
+    for name, truth in (("servo_offset_deg", OFFSETS_DEG), ("pulley_radius_mm", PULLEY_MM), ("length_mm", LENGTHS_MM)):
+        assert np.all(np.abs(fit.values[name] - truth) <= 3 * fit.std[name]), (name, fit.values[name], fit.std[name])
+    np.testing.assert_allclose(fit.base_pose[:3, :3], rotation, atol=3e-3)
+    np.testing.assert_allclose(fit.base_pose[:3, 3], shift, atol=0.5)
+    noise_rms = sigma * np.sqrt(3)
+    assert abs(fit.holdout_rms_mm - noise_rms) < 0.2 * noise_rms
+    assert fit.rms_mm_before > 5.0
+    assert sorted(fit.outliers.tolist()) == gross
+    assert fit.skipped == 1 and np.isnan(fit.residuals_mm[40]).all()
+    # A segment's three offsets together move its tendons alike: the model cannot see that
+    # common part, and says so.
+    assert any(w.startswith("servo_offset_deg[0], servo_offset_deg[1], servo_offset_deg[2] move") for w in fit.warnings)
+    assert fit.robot.segments[0]["tendons"][0]["actuator"]["pulley_radius_mm"] == pytest.approx(PULLEY_MM, abs=0.05)
+
+
+def test_a_pulley_whose_servo_never_moved_is_not_given_a_value():
+    angles, tips, _, _ = _data(60, 0.0, seed=5)
+    angles[:, 2] = 90.0
+    truth = _truth()
+    tips = truth.position(truth.config_from_servo_angles(angles))
+    fit = contikin.calibrate(contikin.Robot.paper(), angles, tips, fit=["pulley_radius_mm/tendon"])
+    assert np.isinf(fit.std["pulley_radius_mm/tendon"][2])
+    assert fit.values["pulley_radius_mm/tendon"][2] == 25.5
+    assert any(w.startswith("pulley_radius_mm/tendon[2] has no effect") for w in fit.warnings)
+
+
+def test_bad_calibration_input_is_a_clear_error():
+    robot = contikin.Robot.paper()
+    angles, tips, _, _ = _data(20, 0.0, seed=1)
+    with pytest.raises(ValueError, match="fit: calibration parameter group: expected .*'servo_offset_deg'.* got 'servo_ofset_deg'"):
+        contikin.calibrate(robot, angles, tips, fit=["servo_ofset_deg"])
+    with pytest.raises(ValueError, match="calibrating 12 parameters needs at least 6 samples"):
+        contikin.calibrate(robot, angles[:3], tips[:3], fit=["servo_offset_deg", "base_pose"])
+    with pytest.raises(ValueError, match="tips_mm: 19 rows for 20 rows of servo angles"):
+        contikin.calibrate(robot, angles, tips[:19])
+    with pytest.raises(ValueError, match="servo_angles_deg: expected shape \\(M, 6\\)"):
+        contikin.calibrate(robot, angles[:, :5], tips)
+    with pytest.raises(ValueError, match='model: unknown model "statics"'):
+        contikin.calibrate(robot, angles, tips, model="statics")
+    with pytest.raises(ValueError, match="loss: loss: expected 'linear', 'huber' or 'soft_l1', got 'cauchy'"):
+        contikin.calibrate(robot, angles, tips, loss="cauchy")
+
+
+def test_the_command_line_reads_a_tracker_csv_and_writes_the_calibrated_robot(tmp_path):
+    angles, tips, _, _ = _data(200, 0.05, seed=9)
+    data = tmp_path / "samples.csv"
+    header = [f"servo{i + 1}_deg" for i in range(6)] + ["x_mm", "y_mm", "z_mm", "note"]
+    rows = [",".join(header)] + [",".join(f"{v:.6f}" for v in np.concatenate([a, t])) + ",ok" for a, t in zip(angles, tips)]
+    rows[5] = rows[5].replace(rows[5].split(",")[7], "")  # an empty cell: that row is skipped
+    data.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "calibrated.toml"
+    run = subprocess.run([sys.executable, "-m", "contikin.cli", "calibrate", str(data), "--fit", "servo_offset_deg",
+                          "pulley_radius_mm", "length_mm", "base_pose", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "1 skipped" in run.stdout and "pulley_radius_mm " in run.stdout and "base_pose[5]" in run.stdout
+    calibrated = contikin.Robot.from_toml(out.read_text())
+    assert calibrated.segments[0]["tendons"][0]["actuator"]["pulley_radius_mm"] == pytest.approx(PULLEY_MM, abs=0.05)
+    bad = subprocess.run([sys.executable, "-m", "contikin.cli", "calibrate", str(data), "--fit", "lengths"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "invalid choice: 'lengths'" in bad.stderr and "Traceback" not in bad.stderr
+    data.write_text("servo1_deg,x_mm\n1,2\n")
+    missing = subprocess.run([sys.executable, "-m", "contikin.cli", "calibrate", str(data)], capture_output=True, text=True,
+                             timeout=300)
+    assert missing.returncode == 2 and "missing column(s) servo2_deg" in missing.stderr
