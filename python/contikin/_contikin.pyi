@@ -188,6 +188,9 @@ class CalibrationResult:
     def residuals_mm(self) -> NDArray[np.float64]:
         """Each sample's tip error, model minus measured (M, 3) (mm); NaN rows were skipped."""
     @property
+    def residuals_mm_before(self) -> NDArray[np.float64]:
+        """The same with the nominal parameters (M, 3) (mm)."""
+    @property
     def outliers(self) -> NDArray[np.intp]:
         """Rows whose error is beyond 4 robust standard deviations."""
     @property

@@ -466,6 +466,7 @@ def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.nd
 def _calibrate(args: argparse.Namespace) -> int:
     robot = _robot(args)
     out = _check_writable_file(args.out, "--out") if args.out else None
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     angles, tips = _read_calibration_csv(Path(args.data), robot.n_tendons)
     try:
         fit = contikin.calibrate(robot, angles, tips, fit=args.fit, holdout=args.holdout, loss=args.loss,
@@ -497,6 +498,17 @@ def _calibrate(args: argparse.Namespace) -> int:
         text = fit.robot.to_toml()
         _write_checked(out, "--out", lambda: out.write_text(text, encoding="utf-8"))
         print(f"wrote the calibrated robot to {out}")
+    if plot_path is not None:
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            from contikin import plot
+        except ImportError:
+            raise _Fail("--plot needs matplotlib (pip install 'contikin[plot]')") from None
+        figure = plot.calibration(fit, tips)
+        _write_checked(plot_path, "--plot", lambda: figure.savefig(plot_path, dpi=110))
+        print(f"wrote {plot_path}")
     return 0
 
 
@@ -599,6 +611,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--loss-scale", type=_positive_float, default=1.0, metavar="MM",
                    help="error beyond which the robust losses stop counting it squared (mm, default 1)")
     c.add_argument("--out", metavar="FILE", help="write the calibrated robot (TOML) here")
+    c.add_argument("--plot", metavar="FILE",
+                   help="write a picture: errors per sample before and after, as arrows, and the parameters (.png, .pdf, .svg, .jpg)")
     robot_option(c)
     c.set_defaults(run=_calibrate)
 

@@ -12,14 +12,14 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import BatchResult, Robot, StaticsResult
+from contikin import BatchResult, CalibrationResult, Robot, StaticsResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "statics", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -216,3 +216,68 @@ def statics(
     _equal_aspect(ax, np.vstack(points + [np.zeros((1, 3))]))
     ax.legend(loc="upper left", fontsize="small")
     return ax
+
+
+def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | None = None) -> Figure:
+    """A calibration at a glance: each sample's tip error (mm) before and after (outliers
+    circled, held-out samples marked), the errors after as arrows at the measured tips (3-D,
+    scaled to be seen), and the table of parameters (nominal, fitted, +/- sigma)."""
+    import matplotlib.pyplot as plt
+
+    fig = figure if figure is not None else plt.figure(figsize=(13, 4.8))
+    before = np.linalg.norm(fit.residuals_mm_before, axis=1)
+    after = np.linalg.norm(fit.residuals_mm, axis=1)
+    rows = np.arange(len(after))
+    ax = fig.add_subplot(1, 3, 1)
+    ax.semilogy(rows, before, ".", color="tab:gray", ms=3, label=f"nominal (RMS {fit.rms_mm_before:.2f} mm)")
+    ax.semilogy(rows, after, ".", color="tab:blue", ms=3, label=f"calibrated (RMS {fit.rms_mm:.3f} mm)")
+    if len(fit.held_out):
+        ax.semilogy(fit.held_out, after[fit.held_out], "x", color="tab:green", ms=4,
+                    label="held out" + (f" (RMS {fit.holdout_rms_mm:.3f} mm)" if fit.holdout_rms_mm is not None else ""))
+    if len(fit.outliers):
+        ax.semilogy(fit.outliers, after[fit.outliers], "o", mfc="none", color="tab:red", ms=8, label="outliers")
+    ax.set_xlabel("sample")
+    ax.set_ylabel("tip error (mm)")
+    ax.set_title("tip error per sample")
+    ax.legend(fontsize="x-small", loc="best")
+    ax3 = cast("Axes3D", fig.add_subplot(1, 3, 2, projection="3d"))
+    tips = np.asarray(tips_mm, dtype=float)
+    good = np.isfinite(after) & np.isfinite(tips).all(axis=1)
+    inliers = good & ~np.isin(rows, fit.outliers)
+    typical = float(np.median(after[inliers])) if inliers.any() else 1.0
+    span = float(np.ptp(tips[good], axis=0).max()) if good.any() else 1.0
+    scale = 0.05 * span / max(typical, 1e-12)
+    r = fit.residuals_mm[inliers] * scale
+    ax3.quiver(*tips[inliers].T, *r.T, color="tab:blue", linewidth=0.6, arrow_length_ratio=0.2)
+    ax3.set_title(f"errors after, x{scale:.3g} (outliers left out)")
+    ax3.set_xlabel("x (mm)")
+    ax3.set_ylabel("y (mm)")
+    ax3.set_zlabel("z (mm)")
+    if good.any():
+        _equal_aspect(ax3, tips[good])
+    table = fig.add_subplot(1, 3, 3)
+    table.axis("off")
+    cells = []
+    for group, value in fit.values.items():
+        nominal, std = fit.nominal[group], fit.std[group]
+        if group == "base_pose":
+            value = np.asarray(value)[:3, 3]
+            nominal = np.zeros(3)
+            std = np.asarray(std)[3:]
+            names = [f"base_pose {axis} (mm)" for axis in "xyz"]
+        elif np.ndim(value) == 0:
+            names = [group]
+        else:
+            names = [f"{group}[{k}]" for k in range(len(np.atleast_1d(value)))]
+        for name, n, v, s in zip(names, np.atleast_1d(nominal), np.atleast_1d(value), np.atleast_1d(std)):
+            cells.append([name, f"{n:.4g}", f"{v:.5g}", "not seen" if not np.isfinite(s) else f"{s:.2g}"])
+    shown = cells[:24]
+    if shown:
+        t = table.table(cellText=shown, colLabels=["parameter", "nominal", "fitted", "+/- sigma"], loc="center",
+                        colWidths=[0.46, 0.18, 0.2, 0.16])
+        t.auto_set_font_size(False)
+        t.set_fontsize(7)
+        t.scale(1.0, 1.1)
+    table.set_title("parameters" + (f" (first 24 of {len(cells)})" if len(cells) > 24 else ""))
+    fig.tight_layout()
+    return fig

@@ -115,3 +115,28 @@ def test_the_command_line_reads_a_tracker_csv_and_writes_the_calibrated_robot(tm
     missing = subprocess.run([sys.executable, "-m", "contikin.cli", "calibrate", str(data)], capture_output=True, text=True,
                              timeout=300)
     assert missing.returncode == 2 and "missing column(s) servo2_deg" in missing.stderr
+
+
+def test_the_calibration_picture_shows_errors_before_and_after_and_the_parameters(tmp_path):
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    from contikin import plot
+
+    angles, tips, _, _ = _data(300, 0.1, seed=4)
+    tips[[10, 200]] += 15.0
+    fit = contikin.calibrate(contikin.Robot.paper(), angles, tips,
+                             fit=["servo_offset_deg", "pulley_radius_mm", "length_mm", "base_pose"], holdout=0.1)
+    assert fit.rms_mm < 0.2
+    figure = plot.calibration(fit, tips)
+    errors, arrows, table = figure.axes
+    labels = [t.get_text() for t in errors.get_legend().get_texts()]
+    assert labels[0].startswith("nominal (RMS") and labels[1].startswith("calibrated (RMS")
+    assert "held out" in labels[2] and labels[3] == "outliers"
+    assert errors.get_ylabel() == "tip error (mm)"
+    cells = table.tables[0].get_celld()
+    assert cells[(0, 0)].get_text().get_text() == "parameter"
+    assert cells[(7, 0)].get_text().get_text() == "pulley_radius_mm"
+    assert float(cells[(7, 2)].get_text().get_text()) == pytest.approx(fit.values["pulley_radius_mm"], rel=1e-4)
+    path = tmp_path / "calibration.png"
+    figure.savefig(path)
+    assert path.stat().st_size > 10_000

@@ -50,6 +50,8 @@ pub struct PyCalibrationResult {
     holdout_rms_mm: Option<f64>,
     /// Each sample's tip error, model minus measured `(M, 3)` (mm); NaN rows were skipped.
     residuals_mm: Py<PyArray2<f64>>,
+    /// The same with the nominal parameters `(M, 3)` (mm).
+    residuals_mm_before: Py<PyArray2<f64>>,
     /// Rows whose error is beyond 4 robust standard deviations.
     outliers: Py<PyArray1<usize>>,
     /// Rows held out of the fit.
@@ -107,14 +109,19 @@ fn by_group<'py>(
 }
 
 fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyCalibrationResult> {
-    let mut residuals = Array2::from_elem((found.residuals_mm.len(), 3), f64::NAN);
-    for (row, e) in found.residuals_mm.iter().enumerate() {
-        if let Some(e) = e {
-            for k in 0..3 {
-                residuals[(row, k)] = e[k];
+    let table = |rows: &[Option<Vector3<f64>>]| {
+        let mut out = Array2::from_elem((rows.len(), 3), f64::NAN);
+        for (row, e) in rows.iter().enumerate() {
+            if let Some(e) = e {
+                for k in 0..3 {
+                    out[(row, k)] = e[k];
+                }
             }
         }
-    }
+        out
+    };
+    let residuals = table(&found.residuals_mm);
+    let residuals_before = table(&found.residuals_mm_before);
     let pose = found.base_pose;
     let nominal_pose = contikin::nalgebra::Matrix4::identity();
     Ok(PyCalibrationResult {
@@ -135,6 +142,7 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
         rms_mm: found.rms_mm,
         holdout_rms_mm: found.holdout_rms_mm,
         residuals_mm: residuals.into_pyarray(py).unbind(),
+        residuals_mm_before: residuals_before.into_pyarray(py).unbind(),
         outliers: Array1::from_vec(found.outliers).into_pyarray(py).unbind(),
         held_out: Array1::from_vec(found.held_out).into_pyarray(py).unbind(),
         warnings: found.warnings,

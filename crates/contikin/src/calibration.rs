@@ -216,6 +216,8 @@ pub struct Calibration<const N: usize> {
     /// Each input row's tip error, model minus measured (mm); `None` for a row skipped for
     /// values that are not finite.
     pub residuals_mm: Vec<Option<Vector3<f64>>>,
+    /// The same with the nominal parameters (mm).
+    pub residuals_mm_before: Vec<Option<Vector3<f64>>>,
     /// Rows whose error is beyond 4 times the robust spread of the errors (for Gaussian noise
     /// of the same size on each axis about one sample in a thousand).
     pub outliers: Vec<usize>,
@@ -659,6 +661,12 @@ pub fn calibrate<const N: usize>(
     for (&row, e) in finite.iter().zip(&final_errors) {
         residuals_mm[row] = Some(*e);
     }
+    let mut residuals_mm_before = vec![None; tips_mm.len()];
+    if let Some(before) = all.errors::<N>(&nominal, &layout, &x0) {
+        for (&row, e) in finite.iter().zip(&before) {
+            residuals_mm_before[row] = Some(*e);
+        }
+    }
     let fit_errors: Vec<Vector3<f64>> = fitted
         .rows
         .iter()
@@ -706,6 +714,7 @@ pub fn calibrate<const N: usize>(
         rms_mm: rms(&fit_inliers),
         holdout_rms_mm: (!held_rows.is_empty()).then(|| rms(&held_inliers)),
         residuals_mm,
+        residuals_mm_before,
         outliers,
         held_out: held_rows,
         warnings,
