@@ -1,18 +1,36 @@
-//! Calibration with the constant-curvature model: 6 servo offsets, the pulley radius and the
-//! two segment lengths of the paper's robot from 500 samples (synthetic, a perturbed robot
-//! measured with 0.1 mm noise): `cargo bench -p contikin-benches --bench calibration`. The
-//! accuracy test beside it is `crates/contikin/tests/calibration.rs`.
+//! Calibration: 6 servo offsets, the pulley radius and the two segment lengths of the paper's
+//! robot from 500 samples (synthetic, a perturbed robot measured with 0.1 mm noise), with the
+//! constant-curvature model (criterion) and with the load-aware model (the same data re-made
+//! by the statics under gravity, on an assumed spring; timed three times, the median printed:
+//! one run takes seconds): `cargo bench -p contikin-benches --bench calibration`. The
+//! accuracy tests beside it are in `crates/contikin/tests/calibration.rs`.
 
 use std::hint::black_box;
+use std::time::Instant;
 
 use contikin::nalgebra::Vector3;
-use contikin::{CalibrationOptions, Group, Robot, RobotDescription, calibrate};
+use contikin::{
+    BackboneDescription, CalibrationOptions, Group, Loads, Model, Robot, RobotDescription, Rod,
+    StaticsOptions, calibrate,
+};
 use criterion::Criterion;
 
-/// The perturbed robot's servo angles and (noisy) tips, 500 samples.
-fn data() -> (Vec<f64>, Vec<Vector3<f64>>) {
+/// The assumed spring backbone of the demo.
+fn spring() -> BackboneDescription {
+    BackboneDescription {
+        bending_stiffness_nmm2: Some(5e4),
+        torsional_stiffness_nmm2: Some(4e4),
+        axial_stiffness_n: Some(2e4),
+        shear_stiffness_n: Some(1e4),
+        ..BackboneDescription::default()
+    }
+}
+
+/// The perturbed robot's servo angles and (noisy) tips, 500 samples: constant curvature, or
+/// the statics under `loads`.
+fn data(statics: Option<Loads>) -> (Vec<f64>, Vec<Vector3<f64>>) {
     let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
-    let mut d = RobotDescription::from(Robot::paper());
+    let mut d = RobotDescription::from(Robot::paper().with_backbone(spring()).expect("complete"));
     d.segments[0].length_mm += 2.0;
     d.segments[1].length_mm -= 1.5;
     let mut k = 0;
@@ -24,6 +42,7 @@ fn data() -> (Vec<f64>, Vec<Vector3<f64>>) {
         }
     }
     let truth = Robot::<2>::try_from(d).expect("a valid robot");
+    let rod = Rod::from_robot(&truth).expect("a backbone");
     let mut seed = 0x2545_f491_4f6c_dd1d_u64;
     let mut uniform = || {
         seed ^= seed << 13;
@@ -35,21 +54,33 @@ fn data() -> (Vec<f64>, Vec<Vector3<f64>>) {
     let mut tips = Vec::new();
     for _ in 0..500 {
         let row: Vec<f64> = (0..6).map(|_| 60.0 + 60.0 * uniform()).collect();
-        let q = truth
-            .config_from_servo_angles(&row)
-            .expect("in range")
-            .config;
+        let tip = match &statics {
+            None => truth.tip_position(
+                &truth
+                    .config_from_servo_angles(&row)
+                    .expect("in range")
+                    .config,
+            ),
+            Some(loads) => {
+                let d = truth
+                    .tendon_displacements_from_servo_angles(&row)
+                    .expect("in range");
+                rod.solve_displacements(&d, loads, None, &StaticsOptions::default())
+                    .expect("valid")
+                    .tip_mm
+            }
+        };
         // Uniform noise of the same variance as Gaussian noise of 0.1 mm.
         let noise =
             Vector3::new(uniform(), uniform(), uniform()).map(|u| (u - 0.5) * 0.1 * 12f64.sqrt());
-        tips.push(truth.tip_position(&q) + noise);
+        tips.push(tip + noise);
         angles.extend(row);
     }
     (angles, tips)
 }
 
 fn main() {
-    let (angles, tips) = data();
+    let (angles, tips) = data(None);
     let nominal = Robot::paper();
     let options = CalibrationOptions {
         groups: vec![
@@ -78,4 +109,32 @@ fn main() {
         },
     );
     c.final_summary();
+    let weight = Loads {
+        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+        ..Loads::default()
+    };
+    let (angles, tips) = data(Some(weight));
+    let on_spring = Robot::paper().with_backbone(spring()).expect("complete");
+    let statics = CalibrationOptions {
+        model: Model::Statics(weight),
+        ..options
+    };
+    let mut seconds = Vec::new();
+    for _ in 0..3 {
+        let start = Instant::now();
+        let fit = calibrate(&on_spring, &angles, &tips, &statics).expect("enough samples");
+        seconds.push(start.elapsed().as_secs_f64());
+        println!(
+            "statics calibration: RMS {:.3} mm -> {:.3} mm in {} iterations, {:.2} s",
+            fit.rms_mm_before,
+            fit.rms_mm,
+            fit.iterations,
+            seconds[seconds.len() - 1]
+        );
+    }
+    seconds.sort_by(f64::total_cmp);
+    println!(
+        "statics calibration, 9 parameters from 500 samples: median {:.2} s of 3",
+        seconds[1]
+    );
 }

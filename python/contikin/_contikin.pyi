@@ -211,7 +211,8 @@ def calibrate(
     servo_angles_deg: ArrayLike,
     tips_mm: ArrayLike,
     fit: Sequence[str] = ...,
-    model: Literal["cc"] = "cc",
+    model: Literal["cc", "statics"] = "cc",
+    loads: dict[str, ArrayLike] | None = None,
     holdout: float = 0.0,
     loss: Literal["linear", "huber", "soft_l1"] = "soft_l1",
     loss_scale_mm: float = 1.0,
@@ -221,7 +222,9 @@ def calibrate(
     pulley_radius_mm or pulley_radius_mm/tendon, servo_offset_deg, base_pose) to commanded servo
     angles (M, n_tendons) (deg) and measured tips (M, 3) (mm; NaN rows skipped); fit defaults to
     ("servo_offset_deg", "pulley_radius_mm"). By
-    Levenberg-Marquardt on the constant-curvature model with a robust loss."""
+    Levenberg-Marquardt with a robust loss, on the constant-curvature model or (model="statics")
+    the load-aware rod under loads (a dict of tip_force_n, tip_moment_nmm, gravity_mps2), which
+    also fits "bending_stiffness" (per segment, N mm^2)."""
 
 @final
 class Robot:

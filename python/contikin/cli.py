@@ -469,8 +469,13 @@ def _calibrate(args: argparse.Namespace) -> int:
     plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     angles, tips = _read_calibration_csv(Path(args.data), robot.n_tendons)
     try:
-        fit = contikin.calibrate(robot, angles, tips, fit=args.fit, holdout=args.holdout, loss=args.loss,
-                                 loss_scale_mm=args.loss_scale)
+        loads = {name: value for name, value in (("gravity_mps2", args.gravity), ("tip_force_n", args.tip_force))
+                 if value is not None}
+        if loads and args.model != "statics":
+            raise _Fail("--gravity and --tip-force need --model statics")
+        fit = contikin.calibrate(robot, angles, tips, fit=args.fit, model=args.model,
+                                 loads=loads if args.model == "statics" else None, holdout=args.holdout,
+                                 loss=args.loss, loss_scale_mm=args.loss_scale)
     except ValueError as e:
         raise _Fail(str(e)) from None
     used = len(tips) - fit.skipped - len(fit.held_out)
@@ -603,9 +608,16 @@ def _parser() -> argparse.ArgumentParser:
                    help="samples: columns servo1_deg..servoN_deg (commanded) and x_mm, y_mm, z_mm (measured)")
     c.add_argument("--fit", nargs="+", default=["servo_offset_deg", "pulley_radius_mm"], metavar="GROUP",
                    choices=["length_mm", "tendon_radius_mm", "hole_angle_offset_rad", "pulley_radius_mm",
-                            "pulley_radius_mm/tendon", "servo_offset_deg", "base_pose"],
+                            "pulley_radius_mm/tendon", "servo_offset_deg", "base_pose", "bending_stiffness"],
                    help="parameter groups (default: servo_offset_deg pulley_radius_mm): length_mm, tendon_radius_mm, "
-                        "hole_angle_offset_rad, pulley_radius_mm, pulley_radius_mm/tendon, servo_offset_deg, base_pose")
+                        "hole_angle_offset_rad, pulley_radius_mm, pulley_radius_mm/tendon, servo_offset_deg, base_pose, "
+                        "bending_stiffness (with --model statics)")
+    c.add_argument("--model", choices=["cc", "statics"], default="cc",
+                   help="cc (default: constant curvature) or statics (the load-aware rod; needs the robot's backbone)")
+    c.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
+                   help="gravity for --model statics (m/s^2, base frame), e.g. 0 0 -9.81")
+    c.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"),
+                   help="tip force for --model statics (N, base frame)")
     c.add_argument("--holdout", type=_finite_float, default=0.0, help="share of samples held out of the fit (0 to 0.9)")
     c.add_argument("--loss", choices=["linear", "huber", "soft_l1"], default="soft_l1", help="how errors count (default: soft_l1)")
     c.add_argument("--loss-scale", type=_positive_float, default=1.0, metavar="MM",

@@ -88,8 +88,14 @@ def test_bad_calibration_input_is_a_clear_error():
         contikin.calibrate(robot, angles, tips[:19])
     with pytest.raises(ValueError, match="servo_angles_deg: expected shape \\(M, 6\\)"):
         contikin.calibrate(robot, angles[:, :5], tips)
-    with pytest.raises(ValueError, match='model: unknown model "statics"'):
-        contikin.calibrate(robot, angles, tips, model="statics")
+    with pytest.raises(ValueError, match='model: unknown model "static"'):
+        contikin.calibrate(robot, angles, tips, model="static")
+    with pytest.raises(ValueError, match='bending_stiffness.* is a parameter of the load-aware model'):
+        contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"])
+    with pytest.raises(ValueError, match="segment 0: backbone: .*bending_stiffness_nmm2"):
+        contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"], model="statics")
+    with pytest.raises(ValueError, match='loads: unknown load "gravity"'):
+        contikin.calibrate(robot, angles, tips, model="statics", loads={"gravity": [0, 0, -9.81]})
     with pytest.raises(ValueError, match="loss: loss: expected 'linear', 'huber' or 'soft_l1', got 'cauchy'"):
         contikin.calibrate(robot, angles, tips, loss="cauchy")
 
@@ -140,3 +146,21 @@ def test_the_calibration_picture_shows_errors_before_and_after_and_the_parameter
     path = tmp_path / "calibration.png"
     figure.savefig(path)
     assert path.stat().st_size > 10_000
+
+
+def test_the_load_aware_model_recovers_the_spring_stiffness_under_gravity():
+    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    nominal = contikin.Robot(contikin.Robot.paper().segments, backbone=spring)
+    segments = nominal.segments
+    segments[0]["backbone"] = dict(spring, bending_stiffness_nmm2=6e4)
+    segments[1]["backbone"] = dict(spring, bending_stiffness_nmm2=4.5e4)
+    truth = contikin.Robot(segments, backbone=spring)
+    rng = np.random.default_rng(8)
+    angles = 75 + 30 * rng.random((60, 6))
+    gravity = [0.0, 0.0, -9.81]
+    tips = truth.statics(servo_angles_deg=angles, gravity_mps2=gravity).tip_mm + rng.normal(0, 0.05, (60, 3))
+    fit = contikin.calibrate(nominal, angles, tips, fit=["bending_stiffness"], model="statics",
+                             loads={"gravity_mps2": gravity})
+    assert np.all(np.abs(fit.values["bending_stiffness"] - [6e4, 4.5e4]) <= 3 * fit.std["bending_stiffness"])
+    assert fit.rms_mm < 0.1 < fit.rms_mm_before
+    assert fit.robot.segments[0]["backbone"]["bending_stiffness_nmm2"] == pytest.approx(fit.values["bending_stiffness"][0])

@@ -1,7 +1,7 @@
 //! `contikin.calibrate`: the robot's parameters fitted to measured tips, from Python.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Calibration, CalibrationOptions, Group, Loss};
+use contikin::{Calibration, CalibrationOptions, Group, Loads, Loss, Model};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::IntoPyObjectExt;
@@ -24,6 +24,48 @@ fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>,
         ));
     }
     Ok((view.iter().copied().collect(), shape[0]))
+}
+
+/// The loads of the load-aware model from a dict of `tip_force_n`, `tip_moment_nmm` and
+/// `gravity_mps2` (each `(3,)`, base frame); a missing one is zero.
+fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
+    let mut out = Loads::default();
+    let Some(loads) = loads else {
+        return Ok(out);
+    };
+    for (key, value) in loads.iter() {
+        let key: String = key.extract()?;
+        let v: Vec<f64> = value
+            .extract()
+            .map_err(|_| value_error(&format!("loads[{key:?}]"), "expected 3 numbers"))?;
+        let [x, y, z] = v[..] else {
+            return Err(value_error(
+                &format!("loads[{key:?}]"),
+                "expected 3 numbers",
+            ));
+        };
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            return Err(value_error(
+                &format!("loads[{key:?}]"),
+                "values must be finite",
+            ));
+        }
+        let v = Vector3::new(x, y, z);
+        match key.as_str() {
+            "tip_force_n" => out.tip_force_n = v,
+            "tip_moment_nmm" => out.tip_moment_nmm = v,
+            "gravity_mps2" => out.gravity_mps2 = v,
+            _ => {
+                return Err(value_error(
+                    "loads",
+                    format!(
+                        "unknown load {key:?}: expected \"tip_force_n\", \"tip_moment_nmm\" or \"gravity_mps2\""
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// What `contikin.calibrate` found.
@@ -158,9 +200,13 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
 /// "pulley_radius_mm/tendon", "servo_offset_deg" (per servo: the angle it really turns to
 /// minus the commanded one), "base_pose" (base frame to measurement frame). `loss`: "linear",
 /// "huber" or "soft_l1" (robust beyond `loss_scale_mm`); `holdout`: the share of samples held
-/// out of the fit and evaluated on its answer. The constant-curvature model (`model="cc"`).
+/// out of the fit and evaluated on its answer. `model="cc"` (constant curvature) or
+/// `"statics"` (the load-aware rod under `loads`, a dict of `tip_force_n`, `tip_moment_nmm`
+/// and `gravity_mps2`, each `(3,)` in the base frame; the tendons held at the servo angles'
+/// shortenings), which also fits "bending_stiffness" (per segment, N mm^2) and needs the
+/// robot's backbone.
 #[pyfunction]
-#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100))]
+#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
@@ -169,19 +215,27 @@ pub fn calibrate<'py>(
     tips_mm: RealArray<'py>,
     fit: Vec<String>,
     model: &str,
+    loads: Option<Bound<'py, PyDict>>,
     holdout: f64,
     loss: &str,
     loss_scale_mm: f64,
     max_iterations: i64,
 ) -> PyResult<PyCalibrationResult> {
-    if model != "cc" {
-        return Err(value_error(
-            "model",
-            format!(
-                "unknown model {model:?}: expected \"cc\" (calibrating the load-aware \"statics\" model is not built yet)"
-            ),
-        ));
-    }
+    let model = match model {
+        "cc" => {
+            if loads.is_some() {
+                return Err(value_error("loads", "apply to model=\"statics\""));
+            }
+            Model::ConstantCurvature
+        }
+        "statics" => Model::Statics(read_loads(loads.as_ref())?),
+        other => {
+            return Err(value_error(
+                "model",
+                format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
+            ));
+        }
+    };
     let groups = fit
         .iter()
         .map(|name| {
@@ -201,6 +255,7 @@ pub fn calibrate<'py>(
         crate::arrays::count_arg("max_iterations", max_iterations, 1, 100_000)? as u32;
     let options = CalibrationOptions {
         groups,
+        model,
         loss,
         loss_scale_mm,
         holdout,

@@ -16,7 +16,10 @@ use std::{format, vec};
 
 use nalgebra::{DMatrix, DVector, Matrix4, Rotation3, Vector3};
 
-use crate::{Error, Robot, RobotDescription};
+use crate::{
+    BackboneDescription, Error, Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult,
+    Stiffness,
+};
 
 /// A group of parameters to fit; the names are the Python and command-line contract.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -36,11 +39,13 @@ pub enum Group {
     /// The transform from the robot's base frame to the measurement frame: a rotation vector
     /// (rad, 3) and a translation (mm, 3).
     BasePose,
+    /// Each segment's backbone bending stiffness EI (N·mm²): the load-aware model only.
+    BendingStiffness,
 }
 
 impl Group {
     /// Every group's name, in the order [`Group::ALL`] lists them.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 8] = [
         "length_mm",
         "tendon_radius_mm",
         "hole_angle_offset_rad",
@@ -48,10 +53,11 @@ impl Group {
         "pulley_radius_mm/tendon",
         "servo_offset_deg",
         "base_pose",
+        "bending_stiffness",
     ];
 
     /// Every group.
-    pub const ALL: [Group; 7] = [
+    pub const ALL: [Group; 8] = [
         Group::LengthMm,
         Group::TendonRadiusMm,
         Group::HoleAngleOffsetRad,
@@ -59,6 +65,7 @@ impl Group {
         Group::PulleyRadiusMmPerTendon,
         Group::ServoOffsetDeg,
         Group::BasePose,
+        Group::BendingStiffness,
     ];
 
     /// The group's name, e.g. `"servo_offset_deg"`.
@@ -69,7 +76,10 @@ impl Group {
     /// How many parameters the group has on `robot`.
     fn count<const N: usize>(self, robot: &Robot<N>) -> usize {
         match self {
-            Group::LengthMm | Group::TendonRadiusMm | Group::HoleAngleOffsetRad => N,
+            Group::LengthMm
+            | Group::TendonRadiusMm
+            | Group::HoleAngleOffsetRad
+            | Group::BendingStiffness => N,
             Group::PulleyRadiusMm => 1,
             Group::PulleyRadiusMmPerTendon | Group::ServoOffsetDeg => robot.n_tendons(),
             Group::BasePose => 6,
@@ -142,11 +152,24 @@ impl core::str::FromStr for Loss {
     }
 }
 
+/// The model whose tips are fitted to the measured ones.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Model {
+    /// Constant curvature: the servo angles' tendon shortenings fitted to a configuration.
+    ConstantCurvature,
+    /// The load-aware statics (the Cosserat rod with tendons) under these loads, the tendons
+    /// held at the servo angles' shortenings (displacement control); needs the robot's
+    /// backbone.
+    Statics(Loads),
+}
+
 /// Settings of [`calibrate`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct CalibrationOptions {
     /// The groups to fit (each once).
     pub groups: Vec<Group>,
+    /// The model. Default constant curvature.
+    pub model: Model,
     /// How errors count. Default soft-L1.
     pub loss: Loss,
     /// The error (mm) beyond which the robust losses stop counting it squared. Default 1.
@@ -162,6 +185,7 @@ impl Default for CalibrationOptions {
     fn default() -> Self {
         Self {
             groups: vec![Group::ServoOffsetDeg, Group::PulleyRadiusMm],
+            model: Model::ConstantCurvature,
             loss: Loss::SoftL1,
             loss_scale_mm: 1.0,
             holdout: 0.0,
@@ -277,10 +301,32 @@ fn apply<const N: usize>(
                     shift[index - 3] = v;
                 }
             }
+            Group::BendingStiffness => {
+                let st = backbone_of(nominal, index)?;
+                d.segments[index].backbone = Some(BackboneDescription {
+                    bending_stiffness_nmm2: Some(v),
+                    torsional_stiffness_nmm2: Some(st.torsional_nmm2),
+                    axial_stiffness_n: Some(st.axial_n),
+                    shear_stiffness_n: Some(st.shear_n),
+                    ..BackboneDescription::default()
+                });
+            }
         }
     }
     let robot = Robot::try_from(d)?;
     Ok((robot, Rotation3::new(omega), shift))
+}
+
+/// Segment `index`'s backbone stiffness in `d` (its own description or the robot's).
+fn backbone_of(d: &RobotDescription, index: usize) -> Result<Stiffness, Error> {
+    d.segments[index]
+        .backbone
+        .as_ref()
+        .or(d.backbone.as_ref())
+        .ok_or(Error::Calibration {
+            reason: "\"bending_stiffness\" needs the robot's backbone (backbone= or [backbone]) as its start",
+        })?
+        .stiffness(index)
 }
 
 fn tendon(d: &RobotDescription, index: usize) -> &crate::Tendon {
@@ -308,6 +354,7 @@ fn nominal_values(d: &RobotDescription, layout: &Layout) -> Vec<f64> {
             Group::TendonRadiusMm => d.segments[index].tendon_radius_mm,
             Group::PulleyRadiusMm => tendon(d, 0).actuator.pulley_radius_mm,
             Group::PulleyRadiusMmPerTendon => tendon(d, index).actuator.pulley_radius_mm,
+            Group::BendingStiffness => backbone_of(d, index).map_or(0.0, |s| s.bending_nmm2),
             Group::HoleAngleOffsetRad | Group::ServoOffsetDeg | Group::BasePose => 0.0,
         })
         .collect()
@@ -322,25 +369,77 @@ struct Samples<'a> {
 }
 
 impl Samples<'_> {
-    /// Each sample's tip error (mm) under parameters `x`; `None` when the parameters make no
-    /// valid robot or a sample's angles are refused by it.
+    /// Each sample's tip error (mm) under parameters `x` with `model`; `None` when the
+    /// parameters make no valid robot, a sample's angles are refused by it, or (statics) a
+    /// solve does not converge. The statics start from each sample's last answer in `warm`.
     fn errors<const N: usize>(
         &self,
         nominal: &RobotDescription,
         layout: &Layout,
         x: &[f64],
+        model: &Model,
+        warm: &Warm,
     ) -> Option<Vec<Vector3<f64>>> {
         let (robot, rotation, shift) = apply::<N>(nominal, layout, x).ok()?;
+        let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
+        let tips: Vec<Vector3<f64>> = match model {
+            Model::ConstantCurvature => self
+                .rows
+                .iter()
+                .map(|&row| {
+                    let fit = robot.config_from_servo_angles(angles(row)).ok()?;
+                    Some(robot.tip_position(&fit.config))
+                })
+                .collect::<Option<_>>()?,
+            Model::Statics(loads) => {
+                use rayon::prelude::*;
+                let rod = Rod::from_robot(&robot).ok()?;
+                let options = StaticsOptions::default();
+                self.rows
+                    .par_iter()
+                    .map(|&row| {
+                        let d = robot
+                            .tendon_displacements_from_servo_angles(angles(row))
+                            .ok()?;
+                        let start = warm.get(row);
+                        let r = rod
+                            .solve_displacements(&d, loads, start.as_ref(), &options)
+                            .ok()?;
+                        if !r.converged() {
+                            return None;
+                        }
+                        let tip = r.tip_mm;
+                        warm.set(row, r);
+                        Some(tip)
+                    })
+                    .collect::<Option<_>>()?
+            }
+        };
         self.rows
             .iter()
-            .map(|&row| {
-                let angles = &self.angles[row * self.width..(row + 1) * self.width];
-                let fit = robot.config_from_servo_angles(angles).ok()?;
-                let tip = rotation * robot.tip_position(&fit.config) + shift;
-                let e = tip - self.tips[row];
+            .zip(tips)
+            .map(|(&row, tip)| {
+                let e = rotation * tip + shift - self.tips[row];
                 e.iter().all(|v| v.is_finite()).then_some(e)
             })
             .collect()
+    }
+}
+
+/// Each sample's last statics answer, the start of its next solve (the load-aware model).
+struct Warm(Vec<std::sync::Mutex<Option<StaticsResult>>>);
+
+impl Warm {
+    fn new(rows: usize) -> Self {
+        Self((0..rows).map(|_| std::sync::Mutex::new(None)).collect())
+    }
+    fn get(&self, row: usize) -> Option<StaticsResult> {
+        self.0[row].lock().ok().and_then(|s| s.clone())
+    }
+    fn set(&self, row: usize, r: StaticsResult) {
+        if let Ok(mut s) = self.0[row].lock() {
+            *s = Some(r);
+        }
     }
 }
 
@@ -437,6 +536,16 @@ pub fn calibrate<const N: usize>(
             reason: "fit \"pulley_radius_mm\" (one for all) or \"pulley_radius_mm/tendon\", not both",
         });
     }
+    if groups.contains(&Group::BendingStiffness) && options.model == Model::ConstantCurvature {
+        return Err(Error::Calibration {
+            reason: "\"bending_stiffness\" is a parameter of the load-aware model (model \"statics\")",
+        });
+    }
+    if let Model::Statics(_) = options.model {
+        // The backbone's own error says which parameters are missing.
+        Rod::from_robot(robot)?;
+    }
+    let warm = Warm::new(tips_mm.len());
     let layout: Layout = options
         .groups
         .iter()
@@ -444,6 +553,11 @@ pub fn calibrate<const N: usize>(
         .collect();
     let p = layout.len();
     let nominal = RobotDescription::from(robot.clone());
+    if groups.contains(&Group::BendingStiffness) {
+        for k in 0..N {
+            backbone_of(&nominal, k)?;
+        }
+    }
     // Rows with every value finite, split into fitted and held out (evenly spread).
     let finite: Vec<usize> = (0..tips_mm.len())
         .filter(|&r| {
@@ -479,9 +593,9 @@ pub fn calibrate<const N: usize>(
     };
     let x0 = nominal_values(&nominal, &layout);
     let start = fitted
-        .errors::<N>(&nominal, &layout, &x0)
+        .errors::<N>(&nominal, &layout, &x0, &options.model, &warm)
         .ok_or(Error::Calibration {
-            reason: "the nominal robot refuses some of the servo angles (outside their range?)",
+            reason: "the nominal robot refuses some of the servo angles (outside their range?), or, with the statics, has no backbone or a solve failed",
         })?;
     let rms_mm_before = rms(&start);
     let m = fitted.rows.len();
@@ -505,7 +619,7 @@ pub fn calibrate<const N: usize>(
             let mut xc = x.to_vec();
             let h = FD_STEP * (1.0 + x[c].abs());
             xc[c] += h;
-            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &xc) {
+            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &xc, &options.model, &warm) {
                 for (s, (a, b)) in e.iter().zip(at).enumerate() {
                     for k in 0..3 {
                         j[(3 * s + k, c)] = (a[k] - b[k]) / h;
@@ -560,7 +674,7 @@ pub fn calibrate<const N: usize>(
                 .map(|c| if norms[c] > 0.0 { z[c] / norms[c] } else { 0.0 })
                 .collect();
             let trial: Vec<f64> = x.iter().zip(&step).map(|(a, b)| a + b).collect();
-            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &trial) {
+            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &trial, &options.model, &warm) {
                 let c = cost(&e, &w);
                 if c < current {
                     let relative = (current - c) / current.max(f64::MIN_POSITIVE);
@@ -653,7 +767,7 @@ pub fn calibrate<const N: usize>(
         width,
     };
     let final_errors = all
-        .errors::<N>(&nominal, &layout, &x)
+        .errors::<N>(&nominal, &layout, &x, &options.model, &warm)
         .ok_or(Error::Calibration {
             reason: "the calibrated robot refuses some of the servo angles",
         })?;
@@ -662,7 +776,7 @@ pub fn calibrate<const N: usize>(
         residuals_mm[row] = Some(*e);
     }
     let mut residuals_mm_before = vec![None; tips_mm.len()];
-    if let Some(before) = all.errors::<N>(&nominal, &layout, &x0) {
+    if let Some(before) = all.errors::<N>(&nominal, &layout, &x0, &options.model, &warm) {
         for (&row, e) in finite.iter().zip(&before) {
             residuals_mm_before[row] = Some(*e);
         }

@@ -28,7 +28,9 @@ mod text;
 mod trajectory;
 
 #[cfg(feature = "std")]
-pub use calibration::{Calibration, CalibrationOptions, FittedParameter, Group, Loss, calibrate};
+pub use calibration::{
+    Calibration, CalibrationOptions, FittedParameter, Group, Loss, Model, calibrate,
+};
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};

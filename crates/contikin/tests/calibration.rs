@@ -278,3 +278,85 @@ proptest! {
         }
     }
 }
+
+/// The load-aware model: data from the statics of a robot under its own weight whose
+/// backbones are 20 % stiffer and 10 % softer than the nominal spring and whose pulleys are
+/// 4 % larger, 80 samples with 0.05 mm noise: the stiffnesses and the pulley radius come back
+/// within 3 reported deviations, the held-out error falls to the noise.
+#[test]
+fn the_load_aware_model_recovers_the_backbones_bending_stiffness() {
+    use contikin::{BackboneDescription, Loads, Model, Rod, StaticsOptions};
+    let spring = |bending: f64| BackboneDescription {
+        bending_stiffness_nmm2: Some(bending),
+        torsional_stiffness_nmm2: Some(4e4),
+        axial_stiffness_n: Some(2e4),
+        shear_stiffness_n: Some(1e4),
+        ..BackboneDescription::default()
+    };
+    let nominal = Robot::paper().with_backbone(spring(5e4)).unwrap();
+    let mut d = RobotDescription::from(nominal.clone());
+    d.segments[0].backbone = Some(spring(6e4));
+    d.segments[1].backbone = Some(spring(4.5e4));
+    for s in d.segments.iter_mut() {
+        for t in s.tendons.iter_mut() {
+            t.actuator.pulley_radius_mm *= 1.04;
+        }
+    }
+    let truth: Robot<2> = Robot::try_from(d).unwrap();
+    let rod = Rod::from_robot(&truth).unwrap();
+    let loads = Loads {
+        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+        ..Loads::default()
+    };
+    let sigma = 0.05;
+    let mut noise = Noise(21);
+    let (mut angles, mut tips) = (Vec::new(), Vec::new());
+    for _ in 0..80 {
+        let row: Vec<f64> = (0..6).map(|_| 75.0 + 30.0 * noise.uniform()).collect();
+        let shortening = truth.tendon_displacements_from_servo_angles(&row).unwrap();
+        let r = rod
+            .solve_displacements(&shortening, &loads, None, &StaticsOptions::default())
+            .unwrap();
+        assert!(r.converged());
+        tips.push(
+            r.tip_mm + Vector3::new(noise.gaussian(), noise.gaussian(), noise.gaussian()) * sigma,
+        );
+        angles.extend(row);
+    }
+    let options = CalibrationOptions {
+        groups: vec![Group::BendingStiffness, Group::PulleyRadiusMm],
+        model: Model::Statics(loads),
+        holdout: 0.25,
+        ..CalibrationOptions::default()
+    };
+    let start = std::time::Instant::now();
+    let fit = calibrate(&nominal, &angles, &tips, &options).unwrap();
+    let seconds = start.elapsed().as_secs_f64();
+    for (p, truth) in fit.parameters.iter().zip([6e4, 4.5e4, 25.5 * 1.04]) {
+        assert!(
+            (p.value - truth).abs() <= 3.0 * p.std,
+            "{}: {} vs the truth {truth}, σ {}",
+            p.name(),
+            p.value,
+            p.std
+        );
+    }
+    let noise_rms = sigma * 3f64.sqrt();
+    let held = fit.holdout_rms_mm.unwrap();
+    assert!(
+        (held - noise_rms).abs() < 0.2 * noise_rms,
+        "held-out RMS {held} mm"
+    );
+    assert!(fit.rms_mm_before > 1.0, "{}", fit.rms_mm_before);
+    // Not a timed assertion: the figure for the README is the bench's.
+    eprintln!(
+        "statics calibration: {seconds:.2} s, {} iterations",
+        fit.iterations
+    );
+    // The constant-curvature model has no stiffness to fit.
+    let cc = CalibrationOptions {
+        groups: vec![Group::BendingStiffness],
+        ..CalibrationOptions::default()
+    };
+    assert!(calibrate(&nominal, &angles, &tips, &cc).is_err());
+}
