@@ -218,27 +218,16 @@ impl PyStaticsResult {
         let status: Vec<&str> = solved.iter().map(|s| s.result.status.as_str()).collect();
         let residual: Vec<f64> = solved.iter().map(|s| s.result.residual_n).collect();
         let iterations: Vec<u32> = solved.iter().map(|s| s.result.iterations).collect();
-        let (converged, status, residual_n, iterations) = if single {
-            (
-                converged[0]
-                    .into_pyobject(py)?
-                    .to_owned()
-                    .into_any()
-                    .unbind(),
-                status[0].into_pyobject(py)?.into_any().unbind(),
-                residual[0].into_pyobject(py)?.into_any().unbind(),
-                iterations[0].into_pyobject(py)?.into_any().unbind(),
-            )
+        let status = if single {
+            status[0].into_py_any(py)?
         } else {
-            (
-                numpy::PyArray1::from_vec(py, converged).into_any().unbind(),
-                status.into_pyobject(py)?.into_any().unbind(),
-                numpy::PyArray1::from_vec(py, residual).into_any().unbind(),
-                numpy::PyArray1::from_vec(py, iterations)
-                    .into_any()
-                    .unbind(),
-            )
+            status.into_py_any(py)?
         };
+        let (converged, residual_n, iterations) = (
+            per_row(py, converged, single)?,
+            per_row(py, residual, single)?,
+            per_row(py, iterations, single)?,
+        );
         Ok(Self {
             tip_mm: stacked(py, tip, &[3], rows, single),
             tip_rotation: stacked(py, rotation, &[3, 3], rows, single),

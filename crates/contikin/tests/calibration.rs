@@ -63,6 +63,27 @@ fn samples(
     (angles, tips)
 }
 
+/// Every fitted parameter within 3 of its reported deviations of `truth`, and the held-out
+/// RMS error within 20 % of the noise's (σ√3 for σ per axis).
+fn assert_recovered<const N: usize>(fit: &contikin::Calibration<N>, truth: &[f64], sigma: f64) {
+    assert_eq!(fit.parameters.len(), truth.len());
+    for (p, truth) in fit.parameters.iter().zip(truth) {
+        assert!(
+            (p.value - truth).abs() <= 3.0 * p.std,
+            "{}: {} vs the truth {truth}, σ {}",
+            p.name(),
+            p.value,
+            p.std
+        );
+    }
+    let noise_rms = sigma * 3f64.sqrt();
+    let held = fit.holdout_rms_mm.unwrap();
+    assert!(
+        (held - noise_rms).abs() < 0.2 * noise_rms,
+        "held-out RMS {held} mm against the noise's {noise_rms}"
+    );
+}
+
 /// 500 samples, σ = 0.1 mm, 5 gross outliers (20 mm), a base pose, 20 % held out: every
 /// fitted parameter lands within 3 of its reported standard deviations of the truth, the
 /// held-out error falls to the noise (within 20 % of σ√3, the RMS of 3-D noise), the outliers
@@ -103,23 +124,8 @@ fn a_perturbed_robot_is_recovered_within_three_reported_deviations() {
     expected.extend([
         rotation.x, rotation.y, rotation.z, pose.1.x, pose.1.y, pose.1.z,
     ]);
-    assert_eq!(fit.parameters.len(), expected.len());
-    for (p, truth) in fit.parameters.iter().zip(&expected) {
-        assert!(
-            (p.value - truth).abs() <= 3.0 * p.std,
-            "{}: {} vs the truth {truth}, σ {}",
-            p.name(),
-            p.value,
-            p.std
-        );
-        assert!(p.std < 0.5, "{}: σ {}", p.name(), p.std);
-    }
-    let noise_rms = sigma * 3f64.sqrt();
-    let held = fit.holdout_rms_mm.unwrap();
-    assert!(
-        (held - noise_rms).abs() < 0.2 * noise_rms,
-        "held-out RMS {held} mm against the noise's {noise_rms}"
-    );
+    assert_recovered(&fit, &expected, sigma);
+    assert!(fit.parameters.iter().all(|p| p.std < 0.5));
     assert!(fit.rms_mm_before > 5.0, "{}", fit.rms_mm_before);
     let mut flagged = fit.outliers.clone();
     flagged.sort_unstable();
@@ -332,21 +338,7 @@ fn the_load_aware_model_recovers_the_backbones_bending_stiffness() {
     let start = std::time::Instant::now();
     let fit = calibrate(&nominal, &angles, &tips, &options).unwrap();
     let seconds = start.elapsed().as_secs_f64();
-    for (p, truth) in fit.parameters.iter().zip([6e4, 4.5e4, 25.5 * 1.04]) {
-        assert!(
-            (p.value - truth).abs() <= 3.0 * p.std,
-            "{}: {} vs the truth {truth}, σ {}",
-            p.name(),
-            p.value,
-            p.std
-        );
-    }
-    let noise_rms = sigma * 3f64.sqrt();
-    let held = fit.holdout_rms_mm.unwrap();
-    assert!(
-        (held - noise_rms).abs() < 0.2 * noise_rms,
-        "held-out RMS {held} mm"
-    );
+    assert_recovered(&fit, &[6e4, 4.5e4, 25.5 * 1.04], sigma);
     assert!(fit.rms_mm_before > 1.0, "{}", fit.rms_mm_before);
     // Not a timed assertion: the figure for the README is the bench's.
     eprintln!(
