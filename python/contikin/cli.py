@@ -203,6 +203,27 @@ def _demo(args: argparse.Namespace) -> int:
           f"tensions {_fmt(fixed.tensions_n, 2)} N (at least the 0.1 N pretension); "
           f"servo angles {_fmt(fixed.servo_angles_deg, 1)} deg, up to {shift:.1f} deg from the CC ones")
 
+    # Calibration: the paper never prints its pulley radius (25.5 mm is our fit to its table).
+    # A simulated tracker watches a robot whose pulleys are really 26.0 mm and whose servos sit
+    # a few degrees off, 0.1 mm noise and two bad readings; the fit recovers them.
+    true_segments = robot.segments
+    offsets = [[1.5, -2.0, 0.5, -1.0, 2.0, -1.0][k % 6] for k in range(robot.n_tendons)]
+    for k, t in enumerate(t for s in true_segments for t in s["tendons"]):
+        t["actuator"]["pulley_radius_mm"] = 26.0
+        t["actuator"]["neutral_deg"] -= offsets[k]
+    real = Robot(true_segments, robot.convention, robot.coupling)
+    rng = np.random.default_rng(2026)
+    commanded = 60.0 + 60.0 * rng.random((300, robot.n_tendons))
+    measured = real.position(real.config_from_servo_angles(commanded)) + rng.normal(0.0, 0.1, (300, 3))
+    measured[[40, 200]] += [15.0, -10.0, 5.0]
+    cal = contikin.calibrate(robot, commanded, measured, fit=["pulley_radius_mm", "servo_offset_deg"], holdout=0.2)
+    print("\nCalibration from 300 simulated tracker samples (0.1 mm noise, 2 bad readings, 20 % held out):")
+    print(f"  pulley radius {cal.values['pulley_radius_mm']:.3f} +/- {cal.std['pulley_radius_mm']:.3f} mm "
+          f"(nominal {cal.nominal['pulley_radius_mm']:.4g}, simulated 26.0); servo offsets {_fmt(np.atleast_1d(cal.values['servo_offset_deg']), 2)} deg "
+          f"(simulated {_fmt(offsets, 2)}, up to a common offset per segment the model cannot see)")
+    print(f"  tip error {cal.rms_mm_before:.2f} mm before, {cal.rms_mm:.3f} mm after, "
+          f"{cal.holdout_rms_mm:.3f} mm on the held-out samples; outliers found: {cal.outliers.tolist()}")
+
     try:
         import matplotlib
 
@@ -231,6 +252,10 @@ def _demo(args: argparse.Namespace) -> int:
     ax = plot.statics(robot, r.q, [level, weighed], labels=["rod, no gravity", "rod, own weight"], target=target)
     ax.set_title("CC answer held by the servos, on an assumed spring backbone")
     written.append(plot.save(ax, out / "paper_statics.png"))
+    figure = plot.calibration(cal, measured)
+    figure.suptitle("Calibration of the pulley radius and servo offsets from simulated tracker data", fontsize="small")
+    figure.savefig(out / "calibration.png", dpi=110)
+    written.append(out / "calibration.png")
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0

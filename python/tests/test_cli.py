@@ -17,8 +17,13 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "converged" in r.stdout and "Fig. 8 line" in r.stdout
     pngs = sorted(p.name for p in (tmp_path / "pics").glob("*.png"))
-    assert pngs == ["circle_trajectory.png", "line_servo_angles.png", "line_trajectory.png", "paper_statics.png", "paper_target.png"]
+    assert pngs == ["calibration.png", "circle_trajectory.png", "line_servo_angles.png", "line_trajectory.png",
+                    "paper_statics.png", "paper_target.png"]
     assert "under its own weight" in r.stdout and "mm from the target" in r.stdout
+    # The calibration recovers the simulated pulley radius and finds both bad readings.
+    line = next(l for l in r.stdout.splitlines() if l.strip().startswith("pulley radius"))
+    assert abs(float(line.split()[2]) - 26.0) < 0.05, line
+    assert "outliers found: [40, 200]" in r.stdout
     for p in (tmp_path / "pics").glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
