@@ -253,7 +253,6 @@ def _demo(args: argparse.Namespace) -> int:
     ax.set_title("CC answer held by the servos, on an assumed spring backbone")
     written.append(plot.save(ax, out / "paper_statics.png"))
     figure = plot.calibration(cal, measured)
-    figure.suptitle("Calibration of the pulley radius and servo offsets from simulated tracker data", fontsize="small")
     figure.savefig(out / "calibration.png", dpi=110)
     written.append(out / "calibration.png")
     plt.close("all")

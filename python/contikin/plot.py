@@ -270,7 +270,7 @@ def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | No
         else:
             names = [f"{group}[{k}]" for k in range(len(np.atleast_1d(value)))]
         for name, n, v, s in zip(names, np.atleast_1d(nominal), np.atleast_1d(value), np.atleast_1d(std)):
-            cells.append([name, f"{n:.4g}", f"{v:.5g}", "not seen" if not np.isfinite(s) else f"{s:.2g}"])
+            cells.append([name, f"{n:.6g}", f"{v:.6g}", "not seen" if not np.isfinite(s) else f"{s:.2g}"])
     shown = cells[:24]
     if shown:
         t = table.table(cellText=shown, colLabels=["parameter", "nominal", "fitted", "+/- sigma"], loc="center",
