@@ -29,11 +29,16 @@ class Actuator(_ActuatorRequired, total=False):
     speed_deg_per_s: float
 
 
-class Tendon(TypedDict):
-    """One tendon: its hole's angle around the axis (rad) and its servo."""
-
+class _TendonRequired(TypedDict):
     hole_angle_rad: float
     actuator: Actuator
+
+
+class Tendon(_TendonRequired, total=False):
+    """One tendon: its hole's angle around the axis (rad), its servo, and for the statics
+    its axial stiffness EA (N; inextensible when left out)."""
+
+    stiffness_n: float
 
 
 class BackboneDescription(TypedDict, total=False):

@@ -146,3 +146,20 @@ def test_inverse_statics_batches_and_paths_under_load():
         robot.solve_trajectory(targets, q0=[0.1, 0.1, 0.1, 0.1], model="statics")
     with pytest.raises(ValueError, match='loads .* need model="statics"'):
         robot.solve_trajectory(targets, gravity_mps2=gravity)
+
+
+def test_a_compliant_tendon_is_pulled_in_further_by_its_stretch():
+    stiff = contikin.Robot.tdcr_modeling()
+    segments = stiff.segments
+    segments[0]["tendons"][0]["stiffness_n"] = 400.0  # N: EA of a soft tendon
+    soft = contikin.Robot(segments, stiff.convention, stiff.coupling, backbone=stiff.backbone_description)
+    assert soft.segments[0]["tendons"][0]["stiffness_n"] == 400.0
+    assert "stiffness_n" not in soft.segments[0]["tendons"][1]
+    a = stiff.statics(tensions_n=[4.0, 0, 0, 0, 0, 0])
+    b = soft.statics(tensions_n=[4.0, 0, 0, 0, 0, 0])
+    assert_allclose(a.tip_mm, b.tip_mm, atol=1e-12)          # the same shape ...
+    path = 100.0 - a.tendon_displacements_mm[0]
+    assert b.tendon_displacements_mm[0] - a.tendon_displacements_mm[0] == pytest.approx(path * 4.0 / 404.0, rel=1e-9)
+    with pytest.raises(ValueError, match="stiffness_n"):
+        segments[0]["tendons"][0]["stiffness_n"] = 0.0
+        contikin.Robot(segments)

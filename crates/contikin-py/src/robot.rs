@@ -77,6 +77,7 @@ fn segment_from_dict(
         let tendons: Vec<Tendon> = holes
             .into_iter()
             .map(|hole_angle_rad| Tendon {
+                stiffness_n: None,
                 hole_angle_rad,
                 actuator: *actuator,
             })

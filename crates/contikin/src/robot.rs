@@ -189,6 +189,14 @@ pub struct Tendon {
     pub hole_angle_rad: f64,
     /// The servo and pulley that pull it.
     pub actuator: Actuator,
+    /// The tendon's axial stiffness EA (N) for the statics: under tension τ it stretches by
+    /// τ/EA of its length, so the servo must pull it in that much further. `None` (the
+    /// default): inextensible.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub stiffness_n: Option<f64>,
 }
 
 /// One constant-curvature segment with its tendons.
@@ -246,6 +254,7 @@ impl Segment {
         let tendons = hole_angles_rad
             .iter()
             .map(|&hole_angle_rad| Tendon {
+                stiffness_n: None,
                 hole_angle_rad,
                 actuator,
             })
@@ -298,6 +307,9 @@ impl Segment {
                     field: "hole_angle_rad",
                     value: tendon.hole_angle_rad,
                 });
+            }
+            if let Some(k) = tendon.stiffness_n {
+                positive("stiffness_n (a tendon's EA)", k)?;
             }
             let a = &tendon.actuator;
             positive("pulley_radius_mm", a.pulley_radius_mm)?;

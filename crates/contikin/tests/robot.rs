@@ -215,6 +215,7 @@ fn segment_counts_are_checked() {
     let mut eight = segment();
     eight.tendons = (0..8)
         .map(|k| contikin::Tendon {
+            stiffness_n: None,
             hole_angle_rad: k as f64 * 0.785,
             actuator: Actuator::paper(),
         })

@@ -634,3 +634,65 @@ mod inverse {
         }
     }
 }
+
+mod tendon_compliance {
+    use super::*;
+    use contikin::RobotDescription;
+
+    /// A compliant tendon: the same tensions give the same shape, and the servo must pull the
+    /// tendon in further by its stretch, exactly path·(1 − 1/(1 + τ/EA)); displacement control
+    /// of those commands finds the tensions and the shape again.
+    #[test]
+    fn a_stretching_tendon_needs_its_stretch_pulled_in_and_round_trips() {
+        let (robot, stiff) = one_segment(100.0, 8.0, 0.0);
+        let mut d = RobotDescription::from(robot);
+        let ea = 500.0; // N: a soft tendon, 0.6 % stretch at 3 N
+        for t in d.segments[0].tendons.iter_mut() {
+            t.stiffness_n = Some(ea);
+        }
+        let robot: Robot<1> = Robot::try_from(d).unwrap();
+        let soft = Rod::new(
+            &robot,
+            [Backbone {
+                stiffness: niti(),
+                mass_g: 0.0,
+            }],
+        )
+        .unwrap();
+        let o = StaticsOptions::default();
+        let taus = [3.0, 0.0, 0.0];
+        let a = stiff.solve(&taus, &Loads::default(), None, &o).unwrap();
+        let b = soft.solve(&taus, &Loads::default(), None, &o).unwrap();
+        assert!((a.tip_mm - b.tip_mm).norm() < 1e-12);
+        // The path of tendon 0: straight length minus the inextensible shortening.
+        let path = 100.0 - a.tendon_displacements_mm[0];
+        let stretch = path * (1.0 - 1.0 / (1.0 + 3.0 / ea));
+        assert!(
+            (b.tendon_displacements_mm[0] - a.tendon_displacements_mm[0] - stretch).abs() < 1e-12
+        );
+        assert!(stretch > 0.5, "{stretch} mm");
+        // Unloaded tendons do not stretch.
+        assert_eq!(a.tendon_displacements_mm[1], b.tendon_displacements_mm[1]);
+        let commands: Vec<f64> = b
+            .tendon_displacements_mm
+            .iter()
+            .enumerate()
+            .map(|(i, d)| if i == 0 { *d } else { d - 0.5 })
+            .collect();
+        let back = soft
+            .solve_displacements(&commands, &Loads::default(), None, &o)
+            .unwrap();
+        assert!(back.converged());
+        assert!(
+            (back.tensions_n[0] - 3.0).abs() < 1e-6,
+            "{:?}",
+            back.tensions_n
+        );
+        assert!((back.tip_mm - b.tip_mm).norm() < 1e-5);
+        // A stiffness that is not positive is refused.
+        let mut bad = RobotDescription::from(robot.clone());
+        bad.segments[0].tendons[1].stiffness_n = Some(-1.0);
+        let e = Robot::<1>::try_from(bad).unwrap_err();
+        assert!(e.to_string().contains("stiffness_n"), "{e}");
+    }
+}

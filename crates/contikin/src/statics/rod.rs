@@ -55,6 +55,8 @@ pub(super) struct RodTendon {
     pub last_segment: usize,
     /// Its path length on the straight rod (mm): the lengths of the segments it runs through.
     pub straight_mm: f64,
+    /// Its stretch per newton, 1/EA (1/N; 0 for an inextensible tendon).
+    pub compliance_per_n: f64,
 }
 
 /// A robot's backbone and tendons as a Cosserat rod: the robot's geometry (lengths, tendon
@@ -138,6 +140,7 @@ impl<const N: usize> Rod<N> {
                     offset,
                     last_segment: k,
                     straight_mm,
+                    compliance_per_n: t.stiffness_n.map_or(0.0, |ea| 1.0 / ea),
                 });
             }
         }

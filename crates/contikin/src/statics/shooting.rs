@@ -82,8 +82,9 @@ pub struct StaticsResult {
     /// Each tendon's tension (N), robot order: the input under tension control, the answer
     /// under displacement control (0 for a slack tendon).
     pub tensions_n: TendonValues,
-    /// Each tendon's length change, its straight length minus its path length (mm, positive =
-    /// shortened, as in the constant-curvature mapping), robot order.
+    /// Each tendon's length change, its straight length minus its unstretched length (its
+    /// path, less the stretch of a compliant tendon): how far its servo pulled it in (mm,
+    /// positive = shortened, as in the constant-curvature mapping), robot order.
     pub tendon_displacements_mm: TendonValues,
     /// How the solve ended.
     pub status: StaticsStatus,
@@ -112,6 +113,8 @@ pub(super) struct Shot {
     /// Tip equilibrium error: force (N) and moment / total length (N).
     pub residual: Vector6<f64>,
     pub path_lengths_mm: [f64; MAX_TENDONS],
+    /// The tensions it was integrated with (N).
+    pub tensions_n: [f64; MAX_TENDONS],
 }
 
 impl<const N: usize> Rod<N> {
@@ -166,10 +169,15 @@ impl<const N: usize> Rod<N> {
             } else {
                 let f = n - force - loads.tip_force_n;
                 let l = (m - moment - loads.tip_moment_nmm) / scale;
+                let mut tensions = [0.0; MAX_TENDONS];
+                for (t, v) in tensions.iter_mut().zip(tensions_n) {
+                    *t = *v;
+                }
                 return Shot {
                     tip: y,
                     residual: Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z),
                     path_lengths_mm: paths,
+                    tensions_n: tensions,
                 };
             }
         }
@@ -351,11 +359,17 @@ impl<const N: usize> Rod<N> {
     }
 
     /// Each tendon's shortening (mm, positive = pulled in) in an integrated rod: its straight
-    /// length minus its path.
+    /// length minus its unstretched length (its path, less the stretch τ/EA of a compliant
+    /// tendon): what its servo must have pulled in.
     pub(super) fn shortenings(&self, shot: &Shot) -> [f64; MAX_TENDONS] {
         let mut out = [0.0; MAX_TENDONS];
-        for ((o, t), path) in out.iter_mut().zip(&self.tendons).zip(&shot.path_lengths_mm) {
-            *o = t.straight_mm - path;
+        for (((o, t), path), tau) in out
+            .iter_mut()
+            .zip(&self.tendons)
+            .zip(&shot.path_lengths_mm)
+            .zip(&shot.tensions_n)
+        {
+            *o = t.straight_mm - path / (1.0 + tau * t.compliance_per_n);
         }
         out
     }
