@@ -63,10 +63,12 @@ class _SegmentRequired(TypedDict):
 
 class Segment(_SegmentRequired, total=False):
     """One segment as the robot files hold it (what ``Robot.segments`` returns): its tendons,
-    its mass (g, 0 when left out) and its own backbone when it differs from the robot's."""
+    its mass (g, 0 when left out), the point mass at its end (g: its end disk, on the last
+    segment the tip tool) and its own backbone when it differs from the robot's."""
 
     tendons: list[Tendon]
     mass_g: float
+    end_mass_g: float
     backbone: BackboneDescription
 
 
@@ -75,4 +77,5 @@ class SegmentShorthand(_SegmentRequired, total=False):
 
     hole_angles_rad: ArrayLike
     mass_g: float
+    end_mass_g: float
     backbone: BackboneDescription

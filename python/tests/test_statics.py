@@ -163,3 +163,15 @@ def test_a_compliant_tendon_is_pulled_in_further_by_its_stretch():
     with pytest.raises(ValueError, match="stiffness_n"):
         segments[0]["tendons"][0]["stiffness_n"] = 0.0
         contikin.Robot(segments)
+
+
+def test_a_tip_tool_weighs_as_a_tip_force():
+    robot = contikin.Robot.tdcr_modeling()
+    segments = robot.segments
+    segments[1]["end_mass_g"] = 2.0  # a 2 g tool at the tip
+    tooled = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
+    assert tooled.segments[1]["end_mass_g"] == 2.0 and "end_mass_g" not in tooled.segments[0]
+    a = tooled.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=[0, 0, -9.81])
+    b = robot.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], tip_force_n=[0, 0, -2e-3 * 9.81])
+    assert_allclose(a.tip_mm, b.tip_mm, atol=1e-9)
+    assert "end_mass_g = 2.0" in tooled.to_toml()

@@ -148,6 +148,11 @@ fn mg996r_speed() -> f64 {
     MG996R_SPEED_DEG_PER_S
 }
 
+#[cfg(feature = "serde")]
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 impl Actuator {
     /// The paper's actuator: an MG996R servo (0–180°, neutral 90°, 353 deg/s) on a pulley of
     /// 25.5 mm.
@@ -216,6 +221,10 @@ pub struct Segment {
     /// statics. 0 when left out.
     #[cfg_attr(feature = "serde", serde(default))]
     pub mass_g: f64,
+    /// A point mass at the segment's end (g): its end disk, or on the last segment the tip
+    /// tool; its weight acts there in the statics. 0 when left out.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
+    pub end_mass_g: f64,
     /// The segment's own backbone, when it differs from the robot's.
     #[cfg_attr(
         feature = "serde",
@@ -265,6 +274,7 @@ impl Segment {
             bend_limit_rad,
             tendons,
             mass_g: 0.0,
+            end_mass_g: 0.0,
             backbone: None,
         };
         segment.validate(0)?;
@@ -335,12 +345,17 @@ impl Segment {
                 });
             }
         }
-        if !(self.mass_g.is_finite() && (0.0..=crate::MAX_COORDINATE_MM).contains(&self.mass_g)) {
-            return Err(Error::NotFinite {
-                segment: index,
-                field: "mass_g (finite and >= 0)",
-                value: self.mass_g,
-            });
+        for (field, value) in [
+            ("mass_g (finite and >= 0)", self.mass_g),
+            ("end_mass_g (finite and >= 0)", self.end_mass_g),
+        ] {
+            if !(value.is_finite() && (0.0..=crate::MAX_COORDINATE_MM).contains(&value)) {
+                return Err(Error::NotFinite {
+                    segment: index,
+                    field,
+                    value,
+                });
+            }
         }
         if let Some(b) = &self.backbone {
             b.stiffness(index)?;

@@ -696,3 +696,61 @@ mod tendon_compliance {
         assert!(e.to_string().contains("stiffness_n"), "{e}");
     }
 }
+
+mod end_masses {
+    use super::*;
+    use contikin::RobotDescription;
+
+    /// A point mass at a segment's end (its disk; on the last one the tip tool): at the tip it
+    /// is exactly a tip force m·g; at the end of the first of two equal segments it bends the
+    /// cantilever as a point load at a = L/2 does, δ = F·a²(3L − a)/(6EI) at the tip (plus
+    /// the shear F·a/GA), and a robot file carries it.
+    #[test]
+    fn an_end_mass_weighs_where_it_sits() {
+        let base = Robot::tdcr_modeling();
+        let g = Vector3::new(-9.81, 0.0, 0.0);
+        let gravity = Loads {
+            gravity_mps2: g,
+            ..Loads::default()
+        };
+        let with = |segment: usize, grams: f64| {
+            let mut d = RobotDescription::from(base.clone());
+            d.segments[segment].end_mass_g = grams;
+            Rod::from_robot(&Robot::<2>::try_from(d).unwrap()).unwrap()
+        };
+        let o = StaticsOptions::default();
+        let tool = with(1, 0.1).solve(&[0.0; 6], &gravity, None, &o).unwrap();
+        let pushed = Rod::from_robot(&base)
+            .unwrap()
+            .solve(
+                &[0.0; 6],
+                &Loads {
+                    tip_force_n: g * 1e-4,
+                    ..Loads::default()
+                },
+                None,
+                &o,
+            )
+            .unwrap();
+        assert!(
+            (tool.tip_mm - pushed.tip_mm).norm() < 1e-12,
+            "{} vs {}",
+            tool.tip_mm,
+            pushed.tip_mm
+        );
+        let disk = with(0, 0.1).solve(&[0.0; 6], &gravity, None, &o).unwrap();
+        assert!(disk.converged());
+        let k = niti();
+        let (f, a, l) = (9.81e-4, 100.0, 200.0);
+        let expected = f * a * a * (3.0 * l - a) / (6.0 * k.bending_nmm2) + f * a / k.shear_n;
+        assert_relative(-disk.tip_mm.x, expected, 1e-4);
+        let mut d = RobotDescription::from(base.clone());
+        d.segments[0].end_mass_g = 0.1;
+        let text = toml::to_string(&d).unwrap();
+        assert!(text.contains("end_mass_g = 0.1"), "{text}");
+        let back: RobotDescription = toml::from_str(&text).unwrap();
+        assert_eq!(back.segments[0].end_mass_g, 0.1);
+        d.segments[0].end_mass_g = -1.0;
+        assert!(Robot::<2>::try_from(d).is_err());
+    }
+}

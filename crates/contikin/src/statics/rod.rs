@@ -44,6 +44,8 @@ pub(super) struct RodSegment {
     pub kbt: Vector3<f64>,
     /// Mass per length (g/mm).
     pub mass_per_mm: f64,
+    /// The point mass at its end (g).
+    pub end_mass_g: f64,
 }
 
 /// One tendon of the rod.
@@ -101,6 +103,7 @@ impl<const N: usize> Rod<N> {
             kse: Vector3::zeros(),
             kbt: Vector3::zeros(),
             mass_per_mm: 0.0,
+            end_mass_g: 0.0,
         }; N];
         for (i, ((out, s), b)) in segments
             .iter_mut()
@@ -127,6 +130,7 @@ impl<const N: usize> Rod<N> {
                 kse: Vector3::new(shear_n, shear_n, axial_n),
                 kbt: Vector3::new(bending_nmm2, bending_nmm2, torsional_nmm2),
                 mass_per_mm: b.mass_g / s.length_mm,
+                end_mass_g: s.end_mass_g,
             };
         }
         let mut tendons = heapless::Vec::new();

@@ -161,6 +161,8 @@ impl<const N: usize> Rod<N> {
                 visit(s, &y);
             }
             let (force, moment) = self.end_loads(k, &y, tensions_n);
+            // The end's point mass weighs on the backbone point: a force, no moment.
+            let force = force + loads.gravity_mps2 * (segment.end_mass_g * GRAM_MPS2_TO_N);
             let (n, m) = self.wrench(k, &y);
             if k + 1 < N {
                 // The disk carries the tendons tied to it: the internal wrench jumps by their
@@ -200,6 +202,9 @@ impl<const N: usize> Rod<N> {
             n += weight;
             m += middle.cross(&weight);
             start += segment.length_mm;
+            let point = loads.gravity_mps2 * (segment.end_mass_g * GRAM_MPS2_TO_N);
+            n += point;
+            m += Vector3::new(0.0, 0.0, start).cross(&point);
         }
         for (t, &tau) in self.tendons.iter().zip(tensions_n) {
             let pull = Vector3::new(0.0, 0.0, -tau);
@@ -215,7 +220,7 @@ impl<const N: usize> Rod<N> {
         let weight: f64 = self
             .segments
             .iter()
-            .map(|s| s.mass_per_mm * s.length_mm * GRAM_MPS2_TO_N)
+            .map(|s| (s.mass_per_mm * s.length_mm + s.end_mass_g) * GRAM_MPS2_TO_N)
             .sum::<f64>()
             * loads.gravity_mps2.norm();
         1.0 + tensions_n.iter().sum::<f64>()
