@@ -2,13 +2,16 @@
 //!
 //! Each sample is the servo angles commanded (deg) and the tip a tracker measured (mm, in the
 //! tracker's frame). The model maps the angles to tendon shortenings (eq. 8, through each
-//! servo's offset and pulley), fits the constant-curvature configuration to them, and puts its
-//! tip through the base pose (base frame → tracker frame). Levenberg–Marquardt moves the chosen
-//! parameter groups ([`Group`]) to minimise a robust sum of the tip errors (iteratively
-//! reweighted: [`Loss`]); the Jacobian is by forward differences. The standard deviations come
-//! from the Jacobian at the answer and the residuals' variance; a parameter the data cannot see
-//! (its column zero, or in a direction of the Jacobian that the data do not constrain) is named
-//! in a warning and gets an infinite standard deviation instead of a confident value.
+//! servo's offset and pulley), then to a tip: the constant-curvature configuration fitted to
+//! them, or the load-aware statics holding them ([`Model`]); the tip goes through the base pose
+//! (base frame → tracker frame). Levenberg–Marquardt moves the chosen parameter groups
+//! ([`Group`]) to minimise a robust sum of the tip errors (iteratively reweighted: [`Loss`]);
+//! the Jacobian is by forward differences. The standard deviations come from the Jacobian at
+//! the answer and the residuals' variance. A parameter the data cannot see (its column zero, or
+//! a direction of the Jacobian the data do not constrain that is that parameter alone) is named
+//! in a warning and gets an infinite standard deviation instead of a confident value; a
+//! combination of several that the data do not constrain is named, and stays at its nominal
+//! value.
 
 use std::string::{String, ToString};
 use std::vec::Vec;
@@ -120,7 +123,7 @@ impl Loss {
     pub const NAMES: [&'static str; 3] = ["linear", "huber", "soft_l1"];
 
     /// The weight of a sample whose tip error is `e` (mm) at scale `s` (mm), in the
-    /// reweighted least squares: ρ'(e²)/1 for the loss ρ.
+    /// reweighted least squares: dρ/d(e²) for the loss ρ(e²) (1 for squared errors).
     fn weight(self, e: f64, s: f64) -> f64 {
         match self {
             Loss::Linear => 1.0,
