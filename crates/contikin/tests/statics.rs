@@ -456,17 +456,23 @@ mod inverse {
     use super::*;
     use contikin::{BackboneDescription, InverseStaticsOptions};
 
-    fn spring_robot() -> (Robot<2>, Rod<2>) {
+    /// The paper's robot on the demo's assumed spring, with axial stiffness `axial_n` (N;
+    /// the demo's is 2e4).
+    fn spring_robot_with(axial_n: f64) -> (Robot<2>, Rod<2>) {
         let spring = BackboneDescription {
             bending_stiffness_nmm2: Some(5e4),
             torsional_stiffness_nmm2: Some(4e4),
-            axial_stiffness_n: Some(2e4),
+            axial_stiffness_n: Some(axial_n),
             shear_stiffness_n: Some(1e4),
             ..BackboneDescription::default()
         };
         let robot = Robot::paper().with_backbone(spring).unwrap();
         let rod = Rod::from_robot(&robot).unwrap();
         (robot, rod)
+    }
+
+    fn spring_robot() -> (Robot<2>, Rod<2>) {
+        spring_robot_with(2e4)
     }
 
     fn gravity() -> Loads {
@@ -575,15 +581,7 @@ mod inverse {
     /// iteration, whose Jacobian comes from the rod, gets there.
     #[test]
     fn a_soft_axial_spring_far_from_the_cc_model_still_converges() {
-        let spring = BackboneDescription {
-            bending_stiffness_nmm2: Some(5e4),
-            torsional_stiffness_nmm2: Some(4e4),
-            axial_stiffness_n: Some(2e3),
-            shear_stiffness_n: Some(1e4),
-            ..BackboneDescription::default()
-        };
-        let robot = Robot::paper().with_backbone(spring).unwrap();
-        let rod = Rod::from_robot(&robot).unwrap();
+        let (robot, rod) = spring_robot_with(2e3);
         let target = Vector3::new(100.0, -100.0, 230.0);
         let r = rod
             .solve_inverse(
