@@ -217,6 +217,7 @@ def calibrate(
     loss: Literal["linear", "huber", "soft_l1"] = "soft_l1",
     loss_scale_mm: float = 1.0,
     max_iterations: int = 100,
+    progress: Callable[[int, float], object] | None = None,
 ) -> CalibrationResult:
     """Fits the robot's parameter groups (length_mm, tendon_radius_mm, hole_angle_offset_rad,
     pulley_radius_mm or pulley_radius_mm/tendon, servo_offset_deg, base_pose) to commanded servo
@@ -224,7 +225,8 @@ def calibrate(
     ("servo_offset_deg", "pulley_radius_mm"). By
     Levenberg-Marquardt with a robust loss, on the constant-curvature model or (model="statics")
     the load-aware rod under loads (a dict of tip_force_n, tip_moment_nmm, gravity_mps2), which
-    also fits "bending_stiffness" (per segment, N mm^2)."""
+    also fits "bending_stiffness" (per segment, N mm^2). progress(iteration, rms_mm) is called
+    before each iteration (when given), and Ctrl-C checked."""
 
 @final
 class Robot:

@@ -497,9 +497,13 @@ def _calibrate(args: argparse.Namespace) -> int:
                  if value is not None}
         if loads and args.model != "statics":
             raise _Fail("--gravity and --tip-force need --model statics")
+        def report(iteration: int, rms_mm: float) -> None:
+            print(f"  iteration {iteration}: RMS tip error {rms_mm:.4f} mm", file=sys.stderr)
+
         fit = contikin.calibrate(robot, angles, tips, fit=args.fit, model=args.model,
                                  loads=loads if args.model == "statics" else None, holdout=args.holdout,
-                                 loss=args.loss, loss_scale_mm=args.loss_scale)
+                                 loss=args.loss, loss_scale_mm=args.loss_scale,
+                                 progress=report if args.model == "statics" or sys.stderr.isatty() else None)
     except ValueError as e:
         raise _Fail(str(e)) from None
     used = len(tips) - fit.skipped - len(fit.held_out)

@@ -164,3 +164,19 @@ def test_the_load_aware_model_recovers_the_spring_stiffness_under_gravity():
     assert np.all(np.abs(fit.values["bending_stiffness"] - [6e4, 4.5e4]) <= 3 * fit.std["bending_stiffness"])
     assert fit.rms_mm < 0.1 < fit.rms_mm_before
     assert fit.robot.segments[0]["backbone"]["bending_stiffness_nmm2"] == pytest.approx(fit.values["bending_stiffness"][0])
+
+
+def test_progress_is_reported_and_an_error_in_it_stops_the_fit():
+    angles, tips, _, _ = _data(50, 0.05, seed=12)
+    seen = []
+    fit = contikin.calibrate(contikin.Robot.paper(), angles, tips, fit=["pulley_radius_mm"],
+                             progress=lambda i, rms: seen.append((i, rms)))
+    assert [i for i, _ in seen] == list(range(len(seen))) and len(seen) >= fit.iterations
+    assert seen[0][1] == pytest.approx(fit.rms_mm_before)
+
+    def stop(i: int, rms: float) -> None:
+        if i == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        contikin.calibrate(contikin.Robot.paper(), angles, tips, fit=["pulley_radius_mm"], progress=stop)

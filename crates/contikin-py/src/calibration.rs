@@ -204,9 +204,10 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
 /// `"statics"` (the load-aware rod under `loads`, a dict of `tip_force_n`, `tip_moment_nmm`
 /// and `gravity_mps2`, each `(3,)` in the base frame; the tendons held at the servo angles'
 /// shortenings), which also fits "bending_stiffness" (per segment, N mm^2) and needs the
-/// robot's backbone.
+/// robot's backbone. `progress(iteration, rms_mm)`, when given, is called before each
+/// iteration (the GIL released between calls); Ctrl-C is checked there too.
 #[pyfunction]
-#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100))]
+#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
@@ -220,7 +221,9 @@ pub fn calibrate<'py>(
     loss: &str,
     loss_scale_mm: f64,
     max_iterations: i64,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<PyCalibrationResult> {
+    let progress = progress.map(Bound::unbind);
     let model = match model {
         "cc" => {
             if loads.is_some() {
@@ -274,9 +277,28 @@ pub fn calibrate<'py>(
             .chunks_exact(3)
             .map(|p| Vector3::new(p[0], p[1], p[2]))
             .collect();
-        let found = py
-            .detach(|| contikin::calibrate(r, &angles, &tips, &options))
-            .map_err(|e| value_error("calibrate", e))?;
-        result(py, found)
+        // A Python error in the callback (or Ctrl-C) stops the fit and is raised.
+        let mut raised: Option<PyErr> = None;
+        let found = py.detach(|| {
+            contikin::calibrate_with_progress(r, &angles, &tips, &options, |iteration, rms_mm| {
+                Python::attach(|py| {
+                    let outcome = py.check_signals().and_then(|()| match &progress {
+                        Some(f) => f.call1(py, (iteration, rms_mm)).map(|_| ()),
+                        None => Ok(()),
+                    });
+                    match outcome {
+                        Ok(()) => true,
+                        Err(e) => {
+                            raised = Some(e);
+                            false
+                        }
+                    }
+                })
+            })
+        });
+        if let Some(e) = raised {
+            return Err(e);
+        }
+        result(py, found.map_err(|e| value_error("calibrate", e))?)
     })
 }

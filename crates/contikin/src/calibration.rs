@@ -505,6 +505,19 @@ pub fn calibrate<const N: usize>(
     tips_mm: &[Vector3<f64>],
     options: &CalibrationOptions,
 ) -> Result<Calibration<N>, Error> {
+    calibrate_with_progress(robot, servo_angles_deg, tips_mm, options, |_, _| true)
+}
+
+/// [`calibrate`], calling `progress(iteration, rms_mm)` before each Levenberg–Marquardt
+/// iteration with the RMS tip error so far (mm, every fitted sample); returning false stops
+/// the fit there (the answer so far is returned, as after the last iteration).
+pub fn calibrate_with_progress<const N: usize>(
+    robot: &Robot<N>,
+    servo_angles_deg: &[f64],
+    tips_mm: &[Vector3<f64>],
+    options: &CalibrationOptions,
+    mut progress: impl FnMut(u32, f64) -> bool,
+) -> Result<Calibration<N>, Error> {
     let width = robot.n_tendons();
     if servo_angles_deg.len() != tips_mm.len() * width {
         return Err(Error::WrongLength {
@@ -660,6 +673,9 @@ pub fn calibrate<const N: usize>(
     let mut lambda = 1e-3;
     let mut iterations = 0;
     while iterations < options.max_iterations {
+        if !progress(iterations, rms(&errors)) {
+            break;
+        }
         iterations += 1;
         let w = weights(&errors);
         let current = cost(&errors, &w);
