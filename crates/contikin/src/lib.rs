@@ -12,6 +12,7 @@ mod arc;
 mod calibration;
 mod closed_form;
 mod config;
+mod control;
 mod error;
 mod ik;
 mod kinematics;
@@ -33,6 +34,7 @@ pub use calibration::{
     calibrate_with_progress,
 };
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
+pub use control::{Command, ControllerOptions, Hold, JacobianSource, TipController};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};

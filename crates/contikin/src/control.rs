@@ -1,0 +1,289 @@
+//! Closed-loop tip control: resolved-rate steps on the measured tip error, in servo angles.
+//!
+//! Each cycle takes the measured tip (mm) and the servo angles now commanded (deg), and
+//! returns the next command: Δa = g·Jᵀ(JJᵀ + λ²I)⁻¹·e (damped least squares on the error e to
+//! the target), with J = d tip / d servo angle either from the model (constant curvature, by
+//! forward differences at the current angles) or estimated online (Broyden's update from each
+//! measured move, started from the model's; Yip & Camarillo 2014). The step is shrunk so that
+//! no servo turns faster than its `speed_deg_per_s` allows in one period and no command leaves
+//! its servo's range. A missing measurement, an error growing for several cycles, or a step
+//! the range leaves no room for holds the last command and says why.
+//!
+//! The gain rule: with a measurement `L` cycles late, the loop x ← x − g·x(k−L) is stable for
+//! g < 2·sin(π / (2(2L + 1))): 2 with no latency, 0.62 with 2 cycles. Gains in (0, 1] are
+//! accepted; [`ControllerOptions::gain`] documents the choice.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use crate::{Error, MAX_TENDONS, Robot, TendonValues};
+
+/// Where the controller's Jacobian comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JacobianSource {
+    /// The model's, at the current angles, every cycle.
+    Model,
+    /// Estimated from the measured moves (Broyden), started from the model's.
+    Broyden,
+}
+
+/// Settings of a [`TipController`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerOptions {
+    /// The share of the error corrected per cycle, in (0, 1]. Default 0.5: stable with up to
+    /// 2 cycles of latency (limit 0.62).
+    pub gain: f64,
+    /// Damping λ of the least-squares step (mm): steps stay bounded near singular poses.
+    /// Default 1.
+    pub damping_mm: f64,
+    /// The control period (s): with each servo's speed, the largest step per cycle. Default
+    /// 0.02.
+    pub period_s: f64,
+    /// The Jacobian. Default the model's.
+    pub jacobian: JacobianSource,
+    /// Cycles the error may grow (by more than 1 mm over the best so far) before the
+    /// controller holds. Default 5.
+    pub growth_cycles: u32,
+}
+
+impl Default for ControllerOptions {
+    fn default() -> Self {
+        Self {
+            gain: 0.5,
+            damping_mm: 1.0,
+            period_s: 0.02,
+            jacobian: JacobianSource::Model,
+            growth_cycles: 5,
+        }
+    }
+}
+
+/// Why the controller holds the last command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hold {
+    /// No measurement this cycle.
+    SensorDropout,
+    /// The error grew for [`ControllerOptions::growth_cycles`] cycles.
+    ErrorGrowing,
+    /// The servo ranges leave no room for a step toward the target.
+    AtServoLimit,
+}
+
+impl Hold {
+    /// `"sensor-dropout"`, `"error-growing"` or `"at-servo-limit"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Hold::SensorDropout => "sensor-dropout",
+            Hold::ErrorGrowing => "error-growing",
+            Hold::AtServoLimit => "at-servo-limit",
+        }
+    }
+}
+
+/// One cycle's decision.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Send these servo angles (deg, robot order): inside every servo's range, no faster
+    /// than its speed.
+    Move(TendonValues),
+    /// Keep the last command, for this reason.
+    Hold(Hold),
+}
+
+/// A resolved-rate tip controller on a model robot.
+#[derive(Clone, Debug)]
+pub struct TipController<const N: usize> {
+    model: Robot<N>,
+    options: ControllerOptions,
+    /// The Broyden estimate (columns past `n_tendons` zero).
+    estimate: Option<SMatrix<f64, 3, MAX_TENDONS>>,
+    /// The last command and the tip measured before it.
+    last: Option<(SVector<f64, MAX_TENDONS>, Vector3<f64>)>,
+    best_error_mm: f64,
+    growing: u32,
+}
+
+/// Relative step of the model Jacobian's differences (deg).
+const FD_STEP_DEG: f64 = 1e-4;
+
+impl<const N: usize> TipController<N> {
+    /// A controller on `model` (its tendon map, servo ranges and speeds). Options out of range
+    /// are errors.
+    pub fn new(model: Robot<N>, options: ControllerOptions) -> Result<Self, Error> {
+        for (what, value, ok) in [
+            (
+                "gain (0 < gain <= 1)",
+                options.gain,
+                options.gain > 0.0 && options.gain <= 1.0,
+            ),
+            (
+                "damping_mm (finite, >= 0)",
+                options.damping_mm,
+                options.damping_mm.is_finite() && options.damping_mm >= 0.0,
+            ),
+            (
+                "period_s (finite, > 0)",
+                options.period_s,
+                options.period_s.is_finite() && options.period_s > 0.0,
+            ),
+        ] {
+            if !ok {
+                return Err(Error::PathInput {
+                    what: "controller options",
+                    reason: what,
+                    value,
+                });
+            }
+        }
+        Ok(Self {
+            model,
+            options,
+            estimate: None,
+            last: None,
+            best_error_mm: f64::INFINITY,
+            growing: 0,
+        })
+    }
+
+    /// The model's tip Jacobian in the servo angles at `angles` (mm/deg), by forward
+    /// differences of the constant-curvature model.
+    pub fn model_jacobian(
+        &self,
+        angles_deg: &[f64],
+    ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
+        let tip = |a: &[f64]| -> Result<Vector3<f64>, Error> {
+            Ok(self
+                .model
+                .tip_position(&self.model.config_from_servo_angles(a)?.config))
+        };
+        let n = self.model.n_tendons();
+        let at = tip(angles_deg)?;
+        let mut j = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
+        let mut a = [0.0; MAX_TENDONS];
+        a[..n].copy_from_slice(angles_deg);
+        for c in 0..n {
+            let actuator = &self.model.tendons().nth(c).expect("c < n").actuator;
+            // Step inward from the range's edge.
+            let h = if a[c] + FD_STEP_DEG <= actuator.max_deg {
+                FD_STEP_DEG
+            } else {
+                -FD_STEP_DEG
+            };
+            a[c] += h;
+            j.set_column(c, &((tip(&a[..n])? - at) / h));
+            a[c] -= h;
+        }
+        Ok(j)
+    }
+
+    /// One control cycle: the next command toward `target_mm` from the tip `measured_mm`
+    /// (None when the sensor gave nothing) with `angles_deg` commanded now (robot order, each
+    /// inside its range).
+    pub fn step(
+        &mut self,
+        target_mm: &Vector3<f64>,
+        measured_mm: Option<&Vector3<f64>>,
+        angles_deg: &[f64],
+    ) -> Result<Command, Error> {
+        let n = self.model.n_tendons();
+        if angles_deg.len() != n {
+            return Err(Error::WrongLength {
+                what: "servo angles",
+                expected: n,
+                found: angles_deg.len(),
+            });
+        }
+        self.model.check_servo_angles(angles_deg)?;
+        let Some(measured) = measured_mm else {
+            return Ok(Command::Hold(Hold::SensorDropout));
+        };
+        if let Some(index) = target_mm
+            .iter()
+            .chain(measured.iter())
+            .position(|v| !v.is_finite())
+        {
+            return Err(Error::NonFiniteInput {
+                what: "target and measured tip",
+                index,
+            });
+        }
+        let error = target_mm - measured;
+        let size = error.norm();
+        if size > self.best_error_mm + 1.0 {
+            self.growing += 1;
+            if self.growing >= self.options.growth_cycles {
+                return Ok(Command::Hold(Hold::ErrorGrowing));
+            }
+        } else {
+            self.growing = 0;
+        }
+        self.best_error_mm = self.best_error_mm.min(size);
+        let mut now = SVector::<f64, MAX_TENDONS>::zeros();
+        now.as_mut_slice()[..n].copy_from_slice(angles_deg);
+        let j = match self.options.jacobian {
+            JacobianSource::Model => self.model_jacobian(angles_deg)?,
+            JacobianSource::Broyden => {
+                let mut j = match self.estimate {
+                    Some(j) => j,
+                    None => self.model_jacobian(angles_deg)?,
+                };
+                if let Some((before, tip_before)) = self.last {
+                    let da = now - before;
+                    let norm = da.norm_squared();
+                    if norm > 0.0 {
+                        j += (measured - tip_before - j * da) * (da.transpose() / norm);
+                    }
+                }
+                self.estimate = Some(j);
+                j
+            }
+        };
+        // Damped least squares over the servos that can move: one at its range's edge and
+        // pushed past it is held there and the step solved again without it.
+        let lambda = self.options.damping_mm * self.options.damping_mm;
+        let mut free = j;
+        let mut step = SVector::<f64, MAX_TENDONS>::zeros();
+        for _ in 0..=n {
+            let gram = free * free.transpose();
+            let Some(y) = (gram + Matrix3::identity() * lambda)
+                .cholesky()
+                .map(|c| c.solve(&error))
+            else {
+                return Ok(Command::Hold(Hold::AtServoLimit));
+            };
+            step = free.transpose() * y * self.options.gain;
+            let mut pinned = false;
+            for (i, t) in self.model.tendons().enumerate() {
+                let a = &t.actuator;
+                let to = now[i] + step[i];
+                if (to > a.max_deg || to < a.min_deg) && free.column(i).amax() > 0.0 {
+                    free.column_mut(i).fill(0.0);
+                    pinned = true;
+                }
+            }
+            if !pinned {
+                break;
+            }
+        }
+        // No servo faster than its speed: the whole step shrunk alike, keeping its direction.
+        let mut share: f64 = 1.0;
+        for (i, t) in self.model.tendons().enumerate() {
+            let most = t.actuator.speed_deg_per_s * self.options.period_s;
+            if step[i].abs() > most {
+                share = share.min(most / step[i].abs());
+            }
+        }
+        step *= share;
+        if step.amax() == 0.0 && size > 0.0 {
+            return Ok(Command::Hold(Hold::AtServoLimit));
+        }
+        let next: TendonValues = (0..n)
+            .map(|i| {
+                let a = &self.model.tendons().nth(i).expect("i < n").actuator;
+                (now[i] + step[i]).clamp(a.min_deg, a.max_deg)
+            })
+            .collect();
+        self.model.check_servo_angles(&next)?;
+        self.last = Some((now, *measured));
+        Ok(Command::Move(next))
+    }
+}

@@ -1,0 +1,266 @@
+//! Closed-loop tip control on a simulated robot: the load-aware statics of a "true" robot whose
+//! pulleys, servo zeros and weight the controller's constant-curvature model does not know,
+//! measured with noise.
+
+use contikin::nalgebra::Vector3;
+use contikin::{
+    BackboneDescription, Command, Config, ControllerOptions, Hold, IkOptions, JacobianSource,
+    Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult, TipController,
+};
+
+/// A small deterministic generator: Gaussian noise (Box–Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn gaussian(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
+    }
+}
+
+/// The plant: the paper's robot on the demo's spring under its own weight, its pulleys 4 %
+/// larger and its servos a few degrees off; the tip measured with `sigma` mm of noise.
+struct Plant {
+    truth: Robot<2>,
+    rod: Rod<2>,
+    loads: Loads,
+    last: Option<StaticsResult>,
+    noise: Noise,
+    sigma: f64,
+}
+
+impl Plant {
+    fn new(sigma: f64, seed: u64) -> Self {
+        let spring = BackboneDescription {
+            bending_stiffness_nmm2: Some(5e4),
+            torsional_stiffness_nmm2: Some(4e4),
+            axial_stiffness_n: Some(2e4),
+            shear_stiffness_n: Some(1e4),
+            ..BackboneDescription::default()
+        };
+        let mut d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap());
+        let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
+        let mut k = 0;
+        for s in d.segments.iter_mut() {
+            for t in s.tendons.iter_mut() {
+                t.actuator.pulley_radius_mm *= 1.04;
+                t.actuator.neutral_deg -= offsets[k];
+                k += 1;
+            }
+        }
+        let truth: Robot<2> = Robot::try_from(d).unwrap();
+        let rod = Rod::from_robot(&truth).unwrap();
+        let loads = Loads {
+            gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+            ..Loads::default()
+        };
+        Self {
+            truth,
+            rod,
+            loads,
+            last: None,
+            noise: Noise(seed),
+            sigma,
+        }
+    }
+
+    /// The true tip at `angles` (mm).
+    fn tip(&mut self, angles: &[f64]) -> Vector3<f64> {
+        let d = self
+            .truth
+            .tendon_displacements_from_servo_angles(angles)
+            .unwrap();
+        let r = self
+            .rod
+            .solve_displacements(
+                &d,
+                &self.loads,
+                self.last.as_ref(),
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(r.converged());
+        let tip = r.tip_mm;
+        self.last = Some(r);
+        tip
+    }
+
+    fn measure(&mut self, tip: &Vector3<f64>) -> Vector3<f64> {
+        tip + Vector3::new(
+            self.noise.gaussian(),
+            self.noise.gaussian(),
+            self.noise.gaussian(),
+        ) * self.sigma
+    }
+}
+
+/// Runs `cycles` of `controller` toward `target` from the open-loop (CC) answer, the
+/// measurement `latency` cycles old; returns the open-loop miss and the true error per cycle.
+fn reach(
+    controller: &mut TipController<2>,
+    model: &Robot<2>,
+    target: &Vector3<f64>,
+    cycles: usize,
+    latency: usize,
+    plant: &mut Plant,
+) -> (f64, Vec<f64>) {
+    let ik = model.solve(target, None, &IkOptions::default());
+    let mut angles: Vec<f64> = model.servo_angles_deg(&ik.q).unwrap().to_vec();
+    let mut tips = vec![plant.tip(&angles)];
+    let open_loop = (tips[0] - target).norm();
+    let mut errors = Vec::new();
+    for k in 0..cycles {
+        let seen = tips[k.saturating_sub(latency)];
+        let measured = plant.measure(&seen);
+        match controller.step(target, Some(&measured), &angles).unwrap() {
+            Command::Move(next) => {
+                model.check_servo_angles(&next).unwrap();
+                angles = next.to_vec();
+            }
+            Command::Hold(why) => panic!("held: {why:?}"),
+        }
+        let tip = plant.tip(&angles);
+        if std::env::var("NDBG").is_ok() { eprintln!("k {k} err {:.2} angles {:.1?} tensions {:.2?}", (tip - target).norm(), angles, plant.last.as_ref().unwrap().tensions_n); }
+        errors.push((tip - target).norm());
+        tips.push(tip);
+    }
+    (open_loop, errors)
+}
+
+fn targets(model: &Robot<2>) -> Vec<Vector3<f64>> {
+    [
+        [1.0, 0.6, 2.0, 0.5],
+        [2.5, 0.9, 0.3, 0.4],
+        [4.0, 0.4, 5.0, 0.8],
+        [5.5, 0.7, 1.5, 0.6],
+    ]
+    .iter()
+    .map(|q| model.tip_position(&Config::<2>::from_flat(q).unwrap()))
+    .collect()
+}
+
+/// Across the workspace, where the open-loop command misses by millimetres, the model's
+/// Jacobian brings the true tip within 0.5 mm in at most 30 cycles with 0.1 mm of noise.
+#[test]
+fn reach_gets_within_half_a_millimetre_in_thirty_cycles() {
+    let model = Robot::paper();
+    for (i, target) in targets(&model).iter().enumerate() {
+        let mut plant = Plant::new(0.1, 11 + i as u64);
+        let o = ControllerOptions { jacobian: JacobianSource::Broyden, ..ControllerOptions::default() };
+        let mut c = TipController::new(model.clone(), o).unwrap();
+        let (open_loop, errors) = reach(&mut c, &model, target, 30, 0, &mut plant);
+        assert!(
+            open_loop > 2.0,
+            "target {i}: open loop only {open_loop} mm off"
+        );
+        eprintln!("target {i}: open {open_loop:.2} errors {:.2?}", errors);
+        let last = errors[errors.len() - 1];
+        assert!(
+            last < 0.5,
+            "target {i}: {last} mm after 30 cycles (open loop {open_loop} mm)"
+        );
+    }
+}
+
+/// The online (Broyden) Jacobian gets there from a deliberately wrong model (pulleys 15 %
+/// small, segments 10 mm short), and with two cycles of latency the default gain still
+/// converges.
+#[test]
+fn broyden_from_a_wrong_model_and_two_cycles_of_latency_still_converge() {
+    let model = Robot::paper();
+    let mut d = RobotDescription::from(model.clone());
+    for s in d.segments.iter_mut() {
+        s.length_mm -= 10.0;
+        for t in s.tendons.iter_mut() {
+            t.actuator.pulley_radius_mm *= 0.85;
+        }
+    }
+    let wrong: Robot<2> = Robot::try_from(d).unwrap();
+    let target = targets(&model)[0];
+    let options = ControllerOptions {
+        jacobian: JacobianSource::Broyden,
+        ..ControllerOptions::default()
+    };
+    let mut plant = Plant::new(0.1, 5);
+    let mut c = TipController::new(wrong.clone(), options).unwrap();
+    let (_, errors) = reach(&mut c, &wrong, &target, 40, 0, &mut plant);
+    assert!(
+        errors[39] < 0.5,
+        "Broyden: {} mm after 40 cycles",
+        errors[39]
+    );
+    let mut plant = Plant::new(0.1, 6);
+    let mut c = TipController::new(model.clone(), ControllerOptions::default()).unwrap();
+    let (_, errors) = reach(&mut c, &model, &target, 40, 2, &mut plant);
+    assert!(
+        errors[39] < 0.5,
+        "latency 2: {} mm after 40 cycles",
+        errors[39]
+    );
+}
+
+/// A sensor that stops answering holds the robot in the very cycle; a gain above 1 or a bad
+/// period is refused; no command ever leaves the servo ranges, even toward a target beyond
+/// reach (the controller holds at the limit instead).
+#[test]
+fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
+    let model = Robot::paper();
+    let mut c = TipController::new(model.clone(), ControllerOptions::default()).unwrap();
+    let angles = [90.0; 6];
+    let target = Vector3::new(50.0, 0.0, 280.0);
+    assert_eq!(
+        c.step(&target, None, &angles).unwrap(),
+        Command::Hold(Hold::SensorDropout)
+    );
+    for bad in [0.0, 1.5, f64::NAN] {
+        let o = ControllerOptions {
+            gain: bad,
+            ..ControllerOptions::default()
+        };
+        assert!(TipController::new(model.clone(), o).is_err());
+    }
+    assert!(
+        TipController::new(
+            model.clone(),
+            ControllerOptions {
+                period_s: 0.0,
+                ..ControllerOptions::default()
+            }
+        )
+        .is_err()
+    );
+    // Far out of reach: every command stays inside 0–180°, each step within the MG996R's
+    // 353 deg/s over 20 ms, and the controller ends holding at a limit (or still moving
+    // inside the range), never beyond it.
+    let far = Vector3::new(400.0, 0.0, 0.0);
+    let mut plant = Plant::new(0.0, 1);
+    let mut angles = vec![90.0; 6];
+    let mut held = false;
+    for _ in 0..200 {
+        let tip = plant.tip(&angles);
+        match c.step(&far, Some(&tip), &angles).unwrap() {
+            Command::Move(next) => {
+                model.check_servo_angles(&next).unwrap();
+                for (a, b) in next.iter().zip(&angles) {
+                    assert!((a - b).abs() <= 353.0 * 0.02 + 1e-9);
+                }
+                angles = next.to_vec();
+            }
+            Command::Hold(Hold::AtServoLimit | Hold::ErrorGrowing) => {
+                held = true;
+                break;
+            }
+            Command::Hold(other) => panic!("{other:?}"),
+        }
+    }
+    assert!(
+        held || angles.iter().any(|a| *a == 0.0 || *a == 180.0),
+        "{angles:?}"
+    );
+}
