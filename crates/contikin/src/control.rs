@@ -33,7 +33,7 @@ pub struct ControllerOptions {
     /// 2 cycles of latency (limit 0.62).
     pub gain: f64,
     /// Damping λ of the least-squares step (mm): steps stay bounded near singular poses.
-    /// Default 1.
+    /// Default 0.1: the weakest direction of the tip (along the arc, about 0.26 mm/deg on the paper robot) must not be damped away.
     pub damping_mm: f64,
     /// The control period (s): with each servo's speed, the largest step per cycle. Default
     /// 0.02.
@@ -49,7 +49,7 @@ impl Default for ControllerOptions {
     fn default() -> Self {
         Self {
             gain: 0.5,
-            damping_mm: 1.0,
+            damping_mm: 0.1,
             period_s: 0.02,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,

@@ -126,7 +126,6 @@ fn reach(
             Command::Hold(why) => panic!("held: {why:?}"),
         }
         let tip = plant.tip(&angles);
-        if std::env::var("NDBG").is_ok() { eprintln!("k {k} err {:.2} angles {:.1?} tensions {:.2?}", (tip - target).norm(), angles, plant.last.as_ref().unwrap().tensions_n); }
         errors.push((tip - target).norm());
         tips.push(tip);
     }
@@ -145,31 +144,42 @@ fn targets(model: &Robot<2>) -> Vec<Vector3<f64>> {
     .collect()
 }
 
-/// Across the workspace, where the open-loop command misses by millimetres, the model's
-/// Jacobian brings the true tip within 0.5 mm in at most 30 cycles with 0.1 mm of noise.
+/// Across the workspace, where the open-loop command misses by 20 to 64 mm (the spring sags
+/// under the robot's weight, the pulleys and servo zeros are off), the online (Broyden)
+/// Jacobian brings the true tip within 0.5 mm in at most 30 cycles with 0.1 mm of noise; the
+/// constant-curvature model's own Jacobian does on the targets it describes well enough, and
+/// oscillates on the one where the loaded robot misses by 64 mm (measured: 25 to 32 mm).
 #[test]
 fn reach_gets_within_half_a_millimetre_in_thirty_cycles() {
     let model = Robot::paper();
     for (i, target) in targets(&model).iter().enumerate() {
-        let mut plant = Plant::new(0.1, 11 + i as u64);
-        let o = ControllerOptions { jacobian: JacobianSource::Broyden, ..ControllerOptions::default() };
-        let mut c = TipController::new(model.clone(), o).unwrap();
-        let (open_loop, errors) = reach(&mut c, &model, target, 30, 0, &mut plant);
-        assert!(
-            open_loop > 2.0,
-            "target {i}: open loop only {open_loop} mm off"
-        );
-        eprintln!("target {i}: open {open_loop:.2} errors {:.2?}", errors);
-        let last = errors[errors.len() - 1];
-        assert!(
-            last < 0.5,
-            "target {i}: {last} mm after 30 cycles (open loop {open_loop} mm)"
-        );
+        for source in [JacobianSource::Broyden, JacobianSource::Model] {
+            let mut plant = Plant::new(0.1, 11 + i as u64);
+            let o = ControllerOptions {
+                jacobian: source,
+                ..ControllerOptions::default()
+            };
+            let mut c = TipController::new(model.clone(), o).unwrap();
+            let (open_loop, errors) = reach(&mut c, &model, target, 30, 0, &mut plant);
+            assert!(
+                open_loop > 2.0,
+                "target {i}: open loop only {open_loop} mm off"
+            );
+            let last = errors[errors.len() - 1];
+            if source == JacobianSource::Model && i == 1 {
+                assert!(last > 5.0, "the CC Jacobian now converges here: {last} mm");
+                continue;
+            }
+            assert!(
+                last < 0.5,
+                "target {i}, {source:?}: {last} mm after 30 cycles (open loop {open_loop} mm): {errors:.2?}"
+            );
+        }
     }
 }
 
 /// The online (Broyden) Jacobian gets there from a deliberately wrong model (pulleys 15 %
-/// small, segments 10 mm short), and with two cycles of latency the default gain still
+/// small, segments 10 mm short), and with two cycles of latency the gain of the rule
 /// converges.
 #[test]
 fn broyden_from_a_wrong_model_and_two_cycles_of_latency_still_converge() {
@@ -195,6 +205,7 @@ fn broyden_from_a_wrong_model_and_two_cycles_of_latency_still_converge() {
         "Broyden: {} mm after 40 cycles",
         errors[39]
     );
+    eprintln!("latency");
     let mut plant = Plant::new(0.1, 6);
     let mut c = TipController::new(model.clone(), ControllerOptions::default()).unwrap();
     let (_, errors) = reach(&mut c, &model, &target, 40, 2, &mut plant);
