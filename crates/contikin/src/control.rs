@@ -43,7 +43,14 @@ pub struct ControllerOptions {
     /// Cycles the error may grow (by more than 1 mm over the best so far) before the
     /// controller holds. Default 5.
     pub growth_cycles: u32,
+    /// How many cycles old each measurement is (0 to [`MAX_LATENCY_CYCLES`]): the error is
+    /// taken from the measured tip moved by what the model says the commands since then do
+    /// (a Smith predictor). Default 0.
+    pub latency_cycles: usize,
 }
+
+/// The most cycles of latency a [`TipController`] compensates.
+pub const MAX_LATENCY_CYCLES: usize = 8;
 
 impl Default for ControllerOptions {
     fn default() -> Self {
@@ -53,6 +60,7 @@ impl Default for ControllerOptions {
             period_s: 0.02,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,
+            latency_cycles: 0,
         }
     }
 }
@@ -81,6 +89,8 @@ impl Hold {
 
 /// One cycle's decision.
 #[derive(Clone, Debug, PartialEq)]
+// The angles live inline (no heap on a microcontroller); one command is made per cycle.
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     /// Send these servo angles (deg, robot order): inside every servo's range, no faster
     /// than its speed.
@@ -100,6 +110,8 @@ pub struct TipController<const N: usize> {
     last: Option<(SVector<f64, MAX_TENDONS>, Vector3<f64>)>,
     best_error_mm: f64,
     growing: u32,
+    /// The commanded angles of the last cycles, newest last (for the latency).
+    history: heapless::Deque<SVector<f64, MAX_TENDONS>, { MAX_LATENCY_CYCLES + 1 }>,
 }
 
 /// Relative step of the model Jacobian's differences (deg).
@@ -125,6 +137,11 @@ impl<const N: usize> TipController<N> {
                 options.period_s,
                 options.period_s.is_finite() && options.period_s > 0.0,
             ),
+            (
+                "latency_cycles (0 to 8)",
+                options.latency_cycles as f64,
+                options.latency_cycles <= MAX_LATENCY_CYCLES,
+            ),
         ] {
             if !ok {
                 return Err(Error::PathInput {
@@ -141,6 +158,7 @@ impl<const N: usize> TipController<N> {
             last: None,
             best_error_mm: f64::INFINITY,
             growing: 0,
+            history: heapless::Deque::new(),
         })
     }
 
@@ -178,6 +196,27 @@ impl<const N: usize> TipController<N> {
     /// One control cycle: the next command toward `target_mm` from the tip `measured_mm`
     /// (None when the sensor gave nothing) with `angles_deg` commanded now (robot order, each
     /// inside its range).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Command, ControllerOptions, Hold, Robot, TipController};
+    /// use nalgebra::Vector3;
+    /// let robot = Robot::paper();
+    /// let mut c = TipController::new(robot.clone(), ControllerOptions::default())?;
+    /// let mut angles = vec![100.0, 85.0, 80.0, 95.0, 75.0, 110.0];
+    /// let tip = |a: &[f64]| robot.tip_position(&robot.config_from_servo_angles(a).unwrap().config);
+    /// let target = tip(&angles) + Vector3::new(2.0, -1.0, 0.5);
+    /// for _ in 0..20 {
+    ///     match c.step(&target, Some(&tip(&angles)), &angles)? {
+    ///         Command::Move(next) => angles = next.to_vec(),
+    ///         Command::Hold(why) => panic!("{why:?}"),
+    ///     }
+    /// }
+    /// assert!((tip(&angles) - target).norm() < 1e-3);
+    /// // No measurement: hold.
+    /// assert_eq!(c.step(&target, None, &angles)?, Command::Hold(Hold::SensorDropout));
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
     pub fn step(
         &mut self,
         target_mm: &Vector3<f64>,
@@ -206,7 +245,21 @@ impl<const N: usize> TipController<N> {
                 index,
             });
         }
-        let error = target_mm - measured;
+        let mut now = SVector::<f64, MAX_TENDONS>::zeros();
+        now.as_mut_slice()[..n].copy_from_slice(angles_deg);
+        if self.history.is_full() {
+            self.history.pop_front();
+        }
+        let _ = self.history.push_back(now);
+        // The angles the measurement was taken at: `latency_cycles` commands ago.
+        let lag = self.options.latency_cycles.min(self.history.len() - 1);
+        let measured_at = *self
+            .history
+            .iter()
+            .rev()
+            .nth(lag)
+            .expect("lag < history length");
+        let mut error = target_mm - measured;
         let size = error.norm();
         if size > self.best_error_mm + 1.0 {
             self.growing += 1;
@@ -217,8 +270,6 @@ impl<const N: usize> TipController<N> {
             self.growing = 0;
         }
         self.best_error_mm = self.best_error_mm.min(size);
-        let mut now = SVector::<f64, MAX_TENDONS>::zeros();
-        now.as_mut_slice()[..n].copy_from_slice(angles_deg);
         let j = match self.options.jacobian {
             JacobianSource::Model => self.model_jacobian(angles_deg)?,
             JacobianSource::Broyden => {
@@ -227,7 +278,7 @@ impl<const N: usize> TipController<N> {
                     None => self.model_jacobian(angles_deg)?,
                 };
                 if let Some((before, tip_before)) = self.last {
-                    let da = now - before;
+                    let da = measured_at - before;
                     let norm = da.norm_squared();
                     if norm > 0.0 {
                         j += (measured - tip_before - j * da) * (da.transpose() / norm);
@@ -237,6 +288,8 @@ impl<const N: usize> TipController<N> {
                 j
             }
         };
+        // What the commands since the measurement do, by the Jacobian: the error now.
+        error -= j * (now - measured_at);
         // Damped least squares over the servos that can move: one at its range's edge and
         // pushed past it is held there and the step solved again without it.
         let lambda = self.options.damping_mm * self.options.damping_mm;
@@ -283,7 +336,7 @@ impl<const N: usize> TipController<N> {
             })
             .collect();
         self.model.check_servo_angles(&next)?;
-        self.last = Some((now, *measured));
+        self.last = Some((measured_at, *measured));
         Ok(Command::Move(next))
     }
 }

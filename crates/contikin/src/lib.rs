@@ -34,7 +34,9 @@ pub use calibration::{
     calibrate_with_progress,
 };
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
-pub use control::{Command, ControllerOptions, Hold, JacobianSource, TipController};
+pub use control::{
+    Command, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES, TipController,
+};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};

@@ -123,7 +123,7 @@ fn reach(
                 model.check_servo_angles(&next).unwrap();
                 angles = next.to_vec();
             }
-            Command::Hold(why) => panic!("held: {why:?}"),
+            Command::Hold(why) => panic!("held: {why:?} after {errors:.2?}"),
         }
         let tip = plant.tip(&angles);
         errors.push((tip - target).norm());
@@ -205,13 +205,18 @@ fn broyden_from_a_wrong_model_and_two_cycles_of_latency_still_converge() {
         "Broyden: {} mm after 40 cycles",
         errors[39]
     );
-    eprintln!("latency");
+    // Two cycles late, compensated by the model (a Smith predictor), at the default gain.
     let mut plant = Plant::new(0.1, 6);
-    let mut c = TipController::new(model.clone(), ControllerOptions::default()).unwrap();
+    let late = ControllerOptions {
+        latency_cycles: 2,
+        jacobian: JacobianSource::Broyden,
+        ..ControllerOptions::default()
+    };
+    let mut c = TipController::new(model.clone(), late).unwrap();
     let (_, errors) = reach(&mut c, &model, &target, 40, 2, &mut plant);
     assert!(
         errors[39] < 0.5,
-        "latency 2: {} mm after 40 cycles",
+        "latency 2: {} mm after 40 cycles: {errors:.2?}",
         errors[39]
     );
 }
