@@ -1,24 +1,11 @@
 //! Calibration against synthetic data from a perturbed robot, with the perturbations known.
 
+mod common;
+
+use common::Noise;
 use contikin::nalgebra::{Rotation3, Vector3};
 use contikin::{CalibrationOptions, Group, Loss, Robot, RobotDescription, calibrate};
 use proptest::prelude::*;
-
-/// A small deterministic generator: uniform in [0, 1) and Gaussian (Box–Muller).
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gaussian(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
-    }
-}
 
 /// The paper's robot with its pulleys 4 % larger, servo offsets of a few degrees (summing to
 /// zero per segment: a common offset of a segment's three servos moves its tendons alike,

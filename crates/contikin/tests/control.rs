@@ -2,27 +2,14 @@
 //! pulleys, servo zeros and weight the controller's constant-curvature model does not know,
 //! measured with noise.
 
+mod common;
+
+use common::Noise;
 use contikin::nalgebra::Vector3;
 use contikin::{
     BackboneDescription, Command, Config, ControllerOptions, Hold, IkOptions, JacobianSource,
     Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult, TipController,
 };
-
-/// A small deterministic generator: Gaussian noise (Box–Muller).
-struct Noise(u64);
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gaussian(&mut self) -> f64 {
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
-    }
-}
 
 /// The plant: the paper's robot on the demo's spring under its own weight, its pulleys 4 %
 /// larger and its servos a few degrees off; the tip measured with `sigma` mm of noise.

@@ -1,10 +1,11 @@
-//! Seeded reachable targets shared by the integration tests.
+//! Seeded reachable targets and noise shared by the integration tests.
 
 use contikin::nalgebra::Vector3;
 use contikin::{Config, Robot};
 
 /// `count` random configurations inside the limits (a tenth of them with every θ < 1e-3 rad)
 /// and their tips: the benchmark method of DESIGN §2.
+#[allow(dead_code)] // not every test file uses it
 pub fn reachable_targets<const N: usize>(
     robot: &Robot<N>,
     count: usize,
@@ -15,4 +16,24 @@ pub fn reachable_targets<const N: usize>(
         .take(count)
         .map(|q| (q, robot.tip_position(&q)))
         .collect()
+}
+
+/// A small deterministic generator (xorshift): uniform in [0, 1) and Gaussian (Box–Muller),
+/// for synthetic measurements.
+#[allow(dead_code)] // not every test file uses it
+pub struct Noise(pub u64);
+
+#[allow(dead_code)]
+impl Noise {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn gaussian(&mut self) -> f64 {
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
+    }
 }
