@@ -591,6 +591,12 @@ impl PyRobot {
         let loads_given = [&tip_force_n, &tip_moment_nmm, &gravity_mps2]
             .iter()
             .any(|l| l.is_some());
+        // Read once; its default depends on the model.
+        let tolerance_mm = renamed::keyword(
+            py,
+            ("tolerance_mm", tolerance_mm, None),
+            ("tol", tol.map(Some)),
+        )?;
         if statics {
             if q0.is_some() {
                 return Err(value_error(
@@ -598,12 +604,7 @@ impl PyRobot {
                     "applies to model=\"cc\"; the statics start from the CC answer",
                 ));
             }
-            let tolerance_mm = renamed::keyword(
-                py,
-                ("tolerance_mm", tolerance_mm, None),
-                ("tol", tol.map(Some)),
-            )?
-            .unwrap_or(1e-3);
+            let tolerance_mm = tolerance_mm.unwrap_or(1e-3);
             let loads =
                 per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
             let options = inverse_statics_options(tolerance_mm, min_tension_n, false)?;
@@ -623,13 +624,13 @@ impl PyRobot {
                 "loads (tip_force_n, tip_moment_nmm, gravity_mps2) need model=\"statics\"",
             ));
         }
-        let tol = renamed::keyword(
-            py,
-            ("tolerance_mm", tolerance_mm, None),
-            ("tol", tol.map(Some)),
-        )?
-        .unwrap_or(1e-6);
-        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
+        let solver = solve::solver(
+            solver,
+            tolerance_mm.unwrap_or(1e-6),
+            max_iter,
+            max_restarts,
+            self.reach_mm(),
+        )?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let solved = py.detach(|| solve::trajectory_with_progress(r, &targets, q0.as_ref(), solver, progress.as_ref()))?;

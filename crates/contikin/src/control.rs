@@ -9,9 +9,11 @@
 //! its servo's range. A missing measurement, an error growing for several cycles, or a step
 //! the range leaves no room for holds the last command and says why.
 //!
-//! The gain rule: with a measurement `L` cycles late, the loop x ← x − g·x(k−L) is stable for
-//! g < 2·sin(π / (2(2L + 1))): 2 with no latency, 0.62 with 2 cycles. Gains in (0, 1] are
-//! accepted; [`ControllerOptions::gain`] documents the choice.
+//! The gain rule: with a measurement `L` cycles late and no compensation, the loop
+//! x ← x − g·x(k−L) is stable for g < 2·sin(π / (2(2L + 1))): 2 with no latency, 0.62 with 2
+//! cycles. Give the latency ([`ControllerOptions::latency_cycles`]) and the error is predicted
+//! forward through the Jacobian instead, which kept the default gain 0.5 converging with 2
+//! cycles in the tests. Gains in (0, 1] are accepted.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
