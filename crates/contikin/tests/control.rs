@@ -7,12 +7,15 @@ mod common;
 use common::Noise;
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Command, Config, ControllerOptions, Hold, IkOptions, JacobianSource,
-    Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult, TipController,
+    BackboneDescription, Command, Config, ControlledRobot, ControllerOptions, Hold, IkOptions,
+    JacobianSource, Loads, Robot, RobotDescription, Rod, RunOptions, StaticsOptions, StaticsResult,
+    Stop, TipController, TipReading,
 };
 
 /// The plant: the paper's robot on the demo's spring under its own weight, its pulleys 4 %
-/// larger and its servos a few degrees off; the tip measured with `sigma` mm of noise.
+/// larger and its servos a few degrees off; the tip measured with `sigma` mm of noise,
+/// `latency` periods late. (The same loop through the board's bytes, servos and sensor
+/// faults is in servo-link's `tests/closed_loop.rs`.)
 struct Plant {
     truth: Robot<2>,
     rod: Rod<2>,
@@ -20,10 +23,15 @@ struct Plant {
     last: Option<StaticsResult>,
     noise: Noise,
     sigma: f64,
+    latency: usize,
+    angles: Vec<f64>,
+    clock_s: f64,
+    /// The true tips after each period, with their times.
+    tips: Vec<(f64, Vector3<f64>)>,
 }
 
 impl Plant {
-    fn new(sigma: f64, seed: u64) -> Self {
+    fn new(sigma: f64, seed: u64, latency: usize) -> Self {
         let spring = BackboneDescription {
             bending_stiffness_nmm2: Some(5e4),
             torsional_stiffness_nmm2: Some(4e4),
@@ -54,6 +62,10 @@ impl Plant {
             last: None,
             noise: Noise(seed),
             sigma,
+            latency,
+            angles: vec![90.0; 6],
+            clock_s: 0.0,
+            tips: Vec::new(),
         }
     }
 
@@ -77,46 +89,78 @@ impl Plant {
         self.last = Some(r);
         tip
     }
+}
 
-    fn measure(&mut self, tip: &Vector3<f64>) -> Vector3<f64> {
-        tip + Vector3::new(
-            self.noise.gaussian(),
-            self.noise.gaussian(),
-            self.noise.gaussian(),
-        ) * self.sigma
+impl ControlledRobot for Plant {
+    type Error = contikin::Error;
+
+    fn command(&mut self, angles_deg: &[f64]) -> Result<(), contikin::Error> {
+        self.truth.check_servo_angles(angles_deg)?;
+        self.angles = angles_deg.to_vec();
+        Ok(())
+    }
+
+    fn wait(&mut self, period_s: f64) -> Result<(), contikin::Error> {
+        self.clock_s += period_s;
+        let angles = self.angles.clone();
+        let tip = self.tip(&angles);
+        self.tips.push((self.clock_s, tip));
+        Ok(())
+    }
+
+    fn measure(&mut self) -> Result<Option<TipReading>, contikin::Error> {
+        let k = self.tips.len().checked_sub(1 + self.latency);
+        Ok(k.map(|k| {
+            let (time_s, tip) = self.tips[k];
+            let noise = Vector3::new(
+                self.noise.gaussian(),
+                self.noise.gaussian(),
+                self.noise.gaussian(),
+            );
+            TipReading {
+                time_s,
+                tip_mm: tip + noise * self.sigma,
+            }
+        }))
+    }
+
+    fn now_s(&self) -> f64 {
+        self.clock_s
     }
 }
 
-/// Runs `cycles` of `controller` toward `target` from the open-loop (CC) answer, the
-/// measurement `latency` cycles old; returns the open-loop miss and the true error per cycle.
+/// Runs `cycles` corrections of `controller` toward `target` from the open-loop (CC) answer
+/// (tolerance 0: every cycle is run); returns the open-loop miss and the true error after
+/// each cycle.
 fn reach(
     controller: &mut TipController<2>,
-    model: &Robot<2>,
     target: &Vector3<f64>,
+    start: Option<&[f64]>,
     cycles: usize,
-    latency: usize,
     plant: &mut Plant,
 ) -> (f64, Vec<f64>) {
-    let ik = model.solve(target, None, &IkOptions::default());
-    let mut angles: Vec<f64> = model.servo_angles_deg(&ik.q).unwrap().to_vec();
-    let mut tips = vec![plant.tip(&angles)];
-    let open_loop = (tips[0] - target).norm();
-    let mut errors = Vec::new();
-    for k in 0..cycles {
-        let seen = tips[k.saturating_sub(latency)];
-        let measured = plant.measure(&seen);
-        match controller.step(target, Some(&measured), &angles).unwrap() {
-            Command::Move(next) => {
-                model.check_servo_angles(&next).unwrap();
-                angles = next.to_vec();
-            }
-            Command::Hold(why) => panic!("held: {why:?} after {errors:.2?}"),
-        }
-        let tip = plant.tip(&angles);
-        errors.push((tip - target).norm());
-        tips.push(tip);
+    let options = RunOptions {
+        cycles,
+        tolerance_mm: 0.0,
+        ..RunOptions::default()
+    };
+    let run = controller
+        .reach(plant, target, start, &options, |_| true)
+        .unwrap();
+    assert_eq!(run.stop, Stop::CyclesUsedUp, "{:?}", run.cycles.last());
+    for c in &run.cycles {
+        controller
+            .model()
+            .check_servo_angles(&c.commanded_deg)
+            .unwrap();
     }
-    (open_loop, errors)
+    let errors: Vec<f64> = plant
+        .tips
+        .iter()
+        .map(|(_, t)| (t - target).norm())
+        .collect();
+    // The first tip is the open-loop command's.
+    (errors[0], errors)
 }
 
 fn targets(model: &Robot<2>) -> Vec<Vector3<f64>> {
@@ -141,13 +185,13 @@ fn reach_gets_within_half_a_millimetre_in_thirty_cycles() {
     let model = Robot::paper();
     for (i, target) in targets(&model).iter().enumerate() {
         for source in [JacobianSource::Broyden, JacobianSource::Model] {
-            let mut plant = Plant::new(0.1, 11 + i as u64);
+            let mut plant = Plant::new(0.1, 11 + i as u64, 0);
             let o = ControllerOptions {
                 jacobian: source,
                 ..ControllerOptions::default()
             };
             let mut c = TipController::new(model.clone(), o).unwrap();
-            let (open_loop, errors) = reach(&mut c, &model, target, 30, 0, &mut plant);
+            let (open_loop, errors) = reach(&mut c, target, None, 30, &mut plant);
             assert!(
                 open_loop > 2.0,
                 "target {i}: open loop only {open_loop} mm off"
@@ -184,27 +228,29 @@ fn broyden_from_a_wrong_model_and_two_cycles_of_latency_still_converge() {
         jacobian: JacobianSource::Broyden,
         ..ControllerOptions::default()
     };
-    let mut plant = Plant::new(0.1, 5);
+    let mut plant = Plant::new(0.1, 5, 0);
     let mut c = TipController::new(wrong.clone(), options).unwrap();
-    let (_, errors) = reach(&mut c, &wrong, &target, 40, 0, &mut plant);
-    assert!(
-        errors[39] < 0.5,
-        "Broyden: {} mm after 40 cycles",
-        errors[39]
-    );
+    // The short model cannot reach the target (a run from its own answer would stop as
+    // outside the workspace): start from its best miss.
+    let best = wrong.solve(&target, None, &IkOptions::default());
+    assert!(!best.converged());
+    let start = wrong.servo_angles_deg(&best.q).unwrap();
+    let (_, errors) = reach(&mut c, &target, Some(&start), 40, &mut plant);
+    let last = errors[errors.len() - 1];
+    assert!(last < 0.5, "Broyden: {last} mm after 40 cycles");
     // Two cycles late, compensated by the model (a Smith predictor), at the default gain.
-    let mut plant = Plant::new(0.1, 6);
+    let mut plant = Plant::new(0.1, 6, 2);
     let late = ControllerOptions {
         latency_cycles: 2,
         jacobian: JacobianSource::Broyden,
         ..ControllerOptions::default()
     };
     let mut c = TipController::new(model.clone(), late).unwrap();
-    let (_, errors) = reach(&mut c, &model, &target, 40, 2, &mut plant);
+    let (_, errors) = reach(&mut c, &target, None, 40, &mut plant);
+    let last = errors[errors.len() - 1];
     assert!(
-        errors[39] < 0.5,
-        "latency 2: {} mm after 40 cycles: {errors:.2?}",
-        errors[39]
+        last < 0.5,
+        "latency 2: {last} mm after 40 cycles: {errors:.2?}"
     );
 }
 
@@ -242,7 +288,7 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
     // 353 deg/s over 20 ms, and the controller ends holding at a limit (or still moving
     // inside the range), never beyond it.
     let far = Vector3::new(400.0, 0.0, 0.0);
-    let mut plant = Plant::new(0.0, 1);
+    let mut plant = Plant::new(0.0, 1, 0);
     let mut angles = vec![90.0; 6];
     let mut held = false;
     for _ in 0..200 {

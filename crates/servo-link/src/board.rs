@@ -111,6 +111,68 @@ impl<T: Transport> Board<T> {
         self.link
     }
 
+    /// The link, for simulations (a simulated board's clock) and tests.
+    pub fn link_mut(&mut self) -> &mut T {
+        &mut self.link
+    }
+
+    /// Maestro: limits every mapped servo's speed to `deg_per_s` (one per tendon, through
+    /// its channel's µs per degree, Set Speed in 0.25 µs per 10 ms, at least 1; 0 or a
+    /// non-finite value lifts the limit). The SSC-32 takes speeds per move instead: an error.
+    pub fn set_speed_limits(&mut self, deg_per_s: &[f64]) -> Result<()> {
+        self.set_limits(deg_per_s, 4.0 * 0.01, |channel, speed| Command::SetSpeed {
+            channel,
+            speed,
+        })
+    }
+
+    /// Maestro: limits every mapped servo's acceleration to `deg_per_s2` (one per tendon,
+    /// Set Acceleration in 0.25 µs per 10 ms per 80 ms, at least 1; 0 lifts the limit).
+    pub fn set_acceleration_limits(&mut self, deg_per_s2: &[f64]) -> Result<()> {
+        self.set_limits(deg_per_s2, 4.0 * 0.01 * 0.08, |channel, acceleration| {
+            Command::SetAcceleration {
+                channel,
+                acceleration,
+            }
+        })
+    }
+
+    /// Sends one limit command per mapped channel, `units_per_us` board units per µs/s (or
+    /// µs/s²) of each value turned into µs through the channel's calibration.
+    fn set_limits(
+        &mut self,
+        values: &[f64],
+        units_per_us: f64,
+        command: impl Fn(u8, u16) -> Command,
+    ) -> Result<()> {
+        if !matches!(self.protocol, Protocol::Maestro { .. }) {
+            return Err(Error::Setting(
+                "speed and acceleration limits are Maestro settings (the SSC-32 takes a time or speed per move)".into(),
+            ));
+        }
+        if values.len() != self.map.channels.len() {
+            return Err(Error::Setting(format!(
+                "expected {} limits, one per mapped channel, got {}",
+                self.map.channels.len(),
+                values.len()
+            )));
+        }
+        let channels = self.map.channels.clone();
+        for (&(channel, c), &v) in channels.iter().zip(values) {
+            let us_per_deg = (c.max_us - c.min_us) / (c.max_deg - c.min_deg);
+            let units = if v.is_finite() && v > 0.0 {
+                (v * us_per_deg * units_per_us).round().clamp(1.0, 16383.0) as u16
+            } else {
+                0
+            };
+            self.maestro(&command(channel, units))?;
+        }
+        if self.confirm {
+            self.check_understood()?;
+        }
+        Ok(())
+    }
+
     /// The channel map.
     pub fn map(&self) -> &ChannelMap {
         &self.map

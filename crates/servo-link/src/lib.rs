@@ -7,6 +7,8 @@ mod crc7;
 mod error;
 pub mod link;
 pub mod maestro;
+#[cfg(feature = "plant")]
+pub mod plant;
 pub mod sim;
 pub mod ssc32;
 mod stream;

@@ -19,6 +19,11 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use crate::{Error, MAX_TENDONS, Robot, TendonValues};
 
+#[cfg(feature = "std")]
+mod run;
+#[cfg(feature = "std")]
+pub use run::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
+
 /// Where the controller's Jacobian comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum JacobianSource {
@@ -76,15 +81,18 @@ pub enum Hold {
     ErrorGrowing,
     /// The servo ranges leave no room for a step toward the target.
     AtServoLimit,
+    /// The run loop's reading was older than its timeout (a sensor that stopped answering).
+    SensorTimeout,
 }
 
 impl Hold {
-    /// `"sensor-dropout"`, `"error-growing"` or `"at-servo-limit"`.
+    /// `"sensor-dropout"`, `"error-growing"`, `"at-servo-limit"` or `"sensor-timeout"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Hold::SensorDropout => "sensor-dropout",
             Hold::ErrorGrowing => "error-growing",
             Hold::AtServoLimit => "at-servo-limit",
+            Hold::SensorTimeout => "sensor-timeout",
         }
     }
 }
@@ -164,6 +172,38 @@ impl<const N: usize> TipController<N> {
         })
     }
 
+    /// The model robot.
+    pub fn model(&self) -> &Robot<N> {
+        &self.model
+    }
+
+    /// The settings.
+    pub fn options(&self) -> &ControllerOptions {
+        &self.options
+    }
+
+    /// Forgets the run so far (the commands, the error history) but keeps a Broyden
+    /// estimate: what it learned about the robot still holds.
+    pub fn reset(&mut self) {
+        self.last = None;
+        self.best_error_mm = f64::INFINITY;
+        self.growing = 0;
+        self.history.clear();
+    }
+
+    /// Checks a command: one angle per servo, each inside its range.
+    pub fn check_command(&self, angles_deg: &[f64]) -> Result<(), Error> {
+        let n = self.model.n_tendons();
+        if angles_deg.len() != n {
+            return Err(Error::WrongLength {
+                what: "servo angles",
+                expected: n,
+                found: angles_deg.len(),
+            });
+        }
+        self.model.check_servo_angles(angles_deg)
+    }
+
     /// The model's tip Jacobian in the servo angles at `angles` (mm/deg), by forward
     /// differences of the constant-curvature model.
     pub fn model_jacobian(
@@ -226,14 +266,7 @@ impl<const N: usize> TipController<N> {
         angles_deg: &[f64],
     ) -> Result<Command, Error> {
         let n = self.model.n_tendons();
-        if angles_deg.len() != n {
-            return Err(Error::WrongLength {
-                what: "servo angles",
-                expected: n,
-                found: angles_deg.len(),
-            });
-        }
-        self.model.check_servo_angles(angles_deg)?;
+        self.check_command(angles_deg)?;
         let Some(measured) = measured_mm else {
             return Ok(Command::Hold(Hold::SensorDropout));
         };

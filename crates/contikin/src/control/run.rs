@@ -1,0 +1,638 @@
+//! The control loop: reach a point or track a path on a robot that takes servo commands and
+//! answers with tip readings, one cycle per control period, with a log of every cycle.
+//!
+//! A cycle: wait one period with the last command in force, read the tip, log the error, stop
+//! if the target is reached (reach) or the path is done (track), else ask the
+//! [`TipController`] for the next command and send it. A reading that is missing or older
+//! than the timeout, or any hold of the controller, ends the run with the last command in
+//! force (a safe stop): no command is sent after it.
+
+use std::string::{String, ToString};
+use std::vec::Vec;
+
+use nalgebra::Vector3;
+
+use super::{Command, Hold, TipController};
+use crate::{Error, IkOptions, Robot, TendonValues, TrajectorySolver};
+
+/// A tip position measured at a time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipReading {
+    /// When the tip was where it was measured, on the robot's clock (s).
+    pub time_s: f64,
+    /// The measured tip (mm, base frame).
+    pub tip_mm: Vector3<f64>,
+}
+
+/// A robot the loop drives: servo commands out, tip readings in.
+pub trait ControlledRobot {
+    /// What goes wrong on the way (a board that does not answer, a failed simulation).
+    type Error: core::fmt::Display;
+    /// Sends servo angles (deg, robot order); the loop has checked them against the model's
+    /// servo ranges.
+    fn command(&mut self, angles_deg: &[f64]) -> Result<(), Self::Error>;
+    /// Lets `period_s` pass: hardware waits, a simulation advances its clock.
+    fn wait(&mut self, period_s: f64) -> Result<(), Self::Error>;
+    /// The newest tip reading, or None when the sensor has nothing.
+    fn measure(&mut self) -> Result<Option<TipReading>, Self::Error>;
+    /// The robot's clock (s).
+    fn now_s(&self) -> f64;
+    /// True while the servos are still on their way to the last command. Default: never.
+    fn moving(&mut self) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
+}
+
+/// Settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Reach: done when the measured error is at most this (mm). Default 0.5.
+    pub tolerance_mm: f64,
+    /// Reach: the most feedback cycles. Default 30.
+    pub cycles: usize,
+    /// A reading older than this (s) counts as none. Default: the controller's latency plus
+    /// 1.5 periods.
+    pub sensor_timeout_s: Option<f64>,
+    /// How long the loop waits for the servos to arrive at the start command (s) before it
+    /// starts anyway. Default 2.
+    pub settle_timeout_s: f64,
+    /// False: play the start (reach) or the planned commands (track) without feedback, to see
+    /// what open loop does. Default true.
+    pub feedback: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 0.5,
+            cycles: 30,
+            sensor_timeout_s: None,
+            settle_timeout_s: 2.0,
+            feedback: true,
+        }
+    }
+}
+
+/// What happened in one cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CycleState {
+    /// A new command was sent.
+    Moved,
+    /// Nothing was sent: the run is done (target reached, path ended, cycles used up).
+    Done,
+    /// Nothing was sent, for this reason; the run stops.
+    Held(Hold),
+}
+
+impl CycleState {
+    /// `"moved"`, `"done"` or the hold's name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Moved => "moved",
+            Self::Done => "done",
+            Self::Held(h) => h.as_str(),
+        }
+    }
+}
+
+/// One cycle of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cycle {
+    /// The robot's clock when the tip was read (s).
+    pub time_s: f64,
+    /// Track: the path point of this cycle; None while approaching the first (and for
+    /// reach).
+    pub point: Option<usize>,
+    /// The target of this cycle (mm).
+    pub target_mm: Vector3<f64>,
+    /// The tip read (mm), None when there was no (fresh) reading.
+    pub measured_mm: Option<Vector3<f64>>,
+    /// ‖target − measured‖ (mm), None without a reading.
+    pub error_mm: Option<f64>,
+    /// The command in force during the period before the reading (deg, robot order).
+    pub commanded_deg: TendonValues,
+    /// What the cycle did.
+    pub state: CycleState,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stop {
+    /// Reach: the measured error came within the tolerance.
+    Reached,
+    /// Reach: the cycles ran out first.
+    CyclesUsedUp,
+    /// Track: every point was visited.
+    Tracked,
+    /// The controller or the loop held (a safe stop), for this reason.
+    Held(Hold),
+    /// The open-loop start has no answer within the servo ranges: point `index` of the path
+    /// (0 for reach) is `residual_mm` from the nearest tip the model reaches. Nothing was sent.
+    OutsideWorkspace {
+        /// The point (0 for reach).
+        index: usize,
+        /// The model's best miss (mm).
+        residual_mm: f64,
+    },
+    /// The robot (board, sensor, simulation) or the model failed: the message.
+    Failed(String),
+    /// The progress callback asked to stop.
+    Interrupted,
+}
+
+impl Stop {
+    /// A short name: `"reached"`, `"cycles-used-up"`, `"tracked"`, a hold's name,
+    /// `"outside-workspace"`, `"failed"` or `"interrupted"`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Reached => "reached",
+            Self::CyclesUsedUp => "cycles-used-up",
+            Self::Tracked => "tracked",
+            Self::Held(h) => h.as_str(),
+            Self::OutsideWorkspace { .. } => "outside-workspace",
+            Self::Failed(_) => "failed",
+            Self::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// A finished run: every cycle, and why it ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// The cycles, in order.
+    pub cycles: Vec<Cycle>,
+    /// Why the run ended.
+    pub stop: Stop,
+    /// The first command sent (deg): the open-loop answer for reach, the first planned
+    /// command for track. Empty when nothing was sent.
+    pub start_deg: TendonValues,
+}
+
+impl Run {
+    /// A run that sent nothing: the model has no answer for point `index`.
+    fn outside(index: usize, residual_mm: f64) -> Self {
+        Self {
+            cycles: Vec::new(),
+            stop: Stop::OutsideWorkspace { index, residual_mm },
+            start_deg: TendonValues::new(),
+        }
+    }
+
+    /// True when the run did what it was for: reached the target, or tracked the whole path.
+    pub fn converged(&self) -> bool {
+        matches!(self.stop, Stop::Reached | Stop::Tracked)
+    }
+
+    /// The measured error of the first cycle (mm): for reach, how far the open-loop command
+    /// alone left the tip.
+    pub fn first_error_mm(&self) -> Option<f64> {
+        self.cycles.first().and_then(|c| c.error_mm)
+    }
+
+    /// The measured error of the last cycle with a reading (mm).
+    pub fn final_error_mm(&self) -> Option<f64> {
+        self.cycles.iter().rev().find_map(|c| c.error_mm)
+    }
+
+    /// The root mean square of the measured errors (mm) over the cycles with a reading: on
+    /// the path's points for track, over every cycle for reach.
+    pub fn rms_error_mm(&self) -> Option<f64> {
+        let on_path = self.cycles.iter().any(|c| c.point.is_some());
+        let e: Vec<f64> = self
+            .cycles
+            .iter()
+            .filter(|c| !on_path || c.point.is_some())
+            .filter_map(|c| c.error_mm)
+            .collect();
+        (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
+    }
+
+    /// Writes the log as CSV: `cycle,point,time_s,target_x_mm,…,measured_z_mm,error_mm,servo1_deg,…,
+    /// state`, one row per cycle; a missing reading leaves its cells empty.
+    pub fn write_csv(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        let n = self.cycles.first().map_or(0, |c| c.commanded_deg.len());
+        let mut header = String::from(
+            "cycle,point,time_s,target_x_mm,target_y_mm,target_z_mm,measured_x_mm,measured_y_mm,measured_z_mm,error_mm",
+        );
+        for i in 0..n {
+            header.push_str(&std::format!(",servo{}_deg", i + 1));
+        }
+        writeln!(out, "{header},state")?;
+        for (k, c) in self.cycles.iter().enumerate() {
+            let t = c.target_mm;
+            let point = c.point.map(|p| p.to_string()).unwrap_or_default();
+            let mut row = std::format!("{k},{point},{},{},{},{}", c.time_s, t.x, t.y, t.z);
+            match c.measured_mm {
+                Some(m) => row.push_str(&std::format!(",{},{},{}", m.x, m.y, m.z)),
+                None => row.push_str(",,,"),
+            }
+            match c.error_mm {
+                Some(e) => row.push_str(&std::format!(",{e}")),
+                None => row.push(','),
+            }
+            for a in &c.commanded_deg {
+                row.push_str(&std::format!(",{a}"));
+            }
+            writeln!(out, "{row},{}", c.state.as_str())?;
+        }
+        Ok(())
+    }
+}
+
+/// How feedback toward one target ended.
+enum Approach {
+    Reached,
+    UsedUp,
+    Stopped(Stop),
+}
+
+/// The loop's state between cycles.
+struct Loop<'a, R: ControlledRobot, F: FnMut(&Cycle) -> bool> {
+    robot: &'a mut R,
+    period_s: f64,
+    timeout_s: f64,
+    latency_cycles: usize,
+    cycles: Vec<Cycle>,
+    progress: F,
+}
+
+impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
+    /// Sends the first command and waits (a period at a time) until the servos arrive or
+    /// `settle_s` passes, then the latency's periods, so that the first reading is of the
+    /// settled robot.
+    fn start(&mut self, angles: &[f64], settle_s: f64) -> Result<(), R::Error> {
+        self.robot.command(angles)?;
+        let until = self.robot.now_s() + settle_s;
+        self.robot.wait(self.period_s)?;
+        while self.robot.moving()? && self.robot.now_s() < until {
+            self.robot.wait(self.period_s)?;
+        }
+        for _ in 0..self.latency_cycles {
+            self.robot.wait(self.period_s)?;
+        }
+        Ok(())
+    }
+
+    /// The reading of this cycle, None when there is none or it is older than the timeout
+    /// (then `stale` is set).
+    fn read(&mut self) -> Result<(Option<TipReading>, bool), R::Error> {
+        let reading = self.robot.measure()?;
+        let now = self.robot.now_s();
+        Ok(match reading {
+            Some(r) if r.tip_mm.iter().all(|v| v.is_finite()) => {
+                if now - r.time_s > self.timeout_s {
+                    (None, true)
+                } else {
+                    (Some(r), false)
+                }
+            }
+            _ => (None, false),
+        })
+    }
+
+    /// Logs a cycle; false when the progress callback asks to stop.
+    fn log(&mut self, cycle: Cycle) -> bool {
+        let go_on = (self.progress)(&cycle);
+        self.cycles.push(cycle);
+        go_on
+    }
+}
+
+fn check_target(what: &'static str, p: &Vector3<f64>) -> Result<(), Error> {
+    match p.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteInput { what, index }),
+        None => Ok(()),
+    }
+}
+
+impl<const N: usize> TipController<N> {
+    fn begin<'a, R: ControlledRobot, F: FnMut(&Cycle) -> bool>(
+        &mut self,
+        robot: &'a mut R,
+        options: &RunOptions,
+        progress: F,
+    ) -> Result<Loop<'a, R, F>, Error> {
+        let o = *self.options();
+        let timeout_s = options
+            .sensor_timeout_s
+            .unwrap_or((o.latency_cycles as f64 + 1.5) * o.period_s);
+        for (name, value, ok) in [
+            (
+                "tolerance_mm",
+                options.tolerance_mm,
+                options.tolerance_mm >= 0.0,
+            ),
+            ("sensor_timeout_s", timeout_s, timeout_s > 0.0),
+            (
+                "settle_timeout_s",
+                options.settle_timeout_s,
+                options.settle_timeout_s >= 0.0,
+            ),
+        ] {
+            if !(ok && value.is_finite()) {
+                return Err(Error::BadOption {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
+            }
+        }
+        self.reset();
+        Ok(Loop {
+            robot,
+            period_s: o.period_s,
+            timeout_s,
+            latency_cycles: o.latency_cycles,
+            cycles: Vec::new(),
+            progress,
+        })
+    }
+
+    /// Feedback cycles toward `target` from `angles` (the command in force) until the measured
+    /// error is within the tolerance or `cycles` corrections are used; each cycle logged
+    /// against `point`.
+    #[allow(clippy::too_many_arguments)]
+    fn approach<R: ControlledRobot, F: FnMut(&Cycle) -> bool>(
+        &mut self,
+        l: &mut Loop<'_, R, F>,
+        target: &Vector3<f64>,
+        angles: &mut TendonValues,
+        cycles: usize,
+        options: &RunOptions,
+        point: Option<usize>,
+    ) -> Result<Approach, String> {
+        for k in 0..=cycles {
+            let (reading, stale) = l.read().map_err(|e| e.to_string())?;
+            let measured = reading.map(|r| r.tip_mm);
+            let error_mm = measured.map(|m| (target - m).norm());
+            let mut cycle = Cycle {
+                time_s: l.robot.now_s(),
+                point,
+                target_mm: *target,
+                measured_mm: measured,
+                error_mm,
+                commanded_deg: angles.clone(),
+                state: CycleState::Done,
+            };
+            if stale {
+                cycle.state = CycleState::Held(Hold::SensorTimeout);
+                l.log(cycle);
+                return Ok(Approach::Stopped(Stop::Held(Hold::SensorTimeout)));
+            }
+            if error_mm.is_some_and(|e| e <= options.tolerance_mm) {
+                l.log(cycle);
+                return Ok(Approach::Reached);
+            }
+            if k == cycles || !options.feedback {
+                l.log(cycle);
+                return Ok(Approach::UsedUp);
+            }
+            match self
+                .step(target, measured.as_ref(), angles)
+                .map_err(|e| e.to_string())?
+            {
+                Command::Hold(h) => {
+                    cycle.state = CycleState::Held(h);
+                    l.log(cycle);
+                    return Ok(Approach::Stopped(Stop::Held(h)));
+                }
+                Command::Move(next) => {
+                    cycle.state = CycleState::Moved;
+                    if !l.log(cycle) {
+                        return Ok(Approach::Stopped(Stop::Interrupted));
+                    }
+                    l.robot.command(&next).map_err(|e| e.to_string())?;
+                    *angles = next;
+                    l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        Ok(Approach::UsedUp)
+    }
+
+    /// Drives `robot` to `target_mm`: sends `start_deg` (None: the model's open-loop answer,
+    /// constant curvature), waits for the servos, then corrects from the measured tip once a
+    /// period until the error is within `options.tolerance_mm`, `options.cycles` corrections
+    /// are used, or a hold stops it. `progress` sees every cycle and may stop the run by
+    /// returning false.
+    ///
+    /// Errors are for bad input (a non-finite target, a start outside the servo ranges); what
+    /// happens on the robot is in the run's [`Stop`].
+    pub fn reach<R: ControlledRobot>(
+        &mut self,
+        robot: &mut R,
+        target_mm: &Vector3<f64>,
+        start_deg: Option<&[f64]>,
+        options: &RunOptions,
+        progress: impl FnMut(&Cycle) -> bool,
+    ) -> Result<Run, Error> {
+        check_target("target_mm", target_mm)?;
+        let start: TendonValues = match start_deg {
+            Some(a) => {
+                self.check_command(a)?;
+                a.iter().copied().collect()
+            }
+            None => match Self::open_loop(self.model(), target_mm) {
+                Ok(a) => a,
+                Err(residual_mm) => return Ok(Run::outside(0, residual_mm)),
+            },
+        };
+        let mut l = self.begin(robot, options, progress)?;
+        let mut angles = start.clone();
+        let stop = l
+            .start(&start, options.settle_timeout_s)
+            .map_err(|e| e.to_string())
+            .and_then(|()| {
+                self.approach(
+                    &mut l,
+                    target_mm,
+                    &mut angles,
+                    options.cycles,
+                    options,
+                    None,
+                )
+            })
+            .map_or_else(Stop::Failed, |a| match a {
+                Approach::Reached => Stop::Reached,
+                Approach::UsedUp => Stop::CyclesUsedUp,
+                Approach::Stopped(s) => s,
+            });
+        Ok(Run {
+            cycles: l.cycles,
+            stop,
+            start_deg: start,
+        })
+    }
+
+    /// Tracks `points_mm`, one point per control period. The robot is first brought to the
+    /// first planned command and from there, by feedback (up to `options.cycles`
+    /// corrections), to the first point; then each command is the planned one (`planned_deg`,
+    /// one row per point; None: the model's open-loop answers, constant curvature,
+    /// warm-started along the path) plus the feedback correction so far, which the controller
+    /// updates from each point's measured error. No servo turns faster than its speed, none
+    /// leaves its range. With `options.feedback` false the plan is played open loop.
+    pub fn track<R: ControlledRobot>(
+        &mut self,
+        robot: &mut R,
+        points_mm: &[Vector3<f64>],
+        planned_deg: Option<&[TendonValues]>,
+        options: &RunOptions,
+        progress: impl FnMut(&Cycle) -> bool,
+    ) -> Result<Run, Error> {
+        for p in points_mm {
+            check_target("points_mm", p)?;
+        }
+        let plan: Vec<TendonValues> = match planned_deg {
+            Some(rows) => {
+                if rows.len() != points_mm.len() {
+                    return Err(Error::WrongLength {
+                        what: "planned servo angles (rows, one per point)",
+                        expected: points_mm.len(),
+                        found: rows.len(),
+                    });
+                }
+                for r in rows {
+                    self.check_command(r)?;
+                }
+                rows.to_vec()
+            }
+            None => {
+                let mut solver = TrajectorySolver::new(self.model(), None, Default::default());
+                let mut plan = Vec::with_capacity(points_mm.len());
+                for (index, p) in points_mm.iter().enumerate() {
+                    let ik = solver.step(p);
+                    match ik
+                        .converged()
+                        .then(|| self.model().servo_angles_deg(&ik.q).ok())
+                        .flatten()
+                    {
+                        Some(a) => plan.push(a),
+                        None => return Ok(Run::outside(index, ik.residual_mm)),
+                    }
+                }
+                plan
+            }
+        };
+        let Some(first) = plan.first().cloned() else {
+            return Err(Error::WrongLength {
+                what: "points_mm (at least one point)",
+                expected: 1,
+                found: 0,
+            });
+        };
+        let mut l = self.begin(robot, options, progress)?;
+        let stop = self
+            .follow(&mut l, points_mm, &plan, options)
+            .unwrap_or_else(Stop::Failed);
+        Ok(Run {
+            cycles: l.cycles,
+            stop,
+            start_deg: first,
+        })
+    }
+
+    /// The tracking loop of [`track`](Self::track).
+    fn follow<R: ControlledRobot, F: FnMut(&Cycle) -> bool>(
+        &mut self,
+        l: &mut Loop<'_, R, F>,
+        points: &[Vector3<f64>],
+        plan: &[TendonValues],
+        options: &RunOptions,
+    ) -> Result<Stop, String> {
+        let n = plan[0].len();
+        let model = self.model().clone();
+        let most_deg: Vec<f64> = model
+            .tendons()
+            .map(|t| t.actuator.speed_deg_per_s * self.options().period_s)
+            .collect();
+        l.start(&plan[0], options.settle_timeout_s)
+            .map_err(|e| e.to_string())?;
+        let mut angles = plan[0].clone();
+        if options.feedback
+            && let Approach::Stopped(stop) =
+                self.approach(l, &points[0], &mut angles, options.cycles, options, None)?
+        {
+            return Ok(stop);
+        }
+        let mut correction: Vec<f64> = (0..n).map(|i| angles[i] - plan[0][i]).collect();
+        for (k, target) in points.iter().enumerate() {
+            if k > 0 {
+                // The planned command plus the correction, inside the ranges, no faster than
+                // the servos: the whole change shrunk alike.
+                let wanted: Vec<f64> = model
+                    .tendons()
+                    .enumerate()
+                    .map(|(i, t)| {
+                        let a = &t.actuator;
+                        (plan[k][i] + correction[i]).clamp(a.min_deg, a.max_deg)
+                    })
+                    .collect();
+                let mut share: f64 = 1.0;
+                for i in 0..n {
+                    let change = (wanted[i] - angles[i]).abs();
+                    if change > most_deg[i] {
+                        share = share.min(most_deg[i] / change);
+                    }
+                }
+                angles = (0..n)
+                    .map(|i| angles[i] + (wanted[i] - angles[i]) * share)
+                    .collect();
+                l.robot.command(&angles).map_err(|e| e.to_string())?;
+                l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+            }
+            let (reading, stale) = l.read().map_err(|e| e.to_string())?;
+            let measured = reading.map(|r| r.tip_mm);
+            let mut cycle = Cycle {
+                time_s: l.robot.now_s(),
+                point: Some(k),
+                target_mm: *target,
+                measured_mm: measured,
+                error_mm: measured.map(|m| (target - m).norm()),
+                commanded_deg: angles.clone(),
+                state: CycleState::Done,
+            };
+            if stale {
+                cycle.state = CycleState::Held(Hold::SensorTimeout);
+                l.log(cycle);
+                return Ok(Stop::Held(Hold::SensorTimeout));
+            }
+            if k + 1 == points.len() {
+                l.log(cycle);
+                break;
+            }
+            if options.feedback {
+                match self
+                    .step(target, measured.as_ref(), &angles)
+                    .map_err(|e| e.to_string())?
+                {
+                    Command::Hold(h) => {
+                        cycle.state = CycleState::Held(h);
+                        l.log(cycle);
+                        return Ok(Stop::Held(h));
+                    }
+                    // What the controller would command here, as a change to the plan.
+                    Command::Move(next) => {
+                        for i in 0..n {
+                            correction[i] = next[i] - plan[k][i];
+                        }
+                    }
+                }
+            }
+            cycle.state = CycleState::Moved;
+            if !l.log(cycle) {
+                return Ok(Stop::Interrupted);
+            }
+        }
+        Ok(Stop::Tracked)
+    }
+    /// The open-loop command for `target` on the model (constant curvature), or how far the
+    /// model's best answer misses (mm).
+    fn open_loop(model: &Robot<N>, target: &Vector3<f64>) -> Result<TendonValues, f64> {
+        let ik = model.solve(target, None, &IkOptions::default());
+        if !ik.converged() {
+            return Err(ik.residual_mm);
+        }
+        model.servo_angles_deg(&ik.q).map_err(|_| ik.residual_mm)
+    }
+}
