@@ -22,6 +22,7 @@ use crate::{Board, ChannelMap, Protocol};
 
 /// Either simulated board.
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one board per simulated robot: size does not matter
 pub enum AnySim {
     /// A Maestro.
     Maestro(MaestroSim),

@@ -47,9 +47,16 @@ pub struct ControllerOptions {
     pub period_s: f64,
     /// The Jacobian. Default the model's.
     pub jacobian: JacobianSource,
-    /// Cycles the error may grow (by more than 1 mm over the best so far) before the
+    /// Cycles the error may stay grown (more than `growth_mm` above the best so far) before the
     /// controller holds. Default 5.
     pub growth_cycles: u32,
+    /// How far above the best error so far (mm) the error counts as grown. Default 1; a
+    /// path whose end the robot reaches less well than its start needs more.
+    pub growth_mm: f64,
+    /// Broyden: the servos must have moved this far (deg, the norm over all servos) since
+    /// the last update before the next one, so that the tip's motion stands out of the
+    /// sensor's noise and the servos' deadband. Default 1.
+    pub broyden_min_step_deg: f64,
     /// How many cycles old each measurement is (0 to [`MAX_LATENCY_CYCLES`]): the error is
     /// taken from the measured tip moved by what the model says the commands since then do
     /// (a Smith predictor). Default 0.
@@ -67,6 +74,8 @@ impl Default for ControllerOptions {
             period_s: 0.02,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,
+            growth_mm: 1.0,
+            broyden_min_step_deg: 1.0,
             latency_cycles: 0,
         }
     }
@@ -116,7 +125,7 @@ pub struct TipController<const N: usize> {
     options: ControllerOptions,
     /// The Broyden estimate (columns past `n_tendons` zero).
     estimate: Option<SMatrix<f64, 3, MAX_TENDONS>>,
-    /// The last command and the tip measured before it.
+    /// Broyden's reference: the angles a tip was measured at, and that tip.
     last: Option<(SVector<f64, MAX_TENDONS>, Vector3<f64>)>,
     best_error_mm: f64,
     growing: u32,
@@ -146,6 +155,16 @@ impl<const N: usize> TipController<N> {
                 "period_s (finite, > 0)",
                 options.period_s,
                 options.period_s.is_finite() && options.period_s > 0.0,
+            ),
+            (
+                "growth_mm (finite, > 0)",
+                options.growth_mm,
+                options.growth_mm.is_finite() && options.growth_mm > 0.0,
+            ),
+            (
+                "broyden_min_step_deg (finite, >= 0)",
+                options.broyden_min_step_deg,
+                options.broyden_min_step_deg.is_finite() && options.broyden_min_step_deg >= 0.0,
             ),
             (
                 "latency_cycles (0 to 8)",
@@ -235,6 +254,42 @@ impl<const N: usize> TipController<N> {
         Ok(j)
     }
 
+    /// Tracking's model correction of a planned move: the change of servo angles (deg) that,
+    /// added to `planned_move_deg` (the plan's change from one path point to the next), makes
+    /// the controller's Jacobian (the Broyden estimate when there is one, else the model's at
+    /// `angles_deg`) predict the path's move `path_move_mm`, by damped least squares. With the
+    /// model's own Jacobian and a plan from the same model it is about zero; with an estimate
+    /// learned on the robot it removes what the model's plan would miss.
+    pub fn plan_correction_deg(
+        &self,
+        angles_deg: &[f64],
+        planned_move_deg: &[f64],
+        path_move_mm: &Vector3<f64>,
+    ) -> Result<TendonValues, Error> {
+        let n = self.model.n_tendons();
+        self.check_command(angles_deg)?;
+        if planned_move_deg.len() != n {
+            return Err(Error::WrongLength {
+                what: "planned move",
+                expected: n,
+                found: planned_move_deg.len(),
+            });
+        }
+        let j = match (self.options.jacobian, self.estimate) {
+            (JacobianSource::Broyden, Some(j)) => j,
+            _ => self.model_jacobian(angles_deg)?,
+        };
+        let mut planned = SVector::<f64, MAX_TENDONS>::zeros();
+        planned.as_mut_slice()[..n].copy_from_slice(planned_move_deg);
+        let miss = path_move_mm - j * planned;
+        let lambda = self.options.damping_mm * self.options.damping_mm;
+        let y = (j * j.transpose() + Matrix3::identity() * lambda)
+            .cholesky()
+            .map_or_else(Vector3::zeros, |c| c.solve(&miss));
+        let change = j.transpose() * y;
+        Ok(change.as_slice()[..n].iter().copied().collect())
+    }
+
     /// One control cycle: the next command toward `target_mm` from the tip `measured_mm`
     /// (None when the sensor gave nothing) with `angles_deg` commanded now (robot order, each
     /// inside its range).
@@ -296,7 +351,7 @@ impl<const N: usize> TipController<N> {
             .expect("lag < history length");
         let mut error = target_mm - measured;
         let size = error.norm();
-        if size > self.best_error_mm + 1.0 {
+        if size > self.best_error_mm + self.options.growth_mm {
             self.growing += 1;
             if self.growing >= self.options.growth_cycles {
                 return Ok(Command::Hold(Hold::ErrorGrowing));
@@ -312,12 +367,19 @@ impl<const N: usize> TipController<N> {
                     Some(j) => j,
                     None => self.model_jacobian(angles_deg)?,
                 };
-                if let Some((before, tip_before)) = self.last {
-                    let da = measured_at - before;
-                    let norm = da.norm_squared();
-                    if norm > 0.0 {
-                        j += (measured - tip_before - j * da) * (da.transpose() / norm);
+                // The secant from the reference pair, once the servos have moved far enough
+                // from it that the tip's motion stands out of the sensor noise (and a
+                // servo's deadband); the reference moves on with each update.
+                match self.last {
+                    Some((before, tip_before)) => {
+                        let da = measured_at - before;
+                        let norm = da.norm_squared();
+                        if norm >= self.options.broyden_min_step_deg.powi(2) && norm > 0.0 {
+                            j += (measured - tip_before - j * da) * (da.transpose() / norm);
+                            self.last = Some((measured_at, *measured));
+                        }
                     }
+                    None => self.last = Some((measured_at, *measured)),
                 }
                 self.estimate = Some(j);
                 j
@@ -371,7 +433,6 @@ impl<const N: usize> TipController<N> {
             })
             .collect();
         self.model.check_servo_angles(&next)?;
-        self.last = Some((measured_at, *measured));
         Ok(Command::Move(next))
     }
 }

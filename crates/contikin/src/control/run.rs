@@ -549,15 +549,28 @@ impl<const N: usize> TipController<N> {
         l.start(&plan[0], options.settle_timeout_s)
             .map_err(|e| e.to_string())?;
         let mut angles = plan[0].clone();
-        if options.feedback
-            && let Approach::Stopped(stop) =
+        if options.feedback {
+            if let Approach::Stopped(stop) =
                 self.approach(l, &points[0], &mut angles, options.cycles, options, None)?
-        {
-            return Ok(stop);
+            {
+                return Ok(stop);
+            }
+            // The approach read the last reading: the first point's comes a period later.
+            l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
         }
         let mut correction: Vec<f64> = (0..n).map(|i| angles[i] - plan[0][i]).collect();
         for (k, target) in points.iter().enumerate() {
             if k > 0 {
+                // What the controller's Jacobian says the plan's move misses of the path's.
+                if options.feedback {
+                    let planned: Vec<f64> = (0..n).map(|i| plan[k][i] - plan[k - 1][i]).collect();
+                    let fix = self
+                        .plan_correction_deg(&angles, &planned, &(target - points[k - 1]))
+                        .map_err(|e| e.to_string())?;
+                    for i in 0..n {
+                        correction[i] += fix[i];
+                    }
+                }
                 // The planned command plus the correction, inside the ranges, no faster than
                 // the servos: the whole change shrunk alike.
                 let wanted: Vec<f64> = model
