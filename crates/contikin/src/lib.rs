@@ -35,7 +35,8 @@ pub use calibration::{
 };
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use control::{
-    Command, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES, TipController,
+    Command, ControllerModel, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES,
+    TipController,
 };
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};

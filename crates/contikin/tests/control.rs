@@ -7,9 +7,9 @@ mod common;
 use common::Noise;
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Command, Config, ControlledRobot, ControllerOptions, Hold, IkOptions,
-    JacobianSource, Loads, Robot, RobotDescription, Rod, RunOptions, StaticsOptions, StaticsResult,
-    Stop, TipController, TipReading,
+    BackboneDescription, Command, Config, ControlledRobot, ControllerModel, ControllerOptions,
+    Hold, IkOptions, JacobianSource, Loads, Robot, RobotDescription, Rod, RunOptions,
+    StaticsOptions, StaticsResult, Stop, TipController, TipReading,
 };
 
 /// The plant: the paper's robot on the demo's spring under its own weight, its pulleys 4 %
@@ -206,6 +206,51 @@ fn reach_gets_within_half_a_millimetre_in_thirty_cycles() {
                 "target {i}, {source:?}: {last} mm after 30 cycles (open loop {open_loop} mm): {errors:.2?}"
             );
         }
+    }
+}
+
+/// The load-aware model (the nominal spring under gravity; pulleys and servo zeros still
+/// nominal): its open loop misses by far less than constant curvature's, and its own
+/// Jacobian, recomputed every cycle at the statics' equilibrium, converges on every target,
+/// the one where the CC Jacobian oscillates included.
+#[test]
+fn the_load_aware_model_starts_closer_and_its_jacobian_converges_everywhere() {
+    let spring = BackboneDescription {
+        bending_stiffness_nmm2: Some(5e4),
+        torsional_stiffness_nmm2: Some(4e4),
+        axial_stiffness_n: Some(2e4),
+        shear_stiffness_n: Some(1e4),
+        ..BackboneDescription::default()
+    };
+    let model = Robot::paper().with_backbone(spring).unwrap();
+    let loads = Loads {
+        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+        ..Loads::default()
+    };
+    for (i, target) in targets(&Robot::paper()).iter().enumerate() {
+        let mut open = Vec::new();
+        for model_kind in [
+            ControllerModel::ConstantCurvature,
+            ControllerModel::Statics(loads),
+        ] {
+            let o = ControllerOptions {
+                model: model_kind,
+                ..ControllerOptions::default()
+            };
+            let mut c = TipController::new(model.clone(), o).unwrap();
+            let mut plant = Plant::new(0.1, 21 + i as u64, 0);
+            let (open_loop, errors) = reach(&mut c, target, None, 30, &mut plant);
+            open.push(open_loop);
+            if let ControllerModel::Statics(_) = model_kind {
+                let last = errors[errors.len() - 1];
+                assert!(
+                    last < 0.5,
+                    "target {i}: {last} mm after 30 cycles: {errors:.2?}"
+                );
+            }
+        }
+        // Pulleys 4 % and zeros 3 degrees off still miss by millimetres, but less.
+        assert!(open[1] < 0.5 * open[0], "target {i}: open loop {open:?} mm");
     }
 }
 

@@ -380,6 +380,74 @@ mod displacement_control {
     }
 }
 
+mod sensitivity {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+
+        /// The load-aware Jacobian of the tip in the tendon displacements (the tip
+        /// controller's) against central differences of full displacement-controlled solves,
+        /// under a tip force: the taut tendons' columns agree (measured up to 6e-3 of the
+        /// largest column: the coarse shots). A slack tendon's column is what pulling it in
+        /// does once its slack is taken up: against forward differences from the command
+        /// that just takes it up (within 3 %, the one-sided difference), while moving the
+        /// command of a clearly slack tendon moves nothing.
+        #[test]
+        fn displacement_jacobian_matches_central_differences(
+            taus in proptest::array::uniform6(prop_oneof![1 => Just(0.0), 3 => 0.3..4.0f64]),
+            fx in -0.3..0.3f64,
+        ) {
+            let (_, rod) = tdcr();
+            let loads = Loads { tip_force_n: Vector3::new(fx, 0.0, 0.0), ..Loads::default() };
+            let o = StaticsOptions::default();
+            let by_tension = rod.solve(&taus, &loads, None, &o).unwrap();
+            prop_assume!(by_tension.converged());
+            // Slack tendons commanded 0.5 mm less than their path: clearly slack.
+            let commands: Vec<f64> = taus
+                .iter()
+                .zip(&by_tension.tendon_displacements_mm)
+                .map(|(t, d)| if *t == 0.0 { d - 0.5 } else { *d })
+                .collect();
+            let at = rod.solve_displacements(&commands, &loads, None, &o).unwrap();
+            prop_assert!(at.converged());
+            let j = rod.displacement_jacobian(&at, &loads, &o);
+            let h = 1e-4;
+            let mut worst: f64 = 0.0;
+            let scale = (0..6).map(|c| j.column(c).norm()).fold(0.0, f64::max);
+            let tip = |d: &[f64]| {
+                let r = rod.solve_displacements(d, &loads, Some(&at), &o).unwrap();
+                assert!(r.converged());
+                r.tip_mm
+            };
+            for c in 0..6 {
+                let mut up = commands.clone();
+                let mut down = commands.clone();
+                up[c] += h;
+                down[c] -= h;
+                let fd = (tip(&up) - tip(&down)) / (2.0 * h);
+                if taus[c] == 0.0 {
+                    prop_assert!(fd.norm() < 1e-9, "slack tendon {c} moves the tip: {fd}");
+                    // From the command that takes its slack up exactly, pulled in further.
+                    let mut taken_up = commands.clone();
+                    taken_up[c] = by_tension.tendon_displacements_mm[c];
+                    let base = tip(&taken_up);
+                    taken_up[c] += 1e-3;
+                    let pulled = (tip(&taken_up) - base) / 1e-3;
+                    prop_assert!(
+                        (pulled - j.column(c)).norm() < 0.03 * scale,
+                        "slack tendon {c}: pulled {pulled}, Jacobian {}", j.column(c)
+                    );
+                } else {
+                    worst = worst.max((fd - j.column(c)).norm() / scale);
+                }
+            }
+            prop_assert!(worst < 1e-2, "relative error {worst:e}");
+        }
+    }
+}
+
 mod robot_files {
     use contikin::{BackboneDescription, Error, Robot, RobotDescription, Rod};
 

@@ -17,12 +17,25 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::{Error, MAX_TENDONS, Robot, TendonValues};
+use crate::{Error, Loads, MAX_TENDONS, Robot, Rod, StaticsOptions, StaticsResult, TendonValues};
 
 #[cfg(feature = "std")]
 mod run;
 #[cfg(feature = "std")]
 pub use run::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
+
+/// The model the controller steps with: its Jacobian, and the open-loop commands reach and
+/// track start from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControllerModel {
+    /// Constant curvature: the tip Jacobian by forward differences (about 1 µs).
+    ConstantCurvature,
+    /// The load-aware statics under these loads: the Jacobian at the displacement-controlled
+    /// equilibrium of the commanded angles (warm-started from the last cycle's), through
+    /// the taut tendons' compliance ([`Rod::displacement_jacobian`]); the open loop from the
+    /// inverse statics. Needs the model robot's backbone stiffness.
+    Statics(Loads),
+}
 
 /// Where the controller's Jacobian comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,6 +58,8 @@ pub struct ControllerOptions {
     /// The control period (s): with each servo's speed, the largest step per cycle. Default
     /// 0.02.
     pub period_s: f64,
+    /// The model. Default constant curvature.
+    pub model: ControllerModel,
     /// The Jacobian. Default the model's.
     pub jacobian: JacobianSource,
     /// Cycles the error may stay grown (more than `growth_mm` above the best so far) before the
@@ -53,6 +68,10 @@ pub struct ControllerOptions {
     /// How far above the best error so far (mm) the error counts as grown. Default 1; a
     /// path whose end the robot reaches less well than its start needs more.
     pub growth_mm: f64,
+    /// The load-aware model: its Jacobian is recomputed once the servos have moved this far
+    /// (deg, the norm over all servos) from where it was last computed, and reused until
+    /// then. Default 0.25.
+    pub relinearize_deg: f64,
     /// Broyden: the servos must have moved this far (deg, the norm over all servos) since
     /// the last update before the next one, so that the tip's motion stands out of the
     /// sensor's noise and the servos' deadband. Default 1.
@@ -72,10 +91,12 @@ impl Default for ControllerOptions {
             gain: 0.5,
             damping_mm: 0.1,
             period_s: 0.02,
+            model: ControllerModel::ConstantCurvature,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,
             growth_mm: 1.0,
             broyden_min_step_deg: 1.0,
+            relinearize_deg: 0.25,
             latency_cycles: 0,
         }
     }
@@ -118,10 +139,28 @@ pub enum Command {
     Hold(Hold),
 }
 
+/// The load-aware model's state between cycles.
+#[derive(Clone, Debug)]
+struct ModelStatics<const N: usize> {
+    rod: Rod<N>,
+    /// The last equilibrium: the next solve's warm start.
+    last: Option<StaticsResult>,
+    /// The angles the Jacobian was last computed at, and that Jacobian (mm/deg).
+    linearized: Option<(SVector<f64, MAX_TENDONS>, SMatrix<f64, 3, MAX_TENDONS>)>,
+}
+
+/// Runge–Kutta steps per segment of the load-aware model's statics in the controller.
+/// Measured on the paper robot on the demo's spring under gravity, against 32 steps: the tip
+/// within 0.8 µm, the Jacobian within 7.5e-5 (relative); a warm solve 105 µs instead of
+/// 290 µs, the Jacobian 136 µs instead of 210 µs.
+const STATICS_STEPS: usize = 4;
+
 /// A resolved-rate tip controller on a model robot.
 #[derive(Clone, Debug)]
 pub struct TipController<const N: usize> {
     model: Robot<N>,
+    /// The load-aware model: its rod, last equilibrium and Jacobian.
+    rod: Option<ModelStatics<N>>,
     options: ControllerOptions,
     /// The Broyden estimate (columns past `n_tendons` zero).
     estimate: Option<SMatrix<f64, 3, MAX_TENDONS>>,
@@ -162,6 +201,11 @@ impl<const N: usize> TipController<N> {
                 options.growth_mm.is_finite() && options.growth_mm > 0.0,
             ),
             (
+                "relinearize_deg (finite, >= 0)",
+                options.relinearize_deg,
+                options.relinearize_deg.is_finite() && options.relinearize_deg >= 0.0,
+            ),
+            (
                 "broyden_min_step_deg (finite, >= 0)",
                 options.broyden_min_step_deg,
                 options.broyden_min_step_deg.is_finite() && options.broyden_min_step_deg >= 0.0,
@@ -180,8 +224,17 @@ impl<const N: usize> TipController<N> {
                 });
             }
         }
+        let rod = match options.model {
+            ControllerModel::ConstantCurvature => None,
+            ControllerModel::Statics(_) => Some(ModelStatics {
+                rod: Rod::from_robot(&model)?,
+                last: None,
+                linearized: None,
+            }),
+        };
         Ok(Self {
             model,
+            rod,
             options,
             estimate: None,
             last: None,
@@ -223,22 +276,64 @@ impl<const N: usize> TipController<N> {
         self.model.check_servo_angles(angles_deg)
     }
 
-    /// The model's tip Jacobian in the servo angles at `angles` (mm/deg), by forward
-    /// differences of the constant-curvature model.
+    /// The model's tip Jacobian in the servo angles at `angles_deg` (mm/deg): by forward
+    /// differences of constant curvature, or the load-aware one at the statics' equilibrium
+    /// there (which becomes the next call's warm start).
     pub fn model_jacobian(
-        &self,
+        &mut self,
         angles_deg: &[f64],
     ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
+        let n = self.model.n_tendons();
+        let mut a = [0.0; MAX_TENDONS];
+        a[..n].copy_from_slice(angles_deg);
+        if let (ControllerModel::Statics(loads), Some(statics)) =
+            (self.options.model, self.rod.as_mut())
+        {
+            let mut now = SVector::<f64, MAX_TENDONS>::zeros();
+            now.as_mut_slice()[..n].copy_from_slice(angles_deg);
+            if let Some((at, j)) = statics.linearized
+                && (now - at).norm() <= self.options.relinearize_deg
+            {
+                return Ok(j);
+            }
+            let d = self
+                .model
+                .tendon_displacements_from_servo_angles(angles_deg)?;
+            let o = StaticsOptions {
+                steps_per_segment: STATICS_STEPS,
+                ..StaticsOptions::default()
+            };
+            let rod = &statics.rod;
+            let at = rod.solve_displacements(&d, &loads, statics.last.as_ref(), &o)?;
+            if !at.converged() {
+                // No equilibrium to linearise at: start from the straight rod next time.
+                statics.last = None;
+                statics.linearized = None;
+                return Err(Error::UnreachableTarget {
+                    residual_mm: f64::INFINITY,
+                });
+            }
+            let mut j = rod.displacement_jacobian(&at, &loads, &o);
+            // Each displacement moves with its own servo only: direction·R·π/180 mm/deg.
+            for (c, t) in self.model.tendons().enumerate() {
+                let a = &t.actuator;
+                let slope =
+                    a.direction.sign() * a.pulley_radius_mm * (core::f64::consts::PI / 180.0);
+                for r in 0..3 {
+                    j[(r, c)] *= slope;
+                }
+            }
+            statics.last = Some(at);
+            statics.linearized = Some((now, j));
+            return Ok(j);
+        }
         let tip = |a: &[f64]| -> Result<Vector3<f64>, Error> {
             Ok(self
                 .model
                 .tip_position(&self.model.config_from_servo_angles(a)?.config))
         };
-        let n = self.model.n_tendons();
         let at = tip(angles_deg)?;
         let mut j = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
-        let mut a = [0.0; MAX_TENDONS];
-        a[..n].copy_from_slice(angles_deg);
         for c in 0..n {
             let actuator = &self.model.tendons().nth(c).expect("c < n").actuator;
             // Step inward from the range's edge.
@@ -261,7 +356,7 @@ impl<const N: usize> TipController<N> {
     /// model's own Jacobian and a plan from the same model it is about zero; with an estimate
     /// learned on the robot it removes what the model's plan would miss.
     pub fn plan_correction_deg(
-        &self,
+        &mut self,
         angles_deg: &[f64],
         planned_move_deg: &[f64],
         path_move_mm: &Vector3<f64>,
@@ -374,7 +469,8 @@ impl<const N: usize> TipController<N> {
                     Some((before, tip_before)) => {
                         let da = measured_at - before;
                         let norm = da.norm_squared();
-                        if norm >= self.options.broyden_min_step_deg.powi(2) && norm > 0.0 {
+                        let min = self.options.broyden_min_step_deg;
+                        if norm >= min * min && norm > 0.0 {
                             j += (measured - tip_before - j * da) * (da.transpose() / norm);
                             self.last = Some((measured_at, *measured));
                         }

@@ -12,8 +12,10 @@ use std::vec::Vec;
 
 use nalgebra::Vector3;
 
-use super::{Command, Hold, TipController};
-use crate::{Error, IkOptions, Robot, TendonValues, TrajectorySolver};
+use super::{Command, ControllerModel, Hold, TipController};
+use crate::{
+    Error, InverseStaticsOptions, InverseStaticsResult, Rod, TendonValues, TrajectorySolver,
+};
 
 /// A tip position measured at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -433,9 +435,9 @@ impl<const N: usize> TipController<N> {
                 self.check_command(a)?;
                 a.iter().copied().collect()
             }
-            None => match Self::open_loop(self.model(), target_mm) {
-                Ok(a) => a,
-                Err(residual_mm) => return Ok(Run::outside(0, residual_mm)),
+            None => match self.plan(core::slice::from_ref(target_mm)) {
+                Ok(mut a) => a.remove(0),
+                Err((index, residual_mm)) => return Ok(Run::outside(index, residual_mm)),
             },
         };
         let mut l = self.begin(robot, options, progress)?;
@@ -497,22 +499,10 @@ impl<const N: usize> TipController<N> {
                 }
                 rows.to_vec()
             }
-            None => {
-                let mut solver = TrajectorySolver::new(self.model(), None, Default::default());
-                let mut plan = Vec::with_capacity(points_mm.len());
-                for (index, p) in points_mm.iter().enumerate() {
-                    let ik = solver.step(p);
-                    match ik
-                        .converged()
-                        .then(|| self.model().servo_angles_deg(&ik.q).ok())
-                        .flatten()
-                    {
-                        Some(a) => plan.push(a),
-                        None => return Ok(Run::outside(index, ik.residual_mm)),
-                    }
-                }
-                plan
-            }
+            None => match self.plan(points_mm) {
+                Ok(plan) => plan,
+                Err((index, residual_mm)) => return Ok(Run::outside(index, residual_mm)),
+            },
         };
         let Some(first) = plan.first().cloned() else {
             return Err(Error::WrongLength {
@@ -639,13 +629,41 @@ impl<const N: usize> TipController<N> {
         }
         Ok(Stop::Tracked)
     }
-    /// The open-loop command for `target` on the model (constant curvature), or how far the
-    /// model's best answer misses (mm).
-    fn open_loop(model: &Robot<N>, target: &Vector3<f64>) -> Result<TendonValues, f64> {
-        let ik = model.solve(target, None, &IkOptions::default());
-        if !ik.converged() {
-            return Err(ik.residual_mm);
+    /// The open-loop commands for `points` on the model, each warm-started from the one
+    /// before: constant curvature, or the inverse statics under the model's loads. Where a
+    /// point has no answer inside the servo ranges: its index and the model's miss (mm).
+    fn plan(&self, points: &[Vector3<f64>]) -> Result<Vec<TendonValues>, (usize, f64)> {
+        let model = self.model();
+        let mut plan = Vec::with_capacity(points.len());
+        if let ControllerModel::Statics(loads) = self.options().model {
+            let rod = Rod::from_robot(model).map_err(|_| (0, f64::INFINITY))?;
+            let o = InverseStaticsOptions::default();
+            let mut last: Option<InverseStaticsResult<N>> = None;
+            for (index, p) in points.iter().enumerate() {
+                let r = rod
+                    .solve_inverse(model, p, &loads, last.as_ref(), &o)
+                    .map_err(|_| (index, f64::INFINITY))?;
+                let angles = model.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
+                if !r.converged || model.check_servo_angles(&angles).is_err() {
+                    return Err((index, r.residual_mm));
+                }
+                plan.push(angles);
+                last = Some(r);
+            }
+            return Ok(plan);
         }
-        model.servo_angles_deg(&ik.q).map_err(|_| ik.residual_mm)
+        let mut solver = TrajectorySolver::new(model, None, Default::default());
+        for (index, p) in points.iter().enumerate() {
+            let ik = solver.step(p);
+            match ik
+                .converged()
+                .then(|| model.servo_angles_deg(&ik.q).ok())
+                .flatten()
+            {
+                Some(a) => plan.push(a),
+                None => return Err((index, ik.residual_mm)),
+            }
+        }
+        Ok(plan)
     }
 }

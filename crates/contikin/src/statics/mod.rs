@@ -29,6 +29,7 @@ mod displacement;
 mod inverse;
 mod newton;
 mod rod;
+mod sensitivity;
 mod shooting;
 
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult};
