@@ -66,7 +66,11 @@ fn main() {
     ] {
         // The fresh case moves 0.5 deg a cycle, past the 0.25 deg after which the load-aware
         // Jacobian is recomputed; the others 0.05 deg.
-        let step_deg = if name.ends_with("fresh_jacobian") { 0.5 } else { 0.05 };
+        let step_deg = if name.ends_with("fresh_jacobian") {
+            0.5
+        } else {
+            0.05
+        };
         let options = ControllerOptions {
             jacobian: source,
             model,
@@ -81,7 +85,11 @@ fn main() {
                 k += 1;
                 let measured = tip + Vector3::new(0.0, 0.0, f64::from(k % 2) * 1e-3);
                 match controller
-                    .step(&target, Some(&measured), black_box(&angles_now(k, step_deg)))
+                    .step(
+                        &target,
+                        Some(&measured),
+                        black_box(&angles_now(k, step_deg)),
+                    )
                     .expect("valid input")
                 {
                     Command::Move(next) => black_box(next[0]),

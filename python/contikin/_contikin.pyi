@@ -1,6 +1,7 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
 from collections.abc import Callable, Sequence
+from os import PathLike
 from typing import Literal, final, overload
 
 import numpy as np
@@ -9,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -473,3 +474,173 @@ class Board:
         first is sent; a TrajectoryResult with unconverged points is refused (ValueError) unless
         `allow_unconverged`. The GIL is released; Ctrl-C stops the stream. Returns the rows sent."""
         ...
+
+_Fault = Literal["silence", "half-reply", "drop-last-byte", "garbage", "closed"]
+_Stop = Literal[
+    "reached", "cycles-used-up", "tracked", "sensor-dropout", "sensor-timeout", "error-growing",
+    "at-servo-limit", "outside-workspace", "failed", "interrupted",
+]
+_Sensor = Callable[[], tuple[float, ArrayLike] | ArrayLike | None]
+
+@final
+class SimulatedRobot:
+    """A robot for closed-loop control without hardware: servo angles through the real board
+    protocol's bytes to a simulated Maestro (speed limits from each actuator's
+    speed_deg_per_s) or SSC-32, servos with deadband and backlash (deg), the load-aware statics
+    of `true_robot` (it needs a backbone) under the loads (N, N mm, m/s^2; gravity (0, 0, -9.81)
+    by default), and a sensor with noise (sigma per coordinate, mm), latency (control periods),
+    dropouts and an offset (mm). Its clock advances only by `wait`."""
+
+    def __new__(
+        cls,
+        true_robot: Robot,
+        gravity_mps2: ArrayLike | None = None,
+        tip_force_n: ArrayLike | None = None,
+        tip_moment_nmm: ArrayLike | None = None,
+        sensor_noise_mm: float = 0.1,
+        latency_cycles: int = 0,
+        dropout_probability: float = 0.0,
+        sensor_offset_mm: ArrayLike | None = None,
+        deadband_deg: float = 0.0,
+        backlash_deg: float = 0.0,
+        acceleration_deg_per_s2: float | None = None,
+        protocol: Literal["maestro", "ssc32"] = "maestro",
+        seed: int = 0,
+    ) -> SimulatedRobot: ...
+    def command(self, servo_angles_deg: ArrayLike) -> None:
+        """Sends servo angles (deg, tendon order) through the board's bytes; ValueError and
+        nothing sent when one is outside its channel's calibrated range."""
+    def wait(self, period_s: float) -> None:
+        """Lets period_s pass: servos ramp, the statics moves the tip, the sensor reads it."""
+    def measure(self) -> tuple[float, NDArray[np.float64]] | None:
+        """The newest reading (time_s, tip_mm), or None."""
+    @property
+    def true_tip_mm(self) -> NDArray[np.float64]:
+        """The true tip now (mm)."""
+    @property
+    def horn_angles_deg(self) -> NDArray[np.float64]:
+        """Where the servo horns are now (deg)."""
+    @property
+    def time_s(self) -> float:
+        """The simulation's clock (s)."""
+    def target_pulses_us(self) -> NDArray[np.float64]:
+        """The pulses (us) the board was last told to put out."""
+    def set_sensor_answering(self, answering: bool) -> None:
+        """Stops (False) or resumes (True) the sensor."""
+    def inject_fault(self, fault: _Fault) -> None:
+        """Spoils the board's next reply."""
+
+@final
+class ControlRun:
+    """What a reach or track run did, cycle by cycle (N cycles). Cycles without a reading have
+    NaN in measured_mm and tip_errors_mm and False in has_reading."""
+
+    @property
+    def time_s(self) -> NDArray[np.float64]:
+        """The robot's clock at each reading (s), (N,)."""
+    @property
+    def points(self) -> NDArray[np.int64]:
+        """Track: each cycle's path point, -1 while approaching the first (reach: all -1)."""
+    @property
+    def targets_mm(self) -> NDArray[np.float64]:
+        """Each cycle's target (mm), (N, 3)."""
+    @property
+    def measured_mm(self) -> NDArray[np.float64]:
+        """Each cycle's reading (mm), (N, 3)."""
+    @property
+    def has_reading(self) -> NDArray[np.bool_]:
+        """Whether each cycle had a reading, (N,)."""
+    @property
+    def tip_errors_mm(self) -> NDArray[np.float64]:
+        """Measured error of each cycle (mm), (N,)."""
+    @property
+    def true_errors_mm(self) -> NDArray[np.float64] | None:
+        """A SimulatedRobot's true error at each reading (mm), (N,); None on a board."""
+    @property
+    def servo_angles_deg(self) -> NDArray[np.float64]:
+        """The command in force before each reading (deg), (N, n_tendons)."""
+    @property
+    def states(self) -> list[str]:
+        """What each cycle did: "moved", "done" or a hold's reason."""
+    @property
+    def status(self) -> _Stop:
+        """How the run ended."""
+    @property
+    def message(self) -> str | None:
+        """What failed, for "failed" and "outside-workspace"."""
+    @property
+    def converged(self) -> bool:
+        """True when the target was reached or the whole path tracked."""
+    @property
+    def start_deg(self) -> NDArray[np.float64]:
+        """The first command sent (deg)."""
+    @property
+    def cycles(self) -> int:
+        """Number of cycles logged."""
+    @property
+    def open_loop_error_mm(self) -> float | None:
+        """The first cycle's measured error (mm): for reach, the open-loop miss."""
+    @property
+    def final_error_mm(self) -> float | None:
+        """The last measured error (mm)."""
+    @property
+    def rms_error_mm(self) -> float | None:
+        """RMS of the measured errors (mm): over the path's points for track."""
+    def write_csv(self, path: str | PathLike[str]) -> None:
+        """Writes the log as CSV, one row per cycle."""
+    def __len__(self) -> int: ...
+
+@final
+class TipController:
+    """Resolved-rate damped least squares on the measured tip error, in servo angles, with the
+    model's Jacobian (model "cc", or "statics" under `loads`: a dict of tip_force_n,
+    tip_moment_nmm, gravity_mps2) or one estimated online (jacobian "broyden"). Steps are
+    limited by each servo's speed over period_s and kept inside the servo ranges."""
+
+    def __new__(
+        cls,
+        model_robot: Robot,
+        model: Literal["cc", "statics"] = "cc",
+        jacobian: Literal["model", "broyden"] = "model",
+        gain: float = 0.5,
+        damping_mm: float = 0.1,
+        period_s: float = 0.02,
+        latency_cycles: int = 0,
+        loads: dict[str, ArrayLike] | None = None,
+        growth_cycles: int = 5,
+        growth_mm: float = 1.0,
+        broyden_min_step_deg: float = 1.0,
+        relinearize_deg: float = 0.25,
+    ) -> TipController: ...
+    def reach(
+        self,
+        robot: SimulatedRobot | Board,
+        target_mm: ArrayLike,
+        cycles: int = 30,
+        tolerance_mm: float = 0.5,
+        start_deg: ArrayLike | None = None,
+        sensor: _Sensor | None = None,
+        feedback: bool = True,
+        sensor_timeout_s: float | None = None,
+        settle_timeout_s: float = 2.0,
+        progress: Callable[[int, float | None, str], object] | None = None,
+    ) -> ControlRun:
+        """Open-loop start, then one correction per period until within tolerance_mm."""
+    def track(
+        self,
+        robot: SimulatedRobot | Board,
+        points_mm: ArrayLike,
+        planned_deg: ArrayLike | None = None,
+        cycles: int = 30,
+        tolerance_mm: float = 0.5,
+        sensor: _Sensor | None = None,
+        feedback: bool = True,
+        sensor_timeout_s: float | None = None,
+        settle_timeout_s: float = 2.0,
+        progress: Callable[[int, float | None, str], object] | None = None,
+    ) -> ControlRun:
+        """Approach the first point, then one point per period: the plan plus feedback."""
+    def step(
+        self, target_mm: ArrayLike, measured_mm: ArrayLike | None, servo_angles_deg: ArrayLike
+    ) -> tuple[NDArray[np.float64] | None, str]:
+        """One cycle by hand: (next angles, "moved") or (None, hold reason)."""

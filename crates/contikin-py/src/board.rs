@@ -101,6 +101,18 @@ impl PyBoard {
     }
 }
 
+impl PyBoard {
+    /// Sends servo angles (deg, tendon order), checked against the calibration first.
+    pub(crate) fn send_angles(&self, py: Python<'_>, angles_deg: &[f64]) -> PyResult<()> {
+        self.io(py, |b| with_board!(b, b => b.set_angles(angles_deg)))
+    }
+
+    /// True while a servo is still moving.
+    pub(crate) fn is_moving(&self, py: Python<'_>) -> PyResult<bool> {
+        self.io(py, |b| with_board!(b, b => b.moving()))
+    }
+}
+
 #[pymethods]
 impl PyBoard {
     /// Opens a board on a serial port. `calibration`: a TOML file of `[[channels]]` (channel,

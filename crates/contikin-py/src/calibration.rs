@@ -28,7 +28,7 @@ fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>,
 
 /// The loads of the load-aware model from a dict of `tip_force_n`, `tip_moment_nmm` and
 /// `gravity_mps2` (each `(3,)`, base frame); a missing one is zero.
-fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
+pub(crate) fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
     let mut out = Loads::default();
     let Some(loads) = loads else {
         return Ok(out);

@@ -5,6 +5,7 @@ mod any_robot;
 mod arrays;
 mod board;
 mod calibration;
+mod control;
 mod paths;
 mod renamed;
 mod robot;
@@ -29,6 +30,9 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<statics::PyStaticsResult>()?;
     m.add_class::<statics::PyInverseStaticsResult>()?;
     m.add_class::<calibration::PyCalibrationResult>()?;
+    m.add_class::<control::PySimulatedRobot>()?;
+    m.add_class::<control::PyTipController>()?;
+    m.add_class::<control::PyControlRun>()?;
     m.add_function(wrap_pyfunction!(calibration::calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(paths::line, m)?)?;
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;

@@ -275,6 +275,11 @@ impl<const N: usize> SimulatedRobot<N> {
         Ok(())
     }
 
+    /// The true robot.
+    pub fn truth(&self) -> &Robot<N> {
+        &self.truth
+    }
+
     /// The true tip now (mm): what a perfect sensor would read.
     pub fn true_tip_mm(&self) -> Vector3<f64> {
         self.tip_mm

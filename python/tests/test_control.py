@@ -1,0 +1,186 @@
+"""Closed-loop tip control from Python: contikin.TipController driving a contikin.SimulatedRobot
+(the board's bytes, servo ramps, the load-aware statics of a robot the controller's model does
+not know, a noisy sensor) or a contikin.Board with the caller's sensor."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import contikin
+
+SPRING = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
+          "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+OFFSETS_DEG = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0]
+FIG8_A, FIG8_B = np.array([201.0, 139.0, 104.0]), np.array([228.0, -68.0, 104.0])
+
+
+def _truth() -> contikin.Robot:
+    """The paper's robot on the demo's spring, pulleys 4 % larger, servo zeros off."""
+    segments = contikin.Robot.paper().segments
+    k = 0
+    for s in segments:
+        for t in s["tendons"]:
+            t["actuator"]["pulley_radius_mm"] *= 1.04
+            t["actuator"]["neutral_deg"] -= OFFSETS_DEG[k]
+            k += 1
+    return contikin.Robot(segments, backbone=SPRING)
+
+
+def _target() -> np.ndarray:
+    return contikin.Robot.paper().position([1.0, 0.6, 2.0, 0.5])
+
+
+def test_reach_through_the_simulated_board_gets_within_half_a_millimetre():
+    sim = contikin.SimulatedRobot(_truth(), sensor_noise_mm=0.1, deadband_deg=0.1, backlash_deg=0.1, seed=4)
+    controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden")
+    seen = []
+    run = controller.reach(sim, _target(), cycles=30, tolerance_mm=0.3,
+                           progress=lambda k, e, state: seen.append((k, e, state)))
+    assert run.status == "reached" and run.converged, run
+    assert run.open_loop_error_mm > 2.0  # the model misses by millimetres open loop
+    assert len(run) <= 31 and len(seen) == len(run)
+    assert run.true_errors_mm[-1] < 0.5
+    assert np.linalg.norm(sim.true_tip_mm - _target()) < 0.5
+    # The log: shapes, the errors are the measured distances, the commands in range.
+    n = len(run)
+    assert run.measured_mm.shape == (n, 3) and run.servo_angles_deg.shape == (n, 6)
+    assert np.allclose(run.tip_errors_mm, np.linalg.norm(run.targets_mm - run.measured_mm, axis=1))
+    assert np.all((run.servo_angles_deg >= 0.0) & (run.servo_angles_deg <= 180.0))
+    assert run.states[-1] == "done" and set(run.states[:-1]) == {"moved"}
+    # The board was told the last command, through the MG996R calibration (0.25 us steps).
+    expected_us = 1000.0 + run.servo_angles_deg[-1] / 180.0 * 1000.0
+    assert np.allclose(sim.target_pulses_us(), expected_us, atol=0.125)
+
+
+def test_the_run_log_is_written_as_csv(tmp_path):
+    sim = contikin.SimulatedRobot(_truth(), seed=1)
+    run = contikin.TipController(contikin.Robot.paper(), jacobian="broyden").reach(sim, _target())
+    path = tmp_path / "run.csv"
+    run.write_csv(path)
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(run)
+    assert list(rows[0])[:9] == ["cycle", "point", "time_s", "target_x_mm", "target_y_mm", "target_z_mm",
+                                 "measured_x_mm", "measured_y_mm", "measured_z_mm"]
+    assert float(rows[-1]["error_mm"]) == pytest.approx(run.final_error_mm)
+    assert float(rows[2]["servo4_deg"]) == pytest.approx(run.servo_angles_deg[2, 3])
+
+
+def test_tracking_the_fig8_line_is_five_times_better_than_open_loop():
+    """100 points one 20 ms period apart. Near B the true robot needs servo 3 past 180 deg:
+    the error rises to a few mm there (servo-link's closed_loop test checks that it does so
+    only where a servo is at its limit), which the growth margin of 10 mm lets pass."""
+    points = contikin.line(FIG8_A, FIG8_B, 100)
+    rms = {}
+    for feedback in (False, True):
+        sim = contikin.SimulatedRobot(_truth(), seed=2)
+        controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden", growth_mm=10.0)
+        run = controller.track(sim, points, feedback=feedback)
+        assert run.status == "tracked", run
+        on_path = run.points >= 0
+        assert np.array_equal(run.points[on_path], np.arange(100))
+        rms[feedback] = run.rms_error_mm
+        assert rms[feedback] == pytest.approx(np.sqrt(np.mean(run.tip_errors_mm[on_path] ** 2)))
+    assert rms[False] > 20.0
+    assert rms[True] * 5.0 < rms[False], rms
+
+
+def test_a_silent_sensor_stops_the_robot_in_the_cycle_it_goes_quiet():
+    sim = contikin.SimulatedRobot(_truth(), seed=3)
+    controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden")
+    pulses = []
+
+    def quiet_after_three(k: int, error: float | None, state: str) -> None:
+        pulses.append(sim.target_pulses_us())
+        if k == 3:
+            sim.set_sensor_answering(False)
+
+    run = controller.reach(sim, _target(), tolerance_mm=0.0, progress=quiet_after_three)
+    assert run.status == "sensor-dropout" and not run.converged
+    assert len(run) == 5 and not run.has_reading[-1] and np.isnan(run.tip_errors_mm[-1])
+    # Nothing was sent after the reading went missing: the board holds the last command.
+    assert np.array_equal(sim.target_pulses_us(), pulses[-1])
+
+
+def test_a_board_with_the_callers_sensor_is_driven_on_a_fixed_schedule():
+    model = contikin.Robot.paper()
+    board = contikin.Board.simulated("maestro")
+    # A perfect tracker of a robot that is the model itself, read from the board's own
+    # reported angles (the real path: pulses out, positions back).
+    calls = []
+
+    def sensor():
+        calls.append(1)
+        return model.position(model.config_from_servo_angles(board.angles()))
+
+    target = model.position([1.0, 0.6, 2.0, 0.5])
+    start = model.servo_angles([1.0, 0.62, 2.0, 0.52])
+    controller = contikin.TipController(model, period_s=0.002)
+    run = controller.reach(board, target, start_deg=start, sensor=sensor, tolerance_mm=0.05, cycles=40)
+    assert run.status == "reached", run
+    assert run.true_errors_mm is None and len(calls) == len(run)
+    # A fixed schedule: reading k comes no earlier than its tick, (k + 1) periods in.
+    assert np.all(run.time_s >= 0.002 * np.arange(1, len(run) + 1))
+    # A sensor that raises: the exception reaches the caller, the robot holds.
+    controller = contikin.TipController(model, period_s=0.002)
+
+    def broken():
+        raise RuntimeError("tracker unplugged")
+
+    elsewhere = model.position([1.2, 0.7, 2.1, 0.6])
+    with pytest.raises(RuntimeError, match="tracker unplugged"):
+        controller.reach(board, elsewhere, sensor=broken)
+    # Only the open-loop start went out before the first reading failed.
+    open_loop = model.servo_angles(model.ik(elsewhere).q)
+    assert np.allclose(board.angles(), open_loop, atol=0.05)
+    with pytest.raises(ValueError, match="sensor: a Board needs a tip sensor"):
+        controller.reach(board, target)
+
+
+def test_the_load_aware_model_starts_closer_and_converges():
+    model = contikin.Robot(contikin.Robot.paper().segments, backbone=SPRING)
+    gravity = {"gravity_mps2": [0.0, 0.0, -9.81]}
+    runs = {}
+    for name, kwargs in (("cc", {}), ("statics", {"loads": gravity})):
+        sim = contikin.SimulatedRobot(_truth(), seed=5)
+        controller = contikin.TipController(model, model=name, **kwargs)
+        runs[name] = controller.reach(sim, _target(), tolerance_mm=0.3)
+    assert runs["statics"].status == "reached"
+    assert runs["statics"].open_loop_error_mm < 0.5 * runs["cc"].open_loop_error_mm
+
+
+def test_faults_and_bad_input_are_clear():
+    paper = contikin.Robot.paper()
+    with pytest.raises(ValueError, match="backbone"):
+        contikin.SimulatedRobot(paper)
+    with pytest.raises(ValueError, match="protocol"):
+        contikin.SimulatedRobot(_truth(), protocol="maestr0")
+    with pytest.raises(ValueError, match="dropout_probability"):
+        contikin.SimulatedRobot(_truth(), dropout_probability=1.5)
+    with pytest.raises(ValueError, match="gain"):
+        contikin.TipController(paper, gain=1.5)
+    with pytest.raises(ValueError, match="jacobian"):
+        contikin.TipController(paper, jacobian="bfgs")
+    with pytest.raises(ValueError, match="loads"):
+        contikin.TipController(paper, loads={"gravity_mps2": [0, 0, -9.81]})
+    with pytest.raises(ValueError, match="backbone"):
+        contikin.TipController(paper, model="statics")
+    controller = contikin.TipController(paper)
+    sim = contikin.SimulatedRobot(_truth())
+    with pytest.raises(ValueError, match="target_mm"):
+        controller.reach(sim, [np.nan, 0.0, 100.0])
+    with pytest.raises(TypeError, match="SimulatedRobot or a contikin.Board"):
+        controller.reach("robot", _target())
+    with pytest.raises(ValueError, match="outside"):
+        sim.command([190.0] * 6)
+    # Out of the model's reach: nothing is sent, the run says why.
+    run = controller.reach(sim, [400.0, 0.0, 0.0])
+    assert run.status == "outside-workspace" and len(run) == 0 and "nothing was sent" in run.message
+    assert np.allclose(sim.target_pulses_us(), 1500.0)
+    # The port vanishes mid-run: the run ends "failed" and says why.
+    sim.inject_fault("closed")
+    run = controller.reach(sim, _target())
+    assert run.status == "failed" and "closed" in run.message
+    with pytest.raises(ValueError, match="fault"):
+        sim.inject_fault("gremlins")
