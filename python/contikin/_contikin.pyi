@@ -561,7 +561,7 @@ class ControlRun:
         """The command in force before each reading (deg), (N, n_tendons)."""
     @property
     def states(self) -> list[str]:
-        """What each cycle did: "moved", "done" or a hold's reason."""
+        """What each cycle did: "moved", "reached", "done" or a hold's reason."""
     @property
     def status(self) -> _Stop:
         """How the run ended."""

@@ -100,19 +100,23 @@ def _write_checked(path: Path, option: str, write: Any) -> None:
 def _robot(args: argparse.Namespace) -> Robot:
     if args.robot is None:
         return Robot.paper()
-    path = Path(args.robot)
+    return _robot_file(args.robot, "--robot")
+
+
+def _robot_file(name: str, option: str) -> Robot:
+    path = Path(name)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
-        raise _Fail(f"cannot read robot file {path}: {e.strerror}") from None
+        raise _Fail(f"{option}: cannot read robot file {path}: {e.strerror}") from None
     except UnicodeDecodeError:
-        raise _Fail(f"robot file {path}: not UTF-8 text (expected TOML or JSON)") from None
+        raise _Fail(f"{option}: robot file {path}: not UTF-8 text (expected TOML or JSON)") from None
     try:
         if path.suffix.lower() == ".json":
             return Robot.from_json(text)
         return Robot.from_toml(text)
     except ValueError as e:
-        raise _Fail(f"robot file {path}: {e}") from None
+        raise _Fail(f"{option}: robot file {path}: {e}") from None
 
 
 def _fmt(values: Sequence[float] | np.ndarray, digits: int = 4) -> str:
@@ -224,6 +228,24 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"  tip error {cal.rms_mm_before:.2f} mm before, {cal.rms_mm:.3f} mm after, "
           f"{cal.holdout_rms_mm:.3f} mm on the held-out samples; outliers found: {cal.outliers.tolist()}")
 
+    # Closed loop: the paper's future work. A simulated robot (pulleys 4 % larger, servo zeros
+    # off by up to 3 deg, the assumed spring under gravity, commands through the Maestro's
+    # bytes, a tracker with 0.1 mm noise) and a controller that knows only the paper's model.
+    truth = _simulated_truth(robot)
+    controller = contikin.TipController(robot, jacobian="broyden")
+    reached = controller.reach(contikin.SimulatedRobot(truth, seed=1), target)
+    fig8 = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 100)
+    open_fig8 = contikin.TipController(robot, jacobian="broyden").track(contikin.SimulatedRobot(truth, seed=2), fig8,
+                                                                        feedback=False)
+    tracked = contikin.TipController(robot, jacobian="broyden", growth_mm=10.0).track(
+        contikin.SimulatedRobot(truth, seed=2), fig8)
+    print("\nClosed loop on a simulated robot (pulleys 4 % larger, servo zeros off by up to 3 deg, the assumed spring "
+          "under gravity; commands through the Maestro's bytes, 0.1 mm tracker noise, 20 ms period):")
+    print(f"  reach (100, -100, 230) mm: open loop {reached.open_loop_error_mm:.1f} mm off, {reached.status} "
+          f"within {reached.final_error_mm:.2f} mm in {len(reached) - 1} corrections")
+    print(f"  track the Fig. 8 line (100 points, 2 s): RMS error {open_fig8.rms_error_mm:.1f} mm open loop, "
+          f"{tracked.rms_error_mm:.2f} mm closed loop ({open_fig8.rms_error_mm / tracked.rms_error_mm:.0f}x smaller)")
+
     try:
         import matplotlib
 
@@ -255,6 +277,9 @@ def _demo(args: argparse.Namespace) -> int:
     figure = plot.calibration(cal, measured)
     figure.savefig(out / "calibration.png", dpi=110)
     written.append(out / "calibration.png")
+    figure = plot.control(tracked, open_fig8)
+    figure.savefig(out / "closed_loop.png", dpi=110)
+    written.append(out / "closed_loop.png")
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0
@@ -545,6 +570,122 @@ def _calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: What the simulated robot of `contikin control --sim` and the demo differs in from the model:
+#: servo zeros (deg) and pulley radii (a factor), on the assumed spring under gravity.
+_SIM_OFFSETS_DEG = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0]
+_SIM_PULLEY_FACTOR = 1.04
+
+
+def _simulated_truth(model: Robot) -> Robot:
+    """``model`` as the simulated robot really is: pulleys 4 % larger, servo zeros off by up
+    to 3 deg, and on the demo's assumed spring unless it has a backbone of its own."""
+    segments = model.segments
+    k = 0
+    for seg in segments:
+        for t in seg["tendons"]:
+            t["actuator"]["pulley_radius_mm"] *= _SIM_PULLEY_FACTOR
+            t["actuator"]["neutral_deg"] -= _SIM_OFFSETS_DEG[k % len(_SIM_OFFSETS_DEG)]
+            k += 1
+    backbone = None if any("backbone" in seg for seg in segments) else _ASSUMED_SPRING
+    return Robot(segments, model.convention, model.coupling, backbone=backbone)
+
+
+def _with_spring(model: Robot) -> Robot:
+    """``model`` with the demo's assumed spring, unless it has a backbone."""
+    if any("backbone" in seg for seg in model.segments):
+        return model
+    return Robot(model.segments, model.convention, model.coupling, backbone=_ASSUMED_SPRING)
+
+
+def _control(args: argparse.Namespace) -> int:
+    if not args.sim:
+        raise _Fail("--sim is required: the command line has no tip sensor. Drive a real board from Python: "
+                    "contikin.TipController(robot).reach(contikin.Board.open(...), target, sensor=your_tracker)")
+    csv_path = _check_writable_file(args.csv, "--csv") if args.csv else None
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
+    model = _robot(args)
+    truth = _robot_file(args.truth, "--truth") if args.truth else _simulated_truth(model)
+    gravity = [0.0, 0.0, -9.81]
+    if args.model == "statics":
+        model = _with_spring(model)
+
+    def simulated() -> contikin.SimulatedRobot:
+        try:
+            return contikin.SimulatedRobot(truth, gravity_mps2=gravity, sensor_noise_mm=args.noise,
+                                           latency_cycles=args.latency, deadband_deg=args.deadband,
+                                           backlash_deg=args.backlash, protocol=args.protocol, seed=args.seed)
+        except ValueError as e:
+            raise _Fail(f"--truth: {e}") from None
+
+    def controller() -> contikin.TipController:
+        loads = {"gravity_mps2": gravity} if args.model == "statics" else None
+        try:
+            return contikin.TipController(model, model=args.model, jacobian=args.jacobian, gain=args.gain,
+                                          period_s=args.period, latency_cycles=args.latency, loads=loads,
+                                          growth_mm=args.growth or (1.0 if args.task == "reach" else 10.0))
+        except ValueError as e:
+            raise _Fail(str(e)) from None
+
+    def progress(k: int, error: float | None, state: str) -> None:
+        if k % 10 == 0 or state != "moved":
+            shown = "no reading" if error is None else f"{error:.3f} mm"
+            print(f"cycle {k:4d}: {shown} ({state})", file=sys.stderr)
+
+    open_loop: contikin.ControlRun | None = None
+    try:
+        if args.task == "reach":
+            target = np.array([args.x, args.y, args.z])
+            run = controller().reach(simulated(), target, cycles=args.cycles, tolerance_mm=args.tolerance,
+                                     progress=progress)
+        else:
+            if args.shape == "line":
+                points = contikin.line(args.start, args.end, args.n)
+            else:
+                points = contikin.circle(args.center, args.radius, args.n, normal=args.normal)
+            open_loop = controller().track(simulated(), points, feedback=False)
+            run = controller().track(simulated(), points, cycles=args.cycles, tolerance_mm=args.tolerance,
+                                     progress=progress)
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    if csv_path is not None:
+        _write_checked(csv_path, "--csv", lambda: run.write_csv(csv_path))
+    if plot_path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from contikin import plot
+
+        figure = plot.control(run, open_loop)
+        _write_checked(plot_path, "--plot", lambda: figure.savefig(plot_path, dpi=110))
+    true_final = float(run.true_errors_mm[-1]) if run.true_errors_mm is not None and len(run) else None
+    summary: dict[str, Any] = {
+        "status": run.status, "converged": run.converged, "cycles": len(run),
+        "open_loop_error_mm": run.open_loop_error_mm if open_loop is None else open_loop.rms_error_mm,
+        "closed_loop_error_mm": run.final_error_mm if open_loop is None else run.rms_error_mm,
+        "true_final_error_mm": true_final, "message": run.message,
+    }
+    if args.json:
+        summary["tip_errors_mm"] = run.tip_errors_mm.tolist()
+        summary["servo_angles_deg"] = run.servo_angles_deg.tolist()
+        _print_json(summary)
+    else:
+        what = "error" if open_loop is None else "RMS error along the path"
+        o, c = summary["open_loop_error_mm"], summary["closed_loop_error_mm"]
+        print(f"{run.status} after {len(run)} cycles of {args.period} s"
+              + (f": {run.message}" if run.message else ""))
+        if o is not None and c is not None:
+            print(f"  open-loop {what} {o:.3f} mm, closed-loop {c:.3f} mm ({o / max(c, 1e-12):.1f}x smaller)"
+                  + (f"; true final error {true_final:.3f} mm" if true_final is not None else ""))
+        if len(run):
+            ranges = [(t["actuator"].get("min_deg", 0.0), t["actuator"].get("max_deg", 180.0))
+                      for seg in model.segments for t in seg["tendons"]]
+            last = run.servo_angles_deg[-1]
+            pinned = [k + 1 for k, (a, (lo, hi)) in enumerate(zip(last, ranges)) if a <= lo or a >= hi]
+            if pinned:
+                print(f"  servo {_listed(pinned)} ended at the end of its range: the robot cannot follow further there")
+    return 0 if run.converged else 1
+
+
 def _rotation_vector(r: np.ndarray) -> np.ndarray:
     """The rotation vector (rad) of a rotation matrix."""
     angle = math.acos(max(-1.0, min(1.0, (float(np.trace(r)) - 1.0) / 2.0)))
@@ -578,6 +719,23 @@ def _positive_float(text: str) -> float:
     value = _finite_float(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be finite and > 0, got {text}")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    value = _finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be finite and >= 0, got {text}")
+    return value
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
     return value
 
 
@@ -655,6 +813,58 @@ def _parser() -> argparse.ArgumentParser:
                    help="write a picture: errors per sample before and after, as arrows, and the parameters (.png, .pdf, .svg, .jpg)")
     robot_option(c)
     c.set_defaults(run=_calibrate)
+
+    ctl = sub.add_parser("control", help="closed-loop tip control on a simulated robot: reach a point or track a path")
+    tasks = ctl.add_subparsers(dest="task", required=True, parser_class=_Parser)
+    reach = tasks.add_parser("reach", help="drive the tip to X Y Z (mm)")
+    for axis in "xyz":
+        reach.add_argument(axis, type=_finite_float, help=f"target {axis} (mm)")
+    track = tasks.add_parser("track", help="follow a line or a circle, one point per control period")
+    track_shapes = track.add_subparsers(dest="shape", required=True, parser_class=_Parser)
+    tline = track_shapes.add_parser("line", help="from START to END (mm)")
+    tline.add_argument("--start", nargs=3, type=_finite_float, default=[201.0, 139.0, 104.0], metavar=("X", "Y", "Z"),
+                       help="first point (mm; default: the paper's Fig. 8 A)")
+    tline.add_argument("--end", nargs=3, type=_finite_float, default=[228.0, -68.0, 104.0], metavar=("X", "Y", "Z"),
+                       help="last point (mm; default: the paper's Fig. 8 B)")
+    tcircle = track_shapes.add_parser("circle", help="about CENTER with RADIUS (mm)")
+    tcircle.add_argument("--center", nargs=3, type=_finite_float, required=True, metavar=("X", "Y", "Z"), help="centre (mm)")
+    tcircle.add_argument("--radius", type=_positive_float, required=True, metavar="MM", help="radius (mm)")
+    tcircle.add_argument("--normal", nargs=3, type=_finite_float, default=[0.0, 0.0, 1.0], metavar=("X", "Y", "Z"),
+                         help="normal of the circle's plane (default: +z)")
+    for sp in (tline, tcircle):
+        sp.add_argument("--n", type=_positive_int, default=100, help="points, one per control period (default: %(default)s)")
+    for sp in (reach, tline, tcircle):
+        sp.add_argument("--sim", action="store_true",
+                        help="drive a simulated robot (required: the command line has no tip sensor): the model with "
+                             "pulleys 4 %% larger and servo zeros off by up to 3 deg, on the demo's assumed spring under gravity, "
+                             "through the board's bytes")
+        sp.add_argument("--truth", metavar="FILE", help="the simulated robot's description instead (.toml or .json, with a backbone)")
+        sp.add_argument("--noise", type=_nonnegative_float, default=0.1, metavar="MM",
+                        help="sensor noise, sigma per coordinate (mm, default %(default)s)")
+        sp.add_argument("--latency", type=_nonnegative_int, default=0, metavar="CYCLES",
+                        help="sensor latency in control periods, compensated by the controller (0 to 8, default 0)")
+        sp.add_argument("--deadband", type=_nonnegative_float, default=0.0, metavar="DEG", help="servo deadband (deg)")
+        sp.add_argument("--backlash", type=_nonnegative_float, default=0.0, metavar="DEG", help="servo backlash (deg)")
+        sp.add_argument("--protocol", choices=["maestro", "ssc32"], default="maestro", help="simulated board (default: maestro)")
+        sp.add_argument("--seed", type=_nonnegative_int, default=0, help="seed of the sensor noise (default 0)")
+        sp.add_argument("--model", choices=["cc", "statics"], default="cc",
+                        help="controller's model: cc (default) or statics (the load-aware rod under gravity; the demo's "
+                             "assumed spring unless --robot has a backbone)")
+        sp.add_argument("--jacobian", choices=["model", "broyden"], default="broyden",
+                        help="the model's Jacobian, or broyden (default: estimated online from measured moves)")
+        sp.add_argument("--gain", type=_positive_float, default=0.5, help="share of the error corrected per cycle (0 to 1, default 0.5)")
+        sp.add_argument("--period", type=_positive_float, default=0.02, metavar="S", help="control period (s, default 0.02)")
+        sp.add_argument("--cycles", type=_positive_int, default=30,
+                        help="reach: most corrections; track: most corrections approaching the first point (default 30)")
+        sp.add_argument("--tolerance", type=_nonnegative_float, default=0.5, metavar="MM",
+                        help="reach: done when the measured error is this small (mm, default 0.5)")
+        sp.add_argument("--growth", type=_positive_float, default=None, metavar="MM",
+                        help="safe stop when the error stays this far above its best (mm; default 1 for reach, 10 for track)")
+        sp.add_argument("--csv", metavar="FILE", help="write every cycle: time, target, measured tip, error, servo angles, state")
+        sp.add_argument("--plot", metavar="FILE", help="write a picture: error per cycle (and the path) (.png, .pdf, .svg, .jpg)")
+        sp.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
+        robot_option(sp)
+        sp.set_defaults(run=_control)
 
     t = sub.add_parser("trajectory", help="solve a line or a circle, warm-started point to point")
     shapes = t.add_subparsers(dest="shape", required=True, parser_class=_Parser)

@@ -1,4 +1,5 @@
-"""Pictures of a robot, a trajectory and its servo angles (the paper's Figs. 6-8).
+"""Pictures of a robot, a trajectory and its servo angles (the paper's Figs. 6-8), the loaded
+shape, a calibration and a closed-loop run.
 
 Needs matplotlib (``pip install contikin[plot]``). Every function draws into the axes it is
 given (or new ones) and returns them; coordinates are in mm, time in s, servo angles in deg.
@@ -12,14 +13,14 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import BatchResult, CalibrationResult, Robot, StaticsResult
+from contikin import BatchResult, CalibrationResult, ControlRun, Robot, StaticsResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -279,5 +280,56 @@ def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | No
         t.set_fontsize(7)
         t.scale(1.0, 1.1)
     table.set_title("parameters" + (f" (first 24 of {len(cells)})" if len(cells) > 24 else ""))
+    fig.tight_layout()
+    return fig
+
+
+def control(run: ControlRun, open_loop: ControlRun | None = None, figure: Figure | None = None) -> Figure:
+    """A closed-loop run at a glance: the tip error against the cycle (measured; the true one
+    too for a simulated robot; ``open_loop``'s beside it when given, e.g. the same path played
+    with ``feedback=False``), and for a tracked path the planned path against the measured
+    tips in 3-D (mm)."""
+    import matplotlib.pyplot as plt
+
+    tracked = bool(np.any(run.points >= 0))
+    fig = figure if figure is not None else plt.figure(figsize=(11 if tracked else 6, 4.5))
+    ax = fig.add_subplot(1, 2 if tracked else 1, 1)
+    cycles = np.arange(len(run))
+    if open_loop is not None:
+        # Path point k at the same place on both curves (the closed loop approaches first).
+        shift = 0
+        if tracked and np.any(open_loop.points >= 0):
+            shift = int(np.argmax(run.points >= 0)) - int(np.argmax(open_loop.points >= 0))
+        ax.semilogy(np.arange(len(open_loop)) + shift, open_loop.tip_errors_mm, color="tab:gray",
+                    label="open loop" + (f" (RMS {open_loop.rms_error_mm:.2f} mm)" if open_loop.rms_error_mm else ""))
+    ax.semilogy(cycles, run.tip_errors_mm, ".-", color="tab:blue", ms=3,
+                label="measured" + (f" (RMS {run.rms_error_mm:.2f} mm)" if tracked and run.rms_error_mm else ""))
+    if run.true_errors_mm is not None:
+        ax.semilogy(cycles, run.true_errors_mm, color="tab:orange", lw=1, label="true (simulation)")
+    held = [k for k, state in enumerate(run.states) if state not in ("moved", "reached", "done")]
+    if held:
+        ax.axvline(held[0], color="tab:red", ls=":", label=f"safe stop: {run.states[held[0]]}")
+    if tracked:
+        first = int(np.argmax(run.points >= 0))
+        if first > 0:
+            ax.axvspan(0, first, color="0.92", label="approach")
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("tip error (mm)")
+    ax.set_title(f"{run.status}: {len(run)} cycles")
+    ax.legend(fontsize="x-small", loc="best")
+    if tracked:
+        ax3 = cast("Axes3D", fig.add_subplot(1, 2, 2, projection="3d"))
+        on_path = run.points >= 0
+        planned = run.targets_mm[on_path]
+        ax3.plot(*planned.T, color="k", lw=1, ls="--", label="planned")
+        if open_loop is not None:
+            seen = open_loop.has_reading & (open_loop.points >= 0)
+            ax3.plot(*open_loop.measured_mm[seen].T, color="tab:gray", lw=1, label="open loop")
+        seen = run.has_reading & on_path
+        ax3.plot(*run.measured_mm[seen].T, color="tab:blue", lw=1.5, label="tracked (measured)")
+        shown = [planned, run.measured_mm[seen]] + ([open_loop.measured_mm[open_loop.has_reading]] if open_loop else [])
+        _equal_aspect(ax3, np.vstack([p for p in shown if len(p)]))
+        ax3.legend(loc="upper left", fontsize="x-small")
+        ax3.set_title("path")
     fig.tight_layout()
     return fig

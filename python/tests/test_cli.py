@@ -17,13 +17,19 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "converged" in r.stdout and "Fig. 8 line" in r.stdout
     pngs = sorted(p.name for p in (tmp_path / "pics").glob("*.png"))
-    assert pngs == ["calibration.png", "circle_trajectory.png", "line_servo_angles.png", "line_trajectory.png",
-                    "paper_statics.png", "paper_target.png"]
+    assert pngs == ["calibration.png", "circle_trajectory.png", "closed_loop.png", "line_servo_angles.png",
+                    "line_trajectory.png", "paper_statics.png", "paper_target.png"]
     assert "under its own weight" in r.stdout and "mm from the target" in r.stdout
     # The calibration recovers the simulated pulley radius and finds both bad readings.
     line = next(l for l in r.stdout.splitlines() if l.strip().startswith("pulley radius"))
     assert abs(float(line.split()[2]) - 26.0) < 0.05, line
     assert "outliers found: [40, 200]" in r.stdout
+    # The closed loop reaches the paper's target on the simulated robot, and tracks Fig. 8
+    # far better than open loop.
+    reach = next(l for l in r.stdout.splitlines() if l.strip().startswith("reach (100, -100, 230) mm"))
+    assert "reached within" in reach
+    fig8 = next(l for l in r.stdout.splitlines() if l.strip().startswith("track the Fig. 8 line"))
+    assert int(fig8.split("(")[-1].split("x")[0]) >= 5, fig8
     for p in (tmp_path / "pics").glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
@@ -127,3 +133,36 @@ def test_bad_statics_input_is_one_line(args, needle):
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
     assert needle in r.stderr, r.stderr
+
+
+def test_control_reach_and_track_on_a_simulated_robot(tmp_path):
+    r = run("control", "reach", "33.6", "116.3", "277.4", "--sim", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["status"] == "reached" and out["closed_loop_error_mm"] <= 0.5 < 2.0 < out["open_loop_error_mm"]
+    assert out["true_final_error_mm"] < 0.5 and len(out["tip_errors_mm"]) == out["cycles"]
+    assert "cycle    0:" in r.stderr  # progress
+    csv_path, png = tmp_path / "track.csv", tmp_path / "track.png"
+    r = run("control", "track", "line", "--sim", "--csv", str(csv_path), "--plot", str(png))
+    assert r.returncode == 0, r.stderr
+    assert "tracked after" in r.stdout and "x smaller" in r.stdout
+    with csv_path.open() as f:
+        rows = list(csv.DictReader(f))
+    assert sum(1 for row in rows if row["point"] != "") == 100
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_control_errors_are_one_line():
+    for args, message in (
+        (["control", "reach", "1", "2", "3"], "--sim is required"),
+        (["control", "rech", "1", "2", "3", "--sim"], "invalid choice"),
+        (["control", "reach", "1", "2", "x", "--sim"], "expected a number"),
+        (["control", "reach", "1", "2", "3", "--sim", "--gain", "2"], "gain"),
+        (["control", "reach", "1", "2", "3", "--sim", "--truth", "missing.toml"], "--truth: cannot read"),
+    ):
+        r = run(*args)
+        assert r.returncode == 2, (args, r.stdout, r.stderr)
+        assert message in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    # A target the model cannot reach: nothing moves, exit 1 with the reason.
+    r = run("control", "reach", "400", "0", "0", "--sim")
+    assert r.returncode == 1 and "outside-workspace" in r.stdout and "nothing was sent" in r.stdout

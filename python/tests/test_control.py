@@ -47,7 +47,7 @@ def test_reach_through_the_simulated_board_gets_within_half_a_millimetre():
     assert run.measured_mm.shape == (n, 3) and run.servo_angles_deg.shape == (n, 6)
     assert np.allclose(run.tip_errors_mm, np.linalg.norm(run.targets_mm - run.measured_mm, axis=1))
     assert np.all((run.servo_angles_deg >= 0.0) & (run.servo_angles_deg <= 180.0))
-    assert run.states[-1] == "done" and set(run.states[:-1]) == {"moved"}
+    assert run.states[-1] == "reached" and set(run.states[:-1]) == {"moved"}
     # The board was told the last command, through the MG996R calibration (0.25 us steps).
     expected_us = 1000.0 + run.servo_angles_deg[-1] / 180.0 * 1000.0
     assert np.allclose(sim.target_pulses_us(), expected_us, atol=0.125)

@@ -798,7 +798,7 @@ pub struct PyControlRun {
     /// The command in force before each reading (deg), (N, n_tendons).
     #[pyo3(get)]
     servo_angles_deg: Py<PyArray2<f64>>,
-    /// What each cycle did: "moved", "done" or a hold's reason.
+    /// What each cycle did: "moved", "reached", "done" or a hold's reason.
     #[pyo3(get)]
     states: Vec<&'static str>,
     /// How the run ended: "reached", "cycles-used-up", "tracked", "sensor-dropout",

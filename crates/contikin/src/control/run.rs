@@ -80,17 +80,21 @@ impl Default for RunOptions {
 pub enum CycleState {
     /// A new command was sent.
     Moved,
-    /// Nothing was sent: the run is done (target reached, path ended, cycles used up).
+    /// The measured error was within the tolerance: nothing was sent (reach ends here; track
+    /// goes on to the path).
+    Reached,
+    /// Nothing was sent: the run is done (path ended, cycles used up).
     Done,
     /// Nothing was sent, for this reason; the run stops.
     Held(Hold),
 }
 
 impl CycleState {
-    /// `"moved"`, `"done"` or the hold's name.
+    /// `"moved"`, `"reached"`, `"done"` or the hold's name.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Moved => "moved",
+            Self::Reached => "reached",
             Self::Done => "done",
             Self::Held(h) => h.as_str(),
         }
@@ -383,6 +387,7 @@ impl<const N: usize> TipController<N> {
                 return Ok(Approach::Stopped(Stop::Held(Hold::SensorTimeout)));
             }
             if error_mm.is_some_and(|e| e <= options.tolerance_mm) {
+                cycle.state = CycleState::Reached;
                 l.log(cycle);
                 return Ok(Approach::Reached);
             }
