@@ -607,6 +607,7 @@ class TipController:
         period_s: float = 0.02,
         latency_cycles: int = 0,
         loads: dict[str, ArrayLike] | None = None,
+        integral_gain: float = 0.0,
         growth_cycles: int = 5,
         growth_mm: float = 1.0,
         broyden_min_step_deg: float = 1.0,

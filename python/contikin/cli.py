@@ -622,6 +622,7 @@ def _control(args: argparse.Namespace) -> int:
         try:
             return contikin.TipController(model, model=args.model, jacobian=args.jacobian, gain=args.gain,
                                           period_s=args.period, latency_cycles=args.latency, loads=loads,
+                                          integral_gain=args.integral,
                                           growth_mm=args.growth or (1.0 if args.task == "reach" else 10.0))
         except ValueError as e:
             raise _Fail(str(e)) from None
@@ -853,6 +854,8 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--jacobian", choices=["model", "broyden"], default="broyden",
                         help="the model's Jacobian, or broyden (default: estimated online from measured moves)")
         sp.add_argument("--gain", type=_positive_float, default=0.5, help="share of the error corrected per cycle (0 to 1, default 0.5)")
+        sp.add_argument("--integral", type=_nonnegative_float, default=0.0, metavar="SHARE",
+                        help="integral action: share of the summed errors added each cycle (0 to 0.5, default 0)")
         sp.add_argument("--period", type=_positive_float, default=0.02, metavar="S", help="control period (s, default 0.02)")
         sp.add_argument("--cycles", type=_positive_int, default=30,
                         help="reach: most corrections; track: most corrections approaching the first point (default 30)")

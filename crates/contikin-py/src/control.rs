@@ -420,7 +420,8 @@ impl ControlledRobot for LoopRobot<'_, '_> {
 /// `gravity_mps2`, which needs the model robot's backbone) or one estimated online
 /// (`jacobian="broyden"`, started from the model's). `gain` in (0, 1] is the share of the
 /// error corrected per cycle of `period_s`; no servo turns faster than its
-/// `speed_deg_per_s`, no command leaves the model's servo ranges. With `latency_cycles` of
+/// `speed_deg_per_s`, no command leaves the model's servo ranges; `integral_gain` in
+/// [0, 0.5] adds that share of the summed errors (less lag behind a moving target). With `latency_cycles` of
 /// sensor delay the error is predicted forward through the Jacobian; without compensation
 /// the loop is stable for gain < 2 sin(pi / (2 (2L + 1))) (0.62 for L = 2).
 #[pyclass(name = "TipController", module = "contikin", frozen)]
@@ -572,7 +573,7 @@ impl PyTipController {
 #[pymethods]
 impl PyTipController {
     #[new]
-    #[pyo3(signature = (model_robot, model = "cc", jacobian = "model", gain = 0.5, damping_mm = 0.1, period_s = 0.02, latency_cycles = 0, loads = None, growth_cycles = 5, growth_mm = 1.0, broyden_min_step_deg = 1.0, relinearize_deg = 0.25))]
+    #[pyo3(signature = (model_robot, model = "cc", jacobian = "model", gain = 0.5, damping_mm = 0.1, period_s = 0.02, latency_cycles = 0, loads = None, integral_gain = 0.0, growth_cycles = 5, growth_mm = 1.0, broyden_min_step_deg = 1.0, relinearize_deg = 0.25))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model_robot: &PyRobot,
@@ -583,6 +584,7 @@ impl PyTipController {
         period_s: f64,
         latency_cycles: i64,
         loads: Option<Bound<'_, PyDict>>,
+        integral_gain: f64,
         growth_cycles: i64,
         growth_mm: f64,
         broyden_min_step_deg: f64,
@@ -617,6 +619,7 @@ impl PyTipController {
             gain,
             damping_mm,
             period_s,
+            integral_gain,
             model: model_kind,
             jacobian: source,
             growth_cycles: u32::try_from(count_arg("growth_cycles", growth_cycles, 1, 1000)?)

@@ -164,6 +164,49 @@ fn tracking_the_fig8_line_is_five_times_better_than_open_loop() {
     );
 }
 
+/// Integral action removes part of the lag behind the moving target: on the Fig. 8 line's
+/// first 70 points (before any servo reaches its limit) a share of 0.2 lowers the RMS error
+/// by at least 15 % (measured: 0.94 to 0.67 mm).
+#[test]
+fn integral_action_removes_part_of_the_tracking_lag() {
+    let (a, b) = (
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+    );
+    let points: Vec<Vector3<f64>> = (0..100).map(|k| a + (b - a) * (k as f64 / 99.0)).collect();
+    let early_rms = |integral_gain: f64| {
+        let o = ControllerOptions {
+            jacobian: JacobianSource::Broyden,
+            growth_mm: 5.0,
+            integral_gain,
+            ..ControllerOptions::default()
+        };
+        let run = TipController::new(Robot::paper(), o)
+            .unwrap()
+            .track(
+                &mut plant(PlantOptions::default()),
+                &points,
+                None,
+                &RunOptions::default(),
+                |_| true,
+            )
+            .unwrap();
+        assert_eq!(run.stop, Stop::Tracked);
+        let e: Vec<f64> = run
+            .cycles
+            .iter()
+            .filter(|c| c.point.is_some_and(|p| p < 70))
+            .map(|c| c.error_mm.unwrap())
+            .collect();
+        (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let (without, with) = (early_rms(0.0), early_rms(0.2));
+    assert!(
+        with < 0.85 * without,
+        "RMS {with} mm with integral action, {without} mm without"
+    );
+}
+
 /// A sensor that stops answering stops the robot within one period: the cycle that finds no
 /// reading holds, and no byte reaches the board after it. A late reading (beyond the
 /// timeout) stops it the same way.

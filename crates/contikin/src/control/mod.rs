@@ -58,6 +58,11 @@ pub struct ControllerOptions {
     /// The control period (s): with each servo's speed, the largest step per cycle. Default
     /// 0.02.
     pub period_s: f64,
+    /// Integral action: the share of the sum of past errors added to each cycle's move, in
+    /// [0, 0.5]. Default 0 (the resolved-rate step already integrates the error into the
+    /// angles; a share removes the lag behind a target that keeps moving). Not summed while a
+    /// range or a speed limits the step.
+    pub integral_gain: f64,
     /// The model. Default constant curvature.
     pub model: ControllerModel,
     /// The Jacobian. Default the model's.
@@ -91,6 +96,7 @@ impl Default for ControllerOptions {
             gain: 0.5,
             damping_mm: 0.1,
             period_s: 0.02,
+            integral_gain: 0.0,
             model: ControllerModel::ConstantCurvature,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,
@@ -167,6 +173,8 @@ pub struct TipController<const N: usize> {
     /// Broyden's reference: the angles a tip was measured at, and that tip.
     last: Option<(SVector<f64, MAX_TENDONS>, Vector3<f64>)>,
     best_error_mm: f64,
+    /// The integral action's sum of errors (mm·cycles).
+    integral_mm: Vector3<f64>,
     growing: u32,
     /// The commanded angles of the last cycles, newest last (for the latency).
     history: heapless::Deque<SVector<f64, MAX_TENDONS>, { MAX_LATENCY_CYCLES + 1 }>,
@@ -194,6 +202,11 @@ impl<const N: usize> TipController<N> {
                 "period_s (finite, > 0)",
                 options.period_s,
                 options.period_s.is_finite() && options.period_s > 0.0,
+            ),
+            (
+                "integral_gain (0 to 0.5)",
+                options.integral_gain,
+                (0.0..=0.5).contains(&options.integral_gain),
             ),
             (
                 "growth_mm (finite, > 0)",
@@ -239,6 +252,7 @@ impl<const N: usize> TipController<N> {
             estimate: None,
             last: None,
             best_error_mm: f64::INFINITY,
+            integral_mm: Vector3::zeros(),
             growing: 0,
             history: heapless::Deque::new(),
         })
@@ -259,6 +273,7 @@ impl<const N: usize> TipController<N> {
     pub fn reset(&mut self) {
         self.last = None;
         self.best_error_mm = f64::INFINITY;
+        self.integral_mm = Vector3::zeros();
         self.growing = 0;
         self.history.clear();
     }
@@ -486,17 +501,22 @@ impl<const N: usize> TipController<N> {
         // Damped least squares over the servos that can move: one at its range's edge and
         // pushed past it is held there and the step solved again without it.
         let lambda = self.options.damping_mm * self.options.damping_mm;
+        // The move asked of the tip this cycle: a share of the error, plus the integral
+        // action's share of the errors so far (with this one).
+        let integral = self.integral_mm + error;
+        let wanted = error * self.options.gain + integral * self.options.integral_gain;
         let mut free = j;
         let mut step = SVector::<f64, MAX_TENDONS>::zeros();
+        let mut limited = false;
         for _ in 0..=n {
             let gram = free * free.transpose();
             let Some(y) = (gram + Matrix3::identity() * lambda)
                 .cholesky()
-                .map(|c| c.solve(&error))
+                .map(|c| c.solve(&wanted))
             else {
                 return Ok(Command::Hold(Hold::AtServoLimit));
             };
-            step = free.transpose() * y * self.options.gain;
+            step = free.transpose() * y;
             let mut pinned = false;
             for (i, t) in self.model.tendons().enumerate() {
                 let a = &t.actuator;
@@ -509,6 +529,7 @@ impl<const N: usize> TipController<N> {
             if !pinned {
                 break;
             }
+            limited = true;
         }
         // No servo faster than its speed: the whole step shrunk alike, keeping its direction.
         let mut share: f64 = 1.0;
@@ -519,6 +540,10 @@ impl<const N: usize> TipController<N> {
             }
         }
         step *= share;
+        // No winding up while a range or a speed limits the step.
+        if !limited && share == 1.0 {
+            self.integral_mm = integral;
+        }
         if step.amax() == 0.0 && size > 0.0 {
             return Ok(Command::Hold(Hold::AtServoLimit));
         }
