@@ -1,6 +1,7 @@
 //! One cycle of the tip controller itself (no plant): the constant-curvature model's Jacobian
-//! by differences, Broyden's update, or the load-aware Jacobian (the statics of the commanded
-//! angles warm-started from the last cycle's, then its displacement Jacobian), then the damped
+//! by differences, Broyden's update, or the load-aware Jacobian (the last cycle's
+//! linearization moved along to the commanded angles and the rod linearized there, or reused
+//! within 0.25 deg), then the damped
 //! least-squares step with its limits, on the paper's robot (on the demo's assumed spring
 //! under gravity for the load-aware one): `cargo bench -p contikin-benches --bench control`.
 //! The closed-loop tests beside it are in `crates/contikin/tests/control.rs` and
@@ -65,7 +66,7 @@ fn main() {
         ),
     ] {
         // The fresh case moves 0.5 deg a cycle, past the 0.25 deg after which the load-aware
-        // Jacobian is recomputed; the others 0.05 deg.
+        // Jacobian is recomputed (from the last one, moved along); the others 0.05 deg.
         let step_deg = if name.ends_with("fresh_jacobian") {
             0.5
         } else {

@@ -55,8 +55,8 @@ pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
 pub use schedule::{ServoSchedule, Steps};
 pub use statics::{
-    Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Loads, Rod,
-    StaticsOptions, StaticsResult, StaticsStatus, Stiffness,
+    Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Linearization,
+    Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness,
 };
 pub use tendons::TendonFit;
 pub use text::G;

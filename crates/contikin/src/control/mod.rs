@@ -17,7 +17,10 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::{Error, Loads, MAX_TENDONS, Robot, Rod, StaticsOptions, StaticsResult, TendonValues};
+use crate::{
+    Error, Linearization, Loads, MAX_TENDONS, Robot, Rod, StaticsOptions, StaticsResult,
+    TendonValues,
+};
 
 #[cfg(feature = "std")]
 mod run;
@@ -31,8 +34,10 @@ pub enum ControllerModel {
     /// Constant curvature: the tip Jacobian by forward differences (about 1 µs).
     ConstantCurvature,
     /// The load-aware statics under these loads: the Jacobian at the displacement-controlled
-    /// equilibrium of the commanded angles (warm-started from the last cycle's), through
-    /// the taut tendons' compliance ([`Rod::displacement_jacobian`]); the open loop from the
+    /// equilibrium of the commanded angles, through the taut tendons' compliance
+    /// ([`Rod::linearize`]). From one cycle to the next the equilibrium is moved along by
+    /// the tendons' linear response ([`Rod::relinearize`], no solve) while its error stays
+    /// below 1e-3 of the load scale, else solved again (warm); the open loop comes from the
     /// inverse statics. Needs the model robot's backbone stiffness.
     Statics(Loads),
 }
@@ -149,10 +154,9 @@ pub enum Command {
 #[derive(Clone, Debug)]
 struct ModelStatics<const N: usize> {
     rod: Rod<N>,
-    /// The last equilibrium: the next solve's warm start.
-    last: Option<StaticsResult>,
-    /// The angles the Jacobian was last computed at, and that Jacobian (mm/deg).
-    linearized: Option<(SVector<f64, MAX_TENDONS>, SMatrix<f64, 3, MAX_TENDONS>)>,
+    /// The angles and tendon displacements the rod was last linearized at, and that
+    /// linearization.
+    linearized: Option<(SVector<f64, MAX_TENDONS>, TendonValues, Linearization)>,
 }
 
 /// Runge–Kutta steps per segment of the load-aware model's statics in the controller.
@@ -160,6 +164,10 @@ struct ModelStatics<const N: usize> {
 /// within 0.8 µm, the Jacobian within 7.5e-5 (relative); a warm solve 105 µs instead of
 /// 290 µs, the Jacobian 136 µs instead of 210 µs.
 const STATICS_STEPS: usize = 4;
+
+/// The largest equilibrium error (a share of the load scale) of a predicted linearization
+/// point before the controller solves the statics again.
+const MAX_PREDICTED_RESIDUAL: f64 = 1e-3;
 
 /// A resolved-rate tip controller on a model robot.
 #[derive(Clone, Debug)]
@@ -241,7 +249,6 @@ impl<const N: usize> TipController<N> {
             ControllerModel::ConstantCurvature => None,
             ControllerModel::Statics(_) => Some(ModelStatics {
                 rod: Rod::from_robot(&model)?,
-                last: None,
                 linearized: None,
             }),
         };
@@ -256,6 +263,24 @@ impl<const N: usize> TipController<N> {
             growing: 0,
             history: heapless::Deque::new(),
         })
+    }
+
+    /// The load-aware model's linearization: the statics solved at `displacements_mm`
+    /// (warm-started from `start`), and linearized there.
+    fn solve_and_linearize(
+        rod: &Rod<N>,
+        displacements_mm: &[f64],
+        loads: &Loads,
+        start: Option<&StaticsResult>,
+        o: &StaticsOptions,
+    ) -> Result<Linearization, Error> {
+        let at = rod.solve_displacements(displacements_mm, loads, start, o)?;
+        if !at.converged() {
+            return Err(Error::UnreachableTarget {
+                residual_mm: f64::INFINITY,
+            });
+        }
+        Ok(rod.linearize(&at, loads, o))
     }
 
     /// The model robot.
@@ -306,11 +331,6 @@ impl<const N: usize> TipController<N> {
         {
             let mut now = SVector::<f64, MAX_TENDONS>::zeros();
             now.as_mut_slice()[..n].copy_from_slice(angles_deg);
-            if let Some((at, j)) = statics.linearized
-                && (now - at).norm() <= self.options.relinearize_deg
-            {
-                return Ok(j);
-            }
             let d = self
                 .model
                 .tendon_displacements_from_servo_angles(angles_deg)?;
@@ -319,16 +339,25 @@ impl<const N: usize> TipController<N> {
                 ..StaticsOptions::default()
             };
             let rod = &statics.rod;
-            let at = rod.solve_displacements(&d, &loads, statics.last.as_ref(), &o)?;
-            if !at.converged() {
-                // No equilibrium to linearise at: start from the straight rod next time.
-                statics.last = None;
-                statics.linearized = None;
-                return Err(Error::UnreachableTarget {
-                    residual_mm: f64::INFINITY,
-                });
-            }
-            let mut j = rod.displacement_jacobian(&at, &loads, &o);
+            let lin = match &statics.linearized {
+                Some((at, _, last)) if (now - at).norm() <= self.options.relinearize_deg => {
+                    last.clone()
+                }
+                // Moved on from the last point by the tendons' linear response, unless its
+                // equilibrium error has grown: then solved again.
+                Some((_, commanded, last)) => {
+                    let change: TendonValues =
+                        d.iter().zip(commanded).map(|(a, b)| a - b).collect();
+                    let next = rod.relinearize(last, &change, &loads, &o);
+                    if next.residual <= MAX_PREDICTED_RESIDUAL {
+                        next
+                    } else {
+                        Self::solve_and_linearize(rod, &d, &loads, Some(&last.point), &o)?
+                    }
+                }
+                None => Self::solve_and_linearize(rod, &d, &loads, None, &o)?,
+            };
+            let mut j = lin.jacobian;
             // Each displacement moves with its own servo only: direction·R·π/180 mm/deg.
             for (c, t) in self.model.tendons().enumerate() {
                 let a = &t.actuator;
@@ -338,8 +367,10 @@ impl<const N: usize> TipController<N> {
                     j[(r, c)] *= slope;
                 }
             }
-            statics.last = Some(at);
-            statics.linearized = Some((now, j));
+            let reused = matches!(&statics.linearized, Some((at, _, _)) if (now - at).norm() <= self.options.relinearize_deg);
+            if !reused {
+                statics.linearized = Some((now, d, lin));
+            }
             return Ok(j);
         }
         let tip = |a: &[f64]| -> Result<Vector3<f64>, Error> {

@@ -34,6 +34,7 @@ mod shooting;
 
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult};
 pub use rod::Rod;
+pub use sensitivity::Linearization;
 pub use shooting::{StaticsOptions, StaticsResult, StaticsStatus};
 
 use core::f64::consts::PI;

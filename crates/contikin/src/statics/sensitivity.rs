@@ -41,6 +41,18 @@ impl<const N: usize> Rod<N> {
         loads: &Loads,
         options: &StaticsOptions,
     ) -> SMatrix<f64, 3, MAX_TENDONS> {
+        self.linearize(statics, loads, options).jacobian
+    }
+
+    /// The [`Linearization`] at `statics` (its base wrench and tensions): the displacement
+    /// Jacobian of [`displacement_jacobian`](Self::displacement_jacobian), and what moving
+    /// the point along needs.
+    pub fn linearize(
+        &self,
+        statics: &StaticsResult,
+        loads: &Loads,
+        options: &StaticsOptions,
+    ) -> Linearization {
         let count = self.n_tendons();
         let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
         for (t, s) in tensions.iter_mut().zip(&statics.tensions_n) {
@@ -92,6 +104,84 @@ impl<const N: usize> Rod<N> {
             let a = set.iter().position(|&i| i == c).expect("c is in its set");
             out.set_column(c, &per_shortening.column(a));
         }
-        out
+        Linearization {
+            point: statics.clone(),
+            compliance: r
+                .jacobian
+                .fixed_view::<MAX_TENDONS, MAX_TENDONS>(3, 0)
+                .into_owned(),
+            wrench_follows: r.wrench_follows,
+            jacobian: out,
+            // A shot that failed (NaN) at a point predicted too far: unusable, say so.
+            residual: match r.residual.amax() / self.load_scale(&statics.tensions_n, loads) {
+                e if e.is_finite() && out.iter().all(|v| v.is_finite()) => e,
+                _ => f64::INFINITY,
+            },
+        }
     }
+
+    /// The linearization after the tendon displacements moved by `change_mm` from `last`'s
+    /// point, without a solve: the taut tendons' tensions moved through their compliance
+    /// (Δτ_T = C_TT⁻¹·Δs_T, none below zero), the base wrench with them, and the rod
+    /// linearized there (one reduced Jacobian, the cost of a fresh cycle of a tip
+    /// controller). The point is an equilibrium only to first order: its
+    /// [`residual`](Linearization::residual) says how far off; solve and
+    /// [`linearize`](Self::linearize) when it grows.
+    pub fn relinearize(
+        &self,
+        last: &Linearization,
+        change_mm: &[f64],
+        loads: &Loads,
+        options: &StaticsOptions,
+    ) -> Linearization {
+        let count = self.n_tendons();
+        let point = &last.point;
+        let taut: heapless::Vec<usize, MAX_TENDONS> =
+            (0..count).filter(|&i| point.tensions_n[i] > 0.0).collect();
+        let mut c = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
+        let mut ds = SVector::<f64, MAX_TENDONS>::zeros();
+        for (a, &i) in taut.iter().enumerate() {
+            ds[a] = change_mm.get(i).copied().unwrap_or(0.0);
+            for (b, &j) in taut.iter().enumerate() {
+                c[(a, b)] = last.compliance[(i, j)];
+            }
+        }
+        let ds_of = |i: usize| change_mm.get(i).copied().unwrap_or(0.0);
+        let mut next = point.clone();
+        if let Some(dt) = c.lu().solve(&ds) {
+            let mut d_tension = SVector::<f64, MAX_TENDONS>::zeros();
+            for (a, &i) in taut.iter().enumerate() {
+                d_tension[i] = dt[a];
+            }
+            let dw = last.wrench_follows * d_tension;
+            let length = self.length_mm();
+            next.base_force_n += dw.fixed_rows::<3>(0);
+            next.base_moment_nmm += dw.fixed_rows::<3>(3) * length;
+            for &i in &taut {
+                next.tensions_n[i] = (point.tensions_n[i] + d_tension[i]).max(0.0);
+                next.tendon_displacements_mm[i] += ds_of(i);
+            }
+        }
+        self.linearize(&next, loads, options)
+    }
+}
+
+/// A linearization of the displacement-controlled rod at a point (an equilibrium, or one
+/// predicted from a nearby one): what a tip controller keeps between cycles.
+#[derive(Clone, Debug)]
+pub struct Linearization {
+    /// The point: its base wrench and tensions (the rest as of the last solve).
+    pub point: StaticsResult,
+    /// d shortening / d tension (mm/N), every tendon as if taut, robot order.
+    compliance: SMatrix<f64, MAX_TENDONS, MAX_TENDONS>,
+    /// How the base wrench follows the tensions (shooting units per N).
+    wrench_follows: SMatrix<f64, 6, MAX_TENDONS>,
+    /// How the tip moves with the tendon displacements (mm per mm), as
+    /// [`Rod::displacement_jacobian`].
+    pub jacobian: SMatrix<f64, 3, MAX_TENDONS>,
+    /// The tip equilibrium error of the point in the coarse shots, as a share of the load
+    /// scale: what their discretization leaves at a solved equilibrium (about 1e-10 when it
+    /// was solved with as many steps), more at a predicted one; infinite when the shots
+    /// failed there (the Jacobian is then not to be used).
+    pub residual: f64,
 }

@@ -454,6 +454,8 @@ pub(super) struct Reduced<const Q: usize, const E: usize> {
     pub wrench_follows: SMatrix<f64, 6, E>,
     /// The shooting Jacobian J_w at the equilibrium.
     pub shooting: Matrix6<f64>,
+    /// The tip equilibrium error of the coarse shot at the point.
+    pub residual: Vector6<f64>,
 }
 
 impl<const N: usize> Rod<N> {
@@ -507,6 +509,7 @@ impl<const N: usize> Rod<N> {
             jacobian: y_e + y_w * wrench_follows,
             wrench_follows,
             shooting: j_w,
+            residual: r0,
         }
     }
 
