@@ -1,6 +1,6 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from os import PathLike
 from typing import Literal, final, overload
 
@@ -606,7 +606,7 @@ class TipController:
         damping_mm: float = 0.1,
         period_s: float = 0.02,
         latency_cycles: int = 0,
-        loads: dict[str, ArrayLike] | None = None,
+        loads: Mapping[str, ArrayLike] | None = None,
         integral_gain: float = 0.0,
         growth_cycles: int = 5,
         growth_mm: float = 1.0,

@@ -243,8 +243,9 @@ def _demo(args: argparse.Namespace) -> int:
           "under gravity; commands through the Maestro's bytes, 0.1 mm tracker noise, 20 ms period):")
     print(f"  reach (100, -100, 230) mm: open loop {reached.open_loop_error_mm:.1f} mm off, {reached.status} "
           f"within {reached.final_error_mm:.2f} mm in {len(reached) - 1} corrections")
-    print(f"  track the Fig. 8 line (100 points, 2 s): RMS error {open_fig8.rms_error_mm:.1f} mm open loop, "
-          f"{tracked.rms_error_mm:.2f} mm closed loop ({open_fig8.rms_error_mm / tracked.rms_error_mm:.0f}x smaller)")
+    open_rms, tracked_rms = open_fig8.rms_error_mm or math.nan, tracked.rms_error_mm or math.nan
+    print(f"  track the Fig. 8 line (100 points, 2 s): RMS error {open_rms:.1f} mm open loop, "
+          f"{tracked_rms:.2f} mm closed loop ({open_rms / tracked_rms:.0f}x smaller; {tracked.status})")
 
     try:
         import matplotlib
