@@ -17,13 +17,7 @@ use criterion::Criterion;
 
 /// The assumed spring backbone of the demo.
 fn spring() -> BackboneDescription {
-    BackboneDescription {
-        bending_stiffness_nmm2: Some(5e4),
-        torsional_stiffness_nmm2: Some(4e4),
-        axial_stiffness_n: Some(2e4),
-        shear_stiffness_n: Some(1e4),
-        ..BackboneDescription::default()
-    }
+    BackboneDescription::ASSUMED_PAPER_SPRING
 }
 
 /// The perturbed robot's servo angles and (noisy) tips, 500 samples: constant curvature, or

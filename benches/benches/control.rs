@@ -18,13 +18,7 @@ use contikin::{
 use criterion::Criterion;
 
 fn main() {
-    let spring = BackboneDescription {
-        bending_stiffness_nmm2: Some(5e4),
-        torsional_stiffness_nmm2: Some(4e4),
-        axial_stiffness_n: Some(2e4),
-        shear_stiffness_n: Some(1e4),
-        ..BackboneDescription::default()
-    };
+    let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
     let robot = Robot::paper().with_backbone(spring).expect("valid spring");
     let gravity = Loads {
         gravity_mps2: Vector3::new(0.0, 0.0, -9.81),

@@ -144,13 +144,7 @@ fn main() {
         })
     });
     // Inverse statics: the paper's robot on the spring of the demo, under its own weight.
-    let spring = BackboneDescription {
-        bending_stiffness_nmm2: Some(5e4),
-        torsional_stiffness_nmm2: Some(4e4),
-        axial_stiffness_n: Some(2e4),
-        shear_stiffness_n: Some(1e4),
-        ..BackboneDescription::default()
-    };
+    let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
     let paper = Robot::paper()
         .with_backbone(spring)
         .expect("a complete backbone");

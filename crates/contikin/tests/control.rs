@@ -32,13 +32,7 @@ struct Plant {
 
 impl Plant {
     fn new(sigma: f64, seed: u64, latency: usize) -> Self {
-        let spring = BackboneDescription {
-            bending_stiffness_nmm2: Some(5e4),
-            torsional_stiffness_nmm2: Some(4e4),
-            axial_stiffness_n: Some(2e4),
-            shear_stiffness_n: Some(1e4),
-            ..BackboneDescription::default()
-        };
+        let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
         let mut d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap());
         let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
         let mut k = 0;
@@ -215,13 +209,7 @@ fn reach_gets_within_half_a_millimetre_in_thirty_cycles() {
 /// the one where the CC Jacobian oscillates included.
 #[test]
 fn the_load_aware_model_starts_closer_and_its_jacobian_converges_everywhere() {
-    let spring = BackboneDescription {
-        bending_stiffness_nmm2: Some(5e4),
-        torsional_stiffness_nmm2: Some(4e4),
-        axial_stiffness_n: Some(2e4),
-        shear_stiffness_n: Some(1e4),
-        ..BackboneDescription::default()
-    };
+    let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
     let model = Robot::paper().with_backbone(spring).unwrap();
     let loads = Loads {
         gravity_mps2: Vector3::new(0.0, 0.0, -9.81),

@@ -577,11 +577,8 @@ mod inverse {
     /// the demo's is 2e4).
     fn spring_robot_with(axial_n: f64) -> (Robot<2>, Rod<2>) {
         let spring = BackboneDescription {
-            bending_stiffness_nmm2: Some(5e4),
-            torsional_stiffness_nmm2: Some(4e4),
             axial_stiffness_n: Some(axial_n),
-            shear_stiffness_n: Some(1e4),
-            ..BackboneDescription::default()
+            ..BackboneDescription::ASSUMED_PAPER_SPRING
         };
         let robot = Robot::paper().with_backbone(spring).unwrap();
         let rod = Rod::from_robot(&robot).unwrap();

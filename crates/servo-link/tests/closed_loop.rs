@@ -15,13 +15,7 @@ use servo_link::sim::Fault;
 /// The paper's robot on the demo's assumed spring, pulleys 4 % larger, servo zeros off by up
 /// to 3°.
 fn truth() -> Robot<2> {
-    let spring = BackboneDescription {
-        bending_stiffness_nmm2: Some(5e4),
-        torsional_stiffness_nmm2: Some(4e4),
-        axial_stiffness_n: Some(2e4),
-        shear_stiffness_n: Some(1e4),
-        ..BackboneDescription::default()
-    };
+    let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
     let mut d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap());
     let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
     for (t, off) in d
@@ -221,12 +215,8 @@ fn a_silent_sensor_stops_the_robot_within_one_period() {
     };
     let mut robot = plant(PlantOptions::default());
     let mut c = broyden();
-    let mut stopper = SilentAfter {
-        robot: &mut robot,
-        cycles: 0,
-        quiet_after: 5,
-        writes_after_quiet: 0,
-    };
+    let mut stopper = Watched::new(&mut robot);
+    stopper.quiet_after = Some(5);
     let run = c
         .reach(&mut stopper, &target, None, &options, |_| true)
         .unwrap();
@@ -236,7 +226,7 @@ fn a_silent_sensor_stops_the_robot_within_one_period() {
         CycleState::Held(Hold::SensorDropout)
     );
     assert_eq!(
-        stopper.writes_after_quiet, 0,
+        stopper.commands_after_quiet, 0,
         "commands after the sensor went quiet"
     );
     // The hold came in the first cycle without a reading.
@@ -261,40 +251,6 @@ fn a_silent_sensor_stops_the_robot_within_one_period() {
         .unwrap();
     assert_eq!(run.stop, Stop::Held(Hold::SensorTimeout));
     assert_eq!(run.cycles.len(), 1);
-}
-
-/// A robot whose sensor goes quiet after `quiet_after` periods; counts commands after that.
-struct SilentAfter<'a> {
-    robot: &'a mut SimulatedRobot<2>,
-    cycles: usize,
-    quiet_after: usize,
-    writes_after_quiet: usize,
-}
-
-impl ControlledRobot for SilentAfter<'_> {
-    type Error = servo_link::plant::PlantError;
-    fn command(&mut self, angles_deg: &[f64]) -> Result<(), Self::Error> {
-        if self.cycles > self.quiet_after {
-            self.writes_after_quiet += 1;
-        }
-        self.robot.command(angles_deg)
-    }
-    fn wait(&mut self, period_s: f64) -> Result<(), Self::Error> {
-        self.cycles += 1;
-        if self.cycles > self.quiet_after {
-            self.robot.set_sensor_answering(false);
-        }
-        self.robot.wait(period_s)
-    }
-    fn measure(&mut self) -> Result<Option<contikin::TipReading>, Self::Error> {
-        self.robot.measure()
-    }
-    fn now_s(&self) -> f64 {
-        self.robot.now_s()
-    }
-    fn moving(&mut self) -> Result<bool, Self::Error> {
-        self.robot.moving()
-    }
 }
 
 fn fault() -> impl Strategy<Value = Fault> {
@@ -332,12 +288,11 @@ proptest! {
         });
         let target = Vector3::new(x, y, z);
         let mut c = broyden();
-        let mut cycle = 0;
-        let mut pulses_ok = true;
-        let mut faulty = Faulty { robot: &mut robot, faults, cycle: &mut cycle, pulses_ok: &mut pulses_ok };
+        let mut faulty = Watched::new(&mut robot);
+        faulty.faults = faults;
         let run = c.reach(&mut faulty, &target, None, &RunOptions::default(), |_| true).unwrap();
         assert_in_range(&run);
-        prop_assert!(pulses_ok);
+        prop_assert!(faulty.pulses_ok);
         let stop = run.stop.as_str();
         prop_assert!(!stop.is_empty());
         if let Stop::Failed(message) = &run.stop {
@@ -346,31 +301,58 @@ proptest! {
     }
 }
 
-/// Injects the scheduled faults into the board's replies, and checks the board's targets
-/// after every command.
-struct Faulty<'a> {
+/// The simulated robot with a test's hooks: faults injected into the board's next reply at
+/// given cycles, the sensor silenced after a cycle, and after every command the board's
+/// targets checked against the calibrated range (1000–2000 µs) and counted once the sensor
+/// is quiet.
+struct Watched<'a> {
     robot: &'a mut SimulatedRobot<2>,
+    cycle: usize,
     faults: Vec<(usize, Fault)>,
-    cycle: &'a mut usize,
-    pulses_ok: &'a mut bool,
+    quiet_after: Option<usize>,
+    commands_after_quiet: usize,
+    pulses_ok: bool,
 }
 
-impl ControlledRobot for Faulty<'_> {
+impl<'a> Watched<'a> {
+    fn new(robot: &'a mut SimulatedRobot<2>) -> Self {
+        Self {
+            robot,
+            cycle: 0,
+            faults: Vec::new(),
+            quiet_after: None,
+            commands_after_quiet: 0,
+            pulses_ok: true,
+        }
+    }
+
+    fn quiet(&self) -> bool {
+        self.quiet_after.is_some_and(|q| self.cycle > q)
+    }
+}
+
+impl ControlledRobot for Watched<'_> {
     type Error = servo_link::plant::PlantError;
     fn command(&mut self, angles_deg: &[f64]) -> Result<(), Self::Error> {
         for &(at, f) in &self.faults {
-            if at == *self.cycle {
+            if at == self.cycle {
                 self.robot.inject_fault(f);
             }
         }
+        if self.quiet() {
+            self.commands_after_quiet += 1;
+        }
         let result = self.robot.command(angles_deg);
         for us in self.robot.target_pulses_us() {
-            *self.pulses_ok &= (1000.0..=2000.0).contains(&us);
+            self.pulses_ok &= (1000.0..=2000.0).contains(&us);
         }
         result
     }
     fn wait(&mut self, period_s: f64) -> Result<(), Self::Error> {
-        *self.cycle += 1;
+        self.cycle += 1;
+        if self.quiet() {
+            self.robot.set_sensor_answering(false);
+        }
         self.robot.wait(period_s)
     }
     fn measure(&mut self) -> Result<Option<contikin::TipReading>, Self::Error> {

@@ -178,6 +178,20 @@ pub struct BackboneDescription {
 }
 
 impl BackboneDescription {
+    /// A spring backbone assumed for the paper's robot, whose stiffness the paper does not
+    /// give: EI = 5e4 N·mm², GJ = 4e4 N·mm², EA = 2e4 N, GA = 1e4 N. What `contikin demo`,
+    /// the benchmarks and the closed-loop tests put the paper's robot on; an assumption, not
+    /// a measurement (calibrate `bending_stiffness` for one).
+    pub const ASSUMED_PAPER_SPRING: Self = Self {
+        youngs_modulus_mpa: None,
+        poisson_ratio: None,
+        radius_mm: None,
+        bending_stiffness_nmm2: Some(5e4),
+        torsional_stiffness_nmm2: Some(4e4),
+        axial_stiffness_n: Some(2e4),
+        shear_stiffness_n: Some(1e4),
+    };
+
     /// A round rod of one material (E in MPa, ν, radius in mm).
     pub const fn round_rod(youngs_modulus_mpa: f64, poisson_ratio: f64, radius_mm: f64) -> Self {
         Self {
