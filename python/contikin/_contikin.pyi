@@ -626,7 +626,10 @@ class TipController:
         settle_timeout_s: float = 2.0,
         progress: Callable[[int, float | None, str], object] | None = None,
     ) -> ControlRun:
-        """Open-loop start, then one correction per period until within tolerance_mm."""
+        """Open-loop start, then one correction per period until within tolerance_mm. On a
+        Board, `sensor` returns None, (time.monotonic() when the tip was there, [x, y, z]) or
+        [x, y, z] (mm, taken as now); a reading older than sensor_timeout_s (default: the
+        latency plus 1.5 periods) stops the robot."""
     def track(
         self,
         robot: SimulatedRobot | Board,

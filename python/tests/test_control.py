@@ -3,6 +3,7 @@
 not know, a noisy sensor) or a contikin.Board with the caller's sensor."""
 
 import csv
+import time
 
 import numpy as np
 import pytest
@@ -136,6 +137,15 @@ def test_a_board_with_the_callers_sensor_is_driven_on_a_fixed_schedule():
     assert np.allclose(board.angles(), open_loop, atol=0.05)
     with pytest.raises(ValueError, match="sensor: a Board needs a tip sensor"):
         controller.reach(board, target)
+    # Timestamped readings, on time.monotonic(): fresh ones are used, a second-old one is a
+    # sensor timeout that stops the robot in the first cycle.
+    def timed(age_s: float):
+        return lambda: (time.monotonic() - age_s, sensor())
+
+    run = contikin.TipController(model, period_s=0.002).reach(board, target, sensor=timed(0.0), tolerance_mm=0.05)
+    assert run.status == "reached", run
+    run = contikin.TipController(model, period_s=0.002).reach(board, target, sensor=timed(1.0))
+    assert run.status == "sensor-timeout" and len(run) == 1
 
 
 def test_the_load_aware_model_starts_closer_and_converges():

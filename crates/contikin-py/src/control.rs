@@ -292,6 +292,9 @@ enum Driven<'a, 'py> {
         board: &'a PyBoard,
         sensor: Bound<'py, PyAny>,
         started: Instant,
+        /// Python's `time.monotonic()` when the run started: a sensor's timestamps are on
+        /// that clock.
+        monotonic_at_start: f64,
         /// The next tick of the fixed schedule.
         next: Instant,
     },
@@ -314,13 +317,19 @@ impl LoopRobot<'_, '_> {
     }
 }
 
-/// Reads a sensor's answer: None, `(time_s, xyz)` or `xyz` (mm; timed now).
-fn reading(answer: &Bound<'_, PyAny>, now_s: f64) -> PyResult<Option<TipReading>> {
+/// Reads a sensor's answer: None, `(time_s, xyz)` with `time_s` the `time.monotonic()` at
+/// which the tip was there (put on the run's clock by `monotonic_at_start`), or `xyz` (mm;
+/// timed now).
+fn reading(
+    answer: &Bound<'_, PyAny>,
+    now_s: f64,
+    monotonic_at_start: f64,
+) -> PyResult<Option<TipReading>> {
     if answer.is_none() {
         return Ok(None);
     }
     let (time_s, xyz): (f64, Vec<f64>) = match answer.extract::<(f64, Vec<f64>)>() {
-        Ok(pair) => pair,
+        Ok((t, xyz)) => (t - monotonic_at_start, xyz),
         Err(_) => (
             now_s,
             answer.extract().map_err(|_| {
@@ -391,7 +400,13 @@ impl ControlledRobot for LoopRobot<'_, '_> {
                 self.true_tips.push(sim.true_tip());
                 return r;
             }
-            Driven::Board { sensor, .. } => sensor.call0().and_then(|answer| reading(&answer, now)),
+            Driven::Board {
+                sensor,
+                monotonic_at_start,
+                ..
+            } => sensor
+                .call0()
+                .and_then(|answer| reading(&answer, now, *monotonic_at_start)),
         };
         result.map_err(|e| self.keep(e))
     }
@@ -524,11 +539,14 @@ impl PyTipController {
                 return Err(PyTypeError::new_err("sensor: expected a callable"));
             }
             board_ref = board.get();
+            let monotonic_at_start: f64 =
+                py.import("time")?.call_method0("monotonic")?.extract()?;
             let now = Instant::now();
             Driven::Board {
                 board: board_ref,
                 sensor,
                 started: now,
+                monotonic_at_start,
                 next: now,
             }
         } else {
@@ -662,7 +680,8 @@ impl PyTipController {
     }
 
     /// Drives `robot` (a SimulatedRobot, or a Board with `sensor`, a callable returning None,
-    /// `(time_s, [x, y, z])` or `[x, y, z]` in mm) to `target_mm`: sends `start_deg` (None:
+    /// `(time_s, [x, y, z])` with `time_s` the `time.monotonic()` at which the tip was there,
+    /// or `[x, y, z]` in mm, taken as now) to `target_mm`: sends `start_deg` (None:
     /// the model's open-loop answer), waits for the servos, then corrects once a period until
     /// the measured error is within `tolerance_mm` (converged), `cycles` corrections are
     /// used, or a safe stop (sensor dropout or timeout, a growing error, a servo limit, a
