@@ -55,6 +55,14 @@ class BackboneDescription(TypedDict, total=False):
     shear_stiffness_n: float
 
 
+class PointMass(TypedDict):
+    """A point mass along a segment: a disk or an instrument at ``at_mm`` from the segment's
+    base (mm), of ``mass_g`` (g)."""
+
+    at_mm: float
+    mass_g: float
+
+
 class _SegmentRequired(TypedDict):
     length_mm: float
     tendon_radius_mm: float
@@ -64,11 +72,13 @@ class _SegmentRequired(TypedDict):
 class Segment(_SegmentRequired, total=False):
     """One segment as the robot files hold it (what ``Robot.segments`` returns): its tendons,
     its mass (g, 0 when left out), the point mass at its end (g: its end disk, on the last
-    segment the tip tool) and its own backbone when it differs from the robot's."""
+    segment the tip tool), point masses along it (up to 8) and its own backbone when it
+    differs from the robot's."""
 
     tendons: list[Tendon]
     mass_g: float
     end_mass_g: float
+    point_masses: list[PointMass]
     backbone: BackboneDescription
 
 
@@ -78,4 +88,5 @@ class SegmentShorthand(_SegmentRequired, total=False):
     hole_angles_rad: ArrayLike
     mass_g: float
     end_mass_g: float
+    point_masses: list[PointMass]
     backbone: BackboneDescription

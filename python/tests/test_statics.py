@@ -175,3 +175,23 @@ def test_a_tip_tool_weighs_as_a_tip_force():
     b = robot.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], tip_force_n=[0, 0, -2e-3 * 9.81])
     assert_allclose(a.tip_mm, b.tip_mm, atol=1e-9)
     assert "end_mass_g = 2.0" in tooled.to_toml()
+
+
+def test_a_point_mass_along_a_segment_weighs_where_it_sits():
+    robot = contikin.Robot.tdcr_modeling()
+    segments = robot.segments
+    segments[0]["point_masses"] = [{"at_mm": 100.0, "mass_g": 2.0}]  # at the first segment's end
+    disked = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
+    assert disked.segments[0]["point_masses"] == [{"at_mm": 100.0, "mass_g": 2.0}]
+    assert "point_masses" not in disked.segments[1] and "at_mm = 100.0" in disked.to_toml()
+    segments = robot.segments
+    segments[0]["end_mass_g"] = 2.0
+    ended = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
+    gravity = [0.0, 0.0, -9.81]
+    a = disked.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=gravity)
+    b = ended.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=gravity)
+    assert_allclose(a.tip_mm, b.tip_mm, atol=1e-9)
+    segments = robot.segments
+    segments[0]["point_masses"] = [{"at_mm": 150.0, "mass_g": 2.0}]
+    with pytest.raises(ValueError, match="point_masses at_mm"):
+        contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)

@@ -47,9 +47,9 @@ pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use parallel::{CHUNK_POINTS, on_threads};
 pub use path::{MAX_COORDINATE_MM, circle, line, polyline};
 pub use robot::{
-    Actuator, Convention, Coupling, MAX_SEGMENTS, MAX_TENDONS, MAX_TENDONS_PER_SEGMENT,
-    MG996R_SPEED_DEG_PER_S, MIN_PARAMETER, Robot, RobotDescription, Segment, ServoDirection,
-    Tendon, TendonValues,
+    Actuator, Convention, Coupling, MAX_POINT_MASSES, MAX_SEGMENTS, MAX_TENDONS,
+    MAX_TENDONS_PER_SEGMENT, MG996R_SPEED_DEG_PER_S, MIN_PARAMETER, PointMass, Robot,
+    RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
 };
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]

@@ -204,6 +204,21 @@ pub struct Tendon {
     pub stiffness_n: Option<f64>,
 }
 
+/// The most point masses one segment carries besides its end mass.
+pub const MAX_POINT_MASSES: usize = 8;
+
+/// A point mass along a segment: a disk, a sensor, a clamp. Its weight acts on the backbone
+/// point `at_mm` from the segment's base, in the statics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct PointMass {
+    /// Arc length from the segment's base (mm), within its length.
+    pub at_mm: f64,
+    /// Mass (g).
+    pub mass_g: f64,
+}
+
 /// One constant-curvature segment with its tendons.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -225,6 +240,13 @@ pub struct Segment {
     /// tool; its weight acts there in the statics. 0 when left out.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
     pub end_mass_g: f64,
+    /// Point masses along the segment (up to [`MAX_POINT_MASSES`]): disks or instruments
+    /// whose weight acts where they sit, in the statics. None when left out.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "heapless::Vec::is_empty")
+    )]
+    pub point_masses: heapless::Vec<PointMass, MAX_POINT_MASSES>,
     /// The segment's own backbone, when it differs from the robot's.
     #[cfg_attr(
         feature = "serde",
@@ -275,6 +297,7 @@ impl Segment {
             tendons,
             mass_g: 0.0,
             end_mass_g: 0.0,
+            point_masses: heapless::Vec::new(),
             backbone: None,
         };
         segment.validate(0)?;
@@ -355,6 +378,28 @@ impl Segment {
                     field,
                     value,
                 });
+            }
+        }
+        for p in &self.point_masses {
+            for (field, value, ok) in [
+                (
+                    "point_masses mass_g (finite and >= 0)",
+                    p.mass_g,
+                    (0.0..=crate::MAX_COORDINATE_MM).contains(&p.mass_g),
+                ),
+                (
+                    "point_masses at_mm (within the segment's length)",
+                    p.at_mm,
+                    (0.0..=self.length_mm).contains(&p.at_mm),
+                ),
+            ] {
+                if !ok {
+                    return Err(Error::NotFinite {
+                        segment: index,
+                        field,
+                        value,
+                    });
+                }
             }
         }
         if let Some(b) = &self.backbone {

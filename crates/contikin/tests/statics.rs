@@ -865,4 +865,68 @@ mod end_masses {
         d.segments[0].end_mass_g = -1.0;
         assert!(Robot::<2>::try_from(d).is_err());
     }
+
+    /// A point mass along a segment weighs where it sits: 0.1 g at a = 0.3 L of the tdcr
+    /// robot's first segment bends the cantilever as a point load there,
+    /// δ = F·a²(3L − a)/(6EI) + F·a/GA at the tip (within 1e-4, the span's steps snapped to
+    /// the mass); one at the segment's end is its end mass exactly; two masses add up as the
+    /// linear beam says; a robot file carries them, and one beyond the segment is refused.
+    #[test]
+    fn a_point_mass_along_a_segment_weighs_where_it_sits() {
+        let base = Robot::tdcr_modeling();
+        let g = Vector3::new(-9.81, 0.0, 0.0);
+        let gravity = Loads {
+            gravity_mps2: g,
+            ..Loads::default()
+        };
+        let o = StaticsOptions::default();
+        let with = |masses: &[(f64, f64)]| {
+            let mut d = RobotDescription::from(base.clone());
+            for &(at_mm, mass_g) in masses {
+                d.segments[0]
+                    .point_masses
+                    .push(contikin::PointMass { at_mm, mass_g })
+                    .unwrap();
+            }
+            let rod = Rod::from_robot(&Robot::<2>::try_from(d).unwrap()).unwrap();
+            let r = rod.solve(&[0.0; 6], &gravity, None, &o).unwrap();
+            assert!(r.converged());
+            r.tip_mm
+        };
+        let k = niti();
+        let (f, l) = (9.81e-4, 200.0);
+        let deflection =
+            |a: f64| f * a * a * (3.0 * l - a) / (6.0 * k.bending_nmm2) + f * a / k.shear_n;
+        assert_relative(-with(&[(30.0, 0.1)]).x, deflection(30.0), 1e-4);
+        // Two masses: the deflections add (a linear beam under small loads).
+        assert_relative(
+            -with(&[(70.0, 0.1), (30.0, 0.1)]).x,
+            deflection(30.0) + deflection(70.0),
+            1e-3,
+        );
+        // At the segment's end: the end mass.
+        let mut d = RobotDescription::from(base.clone());
+        d.segments[0].end_mass_g = 0.1;
+        let end = Rod::from_robot(&Robot::<2>::try_from(d.clone()).unwrap())
+            .unwrap()
+            .solve(&[0.0; 6], &gravity, None, &o)
+            .unwrap();
+        assert!((with(&[(100.0, 0.1)]) - end.tip_mm).norm() < 1e-9);
+        // A robot file carries them; one past the segment's end is refused, naming the field.
+        d.segments[0].end_mass_g = 0.0;
+        d.segments[0]
+            .point_masses
+            .push(contikin::PointMass {
+                at_mm: 40.0,
+                mass_g: 0.5,
+            })
+            .unwrap();
+        let text = toml::to_string(&d).unwrap();
+        assert!(text.contains("at_mm = 40.0"), "{text}");
+        let back: RobotDescription = toml::from_str(&text).unwrap();
+        assert_eq!(back.segments[0].point_masses, d.segments[0].point_masses);
+        d.segments[0].point_masses[0].at_mm = 120.0;
+        let e = Robot::<2>::try_from(d).unwrap_err();
+        assert!(e.to_string().contains("point_masses at_mm"), "{e}");
+    }
 }

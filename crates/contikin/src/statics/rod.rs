@@ -20,7 +20,7 @@
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
 use super::{Backbone, Stiffness};
-use crate::{Error, MAX_TENDONS, Robot};
+use crate::{Error, MAX_POINT_MASSES, MAX_TENDONS, Robot};
 
 /// Size of the integrated state: p (3), R (9, by columns), v (3), u (3).
 pub(super) const STATE: usize = 18;
@@ -46,6 +46,18 @@ pub(super) struct RodSegment {
     pub mass_per_mm: f64,
     /// The point mass at its end (g).
     pub end_mass_g: f64,
+    /// Point masses along it: (arc length from its base in mm, mass in g), by arc length;
+    /// the first `point_mass_count`.
+    pub point_masses: [(f64, f64); MAX_POINT_MASSES],
+    /// How many of `point_masses` there are.
+    pub point_mass_count: usize,
+}
+
+impl RodSegment {
+    /// The point masses along the segment, by arc length.
+    pub fn masses(&self) -> &[(f64, f64)] {
+        &self.point_masses[..self.point_mass_count]
+    }
 }
 
 /// One tendon of the rod.
@@ -104,6 +116,8 @@ impl<const N: usize> Rod<N> {
             kbt: Vector3::zeros(),
             mass_per_mm: 0.0,
             end_mass_g: 0.0,
+            point_masses: [(0.0, 0.0); MAX_POINT_MASSES],
+            point_mass_count: 0,
         }; N];
         for (i, ((out, s), b)) in segments
             .iter_mut()
@@ -131,6 +145,15 @@ impl<const N: usize> Rod<N> {
                 kbt: Vector3::new(bending_nmm2, bending_nmm2, torsional_nmm2),
                 mass_per_mm: b.mass_g / s.length_mm,
                 end_mass_g: s.end_mass_g,
+                point_masses: {
+                    let mut p = [(0.0, 0.0); MAX_POINT_MASSES];
+                    for (slot, m) in p.iter_mut().zip(&s.point_masses) {
+                        *slot = (m.at_mm, m.mass_g);
+                    }
+                    p[..s.point_masses.len()].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+                    p
+                },
+                point_mass_count: s.point_masses.len(),
             };
         }
         let mut tendons = heapless::Vec::new();

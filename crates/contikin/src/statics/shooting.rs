@@ -140,29 +140,64 @@ impl<const N: usize> Rod<N> {
         let mut s = 0.0;
         visit(s, &y);
         for (k, segment) in self.segments.iter().enumerate() {
-            let h = segment.length_mm / steps as f64;
             let weight = loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N);
-            for _ in 0..steps {
-                let k1 = self.derivative(k, &y, tensions_n, &weight);
-                let y2 = y + k1.state * (0.5 * h);
-                let k2 = self.derivative(k, &y2, tensions_n, &weight);
-                let y3 = y + k2.state * (0.5 * h);
-                let k3 = self.derivative(k, &y3, tensions_n, &weight);
-                let y4 = y + k3.state * h;
-                let k4 = self.derivative(k, &y4, tensions_n, &weight);
-                y += (k1.state + (k2.state + k3.state) * 2.0 + k4.state) * (h / 6.0);
-                for (i, p) in paths.iter_mut().enumerate().take(self.n_tendons()) {
-                    *p += (k1.path_rates[i]
-                        + 2.0 * (k2.path_rates[i] + k3.path_rates[i])
-                        + k4.path_rates[i])
-                        * (h / 6.0);
+            // The segment in spans between its point masses (one span without any), each
+            // with its share of the steps (at least one when it has a length); at each mass
+            // the internal force jumps by its weight.
+            // A mass at the segment's very end sits on its end disk: it weighs with the end
+            // mass, after the tendons tied there take their direction from the segment.
+            let all = segment.masses();
+            let inside = all.iter().take_while(|m| m.0 < segment.length_mm).count();
+            let masses = &all[..inside];
+            let at_end: f64 = all[inside..].iter().map(|m| m.1).sum();
+            let mut from = 0.0;
+            for span in 0..=masses.len() {
+                let (to, mass_g) = masses
+                    .get(span)
+                    .copied()
+                    .unwrap_or((segment.length_mm, 0.0));
+                let length = to - from;
+                let count = if masses.is_empty() {
+                    steps
+                } else if length > 0.0 {
+                    ((length / segment.length_mm * steps as f64).round() as usize).max(1)
+                } else {
+                    0
+                };
+                let h = if count > 0 {
+                    length / count as f64
+                } else {
+                    0.0
+                };
+                for _ in 0..count {
+                    let k1 = self.derivative(k, &y, tensions_n, &weight);
+                    let y2 = y + k1.state * (0.5 * h);
+                    let k2 = self.derivative(k, &y2, tensions_n, &weight);
+                    let y3 = y + k2.state * (0.5 * h);
+                    let k3 = self.derivative(k, &y3, tensions_n, &weight);
+                    let y4 = y + k3.state * h;
+                    let k4 = self.derivative(k, &y4, tensions_n, &weight);
+                    y += (k1.state + (k2.state + k3.state) * 2.0 + k4.state) * (h / 6.0);
+                    for (i, p) in paths.iter_mut().enumerate().take(self.n_tendons()) {
+                        *p += (k1.path_rates[i]
+                            + 2.0 * (k2.path_rates[i] + k3.path_rates[i])
+                            + k4.path_rates[i])
+                            * (h / 6.0);
+                    }
+                    s += h;
+                    visit(s, &y);
                 }
-                s += h;
-                visit(s, &y);
+                if span < masses.len() {
+                    let (n, m) = self.wrench(k, &y);
+                    let point = loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
+                    self.set_wrench(k, &mut y, &(n - point), &m);
+                }
+                from = to;
             }
             let (force, moment) = self.end_loads(k, &y, tensions_n);
             // The end's point mass weighs on the backbone point: a force, no moment.
-            let force = force + loads.gravity_mps2 * (segment.end_mass_g * GRAM_MPS2_TO_N);
+            let force =
+                force + loads.gravity_mps2 * ((segment.end_mass_g + at_end) * GRAM_MPS2_TO_N);
             let (n, m) = self.wrench(k, &y);
             if k + 1 < N {
                 // The disk carries the tendons tied to it: the internal wrench jumps by their
@@ -205,6 +240,11 @@ impl<const N: usize> Rod<N> {
             let point = loads.gravity_mps2 * (segment.end_mass_g * GRAM_MPS2_TO_N);
             n += point;
             m += Vector3::new(0.0, 0.0, start).cross(&point);
+            for &(at, mass_g) in segment.masses() {
+                let point = loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
+                n += point;
+                m += Vector3::new(0.0, 0.0, start - segment.length_mm + at).cross(&point);
+            }
         }
         for (t, &tau) in self.tendons.iter().zip(tensions_n) {
             let pull = Vector3::new(0.0, 0.0, -tau);
@@ -220,7 +260,10 @@ impl<const N: usize> Rod<N> {
         let weight: f64 = self
             .segments
             .iter()
-            .map(|s| (s.mass_per_mm * s.length_mm + s.end_mass_g) * GRAM_MPS2_TO_N)
+            .map(|s| {
+                let points: f64 = s.masses().iter().map(|m| m.1).sum();
+                (s.mass_per_mm * s.length_mm + s.end_mass_g + points) * GRAM_MPS2_TO_N
+            })
             .sum::<f64>()
             * loads.gravity_mps2.norm();
         1.0 + tensions_n.iter().sum::<f64>()
