@@ -160,7 +160,7 @@ impl<const N: usize> Rod<N> {
                 let count = if masses.is_empty() {
                     steps
                 } else if length > 0.0 {
-                    ((length / segment.length_mm * steps as f64).round() as usize).max(1)
+                    (libm::round(length / segment.length_mm * steps as f64) as usize).max(1)
                 } else {
                     0
                 };
