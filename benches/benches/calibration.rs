@@ -24,17 +24,10 @@ fn spring() -> BackboneDescription {
 /// the statics under `loads`.
 fn data(statics: Option<Loads>) -> (Vec<f64>, Vec<Vector3<f64>>) {
     let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
-    let mut d = RobotDescription::from(Robot::paper().with_backbone(spring()).expect("complete"));
+    let mut d = RobotDescription::from(Robot::paper().with_backbone(spring()).expect("complete"))
+        .with_actuator_errors(1.04, &offsets);
     d.segments[0].length_mm += 2.0;
     d.segments[1].length_mm -= 1.5;
-    let mut k = 0;
-    for s in d.segments.iter_mut() {
-        for t in s.tendons.iter_mut() {
-            t.actuator.pulley_radius_mm *= 1.04;
-            t.actuator.neutral_deg -= offsets[k];
-            k += 1;
-        }
-    }
     let truth = Robot::<2>::try_from(d).expect("a valid robot");
     let rod = Rod::from_robot(&truth).expect("a backbone");
     let mut seed = 0x2545_f491_4f6c_dd1d_u64;

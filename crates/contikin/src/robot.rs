@@ -671,6 +671,31 @@ pub struct RobotDescription {
     pub backbone: Option<BackboneDescription>,
 }
 
+impl RobotDescription {
+    /// The robot as built, when its actuators differ from the design: every pulley radius
+    /// times `pulley_factor`, and servo i's neutral moved so that it turns to
+    /// `servo_offsets_deg[i]` more than commanded (tendon order; servos past the slice are
+    /// left alone). For simulations and calibration tests; checked when it becomes a
+    /// [`Robot`].
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Robot, RobotDescription};
+    /// let built = RobotDescription::from(Robot::paper()).with_actuator_errors(1.04, &[2.0, -3.0]);
+    /// let a = &built.segments[0].tendons[0].actuator;
+    /// assert_eq!((a.pulley_radius_mm, a.neutral_deg), (25.5 * 1.04, 88.0));
+    /// assert_eq!(built.segments[0].tendons[2].actuator.neutral_deg, 90.0);
+    /// ```
+    pub fn with_actuator_errors(mut self, pulley_factor: f64, servo_offsets_deg: &[f64]) -> Self {
+        let tendons = self.segments.iter_mut().flat_map(|s| s.tendons.iter_mut());
+        for (k, t) in tendons.enumerate() {
+            t.actuator.pulley_radius_mm *= pulley_factor;
+            t.actuator.neutral_deg -= servo_offsets_deg.get(k).copied().unwrap_or(0.0);
+        }
+        self
+    }
+}
+
 /// Reads a robot file's segment list, refusing an empty one or one longer than
 /// [`MAX_SEGMENTS`] with the count (the rest of the list is read only to count it).
 #[cfg(feature = "serde")]

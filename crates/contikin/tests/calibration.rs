@@ -12,17 +12,9 @@ use proptest::prelude::*;
 /// which the constant-curvature model cannot see) and both lengths off by millimetres.
 fn perturbed() -> (Robot<2>, [f64; 6]) {
     let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
-    let mut d = RobotDescription::from(Robot::paper());
+    let mut d = RobotDescription::from(Robot::paper()).with_actuator_errors(1.04, &offsets);
     d.segments[0].length_mm += 2.0;
     d.segments[1].length_mm -= 1.5;
-    let mut k = 0;
-    for s in d.segments.iter_mut() {
-        for t in s.tendons.iter_mut() {
-            t.actuator.pulley_radius_mm *= 1.04;
-            t.actuator.neutral_deg -= offsets[k];
-            k += 1;
-        }
-    }
     (Robot::try_from(d).unwrap(), offsets)
 }
 

@@ -33,16 +33,8 @@ struct Plant {
 impl Plant {
     fn new(sigma: f64, seed: u64, latency: usize) -> Self {
         let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
-        let mut d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap());
-        let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
-        let mut k = 0;
-        for s in d.segments.iter_mut() {
-            for t in s.tendons.iter_mut() {
-                t.actuator.pulley_radius_mm *= 1.04;
-                t.actuator.neutral_deg -= offsets[k];
-                k += 1;
-            }
-        }
+        let d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap())
+            .with_actuator_errors(1.04, &[2.0, -3.0, 1.0, -1.5, 2.5, -1.0]);
         let truth: Robot<2> = Robot::try_from(d).unwrap();
         let rod = Rod::from_robot(&truth).unwrap();
         let loads = Loads {

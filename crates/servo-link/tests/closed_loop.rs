@@ -16,17 +16,8 @@ use servo_link::sim::Fault;
 /// to 3°.
 fn truth() -> Robot<2> {
     let spring = BackboneDescription::ASSUMED_PAPER_SPRING;
-    let mut d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap());
-    let offsets = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0];
-    for (t, off) in d
-        .segments
-        .iter_mut()
-        .flat_map(|s| s.tendons.iter_mut())
-        .zip(offsets)
-    {
-        t.actuator.pulley_radius_mm *= 1.04;
-        t.actuator.neutral_deg -= off;
-    }
+    let d = RobotDescription::from(Robot::paper().with_backbone(spring).unwrap())
+        .with_actuator_errors(1.04, &[2.0, -3.0, 1.0, -1.5, 2.5, -1.0]);
     Robot::try_from(d).unwrap()
 }
 
