@@ -489,7 +489,8 @@ class SimulatedRobot:
     speed_deg_per_s) or SSC-32, servos with deadband and backlash (deg), the load-aware statics
     of `true_robot` (it needs a backbone) under the loads (N, N mm, m/s^2; gravity (0, 0, -9.81)
     by default), and a sensor with noise (sigma per coordinate, mm), latency (control periods),
-    dropouts and an offset (mm). Its clock advances only by `wait`."""
+    dropouts and an offset (mm); a reading arrives latency_cycles periods and latency_s seconds
+    after the tip was there. Its clock advances only by `wait`."""
 
     def __new__(
         cls,
@@ -499,6 +500,7 @@ class SimulatedRobot:
         tip_moment_nmm: ArrayLike | None = None,
         sensor_noise_mm: float = 0.1,
         latency_cycles: int = 0,
+        latency_s: float = 0.0,
         dropout_probability: float = 0.0,
         sensor_offset_mm: ArrayLike | None = None,
         deadband_deg: float = 0.0,

@@ -168,6 +168,16 @@ def test_faults_and_bad_input_are_clear():
         contikin.SimulatedRobot(_truth(), protocol="maestr0")
     with pytest.raises(ValueError, match="dropout_probability"):
         contikin.SimulatedRobot(_truth(), dropout_probability=1.5)
+    with pytest.raises(ValueError, match="latency_s"):
+        contikin.SimulatedRobot(_truth(), latency_s=-0.1)
+    # A latency in seconds: the reading taken at 20 ms arrives 50 ms later, at the 80 ms wait.
+    late = contikin.SimulatedRobot(_truth(), latency_s=0.05)
+    for _ in range(3):
+        late.wait(0.02)
+    assert late.measure() is None
+    late.wait(0.02)
+    time_s, tip = late.measure()
+    assert time_s == pytest.approx(0.02) and tip.shape == (3,)
     with pytest.raises(ValueError, match="gain"):
         contikin.TipController(paper, gain=1.5)
     with pytest.raises(ValueError, match="jacobian"):

@@ -94,7 +94,8 @@ fn vector(name: &str, a: Option<&RealArray<'_>>) -> PyResult<Vector3<f64>> {
 /// from each actuator's `speed_deg_per_s`, an optional acceleration limit) or SSC-32; the
 /// servos have deadband and backlash; the tip is where the load-aware statics of
 /// `true_robot` (which needs a backbone stiffness) puts it under the loads; a sensor reads it
-/// with noise (σ per coordinate, mm), a latency (control periods), dropouts and an offset.
+/// with noise (σ per coordinate, mm), a latency (control periods and/or seconds), dropouts
+/// and an offset.
 /// Its clock advances only by `wait`.
 #[pyclass(name = "SimulatedRobot", module = "contikin", frozen)]
 pub struct PySimulatedRobot {
@@ -105,7 +106,7 @@ pub struct PySimulatedRobot {
 #[pymethods]
 impl PySimulatedRobot {
     #[new]
-    #[pyo3(signature = (true_robot, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None, sensor_noise_mm = 0.1, latency_cycles = 0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0))]
+    #[pyo3(signature = (true_robot, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         true_robot: &PyRobot,
@@ -114,6 +115,7 @@ impl PySimulatedRobot {
         tip_moment_nmm: Option<RealArray<'_>>,
         sensor_noise_mm: f64,
         latency_cycles: i64,
+        latency_s: f64,
         dropout_probability: f64,
         sensor_offset_mm: Option<RealArray<'_>>,
         deadband_deg: f64,
@@ -154,6 +156,7 @@ impl PySimulatedRobot {
             sensor: SensorModel {
                 noise_mm: sensor_noise_mm,
                 latency_cycles: count_arg("latency_cycles", latency_cycles, 0, 1000)?,
+                latency_s,
                 dropout_probability,
                 offset_mm: [offset.x, offset.y, offset.z],
             },

@@ -73,6 +73,8 @@ pub struct SensorModel {
     pub noise_mm: f64,
     /// Readings arrive this many control periods after the tip was there.
     pub latency_cycles: usize,
+    /// And no sooner than this (s) after it: a latency in time rather than periods.
+    pub latency_s: f64,
     /// The chance that a reading is lost, in [0, 1].
     pub dropout_probability: f64,
     /// A constant error of every reading (mm): a tracker registered slightly off.
@@ -84,6 +86,7 @@ impl Default for SensorModel {
         Self {
             noise_mm: 0.1,
             latency_cycles: 0,
+            latency_s: 0.0,
             dropout_probability: 0.0,
             offset_mm: [0.0; 3],
         }
@@ -166,7 +169,8 @@ pub struct SimulatedRobot<const N: usize> {
     clock_s: f64,
     /// Milliseconds of board time owed (the clock runs in f64 seconds, the board in ms).
     owed_ms: f64,
-    readings: VecDeque<Option<TipReading>>,
+    /// The sensor's readings on their way: when each was taken, and what (None: lost).
+    readings: VecDeque<(f64, Option<TipReading>)>,
     rng: Xoshiro256PlusPlus,
     sensor_answering: bool,
 }
@@ -185,6 +189,9 @@ impl<const N: usize> SimulatedRobot<N> {
         }
         if s.latency_cycles > 1000 {
             return bad("sensor latency_cycles must be at most 1000");
+        }
+        if !(s.latency_s.is_finite() && (0.0..=60.0).contains(&s.latency_s)) {
+            return bad("sensor latency_s must be within [0, 60] s");
         }
         if !s.offset_mm.iter().all(|v| v.is_finite()) {
             return bad("sensor offset_mm must be finite");
@@ -375,14 +382,22 @@ impl<const N: usize> ControlledRobot for SimulatedRobot<N> {
         self.clock_s += period_s;
         self.settle()?;
         let reading = self.read_sensor();
-        self.readings.push_back(reading);
+        self.readings.push_back((self.clock_s, reading));
         Ok(())
     }
 
     fn measure(&mut self) -> Result<Option<TipReading>, PlantError> {
         let mut seen = None;
-        while self.readings.len() > self.options.sensor.latency_cycles {
-            seen = self.readings.pop_front().flatten().or(seen);
+        let s = self.options.sensor;
+        // Arrived: `latency_cycles` newer readings behind it, and `latency_s` old (to a
+        // nanosecond, the clock's rounding).
+        while self.readings.len() > s.latency_cycles
+            && self
+                .readings
+                .front()
+                .is_some_and(|(t, _)| self.clock_s - t >= s.latency_s - 1e-9)
+        {
+            seen = self.readings.pop_front().and_then(|(_, r)| r).or(seen);
         }
         Ok(seen.filter(|_| self.sensor_answering))
     }

@@ -292,6 +292,56 @@ proptest! {
     }
 }
 
+/// A latency in seconds: readings 50 ms late at a 20 ms period arrive 3 periods after the
+/// tip was there. A controller told of 3 cycles of latency reaches the target (Broyden, the
+/// Smith predictor); one told of none stops at once on the stale reading.
+#[test]
+fn a_latency_in_seconds_is_three_periods_of_twenty_milliseconds() {
+    let model = Robot::paper();
+    let target = model.tip_position(&Config::<2>::from_flat(&[1.0, 0.6, 2.0, 0.5]).unwrap());
+    let late = || {
+        plant(PlantOptions {
+            sensor: SensorModel {
+                latency_s: 0.05,
+                ..SensorModel::default()
+            },
+            ..PlantOptions::default()
+        })
+    };
+    // The first reading is taken at 20 ms: 40 ms old at 60 ms, delivered at 80 ms.
+    let mut robot = late();
+    for _ in 0..3 {
+        robot.wait(0.02).unwrap();
+    }
+    assert!(robot.measure().unwrap().is_none(), "60 ms: not yet");
+    robot.wait(0.02).unwrap();
+    let r = robot.measure().unwrap().expect("80 ms: the first reading");
+    assert!((r.time_s - 0.02).abs() < 1e-12);
+    let told = ControllerOptions {
+        jacobian: JacobianSource::Broyden,
+        latency_cycles: 3,
+        ..ControllerOptions::default()
+    };
+    let run = TipController::new(model.clone(), told)
+        .unwrap()
+        .reach(
+            &mut late(),
+            &target,
+            None,
+            &RunOptions {
+                cycles: 40,
+                ..RunOptions::default()
+            },
+            |_| true,
+        )
+        .unwrap();
+    assert_eq!(run.stop, Stop::Reached, "{:?}", run.cycles.last());
+    let run = broyden()
+        .reach(&mut late(), &target, None, &RunOptions::default(), |_| true)
+        .unwrap();
+    assert_eq!(run.stop, Stop::Held(Hold::SensorTimeout));
+}
+
 /// The simulated robot with a test's hooks: faults injected into the board's next reply at
 /// given cycles, the sensor silenced after a cycle, and after every command the board's
 /// targets checked against the calibrated range (1000–2000 µs) and counted once the sensor
