@@ -192,8 +192,17 @@ def test_faults_and_bad_input_are_clear():
         controller.reach(sim, [np.nan, 0.0, 100.0])
     with pytest.raises(TypeError, match="SimulatedRobot or a contikin.Board"):
         controller.reach("robot", _target())
+    # One angle out of its channel's range: refused, and no byte reaches the board.
     with pytest.raises(ValueError, match="outside"):
-        sim.command([190.0] * 6)
+        sim.command([90.0] * 5 + [190.0])
+    assert np.allclose(sim.target_pulses_us(), 1500.0)
+    # A plan whose last row leaves a servo's range is refused whole, before the first command.
+    points = contikin.line(FIG8_A, FIG8_B, 5)
+    plan = np.tile(contikin.Robot.paper().servo_angles(contikin.Robot.paper().ik(FIG8_A).q), (5, 1))
+    plan[-1, 2] = 181.0
+    with pytest.raises(ValueError, match="tendon 2"):
+        controller.track(sim, points, planned_deg=plan)
+    assert np.allclose(sim.target_pulses_us(), 1500.0)
     # Out of the model's reach: nothing is sent, the run says why.
     run = controller.reach(sim, [400.0, 0.0, 0.0])
     assert run.status == "outside-workspace" and len(run) == 0 and "nothing was sent" in run.message

@@ -28,7 +28,7 @@ fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>,
 
 /// The loads of the load-aware model from a dict of `tip_force_n`, `tip_moment_nmm` and
 /// `gravity_mps2` (each `(3,)`, base frame); a missing one is zero.
-pub(crate) fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
+fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
     let mut out = Loads::default();
     let Some(loads) = loads else {
         return Ok(out);
@@ -66,6 +66,23 @@ pub(crate) fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
         }
     }
     Ok(out)
+}
+
+/// A `model=` name and its `loads=`: None for "cc" (which takes no loads), the loads for
+/// "statics"; anything else is a ValueError naming the argument.
+pub(crate) fn model_loads(
+    model: &str,
+    loads: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Option<Loads>> {
+    match model {
+        "cc" if loads.is_some() => Err(value_error("loads", "apply to model=\"statics\"")),
+        "cc" => Ok(None),
+        "statics" => Ok(Some(read_loads(loads)?)),
+        other => Err(value_error(
+            "model",
+            format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
+        )),
+    }
 }
 
 /// What `contikin.calibrate` found.
@@ -224,20 +241,9 @@ pub fn calibrate<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<PyCalibrationResult> {
     let progress = progress.map(Bound::unbind);
-    let model = match model {
-        "cc" => {
-            if loads.is_some() {
-                return Err(value_error("loads", "apply to model=\"statics\""));
-            }
-            Model::ConstantCurvature
-        }
-        "statics" => Model::Statics(read_loads(loads.as_ref())?),
-        other => {
-            return Err(value_error(
-                "model",
-                format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
-            ));
-        }
+    let model = match model_loads(model, loads.as_ref())? {
+        None => Model::ConstantCurvature,
+        Some(loads) => Model::Statics(loads),
     };
     let groups = fit
         .iter()

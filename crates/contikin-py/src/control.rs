@@ -20,7 +20,7 @@ use servo_link::sim::Fault;
 use crate::any_robot::{AnyRobot, dispatch};
 use crate::arrays::{RealArray, count_arg, point, points, rows, value_error};
 use crate::board::PyBoard;
-use crate::calibration::read_loads;
+use crate::calibration::model_loads;
 use crate::robot::PyRobot;
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -611,20 +611,9 @@ impl PyTipController {
         broyden_min_step_deg: f64,
         relinearize_deg: f64,
     ) -> PyResult<Self> {
-        let model_kind = match model {
-            "cc" => {
-                if loads.is_some() {
-                    return Err(value_error("loads", "apply to model=\"statics\""));
-                }
-                ControllerModel::ConstantCurvature
-            }
-            "statics" => ControllerModel::Statics(read_loads(loads.as_ref())?),
-            other => {
-                return Err(value_error(
-                    "model",
-                    format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
-                ));
-            }
+        let model_kind = match model_loads(model, loads.as_ref())? {
+            None => ControllerModel::ConstantCurvature,
+            Some(loads) => ControllerModel::Statics(loads),
         };
         let source = match jacobian {
             "model" => JacobianSource::Model,

@@ -304,11 +304,6 @@ impl<const N: usize> SimulatedRobot<N> {
         map.iter().map(|&(c, _)| sim.target_us(c)).collect()
     }
 
-    /// The board, as a host would talk to it (queries go through the bytes too).
-    pub fn board(&mut self) -> &mut Board<SimLink<AnySim>> {
-        &mut self.board
-    }
-
     /// Makes the sensor stop (false) or resume (true) answering.
     pub fn set_sensor_answering(&mut self, answering: bool) {
         self.sensor_answering = answering;

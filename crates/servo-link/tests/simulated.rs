@@ -2,7 +2,7 @@
 //! every injected fault gives its error, after which the driver recovers.
 
 use servo_link::maestro::{Framing, Model};
-use servo_link::sim::{Fault, MaestroSim, SimLink, Ssc32Sim};
+use servo_link::sim::{Fault, MaestroSim, SimLink, SimulatedBoard, Ssc32Sim};
 use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol};
 
 const ANGLES: [f64; 6] = [83.33, 81.36, 105.31, 31.54, 84.78, 153.69]; // the paper's servo angles
@@ -217,4 +217,56 @@ fn ssc32_end_to_end() {
     let pulses = board.pulses_us().unwrap();
     assert_eq!(pulses, vec![1460.0, 1450.0, 1580.0, 1170.0, 1470.0, 1850.0]);
     board.go_home().unwrap();
+}
+
+/// Speed and acceleration limits go out as the manual's Set Speed (0x87, channel, low 7 bits,
+/// high 7 bits; 0.25 µs per 10 ms) and Set Acceleration (0x89; per 80 ms) bytes, through each
+/// channel's calibration: the MG996R's 60° in 0.17 s on 1000–2000 µs over 0–180° is
+/// 1961 µs/s = 78 units, and 3530 °/s² is 63 units; then one Get Errors confirms them. The
+/// simulated board then ramps at that speed. A wrong count, or the SSC-32 (no such setting),
+/// is refused before any byte is written.
+#[test]
+fn speed_limits_are_the_manuals_bytes_and_nothing_leaves_when_refused() {
+    let mut board = compact_mini12(SimLink::new(MaestroSim::new(12, false)));
+    let speed = 60.0 / 0.17;
+    board.set_speed_limits(&[speed; 6]).unwrap();
+    board.set_acceleration_limits(&[3530.0; 6]).unwrap();
+    let mut expected = Vec::new();
+    for c in 0..6u8 {
+        expected.extend([0x87, c, 78, 0]);
+    }
+    expected.push(0xA1);
+    for c in 0..6u8 {
+        expected.extend([0x89, c, 63, 0]);
+    }
+    expected.push(0xA1);
+    let mut link = board.into_link();
+    assert_eq!(link.written, expected);
+    // The ramp: 1500 -> 2000 us is 2000 quarter-us; 100 ms at 78 units per 10 ms (after the
+    // acceleration has reached it) moves less than the whole way.
+    link.written.clear();
+    let mut board = compact_mini12(link);
+    board.set_angles(&[180.0; 6]).unwrap();
+    board.link_mut().board.tick(100);
+    let moved = board.link_mut().board.positions[0] - 6000;
+    assert!(
+        moved > 0 && moved < 2000 && moved <= 780,
+        "{moved} quarter-us in 100 ms"
+    );
+    let before = board.link_mut().written.len();
+    assert!(board.set_speed_limits(&[speed; 5]).is_err());
+    assert_eq!(
+        board.link_mut().written.len(),
+        before,
+        "bytes sent for a refused setting"
+    );
+    let map = ChannelMap::identity(6, ChannelCalibration::MG996R).unwrap();
+    let mut ssc = Board::new(
+        SimLink::new(Ssc32Sim::default()),
+        Protocol::Ssc32 { move_time_ms: None },
+        map,
+    )
+    .unwrap();
+    assert!(ssc.set_speed_limits(&[speed; 6]).is_err());
+    assert!(ssc.into_link().written.is_empty());
 }
