@@ -26,7 +26,9 @@
 //! the disk for it; only the tendons that end there do.
 
 mod displacement;
+mod integrator;
 mod inverse;
+mod linear;
 mod newton;
 mod rod;
 mod sensitivity;

@@ -6,7 +6,7 @@
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 use super::rod::{Rod, STATE, State, position, rotation};
-use super::{Loads, newton};
+use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
 /// Grams times m/s² to newtons.
@@ -38,7 +38,7 @@ pub struct StaticsOptions {
 impl Default for StaticsOptions {
     fn default() -> Self {
         Self {
-            steps_per_segment: 32,
+            steps_per_segment: 12,
             tolerance: 1e-10,
             max_iterations: 50,
         }
@@ -95,6 +95,10 @@ pub struct StaticsResult {
     /// The shooting Jacobian at the answer (tip residual per base wrench, in the solver's
     /// scaling), kept so that a warm start from this result needs no finite differences.
     pub shooting_jacobian: Option<Matrix6<f64>>,
+    /// How the base wrench moved per newton of each tendon's tension (solver scaling, robot
+    /// order), learned by secant updates along the warm starts that led here: the predictor
+    /// of the next warm start. `None` after a cold solve (the straight rod's response then).
+    pub wrench_per_tension: Option<SMatrix<f64, 6, MAX_TENDONS>>,
 }
 
 impl StaticsResult {
@@ -170,20 +174,14 @@ impl<const N: usize> Rod<N> {
                     0.0
                 };
                 for _ in 0..count {
-                    let k1 = self.derivative(k, &y, tensions_n, &weight);
-                    let y2 = y + k1.state * (0.5 * h);
-                    let k2 = self.derivative(k, &y2, tensions_n, &weight);
-                    let y3 = y + k2.state * (0.5 * h);
-                    let k3 = self.derivative(k, &y3, tensions_n, &weight);
-                    let y4 = y + k3.state * h;
-                    let k4 = self.derivative(k, &y4, tensions_n, &weight);
-                    y += (k1.state + (k2.state + k3.state) * 2.0 + k4.state) * (h / 6.0);
-                    for (i, p) in paths.iter_mut().enumerate().take(self.n_tendons()) {
-                        *p += (k1.path_rates[i]
-                            + 2.0 * (k2.path_rates[i] + k3.path_rates[i])
-                            + k4.path_rates[i])
-                            * (h / 6.0);
-                    }
+                    integrator::step(
+                        &integrator::BUTCHER_6,
+                        &mut y,
+                        &mut paths,
+                        self.n_tendons(),
+                        h,
+                        |at| self.derivative(k, at, tensions_n, &weight),
+                    );
                     s += h;
                     visit(s, &y);
                 }
@@ -356,6 +354,9 @@ impl<const N: usize> Rod<N> {
         self.check(tensions_n, loads)?;
         let length = self.length_mm();
         let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
+        // A warm start: where it was, how the wrench moves with the tensions, and the change
+        // of the tensions since.
+        let mut warm = None;
         let guess = match start {
             Some(r)
                 if r.base_force_n
@@ -364,13 +365,21 @@ impl<const N: usize> Rod<N> {
                     .all(|v| v.is_finite()) =>
             {
                 let (n, m) = (r.base_force_n, r.base_moment_nmm / length);
-                let mut x = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
-                // The tensions' own change carried over as the straight rod feels it (the
-                // base reacts to each tendon's pull almost exactly so): the warm start then
-                // starts nearer than the old answer.
+                let from = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+                let mut x = from;
+                // The tensions' own change carried over as the path so far taught (secant
+                // updates of the wrench per tension), or else as the straight rod feels it
+                // (the base reacts to each tendon's pull almost exactly so): the warm start
+                // then starts nearer than the old answer.
                 if r.tensions_n.len() == tensions_n.len() {
-                    x += self.straight_guess(tensions_n, loads)
-                        - self.straight_guess(&r.tensions_n, loads);
+                    let per_tension = r
+                        .wrench_per_tension
+                        .unwrap_or_else(|| self.straight_wrench_per_tension());
+                    let change = SVector::<f64, MAX_TENDONS>::from_fn(|i, _| {
+                        tensions_n.get(i).map_or(0.0, |t| t - r.tensions_n[i])
+                    });
+                    x += per_tension * change;
+                    warm = Some((from, per_tension, change));
                 }
                 (x, r.shooting_jacobian)
             }
@@ -403,7 +412,33 @@ impl<const N: usize> Rod<N> {
                 self.newton((predicted, j), taus, &staged, options, tol)
             });
         }
-        Ok(self.result(result, tensions_n))
+        let mut result = self.result(result, tensions_n);
+        if let Some((from, per_tension, change)) = warm {
+            // Broyden's secant condition on the wrench per tension along this step.
+            let norm = change.norm_squared();
+            let (n, m) = (result.base_force_n, result.base_moment_nmm / length);
+            let moved = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z) - from;
+            result.wrench_per_tension = Some(if result.converged() && norm > 0.0 {
+                per_tension + (moved - per_tension * change) * (change.transpose() / norm)
+            } else {
+                per_tension
+            });
+        }
+        Ok(result)
+    }
+
+    /// The straight rod's base wrench per newton of each tendon (solver scaling): each
+    /// tendon pulls the base along −z at its offset (the linear part of
+    /// [`straight_guess`](Self::straight_guess)).
+    fn straight_wrench_per_tension(&self) -> SMatrix<f64, 6, MAX_TENDONS> {
+        let length = self.length_mm();
+        let mut out = SMatrix::<f64, 6, MAX_TENDONS>::zeros();
+        for (i, t) in self.tendons.iter().enumerate() {
+            let pull = Vector3::new(0.0, 0.0, -1.0);
+            let m = t.offset.cross(&pull) / length;
+            out.set_column(i, &Vector6::new(pull.x, pull.y, pull.z, m.x, m.y, m.z));
+        }
+        out
     }
 
     /// Each tendon's shortening (mm, positive = pulled in) in an integrated rod: its straight
@@ -454,6 +489,7 @@ impl<const N: usize> Rod<N> {
             },
             iterations,
             shooting_jacobian: jacobian,
+            wrench_per_tension: None,
             tensions_n: tensions_n.iter().copied().collect(),
         }
     }
