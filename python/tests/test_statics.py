@@ -33,7 +33,7 @@ def test_a_batch_is_the_rows_solved_one_by_one():
     tensions = np.array([[1.0, 0, 0, 0, 0.5, 0], [0, 2.0, 0, 1.0, 0, 0], [0, 0, 3.0, 0, 0, 0.2]])
     force = np.array([[0.05, 0, 0], [0, -0.1, 0], [0, 0, 0]])
     batch = robot.statics(tensions_n=tensions, tip_force_n=force)
-    assert batch.backbone_mm.shape == (3, 2 * 32 + 1, 3) and batch.tip_rotation.shape == (3, 3, 3)
+    assert batch.backbone_mm.shape == (3, 2 * 12 + 1, 3) and batch.tip_rotation.shape == (3, 3, 3)
     for k in range(3):
         one = robot.statics(tensions_n=tensions[k], tip_force_n=force[k])
         assert one.converged is True and isinstance(one.status, str)

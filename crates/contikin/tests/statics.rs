@@ -40,6 +40,16 @@ fn one_segment(length: f64, radius: f64, mass_g: f64) -> (Robot<1>, Rod<1>) {
     (robot, rod)
 }
 
+/// The 40 seeded cases the C++ reference was run on: tensions (6, N), tip force (3, N), then
+/// its convergence flag, χ², tip (3, mm) and time.
+fn reference_rows() -> Vec<Vec<f64>> {
+    include_str!("data/tdcr_reference.csv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
 /// `actual` within `tolerance` of `expected`, relative.
 fn assert_relative(actual: f64, expected: f64, tolerance: f64) {
     let error = ((actual - expected) / expected).abs();
@@ -74,7 +84,8 @@ fn one_tendon_bends_one_segment_into_an_arc_of_curvature_tau_r_over_ei() {
         // Exactly an arc: the tendon's moment τ·d is the same everywhere, and the backbone is
         // shortened by τ/EA along it (shear stays 0).
         let expected = arc_tip(150.0, tau * 8.0 / k.bending_nmm2, 1.0 - tau / k.axial_n);
-        // 32 Runge–Kutta steps: 3.4e-5 mm off at τ = 5 N (θ = 2 rad), measured.
+        // 12 steps of the order-6 Runge–Kutta: 7.7e-6 mm off at τ = 5 N (θ = 2 rad), measured
+        // (classic Runge–Kutta at 32 steps, the earlier default: 3.4e-5 mm).
         let error = (r.tip_mm - expected).norm();
         assert!(
             error < 1e-4,
@@ -139,7 +150,7 @@ fn pure_tip_moment_bends_a_rod_into_a_circle() {
         .unwrap();
     assert!(r.converged());
     let expected = arc_tip(150.0, m / k.bending_nmm2, 1.0);
-    // 1.3e-6 mm off with 32 steps (measured); 1e-9 mm with 512.
+    // 3.7e-8 mm off with the default 12 steps (measured); 1e-9 mm with 512.
     assert!(
         (r.tip_mm - expected).norm() < 1e-5,
         "{:?} vs {expected:?}",
@@ -207,11 +218,73 @@ fn more_steps_move_the_tip_by_less_than_a_tenth_of_a_micrometre() {
         .unwrap();
     let b = rod.solve(&tensions, &loads, None, &fine).unwrap();
     assert!(a.converged() && b.converged());
-    // Measured: 4.1e-6 mm between 32 and 256 steps per segment.
+    // Measured: 2.0e-6 mm between 12 and 256 steps per segment.
     assert!(
         (a.tip_mm - b.tip_mm).norm() < 1e-4,
         "{:e}",
         (a.tip_mm - b.tip_mm).norm()
+    );
+}
+
+/// The default integration (Butcher's order-6 Runge–Kutta, 12 steps per segment) against 256
+/// steps on the 40 reference cases (tensions up to 5 N, tip forces up to 0.5 N): measured at
+/// most 1.2e-4 mm apart. Classic fourth-order Runge–Kutta at 32 steps, the earlier default
+/// with 128 instead of 84 derivatives a segment, was 2.9e-4 mm.
+#[test]
+fn twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases() {
+    let (_, rod) = tdcr();
+    let default = StaticsOptions::default();
+    assert_eq!(default.steps_per_segment, 12);
+    let fine = StaticsOptions {
+        steps_per_segment: 256,
+        ..default
+    };
+    let mut worst = 0.0_f64;
+    for row in reference_rows() {
+        let loads = Loads {
+            tip_force_n: Vector3::new(row[6], row[7], row[8]),
+            ..Loads::default()
+        };
+        let a = rod.solve(&row[..6], &loads, None, &default).unwrap();
+        let b = rod.solve(&row[..6], &loads, Some(&a), &fine).unwrap();
+        assert!(a.converged() && b.converged(), "{row:?}");
+        worst = worst.max((a.tip_mm - b.tip_mm).norm());
+    }
+    assert!(worst < 2e-4, "{worst:e} mm");
+}
+
+/// Warm starts along a tension ramp under a side load learn how the base wrench moves with the
+/// tensions (`wrench_per_tension`, secant updates): they land on the cold answers, and start
+/// nearer them than the straight rod's response does. Measured over 40 steps: 201 against
+/// 236 iterations.
+#[test]
+fn warm_starts_learn_the_wrench_per_tension_along_a_ramp() {
+    let (_, rod) = tdcr();
+    let o = StaticsOptions::default();
+    let loads = Loads {
+        tip_force_n: Vector3::new(0.2, 0.0, 0.0),
+        ..Loads::default()
+    };
+    let ramp = |k: u32| [0.1 * f64::from(k), 0.0, 0.0, 0.0, 0.5, 0.0];
+    let first = rod.solve(&ramp(0), &loads, None, &o).unwrap();
+    assert!(first.wrench_per_tension.is_none());
+    let (mut learned, mut straight) = (first.clone(), first);
+    let (mut learned_iterations, mut straight_iterations) = (0, 0);
+    for k in 1..=40 {
+        learned = rod.solve(&ramp(k), &loads, Some(&learned), &o).unwrap();
+        // The same start without what the ramp taught: the straight rod's response.
+        straight.wrench_per_tension = None;
+        straight = rod.solve(&ramp(k), &loads, Some(&straight), &o).unwrap();
+        let cold = rod.solve(&ramp(k), &loads, None, &o).unwrap();
+        assert!(learned.converged() && straight.converged() && cold.converged());
+        assert!(learned.wrench_per_tension.is_some());
+        assert!((learned.tip_mm - cold.tip_mm).norm() < 1e-6, "step {k}");
+        learned_iterations += learned.iterations;
+        straight_iterations += straight.iterations;
+    }
+    assert!(
+        learned_iterations < straight_iterations,
+        "{learned_iterations} learned vs {straight_iterations} straight"
     );
 }
 
@@ -267,12 +340,7 @@ fn bad_inputs_are_errors_and_never_a_false_converged() {
 #[test]
 fn tips_agree_with_the_published_reference_to_micrometres() {
     let (_, rod) = tdcr();
-    let text = include_str!("data/tdcr_reference.csv");
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = reference_rows();
     assert_eq!(rows.len(), 40);
     let (mut compared, mut worst) = (0, 0.0_f64);
     for row in &rows {
@@ -290,7 +358,8 @@ fn tips_agree_with_the_published_reference_to_micrometres() {
             compared += 1;
         }
     }
-    // Measured: 23 cases compared, largest difference 2.3e-3 mm.
+    // Measured: 23 cases compared, largest difference 1.9e-3 mm (the reference's own
+    // integration error, mostly: 256 steps here move the tips by at most 1.2e-4 mm).
     assert!(compared >= 20, "{compared}");
     assert!(worst < 5e-3, "largest difference {worst} mm");
 }

@@ -160,10 +160,13 @@ struct ModelStatics<const N: usize> {
 }
 
 /// Runge–Kutta steps per segment of the load-aware model's statics in the controller.
-/// Measured on the paper robot on the demo's spring under gravity, against 32 steps: the tip
-/// within 0.8 µm, the Jacobian within 7.5e-5 (relative); a warm solve 105 µs instead of
-/// 290 µs, the Jacobian 136 µs instead of 210 µs.
-const STATICS_STEPS: usize = 4;
+/// Measured on the paper robot on the demo's spring under gravity, against 32 steps, over 20
+/// servo-angle sets within ±15° of the control bench's: the tip within 0.41 µm, the Jacobian
+/// within 2.9e-4 (relative; as close as 6 steps get, the finite differences' own error). On
+/// strong bends (the first segment at 0.6 to 3 rad, the same weight) 3 steps keep the tip within
+/// 0.6 mm of the default 12, where 2 steps miss by 11 mm (and classic Runge–Kutta at 4 steps, the earlier
+/// integrator here, by 2.1 mm).
+const STATICS_STEPS: usize = 3;
 
 /// The largest equilibrium error (a share of the load scale) of a predicted linearization
 /// point before the controller solves the statics again.

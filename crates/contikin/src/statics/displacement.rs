@@ -6,9 +6,10 @@
 //! minus the commanded shortening (mm) and k a tension per millimetre of the tendon's segment
 //! (EI/(r²·L)), so that the quasi-Newton solver sees one smooth-enough square system. The
 //! fast paths are active-set methods (which tendons are taut is guessed, the smooth system
-//! solved, the guess corrected): from a cold start over converged forward solves in the taut
-//! tensions, from a warm start on the combined system; the smoothed system and load
-//! continuation are the fallback.
+//! solved, the guess corrected) on the combined system, started cold from the straight rod's
+//! linear complementarity problem ([`super::linear`]) or warm from a nearby solution; a cold
+//! start that fails goes on over converged forward solves in the taut tensions, and the
+//! smoothed system and load continuation are the last fallback.
 
 use nalgebra::{SMatrix, SVector, Vector6};
 
@@ -198,7 +199,7 @@ impl<const N: usize> Rod<N> {
     /// cut where a tension would cross zero (that tendon goes slack); once the taut ones meet
     /// their commands, a slack tendon stretched past its command becomes taut, and the run goes
     /// on. `None` when a forward solve fails or the sets do not settle: the caller then falls
-    /// back to the combined system.
+    /// back to the smoothed combined system.
     fn reduced_active_set(
         &self,
         commands_mm: &[f64],
@@ -379,8 +380,9 @@ impl<const N: usize> Rod<N> {
     /// Solves the statics for commanded tendon shortenings `displacements_mm` (mm, positive =
     /// pulled in, as the constant-curvature mapping counts them; robot order): the tensions
     /// are found with the shape, each tendon taut or slack. From `start` (a nearby solution)
-    /// or from the straight rod with each tendon at the tension that would bend its segment
-    /// alone that far; a cold solve that fails is retried by load continuation.
+    /// or from the straight rod at the tensions its linear response needs for the commands
+    /// (the complementarity problem of the straight rod: which tendons are taut, and how
+    /// hard); a cold solve that fails is retried by load continuation.
     ///
     /// # Examples
     /// ```
@@ -419,11 +421,8 @@ impl<const N: usize> Rod<N> {
         let length = self.length_mm();
         // The cold start: the tensions and taut set of the straight rod's linear response
         // (or, should that fail, each tendon bending its segment alone).
-        let linear = complementary_tensions(
-            &self.straight_response(loads),
-            displacements_mm,
-            count,
-        );
+        let linear =
+            complementary_tensions(&self.straight_response(loads), displacements_mm, count);
         let guess_tensions: heapless::Vec<f64, MAX_TENDONS> = (0..count)
             .map(|i| match &linear {
                 Some(t) => t[i].max(0.0),
@@ -478,19 +477,20 @@ impl<const N: usize> Rod<N> {
         // 149 to 54; a tension-controlled solve takes 12 and 24). Should it fail cold, the
         // converged forward solves in the taut tensions; then the smoothed system and load
         // continuation.
-        let mut fast = self.active_set(displacements_mm, loads, &guess.0, options, tolerance);
-        if fast.is_none() && start.is_none() {
-            if let Some(r) = self.reduced_active_set(
+        let fast = self.active_set(displacements_mm, loads, &guess.0, options, tolerance);
+        if fast.is_none()
+            && start.is_none()
+            && let Some(r) = self.reduced_active_set(
                 displacements_mm,
                 loads,
                 &guess_tensions,
                 options,
                 tolerance,
-            ) {
-                return Ok(r);
-            }
+            )
+        {
+            return Ok(r);
         }
-        let mut run = match fast.take() {
+        let mut run = match fast {
             Some(run) => run,
             None => solve(
                 guess,

@@ -51,9 +51,7 @@ impl<const N: usize> Rod<N> {
                 let shared = ti.last_segment.min(tj.last_segment);
                 compliance[(j, i)] = self.segments[..=shared]
                     .iter()
-                    .map(|s| {
-                        s.length_mm * (ti.offset.dot(&tj.offset) / s.kbt.x + 1.0 / s.kse.z)
-                    })
+                    .map(|s| s.length_mm * (ti.offset.dot(&tj.offset) / s.kbt.x + 1.0 / s.kse.z))
                     .sum();
             }
             compliance[(i, i)] += ti.straight_mm * ti.compliance_per_n;
@@ -68,7 +66,8 @@ impl<const N: usize> Rod<N> {
                     if b <= *start {
                         continue;
                     }
-                    let levers = ((height - start).powi(2) - (height - b).powi(2)) / 2.0;
+                    let (above, beyond) = (height - start, height - b);
+                    let levers = (above * above - beyond * beyond) / 2.0;
                     offset[j] += levers * (force.x * t.offset.x + force.y * t.offset.y) / s.kbt.x
                         - force.z * (b - start) / s.kse.z;
                 }
@@ -84,7 +83,10 @@ impl<const N: usize> Rod<N> {
             }
             let part = s.length_mm / WEIGHT_POINTS as f64;
             for p in 0..WEIGHT_POINTS {
-                add_force(start + (p as f64 + 0.5) * part, weight(s.mass_per_mm * part));
+                add_force(
+                    start + (p as f64 + 0.5) * part,
+                    weight(s.mass_per_mm * part),
+                );
             }
         }
         // A tip moment bends every segment by itself.
@@ -187,6 +189,45 @@ mod tests {
         }
     }
 
+    /// The weight's offsets (distributed mass, end disks, a point mass) against a Cosserat
+    /// solve of the paper's robot on the assumed spring under a weak sideways gravity: within
+    /// 1 % (the distributed weight stands in as 8 point forces a segment).
+    #[test]
+    fn the_weight_offsets_match_a_small_cosserat_solve() {
+        let mut d = crate::RobotDescription::from(crate::Robot::<2>::paper());
+        d.segments[0]
+            .point_masses
+            .push(crate::PointMass {
+                at_mm: 60.0,
+                mass_g: 10.0,
+            })
+            .unwrap();
+        let robot = crate::Robot::<2>::try_from(d)
+            .unwrap()
+            .with_backbone(crate::BackboneDescription::ASSUMED_PAPER_SPRING)
+            .unwrap();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let loads = Loads {
+            gravity_mps2: Vector3::new(0.02, -0.01, 0.0),
+            ..Loads::default()
+        };
+        let response = rod.straight_response(&loads);
+        let r = rod
+            .solve(&[0.0; 6], &loads, None, &StaticsOptions::default())
+            .unwrap();
+        let largest = response.offset.amax();
+        assert!(largest > 1e-3, "{largest}");
+        for j in 0..6 {
+            let error = (r.tendon_displacements_mm[j] - response.offset[j]).abs();
+            assert!(
+                error < 1e-2 * largest,
+                "s0[{j}] {} vs {}",
+                r.tendon_displacements_mm[j],
+                response.offset[j]
+            );
+        }
+    }
+
     /// The complementarity solve gives what it promises on random commands: tensions ≥ 0,
     /// gaps ≥ 0 and one of them zero for every tendon.
     #[test]
@@ -206,7 +247,10 @@ mod tests {
             let gaps = response.compliance * tensions + response.offset;
             for i in 0..6 {
                 let gap = gaps[i] - commands[i];
-                assert!(tensions[i] >= -1e-9 && gap >= -1e-9, "{i}: {tensions} {gap}");
+                assert!(
+                    tensions[i] >= -1e-9 && gap >= -1e-9,
+                    "{i}: {tensions} {gap}"
+                );
                 assert!(
                     (tensions[i] * gap).abs() < 1e-9,
                     "{i}: {} * {gap}",

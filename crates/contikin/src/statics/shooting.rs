@@ -1,7 +1,7 @@
 //! The boundary-value problem by shooting: guess the force and moment at the base, integrate
-//! the rod to the tip (classic Runge–Kutta, fixed steps, the tendon loads handed over at each
-//! segment end), and correct the guess by Newton steps until the tip is in equilibrium with
-//! its tendons and the tip load.
+//! the rod to the tip (Butcher's order-6 Runge–Kutta, fixed steps, the tendon loads handed over
+//! at each segment end), and correct the guess by Newton steps until the tip is in equilibrium
+//! with its tendons and the tip load.
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
@@ -24,8 +24,10 @@ pub(super) const DIRECT_ITERATIONS: u32 = 12;
 /// Settings of the statics solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StaticsOptions {
-    /// Runge–Kutta steps per segment. Default 32: on the tdcr-modeling robot at 5 N the tip
-    /// moves by less than 1e-6 mm from 32 to 256 steps (see the accuracy test).
+    /// Runge–Kutta steps per segment (of the order-6 method, 7 derivatives each). Default 12:
+    /// on the 40 reference cases of the tdcr-modeling robot (tensions up to 5 N, tip forces up
+    /// to 0.5 N) the tip moves by at most 1.2e-4 mm from 12 to 256 steps, 2.1e-3 mm from 8
+    /// (see the accuracy tests).
     pub steps_per_segment: usize,
     /// Stop when every force residual at the tip is below this share of the load scale
     /// (1 N + the tensions + the tip force + the tip moment per length + the weight).
