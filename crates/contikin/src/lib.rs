@@ -56,7 +56,7 @@ pub use sampling::RandomConfigs;
 pub use schedule::{ServoSchedule, Steps};
 pub use statics::{
     Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Linearization,
-    Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness,
+    Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::G;

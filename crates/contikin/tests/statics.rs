@@ -254,11 +254,11 @@ fn twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases
 }
 
 /// Warm starts along a tension ramp under a side load learn how the base wrench moves with the
-/// tensions (`wrench_per_tension`, secant updates): they land on the cold answers, and start
-/// nearer them than the straight rod's response does. Measured over 40 steps: 201 against
-/// 236 iterations.
+/// tensions (`warm_start`: the slope by secant updates, and its change along the path): they
+/// land on the cold answers, and start nearer them than the straight rod's response does.
+/// Measured over 40 steps: 165 against 236 iterations (201 with the slope alone).
 #[test]
-fn warm_starts_learn_the_wrench_per_tension_along_a_ramp() {
+fn warm_starts_learn_how_the_wrench_moves_along_a_ramp() {
     let (_, rod) = tdcr();
     let o = StaticsOptions::default();
     let loads = Loads {
@@ -267,17 +267,17 @@ fn warm_starts_learn_the_wrench_per_tension_along_a_ramp() {
     };
     let ramp = |k: u32| [0.1 * f64::from(k), 0.0, 0.0, 0.0, 0.5, 0.0];
     let first = rod.solve(&ramp(0), &loads, None, &o).unwrap();
-    assert!(first.wrench_per_tension.is_none());
+    assert!(first.warm_start.is_none());
     let (mut learned, mut straight) = (first.clone(), first);
     let (mut learned_iterations, mut straight_iterations) = (0, 0);
     for k in 1..=40 {
         learned = rod.solve(&ramp(k), &loads, Some(&learned), &o).unwrap();
         // The same start without what the ramp taught: the straight rod's response.
-        straight.wrench_per_tension = None;
+        straight.warm_start = None;
         straight = rod.solve(&ramp(k), &loads, Some(&straight), &o).unwrap();
         let cold = rod.solve(&ramp(k), &loads, None, &o).unwrap();
         assert!(learned.converged() && straight.converged() && cold.converged());
-        assert!(learned.wrench_per_tension.is_some());
+        assert!(learned.warm_start.is_some());
         assert!((learned.tip_mm - cold.tip_mm).norm() < 1e-6, "step {k}");
         learned_iterations += learned.iterations;
         straight_iterations += straight.iterations;

@@ -144,6 +144,27 @@ pub(super) fn complementary_tensions(
 mod tests {
     use super::*;
     use crate::statics::StaticsOptions;
+    use proptest::prelude::*;
+
+    /// The load offsets of `rod` under `loads` against the tendon displacements of a converged
+    /// Cosserat solve with no tension: within 1 % of the largest.
+    fn assert_offsets_match(rod: &Rod<2>, loads: &Loads) {
+        let response = rod.straight_response(loads);
+        let r = rod
+            .solve(&[0.0; 6], loads, None, &StaticsOptions::default())
+            .unwrap();
+        let largest = response.offset.amax();
+        assert!(largest > 1e-3, "{largest}");
+        for j in 0..6 {
+            let error = (r.tendon_displacements_mm[j] - response.offset[j]).abs();
+            assert!(
+                error < 1e-2 * largest,
+                "s0[{j}] {} vs {}",
+                r.tendon_displacements_mm[j],
+                response.offset[j]
+            );
+        }
+    }
 
     /// The straight rod's compliance and load offsets against converged Cosserat solves at
     /// small tensions and loads: within 1 % of the largest entry, the rest being the geometric
@@ -175,18 +196,7 @@ mod tests {
             tip_moment_nmm: Vector3::new(0.01, 0.02, 0.0),
             gravity_mps2: Vector3::zeros(),
         };
-        let response = rod.straight_response(&loads);
-        let r = rod.solve(&[0.0; 6], &loads, None, &options).unwrap();
-        let largest = response.offset.amax();
-        for j in 0..6 {
-            let error = (r.tendon_displacements_mm[j] - response.offset[j]).abs();
-            assert!(
-                error < 1e-2 * largest,
-                "s0[{j}] {} vs {}",
-                r.tendon_displacements_mm[j],
-                response.offset[j]
-            );
-        }
+        assert_offsets_match(&rod, &loads);
     }
 
     /// The weight's offsets (distributed mass, end disks, a point mass) against a Cosserat
@@ -206,56 +216,30 @@ mod tests {
             .unwrap()
             .with_backbone(crate::BackboneDescription::ASSUMED_PAPER_SPRING)
             .unwrap();
-        let rod = Rod::from_robot(&robot).unwrap();
         let loads = Loads {
             gravity_mps2: Vector3::new(0.02, -0.01, 0.0),
             ..Loads::default()
         };
-        let response = rod.straight_response(&loads);
-        let r = rod
-            .solve(&[0.0; 6], &loads, None, &StaticsOptions::default())
-            .unwrap();
-        let largest = response.offset.amax();
-        assert!(largest > 1e-3, "{largest}");
-        for j in 0..6 {
-            let error = (r.tendon_displacements_mm[j] - response.offset[j]).abs();
-            assert!(
-                error < 1e-2 * largest,
-                "s0[{j}] {} vs {}",
-                r.tendon_displacements_mm[j],
-                response.offset[j]
-            );
-        }
+        assert_offsets_match(&Rod::from_robot(&robot).unwrap(), &loads);
     }
 
-    /// The complementarity solve gives what it promises on random commands: tensions ≥ 0,
-    /// gaps ≥ 0 and one of them zero for every tendon.
-    #[test]
-    fn complementary_tensions_are_complementary() {
-        let rod = Rod::tdcr_modeling();
-        let response = rod.straight_response(&Loads::default());
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for _ in 0..200 {
-            let commands: [f64; 6] = core::array::from_fn(|_| next() * 10.0);
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The complementarity solve gives what it promises on random commands (mm): tensions
+        /// ≥ 0, gaps ≥ 0 and one of them zero for every tendon.
+        #[test]
+        fn complementary_tensions_are_complementary(
+            commands in proptest::array::uniform6(-5.0..5.0f64),
+        ) {
+            let rod = Rod::tdcr_modeling();
+            let response = rod.straight_response(&Loads::default());
             let tensions = complementary_tensions(&response, &commands, 6).expect("solved");
             let gaps = response.compliance * tensions + response.offset;
             for i in 0..6 {
                 let gap = gaps[i] - commands[i];
-                assert!(
-                    tensions[i] >= -1e-9 && gap >= -1e-9,
-                    "{i}: {tensions} {gap}"
-                );
-                assert!(
-                    (tensions[i] * gap).abs() < 1e-9,
-                    "{i}: {} * {gap}",
-                    tensions[i]
-                );
+                prop_assert!(tensions[i] >= -1e-9 && gap >= -1e-9, "{}: {} {}", i, tensions, gap);
+                prop_assert!((tensions[i] * gap).abs() < 1e-9, "{}: {} * {}", i, tensions[i], gap);
             }
         }
     }

@@ -97,10 +97,25 @@ pub struct StaticsResult {
     /// The shooting Jacobian at the answer (tip residual per base wrench, in the solver's
     /// scaling), kept so that a warm start from this result needs no finite differences.
     pub shooting_jacobian: Option<Matrix6<f64>>,
-    /// How the base wrench moved per newton of each tendon's tension (solver scaling, robot
-    /// order), learned by secant updates along the warm starts that led here: the predictor
-    /// of the next warm start. `None` after a cold solve (the straight rod's response then).
-    pub wrench_per_tension: Option<SMatrix<f64, 6, MAX_TENDONS>>,
+    /// What the warm starts that led here learned about how the base wrench moves with the
+    /// tensions: the predictor of the next warm start. `None` after a cold solve (the next one
+    /// then predicts by the straight rod's response).
+    pub warm_start: Option<WarmStart>,
+}
+
+/// How the base wrench (solver scaling: force in N, moment per total length in N) moves with
+/// the tendon tensions along a path, learned by Broyden's secant updates from one warm start to
+/// the next; [`Rod::solve`] predicts its start by it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WarmStart {
+    /// The wrench's change per newton of each tendon (robot order).
+    pub wrench_per_tension: SMatrix<f64, 6, MAX_TENDONS>,
+    /// The last update of that slope, per newton of the last step and per newton of a new
+    /// one along it: the path's curvature, for a second-order prediction (zero until two
+    /// steps have been learned).
+    pub curvature: Vector6<f64>,
+    /// The last step's change of the tensions (N, robot order).
+    pub last_step_n: SVector<f64, MAX_TENDONS>,
 }
 
 impl StaticsResult {
@@ -374,14 +389,18 @@ impl<const N: usize> Rod<N> {
                 // (the base reacts to each tendon's pull almost exactly so): the warm start
                 // then starts nearer than the old answer.
                 if r.tensions_n.len() == tensions_n.len() {
-                    let per_tension = r
-                        .wrench_per_tension
-                        .unwrap_or_else(|| self.straight_wrench_per_tension());
                     let change = SVector::<f64, MAX_TENDONS>::from_fn(|i, _| {
                         tensions_n.get(i).map_or(0.0, |t| t - r.tensions_n[i])
                     });
-                    x += per_tension * change;
-                    warm = Some((from, per_tension, change));
+                    let learned = r.warm_start.is_some();
+                    let model = r.warm_start.clone().unwrap_or_else(|| WarmStart {
+                        wrench_per_tension: self.straight_wrench_per_tension(),
+                        curvature: Vector6::zeros(),
+                        last_step_n: SVector::zeros(),
+                    });
+                    x += model.wrench_per_tension * change
+                        + model.curvature * model.last_step_n.dot(&change);
+                    warm = Some((from, model, change, learned));
                 }
                 (x, r.shooting_jacobian)
             }
@@ -415,15 +434,26 @@ impl<const N: usize> Rod<N> {
             });
         }
         let mut result = self.result(result, tensions_n);
-        if let Some((from, per_tension, change)) = warm {
-            // Broyden's secant condition on the wrench per tension along this step.
+        if let Some((from, model, change, learned)) = warm {
             let norm = change.norm_squared();
             let (n, m) = (result.base_force_n, result.base_moment_nmm / length);
             let moved = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z) - from;
-            result.wrench_per_tension = Some(if result.converged() && norm > 0.0 {
-                per_tension + (moved - per_tension * change) * (change.transpose() / norm)
+            result.warm_start = Some(if result.converged() && norm > 0.0 {
+                // Broyden's secant condition on the slope along this step; its correction
+                // per newton is the change of the slope along it, which only means something
+                // when the slope before was a secant too.
+                let correction = (moved - model.wrench_per_tension * change) / norm;
+                WarmStart {
+                    wrench_per_tension: model.wrench_per_tension + correction * change.transpose(),
+                    curvature: if learned {
+                        correction
+                    } else {
+                        Vector6::zeros()
+                    },
+                    last_step_n: change,
+                }
             } else {
-                per_tension
+                model
             });
         }
         Ok(result)
@@ -491,7 +521,7 @@ impl<const N: usize> Rod<N> {
             },
             iterations,
             shooting_jacobian: jacobian,
-            wrench_per_tension: None,
+            warm_start: None,
             tensions_n: tensions_n.iter().copied().collect(),
         }
     }
