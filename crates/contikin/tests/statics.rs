@@ -364,6 +364,36 @@ fn tips_agree_with_the_published_reference_to_micrometres() {
     assert!(worst < 5e-3, "largest difference {worst} mm");
 }
 
+mod convergence {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+
+        /// The mechanics issue's convergence target beyond the 40 seeded cases: cold solves on
+        /// fresh random tensions up to 5 N (a quarter of them slack) and tip forces up to
+        /// 0.5 N in any direction all converge, to an equilibrium within the tolerance.
+        #[test]
+        fn cold_solves_converge_on_random_tensions_and_tip_forces(
+            taus in proptest::array::uniform6(prop_oneof![1 => Just(0.0), 3 => 0.0..5.0f64]),
+            direction in proptest::array::uniform3(-1.0..1.0f64),
+            size in 0.0..0.5f64,
+        ) {
+            let (_, rod) = tdcr();
+            let d = Vector3::from(direction);
+            prop_assume!(d.norm() > 1e-3);
+            let loads = Loads { tip_force_n: d.normalize() * size, ..Loads::default() };
+            let o = StaticsOptions::default();
+            let r = rod.solve(&taus, &loads, None, &o).unwrap();
+            prop_assert!(r.converged(), "{:?} {:?}: {:?}", taus, loads.tip_force_n, r.status);
+            let scale = 1.0 + taus.iter().sum::<f64>() + size;
+            prop_assert!(r.residual_n <= o.tolerance * scale, "{}", r.residual_n);
+            prop_assert!(r.tip_mm.iter().all(|v| v.is_finite()));
+        }
+    }
+}
+
 mod displacement_control {
     use super::*;
     use proptest::prelude::*;
