@@ -130,6 +130,18 @@ fn main() {
             [t, 0.0, 0.0, 0.0, 0.5, 0.0]
         })
         .collect();
+    // One pass of the ramp first: how many iterations a warm step takes.
+    let mut previous = rod
+        .solve(&ramp[0], &loads, None, &options)
+        .expect("valid input");
+    let mut counts = std::collections::BTreeMap::new();
+    for k in 1..2000 {
+        previous = rod
+            .solve(&ramp[k % ramp.len()], &loads, Some(&previous), &options)
+            .expect("valid input");
+        *counts.entry(previous.iterations).or_insert(0) += 1;
+    }
+    println!("warm steps along the tension ramp, iterations: count {counts:?}");
     c.bench_function("statics/warm_step_tension_ramp", |b| {
         let mut previous = rod
             .solve(&ramp[0], &loads, None, &options)

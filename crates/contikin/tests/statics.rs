@@ -228,29 +228,89 @@ fn more_steps_move_the_tip_by_less_than_a_tenth_of_a_micrometre() {
 
 /// The default integration (Butcher's order-6 Runge–Kutta, 12 steps per segment) against 256
 /// steps on the 40 reference cases (tensions up to 5 N, tip forces up to 0.5 N): measured at
-/// most 1.2e-4 mm apart. Classic fourth-order Runge–Kutta at 32 steps, the earlier default
-/// with 128 instead of 84 derivatives a segment, was 2.9e-4 mm.
+/// most 1.2e-4 mm apart, and 2.1e-3 mm at 8 steps. Classic fourth-order Runge–Kutta at 32
+/// steps, the earlier default with 128 instead of 84 derivatives a segment, was 2.9e-4 mm.
 #[test]
 fn twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases() {
     let (_, rod) = tdcr();
     let default = StaticsOptions::default();
     assert_eq!(default.steps_per_segment, 12);
-    let fine = StaticsOptions {
-        steps_per_segment: 256,
+    let with = |steps_per_segment| StaticsOptions {
+        steps_per_segment,
         ..default
     };
-    let mut worst = 0.0_f64;
+    let (mut worst, mut worst_at_8) = (0.0_f64, 0.0_f64);
     for row in reference_rows() {
         let loads = Loads {
             tip_force_n: Vector3::new(row[6], row[7], row[8]),
             ..Loads::default()
         };
         let a = rod.solve(&row[..6], &loads, None, &default).unwrap();
-        let b = rod.solve(&row[..6], &loads, Some(&a), &fine).unwrap();
-        assert!(a.converged() && b.converged(), "{row:?}");
+        let b = rod.solve(&row[..6], &loads, Some(&a), &with(256)).unwrap();
+        let c = rod.solve(&row[..6], &loads, Some(&a), &with(8)).unwrap();
+        assert!(a.converged() && b.converged() && c.converged(), "{row:?}");
         worst = worst.max((a.tip_mm - b.tip_mm).norm());
+        worst_at_8 = worst_at_8.max((c.tip_mm - b.tip_mm).norm());
     }
     assert!(worst < 2e-4, "{worst:e} mm");
+    // Sixth order: two thirds of the steps, (3/2)⁶ ≈ 11 times the error.
+    assert!(
+        worst_at_8 > 5.0 * worst && worst_at_8 < 5e-3,
+        "{worst_at_8:e} mm at 8 steps"
+    );
+}
+
+/// The tip controller's load-aware model integrates 3 steps a segment (`STATICS_STEPS` in
+/// `control/mod.rs`): on the paper's robot on the assumed spring under gravity, at 20 servo-angle
+/// sets within ±15° of the control bench's, its tip and tendon-displacement Jacobian against
+/// 32 steps. Measured: the tip within 0.41 µm, the Jacobian within 2.9e-4 (relative; 6 steps
+/// get no closer, the finite differences' own error).
+#[test]
+fn three_steps_keep_the_controllers_model_within_a_micrometre() {
+    use contikin::BackboneDescription;
+    let paper = Robot::paper()
+        .with_backbone(BackboneDescription::ASSUMED_PAPER_SPRING)
+        .unwrap();
+    let rod = Rod::from_robot(&paper).unwrap();
+    let loads = Loads {
+        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+        ..Loads::default()
+    };
+    let fine = StaticsOptions {
+        steps_per_segment: 32,
+        ..StaticsOptions::default()
+    };
+    let coarse = StaticsOptions {
+        steps_per_segment: 3,
+        ..fine
+    };
+    let base = [100.0, 85.0, 80.0, 95.0, 75.0, 110.0];
+    let mut seed = 12345_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut tip, mut jacobian) = (0.0_f64, 0.0_f64);
+    for k in 0..20 {
+        let angles: [f64; 6] =
+            std::array::from_fn(|i| base[i] + if k == 0 { 0.0 } else { 30.0 * next() });
+        let d = paper
+            .tendon_displacements_from_servo_angles(&angles)
+            .unwrap();
+        let a = rod.solve_displacements(&d, &loads, None, &fine).unwrap();
+        let b = rod
+            .solve_displacements(&d, &loads, Some(&a), &coarse)
+            .unwrap();
+        assert!(a.converged() && b.converged(), "{angles:?}");
+        tip = tip.max((a.tip_mm - b.tip_mm).norm());
+        let ja = rod.displacement_jacobian(&a, &loads, &fine);
+        let jb = rod.displacement_jacobian(&b, &loads, &coarse);
+        jacobian = jacobian.max((ja - jb).norm() / ja.norm());
+    }
+    assert!(tip < 1e-3, "{tip:e} mm");
+    assert!(jacobian < 1e-3, "{jacobian:e}");
 }
 
 /// Warm starts along a tension ramp under a side load learn how the base wrench moves with the

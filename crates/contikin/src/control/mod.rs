@@ -162,10 +162,10 @@ struct ModelStatics<const N: usize> {
 /// Runge–Kutta steps per segment of the load-aware model's statics in the controller.
 /// Measured on the paper robot on the demo's spring under gravity, against 32 steps, over 20
 /// servo-angle sets within ±15° of the control bench's: the tip within 0.41 µm, the Jacobian
-/// within 2.9e-4 (relative; as close as 6 steps get, the finite differences' own error). On
-/// strong bends (the first segment at 0.6 to 3 rad, the same weight) 3 steps keep the tip within
-/// 0.6 mm of the default 12, where 2 steps miss by 11 mm (and classic Runge–Kutta at 4 steps, the earlier
-/// integrator here, by 2.1 mm).
+/// within 2.9e-4 (relative; as close as 6 steps get, the finite differences' own error; test
+/// `three_steps_keep_the_controllers_model_within_a_micrometre`). Measured once on strong bends
+/// (the first segment at 0.6 to 3 rad, the same weight): 3 steps within 0.6 mm of 12, where 2
+/// miss by 11 mm and classic Runge–Kutta at 4, the integrator here before, by 2.1 mm.
 const STATICS_STEPS: usize = 3;
 
 /// The largest equilibrium error (a share of the load scale) of a predicted linearization

@@ -473,10 +473,9 @@ impl<const N: usize> Rod<N> {
         let tolerance = options.tolerance * scale(displacements_mm, loads);
         // Cold and warm alike, the combined system's active set first: from the straight
         // rod's complementary tensions it usually settles in one or two rounds (on the 40
-        // reference cases the median cold solve fell from 81 to 21 shots' worth, the mean from
-        // 149 to 54; a tension-controlled solve takes 12 and 24). Should it fail cold, the
-        // converged forward solves in the taut tensions; then the smoothed system and load
-        // continuation.
+        // reference cases the median cold solve fell from 45 to 10 iterations, 2.5 to 0.62 ms;
+        // statics bench, 2026-12-13). Should it fail cold, the converged forward solves in the
+        // taut tensions; then the smoothed system and load continuation.
         let fast = self.active_set(displacements_mm, loads, &guess.0, options, tolerance);
         if fast.is_none()
             && start.is_none()
