@@ -1,10 +1,11 @@
 //! One explicit Runge–Kutta step of the rod's state and its tendons' path lengths.
 //!
-//! The shots use Butcher's seven-stage method of order 6 (J. C. Butcher, *Numerical Methods
-//! for Ordinary Differential Equations*, 2016, §324): on the tdcr-modeling robot its error falls
-//! as h⁶, and 10 steps per segment (70 derivatives) put the tip nearer the 256-step answer than
-//! classic fourth-order Runge–Kutta does with 32 (128 derivatives); see the accuracy test
-//! `integration_error_against_many_steps` in `crates/contikin/tests/statics.rs`.
+//! The shots use J. C. Butcher's seven-stage method of order 6 (its order checked by the test
+//! below): on the tdcr-modeling robot its error falls as h⁶, and 12 steps per segment (84 derivatives) put the tip nearer the 256-step answer
+//! (1.2e-4 mm at worst over the 40 reference cases) than classic fourth-order Runge–Kutta did
+//! with 32 (128 derivatives, 2.9e-4 mm); see the test
+//! `twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases` in
+//! `crates/contikin/tests/statics.rs`.
 
 use super::rod::{Derivative, State};
 use crate::MAX_TENDONS;
@@ -54,7 +55,7 @@ pub(super) const BUTCHER_6: Tableau<7> = Tableau {
     ],
 };
 
-/// Classic fourth-order Runge–Kutta, kept as the accuracy tests' second opinion.
+/// Classic fourth-order Runge–Kutta, for the order test below.
 #[cfg(test)]
 pub(super) const CLASSIC_4: Tableau<4> = Tableau {
     a: [
