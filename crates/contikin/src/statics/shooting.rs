@@ -110,9 +110,9 @@ pub struct StaticsResult {
 pub struct WarmStart {
     /// The wrench's change per newton of each tendon (robot order).
     pub wrench_per_tension: SMatrix<f64, 6, MAX_TENDONS>,
-    /// The last update of that slope, per newton of the last step and per newton of a new
-    /// one along it: the path's curvature, for a second-order prediction (zero until two
-    /// steps have been learned).
+    /// How the slope changed over the last step, per newton of it: a next step Δτ adds
+    /// `curvature · (last_step_n · Δτ)` to the prediction, a second-order term along the path
+    /// (zero until two steps have been learned).
     pub curvature: Vector6<f64>,
     /// The last step's change of the tensions (N, robot order).
     pub last_step_n: SVector<f64, MAX_TENDONS>,
@@ -385,7 +385,8 @@ impl<const N: usize> Rod<N> {
                 let from = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
                 let mut x = from;
                 // The tensions' own change carried over as the path so far taught (secant
-                // updates of the wrench per tension), or else as the straight rod feels it
+                // updates of the wrench per tension, and their last change), or else as the
+                // straight rod feels it
                 // (the base reacts to each tendon's pull almost exactly so): the warm start
                 // then starts nearer than the old answer.
                 if r.tensions_n.len() == tensions_n.len() {
