@@ -386,9 +386,8 @@ impl<const N: usize> Rod<N> {
                 let mut x = from;
                 // The tensions' own change carried over as the path so far taught (secant
                 // updates of the wrench per tension, and their last change), or else as the
-                // straight rod feels it
-                // (the base reacts to each tendon's pull almost exactly so): the warm start
-                // then starts nearer than the old answer.
+                // straight rod feels it (the base reacts to each tendon's pull almost exactly
+                // so): the warm start then starts nearer than the old answer.
                 if r.tensions_n.len() == tensions_n.len() {
                     let change = SVector::<f64, MAX_TENDONS>::from_fn(|i, _| {
                         tensions_n.get(i).map_or(0.0, |t| t - r.tensions_n[i])
