@@ -17,6 +17,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
+use crate::statics::Differences;
 use crate::{
     Error, Linearization, Loads, MAX_TENDONS, Robot, Rod, StaticsOptions, StaticsResult,
     TendonValues,
@@ -168,6 +169,14 @@ struct ModelStatics<const N: usize> {
 /// miss by 11 mm and classic Runge–Kutta at 4, the integrator here before, by 2.1 mm.
 const STATICS_STEPS: usize = 3;
 
+/// How the controller's load-aware Jacobian differences the rod: forward, one shot a column.
+/// It only steers a loop that measures where the tip went, where the public
+/// [`Rod::linearize`] is an answer and takes central differences: those are 50 times more
+/// accurate where every tendon is taut (the tendons' compliance is ill-conditioned there:
+/// 1 % against 2e-4, test) but took a fresh cycle from 176 to 277 µs (control bench,
+/// 2026-12-13), past its 200 µs target.
+const CONTROL_DIFFERENCES: Differences = Differences::Forward;
+
 /// The largest equilibrium error (a share of the load scale) of a predicted linearization
 /// point before the controller solves the statics again.
 const MAX_PREDICTED_RESIDUAL: f64 = 1e-3;
@@ -283,7 +292,7 @@ impl<const N: usize> TipController<N> {
                 residual_mm: f64::INFINITY,
             });
         }
-        Ok(rod.linearize(&at, loads, o))
+        Ok(rod.linearize_by(&at, loads, o, CONTROL_DIFFERENCES))
     }
 
     /// The model robot.
@@ -351,7 +360,7 @@ impl<const N: usize> TipController<N> {
                 Some((_, commanded, last)) => {
                     let change: TendonValues =
                         d.iter().zip(commanded).map(|(a, b)| a - b).collect();
-                    let next = rod.relinearize(last, &change, &loads, &o);
+                    let next = rod.relinearize_by(last, &change, &loads, &o, CONTROL_DIFFERENCES);
                     if next.residual <= MAX_PREDICTED_RESIDUAL {
                         next
                     } else {

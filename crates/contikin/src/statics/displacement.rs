@@ -15,7 +15,7 @@ use nalgebra::{SMatrix, SVector, Vector6};
 
 use super::linear::complementary_tensions;
 use super::newton::{self, Outcome};
-use super::shooting::{DIRECT_ITERATIONS, Shot, jacobian_steps};
+use super::shooting::{DIRECT_ITERATIONS, Differences, Shot, jacobian_steps};
 use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{Error, MAX_TENDONS, Rod};
 
@@ -279,7 +279,7 @@ impl<const N: usize> Rod<N> {
                         &statics,
                         (&tensions, count),
                         loads,
-                        steps,
+                        (steps, Differences::Forward),
                         |t| core::array::from_fn(|i| t[i].max(0.0)),
                         |shot| {
                             let s = self.shortenings(shot);

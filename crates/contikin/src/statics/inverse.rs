@@ -16,6 +16,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::newton::{LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
+use super::shooting::Differences;
 use super::{Loads, StaticsOptions, StaticsResult};
 use crate::{
     Config, Coupling, Error, IkOptions, IkStatus, MAX_SEGMENTS, MAX_TENDONS, Robot, Rod,
@@ -300,7 +301,7 @@ impl<const N: usize> Rod<N> {
                         &statics,
                         (&pulls, 2 * N),
                         loads,
-                        steps,
+                        (steps, Differences::Forward),
                         |x| self.tensions_for(&pulls_of(x), min_tension),
                         |shot| super::rod::position(&shot.tip),
                     );

@@ -37,6 +37,7 @@ mod shooting;
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult};
 pub use rod::Rod;
 pub use sensitivity::Linearization;
+pub(crate) use shooting::Differences;
 pub use shooting::{StaticsOptions, StaticsResult, StaticsStatus, WarmStart};
 
 use core::f64::consts::PI;

@@ -4,6 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::rod::position;
+use super::shooting::Differences;
 use super::{Loads, StaticsOptions, StaticsResult};
 use crate::{MAX_TENDONS, Rod};
 
@@ -15,7 +16,10 @@ impl<const N: usize> Rod<N> {
     /// displacement-controlled equilibrium `statics` (a converged
     /// [`solve_displacements`](Self::solve_displacements)): through the taut tendons'
     /// compliance, d tip/d s_T = (d tip/dτ_T)·(d s_T/dτ_T)⁻¹, both from one reduced Jacobian
-    /// (coarse shots in the base wrench and the tensions, the rod kept in equilibrium). A
+    /// (central differences of coarse shots in the base wrench and the tensions, the rod kept
+    /// in equilibrium: where every tendon is taut their compliance is ill-conditioned, and
+    /// forward differences would be 1 % off there; these are within 6e-4 over 256 random
+    /// cases, test). A
     /// slack tendon's column is what pulling it in does once its slack is taken up (the
     /// derivative at zero tension, one-sided): letting it out moves nothing, and neither
     /// does pulling it in by less than its slack.
@@ -53,6 +57,18 @@ impl<const N: usize> Rod<N> {
         loads: &Loads,
         options: &StaticsOptions,
     ) -> Linearization {
+        self.linearize_by(statics, loads, options, Differences::Central)
+    }
+
+    /// [`linearize`](Self::linearize) by the given differences of the coarse shots: central
+    /// for a Jacobian that is the answer, forward (half the shots) for one that only steers.
+    pub(crate) fn linearize_by(
+        &self,
+        statics: &StaticsResult,
+        loads: &Loads,
+        options: &StaticsOptions,
+        differences: Differences,
+    ) -> Linearization {
         let count = self.n_tendons();
         let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
         for (t, s) in tensions.iter_mut().zip(&statics.tensions_n) {
@@ -62,7 +78,7 @@ impl<const N: usize> Rod<N> {
             statics,
             (&tensions, count),
             loads,
-            options.steps_per_segment.max(1),
+            (options.steps_per_segment.max(1), differences),
             |t| core::array::from_fn(|i| t[i].max(0.0)),
             |shot| {
                 let p = position(&shot.tip);
@@ -134,6 +150,19 @@ impl<const N: usize> Rod<N> {
         loads: &Loads,
         options: &StaticsOptions,
     ) -> Linearization {
+        self.relinearize_by(last, change_mm, loads, options, Differences::Central)
+    }
+
+    /// [`relinearize`](Self::relinearize) by the given differences (as
+    /// [`linearize_by`](Self::linearize_by)).
+    pub(crate) fn relinearize_by(
+        &self,
+        last: &Linearization,
+        change_mm: &[f64],
+        loads: &Loads,
+        options: &StaticsOptions,
+        differences: Differences,
+    ) -> Linearization {
         let count = self.n_tendons();
         let point = &last.point;
         let taut: heapless::Vec<usize, MAX_TENDONS> =
@@ -162,7 +191,7 @@ impl<const N: usize> Rod<N> {
                 next.tendon_displacements_mm[i] += ds_of(i);
             }
         }
-        self.linearize(&next, loads, options)
+        self.linearize_by(&next, loads, options, differences)
     }
 }
 

@@ -569,16 +569,64 @@ pub(super) struct Reduced<const Q: usize, const E: usize> {
     pub residual: Vector6<f64>,
 }
 
+/// How a [`Reduced`] Jacobian differences the coarse shot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Differences {
+    /// Forward differences, one shot a column: enough for the direction of an iteration.
+    Forward,
+    /// Central differences, two shots a column: for a Jacobian that is itself the answer. With
+    /// every tendon of both segments taut, the tendons' compliance is ill-conditioned (its
+    /// common mode only compresses the rod), and the truncation error of forward differences
+    /// then reaches 1 % of the tip's displacement Jacobian; central ones stay at 2e-4 of it.
+    Central,
+}
+
+/// Relative step of the central differences: about the cube root of a shot's rounding.
+const CENTRAL_STEP: f64 = 1e-5;
+
+/// One column of differences of `at` (a shot's residual and quantities after moving one
+/// unknown, now at `x`, by the argument), `base` being `at(0)`. A `nonnegative` unknown (a
+/// tension, clamped at 0 in the shot) too near 0 for a step back is differenced one-sided to
+/// the same order: (−3f(0) + 4f(h) − f(2h))/2h, the derivative of a slack tendon as it is
+/// pulled.
+fn difference<const Q: usize>(
+    kind: Differences,
+    (x, nonnegative): (f64, bool),
+    base: &(Vector6<f64>, SVector<f64, Q>),
+    at: impl Fn(f64) -> (Vector6<f64>, SVector<f64, Q>),
+) -> (Vector6<f64>, SVector<f64, Q>) {
+    match kind {
+        Differences::Forward => {
+            let h = newton::FD_STEP * (1.0 + x.abs());
+            let (r, y) = at(h);
+            ((r - base.0) / h, (y - base.1) / h)
+        }
+        Differences::Central => {
+            let h = CENTRAL_STEP * (1.0 + x.abs());
+            if nonnegative && x < h {
+                let ((r1, y1), (r2, y2)) = (at(h), at(2.0 * h));
+                (
+                    (r1 * 4.0 - r2 - base.0 * 3.0) / (2.0 * h),
+                    (y1 * 4.0 - y2 - base.1 * 3.0) / (2.0 * h),
+                )
+            } else {
+                let ((r, y), (r2, y2)) = (at(h), at(-h));
+                ((r - r2) / (2.0 * h), (y - y2) / (2.0 * h))
+            }
+        }
+    }
+}
+
 impl<const N: usize> Rod<N> {
-    /// The [`Reduced`] Jacobian at the equilibrium `statics`, by forward differences of the
-    /// coarse shot in the base wrench and in the first `active` of the `extra` unknowns
-    /// (`tensions` maps them to the tendons' tensions, `quantities` reads the shot).
+    /// The [`Reduced`] Jacobian at the equilibrium `statics`, by `differences` of the coarse
+    /// shot in the base wrench and in the first `active` of the `extra` unknowns (`tensions`
+    /// maps them to the tendons' tensions, `quantities` reads the shot).
     pub(super) fn reduced_jacobian<const Q: usize, const E: usize>(
         &self,
         statics: &StaticsResult,
         (extra, active): (&SVector<f64, E>, usize),
         loads: &Loads,
-        steps: usize,
+        (steps, differences): (usize, Differences),
         tensions: impl Fn(&SVector<f64, E>) -> [f64; MAX_TENDONS],
         quantities: impl Fn(&Shot) -> SVector<f64, Q>,
     ) -> Reduced<Q, E> {
@@ -591,26 +639,28 @@ impl<const N: usize> Rod<N> {
             let shot = self.shoot(w, &tensions(e)[..count], loads, coarse, |_, _| {});
             (shot.residual, quantities(&shot))
         };
-        let (r0, y0) = eval(&wrench, extra);
+        let base = eval(&wrench, extra);
         let mut j_w = Matrix6::zeros();
         let mut y_w = SMatrix::<f64, Q, 6>::zeros();
         for c in 0..6 {
-            let h = newton::FD_STEP * (1.0 + wrench[c].abs());
-            let mut w = wrench;
-            w[c] += h;
-            let (r, y) = eval(&w, extra);
-            j_w.set_column(c, &((r - r0) / h));
-            y_w.set_column(c, &((y - y0) / h));
+            let (r, y) = difference(differences, (wrench[c], false), &base, |h| {
+                let mut w = wrench;
+                w[c] += h;
+                eval(&w, extra)
+            });
+            j_w.set_column(c, &r);
+            y_w.set_column(c, &y);
         }
         let mut j_e = SMatrix::<f64, 6, E>::zeros();
         let mut y_e = SMatrix::<f64, Q, E>::zeros();
         for c in 0..active {
-            let h = newton::FD_STEP * (1.0 + extra[c].abs());
-            let mut e = *extra;
-            e[c] += h;
-            let (r, y) = eval(&wrench, &e);
-            j_e.set_column(c, &((r - r0) / h));
-            y_e.set_column(c, &((y - y0) / h));
+            let (r, y) = difference(differences, (extra[c], true), &base, |h| {
+                let mut e = *extra;
+                e[c] += h;
+                eval(&wrench, &e)
+            });
+            j_e.set_column(c, &r);
+            y_e.set_column(c, &y);
         }
         let wrench_follows = j_w
             .lu()
@@ -620,7 +670,7 @@ impl<const N: usize> Rod<N> {
             jacobian: y_e + y_w * wrench_follows,
             wrench_follows,
             shooting: j_w,
-            residual: r0,
+            residual: base.0,
         }
     }
 
@@ -676,7 +726,7 @@ mod tests {
                 &at,
                 (&extra, 6),
                 &loads,
-                options.steps_per_segment,
+                (options.steps_per_segment, Differences::Forward),
                 |t| core::array::from_fn(|i| if i < 6 { t[i] } else { 0.0 }),
                 |shot| super::super::rod::position(&shot.tip),
             );
