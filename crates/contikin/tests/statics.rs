@@ -548,9 +548,9 @@ mod sensitivity {
 
         /// The load-aware Jacobian of the tip in the tendon displacements against central
         /// differences of full displacement-controlled solves, under a tip force: the taut
-        /// tendons' columns agree (measured up to 5.8e-4 of the largest column over 256
-        /// cases; forward differences, as before, reached 1.0e-2 on the regression case with
-        /// every tendon taut). A slack tendon's column is what pulling it in
+        /// tendons' columns agree (measured up to 1.6e-3 of the largest column over 256
+        /// cases, 4e-4 on the regression case with every tendon taut, where forward
+        /// differences, as before, reached 1.0e-2). A slack tendon's column is what pulling it in
         /// does once its slack is taken up: against forward differences from the command
         /// that just takes it up (within 3 %, the one-sided difference), while moving the
         /// command of a clearly slack tendon moves nothing.

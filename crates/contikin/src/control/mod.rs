@@ -171,9 +171,9 @@ const STATICS_STEPS: usize = 3;
 
 /// How the controller's load-aware Jacobian differences the rod: forward, one shot a column.
 /// It only steers a loop that measures where the tip went, where the public
-/// [`Rod::linearize`] is an answer and takes central differences: those are 50 times more
-/// accurate where every tendon is taut (the tendons' compliance is ill-conditioned there:
-/// 1 % against 2e-4, test) but took a fresh cycle from 176 to 277 µs (control bench,
+/// [`Rod::linearize`] is an answer and takes central differences: where every tendon is taut
+/// (the tendons' compliance is ill-conditioned there) those were 4e-4 off on a case where
+/// forward ones were 1 % off, but took a fresh cycle from 176 to 277 µs (control bench,
 /// 2026-12-13), past its 200 µs target.
 const CONTROL_DIFFERENCES: Differences = Differences::Forward;
 

@@ -18,8 +18,8 @@ impl<const N: usize> Rod<N> {
     /// compliance, d tip/d s_T = (d tip/dτ_T)·(d s_T/dτ_T)⁻¹, both from one reduced Jacobian
     /// (central differences of coarse shots in the base wrench and the tensions, the rod kept
     /// in equilibrium: where every tendon is taut their compliance is ill-conditioned, and
-    /// forward differences would be 1 % off there; these are within 6e-4 over 256 random
-    /// cases, test). A
+    /// forward differences were 1 % off on such a case, these 4e-4; within 1.6e-3 over 256
+    /// random cases, test). A
     /// slack tendon's column is what pulling it in does once its slack is taken up (the
     /// derivative at zero tension, one-sided): letting it out moves nothing, and neither
     /// does pulling it in by less than its slack.

@@ -577,7 +577,7 @@ pub(crate) enum Differences {
     /// Central differences, two shots a column: for a Jacobian that is itself the answer. With
     /// every tendon of both segments taut, the tendons' compliance is ill-conditioned (its
     /// common mode only compresses the rod), and the truncation error of forward differences
-    /// then reaches 1 % of the tip's displacement Jacobian; central ones stay at 2e-4 of it.
+    /// then reaches 1 % of the tip's displacement Jacobian; central ones were 4e-4 there.
     Central,
 }
 
