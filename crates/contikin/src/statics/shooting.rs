@@ -708,7 +708,7 @@ mod tests {
         /// The tip's Jacobian in the tensions through the equilibrium (coarse forward
         /// differences of the shot, reduced), which the outer iterations of displacement
         /// control and inverse statics step with, against central differences of converged forward
-        /// solves at the full step count: measured within 2.9e-4 of the Jacobian's size over 16
+        /// solves at the full step count: measured within 3.0e-4 of the Jacobian's size over 16
         /// cases (the coarse integration's share), asserted within 1e-2.
         #[test]
         fn the_reduced_jacobian_matches_central_differences_of_forward_solves(
