@@ -50,6 +50,15 @@ fn reference_rows() -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The displacements a tension-controlled solve produced, as commands: the slack tendons
+/// (tension 0 in `taus`) 0.5 mm less, so that they stay clearly slack.
+fn commands_keeping_slack(taus: &[f64], by_tension: &contikin::StaticsResult) -> Vec<f64> {
+    taus.iter()
+        .zip(&by_tension.tendon_displacements_mm)
+        .map(|(t, d)| if *t == 0.0 { d - 0.5 } else { *d })
+        .collect()
+}
+
 /// `actual` within `tolerance` of `expected`, relative.
 fn assert_relative(actual: f64, expected: f64, tolerance: f64) {
     let error = ((actual - expected) / expected).abs();
@@ -474,11 +483,7 @@ mod displacement_control {
             let o = StaticsOptions::default();
             let by_tension = rod.solve(&taus, &loads, None, &o).unwrap();
             prop_assert!(by_tension.converged());
-            let commands: Vec<f64> = taus
-                .iter()
-                .zip(&by_tension.tendon_displacements_mm)
-                .map(|(t, d)| if *t == 0.0 { d - 0.5 } else { *d })
-                .collect();
+            let commands = commands_keeping_slack(&taus, &by_tension);
             let by_displacement = rod.solve_displacements(&commands, &loads, None, &o).unwrap();
             prop_assert!(by_displacement.converged(), "{:?}", by_displacement);
             for (a, b) in by_displacement.tensions_n.iter().zip(&taus) {
@@ -565,11 +570,7 @@ mod sensitivity {
             let by_tension = rod.solve(&taus, &loads, None, &o).unwrap();
             prop_assume!(by_tension.converged());
             // Slack tendons commanded 0.5 mm less than their path: clearly slack.
-            let commands: Vec<f64> = taus
-                .iter()
-                .zip(&by_tension.tendon_displacements_mm)
-                .map(|(t, d)| if *t == 0.0 { d - 0.5 } else { *d })
-                .collect();
+            let commands = commands_keeping_slack(&taus, &by_tension);
             let at = rod.solve_displacements(&commands, &loads, None, &o).unwrap();
             prop_assert!(at.converged());
             let j = rod.displacement_jacobian(&at, &loads, &o);

@@ -34,6 +34,17 @@ fn broyden() -> TipController<2> {
 }
 
 /// Every command of a run inside the model's servo ranges.
+/// The paper's Fig. 8 line, 100 points (mm).
+fn fig8_line() -> Vec<Vector3<f64>> {
+    contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        100,
+    )
+    .expect("a valid line")
+    .collect()
+}
+
 fn assert_in_range(run: &Run) {
     for c in &run.cycles {
         Robot::paper().check_servo_angles(&c.commanded_deg).unwrap();
@@ -97,11 +108,7 @@ fn reach_through_the_board_gets_within_half_a_millimetre() {
 /// of 5 mm lets pass; elsewhere it stays below 2 mm.
 #[test]
 fn tracking_the_fig8_line_is_five_times_better_than_open_loop() {
-    let (a, b) = (
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-    );
-    let points: Vec<Vector3<f64>> = (0..100).map(|k| a + (b - a) * (k as f64 / 99.0)).collect();
+    let points = fig8_line();
     let mut rms = Vec::new();
     for feedback in [false, true] {
         let mut robot = plant(PlantOptions::default());
@@ -154,11 +161,7 @@ fn tracking_the_fig8_line_is_five_times_better_than_open_loop() {
 /// by at least 15 % (measured: 0.94 to 0.67 mm).
 #[test]
 fn integral_action_removes_part_of_the_tracking_lag() {
-    let (a, b) = (
-        Vector3::new(201.0, 139.0, 104.0),
-        Vector3::new(228.0, -68.0, 104.0),
-    );
-    let points: Vec<Vector3<f64>> = (0..100).map(|k| a + (b - a) * (k as f64 / 99.0)).collect();
+    let points = fig8_line();
     let early_rms = |integral_gain: f64| {
         let o = ControllerOptions {
             jacobian: JacobianSource::Broyden,
