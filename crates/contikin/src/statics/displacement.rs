@@ -525,7 +525,10 @@ impl<const N: usize> Rod<N> {
         };
         let mut result = self.result(wrench, &tensions);
         // The largest of every condition, the tendons' included.
-        result.residual_n = run.residual.amax();
+        result.residual_n = newton::largest(&run.residual);
+        if !result.residual_n.is_finite() {
+            result.status = StaticsStatus::NonFinite;
+        }
         Ok(result)
     }
 }

@@ -23,6 +23,14 @@ pub(super) const LINE_SEARCH_HALVINGS: usize = 12;
 /// 2026-12-13); warm starts along a ramp never trip it.
 pub(super) const SLOW_PROGRESS: f64 = 0.25;
 
+/// The largest component's magnitude, infinite when any component is not finite: a NaN
+/// never passes for a small residual (`amax` would drop it).
+pub(super) fn largest<const R: usize>(v: &SVector<f64, R>) -> f64 {
+    v.iter()
+        .try_fold(0.0_f64, |m, x| x.is_finite().then(|| m.max(x.abs())))
+        .unwrap_or(f64::INFINITY)
+}
+
 /// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
 /// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
 /// ended.
@@ -56,10 +64,12 @@ where
     let mut iterations = 0;
     let mut j = start_jacobian;
     loop {
-        let err = residual.amax();
-        let status = if err <= tolerance {
+        let err = largest(&residual);
+        let status = if !x.iter().all(|v| v.is_finite()) || !err.is_finite() {
+            Some(StaticsStatus::NonFinite)
+        } else if err <= tolerance {
             Some(StaticsStatus::Converged)
-        } else if iterations >= max_iterations || !err.is_finite() {
+        } else if iterations >= max_iterations {
             Some(StaticsStatus::MaxIterations)
         } else {
             None

@@ -57,15 +57,19 @@ pub enum StaticsStatus {
     MaxIterations,
     /// No Newton step reduced the residual, also after load continuation.
     Stalled,
+    /// The integration left finite numbers (the loads or commands are beyond what the rod's
+    /// equations can carry, e.g. a bend of many turns): no answer.
+    NonFinite,
 }
 
 impl StaticsStatus {
-    /// `"converged"`, `"max-iterations"` or `"stalled"`.
+    /// `"converged"`, `"max-iterations"`, `"stalled"` or `"non-finite"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Converged => "converged",
             Self::MaxIterations => "max-iterations",
             Self::Stalled => "stalled",
+            Self::NonFinite => "non-finite",
         }
     }
 }
@@ -502,23 +506,37 @@ impl<const N: usize> Rod<N> {
         } = run;
         let base_force_n = Vector3::new(x[0], x[1], x[2]);
         let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
-        let tendon_displacements_mm = self.shortenings(&shot)[..self.n_tendons()]
+        let tendon_displacements_mm: TendonValues = self.shortenings(&shot)[..self.n_tendons()]
             .iter()
             .copied()
             .collect();
-        let residual_n = shot.residual.amax();
+        let residual_n = newton::largest(&shot.residual);
+        let tip_mm = position(&shot.tip);
+        let tip_rotation = rotation(&shot.tip);
+        // A converged answer is a finite one: the tip, its rotation, the base wrench and the
+        // tendons' lengths (a NaN anywhere is never handed back as converged).
+        let finite = residual_n.is_finite()
+            && tip_mm
+                .iter()
+                .chain(tip_rotation.iter())
+                .chain(base_force_n.iter())
+                .chain(base_moment_nmm.iter())
+                .chain(tendon_displacements_mm.iter())
+                .chain(tensions_n.iter())
+                .all(|v: &f64| v.is_finite());
+        let status = if finite {
+            status
+        } else {
+            StaticsStatus::NonFinite
+        };
         StaticsResult {
-            tip_mm: position(&shot.tip),
-            tip_rotation: rotation(&shot.tip),
+            tip_mm,
+            tip_rotation,
             base_force_n,
             base_moment_nmm,
             tendon_displacements_mm,
             status,
-            residual_n: if residual_n.is_finite() {
-                residual_n
-            } else {
-                f64::INFINITY
-            },
+            residual_n,
             iterations,
             shooting_jacobian: jacobian,
             warm_start: None,
