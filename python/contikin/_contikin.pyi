@@ -198,6 +198,12 @@ class CalibrationResult:
     def held_out(self) -> NDArray[np.intp]:
         """Rows held out of the fit."""
     @property
+    def status(self) -> Literal["converged", "max-iterations", "interrupted", "poor-fit"]:
+        """How the fit ended."""
+    @property
+    def converged(self) -> bool:
+        """True when the fit converged within max_rms_mm: the only calibration to write into a robot file."""
+    @property
     def warnings(self) -> list[str]:
         """What the data could not determine, by parameter name."""
     @property
@@ -219,6 +225,7 @@ def calibrate(
     loss_scale_mm: float = 1.0,
     max_iterations: int = 100,
     progress: Callable[[int, float], object] | None = None,
+    max_rms_mm: float = 5.0,
 ) -> CalibrationResult:
     """Fits the robot's parameter groups (length_mm, tendon_radius_mm, hole_angle_offset_rad,
     pulley_radius_mm or pulley_radius_mm/tendon, servo_offset_deg, base_pose) to commanded servo
@@ -227,7 +234,9 @@ def calibrate(
     Levenberg-Marquardt with a robust loss, on the constant-curvature model or (model="statics")
     the load-aware rod under loads (a dict of tip_force_n, tip_moment_nmm, gravity_mps2), which
     also fits "bending_stiffness" (per segment, N mm^2). progress(iteration, rms_mm) is called
-    before each iteration (when given), and Ctrl-C checked."""
+    before each iteration (when given), and Ctrl-C checked. What the data cannot determine stays
+    nominal with std inf, named in warnings; a settled fit above max_rms_mm (mm) is "poor-fit",
+    not converged."""
 
 @final
 class Robot:
@@ -627,11 +636,16 @@ class TipController:
         sensor_timeout_s: float | None = None,
         settle_timeout_s: float = 2.0,
         progress: Callable[[int, float | None, str], object] | None = None,
+        confirm_readings: int = 3,
+        sensor_noise_mm: float = 0.0,
     ) -> ControlRun:
-        """Open-loop start, then one correction per period until within tolerance_mm. On a
+        """Open-loop start, then one correction per period until the tip is confirmed within
+        tolerance_mm: "reached" needs confirm_readings readings of the tip after the servos
+        arrived at the command, whose mean is within tolerance_mm less 2.8 sensor_noise_mm /
+        sqrt(confirm_readings) (mm; with the sensor's noise given, about 95 % confidence). On a
         Board, `sensor` returns None, (time.monotonic() when the tip was there, [x, y, z]) or
         [x, y, z] (mm, taken as now); a reading older than sensor_timeout_s (default: the
-        latency plus 1.5 periods) stops the robot."""
+        latency plus 1.5 periods), or stamped in the future, stops the robot."""
     def track(
         self,
         robot: SimulatedRobot | Board,
@@ -644,8 +658,13 @@ class TipController:
         sensor_timeout_s: float | None = None,
         settle_timeout_s: float = 2.0,
         progress: Callable[[int, float | None, str], object] | None = None,
+        track_tolerance_mm: float = 5.0,
+        confirm_readings: int = 3,
+        sensor_noise_mm: float = 0.0,
     ) -> ControlRun:
-        """Approach the first point, then one point per period: the plan plus feedback."""
+        """Approach the first point, then one point per period: the plan plus feedback.
+        "tracked" when every point's reading is within track_tolerance_mm (mm), else
+        "off-path" (not converged)."""
     def step(
         self, target_mm: ArrayLike, measured_mm: ArrayLike | None, servo_angles_deg: ArrayLike
     ) -> tuple[NDArray[np.float64] | None, str]:

@@ -74,12 +74,13 @@ def _check_writable_file(path_text: str, option: str, suffixes: Sequence[str] | 
     """Fails now, before any work, if `path_text` cannot be written as a file."""
     path = Path(path_text)
     if suffixes is not None and path.suffix.lower() not in suffixes:
-        raise _Fail(f"{option} {path}: unknown picture format '{path.suffix}' (use {', '.join(suffixes)})")
+        raise _Fail(f"{option} {path}: unknown file type '{path.suffix}' (use {', '.join(suffixes)})")
     if path.is_dir():
         raise _Fail(f"{option} {path}: is a directory")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise _Fail(f"{option} {path}: folder {parent} does not exist")
+    existed = path.exists()
     try:
         with open(path, "a"):
             pass
@@ -87,6 +88,10 @@ def _check_writable_file(path_text: str, option: str, suffixes: Sequence[str] | 
             f.seek(0, os.SEEK_END)
     except OSError as e:
         raise _Fail(f"{option} {path}: cannot write: {e.strerror or e}") from None
+    finally:
+        # The check leaves nothing behind: a run that fails later leaves no empty file.
+        if not existed and path.is_file():
+            path.unlink()
     return path
 
 
@@ -486,7 +491,7 @@ def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.nd
     servo1_deg..servoN_deg and x_mm, y_mm, z_mm (any order; other columns ignored; an empty
     cell is NaN, and its row is skipped by the fit)."""
     try:
-        with open(path, newline="", encoding="utf-8") as f:
+        with open(path, newline="", encoding="utf-8-sig") as f:  # a byte-order mark is not a header
             rows = list(csv.reader(f))
     except OSError as e:
         raise _Fail(f"cannot read {path}: {e.strerror}") from None
@@ -499,9 +504,19 @@ def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.nd
     missing = [w for w in wanted if w not in header]
     if missing:
         raise _Fail(f"{path}: missing column(s) {', '.join(missing)} (the robot has {n_tendons} servos)")
+    repeated = sorted({h for h in header if h and header.count(h) > 1})
+    if repeated:
+        raise _Fail(f"{path}: column(s) {', '.join(repeated)} given twice")
+    extra = sorted(h for h in header if h.startswith("servo") and h.endswith("_deg") and h not in wanted)
+    if extra:
+        raise _Fail(f"{path}: column(s) {', '.join(extra)} beyond the robot's {n_tendons} servos")
     index = [header.index(w) for w in wanted]
     values = np.full((len(rows) - 1, len(wanted)), np.nan)
     for r, row in enumerate(rows[1:]):
+        if not any(cell.strip() for cell in row):
+            continue  # a blank line
+        if len(row) != len(header):
+            raise _Fail(f"{path}: line {r + 2} has {len(row)} cells, the header {len(header)}")
         for c, i in enumerate(index):
             cell = row[i].strip() if i < len(row) else ""
             if cell == "":
@@ -515,7 +530,7 @@ def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.nd
 
 def _calibrate(args: argparse.Namespace) -> int:
     robot = _robot(args)
-    out = _check_writable_file(args.out, "--out") if args.out else None
+    out = _check_writable_file(args.out, "--out", (".toml",)) if args.out else None
     plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     angles, tips = _read_calibration_csv(Path(args.data), robot.n_tendons)
     try:
@@ -528,7 +543,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
         fit = contikin.calibrate(robot, angles, tips, fit=args.fit, model=args.model,
                                  loads=loads if args.model == "statics" else None, holdout=args.holdout,
-                                 loss=args.loss, loss_scale_mm=args.loss_scale,
+                                 loss=args.loss, loss_scale_mm=args.loss_scale, max_rms_mm=args.max_rms,
                                  progress=report if args.model == "statics" or sys.stderr.isatty() else None)
     except ValueError as e:
         raise _Fail(str(e)) from None
@@ -553,6 +568,12 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(f"  outliers (rows, 0 = first data row): {_listed([int(i) for i in fit.outliers])}")
     for w in fit.warnings:
         print(f"  warning: {w}")
+    print(f"  status: {fit.status}")
+    if not fit.converged:
+        # Never a robot file from a fit that did not converge: its servos would be driven wrong.
+        print(f"contikin: the calibration did not converge ({fit.status}): "
+              + ("the robot file was not written" if out is not None else "do not use it"), file=sys.stderr)
+        out = None
     if out is not None:
         text = fit.robot.to_toml()
         _write_checked(out, "--out", lambda: out.write_text(text, encoding="utf-8"))
@@ -568,7 +589,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         figure = plot.calibration(fit, tips)
         _write_checked(plot_path, "--plot", lambda: figure.savefig(plot_path, dpi=110))
         print(f"wrote {plot_path}")
-    return 0
+    return 0 if fit.converged else 1
 
 
 #: What the simulated robot of `contikin control --sim` and the demo differs in from the model:
@@ -637,8 +658,9 @@ def _control(args: argparse.Namespace) -> int:
     try:
         if args.task == "reach":
             target = np.array([args.x, args.y, args.z])
+            # The simulated sensor's noise is known: "reached" is confirmed against it.
             run = controller().reach(simulated(), target, cycles=args.cycles, tolerance_mm=args.tolerance,
-                                     progress=progress)
+                                     sensor_noise_mm=args.noise, progress=progress)
         else:
             if args.shape == "line":
                 points = contikin.line(args.start, args.end, args.n)
@@ -697,6 +719,10 @@ def _rotation_vector(r: np.ndarray) -> np.ndarray:
     return axis * angle
 
 
+#: The largest whole number an option takes: what the core's 64-bit counts and seeds hold.
+_MOST_WHOLE = 2**63 - 1
+
+
 def _whole_number(text: str, least: int) -> int:
     try:
         value = int(text)
@@ -704,6 +730,8 @@ def _whole_number(text: str, least: int) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
     if value < least:
         raise argparse.ArgumentTypeError(f"must be at least {least}, got {value}")
+    if value > _MOST_WHOLE:
+        raise argparse.ArgumentTypeError(f"must be at most {_MOST_WHOLE}, got {text}")
     return value
 
 
@@ -808,7 +836,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--loss", choices=["linear", "huber", "soft_l1"], default="soft_l1", help="how errors count (default: soft_l1)")
     c.add_argument("--loss-scale", type=_positive_float, default=1.0, metavar="MM",
                    help="error beyond which the robust losses stop counting it squared (mm, default 1)")
-    c.add_argument("--out", metavar="FILE", help="write the calibrated robot (TOML) here")
+    c.add_argument("--max-rms", type=_positive_float, default=5.0, metavar="MM",
+                   help="a fit whose RMS tip error (mm) stays above this is poor: not converged, nothing written (default 5)")
+    c.add_argument("--out", metavar="FILE", help="write the calibrated robot (TOML, .toml) here, only if the fit converged")
     c.add_argument("--plot", metavar="FILE",
                    help="write a picture: errors per sample before and after, as arrows, and the parameters (.png, .pdf, .svg, .jpg)")
     robot_option(c)

@@ -82,7 +82,7 @@ def test_bad_calibration_input_is_a_clear_error():
     angles, tips, _, _ = _data(20, 0.0, seed=1)
     with pytest.raises(ValueError, match="fit: calibration parameter group: expected .*'servo_offset_deg'.* got 'servo_ofset_deg'"):
         contikin.calibrate(robot, angles, tips, fit=["servo_ofset_deg"])
-    with pytest.raises(ValueError, match="calibrating 12 parameters needs at least 6 samples"):
+    with pytest.raises(ValueError, match="calibrating 12 parameters needs at least 6 distinct samples"):
         contikin.calibrate(robot, angles[:3], tips[:3], fit=["servo_offset_deg", "base_pose"])
     with pytest.raises(ValueError, match="tips_mm: 19 rows for 20 rows of servo angles"):
         contikin.calibrate(robot, angles, tips[:19])
@@ -180,3 +180,45 @@ def test_progress_is_reported_and_an_error_in_it_stops_the_fit():
 
     with pytest.raises(KeyboardInterrupt):
         contikin.calibrate(contikin.Robot.paper(), angles, tips, fit=["pulley_radius_mm"], progress=stop)
+
+
+def _write_samples(path, angles, tips, bom=False):
+    header = [f"servo{i + 1}_deg" for i in range(6)] + ["x_mm", "y_mm", "z_mm"]
+    rows = [",".join(header)] + [",".join(f"{v:.6f}" for v in np.concatenate([a, t])) for a, t in zip(angles, tips)]
+    path.write_text(("\ufeff" if bom else "") + "\n".join(rows) + "\n", encoding="utf-8")
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "contikin.cli", "calibrate", *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_rule2_a_fit_in_the_wrong_unit_is_not_converged_and_writes_no_robot_file(tmp_path):
+    angles, tips, _, _ = _data(60, 0.1, seed=4)
+    fit = contikin.calibrate(contikin.Robot.paper(), angles, tips / 1000.0)
+    assert fit.status == "poor-fit" and not fit.converged
+    assert any("metres, not mm" in w for w in fit.warnings), fit.warnings
+    data, out, picture = tmp_path / "metres.csv", tmp_path / "calibrated.toml", tmp_path / "calibration.png"
+    _write_samples(data, angles, tips / 1000.0)
+    run = _cli(data, "--out", out)
+    assert run.returncode == 1 and "did not converge (poor-fit)" in run.stderr and "Traceback" not in run.stderr
+    assert not out.exists() and not picture.exists()
+    # A fit that fails before the end leaves no empty file behind either.
+    failed = _cli(data, "--fit", "servo_offset_deg", "base_pose", "--holdout", "0.9", "--out", out)
+    assert failed.returncode != 0 and not out.exists(), failed.stderr
+
+
+def test_rule2_the_tracker_file_is_read_strictly(tmp_path):
+    angles, tips, _, _ = _data(40, 0.05, seed=5)
+    data = tmp_path / "samples.csv"
+    _write_samples(data, angles, tips, bom=True)
+    run = _cli(data, "--fit", "pulley_radius_mm", "base_pose")
+    assert run.returncode == 0, run.stderr  # a byte-order mark is not part of the header
+    text = data.read_text(encoding="utf-8-sig").splitlines()
+    data.write_text("\n".join([text[0] + ",x_mm"] + [r + ",1" for r in text[1:]]) + "\n")
+    assert "x_mm given twice" in _cli(data).stderr
+    data.write_text("\n".join([text[0] + ",servo7_deg"] + [r + ",90" for r in text[1:]]) + "\n")
+    assert "servo7_deg beyond the robot's 6 servos" in _cli(data).stderr
+    data.write_text("\n".join(text[:3] + [text[3].rsplit(",", 1)[0]] + text[4:]) + "\n")
+    assert "line 4 has 8 cells, the header 9" in _cli(data).stderr
+    assert "unknown file type '.json'" in _cli(data, "--out", tmp_path / "x.json").stderr

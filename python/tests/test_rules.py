@@ -224,7 +224,7 @@ def test_rule4_tendon_and_servo_inputs_that_no_bend_produces_are_refused(robot):
         (("--csv", "/nonexistent/dir/x.csv"), "folder /nonexistent/dir does not exist"),
         (("--csv", "/tmp"), "is a directory"),
         (("--csv", "/dev/full"), "--csv /dev/full"),
-        (("--plot", "out.xyz"), "unknown picture format '.xyz'"),
+        (("--plot", "out.xyz"), "unknown file type '.xyz'"),
     ],
 )
 def test_rule6_unwritable_outputs_are_reported_before_solving(tmp_path, extra, needle):

@@ -121,13 +121,18 @@ pub struct PyCalibrationResult {
     skipped: usize,
     /// Levenberg-Marquardt iterations.
     iterations: u32,
+    /// How the fit ended: "converged", "max-iterations", "interrupted" or "poor-fit".
+    status: &'static str,
+    /// True when the fit converged within `max_rms_mm`: the only calibration to use.
+    converged: bool,
 }
 
 #[pymethods]
 impl PyCalibrationResult {
     fn __repr__(&self, py: Python<'_>) -> String {
         format!(
-            "CalibrationResult(rms_mm_before={:.4}, rms_mm={:.4}, holdout_rms_mm={}, outliers={}, warnings={})",
+            "CalibrationResult(status='{}', rms_mm_before={:.4}, rms_mm={:.4}, holdout_rms_mm={}, outliers={}, warnings={})",
+            self.status,
             self.rms_mm_before,
             self.rms_mm,
             self.holdout_rms_mm
@@ -182,6 +187,7 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
     let residuals = table(&found.residuals_mm);
     let residuals_before = table(&found.residuals_mm_before);
     let pose = found.base_pose;
+    let converged = found.converged();
     let nominal_pose = contikin::nalgebra::Matrix4::identity();
     Ok(PyCalibrationResult {
         robot: Py::new(
@@ -207,6 +213,8 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
         warnings: found.warnings,
         skipped: found.skipped,
         iterations: found.iterations,
+        status: found.status.as_str(),
+        converged,
     })
 }
 
@@ -222,9 +230,10 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
 /// and `gravity_mps2`, each `(3,)` in the base frame; the tendons held at the servo angles'
 /// shortenings), which also fits "bending_stiffness" (per segment, N mm^2) and needs the
 /// robot's backbone. `progress(iteration, rms_mm)`, when given, is called before each
-/// iteration (the GIL released between calls); Ctrl-C is checked there too.
+/// iteration (the GIL released between calls); Ctrl-C is checked there too. A settled fit
+/// whose RMS error (mm, inliers) is above `max_rms_mm` has status "poor-fit", not converged.
 #[pyfunction]
-#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100, progress = None))]
+#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100, progress = None, max_rms_mm = 5.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
@@ -239,6 +248,7 @@ pub fn calibrate<'py>(
     loss_scale_mm: f64,
     max_iterations: i64,
     progress: Option<Bound<'py, PyAny>>,
+    max_rms_mm: f64,
 ) -> PyResult<PyCalibrationResult> {
     let progress = progress.map(Bound::unbind);
     let model = match model_loads(model, loads.as_ref())? {
@@ -269,6 +279,7 @@ pub fn calibrate<'py>(
         loss_scale_mm,
         holdout,
         max_iterations,
+        max_rms_mm,
     };
     dispatch!(&robot.inner, r => {
         let (angles, rows) = table("servo_angles_deg", &servo_angles_deg, r.n_tendons())?;

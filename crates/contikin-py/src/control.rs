@@ -449,31 +449,24 @@ pub struct PyTipController {
 }
 
 /// The run options shared by reach and track.
+#[allow(clippy::too_many_arguments)]
 fn run_options(
     cycles: i64,
     tolerance_mm: f64,
+    confirm_readings: i64,
+    sensor_noise_mm: f64,
+    track_tolerance_mm: f64,
     feedback: bool,
     sensor_timeout_s: Option<f64>,
     settle_timeout_s: f64,
 ) -> PyResult<RunOptions> {
-    let cycles = count_arg("cycles", cycles, 0, 1_000_000)?;
-    for (name, v) in [
-        ("tolerance_mm", Some(tolerance_mm)),
-        ("sensor_timeout_s", sensor_timeout_s),
-        ("settle_timeout_s", Some(settle_timeout_s)),
-    ] {
-        if let Some(v) = v
-            && !(v.is_finite() && v >= 0.0)
-        {
-            return Err(value_error(
-                name,
-                format!("must be finite and >= 0, got {v}"),
-            ));
-        }
-    }
+    // Translation only: the counts become unsigned here, the core checks every range.
     Ok(RunOptions {
         tolerance_mm,
-        cycles,
+        confirm_readings: count_arg("confirm_readings", confirm_readings, 0, 1_000_000)?,
+        sensor_noise_mm,
+        track_tolerance_mm,
+        cycles: count_arg("cycles", cycles, 0, 1_000_000)?,
         sensor_timeout_s,
         settle_timeout_s,
         feedback,
@@ -678,7 +671,7 @@ impl PyTipController {
     /// the measured error is within `tolerance_mm` (converged), `cycles` corrections are
     /// used, or a safe stop (sensor dropout or timeout, a growing error, a servo limit, a
     /// target outside the model's workspace: nothing more is sent). Returns a ControlRun.
-    #[pyo3(signature = (robot, target_mm, cycles = 30, tolerance_mm = 0.5, start_deg = None, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None))]
+    #[pyo3(signature = (robot, target_mm, cycles = 30, tolerance_mm = 0.5, start_deg = None, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None, confirm_readings = 3, sensor_noise_mm = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn reach<'py>(
         &self,
@@ -693,11 +686,16 @@ impl PyTipController {
         sensor_timeout_s: Option<f64>,
         settle_timeout_s: f64,
         progress: Option<Bound<'py, PyAny>>,
+        confirm_readings: i64,
+        sensor_noise_mm: f64,
     ) -> PyResult<PyControlRun> {
         let target = point("target_mm", &target_mm)?;
         let options = run_options(
             cycles,
             tolerance_mm,
+            confirm_readings,
+            sensor_noise_mm,
+            RunOptions::default().track_tolerance_mm,
             feedback,
             sensor_timeout_s,
             settle_timeout_s,
@@ -715,7 +713,7 @@ impl PyTipController {
     /// error. `feedback=False` plays the plan open loop, for comparison. Returns a
     /// ControlRun whose `points` say which path point each cycle was at (-1 while
     /// approaching).
-    #[pyo3(signature = (robot, points_mm, planned_deg = None, cycles = 30, tolerance_mm = 0.5, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None))]
+    #[pyo3(signature = (robot, points_mm, planned_deg = None, cycles = 30, tolerance_mm = 0.5, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None, track_tolerance_mm = 5.0, confirm_readings = 3, sensor_noise_mm = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn track<'py>(
         &self,
@@ -730,11 +728,17 @@ impl PyTipController {
         sensor_timeout_s: Option<f64>,
         settle_timeout_s: f64,
         progress: Option<Bound<'py, PyAny>>,
+        track_tolerance_mm: f64,
+        confirm_readings: i64,
+        sensor_noise_mm: f64,
     ) -> PyResult<PyControlRun> {
         let (path, _) = points("points_mm", &points_mm)?;
         let options = run_options(
             cycles,
             tolerance_mm,
+            confirm_readings,
+            sensor_noise_mm,
+            track_tolerance_mm,
             feedback,
             sensor_timeout_s,
             settle_timeout_s,

@@ -180,8 +180,12 @@ pub struct CalibrationOptions {
     /// The share of the samples held out of the fit and evaluated on its answer, spread
     /// evenly through the data (0 to 0.9). Default 0.
     pub holdout: f64,
-    /// Levenberg–Marquardt iterations at most. Default 100.
+    /// Levenberg–Marquardt iterations at most, over every run. Default 100.
     pub max_iterations: u32,
+    /// The RMS tip error (mm, inliers) above which a settled fit is
+    /// [`CalibrationStatus::PoorFit`] instead of converged: the model does not explain the
+    /// data. Default 5.
+    pub max_rms_mm: f64,
 }
 
 impl Default for CalibrationOptions {
@@ -193,6 +197,7 @@ impl Default for CalibrationOptions {
             loss_scale_mm: 1.0,
             holdout: 0.0,
             max_iterations: 100,
+            max_rms_mm: 5.0,
         }
     }
 }
@@ -254,8 +259,10 @@ pub struct Calibration<const N: usize> {
     pub warnings: Vec<String>,
     /// Rows skipped for values that are not finite.
     pub skipped: usize,
-    /// Levenberg–Marquardt iterations.
+    /// Levenberg–Marquardt iterations, over every run.
     pub iterations: u32,
+    /// How the fit ended; only [`CalibrationStatus::Converged`] is a calibration to use.
+    pub status: CalibrationStatus,
 }
 
 /// The parameter layout: (group, index in group) per unknown.
@@ -371,10 +378,18 @@ struct Samples<'a> {
     width: usize,
 }
 
+/// Why the model has no tip for a sample (`row`, 0 = first data row), or no robot at all
+/// (`row` None: the parameters make no valid robot).
+#[derive(Clone, Copy, Debug)]
+struct SampleFailure {
+    row: Option<usize>,
+    reason: &'static str,
+}
+
 impl Samples<'_> {
-    /// Each sample's tip error (mm) under parameters `x` with `model`; `None` when the
-    /// parameters make no valid robot, a sample's angles are refused by it, or (statics) a
-    /// solve does not converge. The statics start from each sample's last answer in `warm`.
+    /// Each sample's tip error (mm) under parameters `x` with `model`, or the first sample the
+    /// model has no tip for, and why. The statics start from each sample's last answer in
+    /// `warm`.
     fn errors<const N: usize>(
         &self,
         nominal: &RobotDescription,
@@ -382,40 +397,64 @@ impl Samples<'_> {
         x: &[f64],
         model: &Model,
         warm: &Warm,
-    ) -> Option<Vec<Vector3<f64>>> {
-        let (robot, rotation, shift) = apply::<N>(nominal, layout, x).ok()?;
+    ) -> Result<Vec<Vector3<f64>>, SampleFailure> {
+        let (robot, rotation, shift) =
+            apply::<N>(nominal, layout, x).map_err(|_| SampleFailure {
+                row: None,
+                reason: "the parameters make no valid robot (a length, radius or stiffness out of its range)",
+            })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
+        let refused = |row| SampleFailure {
+            row: Some(row),
+            reason: "its servo angles are outside the robot's servo ranges",
+        };
         let tips: Vec<Vector3<f64>> = match model {
             Model::ConstantCurvature => self
                 .rows
                 .iter()
                 .map(|&row| {
-                    let fit = robot.config_from_servo_angles(angles(row)).ok()?;
-                    Some(robot.tip_position(&fit.config))
+                    let fit = robot
+                        .config_from_servo_angles(angles(row))
+                        .map_err(|_| refused(row))?;
+                    Ok(robot.tip_position(&fit.config))
                 })
-                .collect::<Option<_>>()?,
+                .collect::<Result<_, _>>()?,
             Model::Statics(loads) => {
                 use rayon::prelude::*;
-                let rod = Rod::from_robot(&robot).ok()?;
+                let rod = Rod::from_robot(&robot).map_err(|_| SampleFailure {
+                    row: None,
+                    reason: "the robot has no valid backbone for the statics",
+                })?;
                 let options = StaticsOptions::default();
                 self.rows
                     .par_iter()
                     .map(|&row| {
                         let d = robot
                             .tendon_displacements_from_servo_angles(angles(row))
-                            .ok()?;
+                            .map_err(|_| refused(row))?;
                         let start = warm.get(row);
                         let r = rod
                             .solve_displacements(&d, loads, start.as_ref(), &options)
-                            .ok()?;
+                            .map_err(|_| refused(row))?;
                         if !r.converged() {
-                            return None;
+                            return Err(SampleFailure {
+                                row: Some(row),
+                                reason: match r.status {
+                                    crate::StaticsStatus::NonFinite => {
+                                        "its statics solve left finite numbers (status non-finite)"
+                                    }
+                                    crate::StaticsStatus::Stalled => {
+                                        "its statics solve stalled (no equilibrium found)"
+                                    }
+                                    _ => "its statics solve ran out of iterations",
+                                },
+                            });
                         }
                         let tip = r.tip_mm;
                         warm.set(row, r);
-                        Some(tip)
+                        Ok(tip)
                     })
-                    .collect::<Option<_>>()?
+                    .collect::<Result<_, _>>()?
             }
         };
         self.rows
@@ -423,7 +462,14 @@ impl Samples<'_> {
             .zip(tips)
             .map(|(&row, tip)| {
                 let e = rotation * tip + shift - self.tips[row];
-                e.iter().all(|v| v.is_finite()).then_some(e)
+                if e.iter().all(|v| v.is_finite()) {
+                    Ok(e)
+                } else {
+                    Err(SampleFailure {
+                        row: Some(row),
+                        reason: "its model tip is not finite",
+                    })
+                }
             })
             .collect()
     }
@@ -467,16 +513,104 @@ const UNIDENTIFIABLE_COMPONENT: f64 = 0.3;
 /// A direction this much along one parameter is that parameter alone.
 const ALONE_COMPONENT: f64 = 0.95;
 
+/// A column this small against the largest (scaled by the weights) has no effect on the data.
+const NO_EFFECT_SHARE: f64 = 1e-9;
+
 /// Median tip error of 3-D Gaussian noise of σ per axis, in σ (the Maxwell distribution's).
 const MAXWELL_MEDIAN: f64 = 1.538;
 
 /// Outliers lie beyond this many robust σ.
 const OUTLIER_SIGMAS: f64 = 4.0;
 
+/// The least measurement noise (mm per axis) assumed when deciding what the data determine:
+/// exact synthetic data would otherwise make any parameter look determined (σ → 0).
+const NOISE_FLOOR_MM: f64 = 0.01;
+
+/// A parameter whose standard deviation (with at least the noise floor) is above this share
+/// of its scale ([`Group::scale`]) is not determined by the data: it stays nominal.
+const DETERMINED_SHARE: f64 = 0.1;
+
+/// Levenberg–Marquardt: the first damping, its change after a step that lowers the cost
+/// (divided) or one that does not (multiplied), its floor, the trial steps per iteration, and
+/// the least relative gain of the cost that counts as progress.
+const LM_FIRST_DAMPING: f64 = 1e-3;
+const LM_DAMPING_DOWN: f64 = 3.0;
+const LM_DAMPING_UP: f64 = 4.0;
+const LM_LEAST_DAMPING: f64 = 1e-12;
+const LM_TRIALS: usize = 12;
+const LM_LEAST_GAIN: f64 = 1e-14;
+
+/// Measured tips that spread this many times the model's look like another unit than mm.
+const UNIT_RATIOS: [(f64, &str); 4] = [
+    (1e-3, "metres"),
+    (1e-1, "centimetres"),
+    (1.0 / 25.4, "inches"),
+    (1e3, "micrometres"),
+];
+
+impl Group {
+    /// The size against which a parameter's standard deviation says whether the data
+    /// determine it: the nominal value for sizes and stiffnesses, 1 rad for angles, 50° for
+    /// servo offsets, 100 mm for the base pose's translation.
+    fn scale(self, index: usize, nominal: f64) -> f64 {
+        match self {
+            Group::LengthMm
+            | Group::TendonRadiusMm
+            | Group::PulleyRadiusMm
+            | Group::PulleyRadiusMmPerTendon
+            | Group::BendingStiffness => nominal.abs(),
+            Group::HoleAngleOffsetRad => 1.0,
+            Group::ServoOffsetDeg => 50.0,
+            Group::BasePose if index < 3 => 1.0,
+            Group::BasePose => 100.0,
+        }
+    }
+}
+
+/// How a calibration ended.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CalibrationStatus {
+    /// The fit stopped improving, and its RMS error is within
+    /// [`CalibrationOptions::max_rms_mm`].
+    Converged,
+    /// The iterations ran out first.
+    MaxIterations,
+    /// The progress callback stopped it.
+    Interrupted,
+    /// The fit settled, but its RMS error is above [`CalibrationOptions::max_rms_mm`]: the
+    /// model cannot explain the data (tips in another unit, a wrong robot, model or frame); a
+    /// warning says which is likely. Not an answer to write into a robot file.
+    PoorFit,
+}
+
+impl CalibrationStatus {
+    /// `"converged"`, `"max-iterations"`, `"interrupted"` or `"poor-fit"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::MaxIterations => "max-iterations",
+            Self::Interrupted => "interrupted",
+            Self::PoorFit => "poor-fit",
+        }
+    }
+}
+
+impl<const N: usize> Calibration<N> {
+    /// True when the fit converged within [`CalibrationOptions::max_rms_mm`]: the only
+    /// calibration to write into a robot file.
+    pub fn converged(&self) -> bool {
+        self.status == CalibrationStatus::Converged
+    }
+}
+
 /// Fits `options.groups` of `robot` to samples of commanded servo angles (`servo_angles_deg`,
 /// row-major, `n_tendons` per sample, deg) and measured tips (`tips_mm`, mm, the tracker's
-/// frame). Rows with values that are not finite are skipped and counted. Too few samples for
-/// the parameters, a group asked for twice, or bad options are errors that say what is needed.
+/// frame). Rows with values that are not finite are skipped and counted. Too few distinct
+/// samples for the parameters, a group asked for twice, or bad options are errors that say
+/// what is needed. What the data cannot determine stays at its nominal value with an infinite
+/// standard deviation, named in a warning; a fit the model cannot explain is
+/// [`CalibrationStatus::PoorFit`], not converged.
 ///
 /// # Examples
 /// ```
@@ -495,6 +629,7 @@ const OUTLIER_SIGMAS: f64 = 4.0;
 /// }
 /// let options = CalibrationOptions { groups: vec![Group::PulleyRadiusMm], ..Default::default() };
 /// let fit = calibrate(&nominal, &angles, &tips, &options)?;
+/// assert!(fit.converged());
 /// assert!((fit.parameters[0].value - 26.52).abs() < 1e-6);
 /// assert!(fit.rms_mm < 1e-6 && fit.rms_mm_before > 1.0);
 /// # Ok::<(), contikin::Error>(())
@@ -508,239 +643,434 @@ pub fn calibrate<const N: usize>(
     calibrate_with_progress(robot, servo_angles_deg, tips_mm, options, |_, _| true)
 }
 
-/// [`calibrate`], calling `progress(iteration, rms_mm)` before each Levenberg–Marquardt
-/// iteration with the RMS tip error so far (mm, every fitted sample); returning false stops
-/// the fit there (the answer so far is returned, as after the last iteration).
-pub fn calibrate_with_progress<const N: usize>(
-    robot: &Robot<N>,
-    servo_angles_deg: &[f64],
-    tips_mm: &[Vector3<f64>],
-    options: &CalibrationOptions,
-    mut progress: impl FnMut(u32, f64) -> bool,
-) -> Result<Calibration<N>, Error> {
-    let width = robot.n_tendons();
-    if servo_angles_deg.len() != tips_mm.len() * width {
-        return Err(Error::WrongLength {
-            what: "servo angles (n_tendons per measured tip)",
-            expected: tips_mm.len() * width,
-            found: servo_angles_deg.len(),
-        });
-    }
-    if !(options.loss_scale_mm.is_finite() && options.loss_scale_mm > 0.0) {
-        return Err(Error::PathInput {
-            what: "calibration options",
-            reason: "loss_scale_mm must be finite and > 0 (mm)",
-            value: options.loss_scale_mm,
-        });
-    }
-    if !(0.0..=0.9).contains(&options.holdout) {
-        return Err(Error::PathInput {
-            what: "calibration options",
-            reason: "holdout is a share of the samples, 0 to 0.9",
-            value: options.holdout,
-        });
-    }
-    let mut groups = options.groups.clone();
-    groups.sort_unstable();
-    if groups.windows(2).any(|w| w[0] == w[1]) {
-        return Err(Error::Calibration {
-            reason: "a parameter group is asked for twice",
-        });
-    }
-    if groups.contains(&Group::PulleyRadiusMm) && groups.contains(&Group::PulleyRadiusMmPerTendon) {
-        return Err(Error::Calibration {
-            reason: "fit \"pulley_radius_mm\" (one for all) or \"pulley_radius_mm/tendon\", not both",
-        });
-    }
-    if groups.contains(&Group::BendingStiffness) && options.model == Model::ConstantCurvature {
-        return Err(Error::Calibration {
-            reason: "\"bending_stiffness\" is a parameter of the load-aware model (model \"statics\")",
-        });
-    }
-    if let Model::Statics(_) = options.model {
-        // The backbone's own error says which parameters are missing.
-        Rod::from_robot(robot)?;
-    }
-    let warm = Warm::new(tips_mm.len());
-    let layout: Layout = options
-        .groups
-        .iter()
-        .flat_map(|&g| (0..g.count(robot)).map(move |i| (g, i)))
-        .collect();
-    let p = layout.len();
-    let nominal = RobotDescription::from(robot.clone());
-    if groups.contains(&Group::BendingStiffness) {
-        for k in 0..N {
-            backbone_of(&nominal, k)?;
+/// The fitting problem: the parameter layout and nominal values, the samples split into
+/// fitted and held out, the model.
+struct Problem<'a> {
+    nominal: RobotDescription,
+    layout: Layout,
+    x0: Vec<f64>,
+    fitted: Samples<'a>,
+    held_rows: Vec<usize>,
+    finite: Vec<usize>,
+    options: &'a CalibrationOptions,
+    warm: Warm,
+}
+
+impl<'a> Problem<'a> {
+    /// Checks the options and data, and lays the parameters out.
+    fn new<const N: usize>(
+        robot: &Robot<N>,
+        servo_angles_deg: &'a [f64],
+        tips_mm: &'a [Vector3<f64>],
+        options: &'a CalibrationOptions,
+    ) -> Result<Self, Error> {
+        let width = robot.n_tendons();
+        if servo_angles_deg.len() != tips_mm.len() * width {
+            return Err(Error::WrongLength {
+                what: "servo angles (n_tendons per measured tip)",
+                expected: tips_mm.len() * width,
+                found: servo_angles_deg.len(),
+            });
         }
-    }
-    // Rows with every value finite, split into fitted and held out (evenly spread).
-    let finite: Vec<usize> = (0..tips_mm.len())
-        .filter(|&r| {
-            tips_mm[r].iter().all(|v| v.is_finite())
-                && servo_angles_deg[r * width..(r + 1) * width]
-                    .iter()
-                    .all(|v| v.is_finite())
+        for (name, value, min, max) in [
+            ("loss_scale_mm", options.loss_scale_mm, 1e-9, 1e9),
+            ("holdout", options.holdout, 0.0, 0.9),
+            ("max_rms_mm", options.max_rms_mm, 1e-9, 1e9),
+        ] {
+            if !(value >= min && value <= max) {
+                return Err(Error::BadOption {
+                    name,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        let mut groups = options.groups.clone();
+        groups.sort_unstable();
+        if groups.windows(2).any(|w| w[0] == w[1]) {
+            return Err(Error::Calibration {
+                reason: "a parameter group is asked for twice",
+            });
+        }
+        if groups.contains(&Group::PulleyRadiusMm)
+            && groups.contains(&Group::PulleyRadiusMmPerTendon)
+        {
+            return Err(Error::Calibration {
+                reason: "fit \"pulley_radius_mm\" (one for all) or \"pulley_radius_mm/tendon\", not both",
+            });
+        }
+        if groups.contains(&Group::BendingStiffness) && options.model == Model::ConstantCurvature {
+            return Err(Error::Calibration {
+                reason: "\"bending_stiffness\" is a parameter of the load-aware model (model \"statics\")",
+            });
+        }
+        if let Model::Statics(_) = options.model {
+            // The backbone's own error says which parameters are missing.
+            Rod::from_robot(robot)?;
+        }
+        let layout: Layout = options
+            .groups
+            .iter()
+            .flat_map(|&g| (0..g.count(robot)).map(move |i| (g, i)))
+            .collect();
+        let nominal = RobotDescription::from(robot.clone());
+        if groups.contains(&Group::BendingStiffness) {
+            for k in 0..N {
+                backbone_of(&nominal, k)?;
+            }
+        }
+        // Rows with every value finite, split into fitted and held out (evenly spread).
+        let finite: Vec<usize> = (0..tips_mm.len())
+            .filter(|&r| {
+                tips_mm[r].iter().all(|v| v.is_finite())
+                    && servo_angles_deg[r * width..(r + 1) * width]
+                        .iter()
+                        .all(|v| v.is_finite())
+            })
+            .collect();
+        let (mut fit_rows, mut held_rows) = (Vec::new(), Vec::new());
+        for (k, &row) in finite.iter().enumerate() {
+            let h = options.holdout;
+            if ((k + 1) as f64 * h).floor() > (k as f64 * h).floor() {
+                held_rows.push(row);
+            } else {
+                fit_rows.push(row);
+            }
+        }
+        // Repeats of one sample add no information: count the distinct servo-angle sets.
+        let mut distinct: Vec<&[f64]> = fit_rows
+            .iter()
+            .map(|&r| &servo_angles_deg[r * width..(r + 1) * width])
+            .collect();
+        distinct.sort_by(|a, b| {
+            a.iter()
+                .zip(b.iter())
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or(core::cmp::Ordering::Equal)
+        });
+        distinct.dedup();
+        let p = layout.len();
+        let needed = p / 3 + 2;
+        if distinct.len() < needed {
+            return Err(Error::TooFewSamples {
+                parameters: p,
+                needed,
+                found: distinct.len(),
+            });
+        }
+        let x0 = nominal_values(&nominal, &layout);
+        Ok(Self {
+            nominal,
+            layout,
+            x0,
+            fitted: Samples {
+                rows: fit_rows,
+                angles: servo_angles_deg,
+                tips: tips_mm,
+                width,
+            },
+            held_rows,
+            finite,
+            options,
+            warm: Warm::new(tips_mm.len()),
         })
-        .collect();
-    let skipped = tips_mm.len() - finite.len();
-    let (mut fit_rows, mut held_rows) = (Vec::new(), Vec::new());
-    for (k, &row) in finite.iter().enumerate() {
-        let h = options.holdout;
-        if ((k + 1) as f64 * h).floor() > (k as f64 * h).floor() {
-            held_rows.push(row);
-        } else {
-            fit_rows.push(row);
-        }
     }
-    let needed = p / 3 + 2;
-    if fit_rows.len() < needed {
-        return Err(Error::TooFewSamples {
-            parameters: p,
-            needed,
-            found: fit_rows.len(),
-        });
+
+    /// The fitted samples' tip errors under `x`, or the error that says which sample the
+    /// model has no tip for.
+    fn errors<const N: usize>(&self, x: &[f64]) -> Result<Vec<Vector3<f64>>, Error> {
+        self.errors_of::<N>(&self.fitted, x)
     }
-    let fitted = Samples {
-        rows: fit_rows,
-        angles: servo_angles_deg,
-        tips: tips_mm,
-        width,
-    };
-    let x0 = nominal_values(&nominal, &layout);
-    let start = fitted
-        .errors::<N>(&nominal, &layout, &x0, &options.model, &warm)
-        .ok_or(Error::Calibration {
-            reason: "the nominal robot refuses some of the servo angles (outside their range?), or, with the statics, has no backbone or a solve failed",
-        })?;
-    let rms_mm_before = rms(&start);
-    let m = fitted.rows.len();
-    let scale = options.loss_scale_mm;
-    let weights = |errors: &[Vector3<f64>]| -> Vec<f64> {
-        errors
-            .iter()
-            .map(|e| options.loss.weight(e.norm(), scale))
-            .collect()
-    };
-    let cost = |errors: &[Vector3<f64>], w: &[f64]| -> f64 {
-        errors
-            .iter()
-            .zip(w)
-            .map(|(e, w)| w * e.norm_squared())
-            .sum()
-    };
-    let jacobian = |x: &[f64], at: &[Vector3<f64>]| -> DMatrix<f64> {
-        let mut j = DMatrix::zeros(3 * m, p);
-        for c in 0..p {
-            let mut xc = x.to_vec();
-            let h = FD_STEP * (1.0 + x[c].abs());
-            xc[c] += h;
-            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &xc, &options.model, &warm) {
-                for (s, (a, b)) in e.iter().zip(at).enumerate() {
-                    for k in 0..3 {
-                        j[(3 * s + k, c)] = (a[k] - b[k]) / h;
-                    }
-                }
-            }
-        }
-        j
-    };
-    // The weighted Jacobian with its columns scaled to unit length (a zero column stays zero):
-    // Levenberg–Marquardt steps in these coordinates never move a direction the data do not
-    // see, so such a combination stays at its nominal value.
-    let weighted = |x: &[f64], errors: &[Vector3<f64>], w: &[f64]| {
-        let mut j = jacobian(x, errors);
-        let mut r = DVector::zeros(3 * m);
-        for s in 0..m {
-            let sw = w[s].sqrt();
-            for k in 0..3 {
-                r[3 * s + k] = errors[s][k] * sw;
-                for c in 0..p {
-                    j[(3 * s + k, c)] *= sw;
-                }
-            }
-        }
-        let norms: Vec<f64> = (0..p).map(|c| j.column(c).norm()).collect();
-        for (c, n) in norms.iter().enumerate() {
-            if *n > 0.0 {
-                j.column_mut(c).scale_mut(1.0 / n);
-            }
-        }
-        (j, r, norms)
-    };
-    let mut x = x0.clone();
-    let mut errors = start;
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    while iterations < options.max_iterations {
-        if !progress(iterations, rms(&errors)) {
-            break;
-        }
-        iterations += 1;
-        let w = weights(&errors);
-        let current = cost(&errors, &w);
-        let (js, r, norms) = weighted(&x, &errors, &w);
-        let jtj = js.transpose() * &js;
-        let g = js.transpose() * &r;
-        let mut improved = false;
-        for _ in 0..12 {
-            let a = &jtj + DMatrix::identity(p, p) * lambda;
-            let Some(z) = a.cholesky().map(|ch| ch.solve(&(-&g))) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let step: Vec<f64> = (0..p)
-                .map(|c| if norms[c] > 0.0 { z[c] / norms[c] } else { 0.0 })
-                .collect();
-            let trial: Vec<f64> = x.iter().zip(&step).map(|(a, b)| a + b).collect();
-            if let Some(e) = fitted.errors::<N>(&nominal, &layout, &trial, &options.model, &warm) {
-                let c = cost(&e, &w);
-                if c < current {
-                    let relative = (current - c) / current.max(f64::MIN_POSITIVE);
-                    x = trial;
-                    errors = e;
-                    lambda = (lambda / 3.0).max(1e-12);
-                    improved = relative > 1e-14;
-                    break;
-                }
-            }
-            lambda *= 4.0;
-        }
-        if !improved {
-            break;
-        }
+
+    fn errors_of<const N: usize>(
+        &self,
+        samples: &Samples<'_>,
+        x: &[f64],
+    ) -> Result<Vec<Vector3<f64>>, Error> {
+        samples
+            .errors::<N>(
+                &self.nominal,
+                &self.layout,
+                x,
+                &self.options.model,
+                &self.warm,
+            )
+            .map_err(|f| match f.row {
+                Some(row) => Error::CalibrationSample {
+                    row,
+                    reason: f.reason,
+                },
+                None => Error::Calibration { reason: f.reason },
+            })
     }
-    // Statistics at the answer: the residual variance, the directions the data do not
-    // determine, and the covariance σ²·(JᵀWJ)⁺ of the rest (in the scaled coordinates).
-    let w = weights(&errors);
-    let (js, _, norms) = weighted(&x, &errors, &w);
-    let dof = (3 * m).saturating_sub(p).max(1);
-    let variance = cost(&errors, &w) / dof as f64;
-    let largest = norms.iter().copied().fold(0.0, f64::max);
-    let mut warnings = Vec::new();
-    let name = |c: usize| {
+
+    /// The name of parameter `c`, e.g. `"servo_offset_deg[2]"`.
+    fn name(&self, c: usize) -> String {
         FittedParameter {
-            group: layout[c].0,
-            index: layout[c].1,
+            group: self.layout[c].0,
+            index: self.layout[c].1,
             nominal: 0.0,
             value: 0.0,
             std: 0.0,
         }
         .name()
-    };
-    let mut blind = vec![false; p];
-    for c in 0..p {
-        if norms[c] <= 1e-9 * largest.max(f64::MIN_POSITIVE) {
+    }
+
+    /// Parameters the samples cannot show at all, whatever the values: a servo's own pulley
+    /// radius when its offset is fitted too and the servo never moves (only their product
+    /// reaches the tendon). Each with its warning.
+    fn unexcited(&self) -> Vec<(usize, String)> {
+        let fits_offsets = self.options.groups.contains(&Group::ServoOffsetDeg);
+        let s = &self.fitted;
+        (0..self.layout.len())
+            .filter_map(|c| {
+                let (group, tendon) = self.layout[c];
+                if group != Group::PulleyRadiusMmPerTendon || !fits_offsets {
+                    return None;
+                }
+                let mut angles = s.rows.iter().map(|&r| s.angles[r * s.width + tendon]);
+                let first = angles.next()?;
+                angles.all(|a| a == first).then(|| {
+                    (
+                        c,
+                        format!(
+                            "{} cannot be told from servo_offset_deg[{tendon}]: servo {} stays at {first} deg in every sample (move it to fit both); left at its nominal value, not fitted",
+                            self.name(c),
+                            tendon + 1
+                        ),
+                    )
+                })
+            })
+            .collect()
+    }
+}
+
+/// The weights of the robust loss, 0 for the rows in `outlier`.
+fn loss_weights(
+    options: &CalibrationOptions,
+    errors: &[Vector3<f64>],
+    outlier: &[bool],
+) -> Vec<f64> {
+    errors
+        .iter()
+        .zip(outlier)
+        .map(|(e, &out)| {
+            if out {
+                0.0
+            } else {
+                options.loss.weight(e.norm(), options.loss_scale_mm)
+            }
+        })
+        .collect()
+}
+
+fn weighted_cost(errors: &[Vector3<f64>], w: &[f64]) -> f64 {
+    errors
+        .iter()
+        .zip(w)
+        .map(|(e, w)| w * e.norm_squared())
+        .sum()
+}
+
+/// The weighted Jacobian of the tip errors in the free parameters, its columns scaled to unit
+/// length (a zero column stays zero), the weighted residual, and the column norms. A held
+/// parameter's column is zero. A perturbed solve that fails is tried the other way; failing
+/// both ways is an error, never a column of zeros.
+fn weighted_jacobian<const N: usize>(
+    problem: &Problem<'_>,
+    x: &[f64],
+    at: &[Vector3<f64>],
+    w: &[f64],
+    held: &[bool],
+) -> Result<(DMatrix<f64>, DVector<f64>, Vec<f64>), Error> {
+    let m = at.len();
+    let p = x.len();
+    let mut j = DMatrix::zeros(3 * m, p);
+    for c in (0..p).filter(|&c| !held[c]) {
+        let h = FD_STEP * (1.0 + x[c].abs());
+        let mut column = None;
+        for step in [h, -h] {
+            let mut xc = x.to_vec();
+            xc[c] += step;
+            if let Ok(e) = problem.errors::<N>(&xc) {
+                column = Some((e, step));
+                break;
+            }
+        }
+        let Some((e, step)) = column else {
+            let (group, index) = problem.layout[c];
+            return Err(Error::CalibrationDerivative {
+                group: group.as_str(),
+                index,
+            });
+        };
+        for (s, (a, b)) in e.iter().zip(at).enumerate() {
+            for k in 0..3 {
+                j[(3 * s + k, c)] = (a[k] - b[k]) / step;
+            }
+        }
+    }
+    let mut r = DVector::zeros(3 * m);
+    for s in 0..m {
+        let sw = w[s].sqrt();
+        for k in 0..3 {
+            r[3 * s + k] = at[s][k] * sw;
+            for c in 0..p {
+                j[(3 * s + k, c)] *= sw;
+            }
+        }
+    }
+    let norms: Vec<f64> = (0..p).map(|c| j.column(c).norm()).collect();
+    for (c, n) in norms.iter().enumerate() {
+        if *n > 0.0 {
+            j.column_mut(c).scale_mut(1.0 / n);
+        }
+    }
+    Ok((j, r, norms))
+}
+
+/// How a Levenberg–Marquardt run ended.
+#[derive(Clone, Copy, PartialEq)]
+enum LmStop {
+    Settled,
+    OutOfIterations,
+    Interrupted,
+}
+
+/// Levenberg–Marquardt on the free parameters from `x` (iteratively reweighted for the robust
+/// loss), counting into `iterations` up to the options' budget. Steps are taken in the
+/// column-scaled coordinates, so that a direction the data do not see does not move.
+fn levenberg_marquardt<const N: usize>(
+    problem: &Problem<'_>,
+    mut x: Vec<f64>,
+    held: &[bool],
+    iterations: &mut u32,
+    progress: &mut impl FnMut(u32, f64) -> bool,
+) -> Result<(Vec<f64>, Vec<Vector3<f64>>, LmStop), Error> {
+    let options = problem.options;
+    let p = x.len();
+    let mut errors = problem.errors::<N>(&x)?;
+    let none = vec![false; errors.len()];
+    let mut lambda = LM_FIRST_DAMPING;
+    loop {
+        if *iterations >= options.max_iterations {
+            return Ok((x, errors, LmStop::OutOfIterations));
+        }
+        if !progress(*iterations, rms(&errors)) {
+            return Ok((x, errors, LmStop::Interrupted));
+        }
+        *iterations += 1;
+        let w = loss_weights(options, &errors, &none);
+        let current = weighted_cost(&errors, &w);
+        let (js, r, norms) = weighted_jacobian::<N>(problem, &x, &errors, &w, held)?;
+        let jtj = js.transpose() * &js;
+        let g = js.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..LM_TRIALS {
+            let a = &jtj + DMatrix::identity(p, p) * lambda;
+            let Some(z) = a.cholesky().map(|ch| ch.solve(&(-&g))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let trial: Vec<f64> = (0..p)
+                .map(|c| {
+                    if norms[c] > 0.0 && !held[c] {
+                        x[c] + z[c] / norms[c]
+                    } else {
+                        x[c]
+                    }
+                })
+                .collect();
+            // A trial the model has no tip for is a step too far, like one that costs more.
+            if let Ok(e) = problem.errors::<N>(&trial) {
+                let c = weighted_cost(&e, &w);
+                if c < current {
+                    let relative = (current - c) / current.max(f64::MIN_POSITIVE);
+                    x = trial;
+                    errors = e;
+                    lambda = (lambda / LM_DAMPING_DOWN).max(LM_LEAST_DAMPING);
+                    improved = relative > LM_LEAST_GAIN;
+                    break;
+                }
+            }
+            lambda *= LM_DAMPING_UP;
+        }
+        if !improved {
+            return Ok((x, errors, LmStop::Settled));
+        }
+    }
+}
+
+/// What the data determine at an answer.
+struct Identifiability {
+    /// Each parameter's standard deviation (inf for held ones), from the inliers.
+    std: Vec<f64>,
+    /// Parameters found not determined here, to hold at nominal and fit again without.
+    newly_held: Vec<(usize, String)>,
+    /// Directions (raw parameter coordinates) of combinations the data do not determine,
+    /// each with its warning.
+    combinations: Vec<(Vec<f64>, String)>,
+}
+
+/// The rows of `errors` beyond [`OUTLIER_SIGMAS`] robust standard deviations.
+fn outlier_flags(errors: &[Vector3<f64>]) -> (Vec<bool>, f64) {
+    let mut sizes: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
+    sizes.sort_by(f64::total_cmp);
+    let sigma = sizes.get(sizes.len() / 2).copied().unwrap_or(0.0) / MAXWELL_MEDIAN;
+    let flags = errors
+        .iter()
+        .map(|e| e.norm() > OUTLIER_SIGMAS * sigma && e.norm() > 1e-9)
+        .collect();
+    (flags, sigma)
+}
+
+/// The covariance of the free parameters at `x` from the inliers' residuals, and what the
+/// data do not determine: a parameter with no effect, a direction of the normal matrix below
+/// [`UNIDENTIFIABLE_SHARE`] that is one parameter alone, or a parameter whose deviation
+/// (with at least [`NOISE_FLOOR_MM`] of noise) is above [`DETERMINED_SHARE`] of its scale, is
+/// to be held; a weak direction of several is a combination.
+fn identifiability<const N: usize>(
+    problem: &Problem<'_>,
+    x: &[f64],
+    errors: &[Vector3<f64>],
+    held: &[bool],
+) -> Result<Identifiability, Error> {
+    let p = x.len();
+    let (outlier, _) = outlier_flags(errors);
+    // Weights of mean 1 over the inliers: the variance is then in mm², comparable with the
+    // noise floor, whatever the loss scale (the deviations do not depend on it).
+    let mut w = loss_weights(problem.options, errors, &outlier);
+    let mean = w.iter().sum::<f64>() / w.iter().filter(|v| **v > 0.0).count().max(1) as f64;
+    if mean > 0.0 {
+        w.iter_mut().for_each(|v| *v /= mean);
+    }
+    let (js, _, norms) = weighted_jacobian::<N>(problem, x, errors, &w, held)?;
+    let inliers = outlier.iter().filter(|o| !**o).count();
+    let free = held.iter().filter(|h| !**h).count();
+    let dof = (3 * inliers).saturating_sub(free).max(1);
+    let variance = weighted_cost(errors, &w) / dof as f64;
+    let decision_variance = variance.max(NOISE_FLOOR_MM * NOISE_FLOOR_MM);
+    let largest = norms.iter().copied().fold(0.0, f64::max);
+    let mut newly_held = Vec::new();
+    let mut blind = held.to_vec();
+    for c in (0..p).filter(|&c| !held[c]) {
+        if norms[c] <= NO_EFFECT_SHARE * largest.max(f64::MIN_POSITIVE) {
             blind[c] = true;
-            warnings.push(format!(
-                "{} has no effect on these data: left at its nominal value, not fitted",
-                name(c)
+            newly_held.push((
+                c,
+                format!(
+                    "{} has no effect on these data: left at its nominal value, not fitted",
+                    problem.name(c)
+                ),
             ));
         }
     }
     let eigen = (js.transpose() * &js).symmetric_eigen();
     let top = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
     let mut std2 = vec![0.0; p];
+    let mut combinations = Vec::new();
     for (k, &value) in eigen.eigenvalues.iter().enumerate() {
         let direction = eigen.eigenvectors.column(k);
         if value > UNIDENTIFIABLE_SHARE * top {
@@ -756,60 +1086,193 @@ pub fn calibrate_with_progress<const N: usize>(
             [] => {}
             [one] if direction[*one].abs() > ALONE_COMPONENT => {
                 blind[*one] = true;
-                warnings.push(format!(
-                    "{} is not determined by these data: its value is not confident",
-                    name(*one)
+                newly_held.push((
+                    *one,
+                    format!(
+                        "{} is not determined by these data: left at its nominal value, not fitted",
+                        problem.name(*one)
+                    ),
                 ));
             }
-            many => warnings.push(format!(
-                "{} move the tips alike in one combination, which these data do not determine \
-                 (it stays at its nominal value; the deviations are those of the rest)",
-                many.iter().map(|&c| name(c)).collect::<Vec<_>>().join(", ")
-            )),
+            many => {
+                // Back to the parameters' own units: the scaled direction over the norms.
+                let raw: Vec<f64> = (0..p)
+                    .map(|c| {
+                        if blind[c] || norms[c] == 0.0 {
+                            0.0
+                        } else {
+                            direction[c] / norms[c]
+                        }
+                    })
+                    .collect();
+                combinations.push((
+                    raw,
+                    format!(
+                        "{} move the tips alike in one combination, which these data do not determine: that combination stays at its nominal value (the deviations are those of the rest)",
+                        many.iter().map(|&c| problem.name(c)).collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
         }
+    }
+    let mut std = vec![f64::INFINITY; p];
+    let seen: Vec<usize> = (0..p).filter(|&c| !blind[c]).collect();
+    for c in seen {
+        std[c] = (variance * std2[c]).sqrt() / norms[c];
+        let at_floor = (decision_variance * std2[c]).sqrt() / norms[c];
+        let (group, index) = problem.layout[c];
+        let scale = group.scale(index, problem.x0[c]);
+        if !(at_floor <= DETERMINED_SHARE * scale) {
+            blind[c] = true;
+            newly_held.push((
+                c,
+                format!(
+                    "{} is not determined by these data (its deviation would be {}, more than {} % of {}): left at its nominal value, not fitted",
+                    problem.name(c),
+                    crate::text::G(at_floor),
+                    DETERMINED_SHARE * 100.0,
+                    crate::text::G(scale)
+                ),
+            ));
+        }
+    }
+    Ok(Identifiability {
+        std,
+        newly_held,
+        combinations,
+    })
+}
+
+/// Why the fit cannot explain the data: the measured tips' spread against the model's (a
+/// unit), or else the model.
+fn poor_fit_warning(
+    rms_mm: f64,
+    max_rms_mm: f64,
+    measured: &[Vector3<f64>],
+    model: &[Vector3<f64>],
+) -> String {
+    let spread = |p: &[Vector3<f64>]| {
+        let mean = p.iter().fold(Vector3::zeros(), |a, b| a + b) / p.len().max(1) as f64;
+        rms(&p.iter().map(|q| q - mean).collect::<Vec<_>>())
+    };
+    let ratio = spread(measured) / spread(model);
+    let cause = UNIT_RATIOS
+        .iter()
+        .find(|(r, _)| (ratio / r).ln().abs() < 1.5f64.ln())
+        .map_or_else(
+            || "the model cannot explain the data: a wrong robot file, model or tracker frame (fit base_pose?), or the wrong groups".to_string(),
+            |(_, unit)| {
+                format!(
+                    "the measured tips spread {}x as far as the model's: are they in {unit}, not mm?",
+                    crate::text::G(ratio)
+                )
+            },
+        );
+    format!(
+        "the fit's RMS tip error is {} mm, above max_rms_mm = {} mm: {cause}; not converged, not a calibration to use",
+        crate::text::G(rms_mm),
+        crate::text::G(max_rms_mm)
+    )
+}
+
+/// [`calibrate`], calling `progress(iteration, rms_mm)` before each Levenberg–Marquardt
+/// iteration with the RMS tip error so far (mm, every fitted sample); returning false stops
+/// the fit there (the answer so far is returned, [`CalibrationStatus::Interrupted`]).
+///
+/// The fit runs again without a parameter found not determined (held at its nominal value),
+/// until every free one is; the iterations of every run count against
+/// [`CalibrationOptions::max_iterations`].
+pub fn calibrate_with_progress<const N: usize>(
+    robot: &Robot<N>,
+    servo_angles_deg: &[f64],
+    tips_mm: &[Vector3<f64>],
+    options: &CalibrationOptions,
+    mut progress: impl FnMut(u32, f64) -> bool,
+) -> Result<Calibration<N>, Error> {
+    let problem = Problem::new(robot, servo_angles_deg, tips_mm, options)?;
+    let p = problem.layout.len();
+    let x0 = problem.x0.clone();
+    let start = problem.errors::<N>(&x0)?;
+    let rms_mm_before = rms(&start);
+    let mut held = vec![false; p];
+    let mut warnings = Vec::new();
+    for (c, warning) in problem.unexcited() {
+        held[c] = true;
+        warnings.push(warning);
+    }
+    let mut iterations = 0;
+    let mut x = x0.clone();
+    let (errors, stop, analysis) = loop {
+        let (fitted, errors, stop) =
+            levenberg_marquardt::<N>(&problem, x, &held, &mut iterations, &mut progress)?;
+        x = fitted;
+        let analysis = identifiability::<N>(&problem, &x, &errors, &held)?;
+        if analysis.newly_held.is_empty() || stop == LmStop::Interrupted {
+            break (errors, stop, analysis);
+        }
+        for (c, warning) in &analysis.newly_held {
+            held[*c] = true;
+            x[*c] = x0[*c];
+            warnings.push(warning.clone());
+        }
+    };
+    let _ = errors;
+    // A combination the data do not determine stays where it started: the change from the
+    // nominal values less its part in the span of those directions (least squares, all at
+    // once: the directions need not be orthogonal in the parameters' own units).
+    if !analysis.combinations.is_empty() {
+        let k = analysis.combinations.len();
+        let u = DMatrix::from_fn(p, k, |c, j| analysis.combinations[j].0[c]);
+        let change = DVector::from_fn(p, |c, _| x[c] - x0[c]);
+        if let Some(coefficients) = (u.transpose() * &u)
+            .cholesky()
+            .map(|ch| ch.solve(&(u.transpose() * &change)))
+        {
+            let along = &u * coefficients;
+            for c in 0..p {
+                x[c] -= along[c];
+            }
+        }
+        warnings.extend(analysis.combinations.iter().map(|(_, w)| w.clone()));
     }
     let std: Vec<f64> = (0..p)
         .map(|c| {
-            if blind[c] {
+            if held[c] {
                 f64::INFINITY
             } else {
-                (variance * std2[c]).sqrt() / norms[c]
+                analysis.std[c]
             }
         })
         .collect();
-    let (calibrated, rotation, shift) = apply::<N>(&nominal, &layout, &x)?;
+    let (calibrated, rotation, shift) = apply::<N>(&problem.nominal, &problem.layout, &x)?;
     // Every finite row's error with the answer, the held-out RMS, and the outliers.
     let all = Samples {
-        rows: finite.clone(),
+        rows: problem.finite.clone(),
         angles: servo_angles_deg,
         tips: tips_mm,
-        width,
+        width: robot.n_tendons(),
     };
-    let final_errors = all
-        .errors::<N>(&nominal, &layout, &x, &options.model, &warm)
-        .ok_or(Error::Calibration {
-            reason: "the calibrated robot refuses some of the servo angles",
-        })?;
+    let final_errors = problem.errors_of::<N>(&all, &x)?;
     let mut residuals_mm = vec![None; tips_mm.len()];
-    for (&row, e) in finite.iter().zip(&final_errors) {
+    for (&row, e) in problem.finite.iter().zip(&final_errors) {
         residuals_mm[row] = Some(*e);
     }
     let mut residuals_mm_before = vec![None; tips_mm.len()];
-    if let Some(before) = all.errors::<N>(&nominal, &layout, &x0, &options.model, &warm) {
-        for (&row, e) in finite.iter().zip(&before) {
+    if let Ok(before) = problem.errors_of::<N>(&all, &x0) {
+        for (&row, e) in problem.finite.iter().zip(&before) {
             residuals_mm_before[row] = Some(*e);
         }
     }
-    let fit_errors: Vec<Vector3<f64>> = fitted
+    let fit_errors: Vec<Vector3<f64>> = problem
+        .fitted
         .rows
         .iter()
         .filter_map(|&r| residuals_mm[r])
         .collect();
-    let mut sizes: Vec<f64> = fit_errors.iter().map(|e| e.norm()).collect();
-    sizes.sort_by(f64::total_cmp);
-    let sigma = sizes[sizes.len() / 2] / MAXWELL_MEDIAN;
+    let (_, sigma) = outlier_flags(&fit_errors);
     let outlier = |e: &Vector3<f64>| e.norm() > OUTLIER_SIGMAS * sigma && e.norm() > 1e-9;
-    let outliers: Vec<usize> = finite
+    let outliers: Vec<usize> = problem
+        .finite
         .iter()
         .copied()
         .filter(|&r| residuals_mm[r].is_some_and(|e| outlier(&e)))
@@ -821,14 +1284,42 @@ pub fn calibrate_with_progress<const N: usize>(
             .filter(|e| !outlier(e))
             .collect()
     };
-    let fit_inliers = inliers(&fitted.rows);
-    let held_inliers = inliers(&held_rows);
+    let fit_inliers = inliers(&problem.fitted.rows);
+    let held_inliers = inliers(&problem.held_rows);
+    let rms_mm = rms(&fit_inliers);
+    let status = match stop {
+        LmStop::Interrupted => CalibrationStatus::Interrupted,
+        LmStop::OutOfIterations => CalibrationStatus::MaxIterations,
+        LmStop::Settled if !(rms_mm <= options.max_rms_mm) => {
+            let rows = &problem.fitted.rows;
+            let measured: Vec<Vector3<f64>> = rows.iter().map(|&r| tips_mm[r]).collect();
+            let model: Vec<Vector3<f64>> = rows
+                .iter()
+                .filter_map(|&r| residuals_mm_before[r].map(|e| e + tips_mm[r]))
+                .collect();
+            warnings.push(poor_fit_warning(
+                rms_mm,
+                options.max_rms_mm,
+                &measured,
+                &model,
+            ));
+            CalibrationStatus::PoorFit
+        }
+        LmStop::Settled => CalibrationStatus::Converged,
+    };
+    if status == CalibrationStatus::MaxIterations {
+        warnings.push(format!(
+            "the fit used its {} iterations without settling: not converged",
+            options.max_iterations
+        ));
+    }
     let mut base_pose = Matrix4::identity();
     base_pose
         .fixed_view_mut::<3, 3>(0, 0)
         .copy_from(rotation.matrix());
     base_pose.fixed_view_mut::<3, 1>(0, 3).copy_from(&shift);
-    let parameters = layout
+    let parameters = problem
+        .layout
         .iter()
         .enumerate()
         .map(|(c, &(group, index))| FittedParameter {
@@ -844,14 +1335,15 @@ pub fn calibrate_with_progress<const N: usize>(
         base_pose,
         parameters,
         rms_mm_before,
-        rms_mm: rms(&fit_inliers),
-        holdout_rms_mm: (!held_rows.is_empty()).then(|| rms(&held_inliers)),
+        rms_mm,
+        holdout_rms_mm: (!problem.held_rows.is_empty()).then(|| rms(&held_inliers)),
         residuals_mm,
         residuals_mm_before,
         outliers,
-        held_out: held_rows,
+        held_out: problem.held_rows.clone(),
         warnings,
-        skipped,
+        skipped: tips_mm.len() - problem.finite.len(),
         iterations,
+        status,
     })
 }

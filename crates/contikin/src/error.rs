@@ -193,17 +193,36 @@ pub enum Error {
         /// What is wrong.
         reason: &'static str,
     },
-    /// Fewer samples than the calibration's parameters need.
+    /// Fewer distinct samples than the calibration's parameters need.
     #[error(
-        "calibrating {parameters} parameters needs at least {needed} samples with finite values in the fit, got {found}"
+        "calibrating {parameters} parameters needs at least {needed} distinct samples (different servo angles, finite, not held out), got {found}"
     )]
     TooFewSamples {
         /// Parameters asked for.
         parameters: usize,
-        /// Samples needed.
+        /// Distinct samples needed.
         needed: usize,
-        /// Samples in the fit (finite rows not held out).
+        /// Distinct samples in the fit (finite rows not held out, repeats counted once).
         found: usize,
+    },
+    /// Calibration: the model has no tip for one of the samples.
+    #[error("calibration: sample row {row} (0 = first data row): {reason}")]
+    CalibrationSample {
+        /// The row.
+        row: usize,
+        /// Why it has no tip.
+        reason: &'static str,
+    },
+    /// Calibration: the model has no tip for some sample when a parameter moves by its
+    /// finite-difference step, either way, so the fit has no derivative for it.
+    #[error(
+        "calibration: no derivative for {group}[{index}]: the model has no tip for some sample when it moves by its finite-difference step either way (a statics solve that fails there)"
+    )]
+    CalibrationDerivative {
+        /// The parameter's group name.
+        group: &'static str,
+        /// Its index in the group.
+        index: usize,
     },
     /// A robot with no segments, or more than [`MAX_SEGMENTS`](crate::MAX_SEGMENTS).
     #[error("a robot has 1 to {max} segments, got {found}")]

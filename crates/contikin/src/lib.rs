@@ -30,8 +30,8 @@ mod trajectory;
 
 #[cfg(feature = "std")]
 pub use calibration::{
-    Calibration, CalibrationOptions, FittedParameter, Group, Loss, Model, calibrate,
-    calibrate_with_progress,
+    Calibration, CalibrationOptions, CalibrationStatus, FittedParameter, Group, Loss, Model,
+    calibrate, calibrate_with_progress,
 };
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
 pub use control::{

@@ -185,7 +185,7 @@ fn too_few_samples_bad_rows_and_bad_options_are_errors_or_counted() {
     let e = calibrate(&robot, &angles, &tips, &options).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "calibrating 12 parameters needs at least 6 samples with finite values in the fit, got 3"
+        "calibrating 12 parameters needs at least 6 distinct samples (different servo angles, finite, not held out), got 1"
     );
     let e = calibrate(&robot, &angles[..12], &tips, &options).unwrap_err();
     assert!(e.to_string().contains("expected 18"), "{e}");
@@ -330,4 +330,237 @@ fn the_load_aware_model_recovers_the_backbones_bending_stiffness() {
         ..CalibrationOptions::default()
     };
     assert!(calibrate(&nominal, &angles, &tips, &cc).is_err());
+}
+
+/// Rule 2: calibration never hands back a confident wrong parameter. Each case was seen to
+/// fail (a wrong value with a finite deviation, or a fit called good that is not).
+mod rule2 {
+    use super::*;
+    use contikin::{CalibrationStatus, Error};
+
+    /// Samples of `perturbed()` with servo 1 never leaving 90°, with `sigma` mm of noise.
+    fn servo_one_unmoved(sigma: f64) -> (Vec<f64>, Vec<Vector3<f64>>) {
+        let (truth, _) = perturbed();
+        let mut noise = Noise(31);
+        let (mut angles, _) = samples(
+            &truth,
+            80,
+            (Vector3::zeros(), Vector3::zeros()),
+            0.0,
+            &mut noise,
+        );
+        for row in angles.chunks_mut(6) {
+            row[0] = 90.0;
+        }
+        let tips = angles
+            .chunks(6)
+            .map(|row| {
+                truth.tip_position(&truth.config_from_servo_angles(row).unwrap().config)
+                    + Vector3::new(noise.gaussian(), noise.gaussian(), noise.gaussian()) * sigma
+            })
+            .collect();
+        (angles, tips)
+    }
+
+    /// Offsets and per-servo pulleys with servo 1 unmoved: only the product of its pulley and
+    /// offset reaches its tendon, so its pulley stays nominal with an infinite deviation (it
+    /// was fitted to 0.68 mm without noise and 14.56 mm with 0.1 mm, with finite deviations).
+    #[test]
+    fn an_unmoved_servos_pulley_is_never_fitted_beside_its_offset() {
+        for sigma in [0.0, 0.1] {
+            let (angles, tips) = servo_one_unmoved(sigma);
+            let options = CalibrationOptions {
+                groups: vec![Group::ServoOffsetDeg, Group::PulleyRadiusMmPerTendon],
+                ..CalibrationOptions::default()
+            };
+            let fit = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+            let pulley = &fit.parameters[6];
+            assert_eq!(pulley.name(), "pulley_radius_mm/tendon[0]");
+            assert!(
+                pulley.value == 25.5 && pulley.std.is_infinite(),
+                "σ {sigma}: {pulley:?}"
+            );
+            assert!(
+                fit.warnings
+                    .iter()
+                    .any(|w| w.starts_with("pulley_radius_mm/tendon[0] cannot be told")),
+                "{:?}",
+                fit.warnings
+            );
+            // The robot file keeps the nominal pulley: servo 1 is driven as before.
+            assert_eq!(
+                fit.robot
+                    .tendons()
+                    .next()
+                    .unwrap()
+                    .actuator
+                    .pulley_radius_mm,
+                25.5
+            );
+            // Every other pulley is determined and near the truth (4 % larger).
+            for p in &fit.parameters[7..] {
+                assert!(p.std.is_finite() && (p.value - 26.52).abs() < 0.5, "{p:?}");
+            }
+        }
+    }
+
+    /// 50 copies of one sample are one sample: too few for 7 parameters (they "determined"
+    /// them with deviations of 1e-15 while the pulley moved to 26.37 mm).
+    #[test]
+    fn repeated_copies_of_one_sample_count_once() {
+        let (truth, _) = perturbed();
+        let row = [100.0, 80.0, 95.0, 70.0, 110.0, 90.0];
+        let tip = truth.tip_position(&truth.config_from_servo_angles(&row).unwrap().config);
+        let angles: Vec<f64> = row.iter().copied().cycle().take(6 * 50).collect();
+        let tips = vec![tip; 50];
+        let options = CalibrationOptions {
+            groups: vec![Group::ServoOffsetDeg, Group::PulleyRadiusMm],
+            ..CalibrationOptions::default()
+        };
+        let e = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap_err();
+        assert_eq!(
+            e,
+            Error::TooFewSamples {
+                parameters: 7,
+                needed: 4,
+                found: 1
+            }
+        );
+    }
+
+    /// Tips given in metres: the fit cannot explain them, says so and names the likely unit
+    /// (it went from 304 to 198 mm RMS with a servo offset of −90° and exit 0).
+    #[test]
+    fn tips_in_metres_are_a_poor_fit_that_names_the_unit() {
+        let (truth, _) = perturbed();
+        let mut noise = Noise(5);
+        let (angles, tips) = samples(
+            &truth,
+            60,
+            (Vector3::zeros(), Vector3::zeros()),
+            0.1,
+            &mut noise,
+        );
+        let metres: Vec<Vector3<f64>> = tips.iter().map(|t| t * 1e-3).collect();
+        let fit = calibrate(
+            &Robot::paper(),
+            &angles,
+            &metres,
+            &CalibrationOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(fit.status, CalibrationStatus::PoorFit);
+        assert!(!fit.converged());
+        assert!(
+            fit.warnings.iter().any(|w| w.contains("metres, not mm")),
+            "{:?}",
+            fit.warnings
+        );
+        // The same data in mm converge.
+        let fit = calibrate(
+            &Robot::paper(),
+            &angles,
+            &tips,
+            &CalibrationOptions::default(),
+        )
+        .unwrap();
+        assert!(fit.converged(), "{:?}", fit.status);
+    }
+
+    /// The common offset of a segment's servos, which the constant-curvature model cannot see,
+    /// stays at its nominal value as the warning says, whatever the loss scale (at
+    /// 1e-12 mm it moved by +1.26°).
+    #[test]
+    fn the_common_offset_stays_nominal_as_the_warning_says() {
+        let (truth, _) = perturbed();
+        let mut noise = Noise(9);
+        let (angles, tips) = samples(
+            &truth,
+            80,
+            (Vector3::zeros(), Vector3::zeros()),
+            0.1,
+            &mut noise,
+        );
+        for scale in [1e-9, 1.0] {
+            let options = CalibrationOptions {
+                groups: vec![Group::ServoOffsetDeg, Group::PulleyRadiusMm],
+                loss_scale_mm: scale,
+                ..CalibrationOptions::default()
+            };
+            let fit = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+            assert_eq!(fit.warnings.len(), 2, "{:?}", fit.warnings);
+            for segment in 0..2 {
+                let common: f64 = fit.parameters[3 * segment..3 * segment + 3]
+                    .iter()
+                    .map(|p| p.value)
+                    .sum::<f64>()
+                    / 3.0;
+                assert!(
+                    common.abs() < 1e-4,
+                    "scale {scale}: segment {segment} moved by {common} deg"
+                );
+            }
+        }
+    }
+
+    /// A fit stopped by its iterations is not converged, and says so.
+    #[test]
+    fn a_fit_out_of_iterations_is_not_converged() {
+        let (truth, _) = perturbed();
+        let mut noise = Noise(3);
+        let (angles, tips) = samples(
+            &truth,
+            40,
+            (Vector3::zeros(), Vector3::zeros()),
+            0.1,
+            &mut noise,
+        );
+        let options = CalibrationOptions {
+            groups: vec![
+                Group::ServoOffsetDeg,
+                Group::PulleyRadiusMm,
+                Group::LengthMm,
+            ],
+            max_iterations: 1,
+            ..CalibrationOptions::default()
+        };
+        let fit = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+        assert_eq!(fit.status, CalibrationStatus::MaxIterations);
+        assert!(
+            fit.warnings.iter().any(|w| w.contains("not converged")),
+            "{:?}",
+            fit.warnings
+        );
+    }
+
+    /// Five gross outliers (1e6 mm) are flagged and leave the deviations as the inliers give
+    /// them (they inflated them about 1000×).
+    #[test]
+    fn deviations_come_from_the_inliers() {
+        let (truth, _) = perturbed();
+        let mut noise = Noise(13);
+        let (angles, tips) = samples(
+            &truth,
+            100,
+            (Vector3::zeros(), Vector3::zeros()),
+            0.1,
+            &mut noise,
+        );
+        let options = CalibrationOptions {
+            groups: vec![Group::PulleyRadiusMm],
+            ..CalibrationOptions::default()
+        };
+        let clean = calibrate(&Robot::paper(), &angles, &tips, &options).unwrap();
+        let mut gross = tips.clone();
+        for r in [3, 30, 50, 70, 90] {
+            gross[r] += Vector3::new(1e6, 0.0, 0.0);
+        }
+        let fit = calibrate(&Robot::paper(), &angles, &gross, &options).unwrap();
+        assert_eq!(fit.outliers, vec![3, 30, 50, 70, 90]);
+        let (a, b) = (fit.parameters[0].std, clean.parameters[0].std);
+        assert!(
+            a < 1.5 * b && b < 1.5 * a,
+            "σ {a} with outliers against {b}"
+        );
+    }
 }

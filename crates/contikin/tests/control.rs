@@ -338,3 +338,24 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
         "{angles:?}"
     );
 }
+
+/// Rule 3: a control period outside 0.1 ms to 10 s is refused (at 1e-9 s a reach ran for
+/// hours: its time grows as 1/period).
+#[test]
+fn rule3_a_period_out_of_range_is_refused() {
+    for period_s in [1e-9, 5e-5, 11.0, f64::NAN] {
+        let o = ControllerOptions {
+            period_s,
+            ..ControllerOptions::default()
+        };
+        let e = TipController::new(Robot::paper(), o).unwrap_err();
+        assert!(e.to_string().contains("period_s"), "{period_s}: {e}");
+    }
+    for period_s in [1e-4, 10.0] {
+        let o = ControllerOptions {
+            period_s,
+            ..ControllerOptions::default()
+        };
+        assert!(TipController::new(Robot::paper(), o).is_ok());
+    }
+}

@@ -104,16 +104,19 @@ fn reach_through_the_board_gets_within_half_a_millimetre() {
 /// apart (100 mm/s): played open loop the loaded robot misses by 69 to 90 mm the whole way;
 /// tracked with feedback (after a closed-loop approach to A) its RMS error is at least 5×
 /// smaller. Over the last 25 points the true robot needs servo 3 beyond 180°: the controller
-/// keeps it at the limit and the error rises to about 4 mm by the end, which a growth margin
-/// of 5 mm lets pass; elsewhere it stays below 2 mm.
+/// keeps it at the limit and the error rises to about 5 mm by the end, which a growth margin
+/// of 5 mm and a track tolerance of 6 mm let pass; elsewhere it stays below 2 mm.
 #[test]
 fn tracking_the_fig8_line_is_five_times_better_than_open_loop() {
     let points = fig8_line();
     let mut rms = Vec::new();
     for feedback in [false, true] {
         let mut robot = plant(PlantOptions::default());
+        // The servo-limit stretch at the end lifts the error to about 5 mm: a 6 mm track
+        // tolerance accepts it; the open loop is off the path by far more.
         let options = RunOptions {
             feedback,
+            track_tolerance_mm: 6.0,
             ..RunOptions::default()
         };
         let o = ControllerOptions {
@@ -125,7 +128,16 @@ fn tracking_the_fig8_line_is_five_times_better_than_open_loop() {
             .unwrap()
             .track(&mut robot, &points, None, &options, |_| true)
             .unwrap();
-        assert_eq!(run.stop, Stop::Tracked);
+        if feedback {
+            assert_eq!(run.stop, Stop::Tracked);
+        } else {
+            assert!(
+                matches!(run.stop, Stop::OffPath { error_mm, .. } if error_mm > 60.0),
+                "{:?}",
+                run.stop
+            );
+            assert!(!run.converged());
+        }
         assert_in_range(&run);
         assert_eq!(run.cycles.iter().filter(|c| c.point.is_some()).count(), 100);
         rms.push(run.rms_error_mm().unwrap());
@@ -175,7 +187,10 @@ fn integral_action_removes_part_of_the_tracking_lag() {
                 &mut plant(PlantOptions::default()),
                 &points,
                 None,
-                &RunOptions::default(),
+                &RunOptions {
+                    track_tolerance_mm: 6.0,
+                    ..RunOptions::default()
+                },
                 |_| true,
             )
             .unwrap();
@@ -407,5 +422,204 @@ impl ControlledRobot for Watched<'_> {
     }
     fn moving(&mut self) -> Result<bool, Self::Error> {
         self.robot.moving()
+    }
+}
+
+/// Rule 3: "reached" means the robot is there. Each case was seen to report reached with the
+/// true tip outside the tolerance.
+mod rule3 {
+    use super::*;
+
+    /// The four reach targets of `reach_through_the_board_gets_within_half_a_millimetre`.
+    fn targets() -> Vec<Vector3<f64>> {
+        let model = Robot::paper();
+        [
+            [1.0, 0.6, 2.0, 0.5],
+            [2.5, 0.9, 0.3, 0.4],
+            [4.0, 0.4, 5.0, 0.8],
+            [5.5, 0.7, 1.5, 0.6],
+        ]
+        .iter()
+        .map(|q| model.tip_position(&Config::<2>::from_flat(q).unwrap()))
+        .collect()
+    }
+
+    /// Reach `target` on a plant with `sensor` and a controller told `latency_cycles`; the
+    /// stop and the true tip's error (mm).
+    fn reach(
+        sensor: SensorModel,
+        latency_cycles: usize,
+        options: RunOptions,
+        target: &Vector3<f64>,
+        seed: u64,
+    ) -> (Stop, f64) {
+        let mut robot = plant(PlantOptions {
+            sensor,
+            seed,
+            ..PlantOptions::default()
+        });
+        let o = ControllerOptions {
+            jacobian: JacobianSource::Broyden,
+            latency_cycles,
+            ..ControllerOptions::default()
+        };
+        let run = TipController::new(Robot::paper(), o)
+            .unwrap()
+            .reach(&mut robot, target, None, &options, |_| true)
+            .unwrap();
+        (run.stop, (robot.true_tip_mm() - target).norm())
+    }
+
+    /// Readings 60 ms (3 periods) late and a controller told 3 cycles, or 50 ms late and
+    /// told 5: every "reached" has the true tip within the 0.5 mm tolerance. On one reading
+    /// that was within it, target 3 was "reached" 0.94 mm off (the reading of the tip before
+    /// the last move); told the latency, every target is reached; told twice too much, the
+    /// loop is unstable and holds for a growing error (it said reached 10 mm off).
+    #[test]
+    fn reached_under_latency_means_the_true_tip_is_there() {
+        let mut reached = 0;
+        for (latency_s, told, count) in [(0.06, 3, 4), (0.05, 5, 2)] {
+            for (i, target) in targets().iter().enumerate().take(count) {
+                let sensor = SensorModel {
+                    latency_s,
+                    noise_mm: 0.0,
+                    ..SensorModel::default()
+                };
+                let options = RunOptions {
+                    cycles: 60,
+                    sensor_timeout_s: Some(0.2),
+                    ..RunOptions::default()
+                };
+                let (stop, truth) = reach(sensor, told, options, target, i as u64);
+                if stop == Stop::Reached {
+                    reached += 1;
+                    assert!(
+                        truth <= 0.5,
+                        "latency {latency_s} s, told {told}: target {i} reached {truth} mm off"
+                    );
+                }
+            }
+        }
+        assert!(reached >= 4, "only {reached} of 6 reached");
+    }
+
+    /// Sensor noise of 0.1 and 0.3 mm, told to the loop: every "reached" has the true tip
+    /// within the tolerance (9 of 59 and 16 of 60 were outside it, on one reading each).
+    #[test]
+    fn reached_under_noise_holds_for_the_true_tip() {
+        let mut reached = 0;
+        let mut runs = 0;
+        for (noise_mm, confirm_readings) in [(0.1, 3), (0.3, 9)] {
+            for (i, target) in targets().iter().enumerate() {
+                for seed in 0..3 {
+                    let sensor = SensorModel {
+                        noise_mm,
+                        ..SensorModel::default()
+                    };
+                    let options = RunOptions {
+                        cycles: 60,
+                        confirm_readings,
+                        sensor_noise_mm: noise_mm,
+                        ..RunOptions::default()
+                    };
+                    let (stop, truth) =
+                        reach(sensor, 0, options, target, 100 + 10 * i as u64 + seed);
+                    runs += 1;
+                    if stop == Stop::Reached {
+                        reached += 1;
+                        assert!(
+                            truth <= 0.5,
+                            "noise {noise_mm} mm: target {i} seed {seed} reached {truth} mm off"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(reached * 2 >= runs, "only {reached} of {runs} reached");
+    }
+
+    /// A tolerance the noise margin eats up is refused before anything moves.
+    #[test]
+    fn a_tolerance_below_the_noise_margin_is_refused() {
+        let mut robot = plant(PlantOptions::default());
+        let options = RunOptions {
+            tolerance_mm: 0.2,
+            sensor_noise_mm: 0.3,
+            ..RunOptions::default()
+        };
+        let e = broyden()
+            .reach(&mut robot, &targets()[0], None, &options, |_| true)
+            .unwrap_err();
+        assert!(e.to_string().contains("noise margin"), "{e}");
+    }
+
+    /// A reading stamped 100 s after the robot's clock is not fresh: the robot stops with
+    /// its reason, no command after it.
+    #[test]
+    fn a_reading_from_the_future_stops_the_robot() {
+        /// The simulated robot with its readings stamped 100 s ahead; counts the commands.
+        struct Ahead<'a>(&'a mut SimulatedRobot<2>, usize);
+        impl ControlledRobot for Ahead<'_> {
+            type Error = servo_link::plant::PlantError;
+            fn command(&mut self, a: &[f64]) -> Result<(), Self::Error> {
+                self.1 += 1;
+                self.0.command(a)
+            }
+            fn wait(&mut self, p: f64) -> Result<(), Self::Error> {
+                self.0.wait(p)
+            }
+            fn measure(&mut self) -> Result<Option<contikin::TipReading>, Self::Error> {
+                Ok(self.0.measure()?.map(|mut r| {
+                    r.time_s += 100.0;
+                    r
+                }))
+            }
+            fn now_s(&self) -> f64 {
+                self.0.now_s()
+            }
+        }
+        let mut robot = plant(PlantOptions::default());
+        let mut ahead = Ahead(&mut robot, 0);
+        let run = broyden()
+            .reach(
+                &mut ahead,
+                &targets()[0],
+                None,
+                &RunOptions::default(),
+                |_| true,
+            )
+            .unwrap();
+        assert_eq!(run.stop, Stop::Held(Hold::SensorFromFuture));
+        assert_eq!(run.cycles.len(), 1);
+        // Only the open-loop start was sent.
+        assert_eq!(ahead.1, 1);
+    }
+
+    /// A path tracked far off its points is not "tracked": a 20-point line played open loop
+    /// ends off the path, by its worst point (it said tracked 16.7 mm off).
+    #[test]
+    fn a_path_tracked_far_off_is_not_tracked() {
+        let points: Vec<Vector3<f64>> = fig8_line().into_iter().step_by(5).collect();
+        let mut robot = plant(PlantOptions::default());
+        let options = RunOptions {
+            feedback: false,
+            ..RunOptions::default()
+        };
+        let run = broyden()
+            .track(&mut robot, &points, None, &options, |_| true)
+            .unwrap();
+        let worst = run
+            .cycles
+            .iter()
+            .filter(|c| c.point.is_some())
+            .filter_map(|c| c.error_mm)
+            .fold(0.0, f64::max);
+        assert!(worst > 5.0);
+        assert!(
+            matches!(run.stop, Stop::OffPath { error_mm, .. } if error_mm == worst),
+            "{:?}",
+            run.stop
+        );
+        assert!(!run.converged());
     }
 }

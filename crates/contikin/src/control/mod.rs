@@ -125,16 +125,21 @@ pub enum Hold {
     AtServoLimit,
     /// The run loop's reading was older than its timeout (a sensor that stopped answering).
     SensorTimeout,
+    /// The run loop's reading was stamped after the robot's clock: a sensor on another clock,
+    /// whose age cannot be told.
+    SensorFromFuture,
 }
 
 impl Hold {
-    /// `"sensor-dropout"`, `"error-growing"`, `"at-servo-limit"` or `"sensor-timeout"`.
+    /// `"sensor-dropout"`, `"error-growing"`, `"at-servo-limit"`, `"sensor-timeout"` or
+    /// `"sensor-from-future"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Hold::SensorDropout => "sensor-dropout",
             Hold::ErrorGrowing => "error-growing",
             Hold::AtServoLimit => "at-servo-limit",
             Hold::SensorTimeout => "sensor-timeout",
+            Hold::SensorFromFuture => "sensor-from-future",
         }
     }
 }
@@ -219,9 +224,9 @@ impl<const N: usize> TipController<N> {
                 options.damping_mm.is_finite() && options.damping_mm >= 0.0,
             ),
             (
-                "period_s (finite, > 0)",
+                "period_s (1e-4 to 10 s)",
                 options.period_s,
-                options.period_s.is_finite() && options.period_s > 0.0,
+                (1e-4..=10.0).contains(&options.period_s),
             ),
             (
                 "integral_gain (0 to 0.5)",

@@ -46,10 +46,26 @@ pub trait ControlledRobot {
 }
 
 /// Settings of a run.
+///
+/// What "reached" guarantees: after a reading within `tolerance_mm`, the command is held and
+/// `confirm_readings` consecutive readings are taken, each of the tip after the servos
+/// arrived at that command (its timestamp after the command was sent plus the servos' travel
+/// at their rated speed: a late reading of the tip before the move never counts); their mean
+/// must be within `tolerance_mm` less a noise margin of 2.8·σ/√n (σ =
+/// `sensor_noise_mm`, n = `confirm_readings`; 2.8σ is the 95 % point of the error of 3-D
+/// Gaussian noise). With the sensor's σ given, the true tip is then within the tolerance with
+/// about 95 % confidence, on a robot that has come to rest.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunOptions {
-    /// Reach: done when the measured error is at most this (mm). Default 0.5.
+    /// Reach: done when the tip is confirmed within this (mm). Default 0.5.
     pub tolerance_mm: f64,
+    /// Reach: readings that confirm a target reached (1 to 100). Default 3.
+    pub confirm_readings: usize,
+    /// The sensor's noise σ per axis (mm, ≥ 0): the confirmation's margin. Default 0.
+    pub sensor_noise_mm: f64,
+    /// Track: a path is tracked when the reading at every point is within this of the point
+    /// (mm); else the run ends [`Stop::OffPath`]. Default 5.
+    pub track_tolerance_mm: f64,
     /// Reach: the most feedback cycles. Default 30.
     pub cycles: usize,
     /// A reading older than this (s) counts as none. Default: the controller's latency plus
@@ -67,6 +83,9 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             tolerance_mm: 0.5,
+            confirm_readings: 3,
+            sensor_noise_mm: 0.0,
+            track_tolerance_mm: 5.0,
             cycles: 30,
             sensor_timeout_s: None,
             settle_timeout_s: 2.0,
@@ -83,6 +102,9 @@ pub enum CycleState {
     /// The measured error was within the tolerance: nothing was sent (reach ends here; track
     /// goes on to the path).
     Reached,
+    /// A reading within the tolerance, or one of the readings after it: the command is held
+    /// while the readings confirm it (or a reading of the tip from before the servos arrived).
+    Confirming,
     /// Nothing was sent: the run is done (path ended, cycles used up).
     Done,
     /// Nothing was sent, for this reason; the run stops.
@@ -95,6 +117,7 @@ impl CycleState {
         match self {
             Self::Moved => "moved",
             Self::Reached => "reached",
+            Self::Confirming => "confirming",
             Self::Done => "done",
             Self::Held(h) => h.as_str(),
         }
@@ -128,8 +151,16 @@ pub enum Stop {
     Reached,
     /// Reach: the cycles ran out first.
     CyclesUsedUp,
-    /// Track: every point was visited.
+    /// Track: every point was visited, each within the track tolerance.
     Tracked,
+    /// Track: every point was visited, but the reading at `point` was `error_mm` from it, the
+    /// worst of the path and beyond the track tolerance.
+    OffPath {
+        /// The path point.
+        point: usize,
+        /// Its measured error (mm).
+        error_mm: f64,
+    },
     /// The controller or the loop held (a safe stop), for this reason.
     Held(Hold),
     /// The open-loop start has no answer within the servo ranges: point `index` of the path
@@ -147,13 +178,14 @@ pub enum Stop {
 }
 
 impl Stop {
-    /// A short name: `"reached"`, `"cycles-used-up"`, `"tracked"`, a hold's name,
-    /// `"outside-workspace"`, `"failed"` or `"interrupted"`.
+    /// A short name: `"reached"`, `"cycles-used-up"`, `"tracked"`, `"off-path"`, a hold's
+    /// name, `"outside-workspace"`, `"failed"` or `"interrupted"`.
     pub fn as_str(&self) -> &'static str {
         match self {
             Self::Reached => "reached",
             Self::CyclesUsedUp => "cycles-used-up",
             Self::Tracked => "tracked",
+            Self::OffPath { .. } => "off-path",
             Self::Held(h) => h.as_str(),
             Self::OutsideWorkspace { .. } => "outside-workspace",
             Self::Failed(_) => "failed",
@@ -260,6 +292,11 @@ struct Loop<'a, R: ControlledRobot, F: FnMut(&Cycle) -> bool> {
     latency_cycles: usize,
     cycles: Vec<Cycle>,
     progress: F,
+    /// Each servo's rated speed (deg/s).
+    speeds_deg_per_s: Vec<f64>,
+    /// The command in force (deg), and when the servos are due at it on the robot's clock
+    /// (s): a reading of the tip before then is of the move, not of the command.
+    sent: Option<(Vec<f64>, f64)>,
 }
 
 impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
@@ -267,11 +304,16 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
     /// `settle_s` passes, then the latency's periods, so that the first reading is of the
     /// settled robot.
     fn start(&mut self, angles: &[f64], settle_s: f64) -> Result<(), R::Error> {
-        self.robot.command(angles)?;
+        self.send(angles)?;
         let until = self.robot.now_s() + settle_s;
         self.robot.wait(self.period_s)?;
         while self.robot.moving()? && self.robot.now_s() < until {
             self.robot.wait(self.period_s)?;
+        }
+        // Arrived (or as settled as the timeout lets it be): readings from now on count.
+        let now = self.robot.now_s();
+        if let Some(sent) = self.sent.as_mut() {
+            sent.1 = now;
         }
         for _ in 0..self.latency_cycles {
             self.robot.wait(self.period_s)?;
@@ -279,20 +321,52 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
         Ok(())
     }
 
-    /// The reading of this cycle, None when there is none or it is older than the timeout
-    /// (then `stale` is set).
-    fn read(&mut self) -> Result<(Option<TipReading>, bool), R::Error> {
+    /// Sends a command and notes when the servos are due at it: the largest change over its
+    /// servo's rated speed after now (a servo without a finite speed counts as instant).
+    fn send(&mut self, angles: &[f64]) -> Result<(), R::Error> {
+        self.robot.command(angles)?;
+        let travel_s = match &self.sent {
+            Some((last, _)) => last
+                .iter()
+                .zip(angles)
+                .zip(&self.speeds_deg_per_s)
+                .map(|((a, b), v)| {
+                    if *v > 0.0 && v.is_finite() {
+                        (a - b).abs() / v
+                    } else {
+                        0.0
+                    }
+                })
+                .fold(0.0, f64::max),
+            // The first command: from wherever the servos were, at most their whole range.
+            None => 0.0,
+        };
+        self.sent = Some((angles.to_vec(), self.robot.now_s() + travel_s));
+        Ok(())
+    }
+
+    /// When the servos are due at the command in force (s, the robot's clock).
+    fn arrival_s(&self) -> f64 {
+        self.sent.as_ref().map_or(f64::NEG_INFINITY, |s| s.1)
+    }
+
+    /// The reading of this cycle, None when there is none, or it is older than the timeout
+    /// (then `Some(SensorTimeout)`), or stamped after the robot's clock now (then
+    /// `Some(SensorFromFuture)`: a sensor on another clock, never taken as fresh).
+    fn read(&mut self) -> Result<(Option<TipReading>, Option<Hold>), R::Error> {
         let reading = self.robot.measure()?;
         let now = self.robot.now_s();
         Ok(match reading {
-            Some(r) if r.tip_mm.iter().all(|v| v.is_finite()) => {
-                if now - r.time_s > self.timeout_s {
-                    (None, true)
+            Some(r) if r.tip_mm.iter().all(|v| v.is_finite()) && r.time_s.is_finite() => {
+                if r.time_s > now + FUTURE_SLACK_S {
+                    (None, Some(Hold::SensorFromFuture))
+                } else if now - r.time_s > self.timeout_s {
+                    (None, Some(Hold::SensorTimeout))
                 } else {
-                    (Some(r), false)
+                    (Some(r), None)
                 }
             }
-            _ => (None, false),
+            _ => (None, None),
         })
     }
 
@@ -304,11 +378,26 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
     }
 }
 
+/// How far after the robot's clock a reading may be stamped (s): clocks that round.
+const FUTURE_SLACK_S: f64 = 1e-6;
+
+/// The 95 % point of the error norm of 3-D Gaussian noise of σ per axis, in σ (the Maxwell
+/// distribution's).
+const MAXWELL_95: f64 = 2.796;
+
+/// The most readings a reach confirms a target with.
+pub const MAX_CONFIRM_READINGS: usize = 100;
+
 fn check_target(what: &'static str, p: &Vector3<f64>) -> Result<(), Error> {
     match p.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(Error::NonFiniteInput { what, index }),
         None => Ok(()),
     }
+}
+
+/// The confirmation's noise margin (mm): 2.8·σ/√n.
+fn noise_margin_mm(options: &RunOptions) -> f64 {
+    MAXWELL_95 * options.sensor_noise_mm / (options.confirm_readings.max(1) as f64).sqrt()
 }
 
 impl<const N: usize> TipController<N> {
@@ -322,29 +411,44 @@ impl<const N: usize> TipController<N> {
         let timeout_s = options
             .sensor_timeout_s
             .unwrap_or((o.latency_cycles as f64 + 1.5) * o.period_s);
-        for (name, value, ok) in [
+        for (name, value, min, max) in [
+            ("tolerance_mm", options.tolerance_mm, 0.0, 1e6),
+            ("sensor_timeout_s", timeout_s, 1e-6, 3600.0),
+            ("settle_timeout_s", options.settle_timeout_s, 0.0, 3600.0),
             (
-                "tolerance_mm",
-                options.tolerance_mm,
-                options.tolerance_mm >= 0.0,
+                "confirm_readings",
+                options.confirm_readings as f64,
+                1.0,
+                MAX_CONFIRM_READINGS as f64,
             ),
-            ("sensor_timeout_s", timeout_s, timeout_s > 0.0),
-            (
-                "settle_timeout_s",
-                options.settle_timeout_s,
-                options.settle_timeout_s >= 0.0,
-            ),
+            ("sensor_noise_mm", options.sensor_noise_mm, 0.0, 1e3),
+            ("track_tolerance_mm", options.track_tolerance_mm, 0.0, 1e6),
         ] {
-            if !(ok && value.is_finite()) {
+            if !(value >= min && value <= max) {
                 return Err(Error::BadOption {
                     name,
                     value,
-                    min: 0.0,
-                    max: f64::INFINITY,
+                    min,
+                    max,
                 });
             }
         }
+        // A tolerance the noise margin eats up could never be confirmed.
+        let margin = noise_margin_mm(options);
+        if options.tolerance_mm <= margin && margin > 0.0 {
+            return Err(Error::BadOption {
+                name: "tolerance_mm (above the noise margin 2.8·sensor_noise_mm/√confirm_readings)",
+                value: options.tolerance_mm,
+                min: margin,
+                max: 1e6,
+            });
+        }
         self.reset();
+        let speeds_deg_per_s = self
+            .model()
+            .tendons()
+            .map(|t| t.actuator.speed_deg_per_s)
+            .collect();
         Ok(Loop {
             robot,
             period_s: o.period_s,
@@ -352,12 +456,15 @@ impl<const N: usize> TipController<N> {
             latency_cycles: o.latency_cycles,
             cycles: Vec::new(),
             progress,
+            speeds_deg_per_s,
+            sent: None,
         })
     }
 
-    /// Feedback cycles toward `target` from `angles` (the command in force) until the measured
-    /// error is within the tolerance or `cycles` corrections are used; each cycle logged
-    /// against `point`.
+    /// Feedback cycles toward `target` from `angles` (the command in force) until the tip is
+    /// confirmed within the tolerance (see [`RunOptions`]) or `cycles` corrections are used;
+    /// each cycle logged against `point`. Cycles that confirm send nothing and do not count
+    /// as corrections; there are at most `confirm_readings` of them per correction.
     #[allow(clippy::too_many_arguments)]
     fn approach<R: ControlledRobot, F: FnMut(&Cycle) -> bool>(
         &mut self,
@@ -368,8 +475,14 @@ impl<const N: usize> TipController<N> {
         options: &RunOptions,
         point: Option<usize>,
     ) -> Result<Approach, String> {
-        for k in 0..=cycles {
-            let (reading, stale) = l.read().map_err(|e| e.to_string())?;
+        let margin = noise_margin_mm(options);
+        let mut corrections = 0;
+        // Readings of the tip at rest at the command in force, since one came within the
+        // tolerance.
+        let mut confirming: Vec<Vector3<f64>> = Vec::new();
+        let mut waits = 0;
+        loop {
+            let (reading, hold) = l.read().map_err(|e| e.to_string())?;
             let measured = reading.map(|r| r.tip_mm);
             let error_mm = measured.map(|m| (target - m).norm());
             let mut cycle = Cycle {
@@ -381,17 +494,44 @@ impl<const N: usize> TipController<N> {
                 commanded_deg: angles.clone(),
                 state: CycleState::Done,
             };
-            if stale {
-                cycle.state = CycleState::Held(Hold::SensorTimeout);
+            if let Some(h) = hold {
+                cycle.state = CycleState::Held(h);
                 l.log(cycle);
-                return Ok(Approach::Stopped(Stop::Held(Hold::SensorTimeout)));
+                return Ok(Approach::Stopped(Stop::Held(h)));
             }
-            if error_mm.is_some_and(|e| e <= options.tolerance_mm) {
-                cycle.state = CycleState::Reached;
-                l.log(cycle);
-                return Ok(Approach::Reached);
+            let at_rest = reading.is_some_and(|r| r.time_s >= l.arrival_s());
+            let within = error_mm.is_some_and(|e| e <= options.tolerance_mm);
+            if let Some(m) = measured.filter(|_| at_rest && (within || !confirming.is_empty())) {
+                confirming.push(m);
             }
-            if k == cycles || !options.feedback {
+            let waiting = within && !at_rest;
+            // A cycle without a reading goes on to the controller, which holds on it: the
+            // loop never waits for a sensor that stopped.
+            if measured.is_some()
+                && ((!confirming.is_empty() && confirming.len() < options.confirm_readings)
+                    || (waiting && waits < options.confirm_readings.max(l.latency_cycles + 1) * 4))
+            {
+                // Hold the command while the readings confirm it, or while a reading within
+                // the tolerance is of the tip before the servos arrived.
+                waits += usize::from(waiting);
+                cycle.state = CycleState::Confirming;
+                if !l.log(cycle) {
+                    return Ok(Approach::Stopped(Stop::Interrupted));
+                }
+                l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+                continue;
+            }
+            if confirming.len() >= options.confirm_readings {
+                let mean = confirming.iter().fold(Vector3::zeros(), |a, b| a + b)
+                    / confirming.len() as f64;
+                confirming.clear();
+                if (target - mean).norm() + margin <= options.tolerance_mm {
+                    cycle.state = CycleState::Reached;
+                    l.log(cycle);
+                    return Ok(Approach::Reached);
+                }
+            }
+            if corrections >= cycles || !options.feedback {
                 l.log(cycle);
                 return Ok(Approach::UsedUp);
             }
@@ -409,13 +549,14 @@ impl<const N: usize> TipController<N> {
                     if !l.log(cycle) {
                         return Ok(Approach::Stopped(Stop::Interrupted));
                     }
-                    l.robot.command(&next).map_err(|e| e.to_string())?;
+                    l.send(&next).map_err(|e| e.to_string())?;
                     *angles = next;
+                    corrections += 1;
+                    waits = 0;
                     l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
                 }
             }
         }
-        Ok(Approach::UsedUp)
     }
 
     /// Drives `robot` to `target_mm`: sends `start_deg` (None: the model's open-loop answer,
@@ -554,6 +695,8 @@ impl<const N: usize> TipController<N> {
             l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
         }
         let mut correction: Vec<f64> = (0..n).map(|i| angles[i] - plan[0][i]).collect();
+        // The path point read farthest from its point, and how far (mm).
+        let mut worst: Option<(usize, f64)> = None;
         for (k, target) in points.iter().enumerate() {
             if k > 0 {
                 // What the controller's Jacobian says the plan's move misses of the path's.
@@ -586,10 +729,10 @@ impl<const N: usize> TipController<N> {
                 angles = (0..n)
                     .map(|i| angles[i] + (wanted[i] - angles[i]) * share)
                     .collect();
-                l.robot.command(&angles).map_err(|e| e.to_string())?;
+                l.send(&angles).map_err(|e| e.to_string())?;
                 l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
             }
-            let (reading, stale) = l.read().map_err(|e| e.to_string())?;
+            let (reading, hold) = l.read().map_err(|e| e.to_string())?;
             let measured = reading.map(|r| r.tip_mm);
             let mut cycle = Cycle {
                 time_s: l.robot.now_s(),
@@ -600,10 +743,15 @@ impl<const N: usize> TipController<N> {
                 commanded_deg: angles.clone(),
                 state: CycleState::Done,
             };
-            if stale {
-                cycle.state = CycleState::Held(Hold::SensorTimeout);
+            if let Some(h) = hold {
+                cycle.state = CycleState::Held(h);
                 l.log(cycle);
-                return Ok(Stop::Held(Hold::SensorTimeout));
+                return Ok(Stop::Held(h));
+            }
+            if let Some(e) = cycle.error_mm
+                && worst.is_none_or(|(_, w)| e > w)
+            {
+                worst = Some((k, e));
             }
             if k + 1 == points.len() {
                 l.log(cycle);
@@ -632,7 +780,12 @@ impl<const N: usize> TipController<N> {
                 return Ok(Stop::Interrupted);
             }
         }
-        Ok(Stop::Tracked)
+        Ok(match worst {
+            Some((point, error_mm)) if error_mm > options.track_tolerance_mm => {
+                Stop::OffPath { point, error_mm }
+            }
+            _ => Stop::Tracked,
+        })
     }
     /// The open-loop commands for `points` on the model, each warm-started from the one
     /// before: constant curvature, or the inverse statics under the model's loads. Where a
