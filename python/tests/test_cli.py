@@ -143,7 +143,10 @@ def test_control_reach_and_track_on_a_simulated_robot(tmp_path):
     assert out["true_final_error_mm"] < 0.5 and len(out["tip_errors_mm"]) == out["cycles"]
     assert "cycle    0:" in r.stderr  # progress
     csv_path, png = tmp_path / "track.csv", tmp_path / "track.png"
-    r = run("control", "track", "line", "--sim", "--csv", str(csv_path), "--plot", str(png))
+    # The line's last quarter needs servo 3 past its range: about 5 mm off at the end.
+    r = run("control", "track", "line", "--sim")
+    assert r.returncode == 1 and "off-path after" in r.stdout and "beyond the track tolerance" in r.stdout, r.stdout
+    r = run("control", "track", "line", "--sim", "--track-tolerance", "6", "--csv", str(csv_path), "--plot", str(png))
     assert r.returncode == 0, r.stderr
     assert "tracked after" in r.stdout and "x smaller" in r.stdout
     with csv_path.open() as f:

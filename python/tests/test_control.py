@@ -48,7 +48,10 @@ def test_reach_through_the_simulated_board_gets_within_half_a_millimetre():
     assert run.measured_mm.shape == (n, 3) and run.servo_angles_deg.shape == (n, 6)
     assert np.allclose(run.tip_errors_mm, np.linalg.norm(run.targets_mm - run.measured_mm, axis=1))
     assert np.all((run.servo_angles_deg >= 0.0) & (run.servo_angles_deg <= 180.0))
-    assert run.states[-1] == "reached" and set(run.states[:-1]) == {"moved"}
+    # Reached is confirmed: the command held for 3 readings of the tip at rest.
+    assert run.states[-1] == "reached" and run.states[-3] == run.states[-2] == "confirming"
+    assert set(run.states[:-1]) <= {"moved", "confirming"}
+    assert np.array_equal(run.servo_angles_deg[-1], run.servo_angles_deg[-3])
     # The board was told the last command, through the MG996R calibration (0.25 us steps).
     expected_us = 1000.0 + run.servo_angles_deg[-1] / 180.0 * 1000.0
     assert np.allclose(sim.target_pulses_us(), expected_us, atol=0.125)
@@ -71,14 +74,16 @@ def test_the_run_log_is_written_as_csv(tmp_path):
 def test_tracking_the_fig8_line_is_five_times_better_than_open_loop():
     """100 points one 20 ms period apart. Near B the true robot needs servo 3 past 180 deg:
     the error rises to a few mm there (servo-link's closed_loop test checks that it does so
-    only where a servo is at its limit), which the growth margin of 10 mm lets pass."""
+    only where a servo is at its limit), which the growth margin of 10 mm and a track tolerance
+    of 6 mm let pass. Open loop is off the path by far more, and says so."""
     points = contikin.line(FIG8_A, FIG8_B, 100)
     rms = {}
     for feedback in (False, True):
         sim = contikin.SimulatedRobot(_truth(), seed=2)
         controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden", growth_mm=10.0)
-        run = controller.track(sim, points, feedback=feedback)
-        assert run.status == "tracked", run
+        run = controller.track(sim, points, feedback=feedback, track_tolerance_mm=6.0)
+        assert run.status == ("tracked" if feedback else "off-path"), run
+        assert run.converged == feedback
         on_path = run.points >= 0
         assert np.array_equal(run.points[on_path], np.arange(100))
         rms[feedback] = run.rms_error_mm

@@ -1,6 +1,8 @@
 """Robot.statics: the load-aware Cosserat statics from Python, against the published C++
 reference's numbers, the Rust answers row by row, and its own inputs' round trips."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -195,3 +197,20 @@ def test_a_point_mass_along_a_segment_weighs_where_it_sits():
     segments[0]["point_masses"] = [{"at_mm": 150.0, "mass_g": 2.0}]
     with pytest.raises(ValueError, match="point_masses at_mm"):
         contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
+
+
+def test_rule1_a_nan_is_never_converged():
+    """A 100 mm pull on the tdcr robot's first tendon, and a 10 N tip force under displacement
+    control, gave NaN tips with converged=True and residual 0; `contikin statics` said
+    "converged" and exited 0."""
+    robot = contikin.Robot.tdcr_modeling()
+    for kwargs in ({"tendon_displacements_mm": [100.0, 0, 0, 0, 0, 0]},
+                   {"tendon_displacements_mm": [0.0] * 6, "tip_force_n": [10.0, 0, 0]}):
+        r = robot.statics(**kwargs)
+        finite = np.all(np.isfinite(r.tip_mm)) and np.isfinite(r.residual_n)
+        assert finite or (r.status == "non-finite" and not r.converged), (kwargs, r)
+        assert not r.converged or finite
+    run = subprocess.run([sys.executable, "-m", "contikin.cli", "statics", "--displacements", "100", "0", "0", "0", "0", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 1 and "did not converge (non-finite" in run.stderr, (run.stdout, run.stderr)
+    assert "Traceback" not in run.stderr

@@ -867,6 +867,10 @@ impl PyControlRun {
                 "point {index} is {} mm from the nearest tip the model reaches within the servo ranges; nothing was sent",
                 contikin::G(*residual_mm)
             )),
+            Stop::OffPath { point, error_mm } => Some(format!(
+                "point {point} was read {} mm from its place on the path, beyond the track tolerance",
+                contikin::G(*error_mm)
+            )),
             _ => None,
         };
         Self {
