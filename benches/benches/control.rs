@@ -12,7 +12,7 @@ use std::hint::black_box;
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Command, ControllerModel, ControllerOptions, JacobianSource, Loads, Robot,
+    BackboneDescription, Command, ControllerOptions, JacobianSource, Loads, Model, Robot,
     TipController,
 };
 use criterion::Criterion;
@@ -41,22 +41,22 @@ fn main() {
         (
             "control/cycle_cc_model_jacobian",
             JacobianSource::Model,
-            ControllerModel::ConstantCurvature,
+            Model::ConstantCurvature,
         ),
         (
             "control/cycle_broyden",
             JacobianSource::Broyden,
-            ControllerModel::ConstantCurvature,
+            Model::ConstantCurvature,
         ),
         (
             "control/cycle_statics_reused_jacobian",
             JacobianSource::Model,
-            ControllerModel::Statics(gravity),
+            Model::Statics(gravity),
         ),
         (
             "control/cycle_statics_fresh_jacobian",
             JacobianSource::Model,
-            ControllerModel::Statics(gravity),
+            Model::Statics(gravity),
         ),
     ] {
         // The fresh case moves 0.5 deg a cycle, past the 0.25 deg after which the load-aware

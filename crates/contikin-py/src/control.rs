@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    Command, ControlledRobot, ControllerModel, ControllerOptions, Cycle, JacobianSource, Loads,
-    Run, RunOptions, Stop, TendonValues, TipController, TipReading,
+    Command, ControlledRobot, ControllerOptions, Cycle, JacobianSource, Loads, Model, Run,
+    RunOptions, Stop, TendonValues, TipController, TipReading,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -605,8 +605,8 @@ impl PyTipController {
         relinearize_deg: f64,
     ) -> PyResult<Self> {
         let model_kind = match model_loads(model, loads.as_ref())? {
-            None => ControllerModel::ConstantCurvature,
-            Some(loads) => ControllerModel::Statics(loads),
+            None => Model::ConstantCurvature,
+            Some(loads) => Model::Statics(loads),
         };
         let source = match jacobian {
             "model" => JacobianSource::Model,

@@ -19,10 +19,7 @@ use std::{format, vec};
 
 use nalgebra::{DMatrix, DVector, Matrix4, Rotation3, Vector3};
 
-use crate::{
-    BackboneDescription, Error, Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult,
-    Stiffness,
-};
+use crate::{BackboneDescription, Error, Model, Robot, RobotDescription, Stiffness, TipModel};
 
 /// A group of parameters to fit; the names are the Python and command-line contract.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -155,24 +152,14 @@ impl core::str::FromStr for Loss {
     }
 }
 
-/// The model whose tips are fitted to the measured ones.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Model {
-    /// Constant curvature: the servo angles' tendon shortenings fitted to a configuration.
-    ConstantCurvature,
-    /// The load-aware statics (the Cosserat rod with tendons) under these loads, the tendons
-    /// held at the servo angles' shortenings (displacement control); needs the robot's
-    /// backbone.
-    Statics(Loads),
-}
-
-/// Settings of [`calibrate`].
+/// Settings of [`calibrate`]: the model whose tips are fitted (any [`TipModel`]; by default
+/// the named [`Model`]s, constant curvature unless told), and how.
 #[derive(Clone, Debug, PartialEq)]
-pub struct CalibrationOptions {
+pub struct CalibrationOptions<M = Model> {
     /// The groups to fit (each once).
     pub groups: Vec<Group>,
     /// The model. Default constant curvature.
-    pub model: Model,
+    pub model: M,
     /// How errors count. Default soft-L1.
     pub loss: Loss,
     /// The error (mm) beyond which the robust losses stop counting it squared. Default 1.
@@ -186,6 +173,22 @@ pub struct CalibrationOptions {
     /// [`CalibrationStatus::PoorFit`] instead of converged: the model does not explain the
     /// data. Default 5.
     pub max_rms_mm: f64,
+}
+
+impl<M> CalibrationOptions<M> {
+    /// The default settings with another model.
+    pub fn for_model(model: M) -> Self {
+        let d = CalibrationOptions::<Model>::default();
+        CalibrationOptions {
+            groups: d.groups,
+            model,
+            loss: d.loss,
+            loss_scale_mm: d.loss_scale_mm,
+            holdout: d.holdout,
+            max_iterations: d.max_iterations,
+            max_rms_mm: d.max_rms_mm,
+        }
+    }
 }
 
 impl Default for CalibrationOptions {
@@ -388,75 +391,45 @@ struct SampleFailure {
 
 impl Samples<'_> {
     /// Each sample's tip error (mm) under parameters `x` with `model`, or the first sample the
-    /// model has no tip for, and why. The statics start from each sample's last answer in
-    /// `warm`.
-    fn errors<const N: usize>(
+    /// model has no tip for, and why. Each sample's model state is kept in `warm` (the
+    /// statics start from that sample's last answer); the samples run in parallel.
+    fn errors<const N: usize, M: TipModel<N> + Sync>(
         &self,
         nominal: &RobotDescription,
         layout: &Layout,
         x: &[f64],
-        model: &Model,
-        warm: &Warm,
+        model: &M,
+        warm: &Warm<M::Warm>,
     ) -> Result<Vec<Vector3<f64>>, SampleFailure> {
+        use rayon::prelude::*;
         let (robot, rotation, shift) =
             apply::<N>(nominal, layout, x).map_err(|_| SampleFailure {
                 row: None,
                 reason: "the parameters make no valid robot (a length, radius or stiffness out of its range)",
             })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
-        let refused = |row| SampleFailure {
-            row: Some(row),
-            reason: "its servo angles are outside the robot's servo ranges",
-        };
-        let tips: Vec<Vector3<f64>> = match model {
-            Model::ConstantCurvature => self
-                .rows
-                .iter()
+        let tips: Vec<Vector3<f64>> =
+            self.rows
+                .par_iter()
+                .with_min_len(SAMPLES_PER_TASK)
                 .map(|&row| {
-                    let fit = robot
-                        .config_from_servo_angles(angles(row))
-                        .map_err(|_| refused(row))?;
-                    Ok(robot.tip_position(&fit.config))
-                })
-                .collect::<Result<_, _>>()?,
-            Model::Statics(loads) => {
-                use rayon::prelude::*;
-                let rod = Rod::from_robot(&robot).map_err(|_| SampleFailure {
-                    row: None,
-                    reason: "the robot has no valid backbone for the statics",
-                })?;
-                let options = StaticsOptions::default();
-                self.rows
-                    .par_iter()
-                    .map(|&row| {
-                        let d = robot
-                            .tendon_displacements_from_servo_angles(angles(row))
-                            .map_err(|_| refused(row))?;
-                        let start = warm.get(row);
-                        let r = rod
-                            .solve_displacements(&d, loads, start.as_ref(), &options)
-                            .map_err(|_| refused(row))?;
-                        if !r.converged() {
-                            return Err(SampleFailure {
-                                row: Some(row),
-                                reason: match r.status {
-                                    crate::StaticsStatus::NonFinite => {
-                                        "its statics solve left finite numbers (status non-finite)"
-                                    }
-                                    crate::StaticsStatus::Stalled => {
-                                        "its statics solve stalled (no equilibrium found)"
-                                    }
-                                    _ => "its statics solve ran out of iterations",
-                                },
-                            });
+                    let mut state = warm.get(row);
+                    let tip = model.tip_mm(&robot, angles(row), &mut state).map_err(|e| {
+                        SampleFailure {
+                            row: Some(row),
+                            reason: match e {
+                                Error::ModelFailed { reason, .. } => reason,
+                                Error::ServoOutOfRange { .. } => {
+                                    "its servo angles are outside the robot's servo ranges"
+                                }
+                                _ => "the model has no tip for its servo angles",
+                            },
                         }
-                        let tip = r.tip_mm;
-                        warm.set(row, r);
-                        Ok(tip)
-                    })
-                    .collect::<Result<_, _>>()?
-            }
-        };
+                    })?;
+                    warm.set(row, state);
+                    Ok(tip)
+                })
+                .collect::<Result<_, _>>()?;
         self.rows
             .iter()
             .zip(tips)
@@ -475,19 +448,26 @@ impl Samples<'_> {
     }
 }
 
-/// Each sample's last statics answer, the start of its next solve (the load-aware model).
-struct Warm(Vec<std::sync::Mutex<Option<StaticsResult>>>);
+/// Samples per parallel task: a constant-curvature tip takes about a microsecond.
+const SAMPLES_PER_TASK: usize = 32;
 
-impl Warm {
+/// Each sample's model state, the start of its next evaluation.
+struct Warm<W>(Vec<std::sync::Mutex<W>>);
+
+impl<W: Clone + Default> Warm<W> {
     fn new(rows: usize) -> Self {
-        Self((0..rows).map(|_| std::sync::Mutex::new(None)).collect())
+        Self(
+            (0..rows)
+                .map(|_| std::sync::Mutex::new(W::default()))
+                .collect(),
+        )
     }
-    fn get(&self, row: usize) -> Option<StaticsResult> {
-        self.0[row].lock().ok().and_then(|s| s.clone())
+    fn get(&self, row: usize) -> W {
+        self.0[row].lock().map(|s| s.clone()).unwrap_or_default()
     }
-    fn set(&self, row: usize, r: StaticsResult) {
+    fn set(&self, row: usize, state: W) {
         if let Ok(mut s) = self.0[row].lock() {
-            *s = Some(r);
+            *s = state;
         }
     }
 }
@@ -634,35 +614,35 @@ impl<const N: usize> Calibration<N> {
 /// assert!(fit.rms_mm < 1e-6 && fit.rms_mm_before > 1.0);
 /// # Ok::<(), contikin::Error>(())
 /// ```
-pub fn calibrate<const N: usize>(
+pub fn calibrate<const N: usize, M: TipModel<N> + Sync>(
     robot: &Robot<N>,
     servo_angles_deg: &[f64],
     tips_mm: &[Vector3<f64>],
-    options: &CalibrationOptions,
+    options: &CalibrationOptions<M>,
 ) -> Result<Calibration<N>, Error> {
     calibrate_with_progress(robot, servo_angles_deg, tips_mm, options, |_, _| true)
 }
 
 /// The fitting problem: the parameter layout and nominal values, the samples split into
 /// fitted and held out, the model.
-struct Problem<'a> {
+struct Problem<'a, const N: usize, M: TipModel<N>> {
     nominal: RobotDescription,
     layout: Layout,
     x0: Vec<f64>,
     fitted: Samples<'a>,
     held_rows: Vec<usize>,
     finite: Vec<usize>,
-    options: &'a CalibrationOptions,
-    warm: Warm,
+    options: &'a CalibrationOptions<M>,
+    warm: Warm<M::Warm>,
 }
 
-impl<'a> Problem<'a> {
+impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
     /// Checks the options and data, and lays the parameters out.
-    fn new<const N: usize>(
+    fn new(
         robot: &Robot<N>,
         servo_angles_deg: &'a [f64],
         tips_mm: &'a [Vector3<f64>],
-        options: &'a CalibrationOptions,
+        options: &'a CalibrationOptions<M>,
     ) -> Result<Self, Error> {
         let width = robot.n_tendons();
         if servo_angles_deg.len() != tips_mm.len() * width {
@@ -700,15 +680,13 @@ impl<'a> Problem<'a> {
                 reason: "fit \"pulley_radius_mm\" (one for all) or \"pulley_radius_mm/tendon\", not both",
             });
         }
-        if groups.contains(&Group::BendingStiffness) && options.model == Model::ConstantCurvature {
+        if groups.contains(&Group::BendingStiffness) && !options.model.uses_backbone() {
             return Err(Error::Calibration {
-                reason: "\"bending_stiffness\" is a parameter of the load-aware model (model \"statics\")",
+                reason: "\"bending_stiffness\" is a parameter of a model with a backbone (model \"statics\")",
             });
         }
-        if let Model::Statics(_) = options.model {
-            // The backbone's own error says which parameters are missing.
-            Rod::from_robot(robot)?;
-        }
+        // The model's own error says what the robot lacks (the backbone's parameters).
+        options.model.check(robot)?;
         let layout: Layout = options
             .groups
             .iter()
@@ -780,17 +758,13 @@ impl<'a> Problem<'a> {
 
     /// The fitted samples' tip errors under `x`, or the error that says which sample the
     /// model has no tip for.
-    fn errors<const N: usize>(&self, x: &[f64]) -> Result<Vec<Vector3<f64>>, Error> {
-        self.errors_of::<N>(&self.fitted, x)
+    fn errors(&self, x: &[f64]) -> Result<Vec<Vector3<f64>>, Error> {
+        self.errors_of(&self.fitted, x)
     }
 
-    fn errors_of<const N: usize>(
-        &self,
-        samples: &Samples<'_>,
-        x: &[f64],
-    ) -> Result<Vec<Vector3<f64>>, Error> {
+    fn errors_of(&self, samples: &Samples<'_>, x: &[f64]) -> Result<Vec<Vector3<f64>>, Error> {
         samples
-            .errors::<N>(
+            .errors(
                 &self.nominal,
                 &self.layout,
                 x,
@@ -848,8 +822,8 @@ impl<'a> Problem<'a> {
 }
 
 /// The weights of the robust loss, 0 for the rows in `outlier`.
-fn loss_weights(
-    options: &CalibrationOptions,
+fn loss_weights<M>(
+    options: &CalibrationOptions<M>,
     errors: &[Vector3<f64>],
     outlier: &[bool],
 ) -> Vec<f64> {
@@ -878,13 +852,13 @@ fn weighted_cost(errors: &[Vector3<f64>], w: &[f64]) -> f64 {
 /// length (a zero column stays zero), the weighted residual, and the column norms. A held
 /// parameter's column is zero. A perturbed solve that fails is tried the other way; failing
 /// both ways is an error, never a column of zeros.
-fn weighted_jacobian<const N: usize>(
-    problem: &Problem<'_>,
+fn weighted_jacobian<const N: usize, M: TipModel<N> + Sync>(
+    problem: &Problem<'_, N, M>,
     x: &[f64],
     at: &[Vector3<f64>],
     w: &[f64],
     held: &[bool],
-) -> Result<(DMatrix<f64>, DVector<f64>, Vec<f64>), Error> {
+) -> Result<WeightedJacobian, Error> {
     let m = at.len();
     let p = x.len();
     let mut j = DMatrix::zeros(3 * m, p);
@@ -894,7 +868,7 @@ fn weighted_jacobian<const N: usize>(
         for step in [h, -h] {
             let mut xc = x.to_vec();
             xc[c] += step;
-            if let Ok(e) = problem.errors::<N>(&xc) {
+            if let Ok(e) = problem.errors(&xc) {
                 column = Some((e, step));
                 break;
             }
@@ -931,6 +905,12 @@ fn weighted_jacobian<const N: usize>(
     Ok((j, r, norms))
 }
 
+/// The weighted, column-scaled Jacobian, the weighted residual and the column norms.
+type WeightedJacobian = (DMatrix<f64>, DVector<f64>, Vec<f64>);
+
+/// Where a Levenberg–Marquardt run ended: the parameters, the tip errors there, and why.
+type LmOutcome = (Vec<f64>, Vec<Vector3<f64>>, LmStop);
+
 /// How a Levenberg–Marquardt run ended.
 #[derive(Clone, Copy, PartialEq)]
 enum LmStop {
@@ -942,16 +922,16 @@ enum LmStop {
 /// Levenberg–Marquardt on the free parameters from `x` (iteratively reweighted for the robust
 /// loss), counting into `iterations` up to the options' budget. Steps are taken in the
 /// column-scaled coordinates, so that a direction the data do not see does not move.
-fn levenberg_marquardt<const N: usize>(
-    problem: &Problem<'_>,
+fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
+    problem: &Problem<'_, N, M>,
     mut x: Vec<f64>,
     held: &[bool],
     iterations: &mut u32,
     progress: &mut impl FnMut(u32, f64) -> bool,
-) -> Result<(Vec<f64>, Vec<Vector3<f64>>, LmStop), Error> {
+) -> Result<LmOutcome, Error> {
     let options = problem.options;
     let p = x.len();
-    let mut errors = problem.errors::<N>(&x)?;
+    let mut errors = problem.errors(&x)?;
     let none = vec![false; errors.len()];
     let mut lambda = LM_FIRST_DAMPING;
     loop {
@@ -964,7 +944,7 @@ fn levenberg_marquardt<const N: usize>(
         *iterations += 1;
         let w = loss_weights(options, &errors, &none);
         let current = weighted_cost(&errors, &w);
-        let (js, r, norms) = weighted_jacobian::<N>(problem, &x, &errors, &w, held)?;
+        let (js, r, norms) = weighted_jacobian(problem, &x, &errors, &w, held)?;
         let jtj = js.transpose() * &js;
         let g = js.transpose() * &r;
         let mut improved = false;
@@ -984,7 +964,7 @@ fn levenberg_marquardt<const N: usize>(
                 })
                 .collect();
             // A trial the model has no tip for is a step too far, like one that costs more.
-            if let Ok(e) = problem.errors::<N>(&trial) {
+            if let Ok(e) = problem.errors(&trial) {
                 let c = weighted_cost(&e, &w);
                 if c < current {
                     let relative = (current - c) / current.max(f64::MIN_POSITIVE);
@@ -1031,8 +1011,8 @@ fn outlier_flags(errors: &[Vector3<f64>]) -> (Vec<bool>, f64) {
 /// [`UNIDENTIFIABLE_SHARE`] that is one parameter alone, or a parameter whose deviation
 /// (with at least [`NOISE_FLOOR_MM`] of noise) is above [`DETERMINED_SHARE`] of its scale, is
 /// to be held; a weak direction of several is a combination.
-fn identifiability<const N: usize>(
-    problem: &Problem<'_>,
+fn identifiability<const N: usize, M: TipModel<N> + Sync>(
+    problem: &Problem<'_, N, M>,
     x: &[f64],
     errors: &[Vector3<f64>],
     held: &[bool],
@@ -1046,7 +1026,7 @@ fn identifiability<const N: usize>(
     if mean > 0.0 {
         w.iter_mut().for_each(|v| *v /= mean);
     }
-    let (js, _, norms) = weighted_jacobian::<N>(problem, x, errors, &w, held)?;
+    let (js, _, norms) = weighted_jacobian(problem, x, errors, &w, held)?;
     let inliers = outlier.iter().filter(|o| !**o).count();
     let free = held.iter().filter(|h| !**h).count();
     let dof = (3 * inliers).saturating_sub(free).max(1);
@@ -1122,7 +1102,7 @@ fn identifiability<const N: usize>(
         let at_floor = (decision_variance * std2[c]).sqrt() / norms[c];
         let (group, index) = problem.layout[c];
         let scale = group.scale(index, problem.x0[c]);
-        if !(at_floor <= DETERMINED_SHARE * scale) {
+        if at_floor.is_nan() || at_floor > DETERMINED_SHARE * scale {
             blind[c] = true;
             newly_held.push((
                 c,
@@ -1182,17 +1162,17 @@ fn poor_fit_warning(
 /// The fit runs again without a parameter found not determined (held at its nominal value),
 /// until every free one is; the iterations of every run count against
 /// [`CalibrationOptions::max_iterations`].
-pub fn calibrate_with_progress<const N: usize>(
+pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
     robot: &Robot<N>,
     servo_angles_deg: &[f64],
     tips_mm: &[Vector3<f64>],
-    options: &CalibrationOptions,
+    options: &CalibrationOptions<M>,
     mut progress: impl FnMut(u32, f64) -> bool,
 ) -> Result<Calibration<N>, Error> {
     let problem = Problem::new(robot, servo_angles_deg, tips_mm, options)?;
     let p = problem.layout.len();
     let x0 = problem.x0.clone();
-    let start = problem.errors::<N>(&x0)?;
+    let start = problem.errors(&x0)?;
     let rms_mm_before = rms(&start);
     let mut held = vec![false; p];
     let mut warnings = Vec::new();
@@ -1204,9 +1184,9 @@ pub fn calibrate_with_progress<const N: usize>(
     let mut x = x0.clone();
     let (errors, stop, analysis) = loop {
         let (fitted, errors, stop) =
-            levenberg_marquardt::<N>(&problem, x, &held, &mut iterations, &mut progress)?;
+            levenberg_marquardt(&problem, x, &held, &mut iterations, &mut progress)?;
         x = fitted;
-        let analysis = identifiability::<N>(&problem, &x, &errors, &held)?;
+        let analysis = identifiability(&problem, &x, &errors, &held)?;
         if analysis.newly_held.is_empty() || stop == LmStop::Interrupted {
             break (errors, stop, analysis);
         }
@@ -1252,13 +1232,13 @@ pub fn calibrate_with_progress<const N: usize>(
         tips: tips_mm,
         width: robot.n_tendons(),
     };
-    let final_errors = problem.errors_of::<N>(&all, &x)?;
+    let final_errors = problem.errors_of(&all, &x)?;
     let mut residuals_mm = vec![None; tips_mm.len()];
     for (&row, e) in problem.finite.iter().zip(&final_errors) {
         residuals_mm[row] = Some(*e);
     }
     let mut residuals_mm_before = vec![None; tips_mm.len()];
-    if let Ok(before) = problem.errors_of::<N>(&all, &x0) {
+    if let Ok(before) = problem.errors_of(&all, &x0) {
         for (&row, e) in problem.finite.iter().zip(&before) {
             residuals_mm_before[row] = Some(*e);
         }
@@ -1290,7 +1270,7 @@ pub fn calibrate_with_progress<const N: usize>(
     let status = match stop {
         LmStop::Interrupted => CalibrationStatus::Interrupted,
         LmStop::OutOfIterations => CalibrationStatus::MaxIterations,
-        LmStop::Settled if !(rms_mm <= options.max_rms_mm) => {
+        LmStop::Settled if rms_mm.is_nan() || rms_mm > options.max_rms_mm => {
             let rows = &problem.fitted.rows;
             let measured: Vec<Vector3<f64>> = rows.iter().map(|&r| tips_mm[r]).collect();
             let model: Vec<Vector3<f64>> = rows

@@ -187,6 +187,15 @@ pub enum Error {
         /// Its names, e.g. `["paper", "torsion-free"]`.
         expected: &'static [&'static str],
     },
+    /// A model has no answer for the commands it was given (a statics solve that did not
+    /// converge, with why).
+    #[error("{model} model: {reason}")]
+    ModelFailed {
+        /// The model's name, e.g. `"statics"`.
+        model: &'static str,
+        /// What happened.
+        reason: &'static str,
+    },
     /// Calibration input that cannot be fitted as asked.
     #[error("calibration: {reason}")]
     Calibration {

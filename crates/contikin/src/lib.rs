@@ -16,6 +16,7 @@ mod control;
 mod error;
 mod ik;
 mod kinematics;
+mod model;
 #[cfg(feature = "std")]
 mod parallel;
 mod path;
@@ -30,19 +31,21 @@ mod trajectory;
 
 #[cfg(feature = "std")]
 pub use calibration::{
-    Calibration, CalibrationOptions, CalibrationStatus, FittedParameter, Group, Loss, Model,
-    calibrate, calibrate_with_progress,
+    Calibration, CalibrationOptions, CalibrationStatus, FittedParameter, Group, Loss, calibrate,
+    calibrate_with_progress,
 };
 pub use config::{Bend, Config, MAX_ANGLE_RAD};
+#[allow(deprecated)]
+pub use control::ControllerModel;
 pub use control::{
-    Command, ControllerModel, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES,
-    TipController,
+    Command, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES, TipController,
 };
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
+pub use model::{ConstantCurvature, LoadAware, LoadAwareWarm, Model, OutOfReach, TipModel};
 #[cfg(feature = "std")]
 pub use parallel::{CHUNK_POINTS, on_threads};
 pub use path::{MAX_COORDINATE_MM, circle, line, polyline};

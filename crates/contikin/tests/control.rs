@@ -7,9 +7,9 @@ mod common;
 use common::Noise;
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Command, Config, ControlledRobot, ControllerModel, ControllerOptions,
-    Hold, IkOptions, JacobianSource, Loads, Robot, RobotDescription, Rod, RunOptions,
-    StaticsOptions, StaticsResult, Stop, TipController, TipReading,
+    BackboneDescription, Command, Config, ControlledRobot, ControllerOptions, Hold, IkOptions,
+    JacobianSource, Loads, Model, Robot, RobotDescription, Rod, RunOptions, StaticsOptions,
+    StaticsResult, Stop, TipController, TipReading,
 };
 
 /// The plant: the paper's robot on the demo's spring under its own weight, its pulleys 4 %
@@ -209,10 +209,7 @@ fn the_load_aware_model_starts_closer_and_its_jacobian_converges_everywhere() {
     };
     for (i, target) in targets(&Robot::paper()).iter().enumerate() {
         let mut open = Vec::new();
-        for model_kind in [
-            ControllerModel::ConstantCurvature,
-            ControllerModel::Statics(loads),
-        ] {
+        for model_kind in [Model::ConstantCurvature, Model::Statics(loads)] {
             let o = ControllerOptions {
                 model: model_kind,
                 ..ControllerOptions::default()
@@ -221,7 +218,7 @@ fn the_load_aware_model_starts_closer_and_its_jacobian_converges_everywhere() {
             let mut plant = Plant::new(0.1, 21 + i as u64, 0);
             let (open_loop, errors) = reach(&mut c, target, None, 30, &mut plant);
             open.push(open_loop);
-            if let ControllerModel::Statics(_) = model_kind {
+            if let Model::Statics(_) = model_kind {
                 let last = errors[errors.len() - 1];
                 assert!(
                     last < 0.5,

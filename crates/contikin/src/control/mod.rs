@@ -17,31 +17,16 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::statics::Differences;
-use crate::{
-    Error, Linearization, Loads, MAX_TENDONS, Robot, Rod, StaticsOptions, StaticsResult,
-    TendonValues,
-};
+use crate::{Error, MAX_TENDONS, Model, Robot, TendonValues, TipModel};
 
 #[cfg(feature = "std")]
 mod run;
 #[cfg(feature = "std")]
 pub use run::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
 
-/// The model the controller steps with: its Jacobian, and the open-loop commands reach and
-/// track start from.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ControllerModel {
-    /// Constant curvature: the tip Jacobian by forward differences (about 1 µs).
-    ConstantCurvature,
-    /// The load-aware statics under these loads: the Jacobian at the displacement-controlled
-    /// equilibrium of the commanded angles, through the taut tendons' compliance
-    /// ([`Rod::linearize`]). From one cycle to the next the equilibrium is moved along by
-    /// the tendons' linear response ([`Rod::relinearize`], no solve) while its error stays
-    /// below 1e-3 of the load scale, else solved again (warm); the open loop comes from the
-    /// inverse statics. Needs the model robot's backbone stiffness.
-    Statics(Loads),
-}
+/// The model the controller steps with, by name: the old name of [`Model`](crate::Model).
+#[deprecated(note = "renamed Model: one model choice for calibration and control")]
+pub type ControllerModel = crate::Model;
 
 /// Where the controller's Jacobian comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,7 +39,7 @@ pub enum JacobianSource {
 
 /// Settings of a [`TipController`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerOptions {
+pub struct ControllerOptions<M = Model> {
     /// The share of the error corrected per cycle, in (0, 1]. Default 0.5: stable with up to
     /// 2 cycles of latency (limit 0.62).
     pub gain: f64,
@@ -69,8 +54,9 @@ pub struct ControllerOptions {
     /// angles; a share removes the lag behind a target that keeps moving). Not summed while a
     /// range or a speed limits the step.
     pub integral_gain: f64,
-    /// The model. Default constant curvature.
-    pub model: ControllerModel,
+    /// The model the controller steps with: its Jacobian, and the open-loop commands reach
+    /// and track start from (any [`TipModel`]). Default constant curvature.
+    pub model: M,
     /// The Jacobian. Default the model's.
     pub jacobian: JacobianSource,
     /// Cycles the error may stay grown (more than `growth_mm` above the best so far) before the
@@ -79,9 +65,9 @@ pub struct ControllerOptions {
     /// How far above the best error so far (mm) the error counts as grown. Default 1; a
     /// path whose end the robot reaches less well than its start needs more.
     pub growth_mm: f64,
-    /// The load-aware model: its Jacobian is recomputed once the servos have moved this far
-    /// (deg, the norm over all servos) from where it was last computed, and reused until
-    /// then. Default 0.25.
+    /// A model whose Jacobian is costly (the load-aware one) recomputes it once the servos
+    /// have moved this far (deg, the norm over all servos) from where it was last computed,
+    /// and reuses it until then. Default 0.25.
     pub relinearize_deg: f64,
     /// Broyden: the servos must have moved this far (deg, the norm over all servos) since
     /// the last update before the next one, so that the tip's motion stands out of the
@@ -96,6 +82,26 @@ pub struct ControllerOptions {
 /// The most cycles of latency a [`TipController`] compensates.
 pub const MAX_LATENCY_CYCLES: usize = 8;
 
+impl<M> ControllerOptions<M> {
+    /// The default settings with another tip model.
+    pub fn for_model(model: M) -> Self {
+        let d = ControllerOptions::<Model>::default();
+        ControllerOptions {
+            gain: d.gain,
+            damping_mm: d.damping_mm,
+            period_s: d.period_s,
+            integral_gain: d.integral_gain,
+            model,
+            jacobian: d.jacobian,
+            growth_cycles: d.growth_cycles,
+            growth_mm: d.growth_mm,
+            broyden_min_step_deg: d.broyden_min_step_deg,
+            relinearize_deg: d.relinearize_deg,
+            latency_cycles: d.latency_cycles,
+        }
+    }
+}
+
 impl Default for ControllerOptions {
     fn default() -> Self {
         Self {
@@ -103,7 +109,7 @@ impl Default for ControllerOptions {
             damping_mm: 0.1,
             period_s: 0.02,
             integral_gain: 0.0,
-            model: ControllerModel::ConstantCurvature,
+            model: Model::ConstantCurvature,
             jacobian: JacobianSource::Model,
             growth_cycles: 5,
             growth_mm: 1.0,
@@ -156,43 +162,14 @@ pub enum Command {
     Hold(Hold),
 }
 
-/// The load-aware model's state between cycles.
+/// A resolved-rate tip controller on a model robot, stepping with a [`TipModel`] (by default
+/// the named [`Model`]s).
 #[derive(Clone, Debug)]
-struct ModelStatics<const N: usize> {
-    rod: Rod<N>,
-    /// The angles and tendon displacements the rod was last linearized at, and that
-    /// linearization.
-    linearized: Option<(SVector<f64, MAX_TENDONS>, TendonValues, Linearization)>,
-}
-
-/// Runge–Kutta steps per segment of the load-aware model's statics in the controller.
-/// Measured on the paper robot on the demo's spring under gravity, against 32 steps, over 20
-/// servo-angle sets within ±15° of the control bench's: the tip within 0.41 µm, the Jacobian
-/// within 2.9e-4 (relative; as close as 6 steps get, the finite differences' own error; test
-/// `three_steps_keep_the_controllers_model_within_a_micrometre`). Measured once on strong bends
-/// (the first segment at 0.6 to 3 rad, the same weight): 3 steps within 0.6 mm of 12, where 2
-/// miss by 11 mm and classic Runge–Kutta at 4, the integrator here before, by 2.1 mm.
-const STATICS_STEPS: usize = 3;
-
-/// How the controller's load-aware Jacobian differences the rod: forward, one shot a column.
-/// It only steers a loop that measures where the tip went, where the public
-/// [`Rod::linearize`] is an answer and takes central differences: where every tendon is taut
-/// (the tendons' compliance is ill-conditioned there) those were 4e-4 off on a case where
-/// forward ones were 1 % off, but took a fresh cycle from 176 to 277 µs (control bench,
-/// 2026-12-13), past its 200 µs target.
-const CONTROL_DIFFERENCES: Differences = Differences::Forward;
-
-/// The largest equilibrium error (a share of the load scale) of a predicted linearization
-/// point before the controller solves the statics again.
-const MAX_PREDICTED_RESIDUAL: f64 = 1e-3;
-
-/// A resolved-rate tip controller on a model robot.
-#[derive(Clone, Debug)]
-pub struct TipController<const N: usize> {
+pub struct TipController<const N: usize, M: TipModel<N> = Model> {
     model: Robot<N>,
-    /// The load-aware model: its rod, last equilibrium and Jacobian.
-    rod: Option<ModelStatics<N>>,
-    options: ControllerOptions,
+    /// The tip model's state between cycles (the load-aware model's last linearization).
+    warm: M::Warm,
+    options: ControllerOptions<M>,
     /// The Broyden estimate (columns past `n_tendons` zero).
     estimate: Option<SMatrix<f64, 3, MAX_TENDONS>>,
     /// Broyden's reference: the angles a tip was measured at, and that tip.
@@ -205,13 +182,11 @@ pub struct TipController<const N: usize> {
     history: heapless::Deque<SVector<f64, MAX_TENDONS>, { MAX_LATENCY_CYCLES + 1 }>,
 }
 
-/// Relative step of the model Jacobian's differences (deg).
-const FD_STEP_DEG: f64 = 1e-4;
-
-impl<const N: usize> TipController<N> {
-    /// A controller on `model` (its tendon map, servo ranges and speeds). Options out of range
-    /// are errors.
-    pub fn new(model: Robot<N>, options: ControllerOptions) -> Result<Self, Error> {
+impl<const N: usize, M: TipModel<N>> TipController<N, M> {
+    /// A controller on `model` (its tendon map, servo ranges and speeds) with the tip model
+    /// of `options.model`. Options out of range, and a robot the tip model cannot use (no
+    /// backbone for the statics), are errors.
+    pub fn new(model: Robot<N>, options: ControllerOptions<M>) -> Result<Self, Error> {
         for (what, value, ok) in [
             (
                 "gain (0 < gain <= 1)",
@@ -262,16 +237,10 @@ impl<const N: usize> TipController<N> {
                 });
             }
         }
-        let rod = match options.model {
-            ControllerModel::ConstantCurvature => None,
-            ControllerModel::Statics(_) => Some(ModelStatics {
-                rod: Rod::from_robot(&model)?,
-                linearized: None,
-            }),
-        };
+        options.model.check(&model)?;
         Ok(Self {
             model,
-            rod,
+            warm: M::Warm::default(),
             options,
             estimate: None,
             last: None,
@@ -282,31 +251,13 @@ impl<const N: usize> TipController<N> {
         })
     }
 
-    /// The load-aware model's linearization: the statics solved at `displacements_mm`
-    /// (warm-started from `start`), and linearized there.
-    fn solve_and_linearize(
-        rod: &Rod<N>,
-        displacements_mm: &[f64],
-        loads: &Loads,
-        start: Option<&StaticsResult>,
-        o: &StaticsOptions,
-    ) -> Result<Linearization, Error> {
-        let at = rod.solve_displacements(displacements_mm, loads, start, o)?;
-        if !at.converged() {
-            return Err(Error::UnreachableTarget {
-                residual_mm: f64::INFINITY,
-            });
-        }
-        Ok(rod.linearize_by(&at, loads, o, CONTROL_DIFFERENCES))
-    }
-
     /// The model robot.
     pub fn model(&self) -> &Robot<N> {
         &self.model
     }
 
     /// The settings.
-    pub fn options(&self) -> &ControllerOptions {
+    pub fn options(&self) -> &ControllerOptions<M> {
         &self.options
     }
 
@@ -333,83 +284,19 @@ impl<const N: usize> TipController<N> {
         self.model.check_servo_angles(angles_deg)
     }
 
-    /// The model's tip Jacobian in the servo angles at `angles_deg` (mm/deg): by forward
-    /// differences of constant curvature, or the load-aware one at the statics' equilibrium
-    /// there (which becomes the next call's warm start).
+    /// The tip model's Jacobian in the servo angles at `angles_deg` (mm/deg): for constant
+    /// curvature by forward differences, for the load-aware model at the statics'
+    /// equilibrium there (kept for the next call: [`TipModel::jacobian_mm_per_deg`]).
     pub fn model_jacobian(
         &mut self,
         angles_deg: &[f64],
     ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
-        let n = self.model.n_tendons();
-        let mut a = [0.0; MAX_TENDONS];
-        a[..n].copy_from_slice(angles_deg);
-        if let (ControllerModel::Statics(loads), Some(statics)) =
-            (self.options.model, self.rod.as_mut())
-        {
-            let mut now = SVector::<f64, MAX_TENDONS>::zeros();
-            now.as_mut_slice()[..n].copy_from_slice(angles_deg);
-            let d = self
-                .model
-                .tendon_displacements_from_servo_angles(angles_deg)?;
-            let o = StaticsOptions {
-                steps_per_segment: STATICS_STEPS,
-                ..StaticsOptions::default()
-            };
-            let rod = &statics.rod;
-            let lin = match &statics.linearized {
-                Some((at, _, last)) if (now - at).norm() <= self.options.relinearize_deg => {
-                    last.clone()
-                }
-                // Moved on from the last point by the tendons' linear response, unless its
-                // equilibrium error has grown: then solved again.
-                Some((_, commanded, last)) => {
-                    let change: TendonValues =
-                        d.iter().zip(commanded).map(|(a, b)| a - b).collect();
-                    let next = rod.relinearize_by(last, &change, &loads, &o, CONTROL_DIFFERENCES);
-                    if next.residual <= MAX_PREDICTED_RESIDUAL {
-                        next
-                    } else {
-                        Self::solve_and_linearize(rod, &d, &loads, Some(&last.point), &o)?
-                    }
-                }
-                None => Self::solve_and_linearize(rod, &d, &loads, None, &o)?,
-            };
-            let mut j = lin.jacobian;
-            // Each displacement moves with its own servo only: direction·R·π/180 mm/deg.
-            for (c, t) in self.model.tendons().enumerate() {
-                let a = &t.actuator;
-                let slope =
-                    a.direction.sign() * a.pulley_radius_mm * (core::f64::consts::PI / 180.0);
-                for r in 0..3 {
-                    j[(r, c)] *= slope;
-                }
-            }
-            let reused = matches!(&statics.linearized, Some((at, _, _)) if (now - at).norm() <= self.options.relinearize_deg);
-            if !reused {
-                statics.linearized = Some((now, d, lin));
-            }
-            return Ok(j);
-        }
-        let tip = |a: &[f64]| -> Result<Vector3<f64>, Error> {
-            Ok(self
-                .model
-                .tip_position(&self.model.config_from_servo_angles(a)?.config))
-        };
-        let at = tip(angles_deg)?;
-        let mut j = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
-        for c in 0..n {
-            let actuator = &self.model.tendons().nth(c).expect("c < n").actuator;
-            // Step inward from the range's edge.
-            let h = if a[c] + FD_STEP_DEG <= actuator.max_deg {
-                FD_STEP_DEG
-            } else {
-                -FD_STEP_DEG
-            };
-            a[c] += h;
-            j.set_column(c, &((tip(&a[..n])? - at) / h));
-            a[c] -= h;
-        }
-        Ok(j)
+        self.options.model.jacobian_mm_per_deg(
+            &self.model,
+            angles_deg,
+            self.options.relinearize_deg,
+            &mut self.warm,
+        )
     }
 
     /// Tracking's model correction of a planned move: the change of servo angles (deg) that,

@@ -12,10 +12,8 @@ use std::vec::Vec;
 
 use nalgebra::Vector3;
 
-use super::{Command, ControllerModel, Hold, TipController};
-use crate::{
-    Error, InverseStaticsOptions, InverseStaticsResult, Rod, TendonValues, TrajectorySolver,
-};
+use super::{Command, Hold, TipController};
+use crate::{Error, TendonValues, TipModel};
 
 /// A tip position measured at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -400,17 +398,17 @@ fn noise_margin_mm(options: &RunOptions) -> f64 {
     MAXWELL_95 * options.sensor_noise_mm / (options.confirm_readings.max(1) as f64).sqrt()
 }
 
-impl<const N: usize> TipController<N> {
+impl<const N: usize, M: TipModel<N>> TipController<N, M> {
     fn begin<'a, R: ControlledRobot, F: FnMut(&Cycle) -> bool>(
         &mut self,
         robot: &'a mut R,
         options: &RunOptions,
         progress: F,
     ) -> Result<Loop<'a, R, F>, Error> {
-        let o = *self.options();
+        let (latency_cycles, period_s) = (self.options().latency_cycles, self.options().period_s);
         let timeout_s = options
             .sensor_timeout_s
-            .unwrap_or((o.latency_cycles as f64 + 1.5) * o.period_s);
+            .unwrap_or((latency_cycles as f64 + 1.5) * period_s);
         for (name, value, min, max) in [
             ("tolerance_mm", options.tolerance_mm, 0.0, 1e6),
             ("sensor_timeout_s", timeout_s, 1e-6, 3600.0),
@@ -451,9 +449,9 @@ impl<const N: usize> TipController<N> {
             .collect();
         Ok(Loop {
             robot,
-            period_s: o.period_s,
+            period_s,
             timeout_s,
-            latency_cycles: o.latency_cycles,
+            latency_cycles,
             cycles: Vec::new(),
             progress,
             speeds_deg_per_s,
@@ -787,41 +785,12 @@ impl<const N: usize> TipController<N> {
             _ => Stop::Tracked,
         })
     }
-    /// The open-loop commands for `points` on the model, each warm-started from the one
-    /// before: constant curvature, or the inverse statics under the model's loads. Where a
-    /// point has no answer inside the servo ranges: its index and the model's miss (mm).
+    /// The open-loop commands for `points` on the tip model ([`TipModel::plan_deg`]): where a
+    /// point has no answer inside the servo ranges, its index and the model's miss (mm).
     fn plan(&self, points: &[Vector3<f64>]) -> Result<Vec<TendonValues>, (usize, f64)> {
-        let model = self.model();
-        let mut plan = Vec::with_capacity(points.len());
-        if let ControllerModel::Statics(loads) = self.options().model {
-            let rod = Rod::from_robot(model).map_err(|_| (0, f64::INFINITY))?;
-            let o = InverseStaticsOptions::default();
-            let mut last: Option<InverseStaticsResult<N>> = None;
-            for (index, p) in points.iter().enumerate() {
-                let r = rod
-                    .solve_inverse(model, p, &loads, last.as_ref(), &o)
-                    .map_err(|_| (index, f64::INFINITY))?;
-                let angles = model.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
-                if !r.converged || model.check_servo_angles(&angles).is_err() {
-                    return Err((index, r.residual_mm));
-                }
-                plan.push(angles);
-                last = Some(r);
-            }
-            return Ok(plan);
-        }
-        let mut solver = TrajectorySolver::new(model, None, Default::default());
-        for (index, p) in points.iter().enumerate() {
-            let ik = solver.step(p);
-            match ik
-                .converged()
-                .then(|| model.servo_angles_deg(&ik.q).ok())
-                .flatten()
-            {
-                Some(a) => plan.push(a),
-                None => return Err((index, ik.residual_mm)),
-            }
-        }
-        Ok(plan)
+        self.options()
+            .model
+            .plan_deg(self.model(), points)
+            .map_err(|o| (o.index, o.residual_mm))
     }
 }
