@@ -437,6 +437,26 @@ impl<const N: usize> Rod<N> {
                 self.newton((predicted, j), taus, &staged, options, tol)
             });
         }
+        if result.status != StaticsStatus::Converged && *loads != Loads::default() {
+            // The other path to the same answer: the tendons alone first, then the other
+            // loads grown from there. A rod the tendons curl past 180° can take a tip force
+            // that way where growing everything together fails (a proptest case: 5, 3.4 and
+            // 1.8 N with 0.29 N at the tip).
+            let alone = self.solve(tensions_n, &Loads::default(), None, options)?;
+            if alone.converged() {
+                let (n, m) = (alone.base_force_n, alone.base_moment_nmm / length);
+                let from = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+                let count = self.n_tendons();
+                let by_loads = self.straight_guess(&[0.0; MAX_TENDONS][..count], loads)
+                    - self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
+                result = newton::continuation(result, from, |share, done, (x, j)| {
+                    let staged = loads.scaled(share);
+                    let tol = options.tolerance * self.load_scale(tensions_n, &staged);
+                    let predicted = x + by_loads * (share - done);
+                    self.newton((predicted, j), tensions_n, &staged, options, tol)
+                });
+            }
+        }
         let mut result = self.result(result, tensions_n);
         if let Some((from, model, change, learned)) = warm {
             let norm = change.norm_squared();
