@@ -491,7 +491,7 @@ def _send(args: argparse.Namespace) -> int:
 def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.ndarray]:
     """The servo angles (M, n_tendons) and measured tips (M, 3) of a CSV with the columns
     servo1_deg..servoN_deg and x_mm, y_mm, z_mm (any order; other columns ignored; an empty
-    cell is NaN, and its row is skipped by the fit)."""
+    cell is NaN, and its row is skipped by the fit; lines starting with # are comments)."""
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:  # a byte-order mark is not a header
             rows = list(csv.reader(f))
@@ -499,6 +499,7 @@ def _read_calibration_csv(path: Path, n_tendons: int) -> tuple[np.ndarray, np.nd
         raise _Fail(f"cannot read {path}: {e.strerror}") from None
     except UnicodeDecodeError:
         raise _Fail(f"{path}: not UTF-8 text (expected CSV)") from None
+    rows = [row for row in rows if not (row and row[0].lstrip().startswith("#"))]  # comment lines
     if not rows:
         raise _Fail(f"{path}: empty (expected a header servo1_deg, ..., x_mm, y_mm, z_mm)")
     header = [h.strip() for h in rows[0]]

@@ -222,3 +222,18 @@ def test_rule2_the_tracker_file_is_read_strictly(tmp_path):
     data.write_text("\n".join(text[:3] + [text[3].rsplit(",", 1)[0]] + text[4:]) + "\n")
     assert "line 4 has 8 cells, the header 9" in _cli(data).stderr
     assert "unknown file type '.json'" in _cli(data, "--out", tmp_path / "x.json").stderr
+
+
+def test_the_readmes_calibration_command_runs_on_the_shipped_samples(tmp_path):
+    """examples/calibration_samples.csv: pulleys 26.52 mm, lengths 157 and 153.5 mm, 0.1 mm noise."""
+    from pathlib import Path
+
+    samples = Path(__file__).resolve().parents[2] / "examples/calibration_samples.csv"
+    out = tmp_path / "calibrated.toml"
+    run = _cli(samples, "--fit", "servo_offset_deg", "pulley_radius_mm", "length_mm", "base_pose",
+               "--holdout", "0.2", "--out", out)
+    assert run.returncode == 0, run.stderr
+    assert "status: converged" in run.stdout
+    robot = contikin.Robot.from_toml(out.read_text())
+    assert robot.segments[0]["tendons"][0]["actuator"]["pulley_radius_mm"] == pytest.approx(26.52, abs=0.05)
+    assert [s["length_mm"] for s in robot.segments] == pytest.approx([157.0, 153.5], abs=0.5)

@@ -113,7 +113,7 @@ def test_inverse_statics_puts_the_loaded_tip_on_the_target():
     assert r.cc_q.shape == (4,)
     with pytest.raises(ValueError, match="target_mm: target is .* mm from the nearest point the robot can reach"):
         robot.inverse_statics([0, 0, 400])
-    with pytest.raises(ValueError, match="min_tension_n: must be finite and >= 0"):
+    with pytest.raises(ValueError, match=r"min_tension_n: must be within \[0, 1000\]"):
         robot.inverse_statics(target, min_tension_n=-1.0)
 
 

@@ -259,3 +259,25 @@ pub fn inverse_map<'py, const N: usize>(
         .expect("shape matches")
         .into_pyarray(py))
 }
+
+/// A core option error as Python's ValueError naming the argument: "name: must be within
+/// [min, max], got value"; any other error as it reads.
+pub fn option_error(e: contikin::Error) -> PyErr {
+    match e {
+        contikin::Error::BadOption {
+            name,
+            value,
+            min,
+            max,
+        } => value_error(
+            name,
+            format!(
+                "must be within [{}, {}], got {}",
+                contikin::G(min),
+                contikin::G(max),
+                contikin::G(value)
+            ),
+        ),
+        e => value_error("options", e),
+    }
+}

@@ -354,7 +354,7 @@ impl PyRobot {
     ) -> PyResult<crate::statics::PyInverseStaticsResult> {
         let (targets, single) = arrays::points("target_mm", &target_mm)?;
         let loads = per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
-        let options = inverse_statics_options(tolerance_mm, min_tension_n, true)?;
+        let options = inverse_statics_options(tolerance_mm, min_tension_n, true, self.reach_mm())?;
         self.inverse_statics_rows(py, &targets, &loads, &options, single, None)
     }
 
@@ -604,10 +604,24 @@ impl PyRobot {
                     "applies to model=\"cc\"; the statics start from the CC answer",
                 ));
             }
+            // Options of the CC solvers are refused, not ignored.
+            for (name, given) in [
+                ("solver", solver != "robust"),
+                ("max_iter", max_iter != 100),
+                ("max_restarts", max_restarts != 12),
+            ] {
+                if given {
+                    return Err(value_error(
+                        name,
+                        "applies to model=\"cc\" (the statics' inverse has its own solver)",
+                    ));
+                }
+            }
             let tolerance_mm = tolerance_mm.unwrap_or(1e-3);
             let loads =
                 per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
-            let options = inverse_statics_options(tolerance_mm, min_tension_n, false)?;
+            let options =
+                inverse_statics_options(tolerance_mm, min_tension_n, false, self.reach_mm())?;
             let found = self.inverse_statics_rows(
                 py,
                 &targets,
@@ -698,28 +712,22 @@ fn per_target_loads(
         .collect())
 }
 
-/// The inverse-statics settings from Python's arguments, checked.
+/// The inverse-statics settings from Python's arguments, checked by the core for a robot of
+/// reach `reach_mm`.
 fn inverse_statics_options(
     tolerance_mm: f64,
     min_tension_n: f64,
     report_cc_miss: bool,
+    reach_mm: f64,
 ) -> PyResult<contikin::InverseStaticsOptions> {
-    if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
-        return Err(value_error(
-            "tolerance_mm",
-            format!("must be finite and > 0 (mm), got {tolerance_mm}"),
-        ));
-    }
-    if !(min_tension_n.is_finite() && min_tension_n >= 0.0) {
-        return Err(value_error(
-            "min_tension_n",
-            format!("must be finite and >= 0 (N), got {min_tension_n}"),
-        ));
-    }
-    Ok(contikin::InverseStaticsOptions {
+    let options = contikin::InverseStaticsOptions {
         tolerance_mm,
         min_tension_n,
         report_cc_miss,
         ..Default::default()
-    })
+    };
+    options
+        .validate(reach_mm)
+        .map_err(crate::arrays::option_error)?;
+    Ok(options)
 }

@@ -59,7 +59,8 @@ pub use sampling::RandomConfigs;
 pub use schedule::{ServoSchedule, Steps};
 pub use statics::{
     Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Linearization,
-    Loads, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, WarmStart,
+    Loads, MAX_PRETENSION_N, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness,
+    WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::G;

@@ -289,6 +289,22 @@ impl LoadAware {
     }
 }
 
+/// A Jacobian per mm of tendon displacement as one per degree of servo: each displacement
+/// moves with its own servo only, by direction·R·π/180 mm/deg.
+fn per_degree<const N: usize>(
+    robot: &Robot<N>,
+    mut j: SMatrix<f64, 3, MAX_TENDONS>,
+) -> SMatrix<f64, 3, MAX_TENDONS> {
+    for (c, t) in robot.tendons().enumerate() {
+        let a = &t.actuator;
+        let slope = a.direction.sign() * a.pulley_radius_mm * (core::f64::consts::PI / 180.0);
+        for r in 0..3 {
+            j[(r, c)] *= slope;
+        }
+    }
+    j
+}
+
 /// Why a statics solve has no answer, in words.
 pub(crate) fn statics_failure(status: crate::StaticsStatus) -> &'static str {
     match status {
@@ -348,18 +364,28 @@ impl<const N: usize> TipModel<N> for LoadAware {
         warm: &mut LoadAwareWarm,
     ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
         let n = robot.n_tendons();
+        if servo_angles_deg.len() != n {
+            return Err(Error::WrongLength {
+                what: "servo angles",
+                expected: n,
+                found: servo_angles_deg.len(),
+            });
+        }
         let mut now = SVector::<f64, MAX_TENDONS>::zeros();
         now.as_mut_slice()[..n].copy_from_slice(servo_angles_deg);
+        // Near the last linearization: its Jacobian again, with no rod to build.
+        if let Some((at, _, last)) = &warm.linearized
+            && (now - at).norm() <= reuse_within_deg
+        {
+            return Ok(per_degree(robot, last.jacobian));
+        }
         let d = robot.tendon_displacements_from_servo_angles(servo_angles_deg)?;
         let o = StaticsOptions {
             steps_per_segment: JACOBIAN_STEPS,
             ..StaticsOptions::default()
         };
         let rod = Rod::from_robot(robot)?;
-        let reused =
-            matches!(&warm.linearized, Some((at, _, _)) if (now - at).norm() <= reuse_within_deg);
         let lin = match &warm.linearized {
-            Some((_, _, last)) if reused => last.clone(),
             // Moved on from the last point by the tendons' linear response, unless its
             // equilibrium error has grown: then solved again.
             Some((_, commanded, last)) => {
@@ -373,18 +399,8 @@ impl<const N: usize> TipModel<N> for LoadAware {
             }
             None => self.solve_and_linearize(&rod, &d, None, &o)?,
         };
-        let mut j = lin.jacobian;
-        // Each displacement moves with its own servo only: direction·R·π/180 mm/deg.
-        for (c, t) in robot.tendons().enumerate() {
-            let a = &t.actuator;
-            let slope = a.direction.sign() * a.pulley_radius_mm * (core::f64::consts::PI / 180.0);
-            for r in 0..3 {
-                j[(r, c)] *= slope;
-            }
-        }
-        if !reused {
-            warm.linearized = Some((now, d, lin));
-        }
+        let j = per_degree(robot, lin.jacobian);
+        warm.linearized = Some((now, d, lin));
         Ok(j)
     }
 

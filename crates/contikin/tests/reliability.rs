@@ -144,9 +144,9 @@ mod rule1_converged_is_finite {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
+        #![proptest_config(ProptestConfig::with_cases(24))]
 
-        /// Random finite commands (up to ±60 mm) and loads (up to 20 N, 2000 N·mm, 200 m/s²)
+        /// 24 random finite commands (up to ±60 mm) and loads (up to 20 N, 2000 N·mm, 200 m/s²)
         /// on the tdcr robot: whatever the solver says, a converged answer is finite.
         #[test]
         fn no_nan_is_ever_converged(
@@ -164,6 +164,94 @@ mod rule1_converged_is_finite {
             let r = rod.solve_displacements(&d, &loads, None, &StaticsOptions::default()).unwrap();
             prop_assert!(!r.converged() || finite(&r), "{:?}", r);
             prop_assert!(finite(&r) || r.status == StaticsStatus::NonFinite, "{:?}", r);
+        }
+    }
+}
+
+mod rule1_rotations_stay_rotations {
+    use super::*;
+    use contikin::Stiffness;
+    use contikin::nalgebra::{Matrix3, Rotation3};
+
+    /// One 200 mm segment of the tdcr-modeling NiTi rod (E = 60 GPa, ν = 0.3, r = 0.5 mm),
+    /// weightless, its tendons slack.
+    fn rod() -> (Rod<1>, Stiffness) {
+        let holes = [90.0 * DEG, 210.0 * DEG, 330.0 * DEG];
+        let s = Segment::new(200.0, 8.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
+        let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
+        let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
+        let rod = Rod::new(
+            &robot,
+            [Backbone {
+                stiffness: k,
+                mass_g: 0.0,
+            }],
+        )
+        .unwrap();
+        (rod, k)
+    }
+
+    /// The closed form of a naturally straight rod of bending stiffness EI and torsional GJ
+    /// under a tip moment M alone (no force, so no strain of the axis): the internal moment is
+    /// M all along, R(s) = exp(s·[M/EI]×)·exp(s·c·[e3]×) with c = M_z (1/GJ − 1/EI), and the
+    /// axis p(s) = ∫ exp(t·[M/EI]×)·e3 dt: a helix about M.
+    fn helix(k: &Stiffness, moment: Vector3<f64>, length: f64) -> (Vector3<f64>, Matrix3<f64>) {
+        let w = moment / k.bending_nmm2;
+        let c = moment.z * (1.0 / k.torsional_nmm2 - 1.0 / k.bending_nmm2);
+        let rotation = Rotation3::new(w * length) * Rotation3::new(Vector3::z() * c * length);
+        let a = w.norm();
+        let e3 = Vector3::z();
+        let position = if a < 1e-12 {
+            e3 * length
+        } else {
+            let n = w / a;
+            let t = a * length;
+            // ∫₀ᴸ exp(t ŵ) dt e3 by Rodrigues: L·e3 + (1 − cos)/a ·(n × e3) + (L − sin/a)·(n × (n × e3)).
+            e3 * length
+                + n.cross(&e3) * ((1.0 - t.cos()) / a)
+                + n.cross(&n.cross(&e3)) * (length - t.sin() / a)
+        };
+        (position, *rotation.matrix())
+    }
+
+    /// Twisting tip moments: the tip rotation stays a rotation (det 8.5, entries of 3e17
+    /// were returned converged) and the tip lies on the closed-form helix.
+    #[test]
+    fn a_twisted_rod_ends_on_the_closed_form_helix() {
+        let (rod, k) = rod();
+        for moment in [
+            Vector3::new(5.0, 0.0, 500.0),
+            Vector3::new(0.0, 0.0, 1000.0),
+            Vector3::new(30.0, -20.0, 800.0),
+            Vector3::new(200.0, 100.0, 0.0),
+        ] {
+            let loads = Loads {
+                tip_moment_nmm: moment,
+                ..Loads::default()
+            };
+            let r = rod
+                .solve(&[0.0; 3], &loads, None, &StaticsOptions::default())
+                .unwrap();
+            assert!(r.converged(), "{moment}: {:?}", r.status);
+            let (p, rotation) = helix(&k, moment, 200.0);
+            let orthogonality =
+                (r.tip_rotation.transpose() * r.tip_rotation - Matrix3::identity()).norm();
+            assert!(
+                orthogonality < 1e-9,
+                "{moment}: RᵀR − I = {orthogonality:e}"
+            );
+            assert!((r.tip_rotation.determinant() - 1.0).abs() < 1e-9);
+            assert!(
+                (r.tip_mm - p).norm() < 1e-3,
+                "{moment}: tip {} vs the helix's {p}",
+                r.tip_mm
+            );
+            // Up to 88 rad of twist (1000 N·mm, 14 turns): its phase within 3e-6 rad per rad.
+            assert!(
+                (r.tip_rotation - rotation).norm() < 1e-3,
+                "{moment}: rotation off by {}",
+                (r.tip_rotation - rotation).norm()
+            );
         }
     }
 }

@@ -35,14 +35,21 @@ const DAMPING: f64 = 1e-10;
 /// pretension.
 const TENSION_SMOOTHING_N: f64 = 0.02;
 
+/// The largest pretension (N) inverse statics takes: past it the rod is crushed by its
+/// tendons (1e4 N gave NaN servo angles) and no tendon of this size holds it.
+pub const MAX_PRETENSION_N: f64 = 1e3;
+
 /// Settings of [`Rod::solve_inverse`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InverseStaticsOptions {
-    /// Stop when the loaded tip is this close to the target (mm). Default 1e-3.
+    /// Stop when the loaded tip is this close to the target (mm), within
+    /// [`TOLERANCE_BAND_PER_REACH`](crate::TOLERANCE_BAND_PER_REACH) of the robot's reach.
+    /// Default 1e-3.
     pub tolerance_mm: f64,
     /// Newton iterations at most. Default 60.
     pub max_iterations: u32,
-    /// The least tension of every tendon (N), so that none goes slack. Default 0.1.
+    /// The least tension of every tendon (N), so that none goes slack, 0 to
+    /// [`MAX_PRETENSION_N`]. Default 0.1.
     pub min_tension_n: f64,
     /// Also solve the constant-curvature answer's commands under the loads, to report how far
     /// that answer alone misses ([`InverseStaticsResult::cc_miss_mm`]): one more
@@ -50,6 +57,45 @@ pub struct InverseStaticsOptions {
     pub report_cc_miss: bool,
     /// The statics solver's own settings (steps, equilibrium tolerance).
     pub statics: StaticsOptions,
+}
+
+impl InverseStaticsOptions {
+    /// Checks the options for a robot of reach `reach_mm` ([`Robot::reach_mm`]): the
+    /// tolerance inside [`TOLERANCE_BAND_PER_REACH`](crate::TOLERANCE_BAND_PER_REACH) of it
+    /// (the band inverse kinematics keeps: a looser "converged" would be centimetres off),
+    /// the pretension within 0 to [`MAX_PRETENSION_N`], at least one iteration.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{InverseStaticsOptions, Robot};
+    /// let reach = Robot::paper().reach_mm();
+    /// assert!(InverseStaticsOptions::default().validate(reach).is_ok());
+    /// let sloppy = InverseStaticsOptions { tolerance_mm: 1e9, ..Default::default() };
+    /// assert!(sloppy.validate(reach).unwrap_err().to_string().contains("tolerance_mm"));
+    /// ```
+    pub fn validate(&self, reach_mm: f64) -> Result<(), Error> {
+        let (lo, hi) = crate::TOLERANCE_BAND_PER_REACH;
+        for (name, value, min, max) in [
+            (
+                "tolerance_mm",
+                self.tolerance_mm,
+                lo * reach_mm,
+                hi * reach_mm,
+            ),
+            ("min_tension_n", self.min_tension_n, 0.0, MAX_PRETENSION_N),
+            ("max_iterations", f64::from(self.max_iterations), 1.0, 1e6),
+        ] {
+            if !(value >= min && value <= max) {
+                return Err(Error::BadOption {
+                    name,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for InverseStaticsOptions {
@@ -213,26 +259,7 @@ impl<const N: usize> Rod<N> {
                 index,
             });
         }
-        for (what, value, low) in [
-            (
-                "tolerance_mm (finite and > 0)",
-                options.tolerance_mm,
-                f64::MIN_POSITIVE,
-            ),
-            (
-                "min_tension_n (finite and >= 0)",
-                options.min_tension_n,
-                0.0,
-            ),
-        ] {
-            if !(value.is_finite() && value >= low) {
-                return Err(Error::PathInput {
-                    what: "inverse statics options",
-                    reason: what,
-                    value,
-                });
-            }
-        }
+        options.validate(robot.reach_mm())?;
         self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
         self.check_spans()?;
         let map = robot.clone().with_coupling(Coupling::PassThrough);

@@ -34,7 +34,7 @@ mod rod;
 mod sensitivity;
 mod shooting;
 
-pub use inverse::{InverseStaticsOptions, InverseStaticsResult};
+pub use inverse::{InverseStaticsOptions, InverseStaticsResult, MAX_PRETENSION_N};
 pub use rod::Rod;
 pub use sensitivity::Linearization;
 pub(crate) use shooting::Differences;

@@ -422,6 +422,15 @@ pub(super) fn rotation(y: &State) -> Matrix3<f64> {
     Matrix3::from_column_slice(&y.as_slice()[3..12])
 }
 
+/// Moves a state's R back onto the rotations: one Newton step of the polar decomposition,
+/// R ← R·(3I − RᵀR)/2, which squares the distance from orthogonality (an integration step
+/// leaves R within about 1e-12 of it).
+pub(super) fn reorthonormalize(y: &mut State) {
+    let r = rotation(y);
+    let fixed = r * (Matrix3::identity() * 3.0 - r.transpose() * r) * 0.5;
+    y.as_mut_slice()[3..12].copy_from_slice(fixed.as_slice());
+}
+
 /// The position p (mm) of a state.
 pub(super) fn position(y: &State) -> Vector3<f64> {
     Vector3::new(y[0], y[1], y[2])

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
-use super::rod::{Rod, STATE, State, position, rotation};
+use super::rod::{Rod, STATE, State, position, reorthonormalize, rotation};
 use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
@@ -129,6 +129,15 @@ impl StaticsResult {
     }
 }
 
+/// The most a Runge–Kutta step of the shots turns the backbone's frame (rad); a step that
+/// would turn it more is split. The 40 reference cases stay below it at 8 steps per segment
+/// (so the default 12 never split there); a 0.5 mm NiTi rod twisted 14 turns by 1000 N·mm
+/// ends within 3e-6 rad per rad of the closed-form helix.
+const MAX_TURN_RAD: f64 = 0.4;
+
+/// The most pieces one step is split into.
+const MAX_PIECES: usize = 64;
+
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
 
@@ -195,17 +204,33 @@ impl<const N: usize> Rod<N> {
                     0.0
                 };
                 for _ in 0..count {
-                    integrator::step(
-                        &integrator::BUTCHER_6,
-                        &mut y,
-                        &mut paths,
-                        self.n_tendons(),
-                        h,
-                        |at| self.derivative(k, at, tensions_n, &weight),
-                    );
+                    // A step that would turn the frame by more than MAX_TURN_RAD (a strong
+                    // twist: 1.8 rad a step under 500 N·mm on a 0.5 mm NiTi rod) is taken in
+                    // pieces: one Runge–Kutta step across several radians leaves R far from
+                    // a rotation.
+                    let turn = Vector3::new(y[15], y[16], y[17]).norm() * h;
+                    let pieces = if turn > MAX_TURN_RAD && turn.is_finite() {
+                        (libm::ceil(turn / MAX_TURN_RAD) as usize).min(MAX_PIECES)
+                    } else {
+                        1
+                    };
+                    for _ in 0..pieces {
+                        integrator::step(
+                            &integrator::BUTCHER_6,
+                            &mut y,
+                            &mut paths,
+                            self.n_tendons(),
+                            h / pieces as f64,
+                            |at| self.derivative(k, at, tensions_n, &weight),
+                        );
+                    }
+                    if pieces > 1 {
+                        reorthonormalize(&mut y);
+                    }
                     s += h;
                     visit(s, &y);
                 }
+                reorthonormalize(&mut y);
                 if span < masses.len() {
                     let (n, m) = self.wrench(k, &y);
                     let point = loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
