@@ -7,7 +7,7 @@ use contikin::{Config, Robot};
 pub const SEED: u64 = 2026;
 
 /// `count` reachable targets of `robot`: tips of random configurations inside the limits, a
-/// tenth of them with every θ < 1e-3 rad (DESIGN §2).
+/// tenth of them with every θ < 1e-3 rad.
 pub fn reachable_targets<const N: usize>(robot: &Robot<N>, count: usize) -> Vec<Vector3<f64>> {
     random_configs(robot, count)
         .iter()

@@ -30,7 +30,7 @@ def pose(q: np.ndarray) -> np.ndarray:
 
 
 def tendon_displacements(q: np.ndarray) -> np.ndarray:
-    """Eqs. (6)-(7), uncoupled, segment 2 in its base-frame direction phi1 + phi2 (DESIGN)."""
+    """Eqs. (6)-(7), uncoupled, segment 2 in its base-frame direction phi1 + phi2."""
     p1, t1, p2, t2 = q
     return np.concatenate([D * t1 * np.cos(HOLES - p1), D * t2 * np.cos(HOLES - (p1 + p2))])
 

@@ -9,11 +9,33 @@ import contikin
 README = Path(__file__).resolve().parents[2] / "README.md"
 
 
+DOCS = sorted((README.parent / "docs").glob("*.md"))
+
+
 def test_readme_python_blocks_run():
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks, "the README has Python examples"
     for block in blocks:
         exec(compile(block, str(README), "exec"), {})
+
+
+def test_docs_python_blocks_run():
+    ran = 0
+    for page in DOCS:
+        for block in re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S):
+            exec(compile(block, str(page), "exec"), {})
+            ran += 1
+    assert ran >= 4, "the docs have Python examples"
+
+
+def test_every_local_link_in_the_docs_exists():
+    pages = [README, README.parent / "ARCHITECTURE.md", README.parent / "CHANGELOG.md",
+             README.parent / "benches/RESULTS.md", *DOCS]
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#]+)\)", page.read_text()):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), (page.name, target)
 
 
 def test_docstring_examples():

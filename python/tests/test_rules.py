@@ -1,4 +1,4 @@
-"""The hardening rules (issue 11), one test per case seen, named after the rule it guards.
+"""The hardening rules, one test per case seen, named after the rule it guards.
 
 Each failed before the fix it guards: a wrong angle sent, a panic, a NaN handed back, a
 traceback, or a message that named the wrong thing.

@@ -66,7 +66,7 @@ def test_gravity_sags_the_papers_robot_by_its_table_1_mass():
     level = robot.statics(tensions_n=np.zeros(6))
     assert_allclose(level.tip_mm, [0, 0, 310], atol=1e-9)
     # Lying along x with gravity across: 2 x 37.6 g sag it by about w L^4 / (8 EI) + the
-    # outer segment's weight as a point load at its middle... a few cm, as DESIGN says.
+    # outer segment's weight as a point load at its middle... a few cm.
     sideways = robot.statics(tensions_n=np.zeros(6), gravity_mps2=[-9.81, 0, 0])
     assert sideways.converged
     q = 2 * 37.6e-3 * 9.81 / 310  # N/mm

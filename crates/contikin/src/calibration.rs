@@ -408,28 +408,30 @@ impl Samples<'_> {
                 reason: "the parameters make no valid robot (a length, radius or stiffness out of its range)",
             })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
-        let tips: Vec<Vector3<f64>> =
-            self.rows
-                .par_iter()
-                .with_min_len(SAMPLES_PER_TASK)
-                .map(|&row| {
-                    let mut state = warm.get(row);
-                    let tip = model.tip_mm(&robot, angles(row), &mut state).map_err(|e| {
-                        SampleFailure {
-                            row: Some(row),
-                            reason: match e {
-                                Error::ModelFailed { reason, .. } => reason,
-                                Error::ServoOutOfRange { .. } => {
-                                    "its servo angles are outside the robot's servo ranges"
-                                }
-                                _ => "the model has no tip for its servo angles",
-                            },
+        let tip = |&row: &usize| {
+            let mut state = warm.get(row);
+            let tip = model
+                .tip_mm(&robot, angles(row), &mut state)
+                .map_err(|e| SampleFailure {
+                    row: Some(row),
+                    reason: match e {
+                        Error::ModelFailed { reason, .. } => reason,
+                        Error::ServoOutOfRange { .. } => {
+                            "its servo angles are outside the robot's servo ranges"
                         }
-                    })?;
-                    warm.set(row, state);
-                    Ok(tip)
-                })
-                .collect::<Result<_, _>>()?;
+                        _ => "the model has no tip for its servo angles",
+                    },
+                })?;
+            warm.set(row, state);
+            Ok(tip)
+        };
+        // A model whose tip is a solve runs the samples in parallel; constant curvature's
+        // microsecond is cheaper than a thread's wake-up.
+        let tips: Vec<Vector3<f64>> = if model.costly() {
+            self.rows.par_iter().map(tip).collect::<Result<_, _>>()?
+        } else {
+            self.rows.iter().map(tip).collect::<Result<_, _>>()?
+        };
         self.rows
             .iter()
             .zip(tips)
@@ -447,9 +449,6 @@ impl Samples<'_> {
             .collect()
     }
 }
-
-/// Samples per parallel task: a constant-curvature tip takes about a microsecond.
-const SAMPLES_PER_TASK: usize = 32;
 
 /// Each sample's model state, the start of its next evaluation.
 struct Warm<W>(Vec<std::sync::Mutex<W>>);
@@ -489,6 +488,10 @@ const UNIDENTIFIABLE_SHARE: f64 = 1e-12;
 
 /// A component of such a direction above this size names its parameter.
 const UNIDENTIFIABLE_COMPONENT: f64 = 0.3;
+
+/// Two parameters whose entry of the weak directions' projector is above this are tied in a
+/// combination the data do not determine.
+const TIED_SHARE: f64 = 0.05;
 
 /// A direction this much along one parameter is that parameter alone.
 const ALONE_COMPONENT: f64 = 0.95;
@@ -848,17 +851,15 @@ fn weighted_cost(errors: &[Vector3<f64>], w: &[f64]) -> f64 {
         .sum()
 }
 
-/// The weighted Jacobian of the tip errors in the free parameters, its columns scaled to unit
-/// length (a zero column stays zero), the weighted residual, and the column norms. A held
-/// parameter's column is zero. A perturbed solve that fails is tried the other way; failing
+/// The Jacobian of the tip errors in the free parameters by forward differences (a held
+/// parameter's column is zero). A perturbed solve that fails is tried the other way; failing
 /// both ways is an error, never a column of zeros.
-fn weighted_jacobian<const N: usize, M: TipModel<N> + Sync>(
+fn raw_jacobian<const N: usize, M: TipModel<N> + Sync>(
     problem: &Problem<'_, N, M>,
     x: &[f64],
     at: &[Vector3<f64>],
-    w: &[f64],
     held: &[bool],
-) -> Result<WeightedJacobian, Error> {
+) -> Result<DMatrix<f64>, Error> {
     let m = at.len();
     let p = x.len();
     let mut j = DMatrix::zeros(3 * m, p);
@@ -886,6 +887,14 @@ fn weighted_jacobian<const N: usize, M: TipModel<N> + Sync>(
             }
         }
     }
+    Ok(j)
+}
+
+/// `j` (the raw Jacobian at the errors `at`) weighted by `w`, its columns scaled to unit
+/// length (a zero column stays zero), the weighted residual, and the column norms.
+fn weighted(mut j: DMatrix<f64>, at: &[Vector3<f64>], w: &[f64]) -> WeightedJacobian {
+    let m = at.len();
+    let p = j.ncols();
     let mut r = DVector::zeros(3 * m);
     for s in 0..m {
         let sw = w[s].sqrt();
@@ -902,14 +911,16 @@ fn weighted_jacobian<const N: usize, M: TipModel<N> + Sync>(
             j.column_mut(c).scale_mut(1.0 / n);
         }
     }
-    Ok((j, r, norms))
+    (j, r, norms)
 }
 
 /// The weighted, column-scaled Jacobian, the weighted residual and the column norms.
 type WeightedJacobian = (DMatrix<f64>, DVector<f64>, Vec<f64>);
 
-/// Where a Levenberg–Marquardt run ended: the parameters, the tip errors there, and why.
-type LmOutcome = (Vec<f64>, Vec<Vector3<f64>>, LmStop);
+/// Where a Levenberg–Marquardt run ended: the parameters, the tip errors there, why, and the
+/// raw Jacobian there when the run computed it (a run that settles ends where it last
+/// differenced).
+type LmOutcome = (Vec<f64>, Vec<Vector3<f64>>, LmStop, Option<DMatrix<f64>>);
 
 /// How a Levenberg–Marquardt run ended.
 #[derive(Clone, Copy, PartialEq)]
@@ -936,15 +947,16 @@ fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
     let mut lambda = LM_FIRST_DAMPING;
     loop {
         if *iterations >= options.max_iterations {
-            return Ok((x, errors, LmStop::OutOfIterations));
+            return Ok((x, errors, LmStop::OutOfIterations, None));
         }
         if !progress(*iterations, rms(&errors)) {
-            return Ok((x, errors, LmStop::Interrupted));
+            return Ok((x, errors, LmStop::Interrupted, None));
         }
         *iterations += 1;
         let w = loss_weights(options, &errors, &none);
         let current = weighted_cost(&errors, &w);
-        let (js, r, norms) = weighted_jacobian(problem, &x, &errors, &w, held)?;
+        let raw = raw_jacobian(problem, &x, &errors, held)?;
+        let (js, r, norms) = weighted(raw.clone(), &errors, &w);
         let jtj = js.transpose() * &js;
         let g = js.transpose() * &r;
         let mut improved = false;
@@ -978,7 +990,7 @@ fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
             lambda *= LM_DAMPING_UP;
         }
         if !improved {
-            return Ok((x, errors, LmStop::Settled));
+            return Ok((x, errors, LmStop::Settled, Some(raw)));
         }
     }
 }
@@ -989,9 +1001,10 @@ struct Identifiability {
     std: Vec<f64>,
     /// Parameters found not determined here, to hold at nominal and fit again without.
     newly_held: Vec<(usize, String)>,
-    /// Directions (raw parameter coordinates) of combinations the data do not determine,
-    /// each with its warning.
-    combinations: Vec<(Vec<f64>, String)>,
+    /// Directions (raw parameter coordinates) of combinations the data do not determine.
+    combinations: Vec<Vec<f64>>,
+    /// A warning per group of parameters that such combinations tie together.
+    combination_warnings: Vec<String>,
 }
 
 /// The rows of `errors` beyond [`OUTLIER_SIGMAS`] robust standard deviations.
@@ -1016,6 +1029,7 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
     x: &[f64],
     errors: &[Vector3<f64>],
     held: &[bool],
+    raw: Option<DMatrix<f64>>,
 ) -> Result<Identifiability, Error> {
     let p = x.len();
     let (outlier, _) = outlier_flags(errors);
@@ -1026,7 +1040,11 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
     if mean > 0.0 {
         w.iter_mut().for_each(|v| *v /= mean);
     }
-    let (js, _, norms) = weighted_jacobian(problem, x, errors, &w, held)?;
+    let raw = match raw {
+        Some(j) => j,
+        None => raw_jacobian(problem, x, errors, held)?,
+    };
+    let (js, _, norms) = weighted(raw, errors, &w);
     let inliers = outlier.iter().filter(|o| !**o).count();
     let free = held.iter().filter(|h| !**h).count();
     let dof = (3 * inliers).saturating_sub(free).max(1);
@@ -1051,6 +1069,7 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
     let top = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
     let mut std2 = vec![0.0; p];
     let mut combinations = Vec::new();
+    let mut scaled: Vec<DVector<f64>> = Vec::new();
     for (k, &value) in eigen.eigenvalues.iter().enumerate() {
         let direction = eigen.eigenvectors.column(k);
         if value > UNIDENTIFIABLE_SHARE * top {
@@ -1074,7 +1093,7 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
                     ),
                 ));
             }
-            many => {
+            _ => {
                 // Back to the parameters' own units: the scaled direction over the norms.
                 let raw: Vec<f64> = (0..p)
                     .map(|c| {
@@ -1085,15 +1104,59 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
                         }
                     })
                     .collect();
-                combinations.push((
-                    raw,
-                    format!(
-                        "{} move the tips alike in one combination, which these data do not determine: that combination stays at its nominal value (the deviations are those of the rest)",
-                        many.iter().map(|&c| problem.name(c)).collect::<Vec<_>>().join(", ")
-                    ),
-                ));
+                combinations.push(raw);
+                scaled.push(direction.clone_owned());
             }
         }
+    }
+    // The weak directions span a space whose basis the eigensolver may mix (two segments'
+    // common servo offsets come out as two blends of both): its projector does not. The
+    // parameters it ties together fall into groups, one warning each.
+    let projector = scaled
+        .iter()
+        .fold(DMatrix::zeros(p, p), |a, d| a + d * d.transpose());
+    let involved: Vec<usize> = (0..p)
+        .filter(|&c| projector[(c, c)] > UNIDENTIFIABLE_COMPONENT * UNIDENTIFIABLE_COMPONENT)
+        .collect();
+    let mut group: Vec<usize> = (0..p).collect();
+    let root = |g: &[usize], mut c: usize| {
+        while g[c] != c {
+            c = g[c];
+        }
+        c
+    };
+    for &a in &involved {
+        for &b in &involved {
+            if a < b && projector[(a, b)].abs() > TIED_SHARE {
+                let (ra, rb) = (root(&group, a), root(&group, b));
+                group[rb] = ra;
+            }
+        }
+    }
+    let mut combination_warnings = Vec::new();
+    let mut roots: Vec<usize> = involved.iter().map(|&c| root(&group, c)).collect();
+    roots.dedup();
+    roots.sort_unstable();
+    roots.dedup();
+    for r in roots {
+        let members: Vec<usize> = involved
+            .iter()
+            .copied()
+            .filter(|&c| root(&group, c) == r)
+            .collect();
+        let count = members
+            .iter()
+            .map(|&c| projector[(c, c)])
+            .sum::<f64>()
+            .round()
+            .max(1.0);
+        combination_warnings.push(format!(
+            "{} move the tips alike in {}, which these data do not determine: {} at {} nominal value (the deviations are those of the rest)",
+            members.iter().map(|&c| problem.name(c)).collect::<Vec<_>>().join(", "),
+            if count == 1.0 { "one combination".to_string() } else { format!("{count} combinations") },
+            if count == 1.0 { "that combination stays" } else { "those combinations stay" },
+            if count == 1.0 { "its" } else { "their" },
+        ));
     }
     let mut std = vec![f64::INFINITY; p];
     let seen: Vec<usize> = (0..p).filter(|&c| !blind[c]).collect();
@@ -1120,6 +1183,7 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
         std,
         newly_held,
         combinations,
+        combination_warnings,
     })
 }
 
@@ -1183,10 +1247,10 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
     let mut iterations = 0;
     let mut x = x0.clone();
     let (errors, stop, analysis) = loop {
-        let (fitted, errors, stop) =
+        let (fitted, errors, stop, raw) =
             levenberg_marquardt(&problem, x, &held, &mut iterations, &mut progress)?;
         x = fitted;
-        let analysis = identifiability(&problem, &x, &errors, &held)?;
+        let analysis = identifiability(&problem, &x, &errors, &held, raw)?;
         if analysis.newly_held.is_empty() || stop == LmStop::Interrupted {
             break (errors, stop, analysis);
         }
@@ -1202,7 +1266,7 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
     // once: the directions need not be orthogonal in the parameters' own units).
     if !analysis.combinations.is_empty() {
         let k = analysis.combinations.len();
-        let u = DMatrix::from_fn(p, k, |c, j| analysis.combinations[j].0[c]);
+        let u = DMatrix::from_fn(p, k, |c, j| analysis.combinations[j][c]);
         let change = DVector::from_fn(p, |c, _| x[c] - x0[c]);
         if let Some(coefficients) = (u.transpose() * &u)
             .cholesky()
@@ -1213,7 +1277,7 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
                 x[c] -= along[c];
             }
         }
-        warnings.extend(analysis.combinations.iter().map(|(_, w)| w.clone()));
+        warnings.extend(analysis.combination_warnings.iter().cloned());
     }
     let std: Vec<f64> = (0..p)
         .map(|c| {

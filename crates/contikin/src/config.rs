@@ -173,7 +173,7 @@ impl<const N: usize> Config<N> {
     /// Converts a configuration measured in `from` into the torsion-free convention.
     ///
     /// Paper to torsion-free: φᵢ(torsion-free) = φ1 + … + φᵢ (paper), θ unchanged; the tips
-    /// agree exactly and the tip frames differ by a twist about the tip axis (DESIGN §1).
+    /// agree exactly and the tip frames differ by a twist about the tip axis (docs/paper.md).
     pub fn to_torsion_free(self, from: Convention) -> Self {
         match from {
             Convention::TorsionFree => self,

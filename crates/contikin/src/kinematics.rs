@@ -5,7 +5,7 @@
 //! u = θ·(cos φ, sin φ) (rad): its tip is `L·(a·u_x, a·u_y, b)` and its rotation is the
 //! rotation by θ about (−sin φ, cos φ, 0), with the smooth `a`, `b` of [`crate::arc`]. The
 //! paper's twisting chain differs only by a turn of the frames about their own axes
-//! (DESIGN §1), applied where frames are returned.
+//! (docs/paper.md), applied where frames are returned.
 
 #[cfg(not(feature = "std"))]
 use nalgebra::ComplexField; // float maths (libm) without std
@@ -187,7 +187,7 @@ impl<const N: usize> Robot<N> {
             rotation *= segment_rotation(&u, c.a, c.b);
             let mut frame = Rotation3::from_matrix_unchecked(rotation);
             if self.convention() == Convention::Paper {
-                // Paper chain = torsion-free chain · Rz(φ1 + … + φi) (DESIGN §1).
+                // Paper chain = torsion-free chain · Rz(φ1 + … + φi) (docs/paper.md).
                 frame *= rz(tf.0[i].phi);
             }
             IsometryMatrix3::from_parts(Translation3::from(origin), frame)

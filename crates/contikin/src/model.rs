@@ -66,6 +66,12 @@ pub trait TipModel<const N: usize> {
         false
     }
 
+    /// True when a tip costs a solve (about a millisecond), so that many samples are worth
+    /// spreading over threads; false for closed forms (a microsecond).
+    fn costly(&self) -> bool {
+        false
+    }
+
     /// Checks that `robot` has what the model needs (a backbone for the statics), with an
     /// error that says what is missing.
     fn check(&self, robot: &Robot<N>) -> Result<(), Error> {
@@ -327,6 +333,10 @@ impl<const N: usize> TipModel<N> for LoadAware {
         true
     }
 
+    fn costly(&self) -> bool {
+        true
+    }
+
     fn check(&self, robot: &Robot<N>) -> Result<(), Error> {
         Rod::from_robot(robot).map(|_| ())
     }
@@ -472,6 +482,10 @@ impl<const N: usize> TipModel<N> for Model {
     }
 
     fn uses_backbone(&self) -> bool {
+        matches!(self, Model::Statics(_))
+    }
+
+    fn costly(&self) -> bool {
         matches!(self, Model::Statics(_))
     }
 

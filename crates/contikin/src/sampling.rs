@@ -44,7 +44,7 @@ impl<const N: usize> Robot<N> {
     /// An endless stream of configurations with φ uniform in [0, 2π) and θ uniform in
     /// [0, θmax]; every `near_straight_every`-th one (0: none), starting with the first, has
     /// every θ below 1e-3 rad instead. The same seed gives the same stream everywhere. Their
-    /// tips are reachable targets (the benchmark method of DESIGN §2).
+    /// tips are reachable targets (the benchmark method).
     ///
     /// # Examples
     /// ```

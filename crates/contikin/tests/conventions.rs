@@ -1,4 +1,4 @@
-//! The paper's twisting chain and the torsion-free chain describe the same tips (DESIGN §1).
+//! The paper's twisting chain and the torsion-free chain describe the same tips (docs/paper.md).
 
 #![allow(clippy::needless_range_loop)]
 

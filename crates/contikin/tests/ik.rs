@@ -72,7 +72,7 @@ fn the_papers_target_converges_inside_the_limits() {
 fn unreachable_targets_are_reported_with_their_best_residual() {
     let robot = Robot::paper();
     let options = IkOptions::default();
-    // DESIGN §1: about 24 mm outside the bend-limited workspace, and beyond the 310 mm reach.
+    // about 24 mm outside the bend-limited workspace, and beyond the 310 mm reach.
     for (target, at_least) in [
         (Vector3::new(60.0, -40.0, 240.0), 10.0),
         (Vector3::new(0.0, 0.0, 400.0), 89.0),
@@ -135,7 +135,7 @@ fn paper_solver_reproduces_the_paper_from_its_own_neighbourhood() {
 
 #[test]
 fn paper_solver_from_the_straight_robot_fails_where_the_robust_one_succeeds() {
-    // DESIGN §1: at θ = 0 the (φ, θ) Jacobian loses rank; started straight, the paper's
+    // at θ = 0 the (φ, θ) Jacobian loses rank; started straight, the paper's
     // method does not reach these targets. Measured, not patched.
     let robot = Robot::paper();
     let targets = common::reachable_targets(&robot, 200, 3);

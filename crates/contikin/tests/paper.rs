@@ -1,4 +1,4 @@
-//! The paper's golden numbers (DESIGN §1), each against an independent reference.
+//! The paper's golden numbers (docs/paper.md), each against an independent reference.
 
 #![allow(clippy::needless_range_loop)]
 
@@ -115,7 +115,7 @@ fn fig8_line_solves_smoothly_at_the_papers_times_and_densely() {
 
 #[test]
 fn circle_trajectory_solves_smoothly() {
-    // DESIGN §1: a horizontal circle of radius 140 mm at z = 250 mm is reachable.
+    // a horizontal circle of radius 140 mm at z = 250 mm is reachable.
     let robot = Robot::paper();
     let targets: Vec<_> =
         contikin::circle(Vector3::new(0.0, 0.0, 250.0), 140.0, Vector3::z(), 2000)

@@ -293,7 +293,7 @@ fn loading_validates() {
 }
 
 mod rule4 {
-    //! Rule 4 (issue 11): a finite input gives a finite answer or a clear error.
+    //! Rule 4: a finite input gives a finite answer or a clear error.
     use contikin::{Config, Error, MAX_ANGLE_RAD, Robot};
     use proptest::prelude::*;
 

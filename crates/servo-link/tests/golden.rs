@@ -1,4 +1,4 @@
-//! Encoders and decoders against the golden bytes of the manuals (DESIGN §3).
+//! Encoders and decoders against the golden bytes of the manuals.
 
 use servo_link::maestro::{self, Command, ErrorFlags, Framing, Model};
 use servo_link::{Error, crc7, ssc32};

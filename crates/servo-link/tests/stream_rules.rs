@@ -10,7 +10,7 @@ use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol, Timing,
 /// A command's bytes, whether it carries a CRC, and the targets it leaves (channel, quarter-µs).
 type Golden = (Vec<u8>, bool, Vec<(usize, u16)>);
 
-/// Every golden command of DESIGN §3 with the target state it leaves.
+/// Every golden command of the protocol manuals with the target state it leaves.
 fn golden() -> Vec<Golden> {
     vec![
         (vec![0x84, 0x02, 0x70, 0x2E], false, vec![(2, 6000)]),

@@ -129,11 +129,15 @@ impl StaticsResult {
     }
 }
 
-/// The most a Runge–Kutta step of the shots turns the backbone's frame (rad); a step that
-/// would turn it more is split. The 40 reference cases stay below it at 8 steps per segment
-/// (so the default 12 never split there); a 0.5 mm NiTi rod twisted 14 turns by 1000 N·mm
-/// ends within 3e-6 rad per rad of the closed-form helix.
-const MAX_TURN_RAD: f64 = 0.4;
+/// A Runge–Kutta step of the shots that would turn the backbone's frame by more than this
+/// (rad) is split into pieces of at most [`PIECE_RAD`]. The 40 reference cases turn less than
+/// 0.27 rad a step at the default 12 steps per segment (their 8-step shots stay below 0.4), so
+/// neither they nor the Jacobians' coarse shots split (bench: no change in their time).
+const SPLIT_ABOVE_RAD: f64 = 1.0;
+
+/// The most a piece of a split step turns the frame (rad): a 0.5 mm NiTi rod twisted 14
+/// turns by 1000 N·mm then ends within 3e-6 rad per rad of the closed-form helix.
+const PIECE_RAD: f64 = 0.4;
 
 /// The most pieces one step is split into.
 const MAX_PIECES: usize = 64;
@@ -204,13 +208,13 @@ impl<const N: usize> Rod<N> {
                     0.0
                 };
                 for _ in 0..count {
-                    // A step that would turn the frame by more than MAX_TURN_RAD (a strong
-                    // twist: 1.8 rad a step under 500 N·mm on a 0.5 mm NiTi rod) is taken in
-                    // pieces: one Runge–Kutta step across several radians leaves R far from
-                    // a rotation.
+                    // A step that would turn the frame by more than SPLIT_ABOVE_RAD (a strong
+                    // twist: 3.7 rad a step under 500 N·mm on a 0.5 mm NiTi rod) is taken in
+                    // pieces of PIECE_RAD: one Runge–Kutta step across several radians
+                    // leaves R far from a rotation.
                     let turn = Vector3::new(y[15], y[16], y[17]).norm() * h;
-                    let pieces = if turn > MAX_TURN_RAD && turn.is_finite() {
-                        (libm::ceil(turn / MAX_TURN_RAD) as usize).min(MAX_PIECES)
+                    let pieces = if turn > SPLIT_ABOVE_RAD && turn.is_finite() {
+                        (libm::ceil(turn / PIECE_RAD) as usize).min(MAX_PIECES)
                     } else {
                         1
                     };

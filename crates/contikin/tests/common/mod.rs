@@ -4,7 +4,7 @@ use contikin::nalgebra::Vector3;
 use contikin::{Config, Robot};
 
 /// `count` random configurations inside the limits (a tenth of them with every θ < 1e-3 rad)
-/// and their tips: the benchmark method of DESIGN §2.
+/// and their tips: the benchmark method.
 #[allow(dead_code)] // not every test file uses it
 pub fn reachable_targets<const N: usize>(
     robot: &Robot<N>,
