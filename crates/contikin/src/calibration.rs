@@ -409,9 +409,8 @@ impl Samples<'_> {
             })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
         let tip = |&row: &usize| {
-            let mut state = warm.get(row);
-            let tip = model
-                .tip_mm(&robot, angles(row), &mut state)
+            let tip = warm
+                .with(row, |state| model.tip_mm(&robot, angles(row), state))
                 .map_err(|e| SampleFailure {
                     row: Some(row),
                     reason: match e {
@@ -422,7 +421,6 @@ impl Samples<'_> {
                         _ => "the model has no tip for its servo angles",
                     },
                 })?;
-            warm.set(row, state);
             Ok(tip)
         };
         // A model whose tip is a solve runs the samples in parallel; constant curvature's
@@ -453,7 +451,7 @@ impl Samples<'_> {
 /// Each sample's model state, the start of its next evaluation.
 struct Warm<W>(Vec<std::sync::Mutex<W>>);
 
-impl<W: Clone + Default> Warm<W> {
+impl<W: Default> Warm<W> {
     fn new(rows: usize) -> Self {
         Self(
             (0..rows)
@@ -461,13 +459,14 @@ impl<W: Clone + Default> Warm<W> {
                 .collect(),
         )
     }
-    fn get(&self, row: usize) -> W {
-        self.0[row].lock().map(|s| s.clone()).unwrap_or_default()
-    }
-    fn set(&self, row: usize, state: W) {
-        if let Ok(mut s) = self.0[row].lock() {
-            *s = state;
-        }
+    /// `f` on row `row`'s state, in place (a model's state can be kilobytes: the load-aware
+    /// one's cached linearization; copying it per sample took a constant-curvature fit of 500
+    /// samples from 16 to 100 ms).
+    fn with<R>(&self, row: usize, f: impl FnOnce(&mut W) -> R) -> R {
+        let mut guard = self.0[row]
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        f(&mut guard)
     }
 }
 
@@ -655,20 +654,11 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
                 found: servo_angles_deg.len(),
             });
         }
-        for (name, value, min, max) in [
+        Error::check_options(&[
             ("loss_scale_mm", options.loss_scale_mm, 1e-9, 1e9),
             ("holdout", options.holdout, 0.0, 0.9),
             ("max_rms_mm", options.max_rms_mm, 1e-9, 1e9),
-        ] {
-            if !(value >= min && value <= max) {
-                return Err(Error::BadOption {
-                    name,
-                    value,
-                    min,
-                    max,
-                });
-            }
-        }
+        ])?;
         let mut groups = options.groups.clone();
         groups.sort_unstable();
         if groups.windows(2).any(|w| w[0] == w[1]) {

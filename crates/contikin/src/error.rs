@@ -267,3 +267,21 @@ impl core::fmt::Display for ExpectedNames<'_> {
         Ok(())
     }
 }
+
+impl Error {
+    /// Each option `(name, value, min, max)` within its range, else the first that is not as
+    /// [`Error::BadOption`] (NaN is never within).
+    pub(crate) fn check_options(options: &[(&'static str, f64, f64, f64)]) -> Result<(), Error> {
+        for &(name, value, min, max) in options {
+            if !(value >= min && value <= max) {
+                return Err(Error::BadOption {
+                    name,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        Ok(())
+    }
+}

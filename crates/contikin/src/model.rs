@@ -142,6 +142,19 @@ pub struct OutOfReach {
     pub residual_mm: f64,
 }
 
+/// One angle per servo of `robot`: their count, or the error that says so.
+fn check_count<const N: usize>(robot: &Robot<N>, angles_deg: &[f64]) -> Result<usize, Error> {
+    let n = robot.n_tendons();
+    if angles_deg.len() != n {
+        return Err(Error::WrongLength {
+            what: "servo angles",
+            expected: n,
+            found: angles_deg.len(),
+        });
+    }
+    Ok(n)
+}
+
 /// Step of the differenced Jacobians (deg).
 const FD_STEP_DEG: f64 = 1e-4;
 
@@ -152,14 +165,7 @@ fn differenced_jacobian<const N: usize>(
     angles_deg: &[f64],
     mut tip: impl FnMut(&[f64]) -> Result<Vector3<f64>, Error>,
 ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
-    let n = robot.n_tendons();
-    if angles_deg.len() != n {
-        return Err(Error::WrongLength {
-            what: "servo angles",
-            expected: n,
-            found: angles_deg.len(),
-        });
-    }
+    let n = check_count(robot, angles_deg)?;
     let mut a = [0.0; MAX_TENDONS];
     a[..n].copy_from_slice(angles_deg);
     let at = tip(&a[..n])?;
@@ -373,14 +379,7 @@ impl<const N: usize> TipModel<N> for LoadAware {
         reuse_within_deg: f64,
         warm: &mut LoadAwareWarm,
     ) -> Result<SMatrix<f64, 3, MAX_TENDONS>, Error> {
-        let n = robot.n_tendons();
-        if servo_angles_deg.len() != n {
-            return Err(Error::WrongLength {
-                what: "servo angles",
-                expected: n,
-                found: servo_angles_deg.len(),
-            });
-        }
+        let n = check_count(robot, servo_angles_deg)?;
         let mut now = SVector::<f64, MAX_TENDONS>::zeros();
         now.as_mut_slice()[..n].copy_from_slice(servo_angles_deg);
         // Near the last linearization: its Jacobian again, with no rod to build.

@@ -409,7 +409,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
         let timeout_s = options
             .sensor_timeout_s
             .unwrap_or((latency_cycles as f64 + 1.5) * period_s);
-        for (name, value, min, max) in [
+        Error::check_options(&[
             ("tolerance_mm", options.tolerance_mm, 0.0, 1e6),
             ("sensor_timeout_s", timeout_s, 1e-6, 3600.0),
             ("settle_timeout_s", options.settle_timeout_s, 0.0, 3600.0),
@@ -421,16 +421,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             ),
             ("sensor_noise_mm", options.sensor_noise_mm, 0.0, 1e3),
             ("track_tolerance_mm", options.track_tolerance_mm, 0.0, 1e6),
-        ] {
-            if !(value >= min && value <= max) {
-                return Err(Error::BadOption {
-                    name,
-                    value,
-                    min,
-                    max,
-                });
-            }
-        }
+        ])?;
         // A tolerance the noise margin eats up could never be confirmed.
         let margin = noise_margin_mm(options);
         if options.tolerance_mm <= margin && margin > 0.0 {

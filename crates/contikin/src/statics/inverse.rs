@@ -75,7 +75,7 @@ impl InverseStaticsOptions {
     /// ```
     pub fn validate(&self, reach_mm: f64) -> Result<(), Error> {
         let (lo, hi) = crate::TOLERANCE_BAND_PER_REACH;
-        for (name, value, min, max) in [
+        Error::check_options(&[
             (
                 "tolerance_mm",
                 self.tolerance_mm,
@@ -84,16 +84,7 @@ impl InverseStaticsOptions {
             ),
             ("min_tension_n", self.min_tension_n, 0.0, MAX_PRETENSION_N),
             ("max_iterations", f64::from(self.max_iterations), 1.0, 1e6),
-        ] {
-            if !(value >= min && value <= max) {
-                return Err(Error::BadOption {
-                    name,
-                    value,
-                    min,
-                    max,
-                });
-            }
-        }
+        ])?;
         Ok(())
     }
 }

@@ -422,13 +422,15 @@ pub(super) fn rotation(y: &State) -> Matrix3<f64> {
     Matrix3::from_column_slice(&y.as_slice()[3..12])
 }
 
-/// Moves a state's R back onto the rotations: one Newton step of the polar decomposition,
-/// R ← R·(3I − RᵀR)/2, which squares the distance from orthogonality (an integration step
-/// leaves R within about 1e-12 of it).
+/// Moves a state's R back onto the rotations: two Newton steps of the polar decomposition,
+/// R ← R·(3I − RᵀR)/2, each of which squares the distance from orthogonality (a segment's
+/// integration leaves R within about 1e-12 of it, a strongly twisted one within 1e-4).
 pub(super) fn reorthonormalize(y: &mut State) {
-    let r = rotation(y);
-    let fixed = r * (Matrix3::identity() * 3.0 - r.transpose() * r) * 0.5;
-    y.as_mut_slice()[3..12].copy_from_slice(fixed.as_slice());
+    let mut r = rotation(y);
+    for _ in 0..2 {
+        r = r * (Matrix3::identity() * 3.0 - r.transpose() * r) * 0.5;
+    }
+    y.as_mut_slice()[3..12].copy_from_slice(r.as_slice());
 }
 
 /// The position p (mm) of a state.

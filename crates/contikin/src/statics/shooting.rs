@@ -129,18 +129,26 @@ impl StaticsResult {
     }
 }
 
-/// A Runge–Kutta step of the shots that would turn the backbone's frame by more than this
-/// (rad) is split into pieces of at most [`PIECE_RAD`]. The 40 reference cases turn less than
-/// 0.27 rad a step at the default 12 steps per segment (their 8-step shots stay below 0.4), so
-/// neither they nor the Jacobians' coarse shots split (bench: no change in their time).
-const SPLIT_ABOVE_RAD: f64 = 1.0;
+/// A converged answer whose integration turned the backbone's frame by more than this in one
+/// step (rad) is solved again with steps of at most [`FINE_TURN_RAD`]: one Runge–Kutta step
+/// across several radians leaves R far from a rotation (a 0.5 mm NiTi rod under 500 N·mm of
+/// twist turns 3.7 rad a step at 12 steps a segment). The 40 reference cases turn less than
+/// 0.27 rad a step at 12 steps a segment.
+const REFINE_ABOVE_RAD: f64 = 1.0;
 
-/// The most a piece of a split step turns the frame (rad): a 0.5 mm NiTi rod twisted 14
-/// turns by 1000 N·mm then ends within 3e-6 rad per rad of the closed-form helix.
-const PIECE_RAD: f64 = 0.4;
+/// The most a step of the refined integration turns the frame (rad): a 0.5 mm NiTi rod
+/// twisted 14 turns by 1000 N·mm then ends within 3e-6 rad per rad of the closed-form helix.
+const FINE_TURN_RAD: f64 = 0.4;
 
-/// The most pieces one step is split into.
-const MAX_PIECES: usize = 64;
+/// The most a refinement multiplies the steps by.
+const MOST_REFINEMENT: usize = 64;
+
+/// No refinement past this many steps a segment.
+const MOST_STEPS: usize = 768;
+
+/// A failed solve is retried finer only when its last shot turned less than this a step
+/// (rad): beyond it the iterate is far from any answer, not merely coarsely integrated.
+const RETRY_BELOW_RAD: f64 = 8.0;
 
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
@@ -153,6 +161,8 @@ pub(super) struct Shot {
     pub path_lengths_mm: [f64; MAX_TENDONS],
     /// The tensions it was integrated with (N).
     pub tensions_n: [f64; MAX_TENDONS],
+    /// The most one integration step turned the backbone's frame (rad).
+    pub max_turn_rad: f64,
 }
 
 impl<const N: usize> Rod<N> {
@@ -176,6 +186,7 @@ impl<const N: usize> Rod<N> {
         self.set_wrench(0, &mut y, &n0, &m0);
         let mut paths = [0.0; MAX_TENDONS];
         let mut s = 0.0;
+        let mut max_turn_rad: f64 = 0.0;
         visit(s, &y);
         for (k, segment) in self.segments.iter().enumerate() {
             let weight = loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N);
@@ -208,29 +219,22 @@ impl<const N: usize> Rod<N> {
                     0.0
                 };
                 for _ in 0..count {
-                    // A step that would turn the frame by more than SPLIT_ABOVE_RAD (a strong
-                    // twist: 3.7 rad a step under 500 N·mm on a 0.5 mm NiTi rod) is taken in
-                    // pieces of PIECE_RAD: one Runge–Kutta step across several radians
-                    // leaves R far from a rotation.
+                    // How far this step turns the frame: a solve whose answer turned it
+                    // more than SPLIT_ABOVE_RAD in a step is integrated again finer.
                     let turn = Vector3::new(y[15], y[16], y[17]).norm() * h;
-                    let pieces = if turn > SPLIT_ABOVE_RAD && turn.is_finite() {
-                        (libm::ceil(turn / PIECE_RAD) as usize).min(MAX_PIECES)
+                    max_turn_rad = if turn.is_finite() {
+                        max_turn_rad.max(turn)
                     } else {
-                        1
+                        f64::INFINITY
                     };
-                    for _ in 0..pieces {
-                        integrator::step(
-                            &integrator::BUTCHER_6,
-                            &mut y,
-                            &mut paths,
-                            self.n_tendons(),
-                            h / pieces as f64,
-                            |at| self.derivative(k, at, tensions_n, &weight),
-                        );
-                    }
-                    if pieces > 1 {
-                        reorthonormalize(&mut y);
-                    }
+                    integrator::step(
+                        &integrator::BUTCHER_6,
+                        &mut y,
+                        &mut paths,
+                        self.n_tendons(),
+                        h,
+                        |at| self.derivative(k, at, tensions_n, &weight),
+                    );
                     s += h;
                     visit(s, &y);
                 }
@@ -263,6 +267,7 @@ impl<const N: usize> Rod<N> {
                     residual: Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z),
                     path_lengths_mm: paths,
                     tensions_n: tensions,
+                    max_turn_rad,
                 };
             }
         }
@@ -466,9 +471,13 @@ impl<const N: usize> Rod<N> {
                 self.newton((predicted, j), taus, &staged, options, tol)
             });
         }
-        if result.status != StaticsStatus::Converged && *loads != Loads::default() {
-            // The other path to the same answer: the tendons alone first, then the other
-            // loads grown from there. A rod the tendons curl past 180° can take a tip force
+        if result.status != StaticsStatus::Converged
+            && start.is_none()
+            && *loads != Loads::default()
+        {
+            // Cold, the other path to the same answer: the tendons alone first, then the other
+            // loads grown from there (a warm start that fails is a step too far, which its
+            // caller shortens). A rod the tendons curl past 180° can take a tip force
             // that way where growing everything together fails (a proptest case: 5, 3.4 and
             // 1.8 N with 0.29 N at the tip).
             let alone = self.solve(tensions_n, &Loads::default(), None, options)?;
@@ -484,6 +493,39 @@ impl<const N: usize> Rod<N> {
                     let predicted = x + by_loads * (share - done);
                     self.newton((predicted, j), tensions_n, &staged, options, tol)
                 });
+            }
+        }
+        // An answer integrated too coarsely for how far its frame turns: solved again with
+        // finer steps from where it is (a couple of iterations), or honestly not converged.
+        let turn = result.payload.max_turn_rad;
+        if turn > REFINE_ABOVE_RAD && options.steps_per_segment < MOST_STEPS {
+            let factor = if turn.is_finite() {
+                (libm::ceil(turn / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
+            } else {
+                MOST_REFINEMENT
+            };
+            let fine = StaticsOptions {
+                steps_per_segment: (options.steps_per_segment.max(1) * factor).min(MOST_STEPS),
+                ..*options
+            };
+            let iterations = result.iterations;
+            if result.status == StaticsStatus::Converged {
+                result = self.newton((result.x, None), tensions_n, loads, &fine, tolerance_n);
+                result.iterations += iterations;
+            } else if turn <= RETRY_BELOW_RAD {
+                // A failed solve whose last shot turned that far may have failed for the
+                // coarse integration alone: Newton once more from the straight rod, finer (no
+                // continuation: a failure stays about as cheap as it was).
+                let fine_first = StaticsOptions {
+                    max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
+                    ..fine
+                };
+                let guess = self.straight_guess(tensions_n, loads);
+                let again = self.newton((guess, None), tensions_n, loads, &fine_first, tolerance_n);
+                if again.status == StaticsStatus::Converged {
+                    result = again;
+                }
+                result.iterations += iterations;
             }
         }
         let mut result = self.result(result, tensions_n);
