@@ -90,7 +90,7 @@ def test_bad_calibration_input_is_a_clear_error():
         contikin.calibrate(robot, angles[:, :5], tips)
     with pytest.raises(ValueError, match='model: unknown model "static"'):
         contikin.calibrate(robot, angles, tips, model="static")
-    with pytest.raises(ValueError, match='bending_stiffness.* is a parameter of the load-aware model'):
+    with pytest.raises(ValueError, match='bending_stiffness.* is a parameter of a model with a backbone'):
         contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"])
     with pytest.raises(ValueError, match="segment 0: backbone: .*bending_stiffness_nmm2"):
         contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"], model="statics")
