@@ -907,10 +907,8 @@ fn weighted(mut j: DMatrix<f64>, at: &[Vector3<f64>], w: &[f64]) -> WeightedJaco
 /// The weighted, column-scaled Jacobian, the weighted residual and the column norms.
 type WeightedJacobian = (DMatrix<f64>, DVector<f64>, Vec<f64>);
 
-/// Where a Levenberg–Marquardt run ended: the parameters, the tip errors there, why, and the
-/// raw Jacobian there when the run computed it (a run that settles ends where it last
-/// differenced).
-type LmOutcome = (Vec<f64>, Vec<Vector3<f64>>, LmStop, Option<DMatrix<f64>>);
+/// Where a Levenberg–Marquardt run ended: the parameters, the tip errors there, and why.
+type LmOutcome = (Vec<f64>, Vec<Vector3<f64>>, LmStop);
 
 /// How a Levenberg–Marquardt run ended.
 #[derive(Clone, Copy, PartialEq)]
@@ -937,16 +935,16 @@ fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
     let mut lambda = LM_FIRST_DAMPING;
     loop {
         if *iterations >= options.max_iterations {
-            return Ok((x, errors, LmStop::OutOfIterations, None));
+            return Ok((x, errors, LmStop::OutOfIterations));
         }
         if !progress(*iterations, rms(&errors)) {
-            return Ok((x, errors, LmStop::Interrupted, None));
+            return Ok((x, errors, LmStop::Interrupted));
         }
         *iterations += 1;
         let w = loss_weights(options, &errors, &none);
         let current = weighted_cost(&errors, &w);
         let raw = raw_jacobian(problem, &x, &errors, held)?;
-        let (js, r, norms) = weighted(raw.clone(), &errors, &w);
+        let (js, r, norms) = weighted(raw, &errors, &w);
         let jtj = js.transpose() * &js;
         let g = js.transpose() * &r;
         let mut improved = false;
@@ -980,7 +978,7 @@ fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
             lambda *= LM_DAMPING_UP;
         }
         if !improved {
-            return Ok((x, errors, LmStop::Settled, Some(raw)));
+            return Ok((x, errors, LmStop::Settled));
         }
     }
 }
@@ -1019,7 +1017,6 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
     x: &[f64],
     errors: &[Vector3<f64>],
     held: &[bool],
-    raw: Option<DMatrix<f64>>,
 ) -> Result<Identifiability, Error> {
     let p = x.len();
     let (outlier, _) = outlier_flags(errors);
@@ -1030,11 +1027,10 @@ fn identifiability<const N: usize, M: TipModel<N> + Sync>(
     if mean > 0.0 {
         w.iter_mut().for_each(|v| *v /= mean);
     }
-    let raw = match raw {
-        Some(j) => j,
-        None => raw_jacobian(problem, x, errors, held)?,
-    };
-    let (js, _, norms) = weighted(raw, errors, &w);
+    // A fresh Jacobian here, not the last iteration's: the statics' warm starts have moved
+    // with its trial steps, and the decisions below were measured on fresh differences (the
+    // last iteration's took the statics fit from 5 to 10 iterations through extra holds).
+    let (js, _, norms) = weighted(raw_jacobian(problem, x, errors, held)?, errors, &w);
     let inliers = outlier.iter().filter(|o| !**o).count();
     let free = held.iter().filter(|h| !**h).count();
     let dof = (3 * inliers).saturating_sub(free).max(1);
@@ -1237,10 +1233,10 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
     let mut iterations = 0;
     let mut x = x0.clone();
     let (errors, stop, analysis) = loop {
-        let (fitted, errors, stop, raw) =
+        let (fitted, errors, stop) =
             levenberg_marquardt(&problem, x, &held, &mut iterations, &mut progress)?;
         x = fitted;
-        let analysis = identifiability(&problem, &x, &errors, &held, raw)?;
+        let analysis = identifiability(&problem, &x, &errors, &held)?;
         if analysis.newly_held.is_empty() || stop == LmStop::Interrupted {
             break (errors, stop, analysis);
         }

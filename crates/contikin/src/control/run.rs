@@ -336,7 +336,7 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
                     }
                 })
                 .fold(0.0, f64::max),
-            // The first command: from wherever the servos were, at most their whole range.
+            // The first command: its arrival is set once `start` has waited for the servos.
             None => 0.0,
         };
         self.sent = Some((angles.to_vec(), self.robot.now_s() + travel_s));

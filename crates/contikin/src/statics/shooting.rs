@@ -220,7 +220,7 @@ impl<const N: usize> Rod<N> {
                 };
                 for _ in 0..count {
                     // How far this step turns the frame: a solve whose answer turned it
-                    // more than SPLIT_ABOVE_RAD in a step is integrated again finer.
+                    // more than REFINE_ABOVE_RAD in a step is solved again finer.
                     let turn = Vector3::new(y[15], y[16], y[17]).norm() * h;
                     max_turn_rad = if turn.is_finite() {
                         max_turn_rad.max(turn)
