@@ -383,6 +383,11 @@ const FUTURE_SLACK_S: f64 = 1e-6;
 /// distribution's).
 const MAXWELL_95: f64 = 2.796;
 
+/// A reading within the tolerance but of the tip before the servos arrived is waited out for
+/// at most this many times the confirmation's (or the latency's) periods; then the controller
+/// steps again (servos slower than their rated speed never hold the loop for ever).
+const ARRIVAL_WAIT_FACTOR: usize = 4;
+
 /// The most readings a reach confirms a target with.
 pub const MAX_CONFIRM_READINGS: usize = 100;
 
@@ -498,7 +503,10 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             // loop never waits for a sensor that stopped.
             if measured.is_some()
                 && ((!confirming.is_empty() && confirming.len() < options.confirm_readings)
-                    || (waiting && waits < options.confirm_readings.max(l.latency_cycles + 1) * 4))
+                    || (waiting
+                        && waits
+                            < options.confirm_readings.max(l.latency_cycles + 1)
+                                * ARRIVAL_WAIT_FACTOR))
             {
                 // Hold the command while the readings confirm it, or while a reading within
                 // the tolerance is of the tip before the servos arrived.
