@@ -1,6 +1,6 @@
 """Typed stubs of the native module (contikin._contikin). Units: mm, rad; servo angles deg."""
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from os import PathLike
 from typing import Literal, final, overload
 
@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -50,10 +50,10 @@ class BatchResult:
     def converged(self) -> NDArray[np.bool_]:
         """Which points converged (N,)."""
     @property
-    def iterations(self) -> NDArray[np.uint32]:
+    def iterations(self) -> NDArray[np.int64]:
         """Iterations per point (N,)."""
     @property
-    def restarts(self) -> NDArray[np.uint32]:
+    def restarts(self) -> NDArray[np.int64]:
         """Restarts from other starts per point (N,)."""
     @property
     def residual_mm(self) -> NDArray[np.float64]:
@@ -62,11 +62,18 @@ class BatchResult:
     def residual(self) -> NDArray[np.float64]:
         """Deprecated name of residual_mm (warns)."""
     @property
-    def status(self) -> list[_Status]:
-        """Status of each point, as in IkResult.status."""
+    def status(self) -> NDArray[np.str_]:
+        """Status of each point (N,), an array of str as in IkResult.status (compare with
+        == element by element)."""
+    @property
+    def servo_angles_deg(self) -> NDArray[np.float64]:
+        """Servo angles (N, n_tendons) (deg), not range-checked."""
+    @property
+    def servo_angles_in_range(self) -> NDArray[np.bool_]:
+        """Whether each point's servo angles are all inside their actuators' ranges (N,)."""
     @property
     def servo_angles(self) -> NDArray[np.float64]:
-        """Servo angles (N, n_tendons) (deg), not range-checked."""
+        """Deprecated name of servo_angles_deg (warns)."""
     @property
     def all_converged(self) -> bool:
         """True when every point converged."""
@@ -79,11 +86,17 @@ class TrajectoryResult(BatchResult):
     neighbouring points."""
 
     @property
-    def max_joint_step(self) -> float:
+    def max_joint_step_rad(self) -> float:
         """Largest change of one segment's bending vector between neighbours (rad)."""
     @property
-    def max_servo_step(self) -> float:
+    def max_servo_step_deg(self) -> float:
         """Largest change of one servo angle between neighbours (deg)."""
+    @property
+    def max_joint_step(self) -> float:
+        """Deprecated name of max_joint_step_rad (warns)."""
+    @property
+    def max_servo_step(self) -> float:
+        """Deprecated name of max_servo_step_deg (warns)."""
 
 @final
 class StaticsResult:
@@ -108,14 +121,18 @@ class StaticsResult:
     def converged(self) -> bool | NDArray[np.bool_]:
         """Whether each solve converged."""
     @property
-    def status(self) -> str | list[str]:
-        """"converged", "max-iterations" or "stalled" (a list for a batch)."""
+    def status(self) -> str | NDArray[np.str_]:
+        """"converged", "max-iterations", "stalled" or "non-finite" (an array of str for a
+        batch)."""
     @property
     def residual_n(self) -> float | NDArray[np.float64]:
         """Largest equilibrium error (N; moments per total length)."""
     @property
-    def iterations(self) -> int | NDArray[np.uint32]:
+    def iterations(self) -> int | NDArray[np.int64]:
         """Quasi-Newton iterations."""
+    @property
+    def all_converged(self) -> bool:
+        """True when every solve converged."""
 
 @final
 class InverseStaticsResult:
@@ -153,8 +170,19 @@ class InverseStaticsResult:
     def converged(self) -> bool | NDArray[np.bool_]:
         """True when the residual is within the tolerance and the statics converged."""
     @property
-    def iterations(self) -> int | NDArray[np.uint32]:
+    def status(self) -> str | NDArray[np.str_]:
+        """"converged", "max-iterations", "stalled" (no change of the commands brought the tip
+        closer) or the forward statics' failure (an array of str for a batch)."""
+    @property
+    def iterations(self) -> int | NDArray[np.int64]:
         """Newton iterations."""
+    @property
+    def all_converged(self) -> bool:
+        """True when every solve converged."""
+    @property
+    def max_servo_step_deg(self) -> float | None:
+        """Along a path (solve_trajectory): the largest change of one servo angle between
+        neighbouring points (deg); None for independent targets."""
 
 @final
 class CalibrationResult:
@@ -192,10 +220,10 @@ class CalibrationResult:
     def residuals_mm_before(self) -> NDArray[np.float64]:
         """The same with the nominal parameters (M, 3) (mm)."""
     @property
-    def outliers(self) -> NDArray[np.intp]:
+    def outliers(self) -> NDArray[np.int64]:
         """Rows whose error is beyond 4 robust standard deviations."""
     @property
-    def held_out(self) -> NDArray[np.intp]:
+    def held_out(self) -> NDArray[np.int64]:
         """Rows held out of the fit."""
     @property
     def status(self) -> Literal["converged", "max-iterations", "interrupted", "poor-fit"]:
@@ -340,53 +368,67 @@ class Robot:
         """Backbone points (M, 3) (mm), base first."""
     def disk_frames(self, q: ArrayLike, disks_per_segment: int = 5) -> NDArray[np.float64]:
         """Torsion-free disk frames (M, 4, 4) (mm), base first."""
-    def config_from_tendons(self, displacements: ArrayLike) -> NDArray[np.float64]:
-        """The configuration whose tendon length changes (mm) fit best: (n_tendons,) gives
-        (dof,), (N, n_tendons) gives (N, dof)."""
-    def config_from_servo_angles(self, angles: ArrayLike) -> NDArray[np.float64]:
-        """The configuration servo angles (deg) produce; angles outside a servo's range raise
-        ValueError. Shapes as config_from_tendons."""
+    def config_from_tendons(
+        self, displacements_mm: ArrayLike | None = None, *, displacements: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The configuration whose tendon length changes displacements_mm (mm, required) fit
+        best: (n_tendons,) gives (dof,), (N, n_tendons) gives (N, dof). (displacements:
+        deprecated name.)"""
+    def config_from_servo_angles(
+        self, angles_deg: ArrayLike | None = None, *, angles: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The configuration servo angles angles_deg (deg, required) produce; angles outside a
+        servo's range raise ValueError. Shapes as config_from_tendons. (angles: deprecated
+        name.)"""
     def ik(
         self,
-        target: ArrayLike,
+        target_mm: ArrayLike | None = None,
         q0: ArrayLike | None = None,
         solver: Literal["robust", "paper"] = "robust",
         tolerance_mm: float = 1e-6,
-        max_iter: int = 100,
+        max_iterations: int = 100,
         max_restarts: int = 12,
         *,
+        target: ArrayLike | None = None,
         tol: float | None = None,
+        max_iter: int | None = None,
     ) -> IkResult:
-        """Inverse kinematics of one target (mm): "robust" (damped least squares with restarts,
-        inside the bend limits) or "paper" (eq. 12 as published, from q0)."""
+        """Inverse kinematics of one target target_mm (mm, required): "robust" (damped least
+        squares with restarts, inside the bend limits) or "paper" (eq. 12 as published, from
+        q0). (target, tol, max_iter: deprecated names of target_mm, tolerance_mm,
+        max_iterations.)"""
     @overload
     def solve_trajectory(
         self,
-        points: ArrayLike,
+        points_mm: ArrayLike | None = None,
         q0: ArrayLike | None = None,
         solver: Literal["robust", "paper"] = "robust",
         tolerance_mm: float | None = None,
-        max_iter: int = 100,
+        max_iterations: int = 100,
         max_restarts: int = 12,
         *,
+        points: ArrayLike | None = None,
         tol: float | None = None,
+        max_iter: int | None = None,
         progress: Callable[[int, int], object] | None = None,
         model: Literal["cc"] = "cc",
     ) -> TrajectoryResult:
-        """Solves points (N, 3) (mm) in order, each warm-started from the previous answer:
+        """Solves points_mm (N, 3) (mm, required; points: deprecated name) in order, each warm-started from the previous answer:
         constant-curvature inverse kinematics (tolerance_mm default 1e-6). Every 1024 points
         `progress(done, total)` is called (when given) and Ctrl-C checked."""
     @overload
     def solve_trajectory(
         self,
-        points: ArrayLike,
+        points_mm: ArrayLike | None = None,
         q0: None = None,
         solver: Literal["robust", "paper"] = "robust",
         tolerance_mm: float | None = None,
-        max_iter: int = 100,
+        max_iterations: int = 100,
         max_restarts: int = 12,
         *,
+        points: ArrayLike | None = None,
         tol: float | None = None,
+        max_iter: int | None = None,
         progress: Callable[[int, int], object] | None = None,
         model: Literal["statics"],
         tip_force_n: ArrayLike | None = None,
@@ -396,38 +438,55 @@ class Robot:
     ) -> InverseStaticsResult:
         """model="statics": the inverse statics of inverse_statics at every point under the
         loads ((3,) or (N, 3)), each from the point before (tolerance_mm default 1e-3;
-        q0, solver, max_iter and max_restarts do not apply; cc_miss_mm is None)."""
+        q0, solver, max_iterations and max_restarts do not apply; cc_miss_mm is None). The fields
+        both models answer have the same names: converged, status, iterations, residual_mm,
+        servo_angles_deg, servo_angles_in_range, max_servo_step_deg, all_converged."""
     def solve_batch(
         self,
-        points: ArrayLike,
+        targets_mm: ArrayLike | None = None,
         q0: ArrayLike | None = None,
         threads: int | None = None,
         tolerance_mm: float = 1e-6,
-        max_iter: int = 100,
+        max_iterations: int = 100,
         max_restarts: int = 12,
         *,
+        points: ArrayLike | None = None,
         tol: float | None = None,
+        max_iter: int | None = None,
     ) -> BatchResult:
-        """Solves every point (N, 3) (mm) independently on `threads` threads (all cores when
+        """Solves every target of targets_mm (N, 3) (mm, required; points, tol, max_iter:
+        deprecated names) independently on `threads` threads (all cores when
         None); the answers do not depend on the thread count."""
 
-def line(a: ArrayLike, b: ArrayLike, n: int) -> NDArray[np.float64]:
-    """n points from a to b (mm), both ends included: (n, 3)."""
+def line(
+    start_mm: ArrayLike | None = None,
+    end_mm: ArrayLike | None = None,
+    n: int | None = None,
+    *,
+    a: ArrayLike | None = None,
+    b: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """n points from start_mm to end_mm (mm), both ends included: (n, 3). All three are
+    required (a and b are their deprecated names)."""
 
 def circle(
-    center: ArrayLike,
+    center_mm: ArrayLike | None = None,
     radius_mm: float | None = None,
     n: int | None = None,
     normal: ArrayLike | None = None,
     *,
+    center: ArrayLike | None = None,
     radius: float | None = None,
 ) -> NDArray[np.float64]:
-    """n points around the circle of radius_mm about center (mm) in the plane normal to
-    `normal` (default z): (n, 3). radius_mm and n are required (`radius` is the deprecated
-    name of radius_mm)."""
+    """n points around the circle of radius_mm about center_mm (mm) in the plane normal to
+    `normal` (default z): (n, 3). center_mm, radius_mm and n are required (center and radius
+    are their deprecated names)."""
 
-def polyline(points: ArrayLike, n: int) -> NDArray[np.float64]:
-    """n points evenly by arc length along a polyline (M, 3) (mm): (n, 3)."""
+def polyline(
+    points_mm: ArrayLike | None = None, n: int | None = None, *, points: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """n points evenly by arc length along a polyline points_mm (M, 3) (mm): (n, 3). Both are
+    required (points is the deprecated name of points_mm)."""
 
 @final
 class Board:
@@ -667,5 +726,24 @@ class TipController:
         "off-path" (not converged)."""
     def step(
         self, target_mm: ArrayLike, measured_mm: ArrayLike | None, servo_angles_deg: ArrayLike
-    ) -> tuple[NDArray[np.float64] | None, str]:
-        """One cycle by hand: (next angles, "moved") or (None, hold reason)."""
+    ) -> ControlStep:
+        """One cycle by hand: the next command (moved) or the reason the controller holds."""
+
+@final
+class ControlStep:
+    """What one TipController.step decided. Unpacking it as (angles, state), what step
+    returned before, still works with a DeprecationWarning."""
+
+    @property
+    def servo_angles_deg(self) -> NDArray[np.float64] | None:
+        """The next command (deg), (n_tendons,); None when the controller holds."""
+    @property
+    def moved(self) -> bool:
+        """True when the controller moved (a command to send)."""
+    @property
+    def state(
+        self,
+    ) -> Literal["moved", "sensor-dropout", "error-growing", "at-servo-limit", "sensor-timeout", "sensor-from-future"]:
+        """"moved", or why the controller holds."""
+    def __iter__(self) -> Iterator[NDArray[np.float64] | None | str]:
+        """Deprecated: unpacks into (servo_angles_deg, state)."""

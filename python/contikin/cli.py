@@ -147,14 +147,26 @@ def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> Trajectory
         return robot.solve_trajectory(points, solver=solver, progress=lambda done, _total: bar.update(done - bar.n))
 
 
+def _first_out_of_range(robot: Robot, result: TrajectoryResult) -> tuple[list[int], str]:
+    """Rows whose servo angles leave their actuators' ranges, and the first one's message."""
+    bad = np.flatnonzero(~result.servo_angles_in_range).tolist()
+    if not bad:
+        return [], ""
+    try:
+        robot.servo_angles(result.q[bad[0]])
+    except ValueError as e:
+        return bad, str(e)
+    return bad, ""
+
+
 def _columns(result: TrajectoryResult) -> dict[str, np.ndarray]:
     return {
         "q": result.q,
         "converged": result.converged,
         "iterations": result.iterations,
         "residual": result.residual_mm,
-        "servo_angles": result.servo_angles,
-        "status": np.array(result.status),
+        "servo_angles": result.servo_angles_deg,
+        "status": result.status,
     }
 
 
@@ -182,15 +194,15 @@ def _demo(args: argparse.Namespace) -> int:
     for k in range(len(line)):
         print(
             f"  {0.2 * k:5.1f}  {_fmt(line[k], 1):>24}  {tl.residual_mm[k]:13.2e}  "
-            f"{_fmt(tl.q[k]):>34}  {_fmt(tl.servo_angles[k], 1)}"
+            f"{_fmt(tl.q[k]):>34}  {_fmt(tl.servo_angles_deg[k], 1)}"
         )
-    print(f"  largest servo step {tl.max_servo_step:.1f} deg in 0.2 s = {tl.max_servo_step / 0.2:.0f} deg/s")
+    print(f"  largest servo step {tl.max_servo_step_deg:.1f} deg in 0.2 s = {tl.max_servo_step_deg / 0.2:.0f} deg/s")
 
     circle = contikin.circle([0.0, 0.0, 250.0], 140.0, 400)
     tc = robot.solve_trajectory(circle)
     ok = int(tc.converged.sum())
     print(f"\nCircle r = 140 mm about (0, 0, 250) mm: {ok} of {len(tc)} points converged, "
-          f"largest joint step {tc.max_joint_step:.4f} rad, largest residual {tc.residual_mm.max():.1e} mm")
+          f"largest joint step {tc.max_joint_step_rad:.4f} rad, largest residual {tc.residual_mm.max():.1e} mm")
 
     # The paper's robot under load, with an assumed spring stiffness (the paper gives none):
     # the CC answer's servo commands, held by displacement-controlled tendons.
@@ -374,24 +386,6 @@ def _statics(args: argparse.Namespace) -> int:
     return 0
 
 
-def _servo_range_failures(robot: Robot, q: np.ndarray) -> tuple[list[int], str]:
-    """Rows whose servo angles leave their actuators' ranges, and the first one's message."""
-    try:
-        robot.servo_angles(q)
-        return [], ""
-    except ValueError:
-        pass
-    bad: list[int] = []
-    first = ""
-    for k in range(len(q)):
-        try:
-            robot.servo_angles(q[k])
-        except ValueError as e:
-            bad.append(k)
-            first = first or str(e)
-    return bad, first
-
-
 def _trajectory(args: argparse.Namespace) -> int:
     robot = _robot(args)
     csv_path = _check_writable_file(args.csv, "--csv") if args.csv else None
@@ -406,7 +400,7 @@ def _trajectory(args: argparse.Namespace) -> int:
     result = _solve_trajectory(robot, points, args.solver)
     cols = _columns(result)
     n_ok = int(cols["converged"].sum())
-    out_of_range, why = _servo_range_failures(robot, cols["q"])
+    out_of_range, why = _first_out_of_range(robot, result)
     if out_of_range:
         print(f"contikin: {len(out_of_range)} of {len(points)} points need servo angles outside their range "
               f"(points {_listed(out_of_range)}; first: {why}); nothing written", file=sys.stderr)
@@ -433,7 +427,7 @@ def _trajectory(args: argparse.Namespace) -> int:
         ax = plot.trajectory(robot, cols["q"][::every], points[::every], dt_s=args.dt * every)
         ax.set_title(f"{args.shape}: {n_ok} of {len(points)} points converged")
         _write_checked(plot_path, "--plot", lambda: plot.save(ax, plot_path))
-    servo_step = float(np.abs(np.diff(cols["servo_angles"], axis=0)).max()) if len(points) > 1 else 0.0
+    servo_step = result.max_servo_step_deg
     summary: dict[str, Any] = {
         "points": len(points), "converged": n_ok, "max_residual_mm": float(cols["residual"].max()),
         "max_servo_speed_deg_per_s": servo_step / args.dt, "dt_s": args.dt,
@@ -446,7 +440,7 @@ def _trajectory(args: argparse.Namespace) -> int:
     else:
         print(f"{n_ok} of {len(points)} points converged, largest residual {summary['max_residual_mm']:.2e} mm, "
               f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s")
-    limits = np.array([t["actuator"].get("speed_deg_per_s", 60 / 0.17) for seg in robot.segments for t in seg["tendons"]])
+    limits = np.array([t["actuator"]["speed_deg_per_s"] for seg in robot.segments for t in seg["tendons"]])
     speeds = np.abs(np.diff(cols["servo_angles"], axis=0)).max(axis=0) / args.dt if len(points) > 1 else 0 * limits
     if np.any(speeds > limits):
         k = int(np.argmax(speeds / limits))

@@ -155,7 +155,7 @@ def servo_angles(
 ) -> Axes:
     """Plots every servo angle (deg) against time (s), ``dt_s`` seconds between points (Fig. 8;
     ``dt`` is its deprecated name);
-    ``result`` is a TrajectoryResult or its ``servo_angles``, ``(N, n_tendons)``. With the
+    ``result`` is a TrajectoryResult or its ``servo_angles_deg``, ``(N, n_tendons)``. With the
     ``model``, each curve is named and coloured by its segment and tendon (hole angle) and the
     servos' ranges are drawn."""
     if ax is None:
@@ -167,7 +167,7 @@ def servo_angles(
         dt_s = dt if dt_s is None else dt_s
     if dt_s is None:
         raise TypeError("servo_angles() missing required argument 'dt_s' (s between points)")
-    angles = np.asarray(getattr(result, "servo_angles", result), dtype=float)
+    angles = np.asarray(getattr(result, "servo_angles_deg", result), dtype=float)
     t = np.arange(len(angles)) * dt_s
     marker = "o" if len(t) <= 30 else None
     if model is not None:

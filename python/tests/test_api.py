@@ -88,12 +88,12 @@ def test_trajectory_result(robot):
     pts = contikin.line([201, 139, 104], [228, -68, 104], 200)
     t = robot.solve_trajectory(pts)
     assert len(t) == 200 and t.all_converged
-    assert t.q.shape == (200, 4) and t.servo_angles.shape == (200, 6)
-    assert t.converged.dtype == np.bool_ and t.iterations.dtype == np.uint32
+    assert t.q.shape == (200, 4) and t.servo_angles_deg.shape == (200, 6)
+    assert t.converged.dtype == np.bool_ and t.iterations.dtype == np.int64
     assert_allclose(robot.position(t.q), pts, atol=1e-6)
-    assert_allclose(t.servo_angles, robot.servo_angles(t.q), atol=1e-12)
-    assert t.max_servo_step == pytest.approx(np.abs(np.diff(t.servo_angles, axis=0)).max())
-    assert 0 < t.max_joint_step < 0.05
+    assert_allclose(t.servo_angles_deg, robot.servo_angles(t.q), atol=1e-12)
+    assert t.max_servo_step_deg == pytest.approx(np.abs(np.diff(t.servo_angles_deg, axis=0)).max())
+    assert 0 < t.max_joint_step_rad < 0.05
 
 
 def test_batch_is_the_loop_of_singles_and_thread_count_free(robot):

@@ -40,7 +40,7 @@ def test_play_a_solved_trajectory():
     t = robot.solve_trajectory(contikin.line([201, 139, 104], [228, -68, 104], 6))
     board = contikin.Board.simulated("maestro")
     assert board.play(t, dt_s=0.01, wait=True) == 6
-    assert_allclose(board.angles(), t.servo_angles[-1], atol=0.05)
+    assert_allclose(board.angles(), t.servo_angles_deg[-1], atol=0.05)
     with pytest.raises(ValueError, match="dt: must be finite and > 0"):
         board.play(t, dt_s=0)
 

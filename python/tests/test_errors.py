@@ -21,9 +21,9 @@ def test_non_finite_values_are_refused(robot, value):
     q[2, 1] = value
     with pytest.raises(ValueError, match=r"q: value at \[2, 1\] is not finite"):
         robot.position(q)
-    with pytest.raises(ValueError, match=r"target: value at \[0\] is not finite"):
+    with pytest.raises(ValueError, match=r"target_mm: value at \[0\] is not finite"):
         robot.ik([value, 0, 200])
-    with pytest.raises(ValueError, match=r"points: value at \[0, 2\] is not finite"):
+    with pytest.raises(ValueError, match=r"targets_mm: value at \[0, 2\] is not finite"):
         robot.solve_batch([[0, 0, value]])
 
 
@@ -37,9 +37,9 @@ def test_unconvertible_dtypes_name_the_argument(robot):
 
 
 def test_target_and_point_shapes(robot):
-    with pytest.raises(ValueError, match="target: expected 3 coordinates"):
+    with pytest.raises(ValueError, match="target_mm: expected 3 coordinates"):
         robot.ik([1.0, 2.0])
-    with pytest.raises(ValueError, match=r"points: expected shape \(3,\) or \(N, 3\)"):
+    with pytest.raises(ValueError, match=r"points_mm: expected shape \(3,\) or \(N, 3\)"):
         robot.solve_trajectory(np.zeros((4, 2)))
     with pytest.raises(ValueError, match=r"q0: expected shape \(4,\)"):
         robot.ik([0, 0, 300], q0=[0.0, 0.0])
@@ -50,8 +50,8 @@ def test_bad_options(robot):
         robot.ik([0, 0, 300], solver="newton")
     with pytest.raises(ValueError, match=r"tolerance_mm: must be within \[3.1e-08, 3.1\] mm for this robot"):
         robot.ik([0, 0, 300], tolerance_mm=0)
-    with pytest.raises(ValueError, match="max_iter: must be at least 1"):
-        robot.solve_trajectory([[0, 0, 300]], max_iter=0)
+    with pytest.raises(ValueError, match="max_iterations: must be at least 1"):
+        robot.solve_trajectory([[0, 0, 300]], max_iterations=0)
     with pytest.raises(ValueError, match="threads: must be at least 1"):
         robot.solve_batch([[0, 0, 300]], threads=0)
     with pytest.raises(ValueError, match="points_per_segment"):

@@ -205,10 +205,10 @@ def test_rule4_huge_bend_angles_are_refused_naming_the_value(robot):
 
 def test_rule4_tendon_and_servo_inputs_that_no_bend_produces_are_refused(robot):
     # Was theta = inf.
-    with pytest.raises(ValueError, match=r"displacements: configuration fitted to tendon displacements: value \d is .* rad, beyond"):
+    with pytest.raises(ValueError, match=r"displacements_mm: configuration fitted to tendon displacements: value \d is .* rad, beyond"):
         robot.config_from_tendons(np.ones(6) * 1e300)
     # Was theta = 1.3e7 rad: a servo at -1e9 deg.
-    with pytest.raises(ValueError, match=r"angles: tendon 5: servo angle -1e\+09 deg is outside \[0, 180\] deg"):
+    with pytest.raises(ValueError, match=r"angles_deg: tendon 5: servo angle -1e\+09 deg is outside \[0, 180\] deg"):
         robot.config_from_servo_angles([90] * 5 + [-1e9])
     # In range, the map still inverts eq. (8).
     q = robot.config_from_servo_angles(robot.servo_angles([1.0, 0.4, 2.0, 0.9]))
@@ -258,17 +258,19 @@ def test_rule6_version_and_paper_runaway():
 # Rule 7: messages name the argument, the unit and the limit.
 
 
-@pytest.mark.parametrize("bad", [["1", "2", "3"], [True, False, True], [1 + 2j, 0, 0], None, "xyz"])
+@pytest.mark.parametrize("bad", [["1", "2", "3"], [True, False, True], [1 + 2j, 0, 0], "xyz"])
 def test_rule7_non_real_coordinates_are_refused_naming_the_argument(robot, bad):
-    with pytest.raises(TypeError, match="(?s)expected real numbers, got .*'target'"):
+    with pytest.raises(TypeError, match="(?s)expected real numbers, got .*'target_mm'"):
         robot.ik(bad)
+    with pytest.raises(TypeError, match="ik\\(\\) missing required argument 'target_mm'"):
+        robot.ik(None)
 
 
 def test_rule7_messages_name_the_argument(robot):
-    with pytest.raises(ValueError, match=r"target: expected 3 coordinates \(mm\) of shape \(3,\), got shape \(1, 3\)"):
+    with pytest.raises(ValueError, match=r"target_mm: expected 3 coordinates \(mm\) of shape \(3,\), got shape \(1, 3\)"):
         robot.ik([[1, 2, 3]])
-    with pytest.raises(ValueError, match="max_iter: must be at least 1, got -1"):
-        robot.ik([0, 0, 300], max_iter=-1)
+    with pytest.raises(ValueError, match="max_iterations: must be at least 1, got -1"):
+        robot.ik([0, 0, 300], max_iterations=-1)
     with pytest.raises(ValueError, match=r"q: expected shape \(4,\)"):
         robot.backbone([1, 2])
     with pytest.raises(ValueError, match="a robot has 1 to 4 segments, got 0"):
@@ -292,10 +294,10 @@ def test_board_repr_says_what_it_is():
 def test_batches_have_their_own_result_without_path_steps(robot):
     points = robot.position([[5.8336, 0.3105, 5.7595, 1.4306], [0, 0, 0, 0], [2.0, 0.8, 1.0, 0.5]])
     batch = robot.solve_batch(points, threads=1)
-    assert type(batch) is contikin.BatchResult and not hasattr(batch, "max_joint_step")
+    assert type(batch) is contikin.BatchResult and not hasattr(batch, "max_joint_step_rad")
     assert repr(batch) == "BatchResult(3 of 3 points converged)"
     path = robot.solve_trajectory(points)
-    assert isinstance(path, contikin.BatchResult) and path.max_joint_step > 0.1
+    assert isinstance(path, contikin.BatchResult) and path.max_joint_step_rad > 0.1
     np.testing.assert_allclose(robot.position(batch.q), points, atol=1e-6)
 
 

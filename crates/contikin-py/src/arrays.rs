@@ -281,3 +281,15 @@ pub fn option_error(e: contikin::Error) -> PyErr {
         e => value_error("options", e),
     }
 }
+
+/// Names as a numpy array of strings `(N,)` (dtype `str`), so that `status == "converged"`
+/// compares element by element (a list would compare whole, to False).
+pub fn names_array<'py>(py: Python<'py>, names: &[&str]) -> PyResult<Bound<'py, PyAny>> {
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("dtype", "str")?;
+    py.import("numpy")?.call_method(
+        "array",
+        (pyo3::types::PyList::new(py, names)?,),
+        Some(&kwargs),
+    )
+}

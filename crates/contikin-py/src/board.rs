@@ -249,7 +249,7 @@ impl PyBoard {
         self.io(py, |b| with_board!(b, b => b.go_home()))
     }
 
-    /// Sends each row of servo angles (a TrajectoryResult's `servo_angles`, or an (N, n)
+    /// Sends each row of servo angles (a solved path's `servo_angles_deg`, or an (N, n)
     /// array, deg) every `dt_s` seconds on a fixed schedule. Every row is checked before the
     /// first is sent; a TrajectoryResult with unconverged points is refused unless
     /// `allow_unconverged`. Ctrl-C (KeyboardInterrupt) or an error stops the stream with the
@@ -267,7 +267,7 @@ impl PyBoard {
     ) -> PyResult<usize> {
         let dt_s = crate::renamed::required(py, "play", ("dt_s", dt_s), ("dt", dt))?;
         let timing = Timing::Every(dt_s);
-        let source = match trajectory.getattr("servo_angles") {
+        let source = match trajectory.getattr("servo_angles_deg") {
             Ok(a) => {
                 let converged: Vec<bool> = trajectory.getattr("converged")?.extract()?;
                 let failed: Vec<usize> = (0..converged.len()).filter(|&k| !converged[k]).collect();
@@ -288,7 +288,7 @@ impl PyBoard {
             .map_err(|e| PyValueError::new_err(format!("trajectory: {e}")))?;
         let view = array.as_array();
         let width = view.shape().last().copied().unwrap_or(0);
-        let r = rows("servo_angles", &view, width)?;
+        let r = rows("servo_angles_deg", &view, width)?;
         let table: Vec<Vec<f64>> = r.view.rows().into_iter().map(|row| row.to_vec()).collect();
         timing
             .times_s(table.len())

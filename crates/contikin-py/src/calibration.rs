@@ -112,9 +112,9 @@ pub struct PyCalibrationResult {
     /// The same with the nominal parameters `(M, 3)` (mm).
     residuals_mm_before: Py<PyArray2<f64>>,
     /// Rows whose error is beyond 4 robust standard deviations.
-    outliers: Py<PyArray1<usize>>,
+    outliers: Py<PyArray1<i64>>,
     /// Rows held out of the fit.
-    held_out: Py<PyArray1<usize>>,
+    held_out: Py<PyArray1<i64>>,
     /// What the data could not determine, by parameter name.
     warnings: Vec<String>,
     /// Rows skipped for values that are not finite.
@@ -208,8 +208,8 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
         holdout_rms_mm: found.holdout_rms_mm,
         residuals_mm: residuals.into_pyarray(py).unbind(),
         residuals_mm_before: residuals_before.into_pyarray(py).unbind(),
-        outliers: Array1::from_vec(found.outliers).into_pyarray(py).unbind(),
-        held_out: Array1::from_vec(found.held_out).into_pyarray(py).unbind(),
+        outliers: indices(&found.outliers).into_pyarray(py).unbind(),
+        held_out: indices(&found.held_out).into_pyarray(py).unbind(),
         warnings: found.warnings,
         skipped: found.skipped,
         iterations: found.iterations,
@@ -318,4 +318,9 @@ pub fn calibrate<'py>(
         }
         result(py, found.map_err(|e| value_error("calibrate", e))?)
     })
+}
+
+/// Sample indices as numpy's index type (int64), as numpy's own functions return them.
+fn indices(found: &[usize]) -> Array1<i64> {
+    found.iter().map(|&k| k as i64).collect()
 }

@@ -764,16 +764,16 @@ impl PyTipController {
     }
 
     /// One control cycle by hand: the next command toward `target_mm` from the tip
-    /// `measured_mm` (None: no reading) with `servo_angles_deg` commanded now. Returns
-    /// `(angles, "moved")`, or `(None, reason)` when the controller holds ("sensor-dropout",
-    /// "error-growing", "at-servo-limit").
+    /// `measured_mm` (None: no reading) with `servo_angles_deg` commanded now. Returns a
+    /// `ControlStep`: `moved` with the next `servo_angles_deg`, or held with the reason in
+    /// `state` ("sensor-dropout", "error-growing", "at-servo-limit").
     fn step<'py>(
         &self,
         py: Python<'py>,
         target_mm: RealArray<'py>,
         measured_mm: Option<RealArray<'py>>,
         servo_angles_deg: RealArray<'py>,
-    ) -> PyResult<(Option<Bound<'py, PyArray1<f64>>>, &'static str)> {
+    ) -> PyResult<PyControlStep> {
         let target = point("target_mm", &target_mm)?;
         let measured = measured_mm.map(|m| point("measured_mm", &m)).transpose()?;
         let angles: Vec<f64> = servo_angles_deg.as_array().iter().copied().collect();
@@ -781,9 +781,54 @@ impl PyTipController {
             with_controller!(&mut *self.busy()?, c => c.step(&target, measured.as_ref(), &angles))
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(match command {
-            Command::Move(next) => (Some(next.to_vec().into_pyarray(py)), "moved"),
-            Command::Hold(h) => (None, h.as_str()),
+            Command::Move(next) => PyControlStep {
+                servo_angles_deg: Some(next.to_vec().into_pyarray(py).unbind()),
+                moved: true,
+                state: "moved",
+            },
+            Command::Hold(h) => PyControlStep {
+                servo_angles_deg: None,
+                moved: false,
+                state: h.as_str(),
+            },
         })
+    }
+}
+
+/// What one `TipController.step` decided.
+#[pyclass(name = "ControlStep", module = "contikin", frozen, get_all)]
+pub struct PyControlStep {
+    /// The next command (deg), `(n_tendons,)`; None when the controller holds.
+    servo_angles_deg: Option<Py<PyArray1<f64>>>,
+    /// True when the controller moved (a command to send).
+    moved: bool,
+    /// "moved", or why it holds: "sensor-dropout", "error-growing", "at-servo-limit",
+    /// "sensor-timeout", "sensor-from-future".
+    state: &'static str,
+}
+
+#[pymethods]
+impl PyControlStep {
+    /// Deprecated: `angles, state = controller.step(...)` unpacks into
+    /// `(servo_angles_deg, state)`, as `step` returned before.
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::renamed::warn(py, "unpacking step()", "its .servo_angles_deg and .state")?;
+        let pair = (
+            self.servo_angles_deg.as_ref().map(|a| a.clone_ref(py)),
+            self.state,
+        )
+            .into_pyobject(py)?;
+        pair.try_iter().map(Bound::into_any)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        match &self.servo_angles_deg {
+            Some(a) => format!(
+                "ControlStep(state='moved', servo_angles_deg={})",
+                a.bind(py).repr().map(|r| r.to_string()).unwrap_or_default()
+            ),
+            None => format!("ControlStep(state='{}')", self.state),
+        }
     }
 }
 

@@ -33,6 +33,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PySimulatedRobot>()?;
     m.add_class::<control::PyTipController>()?;
     m.add_class::<control::PyControlRun>()?;
+    m.add_class::<control::PyControlStep>()?;
     m.add_function(wrap_pyfunction!(calibration::calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(paths::line, m)?)?;
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;

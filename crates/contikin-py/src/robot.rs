@@ -115,12 +115,13 @@ impl PyRobot {
         path: Option<Option<&Py<PyAny>>>,
     ) -> PyResult<crate::statics::PyInverseStaticsResult> {
         use crate::statics::{PyInverseStaticsResult, solve_inverse_rows};
+        let along_path = path.is_some();
         dispatch!(&self.inner, r => {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let found = py.detach(|| {
                 contikin::on_threads(None, || solve_inverse_rows(r, &rod, targets, loads, options, path))
             })?;
-            PyInverseStaticsResult::new(py, r, &found, single)
+            PyInverseStaticsResult::new(py, r, &found, single, along_path)
         })
     }
 }
@@ -497,56 +498,84 @@ impl PyRobot {
         Ok(out.into_pyarray(py))
     }
 
-    /// The configuration whose tendon length changes fit `displacements` (mm) best:
-    /// `(n_tendons,)` gives `(dof,)`, `(N, n_tendons)` gives `(N, dof)`.
+    /// The configuration whose tendon length changes fit `displacements_mm` (mm) best:
+    /// `(n_tendons,)` gives `(dof,)`, `(N, n_tendons)` gives `(N, dof)`. (`displacements` is
+    /// the deprecated name.)
+    #[pyo3(signature = (displacements_mm = None, *, displacements = None))]
     fn config_from_tendons<'py>(
         &self,
         py: Python<'py>,
-        displacements: RealArray<'py>,
+        displacements_mm: Option<RealArray<'py>>,
+        displacements: Option<RealArray<'py>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let displacements = renamed::required(
+            py,
+            "config_from_tendons",
+            ("displacements_mm", displacements_mm),
+            ("displacements", displacements),
+        )?;
         let n = self.n_tendons();
-        dispatch!(&self.inner, r => inverse_map(py, n, "displacements", &displacements, |row| {
+        dispatch!(&self.inner, r => inverse_map(py, n, "displacements_mm", &displacements, |row| {
             r.config_from_tendon_displacements(row).map(|fit| fit.config)
         }))
     }
 
-    /// The configuration that servo angles (deg) produce: shapes as `config_from_tendons`.
+    /// The configuration that servo angles `angles_deg` (deg) produce: shapes as
+    /// `config_from_tendons`. (`angles` is the deprecated name.)
+    #[pyo3(signature = (angles_deg = None, *, angles = None))]
     fn config_from_servo_angles<'py>(
         &self,
         py: Python<'py>,
-        angles: RealArray<'py>,
+        angles_deg: Option<RealArray<'py>>,
+        angles: Option<RealArray<'py>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let angles = renamed::required(
+            py,
+            "config_from_servo_angles",
+            ("angles_deg", angles_deg),
+            ("angles", angles),
+        )?;
         let n = self.n_tendons();
-        dispatch!(&self.inner, r => inverse_map(py, n, "angles", &angles, |row| {
+        dispatch!(&self.inner, r => inverse_map(py, n, "angles_deg", &angles, |row| {
             r.config_from_servo_angles(row).map(|fit| fit.config)
         }))
     }
 
-    /// Inverse kinematics of one target (mm). `solver`: `"robust"` (default; damped least
-    /// squares with restarts, inside the bend limits) or `"paper"` (eq. 12 as published).
-    #[pyo3(signature = (target, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
+    /// Inverse kinematics of one target `target_mm` (mm). `solver`: `"robust"` (default;
+    /// damped least squares with restarts, inside the bend limits) or `"paper"` (eq. 12 as
+    /// published). (`target`, `tol` and `max_iter` are the deprecated names of `target_mm`,
+    /// `tolerance_mm` and `max_iterations`.)
+    #[pyo3(signature = (target_mm = None, q0 = None, solver = "robust", tolerance_mm = 1e-6, max_iterations = 100, max_restarts = 12, *, target = None, tol = None, max_iter = None))]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &self,
         py: Python<'py>,
-        target: RealArray<'py>,
+        target_mm: Option<RealArray<'py>>,
         q0: Option<RealArray<'py>>,
         solver: &str,
         tolerance_mm: f64,
-        max_iter: i64,
+        max_iterations: i64,
         max_restarts: i64,
+        target: Option<RealArray<'py>>,
         tol: Option<f64>,
+        max_iter: Option<i64>,
     ) -> PyResult<PyIkResult> {
-        let target = arrays::point("target", &target)?;
+        let target = renamed::required(py, "ik", ("target_mm", target_mm), ("target", target))?;
+        let target = arrays::point("target_mm", &target)?;
         let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
-        let solver = solve::solver(solver, tol, max_iter, max_restarts, self.reach_mm())?;
+        let max_iterations = renamed::keyword(
+            py,
+            ("max_iterations", max_iterations, 100),
+            ("max_iter", max_iter),
+        )?;
+        let solver = solve::solver(solver, tol, max_iterations, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             Ok(PyIkResult::new(py, &r.solve_with(&target, q0.as_ref(), &solver)))
         })
     }
 
-    /// Solves `points` `(N, 3)` (mm) in order, each warm-started from the previous answer
+    /// Solves `points_mm` `(N, 3)` (mm) in order, each warm-started from the previous answer
     /// (the paper's method for trajectories). The GIL is released while solving; every 1024
     /// points `progress(done, total)` is called (when given) and Ctrl-C is checked, so a long
     /// path can show a progress bar and be interrupted without changing the answer.
@@ -555,20 +584,25 @@ impl PyRobot {
     /// `tolerance_mm` defaults to 1e-6. `model="statics"`: the load-aware inverse statics of
     /// `inverse_statics` at every point under the loads (`(3,)` or `(N, 3)`), each started from
     /// the point before, an `InverseStaticsResult` with `(N, ...)` rows (`cc_miss_mm` is
-    /// None); `tolerance_mm` defaults to 1e-3, and `q0`, `solver`, `max_iter` and
-    /// `max_restarts` do not apply.
-    #[pyo3(signature = (points, q0 = None, solver = "robust", tolerance_mm = None, max_iter = 100, max_restarts = 12, *, tol = None, progress = None, model = "cc", tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, min_tension_n = 0.1))]
+    /// None); `tolerance_mm` defaults to 1e-3, and `q0`, `solver`, `max_iterations` and
+    /// `max_restarts` do not apply. Both results share the names of what both models answer
+    /// (`converged`, `status`, `iterations`, `residual_mm`, `servo_angles_deg`,
+    /// `servo_angles_in_range`, `max_servo_step_deg`, `all_converged`). (`points`, `tol` and
+    /// `max_iter` are deprecated names.)
+    #[pyo3(signature = (points_mm = None, q0 = None, solver = "robust", tolerance_mm = None, max_iterations = 100, max_restarts = 12, *, points = None, tol = None, max_iter = None, progress = None, model = "cc", tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, min_tension_n = 0.1))]
     #[allow(clippy::too_many_arguments)]
     fn solve_trajectory<'py>(
         &self,
         py: Python<'py>,
-        points: RealArray<'py>,
+        points_mm: Option<RealArray<'py>>,
         q0: Option<RealArray<'py>>,
         solver: &str,
         tolerance_mm: Option<f64>,
-        max_iter: i64,
+        max_iterations: i64,
         max_restarts: i64,
+        points: Option<RealArray<'py>>,
         tol: Option<f64>,
+        max_iter: Option<i64>,
         progress: Option<Bound<'py, PyAny>>,
         model: &str,
         tip_force_n: Option<RealArray<'py>>,
@@ -576,7 +610,13 @@ impl PyRobot {
         gravity_mps2: Option<RealArray<'py>>,
         min_tension_n: f64,
     ) -> PyResult<Py<PyAny>> {
-        let (targets, _) = arrays::points("points", &points)?;
+        let points = renamed::required(
+            py,
+            "solve_trajectory",
+            ("points_mm", points_mm),
+            ("points", points),
+        )?;
+        let (targets, _) = arrays::points("points_mm", &points)?;
         let progress = progress.map(Bound::unbind);
         let statics = match model {
             "cc" => false,
@@ -597,6 +637,11 @@ impl PyRobot {
             ("tolerance_mm", tolerance_mm, None),
             ("tol", tol.map(Some)),
         )?;
+        let max_iterations = renamed::keyword(
+            py,
+            ("max_iterations", max_iterations, 100),
+            ("max_iter", max_iter),
+        )?;
         if statics {
             if q0.is_some() {
                 return Err(value_error(
@@ -607,7 +652,7 @@ impl PyRobot {
             // Options of the CC solvers are refused, not ignored.
             for (name, given) in [
                 ("solver", solver != "robust"),
-                ("max_iter", max_iter != 100),
+                ("max_iterations", max_iterations != 100),
                 ("max_restarts", max_restarts != 12),
             ] {
                 if given {
@@ -641,7 +686,7 @@ impl PyRobot {
         let solver = solve::solver(
             solver,
             tolerance_mm.unwrap_or(1e-6),
-            max_iter,
+            max_iterations,
             max_restarts,
             self.reach_mm(),
         )?;
@@ -653,21 +698,24 @@ impl PyRobot {
         })
     }
 
-    /// Solves every point of `points` `(N, 3)` (mm) independently from `q0` or the straight
-    /// robot, in parallel on `threads` threads (all cores when None); the answers do not
-    /// depend on the thread count. Robust solver only. The GIL is released while solving.
-    #[pyo3(signature = (points, q0 = None, threads = None, tolerance_mm = 1e-6, max_iter = 100, max_restarts = 12, *, tol = None))]
+    /// Solves every point of `targets_mm` `(N, 3)` (mm) independently from `q0` or the
+    /// straight robot, in parallel on `threads` threads (all cores when None); the answers do
+    /// not depend on the thread count. Robust solver only. The GIL is released while solving.
+    /// (`points`, `tol` and `max_iter` are deprecated names.)
+    #[pyo3(signature = (targets_mm = None, q0 = None, threads = None, tolerance_mm = 1e-6, max_iterations = 100, max_restarts = 12, *, points = None, tol = None, max_iter = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_batch<'py>(
         &self,
         py: Python<'py>,
-        points: RealArray<'py>,
+        targets_mm: Option<RealArray<'py>>,
         q0: Option<RealArray<'py>>,
         threads: Option<i64>,
         tolerance_mm: f64,
-        max_iter: i64,
+        max_iterations: i64,
         max_restarts: i64,
+        points: Option<RealArray<'py>>,
         tol: Option<f64>,
+        max_iter: Option<i64>,
     ) -> PyResult<Py<PyBatchResult>> {
         let threads = threads
             .map(|t| {
@@ -679,9 +727,20 @@ impl PyRobot {
                 })
             })
             .transpose()?;
-        let (targets, _) = arrays::points("points", &points)?;
+        let points = renamed::required(
+            py,
+            "solve_batch",
+            ("targets_mm", targets_mm),
+            ("points", points),
+        )?;
+        let (targets, _) = arrays::points("targets_mm", &points)?;
         let tol = renamed::keyword(py, ("tolerance_mm", tolerance_mm, 1e-6), ("tol", tol))?;
-        let options = solve::robust_options(tol, max_iter, max_restarts, self.reach_mm())?;
+        let max_iterations = renamed::keyword(
+            py,
+            ("max_iterations", max_iterations, 100),
+            ("max_iter", max_iter),
+        )?;
+        let options = solve::robust_options(tol, max_iterations, max_restarts, self.reach_mm())?;
         dispatch!(&self.inner, r => {
             let q0 = start(q0.as_ref())?;
             let packed = py.detach(|| {

@@ -21,7 +21,7 @@ pub fn solver(
     max_restarts: i64,
     reach_mm: f64,
 ) -> PyResult<Solver> {
-    let max_iter = count_arg("max_iter", max_iter, 1, u32::MAX as usize)? as u32;
+    let max_iter = count_arg("max_iterations", max_iter, 1, u32::MAX as usize)? as u32;
     let max_restarts = count_arg("max_restarts", max_restarts, 0, 1000)? as u32;
     let check = |r: Result<(), contikin::Error>| {
         r.map_err(|e| match e {
@@ -169,22 +169,31 @@ impl PyIkResult {
 }
 
 /// Independently solved targets: one row per point.
-#[pyclass(name = "BatchResult", module = "contikin", frozen, get_all, subclass)]
+#[pyclass(name = "BatchResult", module = "contikin", frozen, subclass)]
 pub struct PyBatchResult {
     /// Configurations `(N, dof)` (rad).
+    #[pyo3(get)]
     q: Py<PyArray2<f64>>,
     /// Which points converged `(N,)`.
+    #[pyo3(get)]
     converged: Py<PyArray1<bool>>,
     /// Iterations per point `(N,)`.
-    iterations: Py<PyArray1<u32>>,
+    #[pyo3(get)]
+    iterations: Py<PyArray1<i64>>,
     /// Restarts per point `(N,)`.
-    restarts: Py<PyArray1<u32>>,
+    #[pyo3(get)]
+    restarts: Py<PyArray1<i64>>,
     /// Distance from each tip to its target `(N,)` (mm).
+    #[pyo3(get)]
     residual_mm: Py<PyArray1<f64>>,
-    /// Status of each point, as in `IkResult.status`.
+    /// Status of each point, as in `IkResult.status` (an array on first use).
     status: Vec<&'static str>,
     /// Servo angles at every point `(N, n_tendons)` (deg), not range-checked.
-    servo_angles: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    servo_angles_deg: Py<PyArray2<f64>>,
+    /// Whether each point's servo angles are all inside their actuators' ranges `(N,)`.
+    #[pyo3(get)]
+    servo_angles_in_range: Py<PyArray1<bool>>,
 }
 
 /// A solved path: the per-point rows of a [`PyBatchResult`] and how far the solution moves
@@ -192,9 +201,9 @@ pub struct PyBatchResult {
 #[pyclass(name = "TrajectoryResult", module = "contikin", frozen, get_all, extends = PyBatchResult)]
 pub struct PyTrajectoryResult {
     /// Largest change of one segment's bending vector between neighbouring points (rad).
-    max_joint_step: f64,
+    max_joint_step_rad: f64,
     /// Largest change of one servo angle between neighbouring points (deg).
-    max_servo_step: f64,
+    max_servo_step_deg: f64,
 }
 
 /// Solved points packed into arrays, before they become Python objects: built without the
@@ -202,11 +211,12 @@ pub struct PyTrajectoryResult {
 pub struct Packed {
     q: Array2<f64>,
     converged: Array1<bool>,
-    iterations: Array1<u32>,
-    restarts: Array1<u32>,
+    iterations: Array1<i64>,
+    restarts: Array1<i64>,
     residual: Array1<f64>,
     status: Vec<&'static str>,
     servo: Array2<f64>,
+    in_range: Array1<bool>,
     steps: Steps,
 }
 
@@ -247,8 +257,8 @@ pub fn pack<const N: usize>(
             for (k, r) in points.iter().enumerate() {
                 r.q.write_flat(&mut q[2 * N * k..2 * N * (k + 1)])?;
                 converged[k] = r.converged();
-                iterations[k] = r.iterations;
-                restarts[k] = r.restarts;
+                iterations[k] = i64::from(r.iterations);
+                restarts[k] = i64::from(r.restarts);
                 residual[k] = r.residual_mm;
                 status[k] = r.status.as_str();
             }
@@ -257,6 +267,18 @@ pub fn pack<const N: usize>(
     let mut servo = Array2::zeros((n, robot.n_tendons()));
     let solution = TrajectorySolution { points };
     let steps = solution.servo_angles_into(robot, servo.as_slice_mut().expect(contiguous))?;
+    let mut in_range = Array1::from_elem(n, false);
+    in_range
+        .as_slice_mut()
+        .expect(contiguous)
+        .par_iter_mut()
+        .zip(
+            servo
+                .as_slice()
+                .expect(contiguous)
+                .par_chunks(robot.n_tendons().max(1)),
+        )
+        .for_each(|(ok, angles)| *ok = robot.check_servo_angles(angles).is_ok());
     Ok(Packed {
         q,
         converged,
@@ -265,6 +287,7 @@ pub fn pack<const N: usize>(
         residual,
         status,
         servo,
+        in_range,
         steps,
     })
 }
@@ -279,7 +302,8 @@ impl PyBatchResult {
             restarts: p.restarts.into_pyarray(py).unbind(),
             residual_mm: p.residual.into_pyarray(py).unbind(),
             status: p.status,
-            servo_angles: p.servo.into_pyarray(py).unbind(),
+            servo_angles_deg: p.servo.into_pyarray(py).unbind(),
+            servo_angles_in_range: p.in_range.into_pyarray(py).unbind(),
         };
         (rows, p.steps)
     }
@@ -301,8 +325,8 @@ impl PyTrajectoryResult {
         let p = packed.map_err(|e| PyValueError::new_err(e.to_string()))?;
         let (rows, steps) = PyBatchResult::from_packed(py, p);
         let path = Self {
-            max_joint_step: steps.max_joint_step_rad,
-            max_servo_step: steps.max_servo_step_deg,
+            max_joint_step_rad: steps.max_joint_step_rad,
+            max_servo_step_deg: steps.max_servo_step_deg,
         };
         Py::new(py, PyClassInitializer::from(rows).add_subclass(path))
     }
@@ -310,11 +334,24 @@ impl PyTrajectoryResult {
 
 #[pymethods]
 impl PyBatchResult {
+    /// Status of each point `(N,)`, a numpy array of strings as in `IkResult.status`.
+    #[getter]
+    fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::arrays::names_array(py, &self.status)
+    }
+
     /// Deprecated name of `residual_mm`.
     #[getter]
     fn residual(&self, py: Python<'_>) -> PyResult<Py<PyArray1<f64>>> {
         renamed::warn(py, "residual", "residual_mm")?;
         Ok(self.residual_mm.clone_ref(py))
+    }
+
+    /// Deprecated name of `servo_angles_deg`.
+    #[getter]
+    fn servo_angles(&self, py: Python<'_>) -> PyResult<Py<PyArray2<f64>>> {
+        renamed::warn(py, "servo_angles", "servo_angles_deg")?;
+        Ok(self.servo_angles_deg.clone_ref(py))
     }
 
     fn __len__(&self) -> usize {
@@ -338,14 +375,28 @@ impl PyBatchResult {
 
 #[pymethods]
 impl PyTrajectoryResult {
+    /// Deprecated name of `max_joint_step_rad`.
+    #[getter]
+    fn max_joint_step(&self, py: Python<'_>) -> PyResult<f64> {
+        renamed::warn(py, "max_joint_step", "max_joint_step_rad")?;
+        Ok(self.max_joint_step_rad)
+    }
+
+    /// Deprecated name of `max_servo_step_deg`.
+    #[getter]
+    fn max_servo_step(&self, py: Python<'_>) -> PyResult<f64> {
+        renamed::warn(py, "max_servo_step", "max_servo_step_deg")?;
+        Ok(self.max_servo_step_deg)
+    }
+
     fn __repr__(slf: PyRef<'_, Self>) -> String {
         let rows = slf.as_super();
         format!(
-            "TrajectoryResult({} of {} points converged, max_joint_step={:.4} rad, max_servo_step={:.2} deg)",
+            "TrajectoryResult({} of {} points converged, max_joint_step_rad={:.4}, max_servo_step_deg={:.2})",
             rows.converged_count(),
             rows.status.len(),
-            slf.max_joint_step,
-            slf.max_servo_step
+            slf.max_joint_step_rad,
+            slf.max_servo_step_deg
         )
     }
 }

@@ -161,12 +161,15 @@ pub struct PyStaticsResult {
     tendon_displacements_mm: Py<PyArrayDyn<f64>>,
     /// Whether each solve converged: a bool, or `(N,)`.
     converged: Py<PyAny>,
-    /// "converged", "max-iterations" or "stalled" (a list for a batch).
+    /// "converged", "max-iterations", "stalled" or "non-finite": a str, or an array of str
+    /// `(N,)` for a batch.
     status: Py<PyAny>,
     /// Largest equilibrium error (N; moments per total length): a float or `(N,)`.
     residual_n: Py<PyAny>,
-    /// Quasi-Newton iterations: an int or `(N,)`.
+    /// Quasi-Newton iterations: an int or `(N,)` (int64).
     iterations: Py<PyAny>,
+    /// True when every solve converged.
+    all_converged: bool,
 }
 
 /// `values` (row-major, `width` per solve) as an array of shape `inner` per solve, with a
@@ -217,12 +220,12 @@ impl PyStaticsResult {
         let converged: Vec<bool> = solved.iter().map(|s| s.result.converged()).collect();
         let status: Vec<&str> = solved.iter().map(|s| s.result.status.as_str()).collect();
         let residual: Vec<f64> = solved.iter().map(|s| s.result.residual_n).collect();
-        let iterations: Vec<u32> = solved.iter().map(|s| s.result.iterations).collect();
-        let status = if single {
-            status[0].into_py_any(py)?
-        } else {
-            status.into_py_any(py)?
-        };
+        let iterations: Vec<i64> = solved
+            .iter()
+            .map(|s| i64::from(s.result.iterations))
+            .collect();
+        let all_converged = converged.iter().all(|c| *c);
+        let status = names(py, &status, single)?;
         let (converged, residual_n, iterations) = (
             per_row(py, converged, single)?,
             per_row(py, residual, single)?,
@@ -238,8 +241,18 @@ impl PyStaticsResult {
             status,
             residual_n,
             iterations,
+            all_converged,
         })
     }
+}
+
+/// One name per row: the name itself for a single solve, else an array of str.
+fn names(py: Python<'_>, names: &[&str], single: bool) -> PyResult<Py<PyAny>> {
+    Ok(if single {
+        names[0].into_py_any(py)?
+    } else {
+        crate::arrays::names_array(py, names)?.unbind()
+    })
 }
 
 #[pymethods]
@@ -341,8 +354,17 @@ pub struct PyInverseStaticsResult {
     /// True when the residual is within the tolerance and the statics converged: a bool or
     /// `(N,)`.
     converged: Py<PyAny>,
-    /// Newton iterations: an int or `(N,)`.
+    /// How each solve ended: "converged", "max-iterations", "stalled" (no change of the
+    /// commands brought the tip closer) or the forward statics' failure ("non-finite", ...):
+    /// a str, or an array of str `(N,)`.
+    status: Py<PyAny>,
+    /// Newton iterations: an int or `(N,)` (int64).
     iterations: Py<PyAny>,
+    /// True when every solve converged.
+    all_converged: bool,
+    /// Along a path (`solve_trajectory`): the largest change of one servo angle between
+    /// neighbouring points (deg); None for independent targets.
+    max_servo_step_deg: Option<f64>,
 }
 
 /// One value per row: the value itself for a single solve, else a 1-D array.
@@ -363,6 +385,7 @@ impl PyInverseStaticsResult {
         robot: &Robot<N>,
         found: &[InverseStaticsResult<N>],
         single: bool,
+        path: bool,
     ) -> PyResult<Self> {
         let rows = found.len();
         let width = robot.n_tendons();
@@ -390,6 +413,7 @@ impl PyInverseStaticsResult {
             Some(m) if !m.is_empty() => per_row(py, m, single)?,
             _ => py.None(),
         };
+        let max_servo_step_deg = path.then(|| contikin::max_servo_step_deg(&angles, width));
         Ok(Self {
             servo_angles_deg: stacked(py, angles, &[width], rows, single),
             servo_angles_in_range: per_row(py, in_range, single)?,
@@ -400,7 +424,18 @@ impl PyInverseStaticsResult {
             residual_mm: per_row(py, found.iter().map(|r| r.residual_mm).collect(), single)?,
             cc_miss_mm,
             converged: per_row(py, found.iter().map(|r| r.converged).collect(), single)?,
-            iterations: per_row(py, found.iter().map(|r| r.iterations).collect(), single)?,
+            status: names(
+                py,
+                &found.iter().map(|r| r.status.as_str()).collect::<Vec<_>>(),
+                single,
+            )?,
+            iterations: per_row(
+                py,
+                found.iter().map(|r| i64::from(r.iterations)).collect(),
+                single,
+            )?,
+            all_converged: found.iter().all(|r| r.converged),
+            max_servo_step_deg,
         })
     }
 }

@@ -56,7 +56,7 @@ pub use robot::{
 };
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
-pub use schedule::{ServoSchedule, Steps};
+pub use schedule::{ServoSchedule, Steps, max_servo_step_deg};
 pub use statics::{
     Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Linearization,
     Loads, MAX_PRETENSION_N, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness,

@@ -46,6 +46,25 @@ impl Steps {
     }
 }
 
+/// Largest |Δγ| of one servo between neighbouring rows of `angles_deg` (deg, `width` angles
+/// per row, row-major): 0 for fewer than two rows.
+///
+/// # Examples
+/// ```
+/// let rows = [90.0, 90.0, 92.5, 89.0, 91.0, 89.5];
+/// assert_eq!(contikin::max_servo_step_deg(&rows, 2), 2.5);
+/// ```
+pub fn max_servo_step_deg(angles_deg: &[f64], width: usize) -> f64 {
+    if width == 0 {
+        return 0.0;
+    }
+    angles_deg
+        .chunks_exact(width)
+        .zip(angles_deg.chunks_exact(width).skip(1))
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (y - x).abs()))
+        .fold(0.0, f64::max)
+}
+
 /// Servo angles along a solved trajectory and how fast they change.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ServoSchedule {

@@ -868,7 +868,18 @@ mod inverse {
             )
             .unwrap();
         assert!(r.converged, "{} mm", r.residual_mm);
+        assert_eq!(r.status, contikin::StaticsStatus::Converged);
         assert!(r.cc_miss_mm.unwrap() > 30.0, "{:?}", r.cc_miss_mm);
+        // The same target with one iteration: not converged, and the status says why.
+        let one = InverseStaticsOptions {
+            max_iterations: 1,
+            ..InverseStaticsOptions::default()
+        };
+        let short = rod
+            .solve_inverse(&robot, &target, &gravity(), None, &one)
+            .unwrap();
+        assert!(!short.converged && short.residual_mm > one.tolerance_mm);
+        assert_eq!(short.status, contikin::StaticsStatus::MaxIterations);
     }
 
     #[test]

@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::newton::{LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
 use super::shooting::Differences;
-use super::{Loads, StaticsOptions, StaticsResult};
+use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{
     Config, Coupling, Error, IkOptions, IkStatus, MAX_SEGMENTS, MAX_TENDONS, Robot, Rod,
     TendonValues,
@@ -119,6 +119,10 @@ pub struct InverseStaticsResult<const N: usize> {
     pub cc_miss_mm: Option<f64>,
     /// True when the residual is within the tolerance and the statics converged.
     pub converged: bool,
+    /// How the solve ended: `Converged` as `converged`; the forward statics' own status where
+    /// that failed; `MaxIterations` when the iterations ran out; `Stalled` when no change of
+    /// the commands brought the tip closer.
+    pub status: StaticsStatus,
     /// Newton iterations.
     pub iterations: u32,
     /// The pulls and the reduced Jacobian at the answer: a warm start from it.
@@ -377,7 +381,17 @@ impl<const N: usize> Rod<N> {
         }
         let residual_mm = error.norm();
         let converged = statics.converged() && residual_mm <= options.tolerance_mm;
+        let status = if converged {
+            StaticsStatus::Converged
+        } else if !statics.converged() {
+            statics.status
+        } else if iterations >= options.max_iterations {
+            StaticsStatus::MaxIterations
+        } else {
+            StaticsStatus::Stalled
+        };
         Ok(InverseStaticsResult {
+            status,
             tendon_displacements_mm: statics.tendon_displacements_mm.clone(),
             residual_mm,
             cc_config: cc.q,
