@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "assumed_paper_spring", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -196,11 +196,12 @@ class CalibrationResult:
         """Base frame to measurement frame (4 x 4, mm); identity unless "base_pose" was fitted."""
     @property
     def values(self) -> dict[str, float | NDArray[np.float64]]:
-        """Fitted values by group name: a float, an array per segment or tendon, or the 4 x 4 base pose."""
+        """Fitted values by group name: a float, or an array per segment or tendon ("base_pose": its
+        rotation vector in rad, then translation in mm; the transform is base_pose)."""
     @property
     def std(self) -> dict[str, float | NDArray[np.float64]]:
-        """Standard deviations by group name ("base_pose": its rotation vector in rad, then translation in
-        mm); inf where the data cannot see a parameter."""
+        """Standard deviations by group name, the shapes of values; inf where the data cannot see a
+        parameter."""
     @property
     def nominal(self) -> dict[str, float | NDArray[np.float64]]:
         """The values the fit started from."""
@@ -284,6 +285,10 @@ class Robot:
         """A robot from segment dicts (see contikin.schema): the files' schema, or the
         shorthand ``hole_angles_rad`` with every tendon on the actuator the other arguments
         describe (pulley radius in mm, servo neutral, range in deg, speed in deg/s)."""
+    def with_actuator_errors(self, pulley_factor: float, servo_offsets_deg: Sequence[float]) -> Robot:
+        """This robot as built with actuator errors: every pulley pulley_factor times its radius,
+        servo i (tendon order) turned servo_offsets_deg[i] (deg) more than commanded (servos
+        past the list left alone). For simulated robots and calibration tests."""
     @staticmethod
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""
@@ -457,6 +462,11 @@ class Robot:
         """Solves every target of targets_mm (N, 3) (mm, required; points, tol, max_iter:
         deprecated names) independently on `threads` threads (all cores when
         None); the answers do not depend on the thread count."""
+
+def assumed_paper_spring() -> BackboneDescription:
+    """The spring backbone assumed for the paper's robot, whose stiffness the paper does not
+    give (EI = 5e4 N mm^2, GJ = 4e4 N mm^2, EA = 2e4 N, GA = 1e4 N): an assumption, not a
+    measurement. A new dict on each call."""
 
 def line(
     start_mm: ArrayLike | None = None,

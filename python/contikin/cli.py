@@ -24,8 +24,7 @@ from contikin.schema import BackboneDescription
 
 #: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
 #: bending and torsion in N mm^2, extension and shear in N.
-_ASSUMED_SPRING: BackboneDescription = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
-                   "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+_ASSUMED_SPRING: BackboneDescription = contikin.assumed_paper_spring()
 
 #: Paths longer than this many points show a progress bar (when stderr is a terminal).
 _PROGRESS_FROM = 20_000
@@ -550,11 +549,6 @@ def _calibrate(args: argparse.Namespace) -> int:
     print(f"  {'parameter':<28} {'nominal':>12} {'fitted':>12} {'+/- sigma':>12}")
     for group in args.fit:
         nominal, value, std = fit.nominal[group], fit.values[group], fit.std[group]
-        if group == "base_pose":
-            pose = np.asarray(value)
-            rotvec = _rotation_vector(pose[:3, :3])
-            value = np.concatenate([rotvec, pose[:3, 3]])
-            nominal = np.zeros(6)
         values = np.atleast_1d(value)
         for k in range(len(values)):
             name = group if np.ndim(fit.values[group]) == 0 else f"{group}[{k}]"
@@ -598,15 +592,8 @@ _SIM_PULLEY_FACTOR = 1.04
 def _simulated_truth(model: Robot) -> Robot:
     """``model`` as the simulated robot really is: pulleys 4 % larger, servo zeros off by up
     to 3 deg, and on the demo's assumed spring unless it has a backbone of its own."""
-    segments = model.segments
-    k = 0
-    for seg in segments:
-        for t in seg["tendons"]:
-            t["actuator"]["pulley_radius_mm"] *= _SIM_PULLEY_FACTOR
-            t["actuator"]["neutral_deg"] -= _SIM_OFFSETS_DEG[k % len(_SIM_OFFSETS_DEG)]
-            k += 1
-    backbone = None if any("backbone" in seg for seg in segments) else _ASSUMED_SPRING
-    return Robot(segments, model.convention, model.coupling, backbone=backbone)
+    offsets = [_SIM_OFFSETS_DEG[k % len(_SIM_OFFSETS_DEG)] for k in range(model.n_tendons)]
+    return _with_spring(model.with_actuator_errors(_SIM_PULLEY_FACTOR, offsets))
 
 
 def _with_spring(model: Robot) -> Robot:
@@ -706,15 +693,6 @@ def _control(args: argparse.Namespace) -> int:
             if pinned:
                 print(f"  servo {_listed(pinned)} ended at the end of its range: the robot cannot follow further there")
     return 0 if run.converged else 1
-
-
-def _rotation_vector(r: np.ndarray) -> np.ndarray:
-    """The rotation vector (rad) of a rotation matrix."""
-    angle = math.acos(max(-1.0, min(1.0, (float(np.trace(r)) - 1.0) / 2.0)))
-    if angle < 1e-12:
-        return np.zeros(3)
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (2.0 * math.sin(angle))
-    return axis * angle
 
 
 #: The largest whole number an option takes: what the core's 64-bit counts and seeds hold.

@@ -262,10 +262,7 @@ def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | No
     for group, value in fit.values.items():
         nominal, std = fit.nominal[group], fit.std[group]
         if group == "base_pose":
-            value = np.asarray(value)[:3, 3]
-            nominal = np.zeros(3)
-            std = np.asarray(std)[3:]
-            names = [f"base_pose {axis} (mm)" for axis in "xyz"]
+            names = [f"base_pose rotation {axis} (rad)" for axis in "xyz"] + [f"base_pose {axis} (mm)" for axis in "xyz"]
         elif np.ndim(value) == 0:
             names = [group]
         else:

@@ -55,6 +55,14 @@ def test_a_perturbed_robot_is_recovered_and_its_outliers_flagged():
         assert np.all(np.abs(fit.values[name] - truth) <= 3 * fit.std[name]), (name, fit.values[name], fit.std[name])
     np.testing.assert_allclose(fit.base_pose[:3, :3], rotation, atol=3e-3)
     np.testing.assert_allclose(fit.base_pose[:3, 3], shift, atol=0.5)
+    # The pose's 6 parameters, shaped as their sigmas: the rotation vector (Rodrigues) and the
+    # translation of base_pose.
+    pose = fit.values["base_pose"]
+    assert pose.shape == fit.std["base_pose"].shape == fit.nominal["base_pose"].shape == (6,)
+    w, angle = pose[:3], np.linalg.norm(pose[:3])
+    k = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / angle
+    np.testing.assert_allclose(np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k, fit.base_pose[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(pose[3:], fit.base_pose[:3, 3], atol=1e-12)
     noise_rms = sigma * np.sqrt(3)
     assert abs(fit.holdout_rms_mm - noise_rms) < 0.2 * noise_rms
     assert fit.rms_mm_before > 5.0
@@ -149,7 +157,7 @@ def test_the_calibration_picture_shows_errors_before_and_after_and_the_parameter
 
 
 def test_the_load_aware_model_recovers_the_spring_stiffness_under_gravity():
-    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    spring = contikin.assumed_paper_spring()
     nominal = contikin.Robot(contikin.Robot.paper().segments, backbone=spring)
     segments = nominal.segments
     segments[0]["backbone"] = dict(spring, bending_stiffness_nmm2=6e4)

@@ -28,6 +28,16 @@ def _truth() -> contikin.Robot:
     return contikin.Robot(segments, backbone=SPRING)
 
 
+def test_the_assumed_spring_and_actuator_errors_are_the_cores():
+    # The documented numbers, and the truth above built by the core's own rule.
+    assert contikin.assumed_paper_spring() == SPRING
+    built = contikin.Robot(contikin.Robot.paper().segments, backbone=SPRING).with_actuator_errors(1.04, OFFSETS_DEG)
+    assert built.to_toml() == _truth().to_toml()
+    first_two = contikin.Robot.paper().with_actuator_errors(1.0, OFFSETS_DEG[:2]).segments
+    neutrals = [t["actuator"]["neutral_deg"] for seg in first_two for t in seg["tendons"]]
+    assert neutrals == [88.0, 93.0, 90.0, 90.0, 90.0, 90.0]  # servos past the list left alone
+
+
 def _target() -> np.ndarray:
     return contikin.Robot.paper().position([1.0, 0.6, 2.0, 0.5])
 

@@ -95,7 +95,7 @@ def test_bad_statics_calls_name_the_argument():
 
 
 def test_inverse_statics_puts_the_loaded_tip_on_the_target():
-    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    spring = contikin.assumed_paper_spring()
     robot = contikin.Robot(contikin.Robot.paper().segments, coupling="pass-through", backbone=spring)
     target = np.array([100.0, -100.0, 230.0])
     r = robot.inverse_statics(target, gravity_mps2=[0, 0, -9.81])
@@ -118,7 +118,7 @@ def test_inverse_statics_puts_the_loaded_tip_on_the_target():
 
 
 def test_inverse_statics_batches_and_paths_under_load():
-    spring = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+    spring = contikin.assumed_paper_spring()
     robot = contikin.Robot(contikin.Robot.paper().segments, coupling="pass-through", backbone=spring)
     # Targets the robot reaches: tips of configurations along a line in configuration space.
     s = np.linspace(0.0, 1.0, 12)[:, None]

@@ -14,7 +14,7 @@ from numpy.testing import assert_array_equal
 import contikin
 
 STUBS = Path(contikin.__file__).with_name("_contikin.pyi")
-SPRING = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4, "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
+SPRING = contikin.assumed_paper_spring()
 LINE = ([201.0, 139.0, 104.0], [228.0, -68.0, 104.0])
 
 

@@ -93,11 +93,11 @@ pub struct PyCalibrationResult {
     robot: Py<PyRobot>,
     /// Base frame to measurement frame (4 x 4, mm): identity unless "base_pose" was fitted.
     base_pose: Py<PyArray2<f64>>,
-    /// Fitted values by group name: a float ("pulley_radius_mm"), an array (per segment or
-    /// tendon), or the 4 x 4 transform ("base_pose").
+    /// Fitted values by group name: a float ("pulley_radius_mm") or an array (per segment or
+    /// tendon; "base_pose": its 6 parameters, the rotation vector in rad then the translation
+    /// in mm, whose transform is `base_pose`).
     values: Py<PyDict>,
-    /// Standard deviations by group name (same shapes; "base_pose": its 6 parameters, the
-    /// rotation vector in rad then the translation in mm); inf where the data cannot see it.
+    /// Standard deviations by group name (the same shapes); inf where the data cannot see it.
     std: Py<PyDict>,
     /// The values the fit started from (the robot's; 0 for offsets and the base pose).
     nominal: Py<PyDict>,
@@ -143,13 +143,11 @@ impl PyCalibrationResult {
     }
 }
 
-/// Group name -> value: a float for a one-parameter group, an array otherwise; the base
-/// pose as `pose` (its 4 x 4) when given, else its 6 values.
+/// Group name -> value: a float for a one-parameter group, an array otherwise.
 fn by_group<'py>(
     py: Python<'py>,
     fit: &[contikin::FittedParameter],
     value: impl Fn(&contikin::FittedParameter) -> f64,
-    pose: Option<&contikin::nalgebra::Matrix4<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     let mut groups: Vec<Group> = Vec::new();
@@ -160,11 +158,8 @@ fn by_group<'py>(
     }
     for g in groups {
         let values: Vec<f64> = fit.iter().filter(|p| p.group == g).map(&value).collect();
-        let item = match (g, pose) {
-            (Group::PulleyRadiusMm, _) => values[0].into_py_any(py)?,
-            (Group::BasePose, Some(m)) => Array2::from_shape_fn((4, 4), |(r, c)| m[(r, c)])
-                .into_pyarray(py)
-                .into_py_any(py)?,
+        let item = match g {
+            Group::PulleyRadiusMm => values[0].into_py_any(py)?,
             _ => Array1::from_vec(values).into_pyarray(py).into_py_any(py)?,
         };
         out.set_item(g.as_str(), item)?;
@@ -188,7 +183,6 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
     let residuals_before = table(&found.residuals_mm_before);
     let pose = found.base_pose;
     let converged = found.converged();
-    let nominal_pose = contikin::nalgebra::Matrix4::identity();
     Ok(PyCalibrationResult {
         robot: Py::new(
             py,
@@ -200,9 +194,9 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
         base_pose: Array2::from_shape_fn((4, 4), |(r, c)| pose[(r, c)])
             .into_pyarray(py)
             .unbind(),
-        values: by_group(py, &found.parameters, |p| p.value, Some(&pose))?.unbind(),
-        std: by_group(py, &found.parameters, |p| p.std, None)?.unbind(),
-        nominal: by_group(py, &found.parameters, |p| p.nominal, Some(&nominal_pose))?.unbind(),
+        values: by_group(py, &found.parameters, |p| p.value)?.unbind(),
+        std: by_group(py, &found.parameters, |p| p.std)?.unbind(),
+        nominal: by_group(py, &found.parameters, |p| p.nominal)?.unbind(),
         rms_mm_before: found.rms_mm_before,
         rms_mm: found.rms_mm,
         holdout_rms_mm: found.holdout_rms_mm,

@@ -191,6 +191,23 @@ impl PyRobot {
         Ok(Self { inner })
     }
 
+    /// This robot as built with actuator errors: every pulley `pulley_factor` times its
+    /// radius, servo `i` (tendon order) turned `servo_offsets_deg[i]` (deg) more than
+    /// commanded (its neutral angle that much lower; servos past the list left alone). For
+    /// simulated robots and calibration tests.
+    fn with_actuator_errors(
+        &self,
+        pulley_factor: f64,
+        servo_offsets_deg: Vec<f64>,
+    ) -> PyResult<Self> {
+        let built = self
+            .inner
+            .description()
+            .with_actuator_errors(pulley_factor, &servo_offsets_deg);
+        let inner = AnyRobot::from_description(built).map_err(|e| value_error("robot", e))?;
+        Ok(Self { inner })
+    }
+
     /// The paper's robot: two 155 mm segments, tendons 22 mm from the axis at 90/210/330 deg,
     /// theta in [0, pi/2], 25.5 mm pulleys, servos neutral at 90 deg, the paper's conventions.
     #[staticmethod]
@@ -789,4 +806,13 @@ fn inverse_statics_options(
         .validate(reach_mm)
         .map_err(crate::arrays::option_error)?;
     Ok(options)
+}
+
+/// The spring backbone assumed for the paper's robot, whose stiffness the paper does not give
+/// (EI = 5e4 N mm^2, GJ = 4e4 N mm^2, EA = 2e4 N, GA = 1e4 N): an assumption, not a
+/// measurement. A new dict on each call, for `Robot(..., backbone=...)`.
+#[pyfunction]
+pub fn assumed_paper_spring(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    pythonize::pythonize(py, &contikin::BackboneDescription::ASSUMED_PAPER_SPRING)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
