@@ -186,13 +186,16 @@ def test_a_point_mass_along_a_segment_weighs_where_it_sits():
     disked = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
     assert disked.segments[0]["point_masses"] == [{"at_mm": 100.0, "mass_g": 2.0}]
     assert "point_masses" not in disked.segments[1] and "at_mm = 100.0" in disked.to_toml()
-    segments = robot.segments
-    segments[0]["end_mass_g"] = 2.0
-    ended = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
-    gravity = [0.0, 0.0, -9.81]
-    a = disked.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=gravity)
-    b = ended.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=gravity)
-    assert_allclose(a.tip_mm, b.tip_mm, atol=1e-9)
+    # 0.1 g there on the straight rod, gravity sideways: the cantilever's point load at
+    # a = 100 of L = 200 mm, delta = F a^2 (3L - a) / (6 EI) + F a / GA at the tip.
+    assert robot.backbone_description == {"youngs_modulus_mpa": 60e3, "poisson_ratio": 0.3, "radius_mm": 0.5}
+    segments[0]["point_masses"] = [{"at_mm": 100.0, "mass_g": 0.1}]
+    light = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
+    ei = 60e3 * np.pi * 0.5**4 / 4
+    ga = 60e3 / (2 * 1.3) * np.pi * 0.5**2
+    f, a, length = 1e-4 * 9.81, 100.0, 200.0
+    tip = light.statics(tensions_n=np.zeros(6), gravity_mps2=[-9.81, 0.0, 0.0]).tip_mm
+    assert_allclose(-tip[0], f * a * a * (3 * length - a) / (6 * ei) + f * a / ga, rtol=1e-4)
     segments = robot.segments
     segments[0]["point_masses"] = [{"at_mm": 150.0, "mass_g": 2.0}]
     with pytest.raises(ValueError, match="point_masses at_mm"):

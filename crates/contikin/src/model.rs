@@ -396,11 +396,19 @@ impl<const N: usize> TipModel<N> for LoadAware {
         let rod = Rod::from_robot(robot)?;
         let lin = match &warm.linearized {
             // Moved on from the last point by the tendons' linear response, unless its
-            // equilibrium error has grown: then solved again.
+            // equilibrium error has grown or a tendon changes between slack and taut, which
+            // the linear response cannot see: a taut one let out to zero tension, or a slack
+            // one whose shortening there falls below its command (pulled in, or its path
+            // lengthened by the rod's motion), so it would be stretched. Then solved again.
             Some((_, commanded, last)) => {
                 let change: TendonValues = d.iter().zip(commanded).map(|(a, b)| a - b).collect();
                 let next = rod.relinearize_by(last, &change, &self.loads, &o, JACOBIAN_DIFFERENCES);
-                if next.residual <= MAX_PREDICTED_RESIDUAL {
+                let slack = |l: &Linearization, i: usize| l.point.tensions_n[i] <= 0.0;
+                let same_tendons = (0..n).all(|i| {
+                    slack(last, i) == slack(&next, i)
+                        && (!slack(&next, i) || next.shortenings_mm[i] >= d[i])
+                });
+                if next.residual <= MAX_PREDICTED_RESIDUAL && same_tendons {
                     next
                 } else {
                     self.solve_and_linearize(&rod, &d, Some(&last.point), &o)?

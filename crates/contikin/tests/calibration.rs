@@ -223,19 +223,36 @@ fn too_few_samples_bad_rows_and_bad_options_are_errors_or_counted() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 
-    /// Exact, noiseless data from the nominal robot: the fit stays at the nominal values.
+    /// Exact, noiseless data from the paper's robot, fitted from a perturbed guess (lengths off
+    /// by up to 3 mm, pulleys by up to 5 %): the fit lands on the values of the robot that made
+    /// the data, not on the guess.
     #[test]
-    fn noiseless_nominal_data_give_the_nominal_parameters(seed in 1u64..u64::MAX) {
-        let robot = Robot::paper();
+    fn noiseless_data_are_fitted_back_to_the_robot_that_made_them(
+        seed in 1u64..u64::MAX,
+        dl in proptest::array::uniform2(-3.0..3.0f64),
+        factor in 0.95..1.05f64,
+    ) {
+        let truth = Robot::paper();
         let mut noise = Noise(seed);
-        let (angles, tips) = samples(&robot, 40, (Vector3::zeros(), Vector3::zeros()), 0.0, &mut noise);
+        let (angles, tips) = samples(&truth, 40, (Vector3::zeros(), Vector3::zeros()), 0.0, &mut noise);
+        let mut d = RobotDescription::from(truth.clone()).with_actuator_errors(factor, &[]);
+        d.segments[0].length_mm += dl[0];
+        d.segments[1].length_mm += dl[1];
+        let guess = Robot::<2>::try_from(d).unwrap();
         let options = CalibrationOptions {
-            groups: vec![Group::LengthMm, Group::PulleyRadiusMm, Group::TendonRadiusMm],
+            groups: vec![Group::LengthMm, Group::PulleyRadiusMm],
             ..CalibrationOptions::default()
         };
-        let fit = calibrate(&robot, &angles, &tips, &options).unwrap();
+        let fit = calibrate(&guess, &angles, &tips, &options).unwrap();
+        prop_assert!(fit.converged(), "{:?}", fit.status);
+        prop_assert_eq!(fit.parameters.len(), 3);
         for p in &fit.parameters {
-            prop_assert!((p.value - p.nominal).abs() < 1e-6, "{}: {} vs {}", p.name(), p.value, p.nominal);
+            let made = match p.group {
+                Group::LengthMm => 155.0,
+                Group::PulleyRadiusMm => 25.5,
+                _ => unreachable!("only lengths and the pulley are fitted"),
+            };
+            prop_assert!((p.value - made).abs() < 1e-6, "{}: {} vs {made} (guess {})", p.name(), p.value, p.nominal);
         }
         prop_assert!(fit.rms_mm < 1e-9);
     }

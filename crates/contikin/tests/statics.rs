@@ -269,14 +269,21 @@ fn twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases
     );
 }
 
-/// The tip controller's load-aware model integrates 3 steps a segment (`STATICS_STEPS` in
-/// `control/mod.rs`): on the paper's robot on the assumed spring under gravity, at 20 servo-angle
-/// sets within ±15° of the control bench's, its tip and tendon-displacement Jacobian against
-/// 32 steps. Measured: the tip within 0.41 µm, the Jacobian within 2.9e-4 (relative; 6 steps
-/// get no closer, the finite differences' own error).
+/// The tip controller's load-aware model ([`contikin::LoadAware`], what `TipController`
+/// calls): on the paper's robot on the assumed spring under gravity, at 20 servo-angle sets
+/// within ±15° of the control bench's and then 20 steps of a control cycle's size (0.4° a
+/// servo), visited in turn with one warm state as the controller does (so both its fresh and
+/// its moved-along linearizations are checked, 18 of them moved along), its tip against the
+/// 32-step statics, and its Jacobian in the servo angles against central differences (0.05°)
+/// of that statics' tip, column by column for the taut tendons (0.05 N or more). A slack
+/// tendon's column is by design what pulling it in does once its slack is taken up, which no
+/// difference at the point sees: there the fine statics must not move at all. Measured: the
+/// tip within 0.06 µm, the taut columns within 7.5e-4 (relative; forward differences on 3
+/// steps). Before the moved-along point was checked for tendons turning taut, one that did
+/// (a slack tendon stretched by the rod's motion) left the Jacobian 96 % off.
 #[test]
-fn three_steps_keep_the_controllers_model_within_a_micrometre() {
-    use contikin::BackboneDescription;
+fn the_controllers_load_aware_model_matches_the_fine_statics() {
+    use contikin::{BackboneDescription, LoadAware, LoadAwareWarm, TipModel};
     let paper = Robot::paper()
         .with_backbone(BackboneDescription::ASSUMED_PAPER_SPRING)
         .unwrap();
@@ -289,10 +296,16 @@ fn three_steps_keep_the_controllers_model_within_a_micrometre() {
         steps_per_segment: 32,
         ..StaticsOptions::default()
     };
-    let coarse = StaticsOptions {
-        steps_per_segment: 3,
-        ..fine
+    let fine_solve = |angles: &[f64; 6]| {
+        let d = paper
+            .tendon_displacements_from_servo_angles(angles)
+            .unwrap();
+        let r = rod.solve_displacements(&d, &loads, None, &fine).unwrap();
+        assert!(r.converged(), "{angles:?}");
+        r
     };
+    let model = LoadAware { loads };
+    let mut warm = LoadAwareWarm::default();
     let base = [100.0, 85.0, 80.0, 95.0, 75.0, 110.0];
     let mut seed = 12345_u64;
     let mut next = move || {
@@ -301,23 +314,54 @@ fn three_steps_keep_the_controllers_model_within_a_micrometre() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    let (mut tip, mut jacobian) = (0.0_f64, 0.0_f64);
-    for k in 0..20 {
-        let angles: [f64; 6] =
-            std::array::from_fn(|i| base[i] + if k == 0 { 0.0 } else { 30.0 * next() });
-        let d = paper
-            .tendon_displacements_from_servo_angles(&angles)
+    let h = 0.05;
+    let (mut tip, mut jacobian, mut taut_columns, mut moved_along) = (0.0_f64, 0.0_f64, 0, 0);
+    // 20 sets far apart, then 20 cycles of a controller's size (0.4° a servo) from the last.
+    let mut angles = base;
+    for k in 0..40 {
+        let far = k < 20;
+        angles = std::array::from_fn(|i| match (k, far) {
+            (0, _) => base[i],
+            (_, true) => base[i] + 30.0 * next(),
+            (_, false) => angles[i] + 0.8 * next(),
+        });
+        let reference = fine_solve(&angles);
+        let model_tip = model.tip_mm(&paper, &angles, &mut warm).unwrap();
+        tip = tip.max((model_tip - reference.tip_mm).norm());
+        let j = model
+            .jacobian_mm_per_deg(&paper, &angles, 0.0, &mut warm)
             .unwrap();
-        let a = rod.solve_displacements(&d, &loads, None, &fine).unwrap();
-        let b = rod
-            .solve_displacements(&d, &loads, Some(&a), &coarse)
-            .unwrap();
-        assert!(a.converged() && b.converged(), "{angles:?}");
-        tip = tip.max((a.tip_mm - b.tip_mm).norm());
-        let ja = rod.displacement_jacobian(&a, &loads, &fine);
-        let jb = rod.displacement_jacobian(&b, &loads, &coarse);
-        jacobian = jacobian.max((ja - jb).norm() / ja.norm());
+        // A solved point's equilibrium error is the integration's (about 1e-10); a point
+        // moved along by the linear response has more.
+        let lin = &warm.linearized.as_ref().unwrap().2;
+        moved_along += usize::from(lin.residual > 1e-8);
+        for c in 0..6 {
+            let (mut up, mut down) = (angles, angles);
+            up[c] += h;
+            down[c] -= h;
+            let column = (fine_solve(&up).tip_mm - fine_solve(&down).tip_mm) / (2.0 * h);
+            let tension = reference.tensions_n[c];
+            if tension >= 0.05 {
+                let error = (j.column(c) - column).norm() / column.norm();
+                jacobian = jacobian.max(error);
+                taut_columns += 1;
+            } else if tension == 0.0 {
+                assert!(
+                    column.norm() < 1e-9,
+                    "slack tendon {c} at {angles:?}: {column}"
+                );
+                assert!(
+                    j.column(c).norm() > 0.0,
+                    "slack tendon {c}: no take-up column"
+                );
+            }
+        }
     }
+    assert!(
+        moved_along >= 5,
+        "{moved_along} of 40 linearizations moved along"
+    );
+    assert!(taut_columns >= 60, "{taut_columns} taut columns");
     assert!(tip < 1e-3, "{tip:e} mm");
     assert!(jacobian < 1e-3, "{jacobian:e}");
 }
@@ -1035,7 +1079,8 @@ mod end_masses {
         let back: RobotDescription = toml::from_str(&text).unwrap();
         assert_eq!(back.segments[0].end_mass_g, 0.1);
         d.segments[0].end_mass_g = -1.0;
-        assert!(Robot::<2>::try_from(d).is_err());
+        let e = Robot::<2>::try_from(d).unwrap_err();
+        assert!(e.to_string().contains("end_mass_g"), "{e}");
     }
 
     /// A point mass along a segment weighs where it sits: 0.1 g at a = 0.3 L of the tdcr
@@ -1076,16 +1121,10 @@ mod end_masses {
             deflection(30.0) + deflection(70.0),
             1e-3,
         );
-        // At the segment's end: the end mass.
-        let mut d = RobotDescription::from(base.clone());
-        d.segments[0].end_mass_g = 0.1;
-        let end = Rod::from_robot(&Robot::<2>::try_from(d.clone()).unwrap())
-            .unwrap()
-            .solve(&[0.0; 6], &gravity, None, &o)
-            .unwrap();
-        assert!((with(&[(100.0, 0.1)]) - end.tip_mm).norm() < 1e-9);
+        // At the segment's end (where the span's last step ends): the closed form there too.
+        assert_relative(-with(&[(100.0, 0.1)]).x, deflection(100.0), 1e-4);
         // A robot file carries them; one past the segment's end is refused, naming the field.
-        d.segments[0].end_mass_g = 0.0;
+        let mut d = RobotDescription::from(base.clone());
         d.segments[0]
             .point_masses
             .push(contikin::PointMass {

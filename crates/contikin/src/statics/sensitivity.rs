@@ -133,6 +133,7 @@ impl<const N: usize> Rod<N> {
                 e if e.is_finite() && out.iter().all(|v| v.is_finite()) => e,
                 _ => f64::INFINITY,
             },
+            shortenings_mm: core::array::from_fn(|i| r.value[3 + i]),
         }
     }
 
@@ -213,4 +214,8 @@ pub struct Linearization {
     /// was solved with as many steps), more at a predicted one; infinite when the shots
     /// failed there (the Jacobian is then not to be used).
     pub residual: f64,
+    /// Each tendon's shortening at the point as the coarse shot reads it (mm, robot order;
+    /// past `n_tendons` zero): a slack tendon whose shortening falls below its command would
+    /// be stretched, so is taut at the true equilibrium.
+    pub shortenings_mm: [f64; MAX_TENDONS],
 }

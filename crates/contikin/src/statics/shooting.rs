@@ -676,6 +676,8 @@ pub(super) struct Reduced<const Q: usize, const E: usize> {
     pub shooting: Matrix6<f64>,
     /// The tip equilibrium error of the coarse shot at the point.
     pub residual: Vector6<f64>,
+    /// The quantities the coarse shot at the point reads.
+    pub value: SVector<f64, Q>,
 }
 
 /// How a [`Reduced`] Jacobian differences the coarse shot.
@@ -780,6 +782,7 @@ impl<const N: usize> Rod<N> {
             wrench_follows,
             shooting: j_w,
             residual: base.0,
+            value: base.1,
         }
     }
 
