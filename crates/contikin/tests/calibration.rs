@@ -193,8 +193,14 @@ fn too_few_samples_bad_rows_and_bad_options_are_errors_or_counted() {
         groups: vec![Group::LengthMm, Group::LengthMm],
         ..CalibrationOptions::default()
     };
-    assert!(calibrate(&robot, &angles, &tips, &twice).is_err());
-    assert!("servo_ofset_deg".parse::<Group>().is_err());
+    let e = calibrate(&robot, &angles, &tips, &twice).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("a parameter group is asked for twice"),
+        "{e}"
+    );
+    let e = "servo_ofset_deg".parse::<Group>().unwrap_err();
+    assert!(e.to_string().contains("expected 'length_mm'"), "{e}");
     assert_eq!(
         "pulley_radius_mm/tendon".parse::<Group>().unwrap(),
         Group::PulleyRadiusMmPerTendon
@@ -346,7 +352,12 @@ fn the_load_aware_model_recovers_the_backbones_bending_stiffness() {
         groups: vec![Group::BendingStiffness],
         ..CalibrationOptions::default()
     };
-    assert!(calibrate(&nominal, &angles, &tips, &cc).is_err());
+    let e = calibrate(&nominal, &angles, &tips, &cc).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("\"bending_stiffness\" is a parameter of a model with a backbone"),
+        "{e}"
+    );
 }
 
 /// Rule 2: calibration never hands back a confident wrong parameter. Each case was seen to

@@ -294,17 +294,21 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
             gain: bad,
             ..ControllerOptions::default()
         };
-        assert!(TipController::new(model.clone(), o).is_err());
+        let e = TipController::new(model.clone(), o).err().unwrap();
+        assert!(e.to_string().contains("gain (0 < gain <= 1)"), "{e}");
     }
+    let e = TipController::new(
+        model.clone(),
+        ControllerOptions {
+            period_s: 0.0,
+            ..ControllerOptions::default()
+        },
+    )
+    .err()
+    .unwrap();
     assert!(
-        TipController::new(
-            model.clone(),
-            ControllerOptions {
-                period_s: 0.0,
-                ..ControllerOptions::default()
-            }
-        )
-        .is_err()
+        e.to_string().contains("period_s (1e-4 to 10 s), got 0"),
+        "{e}"
     );
     // Far out of reach: every command stays inside 0–180°, each step within the MG996R's
     // 353 deg/s over 20 ms, and the controller ends holding at a limit (or still moving
@@ -317,7 +321,8 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
         let tip = plant.tip(&angles);
         match c.step(&far, Some(&tip), &angles).unwrap() {
             Command::Move(next) => {
-                model.check_servo_angles(&next).unwrap();
+                // Within the actuators' 0–180° (read here, not through the check `step` made).
+                assert!(next.iter().all(|a| (0.0..=180.0).contains(a)), "{next:?}");
                 for (a, b) in next.iter().zip(&angles) {
                     assert!((a - b).abs() <= 353.0 * 0.02 + 1e-9);
                 }

@@ -405,30 +405,24 @@ fn warm_starts_learn_how_the_wrench_moves_along_a_ramp() {
 fn bad_inputs_are_errors_and_never_a_false_converged() {
     let (_, rod) = tdcr();
     let o = StaticsOptions::default();
-    assert!(rod.solve(&[1.0; 5], &Loads::default(), None, &o).is_err());
-    assert!(
-        rod.solve(
-            &[1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
-            &Loads::default(),
-            None,
-            &o
-        )
-        .is_err()
-    );
-    assert!(
-        rod.solve(
-            &[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
-            &Loads::default(),
-            None,
-            &o
-        )
-        .is_err()
-    );
+    let refused = |tensions: &[f64], loads: &Loads, why: &str| {
+        let e = rod.solve(tensions, loads, None, &o).unwrap_err();
+        assert!(e.to_string().contains(why), "{e}");
+    };
+    refused(&[1.0; 5], &Loads::default(), "expected 6 values, got 5");
+    let pushing = [1.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+    refused(&pushing, &Loads::default(), "a tendon can only pull");
+    let nan_tension = [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0];
+    refused(&nan_tension, &Loads::default(), "got NaN");
     let nan = Loads {
         tip_force_n: Vector3::new(f64::NAN, 0.0, 0.0),
         ..Loads::default()
     };
-    assert!(rod.solve(&[0.0; 6], &nan, None, &o).is_err());
+    refused(
+        &[0.0; 6],
+        &nan,
+        "loads (tip force, tip moment, gravity): value 0 is not finite",
+    );
     // One iteration cannot reach 1e-10 from the straight guess under a large side load (with
     // tendons alone it can: the straight guess is then nearly exact, the base only reacting to
     // the tendons' pull).
@@ -763,7 +757,12 @@ mod robot_files {
                 .contains("not both")
         );
         let negative = BackboneDescription::round_rod(-1.0, 0.3, 0.5);
-        assert!(Robot::paper().with_backbone(negative).is_err());
+        let e = Robot::paper().with_backbone(negative).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("youngs_modulus_mpa and radius_mm must be finite and > 0"),
+            "{e}"
+        );
         let typo = toml::to_string(&RobotDescription::from(Robot::tdcr_modeling()))
             .unwrap()
             .replace("poisson_ratio", "poisson_ration");
@@ -941,24 +940,33 @@ mod inverse {
             "{err}"
         );
         let near = Vector3::new(40.0, 30.0, 170.0);
-        for bad in [
-            InverseStaticsOptions {
-                min_tension_n: -1.0,
-                ..o
-            },
-            InverseStaticsOptions {
-                tolerance_mm: 0.0,
-                ..o
-            },
-            InverseStaticsOptions {
-                min_tension_n: f64::NAN,
-                ..o
-            },
+        for (bad, why) in [
+            (
+                InverseStaticsOptions {
+                    min_tension_n: -1.0,
+                    ..o
+                },
+                "min_tension_n must be finite and within [0, 1000], got -1",
+            ),
+            (
+                InverseStaticsOptions {
+                    tolerance_mm: 0.0,
+                    ..o
+                },
+                "tolerance_mm must be finite and within",
+            ),
+            (
+                InverseStaticsOptions {
+                    min_tension_n: f64::NAN,
+                    ..o
+                },
+                "min_tension_n must be finite and within [0, 1000], got NaN",
+            ),
         ] {
-            assert!(
-                rod.solve_inverse(&robot, &near, &Loads::default(), None, &bad)
-                    .is_err()
-            );
+            let e = rod
+                .solve_inverse(&robot, &near, &Loads::default(), None, &bad)
+                .unwrap_err();
+            assert!(e.to_string().contains(why), "{e}");
         }
     }
 }

@@ -45,9 +45,15 @@ fn fig8_line() -> Vec<Vector3<f64>> {
     .collect()
 }
 
+/// Every command within the paper's servos' 0–180° (read here, not through the robot's own
+/// check, which the controller already made).
 fn assert_in_range(run: &Run) {
     for c in &run.cycles {
-        Robot::paper().check_servo_angles(&c.commanded_deg).unwrap();
+        assert!(
+            c.commanded_deg.iter().all(|a| (0.0..=180.0).contains(a)),
+            "{:?}",
+            c.commanded_deg
+        );
     }
 }
 

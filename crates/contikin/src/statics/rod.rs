@@ -438,6 +438,18 @@ pub(super) fn position(y: &State) -> Vector3<f64> {
     Vector3::new(y[0], y[1], y[2])
 }
 
+/// The state at the base: at the origin, R = I, the rest zero (the wrench is set after).
+pub(super) fn base_state() -> State {
+    let mut y = State::zeros();
+    y.as_mut_slice()[3..12].copy_from_slice(Matrix3::<f64>::identity().as_slice());
+    y
+}
+
+/// The curvature u (rad/mm, body frame) of a state.
+pub(super) fn curvature(y: &State) -> Vector3<f64> {
+    Vector3::new(y[15], y[16], y[17])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
-use super::rod::{Rod, STATE, State, position, reorthonormalize, rotation};
+use super::rod::{Rod, State, base_state, curvature, position, reorthonormalize, rotation};
 use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
@@ -177,10 +177,7 @@ impl<const N: usize> Rod<N> {
         mut visit: impl FnMut(f64, &State),
     ) -> Shot {
         let scale = self.length_mm();
-        let mut y = State::zeros();
-        y[3] = 1.0;
-        y[7] = 1.0;
-        y[11] = 1.0;
+        let mut y = base_state();
         let n0 = Vector3::new(unknowns[0], unknowns[1], unknowns[2]);
         let m0 = Vector3::new(unknowns[3], unknowns[4], unknowns[5]) * scale;
         self.set_wrench(0, &mut y, &n0, &m0);
@@ -221,7 +218,7 @@ impl<const N: usize> Rod<N> {
                 for _ in 0..count {
                     // How far this step turns the frame: a solve whose answer turned it
                     // more than REFINE_ABOVE_RAD in a step is solved again finer.
-                    let turn = Vector3::new(y[15], y[16], y[17]).norm() * h;
+                    let turn = curvature(&y).norm() * h;
                     max_turn_rad = if turn.is_finite() {
                         max_turn_rad.max(turn)
                     } else {
@@ -805,9 +802,6 @@ impl<const N: usize> Rod<N> {
         from
     }
 }
-
-// The state layout is the one `rod` defines.
-const _: () = assert!(STATE == 18);
 
 #[cfg(test)]
 mod tests {
