@@ -14,7 +14,7 @@
 use nalgebra::{SMatrix, SVector, Vector6};
 
 use super::linear::complementary_tensions;
-use super::newton::{self, Outcome};
+use super::newton::{self, Outcome, halving_search, next_jacobian};
 use super::shooting::{DIRECT_ITERATIONS, Differences, Shot, jacobian_steps};
 use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{Error, MAX_TENDONS, Rod};
@@ -315,9 +315,7 @@ impl<const N: usize> Rod<N> {
                 .filter(|&i| taut[i])
                 .map(|i| gap[i] * gap[i])
                 .sum::<f64>();
-            let mut accepted = None;
-            let mut t = reach;
-            for _ in 0..super::newton::LINE_SEARCH_HALVINGS {
+            let accepted = halving_search(reach, |t| {
                 let mut trial = tensions + full * t;
                 if let (true, Some(b)) = (t == reach, blocking) {
                     trial[b] = 0.0;
@@ -330,9 +328,11 @@ impl<const N: usize> Rod<N> {
                     Some(r) => self.predicted_start(&statics, r, &step, &trial.as_slice()[..count]),
                     None => statics.clone(),
                 };
-                let next = self
-                    .solve(&trial.as_slice()[..count], loads, Some(&from), options)
-                    .ok()?;
+                // A failed solve ends the search (the whole solve fails below).
+                let Ok(next) = self.solve(&trial.as_slice()[..count], loads, Some(&from), options)
+                else {
+                    return Some(Err(()));
+                };
                 iterations += next.iterations;
                 let next_gap = gaps(&next);
                 let value = (0..count)
@@ -341,24 +341,15 @@ impl<const N: usize> Rod<N> {
                     .sum::<f64>();
                 // A step that sends a tendon slack is taken when it converged (the set changes,
                 // so the measure does).
-                if next.converged() && (value < current || (t == reach && blocking.is_some())) {
-                    accepted = Some((trial, next, next_gap));
-                    break;
-                }
-                t *= 0.5;
-            }
+                (next.converged() && (value < current || (t == reach && blocking.is_some())))
+                    .then_some(Ok((trial, next, next_gap, value)))
+            });
             match accepted {
-                Some((trial, next, next_gap)) => {
+                Some((_, Err(()))) => return None,
+                Some((t, Ok((trial, next, next_gap, value)))) => {
                     let dt = trial - tensions;
                     let moved = next_gap - gap;
-                    let norm = dt.norm_squared();
-                    let value = (0..count)
-                        .filter(|&i| taut[i])
-                        .map(|i| next_gap[i] * next_gap[i])
-                        .sum::<f64>();
-                    let slow = !fresh && value > super::newton::SLOW_PROGRESS * current;
-                    compliance = (norm > 0.0 && !slow)
-                        .then(|| c + (moved - c * dt) * (dt.transpose() / norm));
+                    compliance = next_jacobian(&c, (&dt, &moved), fresh, (value, current));
                     if let (true, Some(b)) = (t == reach, blocking) {
                         taut[b] = false;
                         flips += 1;

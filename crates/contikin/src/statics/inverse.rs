@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
-use super::newton::{LINE_SEARCH_HALVINGS, SLOW_PROGRESS};
+use super::newton::{halving_search, next_jacobian};
 use super::shooting::Differences;
 use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{
@@ -337,9 +337,7 @@ impl<const N: usize> Rod<N> {
                 break;
             };
             let step = reduced.transpose() * y;
-            let mut accepted = None;
-            let mut t = 1.0;
-            for _ in 0..LINE_SEARCH_HALVINGS {
+            let accepted = halving_search(1.0, |t| {
                 let trial = pulls + step * t;
                 let trial_tensions = self.tensions_for(&pulls_of(&trial), min_tension);
                 // A fresh Jacobian also says where the base wrench goes.
@@ -349,28 +347,26 @@ impl<const N: usize> Rod<N> {
                     }
                     None => statics.clone(),
                 };
-                let next = self.solve(
+                let next = match self.solve(
                     &trial_tensions[..count],
                     loads,
                     Some(&from),
                     &options.statics,
-                )?;
+                ) {
+                    Ok(next) => next,
+                    Err(e) => return Some(Err(e)),
+                };
                 let next_error = next.tip_mm - target;
-                if next.converged() && next_error.norm_squared() < error.norm_squared() {
-                    accepted = Some((trial, next, next_error));
-                    break;
-                }
-                t *= 0.5;
-            }
+                (next.converged() && next_error.norm_squared() < error.norm_squared())
+                    .then_some(Ok((trial, next, next_error)))
+            });
             match accepted {
-                Some((trial, next, next_error)) => {
+                Some((_, Err(e))) => return Err(e),
+                Some((_, Ok((trial, next, next_error)))) => {
                     let dp = trial - pulls;
                     let moved = next.tip_mm - statics.tip_mm;
-                    let slow =
-                        !fresh && next_error.norm_squared() > SLOW_PROGRESS * error.norm_squared();
-                    let norm = dp.norm_squared();
-                    g = (norm > 0.0 && !slow)
-                        .then(|| reduced + (moved - reduced * dp) * (dp.transpose() / norm));
+                    let progress = (next_error.norm_squared(), error.norm_squared());
+                    g = next_jacobian(&reduced, (&dp, &moved), fresh, progress);
                     pulls = trial;
                     statics = next;
                     error = next_error;

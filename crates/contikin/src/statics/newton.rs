@@ -31,6 +31,39 @@ pub(super) fn largest<const R: usize>(v: &SVector<f64, R>) -> f64 {
         .unwrap_or(f64::INFINITY)
 }
 
+/// A backtracking line search: `try_at(t)` for t = `first`, first/2, … (at most
+/// [`LINE_SEARCH_HALVINGS`] tries); the first answer it accepts, with its t, or None when
+/// every try failed.
+pub(super) fn halving_search<T>(
+    first: f64,
+    mut try_at: impl FnMut(f64) -> Option<T>,
+) -> Option<(f64, T)> {
+    let mut t = first;
+    for _ in 0..LINE_SEARCH_HALVINGS {
+        if let Some(found) = try_at(t) {
+            return Some((t, found));
+        }
+        t *= 0.5;
+    }
+    None
+}
+
+/// The Jacobian for the next iteration after the step `dx` moved the residual by `dr`:
+/// Broyden's rank-one update J + (Δr − J·Δx)·Δxᵀ/‖Δx‖² (the secant condition along the
+/// step), or None (differences again) after a zero step, or when an updated (not `fresh`)
+/// Jacobian's step made slow progress: its squared measure `after` above [`SLOW_PROGRESS`]
+/// of `before`.
+pub(super) fn next_jacobian<const R: usize, const C: usize>(
+    j: &SMatrix<f64, R, C>,
+    (dx, dr): (&SVector<f64, C>, &SVector<f64, R>),
+    fresh: bool,
+    (after, before): (f64, f64),
+) -> Option<SMatrix<f64, R, C>> {
+    let norm = dx.norm_squared();
+    let slow = !fresh && after > SLOW_PROGRESS * before;
+    (norm > 0.0 && !slow).then(|| j + (dr - j * dx) * (dx.transpose() / norm))
+}
+
 /// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
 /// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
 /// ended.
@@ -91,30 +124,21 @@ where
             None => differences(&x, active, &eval),
         };
         let current = residual.norm_squared();
-        let mut accepted = None;
         let rhs: SVector<f64, D> = -residual;
         // The dimensions spelled out: inference picks the wrong ones for a generic D.
         let step = jac.lu().solve::<Const<D>, Const<1>, _>(&rhs);
-        if let Some(step) = step {
-            let mut t = 1.0;
-            for _ in 0..LINE_SEARCH_HALVINGS {
+        let accepted = step.and_then(|step| {
+            halving_search(1.0, |t| {
                 let trial = x + step * t;
                 let (r, p) = eval(&trial, false);
-                if r.norm_squared() < current {
-                    accepted = Some((trial, r, p));
-                    break;
-                }
-                t *= 0.5;
-            }
-        }
+                (r.norm_squared() < current).then_some((trial, r, p))
+            })
+        });
         match accepted {
-            Some((trial, r, p)) => {
-                // Broyden: the secant condition J·Δx = Δr along the step taken.
+            Some((_, (trial, r, p))) => {
                 let dx = trial - x;
                 let dr = r - residual;
-                let norm = dx.norm_squared();
-                let slow = !fresh && r.norm_squared() > SLOW_PROGRESS * current;
-                j = (norm > 0.0 && !slow).then(|| jac + (dr - jac * dx) * (dx.transpose() / norm));
+                j = next_jacobian(&jac, (&dx, &dr), fresh, (r.norm_squared(), current));
                 x = trial;
                 residual = r;
                 payload = p;
