@@ -9,9 +9,9 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::any_robot::{AnyRobot, dispatch};
 use crate::arrays::{RealArray, python_shape, value_error};
 use crate::robot::PyRobot;
+use crate::segments::{AnyRobot, dispatch};
 
 /// Reads `(M, width)` values (NaN allowed: such rows are skipped), row-major.
 fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>, usize)> {

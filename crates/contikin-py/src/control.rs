@@ -17,11 +17,11 @@ use pyo3::types::PyDict;
 use servo_link::plant::{PlantError, PlantOptions, SensorModel, SimulatedRobot};
 use servo_link::sim::Fault;
 
-use crate::any_robot::{AnyRobot, dispatch};
 use crate::arrays::{RealArray, count_arg, point, points, rows, value_error};
 use crate::board::PyBoard;
 use crate::calibration::model_loads;
 use crate::robot::PyRobot;
+use crate::segments::{Controllers, PerSegments, Simulated, dispatch, map_segments};
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // Nothing inside panics; a poisoned lock still holds a usable value.
@@ -46,42 +46,33 @@ fn plant_error(e: PlantError) -> PyErr {
     }
 }
 
-/// A simulated robot's operations, whatever its segment count.
-trait Sim: Send {
-    fn robot(&mut self) -> &mut dyn ControlledRobot<Error = PlantError>;
-    fn true_tip(&self) -> Vector3<f64>;
-    fn horns(&self) -> Vec<f64>;
-    fn set_answering(&mut self, answering: bool);
-    fn inject(&mut self, fault: Fault);
-    fn pulses(&mut self) -> Vec<f64>;
-    fn n_tendons(&self) -> usize;
-    fn clock(&self) -> f64;
-}
+/// A simulated robot of whichever segment count its true robot has.
+type AnySim = PerSegments<Simulated>;
 
-impl<const N: usize> Sim for SimulatedRobot<N> {
+impl AnySim {
     fn robot(&mut self) -> &mut dyn ControlledRobot<Error = PlantError> {
-        self
+        dispatch!(self, s => s)
     }
     fn true_tip(&self) -> Vector3<f64> {
-        self.true_tip_mm()
+        dispatch!(self, s => s.true_tip_mm())
     }
     fn horns(&self) -> Vec<f64> {
-        self.horn_angles_deg().to_vec()
+        dispatch!(self, s => s.horn_angles_deg().to_vec())
     }
     fn set_answering(&mut self, answering: bool) {
-        self.set_sensor_answering(answering);
+        dispatch!(self, s => s.set_sensor_answering(answering))
     }
     fn inject(&mut self, fault: Fault) {
-        self.inject_fault(fault);
+        dispatch!(self, s => s.inject_fault(fault))
     }
     fn pulses(&mut self) -> Vec<f64> {
-        self.target_pulses_us()
+        dispatch!(self, s => s.target_pulses_us())
     }
     fn n_tendons(&self) -> usize {
-        self.truth().n_tendons()
+        dispatch!(self, s => s.truth().n_tendons())
     }
     fn clock(&self) -> f64 {
-        ControlledRobot::now_s(self)
+        dispatch!(self, s => ControlledRobot::now_s(s))
     }
 }
 
@@ -99,7 +90,7 @@ fn vector(name: &str, a: Option<&RealArray<'_>>) -> PyResult<Vector3<f64>> {
 /// Its clock advances only by `wait`.
 #[pyclass(name = "SimulatedRobot", module = "contikin", frozen)]
 pub struct PySimulatedRobot {
-    inner: Mutex<Box<dyn Sim>>,
+    inner: Mutex<AnySim>,
     description: String,
 }
 
@@ -166,8 +157,8 @@ impl PySimulatedRobot {
             backlash_deg,
             seed,
         };
-        let inner: Box<dyn Sim> = dispatch!(&true_robot.inner, r => {
-            Box::new(SimulatedRobot::new(r.clone(), options).map_err(plant_error)?)
+        let inner: AnySim = map_segments!(&true_robot.inner, r => {
+            SimulatedRobot::new(r.clone(), options).map_err(plant_error)?
         });
         Ok(Self {
             inner: Mutex::new(inner),
@@ -268,24 +259,7 @@ impl PySimulatedRobot {
 }
 
 /// A controller of whichever segment count the model robot has.
-#[allow(clippy::large_enum_variant)] // one controller per Python object
-enum AnyController {
-    S1(TipController<1>),
-    S2(TipController<2>),
-    S3(TipController<3>),
-    S4(TipController<4>),
-}
-
-macro_rules! with_controller {
-    ($any:expr, $c:ident => $body:expr) => {
-        match $any {
-            AnyController::S1($c) => $body,
-            AnyController::S2($c) => $body,
-            AnyController::S3($c) => $body,
-            AnyController::S4($c) => $body,
-        }
-    };
-}
+type AnyController = PerSegments<Controllers>;
 
 /// What the loop drives: a simulated robot, or a board with the caller's sensor.
 enum Driven<'a, 'py> {
@@ -504,7 +478,7 @@ impl PyTipController {
         ) -> Result<Run, contikin::Error>,
     ) -> PyResult<PyControlRun> {
         let mut controller = self.busy()?;
-        let n = with_controller!(&*controller, c => c.model().n_tendons());
+        let n = dispatch!(&*controller, c => c.model().n_tendons());
         let board_ref;
         let driven = if let Ok(sim) = robot.cast::<PySimulatedRobot>() {
             if sensor.is_some() {
@@ -638,20 +612,9 @@ impl PyTipController {
             )?,
         };
         let error = |e: contikin::Error| PyValueError::new_err(e.to_string());
-        let inner = match &model_robot.inner {
-            AnyRobot::S1(r) => {
-                AnyController::S1(TipController::new(r.clone(), options).map_err(error)?)
-            }
-            AnyRobot::S2(r) => {
-                AnyController::S2(TipController::new(r.clone(), options).map_err(error)?)
-            }
-            AnyRobot::S3(r) => {
-                AnyController::S3(TipController::new(r.clone(), options).map_err(error)?)
-            }
-            AnyRobot::S4(r) => {
-                AnyController::S4(TipController::new(r.clone(), options).map_err(error)?)
-            }
-        };
+        let inner: AnyController = map_segments!(&model_robot.inner, r => {
+            TipController::new(r.clone(), options).map_err(error)?
+        });
         Ok(Self {
             inner: Mutex::new(inner),
             description: format!(
@@ -702,7 +665,7 @@ impl PyTipController {
         )?;
         let start: Option<Vec<f64>> = start_deg.map(|a| a.as_array().iter().copied().collect());
         self.drive(py, robot, sensor, progress, |c, r, on_cycle| {
-            with_controller!(c, c => c.reach(r, &target, start.as_deref(), &options, on_cycle))
+            dispatch!(c, c => c.reach(r, &target, start.as_deref(), &options, on_cycle))
         })
     }
 
@@ -743,7 +706,7 @@ impl PyTipController {
             sensor_timeout_s,
             settle_timeout_s,
         )?;
-        let n = with_controller!(&*self.busy()?, c => c.model().n_tendons());
+        let n = dispatch!(&*self.busy()?, c => c.model().n_tendons());
         let plan: Option<Vec<TendonValues>> = match planned_deg {
             Some(a) => {
                 let view = a.as_array();
@@ -759,7 +722,7 @@ impl PyTipController {
             None => None,
         };
         self.drive(py, robot, sensor, progress, |c, r, on_cycle| {
-            with_controller!(c, c => c.track(r, &path, plan.as_deref(), &options, on_cycle))
+            dispatch!(c, c => c.track(r, &path, plan.as_deref(), &options, on_cycle))
         })
     }
 
@@ -778,7 +741,7 @@ impl PyTipController {
         let measured = measured_mm.map(|m| point("measured_mm", &m)).transpose()?;
         let angles: Vec<f64> = servo_angles_deg.as_array().iter().copied().collect();
         let command =
-            with_controller!(&mut *self.busy()?, c => c.step(&target, measured.as_ref(), &angles))
+            dispatch!(&mut *self.busy()?, c => c.step(&target, measured.as_ref(), &angles))
                 .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(match command {
             Command::Move(next) => PyControlStep {

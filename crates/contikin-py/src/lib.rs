@@ -1,7 +1,6 @@
 //! Python bindings for contikin: thin wrappers that convert numpy arrays and errors; the
 //! kinematics live in the `contikin` crate. Imported as `contikin._contikin`.
 
-mod any_robot;
 mod arrays;
 mod board;
 mod calibration;
@@ -9,6 +8,7 @@ mod control;
 mod paths;
 mod renamed;
 mod robot;
+mod segments;
 mod solve;
 mod statics;
 

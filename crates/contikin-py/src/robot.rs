@@ -10,12 +10,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::any_robot::{AnyRobot, dispatch};
 use crate::arrays::{
     self, MAX_POINTS, RealArray, copy, count_arg, inverse_map, one_config, per_config, start,
     value_error,
 };
 use crate::renamed;
+use crate::segments::{AnyRobot, dispatch};
 use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult};
 
 /// Parses a robot file's text with `parse`, naming the format; an unknown key gets the
