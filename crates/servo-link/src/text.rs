@@ -1,9 +1,8 @@
 //! Text for people: numbers in `%g` style, and the nearest known name for a misspelt key.
 
-use core::fmt;
-
 /// Formats a number as C's `%g` does (six significant digits, exponent outside 1e-4..1e6), so
-/// that a message never prints a 300-digit decimal.
+/// that a message never prints a 300-digit decimal: the core's, so that both crates' messages
+/// print numbers alike.
 ///
 /// # Examples
 /// ```
@@ -12,39 +11,7 @@ use core::fmt;
 /// assert_eq!(G(1500.25).to_string(), "1500.25");
 /// assert_eq!(G(-0.000012345678).to_string(), "-1.23457e-05");
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct G(pub f64);
-
-impl fmt::Display for G {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let x = self.0;
-        if !x.is_finite() || x == 0.0 {
-            return write!(f, "{x}");
-        }
-        let exponent = x.abs().log10().floor() as i32;
-        if (-4..6).contains(&exponent) {
-            let decimals = usize::try_from(5 - exponent).unwrap_or(0);
-            let s = format!("{x:.decimals$}");
-            let s = if s.contains('.') {
-                s.trim_end_matches('0').trim_end_matches('.')
-            } else {
-                &s
-            };
-            f.write_str(s)
-        } else {
-            let s = format!("{x:.5e}");
-            let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
-            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
-            let exp: i32 = exp.parse().unwrap_or(0);
-            write!(
-                f,
-                "{mantissa}e{}{:02}",
-                if exp < 0 { '-' } else { '+' },
-                exp.abs()
-            )
-        }
-    }
-}
+pub use contikin::G;
 
 /// Adds "did you mean `x`?" to a serde "unknown field `y`, expected one of ..." message, with
 /// the known name nearest to the unknown one (edit distance at most a third of its length,
