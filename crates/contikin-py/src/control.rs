@@ -870,7 +870,7 @@ impl PyControlRun {
                 .unbind()
         });
         let message = match &run.stop {
-            Stop::Failed(m) => Some(m.clone()),
+            Stop::Failed(f) => Some(f.to_string()),
             Stop::OutsideWorkspace { index, residual_mm } => Some(format!(
                 "point {index} is {} mm from the nearest tip the model reaches within the servo ranges; nothing was sent",
                 contikin::G(*residual_mm)

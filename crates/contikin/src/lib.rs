@@ -41,7 +41,7 @@ pub use control::{
     Command, ControllerOptions, Hold, JacobianSource, MAX_LATENCY_CYCLES, TipController,
 };
 #[cfg(feature = "std")]
-pub use control::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
+pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
 pub use error::Error;
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};

@@ -118,28 +118,55 @@ pub trait TipModel<const N: usize> {
         let cc = ConstantCurvature.plan_deg(robot, points_mm)?;
         let mut shifted = std::vec::Vec::with_capacity(points_mm.len());
         for (index, (p, a)) in points_mm.iter().zip(cc).enumerate() {
-            let miss = |residual_mm| OutOfReach { index, residual_mm };
-            let offset = self
-                .tip_mm(robot, &a, &mut warm)
-                .map_err(|_| miss(f64::INFINITY))?
+            let failed = |e| OutOfReach::failed(index, e);
+            let offset = self.tip_mm(robot, &a, &mut warm).map_err(failed)?
                 - ConstantCurvature
                     .tip_mm(robot, &a, &mut ())
-                    .map_err(|_| miss(f64::INFINITY))?;
-            let again = ConstantCurvature.plan_deg(robot, &[p - offset])?;
-            shifted.push(again.into_iter().next().ok_or(miss(f64::INFINITY))?);
+                    .map_err(failed)?;
+            let again = ConstantCurvature
+                .plan_deg(robot, &[p - offset])
+                .map_err(|o| OutOfReach { index, ..o })?;
+            shifted.extend(again);
         }
         Ok(shifted)
     }
 }
 
 /// Where a model has no open-loop answer inside the servo ranges: point `index` of the path
-/// is `residual_mm` from the nearest tip the model reaches (infinite when a solve failed).
+/// is `residual_mm` from the nearest tip the model reaches; or the model failed there (`cause`,
+/// e.g. a robot without a backbone for the statics, with `residual_mm` infinite).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OutOfReach {
     /// The path point (0 for a single target).
     pub index: usize,
     /// The model's best miss (mm).
     pub residual_mm: f64,
+    /// The model's error, when it failed rather than missed.
+    pub cause: Option<Error>,
+}
+
+impl OutOfReach {
+    /// Point `index` missed by `residual_mm`.
+    pub fn missed(index: usize, residual_mm: f64) -> Self {
+        Self {
+            index,
+            residual_mm,
+            cause: None,
+        }
+    }
+
+    /// The model failed at point `index` with `error`: an unreachable target is a miss by its
+    /// distance, any other error its cause.
+    pub fn failed(index: usize, error: Error) -> Self {
+        match error {
+            Error::UnreachableTarget { residual_mm } => Self::missed(index, residual_mm),
+            e => Self {
+                index,
+                residual_mm: f64::INFINITY,
+                cause: Some(e),
+            },
+        }
+    }
 }
 
 /// One angle per servo of `robot`: their count, or the error that says so.
@@ -223,12 +250,7 @@ impl<const N: usize> TipModel<N> for ConstantCurvature {
                 .flatten()
             {
                 Some(a) => plan.push(a),
-                None => {
-                    return Err(OutOfReach {
-                        index,
-                        residual_mm: ik.residual_mm,
-                    });
-                }
+                None => return Err(OutOfReach::missed(index, ik.residual_mm)),
             }
         }
         Ok(plan)
@@ -428,26 +450,17 @@ impl<const N: usize> TipModel<N> for LoadAware {
         robot: &Robot<N>,
         points_mm: &[Vector3<f64>],
     ) -> Result<std::vec::Vec<TendonValues>, OutOfReach> {
-        let rod = Rod::from_robot(robot).map_err(|_| OutOfReach {
-            index: 0,
-            residual_mm: f64::INFINITY,
-        })?;
+        let rod = Rod::from_robot(robot).map_err(|e| OutOfReach::failed(0, e))?;
         let o = crate::InverseStaticsOptions::default();
         let mut last: Option<crate::InverseStaticsResult<N>> = None;
         let mut plan = std::vec::Vec::with_capacity(points_mm.len());
         for (index, p) in points_mm.iter().enumerate() {
             let r = rod
                 .solve_inverse(robot, p, &self.loads, last.as_ref(), &o)
-                .map_err(|_| OutOfReach {
-                    index,
-                    residual_mm: f64::INFINITY,
-                })?;
+                .map_err(|e| OutOfReach::failed(index, e))?;
             let angles = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
             if !r.converged || robot.check_servo_angles(&angles).is_err() {
-                return Err(OutOfReach {
-                    index,
-                    residual_mm: r.residual_mm,
-                });
+                return Err(OutOfReach::missed(index, r.residual_mm));
             }
             plan.push(angles);
             last = Some(r);

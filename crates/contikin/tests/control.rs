@@ -295,7 +295,11 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
             ..ControllerOptions::default()
         };
         let e = TipController::new(model.clone(), o).err().unwrap();
-        assert!(e.to_string().contains("gain (0 < gain <= 1)"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("gain must be finite and within [1e-06, 1]"),
+            "{e}"
+        );
     }
     let e = TipController::new(
         model.clone(),
@@ -307,7 +311,8 @@ fn dropouts_hold_bad_gains_are_refused_and_commands_stay_in_range() {
     .err()
     .unwrap();
     assert!(
-        e.to_string().contains("period_s (1e-4 to 10 s), got 0"),
+        e.to_string()
+            .contains("period_s must be finite and within [0.0001, 10], got 0"),
         "{e}"
     );
     // Far out of reach: every command stays inside 0–180°, each step within the MG996R's

@@ -3,9 +3,9 @@
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    CalibrationOptions, ConstantCurvature, ControlledRobot, ControllerOptions, Error, Group,
-    JacobianSource, Robot, RobotDescription, RunOptions, Stop, TipController, TipModel, TipReading,
-    calibrate,
+    CalibrationOptions, ConstantCurvature, ControlledRobot, ControllerOptions, Error, Failure,
+    Group, JacobianSource, OutOfReach, Robot, RobotDescription, RunOptions, Stop, TipController,
+    TipModel, TipReading, calibrate,
 };
 
 /// Constant curvature with the tip `0` mm away: a tracker's offset, say.
@@ -132,5 +132,54 @@ fn the_controller_steps_and_plans_with_a_new_model() {
     assert!(
         (first_errors[1] - OFFSET_MM.norm()).abs() < 0.5,
         "{first_errors:?}"
+    );
+}
+
+/// A model that has no answer anywhere (a solver that always fails).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Failing;
+
+const NO_ANSWER: Error = Error::ModelFailed {
+    model: "failing",
+    reason: "no answer",
+};
+
+impl<const N: usize> TipModel<N> for Failing {
+    type Warm = ();
+    fn name(&self) -> &'static str {
+        "failing"
+    }
+    fn tip_mm(&self, _: &Robot<N>, _: &[f64], _: &mut ()) -> Result<Vector3<f64>, Error> {
+        Err(NO_ANSWER)
+    }
+}
+
+/// Errors by what happened: a model that fails while planning stops the run as the model's
+/// failure, with its error (not "outside the workspace"), and nothing is sent; an unreachable
+/// target is a miss by its distance.
+#[test]
+fn a_failing_model_is_a_model_failure_not_a_miss() {
+    let robot = Robot::paper();
+    let mut plant = Exact {
+        robot: robot.clone(),
+        angles: vec![90.0; 6],
+        t: 0.0,
+    };
+    let run = TipController::new(robot.clone(), ControllerOptions::for_model(Failing))
+        .unwrap()
+        .reach(
+            &mut plant,
+            &Vector3::new(100.0, -100.0, 230.0),
+            None,
+            &RunOptions::default(),
+            |_| true,
+        )
+        .unwrap();
+    assert_eq!(run.stop, Stop::Failed(Failure::Model(NO_ANSWER)));
+    assert!(run.cycles.is_empty() && plant.t == 0.0);
+    let unreachable = Error::UnreachableTarget { residual_mm: 2.5 };
+    assert_eq!(
+        OutOfReach::failed(3, unreachable),
+        OutOfReach::missed(3, 2.5)
     );
 }

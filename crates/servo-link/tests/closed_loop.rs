@@ -5,7 +5,7 @@
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Config, ControlledRobot, ControllerOptions, CycleState, Hold,
+    BackboneDescription, Config, ControlledRobot, ControllerOptions, CycleState, Failure, Hold,
     JacobianSource, Robot, RobotDescription, Run, RunOptions, Stop, TipController,
 };
 use proptest::prelude::*;
@@ -310,8 +310,9 @@ proptest! {
         prop_assert!(faulty.pulses_ok);
         let stop = run.stop.as_str();
         prop_assert!(!stop.is_empty());
-        if let Stop::Failed(message) = &run.stop {
-            prop_assert!(!message.is_empty());
+        // An injected fault fails the robot, never the model.
+        if let Stop::Failed(failure) = &run.stop {
+            prop_assert!(matches!(failure, Failure::Robot(m) if !m.is_empty()), "{failure}");
         }
     }
 }

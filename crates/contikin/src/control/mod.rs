@@ -22,7 +22,7 @@ use crate::{Error, MAX_TENDONS, Model, Robot, TendonValues, TipModel};
 #[cfg(feature = "std")]
 mod run;
 #[cfg(feature = "std")]
-pub use run::{ControlledRobot, Cycle, CycleState, Run, RunOptions, Stop, TipReading};
+pub use run::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
 
 /// The model the controller steps with, by name: the old name of [`Model`](crate::Model).
 #[deprecated(note = "renamed Model: one model choice for calibration and control")]
@@ -40,10 +40,11 @@ pub enum JacobianSource {
 /// Settings of a [`TipController`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerOptions<M = Model> {
-    /// The share of the error corrected per cycle, in (0, 1]. Default 0.5: stable with up to
+    /// The share of the error corrected per cycle, in [1e-6, 1]. Default 0.5: stable with up to
     /// 2 cycles of latency (limit 0.62).
     pub gain: f64,
-    /// Damping λ of the least-squares step (mm): steps stay bounded near singular poses.
+    /// Damping λ of the least-squares step (mm, 0 to 1e6): steps stay bounded near singular
+    /// poses.
     /// Default 0.1: the weakest direction of the tip (along the arc, about 0.26 mm/deg on the paper robot) must not be damped away.
     pub damping_mm: f64,
     /// The control period (s): with each servo's speed, the largest step per cycle. Default
@@ -62,14 +63,15 @@ pub struct ControllerOptions<M = Model> {
     /// Cycles the error may stay grown (more than `growth_mm` above the best so far) before the
     /// controller holds. Default 5.
     pub growth_cycles: u32,
-    /// How far above the best error so far (mm) the error counts as grown. Default 1; a
+    /// How far above the best error so far (mm, 1e-6 to 1e6) the error counts as grown.
+    /// Default 1; a
     /// path whose end the robot reaches less well than its start needs more.
     pub growth_mm: f64,
     /// A model whose Jacobian is costly (the load-aware one) recomputes it once the servos
-    /// have moved this far (deg, the norm over all servos) from where it was last computed,
-    /// and reuses it until then. Default 0.25.
+    /// have moved this far (deg, the norm over all servos, 0 to 360) from where it was last
+    /// computed, and reuses it until then. Default 0.25.
     pub relinearize_deg: f64,
-    /// Broyden: the servos must have moved this far (deg, the norm over all servos) since
+    /// Broyden: the servos must have moved this far (deg, the norm over all servos, 0 to 360) since
     /// the last update before the next one, so that the tip's motion stands out of the
     /// sensor's noise and the servos' deadband. Default 1.
     pub broyden_min_step_deg: f64,
@@ -187,56 +189,28 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
     /// of `options.model`. Options out of range, and a robot the tip model cannot use (no
     /// backbone for the statics), are errors.
     pub fn new(model: Robot<N>, options: ControllerOptions<M>) -> Result<Self, Error> {
-        for (what, value, ok) in [
+        // Ranges that mean something: a gain above 0 (1e-6 at least), damping and growth
+        // below a kilometre, angles below a turn.
+        Error::check_options(&[
+            ("gain", options.gain, 1e-6, 1.0),
+            ("damping_mm", options.damping_mm, 0.0, 1e6),
+            ("period_s", options.period_s, 1e-4, 10.0),
+            ("integral_gain", options.integral_gain, 0.0, 0.5),
+            ("growth_mm", options.growth_mm, 1e-6, 1e6),
+            ("relinearize_deg", options.relinearize_deg, 0.0, 360.0),
             (
-                "gain (0 < gain <= 1)",
-                options.gain,
-                options.gain > 0.0 && options.gain <= 1.0,
-            ),
-            (
-                "damping_mm (finite, >= 0)",
-                options.damping_mm,
-                options.damping_mm.is_finite() && options.damping_mm >= 0.0,
-            ),
-            (
-                "period_s (1e-4 to 10 s)",
-                options.period_s,
-                (1e-4..=10.0).contains(&options.period_s),
-            ),
-            (
-                "integral_gain (0 to 0.5)",
-                options.integral_gain,
-                (0.0..=0.5).contains(&options.integral_gain),
-            ),
-            (
-                "growth_mm (finite, > 0)",
-                options.growth_mm,
-                options.growth_mm.is_finite() && options.growth_mm > 0.0,
-            ),
-            (
-                "relinearize_deg (finite, >= 0)",
-                options.relinearize_deg,
-                options.relinearize_deg.is_finite() && options.relinearize_deg >= 0.0,
-            ),
-            (
-                "broyden_min_step_deg (finite, >= 0)",
+                "broyden_min_step_deg",
                 options.broyden_min_step_deg,
-                options.broyden_min_step_deg.is_finite() && options.broyden_min_step_deg >= 0.0,
+                0.0,
+                360.0,
             ),
             (
-                "latency_cycles (0 to 8)",
+                "latency_cycles",
                 options.latency_cycles as f64,
-                options.latency_cycles <= MAX_LATENCY_CYCLES,
+                0.0,
+                MAX_LATENCY_CYCLES as f64,
             ),
-        ] {
-            if !ok {
-                return Err(Error::PathInput {
-                    what: "controller options",
-                    reason: what,
-                    value,
-                });
-            }
-        }
+        ])?;
         options.model.check(&model)?;
         Ok(Self {
             model,

@@ -13,7 +13,7 @@ use std::vec::Vec;
 use nalgebra::Vector3;
 
 use super::{Command, Hold, TipController};
-use crate::{Error, TendonValues, TipModel};
+use crate::{Error, OutOfReach, TendonValues, TipModel};
 
 /// A tip position measured at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -169,8 +169,8 @@ pub enum Stop {
         /// The model's best miss (mm).
         residual_mm: f64,
     },
-    /// The robot (board, sensor, simulation) or the model failed: the message.
-    Failed(String),
+    /// The robot (board, sensor, simulation) or the model failed.
+    Failed(Failure),
     /// The progress callback asked to stop.
     Interrupted,
 }
@@ -192,6 +192,32 @@ impl Stop {
     }
 }
 
+/// What failed in a run: the robot, with its error's message (its type is the robot's own),
+/// or the controller's model, with the core's error.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Failure {
+    /// The robot (board, sensor, simulation) failed: its message.
+    Robot(String),
+    /// The controller's model failed (e.g. a statics solve with no answer).
+    Model(Error),
+}
+
+impl Failure {
+    /// The robot's error, by its message.
+    fn robot(e: impl core::fmt::Display) -> Self {
+        Self::Robot(e.to_string())
+    }
+}
+
+impl core::fmt::Display for Failure {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Robot(message) => write!(f, "the robot failed: {message}"),
+            Self::Model(e) => write!(f, "the controller's model failed: {e}"),
+        }
+    }
+}
+
 /// A finished run: every cycle, and why it ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
@@ -205,11 +231,19 @@ pub struct Run {
 }
 
 impl Run {
-    /// A run that sent nothing: the model has no answer for point `index`.
-    fn outside(index: usize, residual_mm: f64) -> Self {
+    /// A run that sent nothing: the model has no answer for a point (out of its reach, or
+    /// the model failed there).
+    fn unplanned(o: OutOfReach) -> Self {
+        let stop = match o.cause {
+            Some(e) => Stop::Failed(Failure::Model(e)),
+            None => Stop::OutsideWorkspace {
+                index: o.index,
+                residual_mm: o.residual_mm,
+            },
+        };
         Self {
             cycles: Vec::new(),
-            stop: Stop::OutsideWorkspace { index, residual_mm },
+            stop,
             start_deg: TendonValues::new(),
         }
     }
@@ -468,7 +502,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
         cycles: usize,
         options: &RunOptions,
         point: Option<usize>,
-    ) -> Result<Approach, String> {
+    ) -> Result<Approach, Failure> {
         let margin = noise_margin_mm(options);
         let mut corrections = 0;
         // Readings of the tip at rest at the command in force, since one came within the
@@ -476,7 +510,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
         let mut confirming: Vec<Vector3<f64>> = Vec::new();
         let mut waits = 0;
         loop {
-            let (reading, hold) = l.read().map_err(|e| e.to_string())?;
+            let (reading, hold) = l.read().map_err(Failure::robot)?;
             let measured = reading.map(|r| r.tip_mm);
             let error_mm = measured.map(|m| (target - m).norm());
             let mut cycle = Cycle {
@@ -515,7 +549,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 if !l.log(cycle) {
                     return Ok(Approach::Stopped(Stop::Interrupted));
                 }
-                l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+                l.robot.wait(l.period_s).map_err(Failure::robot)?;
                 continue;
             }
             if confirming.len() >= options.confirm_readings {
@@ -534,7 +568,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             }
             match self
                 .step(target, measured.as_ref(), angles)
-                .map_err(|e| e.to_string())?
+                .map_err(Failure::Model)?
             {
                 Command::Hold(h) => {
                     cycle.state = CycleState::Held(h);
@@ -546,11 +580,11 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                     if !l.log(cycle) {
                         return Ok(Approach::Stopped(Stop::Interrupted));
                     }
-                    l.send(&next).map_err(|e| e.to_string())?;
+                    l.send(&next).map_err(Failure::robot)?;
                     *angles = next;
                     corrections += 1;
                     waits = 0;
-                    l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+                    l.robot.wait(l.period_s).map_err(Failure::robot)?;
                 }
             }
         }
@@ -580,14 +614,14 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             }
             None => match self.plan(core::slice::from_ref(target_mm)) {
                 Ok(mut a) => a.remove(0),
-                Err((index, residual_mm)) => return Ok(Run::outside(index, residual_mm)),
+                Err(o) => return Ok(Run::unplanned(o)),
             },
         };
         let mut l = self.begin(robot, options, progress)?;
         let mut angles = start.clone();
         let stop = l
             .start(&start, options.settle_timeout_s)
-            .map_err(|e| e.to_string())
+            .map_err(Failure::robot)
             .and_then(|()| {
                 self.approach(
                     &mut l,
@@ -644,7 +678,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             }
             None => match self.plan(points_mm) {
                 Ok(plan) => plan,
-                Err((index, residual_mm)) => return Ok(Run::outside(index, residual_mm)),
+                Err(o) => return Ok(Run::unplanned(o)),
             },
         };
         let Some(first) = plan.first().cloned() else {
@@ -672,7 +706,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
         points: &[Vector3<f64>],
         plan: &[TendonValues],
         options: &RunOptions,
-    ) -> Result<Stop, String> {
+    ) -> Result<Stop, Failure> {
         let n = plan[0].len();
         let model = self.model().clone();
         let most_deg: Vec<f64> = model
@@ -680,7 +714,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             .map(|t| t.actuator.speed_deg_per_s * self.options().period_s)
             .collect();
         l.start(&plan[0], options.settle_timeout_s)
-            .map_err(|e| e.to_string())?;
+            .map_err(Failure::robot)?;
         let mut angles = plan[0].clone();
         if options.feedback {
             if let Approach::Stopped(stop) =
@@ -689,7 +723,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 return Ok(stop);
             }
             // The approach read the last reading: the first point's comes a period later.
-            l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+            l.robot.wait(l.period_s).map_err(Failure::robot)?;
         }
         let mut correction: Vec<f64> = (0..n).map(|i| angles[i] - plan[0][i]).collect();
         // The path point read farthest from its point, and how far (mm).
@@ -701,7 +735,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                     let planned: Vec<f64> = (0..n).map(|i| plan[k][i] - plan[k - 1][i]).collect();
                     let fix = self
                         .plan_correction_deg(&angles, &planned, &(target - points[k - 1]))
-                        .map_err(|e| e.to_string())?;
+                        .map_err(Failure::Model)?;
                     for i in 0..n {
                         correction[i] += fix[i];
                     }
@@ -726,10 +760,10 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 angles = (0..n)
                     .map(|i| angles[i] + (wanted[i] - angles[i]) * share)
                     .collect();
-                l.send(&angles).map_err(|e| e.to_string())?;
-                l.robot.wait(l.period_s).map_err(|e| e.to_string())?;
+                l.send(&angles).map_err(Failure::robot)?;
+                l.robot.wait(l.period_s).map_err(Failure::robot)?;
             }
-            let (reading, hold) = l.read().map_err(|e| e.to_string())?;
+            let (reading, hold) = l.read().map_err(Failure::robot)?;
             let measured = reading.map(|r| r.tip_mm);
             let mut cycle = Cycle {
                 time_s: l.robot.now_s(),
@@ -757,7 +791,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             if options.feedback {
                 match self
                     .step(target, measured.as_ref(), &angles)
-                    .map_err(|e| e.to_string())?
+                    .map_err(Failure::Model)?
                 {
                     Command::Hold(h) => {
                         cycle.state = CycleState::Held(h);
@@ -786,10 +820,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
     }
     /// The open-loop commands for `points` on the tip model ([`TipModel::plan_deg`]): where a
     /// point has no answer inside the servo ranges, its index and the model's miss (mm).
-    fn plan(&self, points: &[Vector3<f64>]) -> Result<Vec<TendonValues>, (usize, f64)> {
-        self.options()
-            .model
-            .plan_deg(self.model(), points)
-            .map_err(|o| (o.index, o.residual_mm))
+    fn plan(&self, points: &[Vector3<f64>]) -> Result<Vec<TendonValues>, OutOfReach> {
+        self.options().model.plan_deg(self.model(), points)
     }
 }
