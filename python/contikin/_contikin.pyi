@@ -246,7 +246,7 @@ def calibrate(
     robot: Robot,
     servo_angles_deg: ArrayLike,
     tips_mm: ArrayLike,
-    fit: Sequence[str] = ...,
+    fit: str | Sequence[str] | None = None,
     model: Literal["cc", "statics"] = "cc",
     loads: dict[str, ArrayLike] | None = None,
     holdout: float = 0.0,

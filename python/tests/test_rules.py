@@ -328,3 +328,49 @@ def test_demo_pictures_explain_themselves(robot):
     limits = sorted(l.get_ydata()[0] for l in ax.get_lines() if list(l.get_xdata()) == [0, 1])
     assert limits == [0.0, 180.0]
     plt.close("all")
+
+
+def test_rule7_messages_say_the_rule_and_the_value():
+    tdcr = contikin.Robot.tdcr_modeling()
+    paper = contikin.Robot.paper().segments
+    spring = contikin.assumed_paper_spring()
+    with pytest.raises(ValueError, match=r"robot-wide \[backbone\]: shear_stiffness_n must be finite and > 0, got 0$"):
+        contikin.Robot(paper, backbone=dict(spring, shear_stiffness_n=0))
+    with pytest.raises(ValueError, match=r"robot-wide \[backbone\]: youngs_modulus_mpa and radius_mm must be finite"):
+        contikin.Robot(paper, backbone={"youngs_modulus_mpa": -1, "poisson_ratio": 0.3, "radius_mm": 0.5})
+    heavy = [dict(s) for s in paper]
+    heavy[0]["mass_g"] = -1
+    with pytest.raises(ValueError, match=r"segment 0: mass_g must be within \[0, 1e\+09\], got -1$"):
+        contikin.Robot(heavy, backbone=spring)
+    past = tdcr.segments
+    past[0]["point_masses"] = [{"at_mm": 100 + 1e-9, "mass_g": 1.0}]
+    with pytest.raises(ValueError, match=r"point_masses at_mm must be within \[0, 100\], got 100.000000001$"):
+        contikin.Robot(past, backbone=tdcr.backbone_description)
+    past[0]["point_masses"] = [{"at_mm": 10.0 * i, "mass_g": 1.0} for i in range(9)]
+    with pytest.raises(ValueError, match="invalid length 9, expected a list of at most 8"):
+        contikin.Robot(past, backbone=tdcr.backbone_description)
+    board = contikin.Board.simulated()
+    with pytest.raises(ValueError, match=r"channel 0: 180.0000001 deg is outside the calibrated range \[0, 180\] deg"):
+        board.set_angles([180.0000001] + [90.0] * 5)
+
+
+def test_rule7_booleans_are_not_numbers():
+    with pytest.raises(TypeError, match="got booleans"):
+        contikin.Robot.tdcr_modeling().statics(tensions_n=[True, 0, 0, 0, 0, 0])
+    segments = contikin.Robot.paper().segments
+    segments[1]["length_mm"] = True
+    with pytest.raises(TypeError, match=r"segments\[1\].length_mm: expected a number, got True"):
+        contikin.Robot(segments)
+    with pytest.raises(TypeError, match=r"backbone.radius_mm: expected a number, got False"):
+        contikin.Robot(contikin.Robot.paper().segments, backbone={"youngs_modulus_mpa": 6e4, "poisson_ratio": 0.3, "radius_mm": False})
+
+
+def test_rule7_one_fit_group_may_be_a_string():
+    robot = contikin.Robot.paper()
+    q = np.array([[1.0 + 0.3 * k, 0.4, 2.0 - 0.2 * k, 0.9] for k in range(10)])
+    one = contikin.calibrate(robot, robot.servo_angles(q), robot.position(q), fit="servo_offset_deg")
+    listed = contikin.calibrate(robot, robot.servo_angles(q), robot.position(q), fit=["servo_offset_deg"])
+    assert list(one.values) == ["servo_offset_deg"] and one.converged
+    np.testing.assert_array_equal(one.values["servo_offset_deg"], listed.values["servo_offset_deg"])
+    with pytest.raises(TypeError, match="fit: expected a list of parameter group names"):
+        contikin.calibrate(robot, robot.servo_angles(q), robot.position(q), fit=3)

@@ -52,6 +52,20 @@ impl<'a, 'py> FromPyObject<'a, 'py> for RealArray<'py> {
                 "expected real numbers, got {what}"
             )));
         }
+        // A list mixing booleans with integers becomes an integer array: look at its items.
+        if kind == "i" {
+            let items = py
+                .import("numpy")?
+                .call_method1("asarray", (ob, "object"))?
+                .call_method0("ravel")?;
+            for item in items.try_iter()? {
+                if item?.is_instance_of::<pyo3::types::PyBool>() {
+                    return Err(PyTypeError::new_err(
+                        "expected real numbers, got booleans (True/False are not numbers here)",
+                    ));
+                }
+            }
+        }
         let array = array.call_method1("astype", ("float64",))?;
         Ok(Self(array.cast_into::<PyArrayDyn<f64>>()?.readonly()))
     }

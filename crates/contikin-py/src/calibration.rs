@@ -227,14 +227,14 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
 /// iteration (the GIL released between calls); Ctrl-C is checked there too. A settled fit
 /// whose RMS error (mm, inliers) is above `max_rms_mm` has status "poor-fit", not converged.
 #[pyfunction]
-#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = vec!["servo_offset_deg".to_string(), "pulley_radius_mm".to_string()], model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100, progress = None, max_rms_mm = 5.0))]
+#[pyo3(signature = (robot, servo_angles_deg, tips_mm, fit = None, model = "cc", loads = None, holdout = 0.0, loss = "soft_l1", loss_scale_mm = 1.0, max_iterations = 100, progress = None, max_rms_mm = 5.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate<'py>(
     py: Python<'py>,
     robot: &PyRobot,
     servo_angles_deg: RealArray<'py>,
     tips_mm: RealArray<'py>,
-    fit: Vec<String>,
+    fit: Option<Bound<'py, PyAny>>,
     model: &str,
     loads: Option<Bound<'py, PyDict>>,
     holdout: f64,
@@ -248,6 +248,19 @@ pub fn calibrate<'py>(
     let model = match model_loads(model, loads.as_ref())? {
         None => Model::ConstantCurvature,
         Some(loads) => Model::Statics(loads),
+    };
+    // One name alone is a list of one; none given, the servo offsets and the pulley radius.
+    let fit: Vec<String> = match fit {
+        None => vec!["servo_offset_deg".into(), "pulley_radius_mm".into()],
+        Some(fit) => match fit.extract::<String>() {
+            Ok(one) => vec![one],
+            Err(_) => fit.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "fit: expected a list of parameter group names, e.g. ['servo_offset_deg'], got {}",
+                    fit.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?,
+        },
     };
     let groups = fit
         .iter()

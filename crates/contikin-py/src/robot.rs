@@ -42,6 +42,31 @@ fn parse_name<T: core::str::FromStr<Err = Error>>(s: &str) -> PyResult<T> {
         .map_err(|e| PyValueError::new_err(format!("{e}, got '{s}'")))
 }
 
+/// Refuses a boolean anywhere in a robot description's dict (`length_mm=True` would read as
+/// 1 mm: the schema has no boolean field), naming where: a `TypeError`.
+fn no_booleans(path: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    if value.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{path}: expected a number, got {}",
+            value.repr()?
+        )));
+    }
+    if let Ok(d) = value.cast::<PyDict>() {
+        for (k, v) in d.iter() {
+            no_booleans(&format!("{path}.{k}"), &v)?;
+        }
+    } else if let Ok(l) = value.cast::<PyList>() {
+        for (i, v) in l.iter().enumerate() {
+            no_booleans(&format!("{path}[{i}]"), &v)?;
+        }
+    } else if let Ok(t) = value.cast::<pyo3::types::PyTuple>() {
+        for (i, v) in t.iter().enumerate() {
+            no_booleans(&format!("{path}[{i}]"), &v)?;
+        }
+    }
+    Ok(())
+}
+
 /// One segment of the `Robot(...)` keyword form, read through the same serde schema as the
 /// robot files (unknown keys name the nearest known one). The shorthand `hole_angles_rad`
 /// (a list of angles, every tendon on `actuator`) stands for the schema's `tendons` list.
@@ -56,6 +81,7 @@ fn segment_from_dict(
             servo_link::text::did_you_mean(&e.to_string())
         ))
     };
+    no_booleans(&format!("segments[{index}]"), d.as_any())?;
     let d = d.copy()?;
     if let Some(holes) = d.get_item("hole_angles_rad")? {
         if d.contains("tendons")? {
@@ -162,6 +188,9 @@ impl PyRobot {
                 max: MAX_SEGMENTS,
             };
             return Err(value_error("segments", e));
+        }
+        if let Some(b) = backbone {
+            no_booleans("backbone", b.as_any())?;
         }
         let backbone = backbone
             .map(|b| {

@@ -1,6 +1,6 @@
 //! The crate's one error type.
 
-use crate::text::G;
+use crate::text::{G, Outside};
 
 /// Everything that can go wrong in contikin, with the offending value and the allowed range.
 ///
@@ -11,7 +11,7 @@ use crate::text::G;
 pub enum Error {
     /// A robot parameter (a length in mm, a servo speed in deg/s) outside
     /// [[`MIN_PARAMETER`](crate::MIN_PARAMETER), [`MAX_COORDINATE_MM`](crate::MAX_COORDINATE_MM)].
-    #[error("segment {segment}: {field} must be finite, within [{}, {}], got {}", G(crate::MIN_PARAMETER), G(crate::MAX_COORDINATE_MM), G(*.value))]
+    #[error("{}: {field} must be finite, within [{}, {}], got {}", Segment(*.segment), G(crate::MIN_PARAMETER), G(crate::MAX_COORDINATE_MM), G(*.value))]
     NotPositive {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -21,15 +21,30 @@ pub enum Error {
         value: f64,
     },
     /// A backbone description that gives no stiffness, or an incomplete or mixed one.
-    #[error("segment {segment}: backbone: {reason}")]
+    #[error("{}: {reason}", BackboneOf(*.segment))]
     Backbone {
-        /// Index of the segment (0 = base).
+        /// Index of the segment (0 = base; [`ROBOT_WIDE`] for the robot-wide backbone).
         segment: usize,
         /// What is missing or wrong.
         reason: &'static str,
     },
+    /// A robot parameter outside its range (a mass below 0, a point mass beyond its segment,
+    /// a stiffness of 0).
+    #[error("{}: {field} must be {}, got {}", Segment(*.segment), Range(*.min, *.max), Outside(*.value, *.min, *.max))]
+    OutOfRange {
+        /// Index of the segment (0 = base; [`ROBOT_WIDE`] for the robot-wide backbone).
+        segment: usize,
+        /// Name of the field, e.g. `"mass_g"`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed (`f64::MIN_POSITIVE`: above 0).
+        min: f64,
+        /// Largest allowed.
+        max: f64,
+    },
     /// A robot parameter that must be finite is NaN or infinite.
-    #[error("segment {segment}: {field} must be finite, got {}", G(*.value))]
+    #[error("{}: {field} must be finite, got {}", Segment(*.segment), G(*.value))]
     NotFinite {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -40,7 +55,7 @@ pub enum Error {
     },
     /// A segment has fewer than 3 tendons (it could not bend in every direction) or more than
     /// [`MAX_TENDONS_PER_SEGMENT`](crate::MAX_TENDONS_PER_SEGMENT).
-    #[error("segment {segment}: {count} tendons given, allowed 3..={max}")]
+    #[error("{}: {count} tendons given, allowed 3..={max}", Segment(*.segment))]
     TendonCount {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -51,13 +66,13 @@ pub enum Error {
     },
     /// Two tendon holes of one segment are at the same angle, or all holes lie within a half
     /// circle, so the tendons cannot determine every bending direction.
-    #[error("segment {segment}: tendon hole angles do not span every bending direction")]
+    #[error("{}: tendon hole angles do not span every bending direction", Segment(*.segment))]
     DegenerateHoles {
         /// Index of the segment (0 = base).
         segment: usize,
     },
     /// The bend limit θmax is outside (0, π] rad.
-    #[error("segment {segment}: bend_limit_rad must be in (0, pi], got {}", G(*.theta_max))]
+    #[error("{}: bend_limit_rad must be in (0, pi], got {}", Segment(*.segment), G(*.theta_max))]
     BendLimit {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -81,7 +96,7 @@ pub enum Error {
         neutral_deg: f64,
     },
     /// A configuration bends a segment past its bend limit, or has a negative or non-finite θ.
-    #[error("segment {segment}: theta {} rad is outside [0, {}] rad", G(*.theta), G(*.max))]
+    #[error("{}: theta {} rad is outside [0, {}] rad", Segment(*.segment), G(*.theta), G(*.max))]
     OutOfLimits {
         /// Index of the segment (0 = base).
         segment: usize,
@@ -91,7 +106,7 @@ pub enum Error {
         max: f64,
     },
     /// A servo angle computed for a configuration falls outside the servo's range.
-    #[error("tendon {tendon}: servo angle {} deg is outside [{}, {}] deg", G(*.angle_deg), G(*.min_deg), G(*.max_deg))]
+    #[error("tendon {tendon}: servo angle {} deg is outside [{}, {}] deg", Outside(*.angle_deg, *.min_deg, *.max_deg), G(*.min_deg), G(*.max_deg))]
     ServoOutOfRange {
         /// Index of the tendon in robot order (segment by segment).
         tendon: usize,
@@ -168,7 +183,7 @@ pub enum Error {
         value: f64,
     },
     /// A solver option outside its allowed range.
-    #[error("{name} must be finite and within [{}, {}], got {}", G(*.min), G(*.max), G(*.value))]
+    #[error("{name} must be finite and within [{}, {}], got {}", G(*.min), G(*.max), Outside(*.value, *.min, *.max))]
     BadOption {
         /// The option's name, e.g. `"tolerance_mm"`.
         name: &'static str,
@@ -249,6 +264,49 @@ pub enum Error {
         /// Number in the description.
         found: usize,
     },
+}
+
+/// The segment index that stands for the robot-wide `[backbone]` in an error.
+pub const ROBOT_WIDE: usize = usize::MAX;
+
+/// "segment 2", or "robot-wide [backbone]" for [`ROBOT_WIDE`].
+struct Segment(usize);
+
+impl core::fmt::Display for Segment {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.0 {
+            ROBOT_WIDE => f.write_str("robot-wide [backbone]"),
+            i => write!(f, "segment {i}"),
+        }
+    }
+}
+
+/// "segment 2: backbone", or "robot-wide [backbone]" for [`ROBOT_WIDE`].
+struct BackboneOf(usize);
+
+impl core::fmt::Display for BackboneOf {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.0 {
+            ROBOT_WIDE => f.write_str("robot-wide [backbone]"),
+            i => write!(f, "segment {i}: backbone"),
+        }
+    }
+}
+
+/// "`min`..`max`" as a rule: "> 0" for (`f64::MIN_POSITIVE`, ∞), "≥ min" up to ∞, else
+/// "within [min, max]".
+struct Range(f64, f64);
+
+impl core::fmt::Display for Range {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Range(min, max) if min == f64::MIN_POSITIVE && max == f64::INFINITY => {
+                f.write_str("finite and > 0")
+            }
+            Range(min, max) if max == f64::INFINITY => write!(f, "finite and >= {}", G(min)),
+            Range(min, max) => write!(f, "within [{}, {}]", G(min), G(max)),
+        }
+    }
 }
 
 /// `'a', 'b' or 'c'`.

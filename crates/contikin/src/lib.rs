@@ -42,7 +42,7 @@ pub use control::{
 };
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
-pub use error::Error;
+pub use error::{Error, ROBOT_WIDE};
 pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use model::{ConstantCurvature, LoadAware, LoadAwareWarm, Model, OutOfReach, TipModel};
@@ -63,7 +63,7 @@ pub use statics::{
     WarmStart,
 };
 pub use tendons::TendonFit;
-pub use text::G;
+pub use text::{G, Outside};
 #[cfg(feature = "std")]
 pub use trajectory::TrajectorySolution;
 pub use trajectory::TrajectorySolver;

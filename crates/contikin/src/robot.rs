@@ -244,7 +244,11 @@ pub struct Segment {
     /// whose weight acts where they sit, in the statics. None when left out.
     #[cfg_attr(
         feature = "serde",
-        serde(default, skip_serializing_if = "heapless::Vec::is_empty")
+        serde(
+            default,
+            skip_serializing_if = "heapless::Vec::is_empty",
+            deserialize_with = "at_most"
+        )
     )]
     pub point_masses: heapless::Vec<PointMass, MAX_POINT_MASSES>,
     /// The segment's own backbone, when it differs from the robot's.
@@ -368,38 +372,24 @@ impl Segment {
                 });
             }
         }
-        for (field, value) in [
-            ("mass_g (finite and >= 0)", self.mass_g),
-            ("end_mass_g (finite and >= 0)", self.end_mass_g),
-        ] {
-            if !(value.is_finite() && (0.0..=crate::MAX_COORDINATE_MM).contains(&value)) {
-                return Err(Error::NotFinite {
+        let most_g = crate::MAX_COORDINATE_MM;
+        let mut ranges =
+            heapless::Vec::<(&'static str, f64, f64, f64), { 2 + 2 * MAX_POINT_MASSES }>::new();
+        let _ = ranges.push(("mass_g", self.mass_g, 0.0, most_g));
+        let _ = ranges.push(("end_mass_g", self.end_mass_g, 0.0, most_g));
+        for p in &self.point_masses {
+            let _ = ranges.push(("point_masses mass_g", p.mass_g, 0.0, most_g));
+            let _ = ranges.push(("point_masses at_mm", p.at_mm, 0.0, self.length_mm));
+        }
+        for (field, value, min, max) in ranges {
+            if !(value >= min && value <= max) {
+                return Err(Error::OutOfRange {
                     segment: index,
                     field,
                     value,
+                    min,
+                    max,
                 });
-            }
-        }
-        for p in &self.point_masses {
-            for (field, value, ok) in [
-                (
-                    "point_masses mass_g (finite and >= 0)",
-                    p.mass_g,
-                    (0.0..=crate::MAX_COORDINATE_MM).contains(&p.mass_g),
-                ),
-                (
-                    "point_masses at_mm (within the segment's length)",
-                    p.at_mm,
-                    (0.0..=self.length_mm).contains(&p.at_mm),
-                ),
-            ] {
-                if !ok {
-                    return Err(Error::NotFinite {
-                        segment: index,
-                        field,
-                        value,
-                    });
-                }
             }
         }
         if let Some(b) = &self.backbone {
@@ -575,10 +565,8 @@ impl<const N: usize> Robot<N> {
     /// # Ok::<(), contikin::Error>(())
     /// ```
     pub fn with_backbone(mut self, backbone: BackboneDescription) -> Result<Self, Error> {
-        for (i, s) in self.segments.iter().enumerate() {
-            if s.backbone.is_none() {
-                backbone.stiffness(i)?;
-            }
+        if self.segments.iter().any(|s| s.backbone.is_none()) {
+            backbone.stiffness(crate::error::ROBOT_WIDE)?;
         }
         self.backbone = Some(backbone);
         Ok(self)
@@ -741,6 +729,43 @@ fn segments_in_range<'de, D: serde::Deserializer<'de>>(
         }
     }
     deserializer.deserialize_seq(Segments)
+}
+
+/// Reads a list of at most `CAP` entries (point masses of a segment), refusing a longer one
+/// with its length and the limit (serde's own message for a full `heapless::Vec` says only
+/// "expected a sequence").
+#[cfg(feature = "serde")]
+fn at_most<'de, D: serde::Deserializer<'de>, T: serde::Deserialize<'de>, const CAP: usize>(
+    deserializer: D,
+) -> Result<heapless::Vec<T, CAP>, D::Error> {
+    struct Entries<T, const CAP: usize>(core::marker::PhantomData<T>);
+    impl<'de, T: serde::Deserialize<'de>, const CAP: usize> serde::de::Visitor<'de>
+        for Entries<T, CAP>
+    {
+        type Value = heapless::Vec<T, CAP>;
+
+        fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            write!(f, "a list of at most {CAP}")
+        }
+
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(
+            self,
+            mut seq: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = heapless::Vec::new();
+            while let Some(entry) = seq.next_element::<T>()? {
+                if out.push(entry).is_err() {
+                    let mut found = CAP + 1;
+                    while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                        found += 1;
+                    }
+                    return Err(serde::de::Error::invalid_length(found, &self));
+                }
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_seq(Entries::<T, CAP>(core::marker::PhantomData))
 }
 
 impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {

@@ -66,3 +66,32 @@ mod tests {
         }
     }
 }
+
+/// A value outside [min, max] for a message: in `%g` style ([`G`]), unless that would round it
+/// onto a bound ("180 is outside [0, 180]" for 180.0000001): then with every digit.
+///
+/// # Examples
+/// ```
+/// use contikin::Outside;
+/// assert_eq!(Outside(180.0000001, 0.0, 180.0).to_string(), "180.0000001");
+/// assert_eq!(Outside(250.123456789, 0.0, 180.0).to_string(), "250.123");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outside(pub f64, pub f64, pub f64);
+
+impl fmt::Display for Outside {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Outside(value, min, max) = *self;
+        let shown = |x: f64| {
+            let mut s = heapless::String::<48>::new();
+            let _ = write!(s, "{}", G(x));
+            s
+        };
+        let text = shown(value);
+        if (value != min && text == shown(min)) || (value != max && text == shown(max)) {
+            write!(f, "{value}")
+        } else {
+            f.write_str(&text)
+        }
+    }
+}

@@ -9,7 +9,7 @@ pub enum Error {
     /// An angle outside a channel's calibrated range: refused, nothing was sent.
     #[error(
         "channel {channel}: {} deg is outside the calibrated range [{}, {}] deg",
-        G(*.angle_deg),
+        contikin::Outside(*.angle_deg, *.min_deg, *.max_deg),
         G(*.min_deg),
         G(*.max_deg)
     )]

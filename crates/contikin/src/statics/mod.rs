@@ -107,7 +107,8 @@ impl Stiffness {
         })
     }
 
-    /// Checks that every value is finite and > 0; `segment` names the segment in the error.
+    /// Checks that every value is finite and > 0; `segment` names the segment in the error
+    /// ([`ROBOT_WIDE`](crate::ROBOT_WIDE): the robot-wide backbone).
     pub fn validate(&self, segment: usize) -> Result<(), Error> {
         for (field, value) in [
             ("bending_stiffness_nmm2", self.bending_nmm2),
@@ -116,10 +117,12 @@ impl Stiffness {
             ("shear_stiffness_n", self.shear_n),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(Error::NotFinite {
+                return Err(Error::OutOfRange {
                     segment,
                     field,
                     value,
+                    min: f64::MIN_POSITIVE,
+                    max: f64::INFINITY,
                 });
             }
         }

@@ -126,11 +126,13 @@ impl<const N: usize> Rod<N> {
             .enumerate()
         {
             b.stiffness.validate(i)?;
-            if !(b.mass_g.is_finite() && b.mass_g >= 0.0) {
-                return Err(Error::NotFinite {
+            if !(b.mass_g >= 0.0 && b.mass_g <= crate::MAX_COORDINATE_MM) {
+                return Err(Error::OutOfRange {
                     segment: i,
-                    field: "mass_g (finite and >= 0)",
+                    field: "mass_g",
                     value: b.mass_g,
+                    min: 0.0,
+                    max: crate::MAX_COORDINATE_MM,
                 });
             }
             let Stiffness {
