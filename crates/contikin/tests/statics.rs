@@ -107,6 +107,50 @@ fn one_tendon_bends_one_segment_into_an_arc_of_curvature_tau_r_over_ei() {
     }
 }
 
+/// Symmetry at the edge: one tendon at 40 N curls a 100 mm segment 10.9 rad (past its bend
+/// limit, 1.7 turns). The answer is on the closed-form arc with its holes as given and with
+/// every hole turned 1e-9 rad, and both agree (before, one said converged 0.98 mm off the arc
+/// and the other stalled; then both stalled on a coarse Jacobian).
+#[test]
+fn a_segment_curled_past_a_turn_is_the_arc_whatever_its_hole_angles() {
+    let k = niti();
+    let tau = 40.0;
+    let expected = arc_tip(100.0, tau * 8.0 / k.bending_nmm2, 1.0 - tau / k.axial_n);
+    let mut tips = Vec::new();
+    for turn in [0.0, 1e-9] {
+        let holes = [90.0 * DEG + turn, 210.0 * DEG + turn, 330.0 * DEG + turn];
+        let s = Segment::new(100.0, 8.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
+        let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
+        let backbone = Backbone {
+            stiffness: niti(),
+            mass_g: 0.0,
+        };
+        let rod = Rod::new(&robot, [backbone]).unwrap();
+        let r = rod
+            .solve(
+                &[tau, 0.0, 0.0],
+                &Loads::default(),
+                None,
+                &StaticsOptions::default(),
+            )
+            .unwrap();
+        assert!(
+            r.converged(),
+            "turned {turn}: {:?} after {}",
+            r.status,
+            r.iterations
+        );
+        let error = (r.tip_mm - expected).norm();
+        assert!(
+            error < 1e-3,
+            "turned {turn}: {:?} vs {expected:?}, {error:e} mm",
+            r.tip_mm
+        );
+        tips.push(r.tip_mm);
+    }
+    assert!((tips[0] - tips[1]).norm() < 1e-6, "{tips:?}");
+}
+
 #[test]
 fn small_tip_force_deflects_a_cantilever_by_f_l3_over_3ei() {
     let (_, rod) = one_segment(200.0, 8.0, 0.0);

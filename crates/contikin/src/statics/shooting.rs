@@ -494,10 +494,17 @@ impl<const N: usize> Rod<N> {
         }
         // An answer integrated too coarsely for how far its frame turns: solved again with
         // finer steps from where it is (a couple of iterations), or honestly not converged.
+        // A failed one is judged by its Jacobian's coarser integration (a quarter of the
+        // steps), whose differences steer the iteration.
+        let steps = options.steps_per_segment.max(1);
         let turn = result.payload.max_turn_rad;
-        if turn > REFINE_ABOVE_RAD && options.steps_per_segment < MOST_STEPS {
-            let factor = if turn.is_finite() {
-                (libm::ceil(turn / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
+        let judged = match result.status {
+            StaticsStatus::Converged => turn,
+            _ => turn * steps as f64 / jacobian_steps(steps) as f64,
+        };
+        if judged > REFINE_ABOVE_RAD && options.steps_per_segment < MOST_STEPS {
+            let factor = if judged.is_finite() {
+                (libm::ceil(judged / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
             } else {
                 MOST_REFINEMENT
             };
