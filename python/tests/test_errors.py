@@ -58,7 +58,7 @@ def test_bad_options(robot):
         robot.backbone([0, 0, 0, 0], points_per_segment=0)
     with pytest.raises(ValueError, match="n: must be at least 1"):
         contikin.line([0, 0, 0], [1, 1, 1], 0)
-    with pytest.raises(ValueError, match=r"radius_mm: must be finite and > 0 \(mm\)"):
+    with pytest.raises(ValueError, match=r"circle radius_mm: must be > 0 and at most 1e9 mm, got -1"):
         contikin.circle([0, 0, 0], -1.0, 5)
     with pytest.raises(ValueError, match="circle normal: must have a length of at least 1e-12"):
         contikin.circle([0, 0, 0], 1.0, 5, normal=[0, 0, 0])

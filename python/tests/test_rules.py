@@ -374,3 +374,11 @@ def test_rule7_one_fit_group_may_be_a_string():
     np.testing.assert_array_equal(one.values["servo_offset_deg"], listed.values["servo_offset_deg"])
     with pytest.raises(TypeError, match="fit: expected a list of parameter group names"):
         contikin.calibrate(robot, robot.servo_angles(q), robot.position(q), fit=3)
+
+
+def test_rule7_the_simulated_boards_acceleration_limit_is_checked_by_the_core():
+    truth = contikin.Robot(contikin.Robot.paper().segments, backbone=contikin.assumed_paper_spring())
+    for bad in (0.0, float("nan"), -5.0):
+        # The Maestro reads 0 as no limit: refused, not lifted.
+        with pytest.raises(ValueError, match=r"acceleration_deg_per_s2 must be finite and > 0 \(deg/s\^2\)"):
+            contikin.SimulatedRobot(truth, acceleration_deg_per_s2=bad)

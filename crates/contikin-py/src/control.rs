@@ -129,14 +129,6 @@ impl PySimulatedRobot {
                 ));
             }
         };
-        if let Some(a) = acceleration_deg_per_s2
-            && !(a.is_finite() && a > 0.0)
-        {
-            return Err(value_error(
-                "acceleration_deg_per_s2",
-                format!("must be finite and > 0 (deg/s^2), got {a}"),
-            ));
-        }
         let offset = vector("sensor_offset_mm", sensor_offset_mm.as_ref())?;
         let options = PlantOptions {
             loads: Loads {

@@ -66,17 +66,9 @@ pub fn circle<'py>(
         Some(n) => point("normal", &n)?,
         None => Vector3::z(),
     };
-    if !(radius.is_finite() && radius > 0.0) {
-        return Err(value_error(
-            "radius_mm",
-            format!(
-                "must be finite and > 0 (mm), got {}",
-                servo_link::text::G(radius)
-            ),
-        ));
-    }
+    // The core checks the radius and the normal, naming them.
     let points = contikin::circle(center, radius, normal, count(n)?)
-        .map_err(|e| value_error("circle", e))?;
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     Ok(to_array(py, points))
 }
 

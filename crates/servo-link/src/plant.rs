@@ -206,6 +206,14 @@ impl<const N: usize> SimulatedRobot<N> {
                 )));
             }
         }
+        if let Some(a) = options.acceleration_deg_per_s2
+            && !(a.is_finite() && a > 0.0)
+        {
+            // The Maestro reads 0 as "no limit": a NaN or 0 here would lift it silently.
+            return Err(PlantError::Setting(format!(
+                "acceleration_deg_per_s2 must be finite and > 0 (deg/s^2), got {a}"
+            )));
+        }
         let rod = Rod::from_robot(&truth)?;
         let n = truth.n_tendons();
         let map = ChannelMap::load(None, n)?;
