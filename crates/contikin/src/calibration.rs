@@ -387,6 +387,8 @@ struct Samples<'a> {
 struct SampleFailure {
     row: Option<usize>,
     reason: &'static str,
+    /// The model's own error for that row, when it names more (a servo out of its range).
+    cause: Option<Error>,
 }
 
 impl Samples<'_> {
@@ -406,6 +408,7 @@ impl Samples<'_> {
             apply::<N>(nominal, layout, x).map_err(|_| SampleFailure {
                 row: None,
                 reason: "the parameters make no valid robot (a length, radius or stiffness out of its range)",
+                cause: None,
             })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
         let tip = |&row: &usize| {
@@ -420,6 +423,7 @@ impl Samples<'_> {
                         }
                         _ => "the model has no tip for its servo angles",
                     },
+                    cause: matches!(e, Error::ServoOutOfRange { .. }).then_some(e),
                 })?;
             Ok(tip)
         };
@@ -441,6 +445,7 @@ impl Samples<'_> {
                     Err(SampleFailure {
                         row: Some(row),
                         reason: "its model tip is not finite",
+                        cause: None,
                     })
                 }
             })
@@ -764,12 +769,27 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
                 &self.options.model,
                 &self.warm,
             )
-            .map_err(|f| match f.row {
-                Some(row) => Error::CalibrationSample {
+            .map_err(|f| match (f.row, f.cause) {
+                (
+                    Some(row),
+                    Some(Error::ServoOutOfRange {
+                        tendon,
+                        angle_deg,
+                        min_deg,
+                        max_deg,
+                    }),
+                ) => Error::CalibrationServo {
+                    row,
+                    tendon,
+                    angle_deg,
+                    min_deg,
+                    max_deg,
+                },
+                (Some(row), _) => Error::CalibrationSample {
                     row,
                     reason: f.reason,
                 },
-                None => Error::Calibration { reason: f.reason },
+                (None, _) => Error::Calibration { reason: f.reason },
             })
     }
 

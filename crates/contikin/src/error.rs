@@ -237,6 +237,20 @@ pub enum Error {
         /// Why it has no tip.
         reason: &'static str,
     },
+    /// Calibration: a sample's servo angle is outside its actuator's range.
+    #[error("calibration: sample row {row} (0 = first data row): tendon {tendon}'s servo angle {} deg is outside [{}, {}] deg", Outside(*.angle_deg, *.min_deg, *.max_deg), G(*.min_deg), G(*.max_deg))]
+    CalibrationServo {
+        /// The row.
+        row: usize,
+        /// The tendon (robot order), whose servo it is.
+        tendon: usize,
+        /// The angle (deg).
+        angle_deg: f64,
+        /// Lower end of the range (deg).
+        min_deg: f64,
+        /// Upper end of the range (deg).
+        max_deg: f64,
+    },
     /// Calibration: the model has no tip for some sample when a parameter moves by its
     /// finite-difference step, either way, so the fit has no derivative for it.
     #[error(

@@ -285,8 +285,9 @@ const MAX_PREDICTED_RESIDUAL: f64 = 1e-3;
 /// Its tip is the full statics (12 steps per segment). Its Jacobian is through the taut
 /// tendons' compliance at the equilibrium ([`Rod::linearize`]), on a 3-step integration by
 /// forward differences, moved along by the tendons' linear response ([`Rod::relinearize`], no
-/// solve) while that point's equilibrium error stays below 1e-3 of the load scale. Its open
-/// loop is the inverse statics, warm-started along the path.
+/// solve) while that point's equilibrium error stays below 1e-3 of the load scale and no
+/// tendon changes between slack and taut (then solved again). Its open loop is the inverse
+/// statics, warm-started along the path.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LoadAware {
     /// The loads besides the tendons.

@@ -189,6 +189,17 @@ fn too_few_samples_bad_rows_and_bad_options_are_errors_or_counted() {
     );
     let e = calibrate(&robot, &angles[..12], &tips, &options).unwrap_err();
     assert!(e.to_string().contains("expected 18"), "{e}");
+    // A sample's angle beyond its servo's range names the row, the tendon and the angle.
+    let mut beyond: Vec<f64> = (0..10)
+        .flat_map(|k| (0..6).map(move |i| 80.0 + f64::from(k) + 2.0 * f64::from(i)))
+        .collect();
+    beyond[3 * 6 + 2] = 181.0;
+    let tips_10 = vec![Vector3::new(0.0, 0.0, 310.0); 10];
+    let e = calibrate(&robot, &beyond, &tips_10, &CalibrationOptions::default()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "calibration: sample row 3 (0 = first data row): tendon 2's servo angle 181 deg is outside [0, 180] deg"
+    );
     let twice = CalibrationOptions {
         groups: vec![Group::LengthMm, Group::LengthMm],
         ..CalibrationOptions::default()
