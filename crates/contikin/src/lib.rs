@@ -43,7 +43,10 @@ pub use control::{
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
 pub use error::{Error, ROBOT_WIDE};
-pub use ik::{IkOptions, IkResult, IkStatus, PaperOptions, Solver, TOLERANCE_BAND_PER_REACH};
+pub use ik::{
+    IkOptions, IkResult, IkSolver, IkStatus, PaperIk, PaperOptions, RobustIk, Solver,
+    TOLERANCE_BAND_PER_REACH,
+};
 pub use kinematics::{BendingVectors, DiskFrames, Jacobian};
 pub use model::{ConstantCurvature, LoadAware, LoadAwareWarm, Model, OutOfReach, TipModel};
 #[cfg(feature = "std")]

@@ -210,3 +210,75 @@ mod round_trip {
         }
     }
 }
+
+/// The solvers as objects: options checked when built (a tolerance past the band, no
+/// iterations), the same answers as the methods they wrap, and the trajectory walker from them.
+#[test]
+fn solver_objects_check_their_options_once_and_solve_as_the_methods_do() {
+    use contikin::{IkSolver, PaperIk, RobustIk, Solver};
+    let robot = Robot::paper();
+    let target = Vector3::new(100.0, -100.0, 230.0);
+    let robust = RobustIk::new(&robot, IkOptions::default()).unwrap();
+    assert_eq!(
+        robust.solve(&robot, &target, None),
+        robot.solve(&target, None, &IkOptions::default())
+    );
+    let q0 = Config::<2>::from_flat(&[5.8, 0.3, 5.8, 1.4]).unwrap();
+    let paper = PaperIk::new(&robot, PaperOptions::default()).unwrap();
+    let by_object = paper.solve(&robot, &target, Some(&q0));
+    assert!(by_object.converged());
+    assert_eq!(
+        by_object,
+        robot.solve_paper(&target, &q0, &PaperOptions::default())
+    );
+    for (o, name) in [
+        (
+            IkOptions {
+                tolerance_mm: 10.0,
+                ..IkOptions::default()
+            },
+            "tolerance_mm",
+        ),
+        (
+            IkOptions {
+                max_iterations: 0,
+                ..IkOptions::default()
+            },
+            "max_iterations",
+        ),
+        (
+            IkOptions {
+                damping: f64::NAN,
+                ..IkOptions::default()
+            },
+            "damping",
+        ),
+    ] {
+        let e = RobustIk::new(&robot, o).unwrap_err();
+        assert!(e.to_string().starts_with(name), "{e}");
+        let by_check = Solver::Robust(o).check(&robot).unwrap_err();
+        assert_eq!(by_check.to_string(), e.to_string());
+    }
+    let e = PaperIk::new(
+        &robot,
+        PaperOptions {
+            tolerance_mm: 0.0,
+            ..PaperOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().starts_with("tolerance_mm"), "{e}");
+    // The walker from the object solves the path as the one built from its options.
+    let line: Vec<_> = contikin::line(
+        Vector3::new(201.0, 139.0, 104.0),
+        Vector3::new(228.0, -68.0, 104.0),
+        50,
+    )
+    .unwrap()
+    .collect();
+    let mut from_object = robust.trajectory(&robot, None);
+    let mut from_options = contikin::TrajectorySolver::new(&robot, None, Solver::default());
+    for p in &line {
+        assert_eq!(from_object.step(p), from_options.step(p));
+    }
+}

@@ -5,14 +5,18 @@
 //! - [`paper`]: the paper's Newton–Raphson with the Moore–Penrose pseudoinverse (eq. 12),
 //!   faithful ([`Robot::solve_paper`]).
 //! - [`linalg`]: the small 3 × 3 linear algebra both use.
-//!
-//! Every solver is a method of [`Robot`] taking its options struct, so each is reached the
-//! same way: `robot.solve(&target, q0, &IkOptions)`, `robot.solve_paper(&target, &q0,
-//! &PaperOptions)`; paths go through [`TrajectorySolver`](crate::TrajectorySolver).
+//! - [`solver`]: each as an object built once from its options, which are checked then
+//!   ([`RobustIk`], [`PaperIk`], behind [`IkSolver`]): the way in. The methods of [`Robot`]
+//!   (`robot.solve(&target, q0, &IkOptions)`, `robot.solve_paper(..)`) stay as conveniences
+//!   that trust their options; paths go through [`TrajectorySolver`](crate::TrajectorySolver)
+//!   ([`IkSolver::trajectory`]).
 
 mod linalg;
 mod paper;
 mod robust;
+mod solver;
+
+pub use solver::{IkSolver, PaperIk, RobustIk};
 
 use nalgebra::Vector3;
 
