@@ -19,7 +19,12 @@ fn niti() -> Stiffness {
 
 /// One segment of `length` mm with three tendons at `radius` mm, holes at 90°, 210°, 330°.
 fn one_segment(length: f64, radius: f64, mass_g: f64) -> (Robot<1>, Rod<1>) {
-    let holes = [90.0 * DEG, 210.0 * DEG, 330.0 * DEG];
+    one_segment_turned(length, radius, mass_g, 0.0)
+}
+
+/// [`one_segment`] with every hole turned by `turn` (rad).
+fn one_segment_turned(length: f64, radius: f64, mass_g: f64, turn: f64) -> (Robot<1>, Rod<1>) {
+    let holes = [90.0 * DEG + turn, 210.0 * DEG + turn, 330.0 * DEG + turn];
     let s = Segment::new(
         length,
         radius,
@@ -118,14 +123,7 @@ fn a_segment_curled_past_a_turn_is_the_arc_whatever_its_hole_angles() {
     let expected = arc_tip(100.0, tau * 8.0 / k.bending_nmm2, 1.0 - tau / k.axial_n);
     let mut tips = Vec::new();
     for turn in [0.0, 1e-9] {
-        let holes = [90.0 * DEG + turn, 210.0 * DEG + turn, 330.0 * DEG + turn];
-        let s = Segment::new(100.0, 8.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
-        let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
-        let backbone = Backbone {
-            stiffness: niti(),
-            mass_g: 0.0,
-        };
-        let rod = Rod::new(&robot, [backbone]).unwrap();
+        let (_, rod) = one_segment_turned(100.0, 8.0, 0.0, turn);
         let r = rod
             .solve(
                 &[tau, 0.0, 0.0],
