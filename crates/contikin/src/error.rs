@@ -295,20 +295,21 @@ impl core::fmt::Display for Segment {
     }
 }
 
-/// "segment 2: backbone", or "robot-wide [backbone]" for [`ROBOT_WIDE`].
+/// "segment 2: backbone", or "robot-wide [backbone]" for [`ROBOT_WIDE`] (which [`Segment`]
+/// already says).
 struct BackboneOf(usize);
 
 impl core::fmt::Display for BackboneOf {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self.0 {
-            ROBOT_WIDE => f.write_str("robot-wide [backbone]"),
-            i => write!(f, "segment {i}: backbone"),
+            ROBOT_WIDE => write!(f, "{}", Segment(ROBOT_WIDE)),
+            i => write!(f, "{}: backbone", Segment(i)),
         }
     }
 }
 
-/// "`min`..`max`" as a rule: "> 0" for (`f64::MIN_POSITIVE`, ∞), "≥ min" up to ∞, else
-/// "within [min, max]".
+/// `min`..`max` as a rule: "finite and > 0" for (`f64::MIN_POSITIVE`, ∞), else "within
+/// [min, max]".
 struct Range(f64, f64);
 
 impl core::fmt::Display for Range {
@@ -317,7 +318,6 @@ impl core::fmt::Display for Range {
             Range(min, max) if min == f64::MIN_POSITIVE && max == f64::INFINITY => {
                 f.write_str("finite and > 0")
             }
-            Range(min, max) if max == f64::INFINITY => write!(f, "finite and >= {}", G(min)),
             Range(min, max) => write!(f, "within [{}, {}]", G(min), G(max)),
         }
     }
