@@ -69,7 +69,7 @@ pub use tendons::TendonFit;
 pub use text::{G, Outside};
 #[cfg(feature = "std")]
 pub use trajectory::TrajectorySolution;
-pub use trajectory::TrajectorySolver;
+pub use trajectory::{TrajectorySolver, Walk};
 
 /// The nalgebra this crate is built on, so that users get the same version.
 pub use nalgebra;

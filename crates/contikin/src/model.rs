@@ -240,7 +240,7 @@ impl<const N: usize> TipModel<N> for ConstantCurvature {
         robot: &Robot<N>,
         points_mm: &[Vector3<f64>],
     ) -> Result<std::vec::Vec<TendonValues>, OutOfReach> {
-        let mut solver = crate::TrajectorySolver::new(robot, None, Default::default());
+        let mut solver = crate::TrajectorySolver::new(robot, None, crate::Solver::default());
         let mut plan = std::vec::Vec::with_capacity(points_mm.len());
         for (index, p) in points_mm.iter().enumerate() {
             let ik = solver.step(p);

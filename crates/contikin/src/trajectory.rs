@@ -5,7 +5,9 @@ use nalgebra::ComplexField; // float maths (libm) without std
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use crate::kinematics::Linearization;
-use crate::{BendingVectors, Config, IkOptions, IkResult, IkStatus, Jacobian, Robot, Solver};
+use crate::{
+    BendingVectors, Config, IkOptions, IkResult, IkSolver, IkStatus, Jacobian, Robot, Solver,
+};
 
 /// `u + du`, segment by segment (rad).
 fn add<const N: usize>(u: &BendingVectors<N>, du: &BendingVectors<N>) -> BendingVectors<N> {
@@ -62,8 +64,169 @@ impl<const N: usize> History<N> {
     }
 }
 
-/// Solves targets one after another, each warm-started from the last solution (paper §4):
-/// allocation-free, for a controller loop.
+/// Where a walk along a path stands: the warm start the next point is solved from. Every
+/// solver steps from the last good configuration; the robust solver also keeps its
+/// linearization there, a frozen chord Jacobian and the converged points behind its
+/// prediction ([`IkSolver::step_along`](crate::IkSolver::step_along)).
+#[derive(Clone, Debug)]
+pub struct Walk<const N: usize> {
+    /// The last solution (or the start), linearized: made when the robust solver needs it.
+    at: Option<Linearization<N>>,
+    /// The frozen Jacobian for chord steps, while it still works.
+    chord: Option<Chord<N>>,
+    /// The converged points behind the prediction; emptied by a failed point.
+    history: History<N>,
+    /// The last solution (or the start), robot convention.
+    q: Config<N>,
+}
+
+impl<const N: usize> Walk<N> {
+    /// A walk starting from `q0` (robot convention; a non-finite one is ignored) or the
+    /// straight robot.
+    pub fn new(robot: &Robot<N>, q0: Option<&Config<N>>) -> Self {
+        let q = q0.copied().filter(Config::is_finite).unwrap_or_default();
+        Self {
+            at: Some(robot.linearize(q.to_bending_vectors(robot.convention()))),
+            chord: None,
+            history: History::EMPTY,
+            q,
+        }
+    }
+
+    /// The configuration the next point starts from: the last solution, or the start.
+    pub fn last(&self) -> &Config<N> {
+        &self.q
+    }
+
+    /// Takes `result` as the next point's start if it converged (a failed point leaves the
+    /// walk where it was): how a solver without a walk of its own steps.
+    pub fn accept(&mut self, result: &IkResult<N>) {
+        if result.converged() {
+            self.q = result.q;
+            self.at = None;
+            self.chord = None;
+            self.history = History::EMPTY;
+        }
+    }
+
+    /// The robust solver's step (the [`TrajectorySolver`] docs say how).
+    pub(crate) fn step_robust(
+        &mut self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        o: &IkOptions,
+    ) -> IkResult<N> {
+        if !target.iter().all(|v| v.is_finite()) {
+            return robot.solve(target, Some(&self.q), o);
+        }
+        let at = *self
+            .at
+            .get_or_insert_with(|| robot.linearize(self.q.to_bending_vectors(robot.convention())));
+        let start = self.start(robot, target, at);
+        let (mut current, err, chord_steps) = self.chord_steps(robot, target, start, o);
+        let result = if err < o.tolerance_mm {
+            IkResult {
+                q: Config::from_bending_vectors(&current.u, robot.convention()),
+                status: IkStatus::Converged,
+                iterations: chord_steps,
+                restarts: 0,
+                residual_mm: err,
+            }
+        } else {
+            let (mut result, end) = robot.solve_from(target, current, o);
+            current = end;
+            if result.converged() {
+                self.chord = Chord::new(robot, &end);
+            }
+            result.iterations += chord_steps;
+            result
+        };
+        if result.converged() {
+            self.remember(robot, target, current, result.q);
+        } else {
+            self.history = History::EMPTY;
+        }
+        result
+    }
+
+    /// The prediction from the history, with only its tip-moving part of the change from the
+    /// newest point, if its tip is closer to `target` than the last solution's.
+    fn start(
+        &self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        at: Linearization<N>,
+    ) -> Linearization<N> {
+        let Some(mut predicted) = self.history.predict() else {
+            return at;
+        };
+        if let Some(chord) = &self.chord {
+            let newest = &self.history.points[0];
+            let change = core::array::from_fn(|i| predicted[i] - newest[i]);
+            predicted = add(newest, &chord.tip_moving_part(&change));
+        }
+        let predicted = robot.evaluate(predicted);
+        let closer = (target - predicted.tip).norm_squared() < (target - at.tip).norm_squared();
+        if closer { predicted } else { at }
+    }
+
+    /// Chord steps from `start` (at most [`MAX_CHORD_STEPS`]) until the tolerance is met or a
+    /// step fails to cut the error by [`CHORD_CONTRACTION`] (which unfreezes the Jacobian):
+    /// where they ended, the error there (mm) and how many were taken.
+    fn chord_steps(
+        &mut self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        start: Linearization<N>,
+        o: &IkOptions,
+    ) -> (Linearization<N>, f64, u32) {
+        let (mut current, mut steps) = (start, 0);
+        let mut err = (target - current.tip).norm();
+        while let Some(chord) = &self.chord {
+            if err < o.tolerance_mm || steps >= o.max_iterations.min(MAX_CHORD_STEPS) {
+                break;
+            }
+            let trial = robot.evaluate(add(&current.u, &chord.step(&(target - current.tip))));
+            let trial_err = (target - trial.tip).norm();
+            steps += 1;
+            if trial_err < CHORD_CONTRACTION * err {
+                current = trial;
+                err = trial_err;
+            } else {
+                self.chord = None;
+            }
+        }
+        (current, err, steps)
+    }
+
+    /// Makes the converged `solution` (configuration `q`) of `target` the warm start:
+    /// refreezes the chord Jacobian if the robot has moved too far from it, and adds the
+    /// chord-corrected solution to the history.
+    fn remember(
+        &mut self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        solution: Linearization<N>,
+        q: Config<N>,
+    ) {
+        let stale = self.chord.as_ref().is_some_and(|c| {
+            c.distance_squared(&solution.u) > REFREEZE_DISTANCE_RAD * REFREEZE_DISTANCE_RAD
+        });
+        if stale {
+            self.chord = Chord::new(robot, &solution);
+        }
+        self.history.push(match &self.chord {
+            Some(chord) => add(&solution.u, &chord.step(&(target - solution.tip))),
+            None => solution.u,
+        });
+        self.at = Some(solution);
+        self.q = q;
+    }
+}
+
+/// Solves targets one after another with any [`IkSolver`], each warm-started from the last
+/// solution (paper §4): allocation-free, for a controller loop. A solver steps as its
+/// [`IkSolver::step_along`] says; by default from the last good configuration.
 ///
 /// With the robust solver the start is a prediction extrapolated from the last two or three
 /// converged points (quadratic once there are three), when its tip is closer to the target
@@ -88,142 +251,31 @@ impl<const N: usize> History<N> {
 /// # Ok::<(), contikin::Error>(())
 /// ```
 #[derive(Clone, Debug)]
-pub struct TrajectorySolver<'a, const N: usize> {
+pub struct TrajectorySolver<'a, const N: usize, S: IkSolver<N> = Solver> {
     robot: &'a Robot<N>,
-    solver: Solver,
-    /// Warm start for the robust solver: the last solution (or the start), linearized.
-    at: Linearization<N>,
-    /// The frozen Jacobian for chord steps, while it still works.
-    chord: Option<Chord<N>>,
-    /// The converged points behind the prediction; emptied by a failed point.
-    history: History<N>,
-    /// Warm start for the paper solver.
-    q: Config<N>,
+    solver: S,
+    walk: Walk<N>,
 }
 
-impl<'a, const N: usize> TrajectorySolver<'a, N> {
-    /// A solver starting from `q0` (robot convention) or the straight robot.
-    pub fn new(robot: &'a Robot<N>, q0: Option<&Config<N>>, solver: Solver) -> Self {
-        let q = q0.copied().filter(Config::is_finite).unwrap_or_default();
+impl<'a, const N: usize, S: IkSolver<N>> TrajectorySolver<'a, N, S> {
+    /// A walker with `solver` starting from `q0` (robot convention) or the straight robot.
+    pub fn new(robot: &'a Robot<N>, q0: Option<&Config<N>>, solver: S) -> Self {
         Self {
             robot,
             solver,
-            at: robot.linearize(q.to_bending_vectors(robot.convention())),
-            chord: None,
-            history: History::EMPTY,
-            q,
+            walk: Walk::new(robot, q0),
         }
     }
 
     /// Solves `target` (mm) from the previous solution. A point that fails does not move the
     /// warm start, so the next point starts from the last good configuration.
     pub fn step(&mut self, target: &Vector3<f64>) -> IkResult<N> {
-        match self.solver {
-            Solver::Robust(o) => self.step_robust(target, &o),
-            Solver::Paper(o) => {
-                let result = self.robot.solve_paper(target, &self.q, &o);
-                if result.converged() {
-                    self.q = result.q;
-                }
-                result
-            }
-        }
+        self.solver.step_along(self.robot, target, &mut self.walk)
     }
 
-    fn step_robust(&mut self, target: &Vector3<f64>, o: &IkOptions) -> IkResult<N> {
-        if !target.iter().all(|v| v.is_finite()) {
-            let q = Config::from_bending_vectors(&self.at.u, self.robot.convention());
-            return self.robot.solve(target, Some(&q), o);
-        }
-        let start = self.start(target);
-        let (mut current, err, chord_steps) = self.chord_steps(target, start, o);
-        let result = if err < o.tolerance_mm {
-            IkResult {
-                q: Config::from_bending_vectors(&current.u, self.robot.convention()),
-                status: IkStatus::Converged,
-                iterations: chord_steps,
-                restarts: 0,
-                residual_mm: err,
-            }
-        } else {
-            let (mut result, end) = self.robot.solve_from(target, current, o);
-            current = end;
-            if result.converged() {
-                self.chord = Chord::new(self.robot, &end);
-            }
-            result.iterations += chord_steps;
-            result
-        };
-        if result.converged() {
-            self.remember(target, current);
-        } else {
-            self.history = History::EMPTY;
-        }
-        result
-    }
-
-    /// The prediction from the history, with only its tip-moving part of the change from the
-    /// newest point, if its tip is closer to `target` than the last solution's.
-    fn start(&self, target: &Vector3<f64>) -> Linearization<N> {
-        let Some(mut predicted) = self.history.predict() else {
-            return self.at;
-        };
-        if let Some(chord) = &self.chord {
-            let newest = &self.history.points[0];
-            let change = core::array::from_fn(|i| predicted[i] - newest[i]);
-            predicted = add(newest, &chord.tip_moving_part(&change));
-        }
-        let predicted = self.robot.evaluate(predicted);
-        let closer =
-            (target - predicted.tip).norm_squared() < (target - self.at.tip).norm_squared();
-        if closer { predicted } else { self.at }
-    }
-
-    /// Chord steps from `start` (at most [`MAX_CHORD_STEPS`]) until the tolerance is met or a
-    /// step fails to cut the error by [`CHORD_CONTRACTION`] (which unfreezes the Jacobian): where they ended, the error there
-    /// (mm) and how many were taken.
-    fn chord_steps(
-        &mut self,
-        target: &Vector3<f64>,
-        start: Linearization<N>,
-        o: &IkOptions,
-    ) -> (Linearization<N>, f64, u32) {
-        let (mut current, mut steps) = (start, 0);
-        let mut err = (target - current.tip).norm();
-        while let Some(chord) = &self.chord {
-            if err < o.tolerance_mm || steps >= o.max_iterations.min(MAX_CHORD_STEPS) {
-                break;
-            }
-            let trial = self
-                .robot
-                .evaluate(add(&current.u, &chord.step(&(target - current.tip))));
-            let trial_err = (target - trial.tip).norm();
-            steps += 1;
-            if trial_err < CHORD_CONTRACTION * err {
-                current = trial;
-                err = trial_err;
-            } else {
-                self.chord = None;
-            }
-        }
-        (current, err, steps)
-    }
-
-    /// Makes the converged `solution` of `target` the warm start: refreezes the chord Jacobian
-    /// if the robot has moved too far from it, and adds the chord-corrected solution to the
-    /// history.
-    fn remember(&mut self, target: &Vector3<f64>, solution: Linearization<N>) {
-        let stale = self.chord.as_ref().is_some_and(|c| {
-            c.distance_squared(&solution.u) > REFREEZE_DISTANCE_RAD * REFREEZE_DISTANCE_RAD
-        });
-        if stale {
-            self.chord = Chord::new(self.robot, &solution);
-        }
-        self.history.push(match &self.chord {
-            Some(chord) => add(&solution.u, &chord.step(&(target - solution.tip))),
-            None => solution.u,
-        });
-        self.at = solution;
+    /// The solver, giving the walker up.
+    pub fn into_solver(self) -> S {
+        self.solver
     }
 }
 

@@ -282,3 +282,36 @@ fn solver_objects_check_their_options_once_and_solve_as_the_methods_do() {
         assert_eq!(from_object.step(p), from_options.step(p));
     }
 }
+
+/// A solver that is neither of the crate's: the walker takes it as it is, starting each
+/// point from the last converged answer, and a failed point leaves the start where it was.
+#[test]
+fn the_walker_takes_any_solver_and_starts_each_point_from_the_last_good_answer() {
+    use contikin::{IkSolver, TrajectorySolver};
+    use std::cell::RefCell;
+    /// The robust solver, recording the start it is given.
+    struct Recording(RefCell<Vec<Config<2>>>);
+    impl IkSolver<2> for Recording {
+        fn solve(
+            &self,
+            robot: &Robot<2>,
+            target: &Vector3<f64>,
+            q0: Option<&Config<2>>,
+        ) -> contikin::IkResult<2> {
+            self.0.borrow_mut().push(*q0.expect("the walker gives a start"));
+            robot.solve(target, q0, &IkOptions::default())
+        }
+    }
+    let robot = Robot::paper();
+    let q0 = Config::<2>::from_flat(&[0.3, 0.1, 0.2, 0.4]).unwrap();
+    let mut walker = TrajectorySolver::new(&robot, Some(&q0), Recording(RefCell::new(vec![])));
+    let a = walker.step(&Vector3::new(100.0, -100.0, 230.0));
+    let bad = walker.step(&Vector3::new(f64::NAN, 0.0, 0.0));
+    let b = walker.step(&Vector3::new(110.0, -90.0, 230.0));
+    let c = walker.step(&Vector3::new(0.0, 0.0, 900.0)); // past the reach
+    let d = walker.step(&Vector3::new(120.0, -80.0, 230.0));
+    assert!(a.converged() && b.converged() && d.converged());
+    assert!(!bad.converged() && !c.converged());
+    let Recording(starts) = walker.into_solver();
+    assert_eq!(starts.into_inner(), vec![q0, a.q, a.q, b.q, b.q]);
+}

@@ -9,7 +9,7 @@
 //!   ([`RobustIk`], [`PaperIk`], behind [`IkSolver`]): the way in. The methods of [`Robot`]
 //!   (`robot.solve(&target, q0, &IkOptions)`, `robot.solve_paper(..)`) stay as conveniences
 //!   that trust their options; paths go through [`TrajectorySolver`](crate::TrajectorySolver)
-//!   ([`IkSolver::trajectory`]).
+//!   ([`IkSolver::trajectory`]), which walks any [`IkSolver`]: a new solver is one type.
 
 mod linalg;
 mod paper;

@@ -4,16 +4,31 @@
 
 use nalgebra::Vector3;
 
-use crate::{Config, Error, IkOptions, IkResult, PaperOptions, Robot, Solver, TrajectorySolver};
+use crate::{
+    Config, Error, IkOptions, IkResult, PaperOptions, Robot, Solver, TrajectorySolver, Walk,
+};
 
-/// An inverse-kinematics solver: a target in, a configuration out.
+/// An inverse-kinematics solver: a target in, a configuration out. A new solver is one type
+/// implementing [`solve`](Self::solve); the trajectory walker ([`TrajectorySolver`]) takes it
+/// as it is.
 pub trait IkSolver<const N: usize> {
     /// Solves `target` (mm) from `q0` (None: the solver's own start).
     fn solve(&self, robot: &Robot<N>, target: &Vector3<f64>, q0: Option<&Config<N>>)
     -> IkResult<N>;
 
-    /// The solver as the trajectory walker and the batch take it.
-    fn solver(&self) -> Solver;
+    /// Solves the next point `target` (mm) of a path from where `walk` stands, and moves the
+    /// walk on if it converged. By default: [`solve`](Self::solve) from the last good
+    /// configuration. The robust solver predicts and takes chord steps instead.
+    fn step_along(
+        &self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        walk: &mut Walk<N>,
+    ) -> IkResult<N> {
+        let result = self.solve(robot, target, Some(walk.last()));
+        walk.accept(&result);
+        result
+    }
 
     /// A walker along a path with this solver, warm-started point to point from `q0` or the
     /// straight robot (paper §4).
@@ -21,8 +36,11 @@ pub trait IkSolver<const N: usize> {
         &self,
         robot: &'a Robot<N>,
         q0: Option<&Config<N>>,
-    ) -> TrajectorySolver<'a, N> {
-        TrajectorySolver::new(robot, q0, self.solver())
+    ) -> TrajectorySolver<'a, N, Self>
+    where
+        Self: Sized + Clone,
+    {
+        TrajectorySolver::new(robot, q0, self.clone())
     }
 }
 
@@ -67,8 +85,13 @@ impl<const N: usize> IkSolver<N> for RobustIk {
         robot.solve(target, q0, &self.options)
     }
 
-    fn solver(&self) -> Solver {
-        Solver::Robust(self.options)
+    fn step_along(
+        &self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        walk: &mut Walk<N>,
+    ) -> IkResult<N> {
+        walk.step_robust(robot, target, &self.options)
     }
 }
 
@@ -102,9 +125,33 @@ impl<const N: usize> IkSolver<N> for PaperIk {
     ) -> IkResult<N> {
         robot.solve_paper(target, &q0.copied().unwrap_or_default(), &self.options)
     }
+}
 
-    fn solver(&self) -> Solver {
-        Solver::Paper(self.options)
+/// The enum of the two solvers with unchecked options ([`Solver::check`] checks them).
+impl<const N: usize> IkSolver<N> for Solver {
+    fn solve(
+        &self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        q0: Option<&Config<N>>,
+    ) -> IkResult<N> {
+        robot.solve_with(target, q0, self)
+    }
+
+    fn step_along(
+        &self,
+        robot: &Robot<N>,
+        target: &Vector3<f64>,
+        walk: &mut Walk<N>,
+    ) -> IkResult<N> {
+        match self {
+            Solver::Robust(o) => walk.step_robust(robot, target, o),
+            Solver::Paper(o) => {
+                let result = robot.solve_paper(target, walk.last(), o);
+                walk.accept(&result);
+                result
+            }
+        }
     }
 }
 
