@@ -143,9 +143,13 @@ impl PyRobot {
         use crate::statics::{PyInverseStaticsResult, solve_inverse_rows};
         let along_path = path.is_some();
         dispatch!(&self.inner, r => {
-            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            // The options are checked by the caller's core types; what is left is the robot's.
+            let inverse = contikin::InverseStatics::new(r, *options).map_err(|e| match e {
+                contikin::Error::BadOption { .. } => crate::statics::statics_error(e),
+                e => value_error("robot", e),
+            })?;
             let found = py.detach(|| {
-                contikin::on_threads(None, || solve_inverse_rows(r, &rod, targets, loads, options, path))
+                contikin::on_threads(None, || solve_inverse_rows(&inverse, targets, loads, path))
             })?;
             PyInverseStaticsResult::new(py, r, &found, single, along_path)
         })

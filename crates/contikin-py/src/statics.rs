@@ -3,8 +3,7 @@
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    Error, InverseStaticsOptions, InverseStaticsResult, Loads, Robot, Rod, StaticsOptions,
-    StaticsResult,
+    Error, InverseStatics, InverseStaticsResult, Loads, Robot, Rod, StaticsOptions, StaticsResult,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn};
@@ -284,16 +283,14 @@ pub fn statics_error(e: Error) -> PyErr {
 /// independently in parallel on rayon's pool (a batch; the answers do not depend on the
 /// thread count).
 pub fn solve_inverse_rows<const N: usize>(
-    robot: &Robot<N>,
-    rod: &Rod<N>,
+    inverse: &InverseStatics<N>,
     targets: &[Vector3<f64>],
     loads: &[Loads],
-    options: &InverseStaticsOptions,
     path: Option<Option<&Py<PyAny>>>,
 ) -> PyResult<Vec<InverseStaticsResult<N>>> {
     use rayon::prelude::*;
     let solve = |target: &Vector3<f64>, loads: &Loads, start: Option<&InverseStaticsResult<N>>| {
-        rod.solve_inverse(robot, target, loads, start, options)
+        inverse.solve_target(target, loads, start)
     };
     // An unreachable target is the argument's fault, named with its row along a path.
     let error = |e: Error, argument: &str| match e {

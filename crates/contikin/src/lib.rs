@@ -61,9 +61,9 @@ pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
 pub use schedule::{ServoSchedule, Steps, max_servo_step_deg};
 pub use statics::{
-    Backbone, BackboneDescription, InverseStaticsOptions, InverseStaticsResult, Linearization,
-    Loads, MAX_PRETENSION_N, Rod, StaticsOptions, StaticsResult, StaticsStatus, Stiffness,
-    WarmStart,
+    Backbone, BackboneDescription, ForwardStatics, InverseStatics, InverseStaticsOptions,
+    InverseStaticsResult, Linearization, Loads, MAX_PRETENSION_N, MAX_STEPS_PER_SEGMENT, Rod,
+    StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand, WarmSolver, WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::{G, Outside};

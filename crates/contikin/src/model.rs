@@ -451,13 +451,13 @@ impl<const N: usize> TipModel<N> for LoadAware {
         robot: &Robot<N>,
         points_mm: &[Vector3<f64>],
     ) -> Result<std::vec::Vec<TendonValues>, OutOfReach> {
-        let rod = Rod::from_robot(robot).map_err(|e| OutOfReach::failed(0, e))?;
-        let o = crate::InverseStaticsOptions::default();
+        let inverse = crate::InverseStatics::new(robot, Default::default())
+            .map_err(|e| OutOfReach::failed(0, e))?;
         let mut last: Option<crate::InverseStaticsResult<N>> = None;
         let mut plan = std::vec::Vec::with_capacity(points_mm.len());
         for (index, p) in points_mm.iter().enumerate() {
-            let r = rod
-                .solve_inverse(robot, p, &self.loads, last.as_ref(), &o)
+            let r = inverse
+                .solve_target(p, &self.loads, last.as_ref())
                 .map_err(|e| OutOfReach::failed(index, e))?;
             let angles = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
             if !r.converged || robot.check_servo_angles(&angles).is_err() {

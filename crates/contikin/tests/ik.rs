@@ -298,7 +298,9 @@ fn the_walker_takes_any_solver_and_starts_each_point_from_the_last_good_answer()
             target: &Vector3<f64>,
             q0: Option<&Config<2>>,
         ) -> contikin::IkResult<2> {
-            self.0.borrow_mut().push(*q0.expect("the walker gives a start"));
+            self.0
+                .borrow_mut()
+                .push(*q0.expect("the walker gives a start"));
             robot.solve(target, q0, &IkOptions::default())
         }
     }

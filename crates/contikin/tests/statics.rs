@@ -1191,3 +1191,124 @@ mod end_masses {
         assert!(e.to_string().contains("point_masses at_mm"), "{e}");
     }
 }
+
+mod solver_objects {
+    use super::*;
+    use contikin::{
+        Error, ForwardStatics, InverseStatics, InverseStaticsOptions, TendonCommand, WarmSolver,
+    };
+
+    /// Each problem in order, each from the answer before: a walk written once for any
+    /// [`WarmSolver`].
+    fn walk<S: WarmSolver>(solver: &S, problems: &[S::Problem]) -> Vec<S::Answer> {
+        let mut out: Vec<S::Answer> = Vec::new();
+        for p in problems {
+            let next = solver.solve(p, out.last()).unwrap();
+            out.push(next);
+        }
+        out
+    }
+
+    /// Options are checked when a solver is built, with the same error the methods give on
+    /// each call; built, the objects answer as the methods do, and one walk serves both.
+    #[test]
+    fn statics_solvers_check_their_options_once_and_solve_as_the_methods_do() {
+        let (robot, rod) = tdcr();
+        let o = StaticsOptions::default();
+        let pull = [1.0, 0.0, 0.0, 0.5, 0.0, 0.0];
+        for (bad, name) in [
+            (
+                StaticsOptions {
+                    tolerance: 0.1,
+                    ..o
+                },
+                "tolerance",
+            ),
+            (
+                StaticsOptions {
+                    tolerance: f64::NAN,
+                    ..o
+                },
+                "tolerance",
+            ),
+            (
+                StaticsOptions {
+                    steps_per_segment: 0,
+                    ..o
+                },
+                "steps_per_segment",
+            ),
+            (
+                StaticsOptions {
+                    max_iterations: 0,
+                    ..o
+                },
+                "max_iterations",
+            ),
+        ] {
+            let e = ForwardStatics::new(&rod, bad).unwrap_err();
+            assert!(
+                matches!(e, Error::BadOption { name: n, .. } if n == name),
+                "{e}"
+            );
+            let by_tension = rod.solve(&pull, &Loads::default(), None, &bad);
+            let by_displacement = rod.solve_displacements(&pull, &Loads::default(), None, &bad);
+            let inverse = InverseStatics::new(
+                &robot,
+                InverseStaticsOptions {
+                    statics: bad,
+                    ..Default::default()
+                },
+            );
+            for other in [
+                by_tension.unwrap_err(),
+                by_displacement.unwrap_err(),
+                inverse.unwrap_err(),
+            ] {
+                assert_eq!(other.to_string(), e.to_string());
+            }
+        }
+        let statics = ForwardStatics::new(&rod, o).unwrap();
+        let sag = Loads {
+            tip_force_n: Vector3::new(0.0, 0.1, -0.2),
+            ..Loads::default()
+        };
+        let values: contikin::TendonValues = pull.as_slice().try_into().unwrap();
+        let problems = [
+            (TendonCommand::TensionsN(values.clone()), sag),
+            (TendonCommand::DisplacementsMm(values), sag),
+        ];
+        let found = walk(&statics, &problems);
+        let by_tension = rod.solve(&pull, &sag, None, &o).unwrap();
+        assert_eq!(found[0], by_tension);
+        let by_displacement = rod.solve_displacements(&pull, &sag, Some(&by_tension), &o);
+        assert_eq!(found[1], by_displacement.unwrap());
+        assert!(found.iter().all(|r| r.converged()));
+
+        let io = InverseStaticsOptions::default();
+        let inverse = InverseStatics::new(&robot, io).unwrap();
+        let path: Vec<_> = (0..4)
+            .map(|i| (Vector3::new(40.0 + f64::from(i), 30.0, 170.0), sag))
+            .collect();
+        let by_object = walk(&inverse, &path);
+        let mut last = None;
+        for ((target, loads), found) in path.iter().zip(&by_object) {
+            let r = rod.solve_inverse(&robot, target, loads, last.as_ref(), &io);
+            let r = r.unwrap();
+            assert!(r.converged && r.residual_mm < io.tolerance_mm);
+            assert_eq!(*found, r);
+            last = Some(r);
+        }
+    }
+
+    /// A robot with no backbone has no inverse statics: refused when the solver is built,
+    /// naming the segment.
+    #[test]
+    fn inverse_statics_of_a_robot_without_a_backbone_is_refused_when_built() {
+        let e = InverseStatics::new(&Robot::paper(), Default::default()).unwrap_err();
+        assert!(
+            matches!(e, Error::Backbone { segment: 0, reason } if reason.contains("backbone")),
+            "{e}"
+        );
+    }
+}

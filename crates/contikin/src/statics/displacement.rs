@@ -393,6 +393,7 @@ impl<const N: usize> Rod<N> {
         start: Option<&StaticsResult>,
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
+        options.validate()?;
         let count = self.n_tendons();
         if displacements_mm.len() != count {
             return Err(Error::WrongLength {

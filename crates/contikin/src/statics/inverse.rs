@@ -85,7 +85,7 @@ impl InverseStaticsOptions {
             ("min_tension_n", self.min_tension_n, 0.0, MAX_PRETENSION_N),
             ("max_iterations", f64::from(self.max_iterations), 1.0, 1e6),
         ])?;
-        Ok(())
+        self.statics.validate()
     }
 }
 
@@ -139,7 +139,7 @@ impl<const N: usize> Rod<N> {
 
     /// Checks that every segment's tendons can make a moment in any direction (their pulls,
     /// seen from the axis, leave no gap of half a turn or more): what the tension rule needs.
-    fn check_spans(&self) -> Result<(), Error> {
+    pub(super) fn check_spans(&self) -> Result<(), Error> {
         for k in 0..N {
             let mut angles: heapless::Vec<f64, MAX_TENDONS> = (0..self.n_tendons())
                 .filter(|&i| self.tendons[i].last_segment == k)
@@ -255,9 +255,28 @@ impl<const N: usize> Rod<N> {
             });
         }
         options.validate(robot.reach_mm())?;
-        self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
         self.check_spans()?;
         let map = robot.clone().with_coupling(Coupling::PassThrough);
+        self.inverse(&map, target, loads, start, options)
+    }
+
+    /// [`solve_inverse`](Self::solve_inverse) with the options and the tendon spans checked,
+    /// for `map`: the robot this rod was built from, with pass-through coupling.
+    pub(super) fn inverse(
+        &self,
+        map: &Robot<N>,
+        target: &Vector3<f64>,
+        loads: &Loads,
+        start: Option<&InverseStaticsResult<N>>,
+        options: &InverseStaticsOptions,
+    ) -> Result<InverseStaticsResult<N>, Error> {
+        if let Some(index) = target.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                what: "target",
+                index,
+            });
+        }
+        self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
         // The CC answer, from the previous point's along a path.
         let cc = map.solve(target, start.map(|s| &s.cc_config), &IkOptions::default());
         if cc.status != IkStatus::Converged {

@@ -16,6 +16,8 @@
 //!   taut or slack).
 //! - [`inverse`]: the tendon commands that put the loaded tip on a target.
 //! - [`newton`]: the quasi-Newton solver and the load continuation both use.
+//! - [`solver`]: forward and inverse statics as objects built once from their checked
+//!   options ([`ForwardStatics`], [`InverseStatics`], behind [`WarmSolver`]): the way in.
 //!
 //! Units: mm, N, N·mm, N·mm² (bending), MPa (= N/mm²) for moduli; masses in g, gravity in
 //! m/s² (1 g · 1 m/s² = 1e-3 N).
@@ -33,12 +35,16 @@ mod newton;
 mod rod;
 mod sensitivity;
 mod shooting;
+mod solver;
 
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult, MAX_PRETENSION_N};
 pub use rod::Rod;
 pub use sensitivity::Linearization;
 pub(crate) use shooting::Differences;
-pub use shooting::{StaticsOptions, StaticsResult, StaticsStatus, WarmStart};
+pub use shooting::{
+    MAX_STEPS_PER_SEGMENT, StaticsOptions, StaticsResult, StaticsStatus, WarmStart,
+};
+pub use solver::{ForwardStatics, InverseStatics, TendonCommand, WarmSolver};
 
 use core::f64::consts::PI;
 

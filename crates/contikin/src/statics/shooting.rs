@@ -37,6 +37,35 @@ pub struct StaticsOptions {
     pub max_iterations: u32,
 }
 
+impl StaticsOptions {
+    /// Checks the options: 1 to 100 000 steps per segment, a tolerance from 1e-15 (about
+    /// the rounding of a load scale's sum) to 1e-4 (0.1 mN per newton of load: looser would
+    /// call a rod in equilibrium that is not), at least one iteration.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::StaticsOptions;
+    /// assert!(StaticsOptions::default().validate().is_ok());
+    /// let sloppy = StaticsOptions { tolerance: 0.1, ..Default::default() };
+    /// assert!(sloppy.validate().unwrap_err().to_string().starts_with("tolerance"));
+    /// ```
+    pub fn validate(&self) -> Result<(), Error> {
+        Error::check_options(&[
+            (
+                "steps_per_segment",
+                self.steps_per_segment as f64,
+                1.0,
+                MAX_STEPS_PER_SEGMENT as f64,
+            ),
+            ("tolerance", self.tolerance, 1e-15, 1e-4),
+            ("max_iterations", f64::from(self.max_iterations), 1.0, 1e6),
+        ])
+    }
+}
+
+/// The most Runge–Kutta steps per segment [`StaticsOptions::validate`] takes.
+pub const MAX_STEPS_PER_SEGMENT: usize = 100_000;
+
 impl Default for StaticsOptions {
     fn default() -> Self {
         Self {
@@ -403,6 +432,7 @@ impl<const N: usize> Rod<N> {
         start: Option<&StaticsResult>,
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
+        options.validate()?;
         self.check(tensions_n, loads)?;
         let length = self.length_mm();
         let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
