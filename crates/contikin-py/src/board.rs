@@ -5,7 +5,7 @@ use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use servo_link::sim::{MaestroSim, SimLink, Ssc32Sim};
 use servo_link::text::G;
-use servo_link::{Board, ChannelMap, Error, Protocol, Timing};
+use servo_link::{Board, ChannelMap, Error, Protocol, SettingKind, Timing};
 
 use crate::arrays::{RealArray, count_arg, rows};
 
@@ -49,10 +49,14 @@ fn board_error(e: Error) -> PyErr {
 
 fn protocol(name: &str, model: &str, crc: bool, device: Option<u8>) -> PyResult<Protocol> {
     Protocol::from_names(name, model, crc, device).map_err(|e| match e {
-        Error::Setting(m) if m.contains("protocol") => {
-            PyValueError::new_err(format!("protocol: {m}"))
-        }
-        Error::Setting(m) => PyValueError::new_err(format!("model: {m}")),
+        Error::Setting {
+            kind: SettingKind::Protocol,
+            message,
+        } => PyValueError::new_err(format!("protocol: {message}")),
+        Error::Setting {
+            kind: SettingKind::Model,
+            message,
+        } => PyValueError::new_err(format!("model: {message}")),
         e => PyValueError::new_err(format!("device: {e}")),
     })
 }

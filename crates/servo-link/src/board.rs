@@ -4,7 +4,7 @@
 use crate::link::{Transport, exchange};
 use crate::maestro::{self, Command, ErrorFlags, Framing, Model};
 use crate::ssc32;
-use crate::{ChannelMap, Error, Result};
+use crate::{ChannelMap, Error, Result, SettingKind};
 
 /// Which protocol a board speaks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,15 +42,18 @@ impl Protocol {
                     return Err(Error::BadDevice { device });
                 }
                 Ok(Self::Maestro {
-                    model: model.parse().map_err(Error::Setting)?,
+                    model: model
+                        .parse()
+                        .map_err(|m| Error::setting(SettingKind::Model, m))?,
                     framing: device.map_or(Framing::Compact, |device| Framing::Pololu { device }),
                     crc,
                 })
             }
             "ssc32" => Ok(Self::Ssc32 { move_time_ms: None }),
-            other => Err(Error::Setting(format!(
-                "unknown protocol '{other}' (expected maestro or ssc32)"
-            ))),
+            other => Err(Error::setting(
+                SettingKind::Protocol,
+                format!("unknown protocol '{other}' (expected maestro or ssc32)"),
+            )),
         }
     }
 
@@ -146,16 +149,20 @@ impl<T: Transport> Board<T> {
         command: impl Fn(u8, u16) -> Command,
     ) -> Result<()> {
         if !matches!(self.protocol, Protocol::Maestro { .. }) {
-            return Err(Error::Setting(
-                "speed and acceleration limits are Maestro settings (the SSC-32 takes a time or speed per move)".into(),
+            return Err(Error::setting(
+                SettingKind::Limits,
+                "speed and acceleration limits are Maestro settings (the SSC-32 takes a time or speed per move)",
             ));
         }
         if values.len() != self.map.channels.len() {
-            return Err(Error::Setting(format!(
-                "expected {} limits, one per mapped channel, got {}",
-                self.map.channels.len(),
-                values.len()
-            )));
+            return Err(Error::setting(
+                SettingKind::Limits,
+                format!(
+                    "expected {} limits, one per mapped channel, got {}",
+                    self.map.channels.len(),
+                    values.len()
+                ),
+            ));
         }
         let channels = self.map.channels.clone();
         for (&(channel, c), &v) in channels.iter().zip(values) {
@@ -204,8 +211,9 @@ impl<T: Transport> Board<T> {
 
     fn maestro(&mut self, command: &Command) -> Result<Vec<u8>> {
         let Protocol::Maestro { framing, crc, .. } = self.protocol else {
-            return Err(Error::Setting(
-                "a Maestro command to a board opened as SSC-32".into(),
+            return Err(Error::setting(
+                SettingKind::WrongBoard,
+                "a Maestro command to a board opened as SSC-32",
             ));
         };
         let bytes = maestro::encode(command, framing, crc)?;

@@ -158,12 +158,42 @@ pub enum Error {
     /// A trajectory file that cannot be played as it is (columns, numbers, rows).
     #[error("{0}")]
     Table(String),
-    /// A protocol or model name, or another setting, that names nothing known.
-    #[error("{0}")]
-    Setting(String),
+    /// A setting the board cannot take: a protocol or model name that names nothing known,
+    /// or a Maestro setting for another board. Its kind says which; the message says why.
+    #[error("{message}")]
+    Setting {
+        /// Which setting.
+        kind: SettingKind,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A calibration file that cannot be read or parsed.
     #[error("{0}")]
     CalibrationFile(String),
+}
+
+/// Which setting an [`Error::Setting`] is about.
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SettingKind {
+    /// The protocol name (`maestro`, `ssc32`).
+    Protocol,
+    /// The Maestro model name (`micro6`, `mini12`, `mini18`, `mini24`).
+    Model,
+    /// Speed or acceleration limits: Maestro only, one per mapped channel.
+    Limits,
+    /// A command in another board's protocol than the one the link was opened with.
+    WrongBoard,
+}
+
+impl Error {
+    /// An [`Error::Setting`] of `kind`.
+    pub(crate) fn setting(kind: SettingKind, message: impl Into<String>) -> Self {
+        Self::Setting {
+            kind,
+            message: message.into(),
+        }
+    }
 }
 
 /// The crate's result type.

@@ -18,6 +18,6 @@ pub mod text;
 pub use board::{Board, Protocol};
 pub use calibration::{CalibrationFile, ChannelCalibration, ChannelEntry, ChannelMap};
 pub use crc7::crc7;
-pub use error::{Error, Result};
+pub use error::{Error, Result, SettingKind};
 pub use stream::{MAX_SCHEDULE_S, PlayReport, Timing};
 pub use table::TrajectoryTable;

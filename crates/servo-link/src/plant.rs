@@ -12,7 +12,7 @@
 use std::collections::VecDeque;
 
 use contikin::nalgebra::Vector3;
-use contikin::{ControlledRobot, Loads, Robot, Rod, StaticsOptions, StaticsResult, TipReading};
+use contikin::{ControlledRobot, G, Loads, Robot, Rod, StaticsOptions, StaticsResult, TipReading};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -140,9 +140,14 @@ pub enum PlantError {
     /// The true robot's model cannot be built or evaluated.
     #[error(transparent)]
     Model(#[from] contikin::Error),
-    /// The settings are not usable.
-    #[error("simulated robot: {0}")]
-    Setting(String),
+    /// A setting that is not usable: its name, and the message saying why (with the name).
+    #[error("simulated robot: {message}")]
+    Setting {
+        /// The setting (`noise_mm`, `acceleration_deg_per_s2`, `period_s`, ...).
+        name: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The statics of the true robot did not converge at the servos' angles.
     #[error(
         "simulated robot: the statics did not converge at the servo angles {angles_deg:?} (residual {residual_n} N)"
@@ -180,39 +185,52 @@ impl<const N: usize> SimulatedRobot<N> {
     /// board's power-on pulses (1500 µs), tendon i on channel i with the MG996R calibration.
     pub fn new(truth: Robot<N>, options: PlantOptions) -> Result<Self, PlantError> {
         let s = &options.sensor;
-        let bad = |what: &str| Err(PlantError::Setting(what.into()));
+        let bad = |name: &'static str, message: String| {
+            Err(PlantError::Setting {
+                name,
+                message: format!("{name} {message}"),
+            })
+        };
         if !(s.noise_mm.is_finite() && s.noise_mm >= 0.0) {
-            return bad("sensor noise_mm must be finite and >= 0");
+            return bad(
+                "noise_mm",
+                format!("must be finite and >= 0 (mm), got {}", G(s.noise_mm)),
+            );
         }
         if !(0.0..=1.0).contains(&s.dropout_probability) {
-            return bad("sensor dropout_probability must be within [0, 1]");
+            let p = G(s.dropout_probability);
+            return bad(
+                "dropout_probability",
+                format!("must be within [0, 1], got {p}"),
+            );
         }
         if s.latency_cycles > 1000 {
-            return bad("sensor latency_cycles must be at most 1000");
+            let c = s.latency_cycles;
+            return bad("latency_cycles", format!("must be at most 1000, got {c}"));
         }
         if !(s.latency_s.is_finite() && (0.0..=60.0).contains(&s.latency_s)) {
-            return bad("sensor latency_s must be within [0, 60] s");
+            let l = G(s.latency_s);
+            return bad("latency_s", format!("must be within [0, 60] s, got {l}"));
         }
         if !s.offset_mm.iter().all(|v| v.is_finite()) {
-            return bad("sensor offset_mm must be finite");
+            return bad("offset_mm", "must be finite (mm)".into());
         }
-        for (what, v) in [
+        for (name, v) in [
             ("deadband_deg", options.deadband_deg),
             ("backlash_deg", options.backlash_deg),
         ] {
             if !(v.is_finite() && (0.0..=10.0).contains(&v)) {
-                return Err(PlantError::Setting(format!(
-                    "{what} must be within [0, 10] deg, got {v}"
-                )));
+                return bad(name, format!("must be within [0, 10] deg, got {}", G(v)));
             }
         }
         if let Some(a) = options.acceleration_deg_per_s2
             && !(a.is_finite() && a > 0.0)
         {
             // The Maestro reads 0 as "no limit": a NaN or 0 here would lift it silently.
-            return Err(PlantError::Setting(format!(
-                "acceleration_deg_per_s2 must be finite and > 0 (deg/s^2), got {a}"
-            )));
+            return bad(
+                "acceleration_deg_per_s2",
+                format!("must be finite and > 0 (deg/s^2), got {}", G(a)),
+            );
         }
         let rod = Rod::from_robot(&truth)?;
         let n = truth.n_tendons();
@@ -371,9 +389,13 @@ impl<const N: usize> ControlledRobot for SimulatedRobot<N> {
     /// servos, solves the statics and takes the sensor's reading of the new tip.
     fn wait(&mut self, period_s: f64) -> Result<(), PlantError> {
         if !(period_s.is_finite() && period_s > 0.0 && period_s <= 60.0) {
-            return Err(PlantError::Setting(format!(
-                "wait: period_s must be within (0, 60] s, got {period_s}"
-            )));
+            return Err(PlantError::Setting {
+                name: "period_s",
+                message: format!(
+                    "wait: period_s must be within (0, 60] s, got {}",
+                    G(period_s)
+                ),
+            });
         }
         self.owed_ms += period_s * 1e3;
         while self.owed_ms >= 1.0 {

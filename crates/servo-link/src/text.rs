@@ -46,24 +46,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn g_matches_c_printf() {
-        for (x, s) in [
-            (1.0, "1"),
-            (0.1, "0.1"),
-            (123456.0, "123456"),
-            (1234567.0, "1.23457e+06"),
-            (0.0001, "0.0001"),
-            (0.00001, "1e-05"),
-            (-190.0, "-190"),
-            (1000.4, "1000.4"),
-            (2.0 / 3.0, "0.666667"),
-            (f64::NAN, "NaN"),
-        ] {
-            assert_eq!(G(x).to_string(), s, "{x}");
-        }
-    }
-
-    #[test]
     fn suggestions_only_for_near_names() {
         let m = "unknown field `min_dge`, expected one of `min_us`, `max_us`, `min_deg`, `max_deg`";
         assert!(did_you_mean(m).ends_with("did you mean `min_deg`?"));

@@ -630,3 +630,60 @@ mod rule3 {
         assert!(!run.converged());
     }
 }
+
+/// A simulated robot's unusable setting is refused when it is built, naming the setting
+/// (the kind a caller can match) and its value; a wait of no time likewise.
+#[test]
+fn simulated_robot_settings_are_refused_by_name() {
+    for (options, name, text) in [
+        (
+            PlantOptions {
+                sensor: SensorModel {
+                    noise_mm: -1.0,
+                    ..SensorModel::default()
+                },
+                ..PlantOptions::default()
+            },
+            "noise_mm",
+            "noise_mm must be finite and >= 0 (mm), got -1",
+        ),
+        (
+            PlantOptions {
+                backlash_deg: f64::NAN,
+                ..PlantOptions::default()
+            },
+            "backlash_deg",
+            "backlash_deg must be within [0, 10] deg, got NaN",
+        ),
+        (
+            PlantOptions {
+                acceleration_deg_per_s2: Some(0.0),
+                ..PlantOptions::default()
+            },
+            "acceleration_deg_per_s2",
+            "acceleration_deg_per_s2 must be finite and > 0 (deg/s^2), got 0",
+        ),
+    ] {
+        let Err(e) = SimulatedRobot::new(truth(), options) else {
+            panic!("{name}: accepted");
+        };
+        assert!(
+            matches!(&e, servo_link::plant::PlantError::Setting { name: n, message }
+                if *n == name && message == text),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), format!("simulated robot: {text}"));
+    }
+    let mut robot = plant(PlantOptions::default());
+    let e = robot.wait(0.0).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            servo_link::plant::PlantError::Setting {
+                name: "period_s",
+                ..
+            }
+        ),
+        "{e}"
+    );
+}

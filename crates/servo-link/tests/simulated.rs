@@ -3,7 +3,7 @@
 
 use servo_link::maestro::{Framing, Model};
 use servo_link::sim::{Fault, MaestroSim, SimLink, SimulatedBoard, Ssc32Sim};
-use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol};
+use servo_link::{Board, ChannelCalibration, ChannelMap, Error, Protocol, SettingKind};
 
 const ANGLES: [f64; 6] = [83.33, 81.36, 105.31, 31.54, 84.78, 153.69]; // the paper's servo angles
 
@@ -254,7 +254,12 @@ fn speed_limits_are_the_manuals_bytes_and_nothing_leaves_when_refused() {
         "{moved} quarter-us in 100 ms"
     );
     let before = board.link_mut().written.len();
-    assert!(board.set_speed_limits(&[speed; 5]).is_err());
+    let wrong_count = board.set_speed_limits(&[speed; 5]).unwrap_err();
+    assert!(
+        matches!(&wrong_count, Error::Setting { kind: SettingKind::Limits, message }
+            if message.contains("expected 6 limits")),
+        "{wrong_count}"
+    );
     assert_eq!(
         board.link_mut().written.len(),
         before,
@@ -267,6 +272,38 @@ fn speed_limits_are_the_manuals_bytes_and_nothing_leaves_when_refused() {
         map,
     )
     .unwrap();
-    assert!(ssc.set_speed_limits(&[speed; 6]).is_err());
+    let not_maestro = ssc.set_speed_limits(&[speed; 6]).unwrap_err();
+    assert!(
+        matches!(&not_maestro, Error::Setting { kind: SettingKind::Limits, message }
+            if message.contains("Maestro settings")),
+        "{not_maestro}"
+    );
     assert!(ssc.into_link().written.is_empty());
+}
+
+/// Names that name nothing are refused with their kind, so a caller can say which argument
+/// was wrong without reading the message.
+#[test]
+fn unknown_protocol_and_model_names_are_refused_by_kind() {
+    for (protocol, model, kind, text) in [
+        (
+            "maestro",
+            "mini99",
+            SettingKind::Model,
+            "unknown Maestro model 'mini99'",
+        ),
+        (
+            "ssc33",
+            "mini12",
+            SettingKind::Protocol,
+            "unknown protocol 'ssc33'",
+        ),
+    ] {
+        let e = Protocol::from_names(protocol, model, false, None).unwrap_err();
+        assert!(
+            matches!(&e, Error::Setting { kind: k, message } if *k == kind && message.starts_with(text)),
+            "{e}"
+        );
+    }
+    assert!(Protocol::from_names("maestro", "mini18", true, Some(12)).is_ok());
 }
