@@ -128,7 +128,7 @@ def rows(count: int = 5) -> list[tuple[str, int, float, float]]:
     for row in data:
         tensions, force = row[:6], row[6:9]
         start = time.perf_counter()
-        r = robot.statics(tensions_n=tensions, tip_force_n=force)
+        r = robot.statics(tensions_n=tensions, loads={"tip_force_n": force})
         t_ours.append(time.perf_counter() - start)
         ours.append(r.tip_mm)
         ok_ours += bool(r.converged)

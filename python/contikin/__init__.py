@@ -31,6 +31,7 @@ from contikin._contikin import (
     line,
     polyline,
 )
+from contikin.schema import Loads
 
 __all__ = [
     "BatchResult",
@@ -40,6 +41,7 @@ __all__ = [
     "ControlStep",
     "IkResult",
     "InverseStaticsResult",
+    "Loads",
     "Robot",
     "SimulatedRobot",
     "StaticsResult",

@@ -7,7 +7,7 @@ from typing import Literal, final, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contikin.schema import BackboneDescription, Segment, SegmentShorthand
+from contikin.schema import BackboneDescription, Loads, Segment, SegmentShorthand
 
 __version__: str
 __all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "assumed_paper_spring", "__version__"]
@@ -248,7 +248,7 @@ def calibrate(
     tips_mm: ArrayLike,
     fit: str | Sequence[str] | None = None,
     model: Literal["cc", "statics"] = "cc",
-    loads: dict[str, ArrayLike] | None = None,
+    loads: Loads | None = None,
     holdout: float = 0.0,
     loss: Literal["linear", "huber", "soft_l1"] = "soft_l1",
     loss_scale_mm: float = 1.0,
@@ -335,27 +335,33 @@ class Robot:
         tensions_n: ArrayLike | None = None,
         tendon_displacements_mm: ArrayLike | None = None,
         servo_angles_deg: ArrayLike | None = None,
+        loads: Loads | None = None,
+        *,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
     ) -> StaticsResult:
         """Load-aware statics (Cosserat rod with tendons): exactly one of tensions_n (N),
         tendon_displacements_mm (mm; tensions found, each tendon taut or slack) or
-        servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads (3,) or (N, 3) in the
-        base frame. Needs a backbone stiffness. Rows run in parallel, GIL released."""
+        servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads each (3,) or (N, 3)
+        in the base frame. Needs a backbone stiffness. Rows run in parallel, GIL released.
+        (The keywords tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
     def inverse_statics(
         self,
         target_mm: ArrayLike,
+        loads: Loads | None = None,
+        tolerance_mm: float = 1e-3,
+        min_tension_n: float = 0.1,
+        *,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
-        tolerance_mm: float = 1e-3,
-        min_tension_n: float = 0.1,
     ) -> InverseStaticsResult:
         """The tendon commands and servo angles that put the tip on target_mm (mm, (3,) or
-        (N, 3) in parallel) under the loads, every tendon at min_tension_n (N) or more (the
-        least total tension per segment), from the constant-curvature answer (cc_miss_mm: how
-        far that alone misses)."""
+        (N, 3) in parallel) under the loads (each (3,) or (N, 3)), every tendon at
+        min_tension_n (N) or more (the least total tension per segment), from the
+        constant-curvature answer (cc_miss_mm: how far that alone misses). (The load
+        keywords are deprecated: loads.)"""
     @property
     def bend_limits_rad(self) -> list[float]:
         """Each segment's largest bend angle theta_max (rad)."""
@@ -436,10 +442,11 @@ class Robot:
         max_iter: int | None = None,
         progress: Callable[[int, int], object] | None = None,
         model: Literal["statics"],
+        loads: Loads | None = None,
+        min_tension_n: float = 0.1,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
-        min_tension_n: float = 0.1,
     ) -> InverseStaticsResult:
         """model="statics": the inverse statics of inverse_statics at every point under the
         loads ((3,) or (N, 3)), each from the point before (tolerance_mm default 1e-3;
@@ -565,17 +572,15 @@ class SimulatedRobot:
     """A robot for closed-loop control without hardware: servo angles through the real board
     protocol's bytes to a simulated Maestro (speed limits from each actuator's
     speed_deg_per_s) or SSC-32, servos with deadband and backlash (deg), the load-aware statics
-    of `true_robot` (it needs a backbone) under the loads (N, N mm, m/s^2; gravity (0, 0, -9.81)
-    by default), and a sensor with noise (sigma per coordinate, mm), latency (control periods),
+    of `true_robot` (it needs a backbone) under `loads` (none by default: give gravity to make
+    it sag; the keywords gravity_mps2=, tip_force_n=, tip_moment_nmm= are deprecated), and a sensor with noise (sigma per coordinate, mm), latency (control periods),
     dropouts and an offset (mm); a reading arrives latency_cycles periods and latency_s seconds
     after the tip was there. Its clock advances only by `wait`."""
 
     def __new__(
         cls,
         true_robot: Robot,
-        gravity_mps2: ArrayLike | None = None,
-        tip_force_n: ArrayLike | None = None,
-        tip_moment_nmm: ArrayLike | None = None,
+        loads: Loads | None = None,
         sensor_noise_mm: float = 0.1,
         latency_cycles: int = 0,
         latency_s: float = 0.0,
@@ -586,6 +591,10 @@ class SimulatedRobot:
         acceleration_deg_per_s2: float | None = None,
         protocol: Literal["maestro", "ssc32"] = "maestro",
         seed: int = 0,
+        *,
+        gravity_mps2: ArrayLike | None = None,
+        tip_force_n: ArrayLike | None = None,
+        tip_moment_nmm: ArrayLike | None = None,
     ) -> SimulatedRobot: ...
     def command(self, servo_angles_deg: ArrayLike) -> None:
         """Sends servo angles (deg, tendon order) through the board's bytes; ValueError and
@@ -686,7 +695,7 @@ class TipController:
         damping_mm: float = 0.1,
         period_s: float = 0.02,
         latency_cycles: int = 0,
-        loads: Mapping[str, ArrayLike] | None = None,
+        loads: Loads | None = None,
         integral_gain: float = 0.0,
         growth_cycles: int = 5,
         growth_mm: float = 1.0,

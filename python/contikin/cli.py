@@ -208,7 +208,7 @@ def _demo(args: argparse.Namespace) -> int:
     rod_robot = Robot(robot.segments, robot.convention, "pass-through", backbone=_ASSUMED_SPRING)
     commands = rod_robot.tendon_displacements(r.q)
     level = rod_robot.statics(tendon_displacements_mm=commands)
-    weighed = rod_robot.statics(tendon_displacements_mm=commands, gravity_mps2=[0.0, 0.0, -9.81])
+    weighed = rod_robot.statics(tendon_displacements_mm=commands, loads={"gravity_mps2": [0.0, 0.0, -9.81]})
     print("\nThe same target under load (Cosserat rod with tendons), assuming a spring backbone of "
           f"EI = {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2, EA = {_ASSUMED_SPRING['axial_stiffness_n']:g} N "
           "(the paper gives no stiffness) and Table 1's 37.6 g per segment,")
@@ -217,7 +217,7 @@ def _demo(args: argparse.Namespace) -> int:
         miss = float(np.linalg.norm(result.tip_mm - target))
         print(f"    {name:>20}: {_fmt(result.tip_mm, 1)} mm, {miss:.1f} mm from the target "
               f"({result.status}; tensions {_fmt(result.tensions_n, 1)} N)")
-    fixed = rod_robot.inverse_statics(target, gravity_mps2=[0.0, 0.0, -9.81])
+    fixed = rod_robot.inverse_statics(target, loads={"gravity_mps2": [0.0, 0.0, -9.81]})
     shift = float(np.abs(fixed.servo_angles_deg - rod_robot.servo_angles(r.q, check=False)).max())
     print(f"  the load-aware answer (inverse statics, {fixed.iterations} iterations): residual {fixed.residual_mm:.1e} mm, "
           f"tensions {_fmt(fixed.tensions_n, 2)} N (at least the 0.1 N pretension); "
@@ -249,14 +249,16 @@ def _demo(args: argparse.Namespace) -> int:
     # bytes, a tracker with 0.1 mm noise) and a controller that knows only the paper's model.
     truth = _simulated_truth(robot)
     controller = contikin.TipController(robot, jacobian="broyden")
-    reached = controller.reach(contikin.SimulatedRobot(truth, seed=1), target)
+    gravity = _loads(gravity=[0.0, 0.0, -9.81])
+    reached = controller.reach(contikin.SimulatedRobot(truth, gravity, seed=1), target)
     fig8 = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 100)
-    open_fig8 = contikin.TipController(robot, jacobian="broyden").track(contikin.SimulatedRobot(truth, seed=2), fig8,
+    open_fig8 = contikin.TipController(robot, jacobian="broyden").track(contikin.SimulatedRobot(truth, gravity, seed=2),
+                                                                        fig8,
                                                                         feedback=False)
     # Over the last quarter of the line the true robot needs servo 3 past its range: the error
     # rises to about 5 mm there, which a 6 mm track tolerance accepts.
     tracked = contikin.TipController(robot, jacobian="broyden", growth_mm=10.0).track(
-        contikin.SimulatedRobot(truth, seed=2), fig8, track_tolerance_mm=6.0)
+        contikin.SimulatedRobot(truth, gravity, seed=2), fig8, track_tolerance_mm=6.0)
     print("\nClosed loop on a simulated robot (pulleys 4 % larger, servo zeros off by up to 3 deg, the assumed spring "
           "under gravity; commands through the Maestro's bytes, 0.1 mm tracker noise, 20 ms period):")
     print(f"  reach (100, -100, 230) mm: open loop {reached.open_loop_error_mm:.1f} mm off, {reached.status} "
@@ -364,8 +366,8 @@ def _statics(args: argparse.Namespace) -> int:
         raise _Fail(f"--{name.split('_')[0].replace('tendon', 'displacements')}: expected {robot.n_tendons} values "
                     f"(one per tendon), got {len(values)}")
     try:
-        r = robot.statics(**{name: np.array(values, dtype=float)}, tip_force_n=args.tip_force,
-                          tip_moment_nmm=args.tip_moment, gravity_mps2=args.gravity)
+        loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
+        r = robot.statics(**{name: np.array(values, dtype=float)}, loads=loads)
     except ValueError as e:
         raise _Fail(str(e)) from None
     if args.json:
@@ -530,8 +532,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     angles, tips = _read_calibration_csv(Path(args.data), robot.n_tendons)
     try:
-        loads = {name: value for name, value in (("gravity_mps2", args.gravity), ("tip_force_n", args.tip_force))
-                 if value is not None}
+        loads = _loads(gravity=args.gravity, tip_force=args.tip_force)
         if loads and args.model != "statics":
             raise _Fail("--gravity and --tip-force need --model statics")
         def report(iteration: int, rms_mm: float) -> None:
@@ -596,6 +597,19 @@ def _simulated_truth(model: Robot) -> Robot:
     return _with_spring(model.with_actuator_errors(_SIM_PULLEY_FACTOR, offsets))
 
 
+def _loads(gravity: Sequence[float] | None = None, tip_force: Sequence[float] | None = None,
+           tip_moment: Sequence[float] | None = None) -> contikin.Loads:
+    """The loads given (m/s^2, N, N mm; base frame), leaving out those not given."""
+    loads: contikin.Loads = {}
+    if gravity is not None:
+        loads["gravity_mps2"] = gravity
+    if tip_force is not None:
+        loads["tip_force_n"] = tip_force
+    if tip_moment is not None:
+        loads["tip_moment_nmm"] = tip_moment
+    return loads
+
+
 def _with_spring(model: Robot) -> Robot:
     """``model`` with the demo's assumed spring, unless it has a backbone."""
     if any("backbone" in seg for seg in model.segments):
@@ -617,14 +631,14 @@ def _control(args: argparse.Namespace) -> int:
 
     def simulated() -> contikin.SimulatedRobot:
         try:
-            return contikin.SimulatedRobot(truth, gravity_mps2=gravity, sensor_noise_mm=args.noise,
+            return contikin.SimulatedRobot(truth, loads=_loads(gravity=gravity), sensor_noise_mm=args.noise,
                                            latency_cycles=args.latency, deadband_deg=args.deadband,
                                            backlash_deg=args.backlash, protocol=args.protocol, seed=args.seed)
         except ValueError as e:
             raise _Fail(f"--truth: {e}") from None
 
     def controller() -> contikin.TipController:
-        loads = {"gravity_mps2": gravity} if args.model == "statics" else None
+        loads = _loads(gravity=gravity) if args.model == "statics" else None
         try:
             return contikin.TipController(model, model=args.model, jacobian=args.jacobian, gain=args.gain,
                                           period_s=args.period, latency_cycles=args.latency, loads=loads,

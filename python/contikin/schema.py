@@ -10,7 +10,7 @@ from typing import Literal, TypedDict
 
 from numpy.typing import ArrayLike
 
-__all__ = ["Actuator", "Tendon", "BackboneDescription", "Segment", "SegmentShorthand"]
+__all__ = ["Actuator", "Tendon", "BackboneDescription", "Segment", "SegmentShorthand", "Loads"]
 
 
 class _ActuatorRequired(TypedDict):
@@ -90,3 +90,16 @@ class SegmentShorthand(_SegmentRequired, total=False):
     end_mass_g: float
     point_masses: list[PointMass]
     backbone: BackboneDescription
+
+
+class Loads(TypedDict, total=False):
+    """The loads of the load-aware model (``loads=`` of every function that takes them), base
+    frame; each (3,), or (N, 3) where a function solves N rows. A missing one is zero (gravity
+    too)."""
+
+    tip_force_n: ArrayLike
+    """Force on the tip (N)."""
+    tip_moment_nmm: ArrayLike
+    """Moment on the tip (N mm)."""
+    gravity_mps2: ArrayLike
+    """Gravity (m/s^2) on each segment's mass_g; (0, 0, -9.81) for a robot pointing up."""

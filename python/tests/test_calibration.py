@@ -96,13 +96,13 @@ def test_bad_calibration_input_is_a_clear_error():
         contikin.calibrate(robot, angles, tips[:19])
     with pytest.raises(ValueError, match="servo_angles_deg: expected shape \\(M, 6\\)"):
         contikin.calibrate(robot, angles[:, :5], tips)
-    with pytest.raises(ValueError, match='model: unknown model "static"'):
+    with pytest.raises(ValueError, match="model: expected 'cc' or 'statics', got 'static'"):
         contikin.calibrate(robot, angles, tips, model="static")
     with pytest.raises(ValueError, match='bending_stiffness.* is a parameter of a model with a backbone'):
         contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"])
     with pytest.raises(ValueError, match="segment 0: backbone: .*bending_stiffness_nmm2"):
         contikin.calibrate(robot, angles, tips, fit=["bending_stiffness"], model="statics")
-    with pytest.raises(ValueError, match='loads: unknown load "gravity"'):
+    with pytest.raises(ValueError, match='loads: unknown field `gravity`, expected one of .*`gravity_mps2`'):
         contikin.calibrate(robot, angles, tips, model="statics", loads={"gravity": [0, 0, -9.81]})
     with pytest.raises(ValueError, match="loss: loss: expected 'linear', 'huber' or 'soft_l1', got 'cauchy'"):
         contikin.calibrate(robot, angles, tips, loss="cauchy")
@@ -166,7 +166,7 @@ def test_the_load_aware_model_recovers_the_spring_stiffness_under_gravity():
     rng = np.random.default_rng(8)
     angles = 75 + 30 * rng.random((60, 6))
     gravity = [0.0, 0.0, -9.81]
-    tips = truth.statics(servo_angles_deg=angles, gravity_mps2=gravity).tip_mm + rng.normal(0, 0.05, (60, 3))
+    tips = truth.statics(servo_angles_deg=angles, loads={"gravity_mps2": gravity}).tip_mm + rng.normal(0, 0.05, (60, 3))
     fit = contikin.calibrate(nominal, angles, tips, fit=["bending_stiffness"], model="statics",
                              loads={"gravity_mps2": gravity})
     assert np.all(np.abs(fit.values["bending_stiffness"] - [6e4, 4.5e4]) <= 3 * fit.std["bending_stiffness"])

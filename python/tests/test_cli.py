@@ -114,7 +114,7 @@ def test_statics_command_matches_the_python_api():
     import contikin
     import numpy as np
 
-    same = contikin.Robot.tdcr_modeling().statics(tensions_n=[4, 0, 0, 0, 2, 0], tip_force_n=[0, 0.1, 0])
+    same = contikin.Robot.tdcr_modeling().statics(tensions_n=[4, 0, 0, 0, 2, 0], loads={"tip_force_n": [0, 0.1, 0]})
     assert out["converged"] and np.allclose(out["tip_mm"], same.tip_mm, atol=1e-9)
 
 

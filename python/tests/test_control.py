@@ -10,6 +10,9 @@ import pytest
 
 import contikin
 
+# The truth sags under its weight: SimulatedRobot has no loads unless given.
+_GRAVITY = {"gravity_mps2": [0.0, 0.0, -9.81]}
+
 SPRING = {"bending_stiffness_nmm2": 5e4, "torsional_stiffness_nmm2": 4e4,
           "axial_stiffness_n": 2e4, "shear_stiffness_n": 1e4}
 OFFSETS_DEG = [2.0, -3.0, 1.0, -1.5, 2.5, -1.0]
@@ -43,7 +46,7 @@ def _target() -> np.ndarray:
 
 
 def test_reach_through_the_simulated_board_gets_within_half_a_millimetre():
-    sim = contikin.SimulatedRobot(_truth(), sensor_noise_mm=0.1, deadband_deg=0.1, backlash_deg=0.1, seed=4)
+    sim = contikin.SimulatedRobot(_truth(), _GRAVITY, sensor_noise_mm=0.1, deadband_deg=0.1, backlash_deg=0.1, seed=4)
     controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden")
     seen = []
     run = controller.reach(sim, _target(), cycles=30, tolerance_mm=0.3,
@@ -68,7 +71,7 @@ def test_reach_through_the_simulated_board_gets_within_half_a_millimetre():
 
 
 def test_the_run_log_is_written_as_csv(tmp_path):
-    sim = contikin.SimulatedRobot(_truth(), seed=1)
+    sim = contikin.SimulatedRobot(_truth(), _GRAVITY, seed=1)
     run = contikin.TipController(contikin.Robot.paper(), jacobian="broyden").reach(sim, _target())
     path = tmp_path / "run.csv"
     run.write_csv(path)
@@ -89,7 +92,7 @@ def test_tracking_the_fig8_line_is_five_times_better_than_open_loop():
     points = contikin.line(FIG8_A, FIG8_B, 100)
     rms = {}
     for feedback in (False, True):
-        sim = contikin.SimulatedRobot(_truth(), seed=2)
+        sim = contikin.SimulatedRobot(_truth(), _GRAVITY, seed=2)
         controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden", growth_mm=10.0)
         run = controller.track(sim, points, feedback=feedback, track_tolerance_mm=6.0)
         assert run.status == ("tracked" if feedback else "off-path"), run
@@ -103,7 +106,7 @@ def test_tracking_the_fig8_line_is_five_times_better_than_open_loop():
 
 
 def test_a_silent_sensor_stops_the_robot_in_the_cycle_it_goes_quiet():
-    sim = contikin.SimulatedRobot(_truth(), seed=3)
+    sim = contikin.SimulatedRobot(_truth(), _GRAVITY, seed=3)
     controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden")
     pulses = []
 
@@ -168,7 +171,7 @@ def test_the_load_aware_model_starts_closer_and_converges():
     gravity = {"gravity_mps2": [0.0, 0.0, -9.81]}
     runs = {}
     for name, kwargs in (("cc", {}), ("statics", {"loads": gravity})):
-        sim = contikin.SimulatedRobot(_truth(), seed=5)
+        sim = contikin.SimulatedRobot(_truth(), _GRAVITY, seed=5)
         controller = contikin.TipController(model, model=name, **kwargs)
         runs[name] = controller.reach(sim, _target(), tolerance_mm=0.3)
     assert runs["statics"].status == "reached"
@@ -180,13 +183,13 @@ def test_faults_and_bad_input_are_clear():
     with pytest.raises(ValueError, match="backbone"):
         contikin.SimulatedRobot(paper)
     with pytest.raises(ValueError, match="protocol"):
-        contikin.SimulatedRobot(_truth(), protocol="maestr0")
+        contikin.SimulatedRobot(_truth(), _GRAVITY, protocol="maestr0")
     with pytest.raises(ValueError, match="dropout_probability"):
-        contikin.SimulatedRobot(_truth(), dropout_probability=1.5)
+        contikin.SimulatedRobot(_truth(), _GRAVITY, dropout_probability=1.5)
     with pytest.raises(ValueError, match="latency_s"):
-        contikin.SimulatedRobot(_truth(), latency_s=-0.1)
+        contikin.SimulatedRobot(_truth(), _GRAVITY, latency_s=-0.1)
     # A latency in seconds: the reading taken at 20 ms arrives 50 ms later, at the 80 ms wait.
-    late = contikin.SimulatedRobot(_truth(), latency_s=0.05)
+    late = contikin.SimulatedRobot(_truth(), _GRAVITY, latency_s=0.05)
     for _ in range(3):
         late.wait(0.02)
     assert late.measure() is None
@@ -202,7 +205,7 @@ def test_faults_and_bad_input_are_clear():
     with pytest.raises(ValueError, match="backbone"):
         contikin.TipController(paper, model="statics")
     controller = contikin.TipController(paper)
-    sim = contikin.SimulatedRobot(_truth())
+    sim = contikin.SimulatedRobot(_truth(), _GRAVITY)
     with pytest.raises(ValueError, match="target_mm"):
         controller.reach(sim, [np.nan, 0.0, 100.0])
     with pytest.raises(TypeError, match="SimulatedRobot or a contikin.Board"):

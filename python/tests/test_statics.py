@@ -22,7 +22,7 @@ def reference_cases():
 def test_tips_agree_with_the_published_reference():
     robot = contikin.Robot.tdcr_modeling()
     cases = reference_cases()
-    r = robot.statics(tensions_n=cases[:, :6], tip_force_n=cases[:, 6:9])
+    r = robot.statics(tensions_n=cases[:, :6], loads={"tip_force_n": cases[:, 6:9]})
     assert np.all(r.converged) and r.tip_mm.shape == (40, 3)
     tight = (cases[:, 9] == 1) & (cases[:, 10] < 1e-12)
     assert tight.sum() >= 20
@@ -34,10 +34,10 @@ def test_a_batch_is_the_rows_solved_one_by_one():
     robot = contikin.Robot.tdcr_modeling()
     tensions = np.array([[1.0, 0, 0, 0, 0.5, 0], [0, 2.0, 0, 1.0, 0, 0], [0, 0, 3.0, 0, 0, 0.2]])
     force = np.array([[0.05, 0, 0], [0, -0.1, 0], [0, 0, 0]])
-    batch = robot.statics(tensions_n=tensions, tip_force_n=force)
+    batch = robot.statics(tensions_n=tensions, loads={"tip_force_n": force})
     assert batch.backbone_mm.shape == (3, 2 * 12 + 1, 3) and batch.tip_rotation.shape == (3, 3, 3)
     for k in range(3):
-        one = robot.statics(tensions_n=tensions[k], tip_force_n=force[k])
+        one = robot.statics(tensions_n=tensions[k], loads={"tip_force_n": force[k]})
         assert one.converged is True and isinstance(one.status, str)
         assert_allclose(one.tip_mm, batch.tip_mm[k], rtol=0, atol=1e-12)
         assert_allclose(one.backbone_mm[-1], one.tip_mm, atol=1e-12)
@@ -67,7 +67,7 @@ def test_gravity_sags_the_papers_robot_by_its_table_1_mass():
     assert_allclose(level.tip_mm, [0, 0, 310], atol=1e-9)
     # Lying along x with gravity across: 2 x 37.6 g sag it by about w L^4 / (8 EI) + the
     # outer segment's weight as a point load at its middle... a few cm.
-    sideways = robot.statics(tensions_n=np.zeros(6), gravity_mps2=[-9.81, 0, 0])
+    sideways = robot.statics(tensions_n=np.zeros(6), loads={"gravity_mps2": [-9.81, 0, 0]})
     assert sideways.converged
     q = 2 * 37.6e-3 * 9.81 / 310  # N/mm
     euler_bernoulli = q * 310**4 / (8 * 5e4)
@@ -84,8 +84,8 @@ def test_bad_statics_calls_name_the_argument():
         robot.statics(tensions_n=np.zeros(5))
     with pytest.raises(ValueError, match="a tendon can only pull"):
         robot.statics(tensions_n=[-1.0, 0, 0, 0, 0, 0])
-    with pytest.raises(ValueError, match=r"tip_force_n: expected shape \(3,\) or \(2, 3\)"):
-        robot.statics(tensions_n=np.zeros((2, 6)), tip_force_n=np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r'loads\["tip_force_n"\]: expected shape \(3,\) or \(2, 3\)'):
+        robot.statics(tensions_n=np.zeros((2, 6)), loads={"tip_force_n": np.zeros((3, 3))})
     with pytest.raises(ValueError, match="servo_angles_deg: tendon 0: servo angle 200 deg is outside"):
         robot.statics(servo_angles_deg=[200.0, 90, 90, 90, 90, 90])
     with pytest.raises(ValueError, match="robot: segment 0: backbone: no backbone stiffness"):
@@ -98,10 +98,10 @@ def test_inverse_statics_puts_the_loaded_tip_on_the_target():
     spring = contikin.assumed_paper_spring()
     robot = contikin.Robot(contikin.Robot.paper().segments, coupling="pass-through", backbone=spring)
     target = np.array([100.0, -100.0, 230.0])
-    r = robot.inverse_statics(target, gravity_mps2=[0, 0, -9.81])
+    r = robot.inverse_statics(target, loads={"gravity_mps2": [0, 0, -9.81]})
     assert r.converged and r.residual_mm < 1e-3 and r.cc_miss_mm > 1.0
     # A fresh forward solve of the commands found lands on the target ...
-    again = robot.statics(tendon_displacements_mm=r.tendon_displacements_mm, gravity_mps2=[0, 0, -9.81])
+    again = robot.statics(tendon_displacements_mm=r.tendon_displacements_mm, loads={"gravity_mps2": [0, 0, -9.81]})
     assert np.linalg.norm(again.tip_mm - target) < 2e-3
     # ... and the servo angles are eq. (8) of those commands.
     assert_allclose(r.servo_angles_deg, 90 + np.degrees(r.tendon_displacements_mm / 25.5), atol=1e-9)
@@ -125,29 +125,29 @@ def test_inverse_statics_batches_and_paths_under_load():
     q = np.array([0.5, 0.6, 2.0, 0.7]) + s * np.array([0.3, 0.0, 0.2, -0.1])
     targets = robot.position(q)
     gravity = [0.0, 0.0, -9.81]
-    batch = robot.inverse_statics(targets, gravity_mps2=gravity)
+    batch = robot.inverse_statics(targets, loads={"gravity_mps2": gravity})
     assert batch.tip_mm.shape == (12, 3) and batch.tensions_n.shape == (12, 6)
     assert batch.converged.all() and (batch.residual_mm < 1e-3).all()
     assert batch.cc_miss_mm.shape == (12,) and (batch.cc_miss_mm > 0.1).all()
     # The same targets as a path: each point from the one before, fewer iterations, the same
     # tips; the CC miss is not solved along a path.
     calls = []
-    path = robot.solve_trajectory(targets, model="statics", gravity_mps2=gravity, progress=lambda d, t: calls.append((d, t)))
+    path = robot.solve_trajectory(targets, model="statics", loads={"gravity_mps2": gravity}, progress=lambda d, t: calls.append((d, t)))
     assert isinstance(path, contikin.InverseStaticsResult)
     assert path.converged.all() and path.cc_miss_mm is None
     assert_allclose(path.tip_mm, targets, atol=1e-3)
     assert path.iterations[1:].sum() < batch.iterations[1:].sum()
     assert calls == [(12, 12)]
     # Each row is the answer a single call gives.
-    one = robot.inverse_statics(targets[3], gravity_mps2=gravity)
+    one = robot.inverse_statics(targets[3], loads={"gravity_mps2": gravity})
     assert_allclose(one.tip_mm, batch.tip_mm[3], atol=1e-12)
     assert_allclose(one.tensions_n, batch.tensions_n[3], atol=1e-12)
-    with pytest.raises(ValueError, match='model: unknown model "static"'):
+    with pytest.raises(ValueError, match="model: expected 'cc' or 'statics', got 'static'"):
         robot.solve_trajectory(targets, model="static")
     with pytest.raises(ValueError, match="q0: applies to model=\"cc\""):
         robot.solve_trajectory(targets, q0=[0.1, 0.1, 0.1, 0.1], model="statics")
-    with pytest.raises(ValueError, match='loads .* need model="statics"'):
-        robot.solve_trajectory(targets, gravity_mps2=gravity)
+    with pytest.raises(ValueError, match='loads: apply to model="statics"'):
+        robot.solve_trajectory(targets, loads={"gravity_mps2": gravity})
 
 
 def test_a_compliant_tendon_is_pulled_in_further_by_its_stretch():
@@ -173,8 +173,8 @@ def test_a_tip_tool_weighs_as_a_tip_force():
     segments[1]["end_mass_g"] = 2.0  # a 2 g tool at the tip
     tooled = contikin.Robot(segments, robot.convention, robot.coupling, backbone=robot.backbone_description)
     assert tooled.segments[1]["end_mass_g"] == 2.0 and "end_mass_g" not in tooled.segments[0]
-    a = tooled.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], gravity_mps2=[0, 0, -9.81])
-    b = robot.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], tip_force_n=[0, 0, -2e-3 * 9.81])
+    a = tooled.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], loads={"gravity_mps2": [0, 0, -9.81]})
+    b = robot.statics(tensions_n=[2.0, 0, 0, 0, 0, 0], loads={"tip_force_n": [0, 0, -2e-3 * 9.81]})
     assert_allclose(a.tip_mm, b.tip_mm, atol=1e-9)
     assert "end_mass_g = 2.0" in tooled.to_toml()
 
@@ -194,7 +194,7 @@ def test_a_point_mass_along_a_segment_weighs_where_it_sits():
     ei = 60e3 * np.pi * 0.5**4 / 4
     ga = 60e3 / (2 * 1.3) * np.pi * 0.5**2
     f, a, length = 1e-4 * 9.81, 100.0, 200.0
-    tip = light.statics(tensions_n=np.zeros(6), gravity_mps2=[-9.81, 0.0, 0.0]).tip_mm
+    tip = light.statics(tensions_n=np.zeros(6), loads={"gravity_mps2": [-9.81, 0.0, 0.0]}).tip_mm
     assert_allclose(-tip[0], f * a * a * (3 * length - a) / (6 * ei) + f * a / ga, rtol=1e-4)
     segments = robot.segments
     segments[0]["point_masses"] = [{"at_mm": 150.0, "mass_g": 2.0}]
@@ -208,7 +208,7 @@ def test_rule1_a_nan_is_never_converged():
     "converged" and exited 0."""
     robot = contikin.Robot.tdcr_modeling()
     for kwargs in ({"tendon_displacements_mm": [100.0, 0, 0, 0, 0, 0]},
-                   {"tendon_displacements_mm": [0.0] * 6, "tip_force_n": [10.0, 0, 0]}):
+                   {"tendon_displacements_mm": [0.0] * 6, "loads": {"tip_force_n": [10.0, 0, 0]}}):
         r = robot.statics(**kwargs)
         finite = np.all(np.isfinite(r.tip_mm)) and np.isfinite(r.residual_n)
         assert finite or (r.status == "non-finite" and not r.converged), (kwargs, r)

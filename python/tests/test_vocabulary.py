@@ -13,6 +13,9 @@ from numpy.testing import assert_array_equal
 
 import contikin
 
+# The truth sags under its weight: SimulatedRobot has no loads unless given.
+_GRAVITY = {"gravity_mps2": [0.0, 0.0, -9.81]}
+
 STUBS = Path(contikin.__file__).with_name("_contikin.pyi")
 SPRING = contikin.assumed_paper_spring()
 LINE = ([201.0, 139.0, 104.0], [228.0, -68.0, 104.0])
@@ -178,7 +181,7 @@ def _stub_dtypes() -> dict[str, dict[str, set[str]]]:
 def _results() -> dict[str, object]:
     robot, loaded = contikin.Robot.paper(), _loaded_robot()
     path = _reachable_path(loaded)
-    sim = contikin.SimulatedRobot(loaded, seed=1)
+    sim = contikin.SimulatedRobot(loaded, _GRAVITY, seed=1)
     run = contikin.TipController(robot, jacobian="broyden").reach(sim, [100.0, -100.0, 230.0], cycles=5)
     controller = contikin.TipController(robot)
     start = robot.servo_angles(robot.ik([100.0, -100.0, 230.0]).q)
@@ -217,3 +220,58 @@ def test_the_stubs_dtypes_are_the_binarys():
             assert value.dtype.type.__name__ in {getattr(np, t).__name__ for t in types}, (cls, prop, value.dtype, types)
             checked += 1
     assert checked >= 30
+
+
+def test_every_function_takes_its_loads_as_one_dict_and_the_old_keywords_warn():
+    robot = _loaded_robot()
+    gravity = [0.0, 0.0, -9.81]
+    force = np.array([[0.0, 0.05, 0.0], [0.02, 0.0, -0.05]])
+    angles = np.array([[80.0, 95.0, 90.0, 90.0, 100.0, 85.0], [90.0] * 6])
+    loads = {"gravity_mps2": gravity, "tip_force_n": force}
+    new = robot.statics(servo_angles_deg=angles, loads=loads)
+    with pytest.warns(DeprecationWarning, match=r"(gravity_mps2|tip_force_n)= is deprecated, use loads="):
+        old = robot.statics(servo_angles_deg=angles, gravity_mps2=gravity, tip_force_n=force)
+    assert_array_equal(new.tip_mm, old.tip_mm)
+    # Each row under its own force: the second row alone gives the same tip.
+    one = robot.statics(servo_angles_deg=angles[1], loads={"gravity_mps2": gravity, "tip_force_n": force[1]})
+    assert_array_equal(one.tip_mm, new.tip_mm[1])
+    # The same dict drives the inverse statics and the statics path; its answer holds under it.
+    target = np.array([100.0, -100.0, 230.0])
+    inverse = robot.inverse_statics(target, {"gravity_mps2": gravity})
+    check = robot.statics(tendon_displacements_mm=inverse.tendon_displacements_mm, loads={"gravity_mps2": gravity})
+    assert np.linalg.norm(check.tip_mm - target) < 2e-3
+    path = robot.solve_trajectory(_reachable_path(robot), model="statics", loads={"gravity_mps2": gravity})
+    assert path.all_converged
+    # A load both ways, a key that names none, a non-dict and a shape that fits no row.
+    with pytest.raises(TypeError, match="not both"):
+        robot.statics(servo_angles_deg=angles, loads={"gravity_mps2": gravity}, gravity_mps2=gravity)
+    with pytest.raises(ValueError, match=r"loads: unknown field `gravity_mps`.*did you mean `gravity_mps2`\?"):
+        robot.statics(servo_angles_deg=angles, loads={"gravity_mps": gravity})
+    with pytest.raises(TypeError, match="loads: expected a dict"):
+        robot.statics(servo_angles_deg=angles, loads=gravity)
+    with pytest.raises(ValueError, match=r'loads\["tip_force_n"\]: expected shape \(3,\) or \(2, 3\)'):
+        robot.statics(servo_angles_deg=angles, loads={"tip_force_n": np.zeros((3, 3))})
+    with pytest.raises(ValueError, match=r'loads\["tip_force_n"\]: expected real numbers, got booleans'):
+        robot.statics(servo_angles_deg=angles, loads={"tip_force_n": [True, False, True]})
+    # One set of loads where a function takes one: a batch of forces is refused, named.
+    with pytest.raises(ValueError, match=r'loads\["tip_force_n"\]: expected shape \(3,\)'):
+        contikin.TipController(robot, model="statics", loads={"tip_force_n": force})
+    with pytest.raises(ValueError, match='loads: apply to model="statics"'):
+        contikin.TipController(robot, loads={"gravity_mps2": gravity})
+
+
+def test_the_simulated_robot_has_no_gravity_unless_given_like_every_other_function():
+    robot = _loaded_robot()
+    neutral = np.full(6, 90.0)
+    for loads in (None, {"gravity_mps2": [-9.81, 0.0, 0.0]}):
+        sim = contikin.SimulatedRobot(robot, loads, sensor_noise_mm=0.0)
+        sim.command(neutral)
+        sim.wait(1.0)
+        expected = robot.statics(servo_angles_deg=neutral, loads=loads).tip_mm
+        np.testing.assert_allclose(sim.true_tip_mm, expected, atol=1e-6)
+    with pytest.warns(DeprecationWarning, match="gravity_mps2= is deprecated"):
+        old = contikin.SimulatedRobot(robot, gravity_mps2=[-9.81, 0.0, 0.0], sensor_noise_mm=0.0)
+    old.command(neutral)
+    old.wait(1.0)
+    np.testing.assert_allclose(old.true_tip_mm, expected, atol=1e-6)
+    assert np.linalg.norm(expected - [0.0, 0.0, 310.0]) > 1.0  # the sideways weight shows

@@ -1,7 +1,9 @@
 //! `contikin.calibrate`: the robot's parameters fitted to measured tips, from Python.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Calibration, CalibrationOptions, Group, Loads, Loss, Model};
+use contikin::{Calibration, CalibrationOptions, Group, Loss};
+
+use crate::loads::LoadsArg;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::IntoPyObjectExt;
@@ -24,65 +26,6 @@ fn table(argument: &str, a: &RealArray<'_>, width: usize) -> PyResult<(Vec<f64>,
         ));
     }
     Ok((view.iter().copied().collect(), shape[0]))
-}
-
-/// The loads of the load-aware model from a dict of `tip_force_n`, `tip_moment_nmm` and
-/// `gravity_mps2` (each `(3,)`, base frame); a missing one is zero.
-fn read_loads(loads: Option<&Bound<'_, PyDict>>) -> PyResult<Loads> {
-    let mut out = Loads::default();
-    let Some(loads) = loads else {
-        return Ok(out);
-    };
-    for (key, value) in loads.iter() {
-        let key: String = key.extract()?;
-        let v: Vec<f64> = value
-            .extract()
-            .map_err(|_| value_error(&format!("loads[{key:?}]"), "expected 3 numbers"))?;
-        let [x, y, z] = v[..] else {
-            return Err(value_error(
-                &format!("loads[{key:?}]"),
-                "expected 3 numbers",
-            ));
-        };
-        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-            return Err(value_error(
-                &format!("loads[{key:?}]"),
-                "values must be finite",
-            ));
-        }
-        let v = Vector3::new(x, y, z);
-        match key.as_str() {
-            "tip_force_n" => out.tip_force_n = v,
-            "tip_moment_nmm" => out.tip_moment_nmm = v,
-            "gravity_mps2" => out.gravity_mps2 = v,
-            _ => {
-                return Err(value_error(
-                    "loads",
-                    format!(
-                        "unknown load {key:?}: expected \"tip_force_n\", \"tip_moment_nmm\" or \"gravity_mps2\""
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// A `model=` name and its `loads=`: None for "cc" (which takes no loads), the loads for
-/// "statics"; anything else is a ValueError naming the argument.
-pub(crate) fn model_loads(
-    model: &str,
-    loads: Option<&Bound<'_, PyDict>>,
-) -> PyResult<Option<Loads>> {
-    match model {
-        "cc" if loads.is_some() => Err(value_error("loads", "apply to model=\"statics\"")),
-        "cc" => Ok(None),
-        "statics" => Ok(Some(read_loads(loads)?)),
-        other => Err(value_error(
-            "model",
-            format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
-        )),
-    }
 }
 
 /// What `contikin.calibrate` found.
@@ -236,7 +179,7 @@ pub fn calibrate<'py>(
     tips_mm: RealArray<'py>,
     fit: Option<Bound<'py, PyAny>>,
     model: &str,
-    loads: Option<Bound<'py, PyDict>>,
+    loads: Option<Bound<'py, PyAny>>,
     holdout: f64,
     loss: &str,
     loss_scale_mm: f64,
@@ -245,10 +188,10 @@ pub fn calibrate<'py>(
     max_rms_mm: f64,
 ) -> PyResult<PyCalibrationResult> {
     let progress = progress.map(Bound::unbind);
-    let model = match model_loads(model, loads.as_ref())? {
-        None => Model::ConstantCurvature,
-        Some(loads) => Model::Statics(loads),
-    };
+    let model = crate::loads::model(
+        model,
+        &LoadsArg::read(py, loads.as_ref(), Default::default())?,
+    )?;
     // One name alone is a list of one; none given, the servo offsets and the pulley radius.
     let fit: Vec<String> = match fit {
         None => vec!["servo_offset_deg".into(), "pulley_radius_mm".into()],

@@ -6,20 +6,19 @@ use std::time::{Duration, Instant};
 
 use contikin::nalgebra::Vector3;
 use contikin::{
-    Command, ControlledRobot, ControllerOptions, Cycle, JacobianSource, Loads, Model, Run,
-    RunOptions, Stop, TendonValues, TipController, TipReading,
+    Command, ControlledRobot, ControllerOptions, Cycle, JacobianSource, Run, RunOptions, Stop,
+    TendonValues, TipController, TipReading,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyIOError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use servo_link::plant::{PlantError, PlantOptions, SensorModel, SimulatedRobot};
 use servo_link::sim::Fault;
 
 use crate::arrays::{RealArray, count_arg, point, points, rows, value_error};
 use crate::board::PyBoard;
-use crate::calibration::model_loads;
+use crate::loads::LoadsArg;
 use crate::robot::PyRobot;
 use crate::segments::{Controllers, PerSegments, Simulated, dispatch, map_segments};
 
@@ -97,13 +96,12 @@ pub struct PySimulatedRobot {
 #[pymethods]
 impl PySimulatedRobot {
     #[new]
-    #[pyo3(signature = (true_robot, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0))]
+    #[pyo3(signature = (true_robot, loads = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0, *, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         true_robot: &PyRobot,
-        gravity_mps2: Option<RealArray<'_>>,
-        tip_force_n: Option<RealArray<'_>>,
-        tip_moment_nmm: Option<RealArray<'_>>,
+        loads: Option<Bound<'_, PyAny>>,
         sensor_noise_mm: f64,
         latency_cycles: i64,
         latency_s: f64,
@@ -114,11 +112,16 @@ impl PySimulatedRobot {
         acceleration_deg_per_s2: Option<f64>,
         protocol: &str,
         seed: u64,
+        gravity_mps2: Option<RealArray<'_>>,
+        tip_force_n: Option<RealArray<'_>>,
+        tip_moment_nmm: Option<RealArray<'_>>,
     ) -> PyResult<Self> {
-        let gravity = match gravity_mps2 {
-            Some(g) => point("gravity_mps2", &g)?,
-            None => Vector3::new(0.0, 0.0, -9.81),
-        };
+        let loads = LoadsArg::read(
+            py,
+            loads.as_ref(),
+            [tip_force_n, tip_moment_nmm, gravity_mps2],
+        )?
+        .one()?;
         let protocol: &'static str = match protocol {
             "maestro" => "maestro",
             "ssc32" => "ssc32",
@@ -131,11 +134,7 @@ impl PySimulatedRobot {
         };
         let offset = vector("sensor_offset_mm", sensor_offset_mm.as_ref())?;
         let options = PlantOptions {
-            loads: Loads {
-                gravity_mps2: gravity,
-                tip_force_n: vector("tip_force_n", tip_force_n.as_ref())?,
-                tip_moment_nmm: vector("tip_moment_nmm", tip_moment_nmm.as_ref())?,
-            },
+            loads,
             sensor: SensorModel {
                 noise_mm: sensor_noise_mm,
                 latency_cycles: count_arg("latency_cycles", latency_cycles, 0, 1000)?,
@@ -556,6 +555,7 @@ impl PyTipController {
     #[pyo3(signature = (model_robot, model = "cc", jacobian = "model", gain = 0.5, damping_mm = 0.1, period_s = 0.02, latency_cycles = 0, loads = None, integral_gain = 0.0, growth_cycles = 5, growth_mm = 1.0, broyden_min_step_deg = 1.0, relinearize_deg = 0.25))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         model_robot: &PyRobot,
         model: &str,
         jacobian: &str,
@@ -563,17 +563,17 @@ impl PyTipController {
         damping_mm: f64,
         period_s: f64,
         latency_cycles: i64,
-        loads: Option<Bound<'_, PyDict>>,
+        loads: Option<Bound<'_, PyAny>>,
         integral_gain: f64,
         growth_cycles: i64,
         growth_mm: f64,
         broyden_min_step_deg: f64,
         relinearize_deg: f64,
     ) -> PyResult<Self> {
-        let model_kind = match model_loads(model, loads.as_ref())? {
-            None => Model::ConstantCurvature,
-            Some(loads) => Model::Statics(loads),
-        };
+        let model_kind = crate::loads::model(
+            model,
+            &LoadsArg::read(py, loads.as_ref(), Default::default())?,
+        )?;
         let source = match jacobian {
             "model" => JacobianSource::Model,
             "broyden" => JacobianSource::Broyden,

@@ -5,6 +5,7 @@ mod arrays;
 mod board;
 mod calibration;
 mod control;
+mod loads;
 mod paths;
 mod renamed;
 mod robot;

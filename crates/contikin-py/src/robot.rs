@@ -14,6 +14,7 @@ use crate::arrays::{
     self, MAX_POINTS, RealArray, copy, count_arg, inverse_map, one_config, per_config, start,
     value_error,
 };
+use crate::loads::LoadsArg;
 use crate::renamed;
 use crate::segments::{AnyRobot, dispatch};
 use crate::solve::{self, PyBatchResult, PyIkResult, PyTrajectoryResult};
@@ -351,11 +352,12 @@ impl PyRobot {
     /// Load-aware statics (the Cosserat rod with tendons): give exactly one of `tensions_n`
     /// (N), `tendon_displacements_mm` (mm, positive = pulled in; the tensions are then found,
     /// each tendon taut or slack) or `servo_angles_deg` (deg, through the pulleys), of shape
-    /// `(n_tendons,)` or `(N, n_tendons)`. Loads in the base frame, `(3,)` for every row or
-    /// `(N, 3)`: `tip_force_n` (N), `tip_moment_nmm` (N mm), `gravity_mps2` (m/s^2, acting on
-    /// each segment's `mass_g`). Needs a backbone stiffness (`backbone=` or the robot file's
-    /// `[backbone]`). Rows are solved in parallel with the GIL released.
-    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    /// `(n_tendons,)` or `(N, n_tendons)`. `loads`: a dict of `tip_force_n` (N),
+    /// `tip_moment_nmm` (N mm) and `gravity_mps2` (m/s^2, acting on each segment's `mass_g`),
+    /// base frame, each `(3,)` for every row or `(N, 3)`. Needs a backbone stiffness
+    /// (`backbone=` or the robot file's `[backbone]`). Rows are solved in parallel with the
+    /// GIL released. (The keywords `tip_force_n=` ... are deprecated: use `loads`.)
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn statics<'py>(
         &self,
@@ -363,21 +365,21 @@ impl PyRobot {
         tensions_n: Option<RealArray<'py>>,
         tendon_displacements_mm: Option<RealArray<'py>>,
         servo_angles_deg: Option<RealArray<'py>>,
+        loads: Option<Bound<'py, PyAny>>,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
     ) -> PyResult<crate::statics::PyStaticsResult> {
-        use crate::statics::{PyStaticsResult, drive, load, solve_rows, statics_error};
+        use crate::statics::{PyStaticsResult, drive, solve_rows, statics_error};
+        let loads = LoadsArg::read(
+            py,
+            loads.as_ref(),
+            [tip_force_n, tip_moment_nmm, gravity_mps2],
+        )?;
         dispatch!(&self.inner, r => {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
-            let count = drive.rows().len();
-            let forces = load("tip_force_n", tip_force_n.as_ref(), count)?;
-            let moments = load("tip_moment_nmm", tip_moment_nmm.as_ref(), count)?;
-            let gravity = load("gravity_mps2", gravity_mps2.as_ref(), count)?;
-            let loads: Vec<contikin::Loads> = (0..count)
-                .map(|k| contikin::Loads { tip_force_n: forces[k], tip_moment_nmm: moments[k], gravity_mps2: gravity[k] })
-                .collect();
+            let loads = loads.rows(drive.rows().len())?;
             let solved = py
                 .detach(|| contikin::on_threads(None, || solve_rows(&rod, &drive, &loads)))
                 .map_err(statics_error)?;
@@ -386,25 +388,32 @@ impl PyRobot {
     }
 
     /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm, `(3,)` or
-    /// `(N, 3)`, solved independently in parallel) under the given loads (base frame; `(3,)`
-    /// for every target or `(N, 3)`, as in `statics`), every tendon at `min_tension_n` (N) or
+    /// `(N, 3)`, solved independently in parallel) under `loads` (the dict `statics` takes;
+    /// each `(3,)` for every target or `(N, 3)`), every tendon at `min_tension_n` (N) or
     /// more: the least total tension for each segment's bend, the remaining freedom resolved
     /// by the least change from the constant-curvature answer, whose miss under the same loads
-    /// is `cc_miss_mm`. Needs a backbone stiffness.
-    #[pyo3(signature = (target_mm, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, tolerance_mm = 1e-3, min_tension_n = 0.1))]
+    /// is `cc_miss_mm`. Needs a backbone stiffness. (The keywords `tip_force_n=` ... are
+    /// deprecated: use `loads`.)
+    #[pyo3(signature = (target_mm, loads = None, tolerance_mm = 1e-3, min_tension_n = 0.1, *, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn inverse_statics<'py>(
         &self,
         py: Python<'py>,
         target_mm: RealArray<'py>,
+        loads: Option<Bound<'py, PyAny>>,
+        tolerance_mm: f64,
+        min_tension_n: f64,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
-        tolerance_mm: f64,
-        min_tension_n: f64,
     ) -> PyResult<crate::statics::PyInverseStaticsResult> {
+        let loads = LoadsArg::read(
+            py,
+            loads.as_ref(),
+            [tip_force_n, tip_moment_nmm, gravity_mps2],
+        )?;
         let (targets, single) = arrays::points("target_mm", &target_mm)?;
-        let loads = per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
+        let loads = loads.rows(targets.len())?;
         let options = inverse_statics_options(tolerance_mm, min_tension_n, true, self.reach_mm())?;
         self.inverse_statics_rows(py, &targets, &loads, &options, single, None)
     }
@@ -639,7 +648,7 @@ impl PyRobot {
     /// (`converged`, `status`, `iterations`, `residual_mm`, `servo_angles_deg`,
     /// `servo_angles_in_range`, `max_servo_step_deg`, `all_converged`). (`points`, `tol` and
     /// `max_iter` are deprecated names.)
-    #[pyo3(signature = (points_mm = None, q0 = None, solver = "robust", tolerance_mm = None, max_iterations = 100, max_restarts = 12, *, points = None, tol = None, max_iter = None, progress = None, model = "cc", tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None, min_tension_n = 0.1))]
+    #[pyo3(signature = (points_mm = None, q0 = None, solver = "robust", tolerance_mm = None, max_iterations = 100, max_restarts = 12, *, points = None, tol = None, max_iter = None, progress = None, model = "cc", loads = None, min_tension_n = 0.1, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_trajectory<'py>(
         &self,
@@ -655,11 +664,17 @@ impl PyRobot {
         max_iter: Option<i64>,
         progress: Option<Bound<'py, PyAny>>,
         model: &str,
+        loads: Option<Bound<'py, PyAny>>,
+        min_tension_n: f64,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
-        min_tension_n: f64,
     ) -> PyResult<Py<PyAny>> {
+        let loads = LoadsArg::read(
+            py,
+            loads.as_ref(),
+            [tip_force_n, tip_moment_nmm, gravity_mps2],
+        )?;
         let points = renamed::required(
             py,
             "solve_trajectory",
@@ -668,19 +683,10 @@ impl PyRobot {
         )?;
         let (targets, _) = arrays::points("points_mm", &points)?;
         let progress = progress.map(Bound::unbind);
-        let statics = match model {
-            "cc" => false,
-            "statics" => true,
-            other => {
-                return Err(value_error(
-                    "model",
-                    format!("unknown model {other:?}: expected \"cc\" or \"statics\""),
-                ));
-            }
-        };
-        let loads_given = [&tip_force_n, &tip_moment_nmm, &gravity_mps2]
-            .iter()
-            .any(|l| l.is_some());
+        let statics = matches!(
+            crate::loads::model(model, &loads)?,
+            contikin::Model::Statics(_)
+        );
         // Read once; its default depends on the model.
         let tolerance_mm = renamed::keyword(
             py,
@@ -713,8 +719,7 @@ impl PyRobot {
                 }
             }
             let tolerance_mm = tolerance_mm.unwrap_or(1e-3);
-            let loads =
-                per_target_loads(&tip_force_n, &tip_moment_nmm, &gravity_mps2, targets.len())?;
+            let loads = loads.rows(targets.len())?;
             let options =
                 inverse_statics_options(tolerance_mm, min_tension_n, false, self.reach_mm())?;
             let found = self.inverse_statics_rows(
@@ -726,12 +731,6 @@ impl PyRobot {
                 Some(progress.as_ref()),
             )?;
             return Ok(Py::new(py, found)?.into_any());
-        }
-        if loads_given {
-            return Err(value_error(
-                "model",
-                "loads (tip_force_n, tip_moment_nmm, gravity_mps2) need model=\"statics\"",
-            ));
         }
         let solver = solve::solver(
             solver,
@@ -799,26 +798,6 @@ impl PyRobot {
             PyBatchResult::new(py, packed)
         })
     }
-}
-
-/// The loads of `count` targets from the optional `(3,)` or `(count, 3)` arrays.
-fn per_target_loads(
-    tip_force_n: &Option<RealArray<'_>>,
-    tip_moment_nmm: &Option<RealArray<'_>>,
-    gravity_mps2: &Option<RealArray<'_>>,
-    count: usize,
-) -> PyResult<Vec<contikin::Loads>> {
-    use crate::statics::load;
-    let forces = load("tip_force_n", tip_force_n.as_ref(), count)?;
-    let moments = load("tip_moment_nmm", tip_moment_nmm.as_ref(), count)?;
-    let gravity = load("gravity_mps2", gravity_mps2.as_ref(), count)?;
-    Ok((0..count)
-        .map(|k| contikin::Loads {
-            tip_force_n: forces[k],
-            tip_moment_nmm: moments[k],
-            gravity_mps2: gravity[k],
-        })
-        .collect())
 }
 
 /// The inverse-statics settings from Python's arguments, checked by the core for a robot of

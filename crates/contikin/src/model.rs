@@ -483,6 +483,29 @@ pub enum Model {
 impl Model {
     /// Every model's name: `"cc"`, `"statics"`.
     pub const NAMES: [&'static str; 2] = ["cc", "statics"];
+
+    /// The model named `name` ([`NAMES`](Self::NAMES)); the load-aware one under `loads`
+    /// (constant curvature has none to take).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Loads, Model};
+    /// assert_eq!(Model::from_name("cc", Loads::default())?, Model::ConstantCurvature);
+    /// assert!(matches!(Model::from_name("statics", Loads::default())?, Model::Statics(_)));
+    /// let e = Model::from_name("static", Loads::default()).unwrap_err();
+    /// assert_eq!(e.to_string(), "model: expected 'cc' or 'statics'");
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn from_name(name: &str, loads: Loads) -> Result<Self, Error> {
+        match name {
+            "cc" => Ok(Model::ConstantCurvature),
+            "statics" => Ok(Model::Statics(loads)),
+            _ => Err(Error::UnknownName {
+                what: "model",
+                expected: &Self::NAMES,
+            }),
+        }
+    }
 }
 
 impl Default for Model {
