@@ -410,7 +410,6 @@ impl<const N: usize> Rod<N> {
         }
         self.check(&[0.0; MAX_TENDONS][..count], loads)?;
         let steps = options.steps_per_segment.max(1);
-        let length = self.length_mm();
         // The cold start: the tensions and taut set of the straight rod's linear response
         // (or, should that fail, each tendon bending its segment alone).
         let linear =
@@ -433,15 +432,8 @@ impl<const N: usize> Rod<N> {
         let guess: (SVector<f64, D>, Option<SMatrix<f64, D, D>>) = match start {
             Some(r) if r.tensions_n.len() == count => {
                 let mut x = SVector::<f64, D>::zeros();
-                let m = r.base_moment_nmm / length;
-                x.fixed_rows_mut::<6>(0).copy_from(&Vector6::new(
-                    r.base_force_n.x,
-                    r.base_force_n.y,
-                    r.base_force_n.z,
-                    m.x,
-                    m.y,
-                    m.z,
-                ));
+                x.fixed_rows_mut::<6>(0)
+                    .copy_from(&self.unknowns(&r.base_force_n, &r.base_moment_nmm));
                 for (k, t) in r.tensions_n.iter().enumerate() {
                     x[6 + k] = *t;
                 }

@@ -9,7 +9,6 @@ use super::Loads;
 use crate::{MAX_TENDONS, Rod};
 
 /// Grams times m/s² to newtons.
-const GRAM_MPS2_TO_N: f64 = 1e-3;
 
 /// Point forces standing in for each segment's distributed weight (at the midpoints of equal
 /// parts): a start guess needs no more.
@@ -75,7 +74,7 @@ impl<const N: usize> Rod<N> {
         };
         add_force(total, loads.tip_force_n);
         for (start, s) in starts.iter().zip(&self.segments) {
-            let weight = |mass_g: f64| loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
+            let weight = |mass_g: f64| loads.weight_n(mass_g);
             // A mass at the very end weighs with the end disk.
             add_force(start + s.length_mm, weight(s.end_mass_g));
             for &(at, mass_g) in s.masses() {

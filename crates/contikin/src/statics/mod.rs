@@ -286,7 +286,15 @@ pub struct Loads {
     pub gravity_mps2: nalgebra::Vector3<f64>,
 }
 
+/// Newtons per gram under 1 m/s² (1 g · 1 m/s² = 1e-3 N).
+const GRAM_MPS2_TO_N: f64 = 1e-3;
+
 impl Loads {
+    /// The weight (N, base frame) of `mass_g` (g) under this gravity.
+    pub(crate) fn weight_n(&self, mass_g: f64) -> nalgebra::Vector3<f64> {
+        self.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N)
+    }
+
     /// Every load times `share`.
     pub(crate) fn scaled(&self, share: f64) -> Self {
         Self {

@@ -54,6 +54,12 @@ pub(super) struct RodSegment {
 }
 
 impl RodSegment {
+    /// The segment's whole mass (g): spread, at its end and at its points.
+    pub fn mass_g(&self) -> f64 {
+        let points: f64 = self.masses().iter().map(|m| m.1).sum();
+        self.mass_per_mm * self.length_mm + self.end_mass_g + points
+    }
+
     /// The point masses along the segment, by arc length.
     pub fn masses(&self) -> &[(f64, f64)] {
         &self.point_masses[..self.point_mass_count]

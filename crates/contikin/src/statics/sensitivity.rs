@@ -184,9 +184,9 @@ impl<const N: usize> Rod<N> {
                 d_tension[i] = dt[a];
             }
             let dw = last.wrench_follows * d_tension;
-            let length = self.length_mm();
-            next.base_force_n += dw.fixed_rows::<3>(0);
-            next.base_moment_nmm += dw.fixed_rows::<3>(3) * length;
+            let (dn, dm) = self.wrench_of(&dw);
+            next.base_force_n += dn;
+            next.base_moment_nmm += dm;
             for &i in &taut {
                 next.tensions_n[i] = (point.tensions_n[i] + d_tension[i]).max(0.0);
                 next.tendon_displacements_mm[i] += ds_of(i);

@@ -10,7 +10,6 @@ use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
 /// Grams times m/s² to newtons.
-const GRAM_MPS2_TO_N: f64 = 1e-3;
 
 /// Runge–Kutta steps per segment of the shots behind a finite-difference Jacobian: a quarter
 /// of the solve's (at least 4), whose error in the Jacobian costs an iteration at most.
@@ -195,6 +194,25 @@ pub(super) struct Shot {
 }
 
 impl<const N: usize> Rod<N> {
+    /// The shooting unknowns of a base wrench: the force (N) and the moment per the rod's
+    /// length (N), so that all six are of one scale.
+    pub(super) fn unknowns(
+        &self,
+        force_n: &Vector3<f64>,
+        moment_nmm: &Vector3<f64>,
+    ) -> Vector6<f64> {
+        let m = moment_nmm / self.length_mm();
+        Vector6::new(force_n.x, force_n.y, force_n.z, m.x, m.y, m.z)
+    }
+
+    /// The base wrench of the shooting unknowns `x` ([`unknowns`](Self::unknowns)): force (N)
+    /// and moment (N·mm).
+    pub(super) fn wrench_of(&self, x: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let n = x.fixed_rows::<3>(0).into_owned();
+        let m = x.fixed_rows::<3>(3).into_owned() * self.length_mm();
+        (n, m)
+    }
+
     /// Integrates from the base wrench `unknowns` = (n(0) in N, m(0)/ℓ in N, ℓ the total
     /// length), calling `visit(s, state)` at the base and after every step.
     pub(super) fn shoot(
@@ -207,15 +225,14 @@ impl<const N: usize> Rod<N> {
     ) -> Shot {
         let scale = self.length_mm();
         let mut y = base_state();
-        let n0 = Vector3::new(unknowns[0], unknowns[1], unknowns[2]);
-        let m0 = Vector3::new(unknowns[3], unknowns[4], unknowns[5]) * scale;
+        let (n0, m0) = self.wrench_of(unknowns);
         self.set_wrench(0, &mut y, &n0, &m0);
         let mut paths = [0.0; MAX_TENDONS];
         let mut s = 0.0;
         let mut max_turn_rad: f64 = 0.0;
         visit(s, &y);
         for (k, segment) in self.segments.iter().enumerate() {
-            let weight = loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N);
+            let weight = loads.weight_n(segment.mass_per_mm);
             // The segment in spans between its point masses (one span without any), each
             // with its share of the steps (at least one when it has a length); at each mass
             // the internal force jumps by its weight.
@@ -267,15 +284,13 @@ impl<const N: usize> Rod<N> {
                 reorthonormalize(&mut y);
                 if span < masses.len() {
                     let (n, m) = self.wrench(k, &y);
-                    let point = loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
-                    self.set_wrench(k, &mut y, &(n - point), &m);
+                    self.set_wrench(k, &mut y, &(n - loads.weight_n(mass_g)), &m);
                 }
                 from = to;
             }
             let (force, moment) = self.end_loads(k, &y, tensions_n);
             // The end's point mass weighs on the backbone point: a force, no moment.
-            let force =
-                force + loads.gravity_mps2 * ((segment.end_mass_g + at_end) * GRAM_MPS2_TO_N);
+            let force = force + loads.weight_n(segment.end_mass_g + at_end);
             let (n, m) = self.wrench(k, &y);
             if k + 1 < N {
                 // The disk carries the tendons tied to it: the internal wrench jumps by their
@@ -310,17 +325,16 @@ impl<const N: usize> Rod<N> {
         let mut m = loads.tip_moment_nmm + tip.cross(&loads.tip_force_n);
         let mut start = 0.0;
         for segment in &self.segments {
-            let weight =
-                loads.gravity_mps2 * (segment.mass_per_mm * GRAM_MPS2_TO_N * segment.length_mm);
+            let weight = loads.weight_n(segment.mass_per_mm * segment.length_mm);
             let middle = Vector3::new(0.0, 0.0, start + segment.length_mm / 2.0);
             n += weight;
             m += middle.cross(&weight);
             start += segment.length_mm;
-            let point = loads.gravity_mps2 * (segment.end_mass_g * GRAM_MPS2_TO_N);
+            let point = loads.weight_n(segment.end_mass_g);
             n += point;
             m += Vector3::new(0.0, 0.0, start).cross(&point);
             for &(at, mass_g) in segment.masses() {
-                let point = loads.gravity_mps2 * (mass_g * GRAM_MPS2_TO_N);
+                let point = loads.weight_n(mass_g);
                 n += point;
                 m += Vector3::new(0.0, 0.0, start - segment.length_mm + at).cross(&point);
             }
@@ -330,21 +344,17 @@ impl<const N: usize> Rod<N> {
             n += pull;
             m += t.offset.cross(&pull);
         }
-        let m = m / length;
-        Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
+        self.unknowns(&n, &m)
     }
 
     /// The load scale (N) the tolerance is relative to.
     pub(super) fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
-        let weight: f64 = self
+        let mass_g: f64 = self
             .segments
             .iter()
-            .map(|s| {
-                let points: f64 = s.masses().iter().map(|m| m.1).sum();
-                (s.mass_per_mm * s.length_mm + s.end_mass_g + points) * GRAM_MPS2_TO_N
-            })
-            .sum::<f64>()
-            * loads.gravity_mps2.norm();
+            .map(super::rod::RodSegment::mass_g)
+            .sum();
+        let weight = loads.weight_n(mass_g).norm();
         1.0 + tensions_n.iter().sum::<f64>()
             + loads.tip_force_n.norm()
             + loads.tip_moment_nmm.norm() / self.length_mm()
@@ -434,7 +444,6 @@ impl<const N: usize> Rod<N> {
     ) -> Result<StaticsResult, Error> {
         options.validate()?;
         self.check(tensions_n, loads)?;
-        let length = self.length_mm();
         let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
         // A warm start: where it was, how the wrench moves with the tensions, and the change
         // of the tensions since.
@@ -446,8 +455,7 @@ impl<const N: usize> Rod<N> {
                     .chain(&r.base_moment_nmm)
                     .all(|v| v.is_finite()) =>
             {
-                let (n, m) = (r.base_force_n, r.base_moment_nmm / length);
-                let from = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+                let from = self.unknowns(&r.base_force_n, &r.base_moment_nmm);
                 let mut x = from;
                 // The tensions' own change carried over as the path so far taught (secant
                 // updates of the wrench per tension, and their last change), or else as the
@@ -509,8 +517,7 @@ impl<const N: usize> Rod<N> {
             // 1.8 N with 0.29 N at the tip).
             let alone = self.solve(tensions_n, &Loads::default(), None, options)?;
             if alone.converged() {
-                let (n, m) = (alone.base_force_n, alone.base_moment_nmm / length);
-                let from = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+                let from = self.unknowns(&alone.base_force_n, &alone.base_moment_nmm);
                 let count = self.n_tendons();
                 let by_loads = self.straight_guess(&[0.0; MAX_TENDONS][..count], loads)
                     - self.straight_guess(&[0.0; MAX_TENDONS][..count], &Loads::default());
@@ -565,8 +572,7 @@ impl<const N: usize> Rod<N> {
         let mut result = self.result(result, tensions_n);
         if let Some((from, model, change, learned)) = warm {
             let norm = change.norm_squared();
-            let (n, m) = (result.base_force_n, result.base_moment_nmm / length);
-            let moved = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z) - from;
+            let moved = self.unknowns(&result.base_force_n, &result.base_moment_nmm) - from;
             result.warm_start = Some(if result.converged() && norm > 0.0 {
                 // Broyden's secant condition on the slope along this step; its correction
                 // per newton is the change of the slope along it, which only means something
@@ -620,7 +626,6 @@ impl<const N: usize> Rod<N> {
 
     /// The public result of a run at `tensions_n`.
     pub(super) fn result(&self, run: Newton, tensions_n: &[f64]) -> StaticsResult {
-        let length = self.length_mm();
         let Newton {
             x,
             payload: shot,
@@ -629,8 +634,7 @@ impl<const N: usize> Rod<N> {
             status,
             ..
         } = run;
-        let base_force_n = Vector3::new(x[0], x[1], x[2]);
-        let base_moment_nmm = Vector3::new(x[3], x[4], x[5]) * length;
+        let (base_force_n, base_moment_nmm) = self.wrench_of(&x);
         let tendon_displacements_mm: TendonValues = self.shortenings(&shot)[..self.n_tendons()]
             .iter()
             .copied()
@@ -681,16 +685,7 @@ impl<const N: usize> Rod<N> {
         mut visit: impl FnMut(f64, Vector3<f64>),
     ) -> Result<(), Error> {
         self.check(tensions_n, loads)?;
-        let length = self.length_mm();
-        let m = result.base_moment_nmm / length;
-        let x = Vector6::new(
-            result.base_force_n.x,
-            result.base_force_n.y,
-            result.base_force_n.z,
-            m.x,
-            m.y,
-            m.z,
-        );
+        let x = self.unknowns(&result.base_force_n, &result.base_moment_nmm);
         self.shoot(&x, tensions_n, loads, steps_per_segment.max(1), |s, y| {
             visit(s, position(y))
         });
@@ -775,9 +770,7 @@ impl<const N: usize> Rod<N> {
         tensions: impl Fn(&SVector<f64, E>) -> [f64; MAX_TENDONS],
         quantities: impl Fn(&Shot) -> SVector<f64, Q>,
     ) -> Reduced<Q, E> {
-        let length = self.length_mm();
-        let (n, m) = (statics.base_force_n, statics.base_moment_nmm / length);
-        let wrench = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
+        let wrench = self.unknowns(&statics.base_force_n, &statics.base_moment_nmm);
         let count = self.n_tendons();
         let coarse = jacobian_steps(steps);
         let eval = |w: &Vector6<f64>, e: &SVector<f64, E>| {
@@ -832,8 +825,9 @@ impl<const N: usize> Rod<N> {
     ) -> StaticsResult {
         let w = reduced.wrench_follows * step;
         let mut from = statics.clone();
-        from.base_force_n += Vector3::new(w[0], w[1], w[2]);
-        from.base_moment_nmm += Vector3::new(w[3], w[4], w[5]) * self.length_mm();
+        let (dn, dm) = self.wrench_of(&w);
+        from.base_force_n += dn;
+        from.base_moment_nmm += dm;
         from.tensions_n = tensions_n.iter().copied().collect();
         from.shooting_jacobian = Some(reduced.shooting);
         from
