@@ -8,8 +8,6 @@ use nalgebra::{SMatrix, SVector, Vector3};
 use super::Loads;
 use crate::{MAX_TENDONS, Rod};
 
-/// Grams times m/s² to newtons.
-
 /// Point forces standing in for each segment's distributed weight (at the midpoints of equal
 /// parts): a start guess needs no more.
 const WEIGHT_POINTS: usize = 8;

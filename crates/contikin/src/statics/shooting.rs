@@ -9,8 +9,6 @@ use super::rod::{Rod, State, base_state, curvature, position, reorthonormalize, 
 use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
-/// Grams times m/s² to newtons.
-
 /// Runge–Kutta steps per segment of the shots behind a finite-difference Jacobian: a quarter
 /// of the solve's (at least 4), whose error in the Jacobian costs an iteration at most.
 pub(super) fn jacobian_steps(steps: usize) -> usize {
