@@ -245,10 +245,7 @@ impl<const N: usize> Robot<N> {
         q0: Option<&Config<N>>,
         solver: &Solver,
     ) -> IkResult<N> {
-        match solver {
-            Solver::Robust(o) => self.solve(target, q0, o),
-            Solver::Paper(o) => self.solve_paper(target, &q0.copied().unwrap_or_default(), o),
-        }
+        IkSolver::solve(solver, self, target, q0)
     }
 
     /// The result for a target or start that is not finite: the start (or the straight

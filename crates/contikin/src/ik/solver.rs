@@ -127,7 +127,8 @@ impl<const N: usize> IkSolver<N> for PaperIk {
     }
 }
 
-/// The enum of the two solvers with unchecked options ([`Solver::check`] checks them).
+/// The enum of the two solvers with unchecked options ([`Solver::check`] checks them): each
+/// answers as its object does.
 impl<const N: usize> IkSolver<N> for Solver {
     fn solve(
         &self,
@@ -135,7 +136,10 @@ impl<const N: usize> IkSolver<N> for Solver {
         target: &Vector3<f64>,
         q0: Option<&Config<N>>,
     ) -> IkResult<N> {
-        robot.solve_with(target, q0, self)
+        match *self {
+            Solver::Robust(options) => RobustIk { options }.solve(robot, target, q0),
+            Solver::Paper(options) => PaperIk { options }.solve(robot, target, q0),
+        }
     }
 
     fn step_along(
@@ -144,13 +148,9 @@ impl<const N: usize> IkSolver<N> for Solver {
         target: &Vector3<f64>,
         walk: &mut Walk<N>,
     ) -> IkResult<N> {
-        match self {
-            Solver::Robust(o) => walk.step_robust(robot, target, o),
-            Solver::Paper(o) => {
-                let result = robot.solve_paper(target, walk.last(), o);
-                walk.accept(&result);
-                result
-            }
+        match *self {
+            Solver::Robust(options) => RobustIk { options }.step_along(robot, target, walk),
+            Solver::Paper(options) => PaperIk { options }.step_along(robot, target, walk),
         }
     }
 }

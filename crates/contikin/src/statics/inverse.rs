@@ -248,12 +248,6 @@ impl<const N: usize> Rod<N> {
         start: Option<&InverseStaticsResult<N>>,
         options: &InverseStaticsOptions,
     ) -> Result<InverseStaticsResult<N>, Error> {
-        if let Some(index) = target.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFiniteInput {
-                what: "target",
-                index,
-            });
-        }
         options.validate(robot.reach_mm())?;
         self.check_spans()?;
         let map = robot.clone().with_coupling(Coupling::PassThrough);
