@@ -63,7 +63,8 @@ pub use schedule::{ServoSchedule, Steps, max_servo_step_deg};
 pub use statics::{
     Backbone, BackboneDescription, ForwardStatics, InverseStatics, InverseStaticsOptions,
     InverseStaticsResult, Linearization, Loads, MAX_PRETENSION_N, MAX_STEPS_PER_SEGMENT, Rod,
-    StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand, WarmSolver, WarmStart,
+    Stability, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand, WarmSolver,
+    WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::{G, Outside};

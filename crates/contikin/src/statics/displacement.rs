@@ -16,7 +16,7 @@ use nalgebra::{SMatrix, SVector, Vector6};
 use super::linear::complementary_tensions;
 use super::newton::{self, Outcome, halving_search, next_jacobian};
 use super::shooting::{DIRECT_ITERATIONS, Differences, Shot, jacobian_steps};
-use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
+use super::{Loads, Stability, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{Error, MAX_TENDONS, Rod};
 
 /// Unknowns: the base wrench (6, scaled as the shooting scales it), then one tension per
@@ -226,7 +226,7 @@ impl<const N: usize> Rod<N> {
             taut[i] = tensions[i] > 0.0;
         }
         let mut statics = self
-            .solve(&tensions.as_slice()[..count], loads, None, options)
+            .equilibrium(&tensions.as_slice()[..count], loads, None, options, true)
             .ok()?;
         let mut iterations = statics.iterations;
         // The shortfall of each tendon, in tension units: the measured minus the commanded
@@ -329,8 +329,13 @@ impl<const N: usize> Rod<N> {
                     None => statics.clone(),
                 };
                 // A failed solve ends the search (the whole solve fails below).
-                let Ok(next) = self.solve(&trial.as_slice()[..count], loads, Some(&from), options)
-                else {
+                let Ok(next) = self.equilibrium(
+                    &trial.as_slice()[..count],
+                    loads,
+                    Some(&from),
+                    options,
+                    true,
+                ) else {
                     return Some(Err(()));
                 };
                 iterations += next.iterations;
@@ -387,6 +392,26 @@ impl<const N: usize> Rod<N> {
     /// # Ok::<(), contikin::Error>(())
     /// ```
     pub fn solve_displacements(
+        &self,
+        displacements_mm: &[f64],
+        loads: &Loads,
+        start: Option<&StaticsResult>,
+        options: &StaticsOptions,
+    ) -> Result<StaticsResult, Error> {
+        let mut result = self.held_equilibrium(displacements_mm, loads, start, options)?;
+        if result.converged() {
+            let steps = options.steps_per_segment.max(1);
+            result.stability = self.stability(&result, loads, steps, true);
+            if matches!(result.stability, Stability::Unstable { .. }) {
+                result.status = StaticsStatus::Unstable;
+            }
+        }
+        Ok(result)
+    }
+
+    /// The equilibrium [`solve_displacements`](Self::solve_displacements) finds, not judged
+    /// for stability.
+    pub(super) fn held_equilibrium(
         &self,
         displacements_mm: &[f64],
         loads: &Loads,

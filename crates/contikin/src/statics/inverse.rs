@@ -319,7 +319,8 @@ impl<const N: usize> Rod<N> {
             }
         };
         let tensions = self.tensions_for(&pulls_of(&pulls), min_tension);
-        let mut statics = self.solve(&tensions[..count], loads, from, &options.statics)?;
+        let mut statics =
+            self.equilibrium(&tensions[..count], loads, from, &options.statics, true)?;
         let steps = options.statics.steps_per_segment.max(1);
         let mut iterations = 0;
         let mut error = statics.tip_mm - target;
@@ -360,11 +361,12 @@ impl<const N: usize> Rod<N> {
                     }
                     None => statics.clone(),
                 };
-                let next = match self.solve(
+                let next = match self.equilibrium(
                     &trial_tensions[..count],
                     loads,
                     Some(&from),
                     &options.statics,
+                    true,
                 ) {
                     Ok(next) => next,
                     Err(e) => return Some(Err(e)),
@@ -389,6 +391,13 @@ impl<const N: usize> Rod<N> {
             }
         }
         let residual_mm = error.norm();
+        // The servos hold the commands: the answer is judged with the tendons' lengths held.
+        if statics.converged() && residual_mm <= options.tolerance_mm {
+            statics.stability = self.stability(&statics, loads, steps, true);
+            if matches!(statics.stability, super::Stability::Unstable { .. }) {
+                statics.status = StaticsStatus::Unstable;
+            }
+        }
         let converged = statics.converged() && residual_mm <= options.tolerance_mm;
         let status = if converged {
             StaticsStatus::Converged

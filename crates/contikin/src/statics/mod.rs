@@ -36,6 +36,7 @@ mod rod;
 mod sensitivity;
 mod shooting;
 mod solver;
+mod stability;
 
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult, MAX_PRETENSION_N};
 pub use rod::Rod;
@@ -45,6 +46,7 @@ pub use shooting::{
     MAX_STEPS_PER_SEGMENT, StaticsOptions, StaticsResult, StaticsStatus, WarmStart,
 };
 pub use solver::{ForwardStatics, InverseStatics, TendonCommand, WarmSolver};
+pub use stability::Stability;
 
 use core::f64::consts::PI;
 

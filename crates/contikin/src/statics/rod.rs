@@ -346,6 +346,32 @@ impl<const N: usize> Rod<N> {
         (force, moment)
     }
 
+    /// The wrench the rod and its tendons carry together across a cut at `y` in `segment`
+    /// (N, N·mm, base frame): the rod's internal wrench plus the pull of every tendon that runs
+    /// through the cut, τᵢ along its tangent. It is what a tip there would have to be held
+    /// with were the tendons tied at the cut: the stability check's wrench.
+    pub(super) fn carried_wrench(
+        &self,
+        segment: usize,
+        y: &State,
+        tensions_n: &[f64],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut n, mut m) = self.wrench(segment, y);
+        let r = rotation(y);
+        let v = Vector3::new(y[12], y[13], y[14]);
+        let u = Vector3::new(y[15], y[16], y[17]);
+        for (t, &tau) in self.tendons.iter().zip(tensions_n) {
+            if t.last_segment < segment || tau == 0.0 {
+                continue;
+            }
+            let w = r * (v + u.cross(&t.offset));
+            let pull = w * (tau / w.norm());
+            n += pull;
+            m += (r * t.offset).cross(&pull);
+        }
+        (n, m)
+    }
+
     /// The internal force n = R·Kse·(v − e₃) (N) and moment m = R·Kbt·u (N·mm) in the base
     /// frame, in segment `segment`.
     pub(super) fn wrench(&self, segment: usize, y: &State) -> (Vector3<f64>, Vector3<f64>) {

@@ -6,6 +6,7 @@
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 use super::rod::{Rod, State, base_state, curvature, position, reorthonormalize, rotation};
+use super::stability::Stability;
 use super::{Loads, integrator, newton};
 use crate::{Error, MAX_TENDONS, TendonValues};
 
@@ -86,16 +87,21 @@ pub enum StaticsStatus {
     /// The integration left finite numbers (the loads or commands are beyond what the rod's
     /// equations can carry, e.g. a bend of many turns): no answer.
     NonFinite,
+    /// An equilibrium to the tolerance, but an unstable one ([`StaticsResult::stability`]
+    /// says where): the rod would not stay there, so it is no answer. Load continuation found
+    /// no stable one either.
+    Unstable,
 }
 
 impl StaticsStatus {
-    /// `"converged"`, `"max-iterations"`, `"stalled"` or `"non-finite"`.
+    /// `"converged"`, `"max-iterations"`, `"stalled"`, `"non-finite"` or `"unstable"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Converged => "converged",
             Self::MaxIterations => "max-iterations",
             Self::Stalled => "stalled",
             Self::NonFinite => "non-finite",
+            Self::Unstable => "unstable",
         }
     }
 }
@@ -120,6 +126,11 @@ pub struct StaticsResult {
     pub tendon_displacements_mm: TendonValues,
     /// How the solve ended.
     pub status: StaticsStatus,
+    /// Whether the equilibrium is stable (Till & Rucker 2017), judged for every converged
+    /// answer: under fixed tensions for [`Rod::solve`], with the taut tendons' lengths held
+    /// for [`Rod::solve_displacements`] and inverse statics. An unstable one has status
+    /// [`StaticsStatus::Unstable`].
+    pub stability: Stability,
     /// Largest tip equilibrium error, force (N) or moment per total length (N·mm/mm).
     pub residual_n: f64,
     /// Newton iterations, over every continuation stage.
@@ -160,17 +171,17 @@ impl StaticsResult {
 /// across several radians leaves R far from a rotation (a 0.5 mm NiTi rod under 500 N·mm of
 /// twist turns 3.7 rad a step at 12 steps a segment). The 40 reference cases turn less than
 /// 0.27 rad a step at 12 steps a segment.
-const REFINE_ABOVE_RAD: f64 = 1.0;
+pub(super) const REFINE_ABOVE_RAD: f64 = 1.0;
 
 /// The most a step of the refined integration turns the frame (rad): a 0.5 mm NiTi rod
 /// twisted 14 turns by 1000 N·mm then ends within 3e-6 rad per rad of the closed-form helix.
-const FINE_TURN_RAD: f64 = 0.4;
+pub(super) const FINE_TURN_RAD: f64 = 0.4;
 
 /// The most a refinement multiplies the steps by.
-const MOST_REFINEMENT: usize = 64;
+pub(super) const MOST_REFINEMENT: usize = 64;
 
 /// No refinement past this many steps a segment.
-const MOST_STEPS: usize = 768;
+pub(super) const MOST_STEPS: usize = 768;
 
 /// A failed solve is retried finer only when its last shot turned less than this a step
 /// (rad): beyond it the iterate is far from any answer, not merely coarsely integrated.
@@ -221,14 +232,34 @@ impl<const N: usize> Rod<N> {
         steps: usize,
         mut visit: impl FnMut(f64, &State),
     ) -> Shot {
+        let [shot] = self.shoot_together(&[*unknowns], tensions_n, loads, steps, |s, _, y| {
+            visit(s, &y[0])
+        });
+        shot
+    }
+
+    /// Integrates K rods from their base wrenches `unknowns` (as [`shoot`](Self::shoot)) in
+    /// lockstep, calling `visit(s, segment, states)` at the base and after every step with
+    /// every rod's state there: what the stability check compares point by point.
+    pub(super) fn shoot_together<const K: usize>(
+        &self,
+        unknowns: &[Vector6<f64>; K],
+        tensions_n: &[f64],
+        loads: &Loads,
+        steps: usize,
+        mut visit: impl FnMut(f64, usize, &[State; K]),
+    ) -> [Shot; K] {
         let scale = self.length_mm();
-        let mut y = base_state();
-        let (n0, m0) = self.wrench_of(unknowns);
-        self.set_wrench(0, &mut y, &n0, &m0);
-        let mut paths = [0.0; MAX_TENDONS];
+        let mut ys = [base_state(); K];
+        for (y, x) in ys.iter_mut().zip(unknowns) {
+            let (n0, m0) = self.wrench_of(x);
+            self.set_wrench(0, y, &n0, &m0);
+        }
+        let mut paths = [[0.0; MAX_TENDONS]; K];
         let mut s = 0.0;
-        let mut max_turn_rad: f64 = 0.0;
-        visit(s, &y);
+        let mut max_turn_rad = [0.0_f64; K];
+        let mut residuals = [Vector6::zeros(); K];
+        visit(s, 0, &ys);
         for (k, segment) in self.segments.iter().enumerate() {
             let weight = loads.weight_n(segment.mass_per_mm);
             // The segment in spans between its point masses (one span without any), each
@@ -260,57 +291,64 @@ impl<const N: usize> Rod<N> {
                     0.0
                 };
                 for _ in 0..count {
-                    // How far this step turns the frame: a solve whose answer turned it
-                    // more than REFINE_ABOVE_RAD in a step is solved again finer.
-                    let turn = curvature(&y).norm() * h;
-                    max_turn_rad = if turn.is_finite() {
-                        max_turn_rad.max(turn)
-                    } else {
-                        f64::INFINITY
-                    };
-                    integrator::step(
-                        &integrator::BUTCHER_6,
-                        &mut y,
-                        &mut paths,
-                        self.n_tendons(),
-                        h,
-                        |at| self.derivative(k, at, tensions_n, &weight),
-                    );
+                    for ((y, path), most) in ys.iter_mut().zip(&mut paths).zip(&mut max_turn_rad) {
+                        // How far this step turns the frame: a solve whose answer turned it
+                        // more than REFINE_ABOVE_RAD in a step is solved again finer.
+                        let turn = curvature(y).norm() * h;
+                        *most = if turn.is_finite() {
+                            most.max(turn)
+                        } else {
+                            f64::INFINITY
+                        };
+                        integrator::step(
+                            &integrator::BUTCHER_6,
+                            y,
+                            path,
+                            self.n_tendons(),
+                            h,
+                            |at| self.derivative(k, at, tensions_n, &weight),
+                        );
+                    }
                     s += h;
-                    visit(s, &y);
+                    visit(s, k, &ys);
                 }
-                reorthonormalize(&mut y);
-                if span < masses.len() {
-                    let (n, m) = self.wrench(k, &y);
-                    self.set_wrench(k, &mut y, &(n - loads.weight_n(mass_g)), &m);
+                for y in ys.iter_mut() {
+                    reorthonormalize(y);
+                    if span < masses.len() {
+                        let (n, m) = self.wrench(k, y);
+                        self.set_wrench(k, y, &(n - loads.weight_n(mass_g)), &m);
+                    }
                 }
                 from = to;
             }
-            let (force, moment) = self.end_loads(k, &y, tensions_n);
-            // The end's point mass weighs on the backbone point: a force, no moment.
-            let force = force + loads.weight_n(segment.end_mass_g + at_end);
-            let (n, m) = self.wrench(k, &y);
-            if k + 1 < N {
-                // The disk carries the tendons tied to it: the internal wrench jumps by their
-                // pull, and the next segment's strains follow from it with its own stiffness.
-                self.set_wrench(k + 1, &mut y, &(n - force), &(m - moment));
-            } else {
-                let f = n - force - loads.tip_force_n;
-                let l = (m - moment - loads.tip_moment_nmm) / scale;
-                let mut tensions = [0.0; MAX_TENDONS];
-                for (t, v) in tensions.iter_mut().zip(tensions_n) {
-                    *t = *v;
+            for (y, residual) in ys.iter_mut().zip(&mut residuals) {
+                let (force, moment) = self.end_loads(k, y, tensions_n);
+                // The end's point mass weighs on the backbone point: a force, no moment.
+                let force = force + loads.weight_n(segment.end_mass_g + at_end);
+                let (n, m) = self.wrench(k, y);
+                if k + 1 < N {
+                    // The disk carries the tendons tied to it: the internal wrench jumps by
+                    // their pull, and the next segment's strains follow from it with its own
+                    // stiffness.
+                    self.set_wrench(k + 1, y, &(n - force), &(m - moment));
+                } else {
+                    let f = n - force - loads.tip_force_n;
+                    let l = (m - moment - loads.tip_moment_nmm) / scale;
+                    *residual = Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z);
                 }
-                return Shot {
-                    tip: y,
-                    residual: Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z),
-                    path_lengths_mm: paths,
-                    tensions_n: tensions,
-                    max_turn_rad,
-                };
             }
         }
-        unreachable!("a rod has at least one segment")
+        let mut tensions = [0.0; MAX_TENDONS];
+        for (t, v) in tensions.iter_mut().zip(tensions_n) {
+            *t = *v;
+        }
+        core::array::from_fn(|i| Shot {
+            tip: ys[i],
+            residual: residuals[i],
+            path_lengths_mm: paths[i],
+            tensions_n: tensions,
+            max_turn_rad: max_turn_rad[i],
+        })
     }
 
     /// The base wrench of the straight rod in equilibrium with `tensions_n` and `loads`
@@ -440,6 +478,48 @@ impl<const N: usize> Rod<N> {
         start: Option<&StaticsResult>,
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
+        let steps = options.steps_per_segment.max(1);
+        let mut result = self.equilibrium(tensions_n, loads, start, options, true)?;
+        if !result.converged() {
+            return Ok(result);
+        }
+        result.stability = self.stability(&result, loads, steps, false);
+        if !matches!(result.stability, Stability::Unstable { .. }) {
+            return Ok(result);
+        }
+        // The direct attempt found an unstable branch: the stable one by load continuation
+        // from the unloaded rod, each stage from the last (few iterations a stage: a stable
+        // branch followed by small stages converges in a handful, and a rod far past its
+        // buckling load should fail fast).
+        let brief = StaticsOptions {
+            max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
+            ..*options
+        };
+        let mut staged = self.equilibrium(tensions_n, loads, None, &brief, false)?;
+
+        if staged.converged() {
+            staged.stability = self.stability(&staged, loads, steps, false);
+            if staged.stability == Stability::Stable {
+                staged.iterations += result.iterations;
+                return Ok(staged);
+            }
+        }
+        result.status = StaticsStatus::Unstable;
+        Ok(result)
+    }
+
+    /// The equilibrium at `tensions_n` under `loads` as [`solve`](Self::solve) finds it, not
+    /// judged for stability: from `start` or cold, directly first when `direct` (else by load
+    /// continuation alone). The inner solves of displacement control and inverse statics,
+    /// whose answers are judged as a whole.
+    pub(super) fn equilibrium(
+        &self,
+        tensions_n: &[f64],
+        loads: &Loads,
+        start: Option<&StaticsResult>,
+        options: &StaticsOptions,
+        direct: bool,
+    ) -> Result<StaticsResult, Error> {
         options.validate()?;
         self.check(tensions_n, loads)?;
         let tolerance_n = options.tolerance * self.load_scale(tensions_n, loads);
@@ -480,7 +560,11 @@ impl<const N: usize> Rod<N> {
         // Newton converges in a handful of iterations or not soon: past that, continuation
         // is the faster way.
         let first = StaticsOptions {
-            max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
+            max_iterations: if direct {
+                options.max_iterations.min(DIRECT_ITERATIONS)
+            } else {
+                0
+            },
             ..*options
         };
         let mut result = self.newton(guess, tensions_n, loads, &first, tolerance_n);
@@ -513,7 +597,7 @@ impl<const N: usize> Rod<N> {
             // caller shortens). A rod the tendons curl past 180° can take a tip force
             // that way where growing everything together fails (a proptest case: 5, 3.4 and
             // 1.8 N with 0.29 N at the tip).
-            let alone = self.solve(tensions_n, &Loads::default(), None, options)?;
+            let alone = self.equilibrium(tensions_n, &Loads::default(), None, options, true)?;
             if alone.converged() {
                 let from = self.unknowns(&alone.base_force_n, &alone.base_moment_nmm);
                 let count = self.n_tendons();
@@ -663,6 +747,7 @@ impl<const N: usize> Rod<N> {
             base_moment_nmm,
             tendon_displacements_mm,
             status,
+            stability: Stability::NotChecked,
             residual_n,
             iterations,
             shooting_jacobian: jacobian,

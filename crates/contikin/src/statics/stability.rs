@@ -1,0 +1,215 @@
+//! Elastic stability of a statics answer (Till & Rucker, "Elastic stability of Cosserat rods
+//! and parallel continuum robots", IEEE T-RO 33(3), 2017).
+//!
+//! The rod is clamped at its base and loaded at its tip by dead loads; an equilibrium is
+//! stable when no point of the rod is conjugate to the base: no s in (0, L] at which a
+//! perturbation of the base wrench (δn₀, δm₀) ≠ 0 leaves the internal wrench at s unchanged,
+//! i.e. where J(s) = ∂(n, m)(s)/∂(n₀, m₀) is singular (J(0) = I). For a straight column under a
+//! tip load P, J's bending block is cos(ks), k = √(P/EI): singular first at kL = π/2, Euler's
+//! load π²EI/(4L²) of a cantilever.
+//!
+//! A round rod bends alike in two planes: two of J's eigenvalues then cross zero together and
+//! det J only touches zero (cos²). The check therefore follows J's eigenvalues along the rod: a
+//! conjugate point is where one of them reaches the left half-plane. J is found by finite
+//! differences of six shots in the base wrench, integrated in lockstep with the answer's own.
+//! The wrench compared is the one the rod and its tendons carry together across each cut: a
+//! tip there would be held by it were the tendons tied there.
+//!
+//! Under tension control that is the verdict: each conjugate point adds one to the Morse index
+//! (the count of the energy's falling directions), and the answer is stable when there is
+//! none. Under displacement control the taut tendons' lengths are held, which can only
+//! stabilise: the held answer's index is the free one's less the count of negative
+//! eigenvalues of P = ∂(shortenings)/∂(tensions) of its taut tendons through the equilibrium
+//! (the inertia of the bordered Hessian), so it is stable when the two counts agree.
+
+use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
+
+use super::shooting::{Differences, FINE_TURN_RAD, MOST_REFINEMENT, MOST_STEPS, REFINE_ABOVE_RAD};
+use super::{Loads, Rod, StaticsResult};
+use crate::MAX_TENDONS;
+
+/// Whether an equilibrium is stable ([`StaticsResult::stability`]).
+#[non_exhaustive]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stability {
+    /// No falling direction: the rod stays if nudged.
+    Stable,
+    /// The energy falls along some perturbation: the rod would leave this shape if nudged.
+    /// The first conjugate point is `conjugate_at_mm` from the base.
+    Unstable {
+        /// Arc length (mm) of the first point conjugate to the base.
+        conjugate_at_mm: f64,
+    },
+    /// Not judged: the solve did not converge, or the perturbed rods left finite numbers.
+    NotChecked,
+}
+
+impl Stability {
+    /// Its name: `"stable"`, `"unstable"`, `"not-checked"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stability::Stable => "stable",
+            Stability::Unstable { .. } => "unstable",
+            Stability::NotChecked => "not-checked",
+        }
+    }
+}
+
+/// An eigenvalue of M(s) whose imaginary part is below this (relative) is real: a round rod's
+/// double eigenvalue splits by about the square root of the differences' error.
+const REAL_EIGENVALUE: f64 = 1e-6;
+
+/// Most QR sweeps of the Schur decomposition behind M's eigenvalues (a 6 × 6 one settles in
+/// tens).
+const SCHUR_ITERATIONS: usize = 500;
+
+/// Relative step of the base-wrench differences behind J(s).
+const STABILITY_FD_STEP: f64 = 1e-6;
+
+impl<const N: usize> Rod<N> {
+    /// The conjugate points of the answer with base unknowns `x` (force in N, moment per
+    /// total length in N) under fixed tensions: how many there are, counted with multiplicity
+    /// (the Morse index), the arc length (mm) of the first, and false when no verdict could be
+    /// made (J not finite or its eigenvalues not found somewhere along the rod).
+    pub(super) fn conjugate_points(
+        &self,
+        x: &Vector6<f64>,
+        tensions_n: &[f64],
+        loads: &Loads,
+        steps: usize,
+    ) -> (u32, Option<f64>, bool) {
+        let h = STABILITY_FD_STEP * (1.0 + x.amax());
+        let xs: [Vector6<f64>; 7] = core::array::from_fn(|i| {
+            let mut xi = *x;
+            if i > 0 {
+                xi[i - 1] += h;
+            }
+            xi
+        });
+        // As finely as the answer was integrated: a rod whose frame turns far in a step gets
+        // the refined steps its solve took.
+        let turn = self
+            .shoot(x, tensions_n, loads, steps, |_, _| {})
+            .max_turn_rad;
+        let steps = if turn > REFINE_ABOVE_RAD {
+            let factor = if turn.is_finite() {
+                (libm::ceil(turn / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
+            } else {
+                MOST_REFINEMENT
+            };
+            (steps * factor).min(MOST_STEPS)
+        } else {
+            steps
+        };
+        let length = self.length_mm();
+        let mut first = None;
+        let mut judged = true;
+        let mut count = 0;
+        let mut falling = (0_i64, 0_i64);
+        let mut at_base: Option<Matrix6<f64>> = None;
+        self.shoot_together(&xs, tensions_n, loads, steps, |s, k, ys| {
+            let carried = |i: usize| {
+                let (n, m) = self.carried_wrench(k, &ys[i], tensions_n);
+                let m = m / length;
+                Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
+            };
+            let base = carried(0);
+            let j = Matrix6::from_fn(|r, c| (carried(c + 1)[r] - base[r]) / h);
+            // Relative to the base, where the tendons' pull already turns with the strains:
+            // M(s) = J(s)·J(0)⁻¹ starts at I and is singular where J(s) is.
+            let Some(start) = at_base else {
+                at_base = j.try_inverse();
+                return;
+            };
+            // M's eigenvalues in the left half-plane: the real ones and the complex ones. A
+            // real eigenvalue through zero is a conjugate point (two for a round rod's two
+            // planes); a complex pair crossing the imaginary axis (M turning like a rotation,
+            // |λ| near 1) or landing on the real axis is not: the change of the real count not
+            // made up by the complex one.
+            let (mut real, mut complex) = (0_i64, 0_i64);
+            let m = j * start;
+            // A matrix the differences left non-finite, or whose Schur form does not settle,
+            // is no verdict.
+            let Some(schur) = m
+                .iter()
+                .all(|v| v.is_finite())
+                .then(|| nalgebra::Schur::try_new(m, f64::EPSILON, SCHUR_ITERATIONS))
+                .flatten()
+            else {
+                judged = false;
+                return;
+            };
+            for e in schur.complex_eigenvalues().iter() {
+                if e.re <= 0.0 {
+                    if e.im.abs() <= REAL_EIGENVALUE * (1.0 + e.re.abs()) {
+                        real += 1;
+                    } else {
+                        complex += 1;
+                    }
+                }
+            }
+            let (real_before, complex_before) = falling;
+            if real != real_before {
+                let crossed = ((real - real_before) + (complex - complex_before)).unsigned_abs();
+                if crossed > 0 {
+                    count += crossed as u32;
+                    first = first.or(Some(s));
+                }
+            }
+            falling = (real, complex);
+        });
+        (count, first, judged)
+    }
+
+    /// The stability of the converged `result` at its tensions, under `loads`: under fixed
+    /// tensions when `held` is false, else with its taut tendons' lengths held (displacement
+    /// control).
+    pub(super) fn stability(
+        &self,
+        result: &StaticsResult,
+        loads: &Loads,
+        steps: usize,
+        held: bool,
+    ) -> Stability {
+        let x = self.unknowns(&result.base_force_n, &result.base_moment_nmm);
+        let (index, first, judged) = self.conjugate_points(&x, &result.tensions_n, loads, steps);
+        if !judged {
+            return Stability::NotChecked;
+        }
+        let Some(conjugate_at_mm) = first.filter(|_| index > 0) else {
+            return Stability::Stable;
+        };
+        let count = self.n_tendons();
+        let taut: heapless::Vec<usize, MAX_TENDONS> =
+            (0..count).filter(|&i| result.tensions_n[i] > 0.0).collect();
+        if held && !taut.is_empty() {
+            let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
+            tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
+            let reduced = self.reduced_jacobian(
+                result,
+                (&tensions, count),
+                loads,
+                (steps, Differences::Forward),
+                |t| core::array::from_fn(|i| t[i].max(0.0)),
+                |shot| SVector::<f64, MAX_TENDONS>::from(self.shortenings(shot)),
+            );
+            let mut p = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
+            for (a, &i) in taut.iter().enumerate() {
+                for (b, &j) in taut.iter().enumerate() {
+                    p[(a, b)] = reduced.jacobian[(i, j)];
+                }
+            }
+            // Symmetric in exact arithmetic (a conservative system): its symmetric part.
+            let p = (p + p.transpose()) * 0.5;
+            let negative = p
+                .symmetric_eigenvalues()
+                .iter()
+                .filter(|e| e.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater))
+                .count() as u32;
+            if negative == index {
+                return Stability::Stable;
+            }
+        }
+        Stability::Unstable { conjugate_at_mm }
+    }
+}
