@@ -204,7 +204,7 @@ impl<const N: usize> Rod<N> {
             let negative = p
                 .symmetric_eigenvalues()
                 .iter()
-                .filter(|e| e.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater))
+                .filter(|e| (**e).partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater))
                 .count() as u32;
             if negative == index {
                 return Stability::Stable;
