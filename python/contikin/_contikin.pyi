@@ -122,8 +122,17 @@ class StaticsResult:
         """Whether each solve converged."""
     @property
     def status(self) -> str | NDArray[np.str_]:
-        """"converged", "max-iterations", "stalled" or "non-finite" (an array of str for a
-        batch)."""
+        """"converged", "max-iterations", "stalled", "non-finite" or "unstable" (an
+        equilibrium the rod would leave if nudged: no answer) (an array of str for a batch)."""
+    @property
+    def stability(self) -> str | NDArray[np.str_]:
+        """"stable", "unstable" or "not-checked": each equilibrium's elastic stability (Till &
+        Rucker 2017), under fixed tensions for tensions_n, with the taut tendons' lengths held
+        for displacements and servo angles."""
+    @property
+    def conjugate_at_mm(self) -> float | NDArray[np.float64]:
+        """Arc length (mm) of the first point conjugate to the base of an unstable
+        equilibrium; NaN otherwise."""
     @property
     def residual_n(self) -> float | NDArray[np.float64]:
         """Largest equilibrium error (N; moments per total length)."""
@@ -172,7 +181,11 @@ class InverseStaticsResult:
     @property
     def status(self) -> str | NDArray[np.str_]:
         """"converged", "max-iterations", "stalled" (no change of the commands brought the tip
-        closer) or the forward statics' failure (an array of str for a batch)."""
+        closer) or the forward statics' failure, "unstable" among them (an array of str for a
+        batch)."""
+    @property
+    def stability(self) -> str | NDArray[np.str_]:
+        """"stable", "unstable" or "not-checked": the held answer's elastic stability."""
     @property
     def iterations(self) -> int | NDArray[np.int64]:
         """Newton iterations."""

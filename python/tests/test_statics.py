@@ -217,3 +217,25 @@ def test_rule1_a_nan_is_never_converged():
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 1 and "did not converge (non-finite" in run.stderr, (run.stdout, run.stderr)
     assert "Traceback" not in run.stderr
+
+
+def test_every_statics_answer_says_whether_it_is_stable():
+    """Euler's load of a cantilever, 0.16 N for the reference robot's 200 mm NiTi rod
+    (pi^2 EI / (4 L^2)): below it the straight column is stable, above it the answer is no
+    answer ("unstable", with its first conjugate point); the elastica's branch against a side
+    load is never handed back."""
+    robot = contikin.Robot.tdcr_modeling()
+    backbone = robot.backbone_description
+    assert backbone is not None
+    ei = backbone["youngs_modulus_mpa"] * np.pi * backbone["radius_mm"] ** 4 / 4  # E I, N mm^2
+    euler = np.pi**2 * ei / (4 * 200.0**2)
+    below = robot.statics(tensions_n=np.zeros(6), loads={"tip_force_n": [0, 0, -0.9 * euler]})
+    above = robot.statics(tensions_n=np.zeros(6), loads={"tip_force_n": [0, 0, -1.1 * euler]})
+    assert below.converged and below.stability == "stable" and np.isnan(below.conjugate_at_mm)
+    assert not above.converged and above.status == "unstable" and above.stability == "unstable"
+    assert 0 < above.conjugate_at_mm <= 200.0
+    side = robot.statics(tensions_n=np.zeros((2, 6)), loads={"tip_force_n": [[0.5, 0, 0], [0.8, 0, 0]]})
+    assert list(side.stability) == ["stable"] * 2 or side.status[1] == "unstable"
+    assert side.converged[0] and side.tip_mm[0, 0] > 150.0
+    held = robot.statics(tendon_displacements_mm=np.zeros(6), loads={"tip_force_n": [0.5, 0, 0]})
+    assert held.converged and held.stability == "stable"

@@ -160,9 +160,16 @@ pub struct PyStaticsResult {
     tendon_displacements_mm: Py<PyArrayDyn<f64>>,
     /// Whether each solve converged: a bool, or `(N,)`.
     converged: Py<PyAny>,
-    /// "converged", "max-iterations", "stalled" or "non-finite": a str, or an array of str
-    /// `(N,)` for a batch.
+    /// "converged", "max-iterations", "stalled", "non-finite" or "unstable" (an equilibrium
+    /// the rod would leave if nudged: no answer): a str, or an array of str `(N,)` for a batch.
     status: Py<PyAny>,
+    /// "stable", "unstable" or "not-checked" (not converged): the elastic stability of each
+    /// equilibrium (Till & Rucker 2017), under fixed tensions for `tensions_n`, with the taut
+    /// tendons' lengths held for displacements and servo angles; a str or an array of str.
+    stability: Py<PyAny>,
+    /// Arc length (mm) of the first point conjugate to the base of an unstable equilibrium,
+    /// NaN otherwise: a float or `(N,)`.
+    conjugate_at_mm: Py<PyAny>,
     /// Largest equilibrium error (N; moments per total length): a float or `(N,)`.
     residual_n: Py<PyAny>,
     /// Quasi-Newton iterations: an int or `(N,)` (int64).
@@ -225,6 +232,13 @@ impl PyStaticsResult {
             .collect();
         let all_converged = converged.iter().all(|c| *c);
         let status = names(py, &status, single)?;
+        let stability: Vec<&str> = solved.iter().map(|s| s.result.stability.as_str()).collect();
+        let stability = names(py, &stability, single)?;
+        let conjugate: Vec<f64> = solved
+            .iter()
+            .map(|s| conjugate_at_mm(&s.result.stability))
+            .collect();
+        let conjugate_at_mm = per_row(py, conjugate, single)?;
         let (converged, residual_n, iterations) = (
             per_row(py, converged, single)?,
             per_row(py, residual, single)?,
@@ -238,10 +252,20 @@ impl PyStaticsResult {
             tendon_displacements_mm: stacked(py, displacements, &[n_tendons], rows, single),
             converged,
             status,
+            stability,
+            conjugate_at_mm,
             residual_n,
             iterations,
             all_converged,
         })
+    }
+}
+
+/// The first conjugate point (mm) of an unstable equilibrium, NaN otherwise.
+fn conjugate_at_mm(stability: &contikin::Stability) -> f64 {
+    match stability {
+        contikin::Stability::Unstable { conjugate_at_mm } => *conjugate_at_mm,
+        _ => f64::NAN,
     }
 }
 
@@ -352,9 +376,13 @@ pub struct PyInverseStaticsResult {
     /// `(N,)`.
     converged: Py<PyAny>,
     /// How each solve ended: "converged", "max-iterations", "stalled" (no change of the
-    /// commands brought the tip closer) or the forward statics' failure ("non-finite", ...):
-    /// a str, or an array of str `(N,)`.
+    /// commands brought the tip closer) or the forward statics' failure ("non-finite",
+    /// "unstable": the commands held, the rod would not stay there, ...): a str, or an array
+    /// of str `(N,)`.
     status: Py<PyAny>,
+    /// "stable", "unstable" or "not-checked": the held answer's elastic stability, as
+    /// `StaticsResult.stability`.
+    stability: Py<PyAny>,
     /// Newton iterations: an int or `(N,)` (int64).
     iterations: Py<PyAny>,
     /// True when every solve converged.
@@ -429,6 +457,14 @@ impl PyInverseStaticsResult {
             iterations: per_row(
                 py,
                 found.iter().map(|r| i64::from(r.iterations)).collect(),
+                single,
+            )?,
+            stability: names(
+                py,
+                &found
+                    .iter()
+                    .map(|r| r.statics.stability.as_str())
+                    .collect::<Vec<_>>(),
                 single,
             )?,
             all_converged: found.iter().all(|r| r.converged),
