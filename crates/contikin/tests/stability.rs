@@ -153,3 +153,30 @@ fn held_tendons_stabilise_what_the_same_tensions_would_not() {
         by_tension.tip_mm
     );
 }
+
+/// Tension control curling the rod past a half turn, then a side force: a direct solve lands
+/// on a branch with the tip up, which is unstable; load continuation with the tendons first
+/// follows the curled branch, stable, to the full force (a proptest case).
+#[test]
+fn the_stable_branch_is_followed_where_the_direct_solve_finds_an_unstable_one() {
+    let rod = Rod::tdcr_modeling();
+    let o = StaticsOptions::default();
+    let taus = [0.0, 0.0, 4.381257288042741, 0.0, 0.0, 4.142940887323844];
+    let side = Vector3::new(0.31705572674375737, 0.1666560977192078, 0.0);
+    let mut last_z: Option<f64> = None;
+    for share in [0.9, 0.95, 1.0] {
+        let loads = Loads {
+            tip_force_n: side * share,
+            ..Loads::default()
+        };
+        let r = rod.solve(&taus, &loads, None, &o).unwrap();
+        assert!(r.converged(), "{share}: {:?}", r.status);
+        assert_eq!(r.stability, Stability::Stable);
+        // The curled branch: the tip below the base, moving a little with the force.
+        assert!(r.tip_mm.z < -60.0, "{share}: {:?}", r.tip_mm);
+        if let Some(z) = last_z {
+            assert!((r.tip_mm.z - z).abs() < 5.0);
+        }
+        last_z = Some(r.tip_mm.z);
+    }
+}

@@ -15,7 +15,7 @@ use nalgebra::{SMatrix, SVector, Vector6};
 
 use super::linear::complementary_tensions;
 use super::newton::{self, Outcome, halving_search, next_jacobian};
-use super::shooting::{DIRECT_ITERATIONS, Differences, Shot, jacobian_steps};
+use super::shooting::{DIRECT_ITERATIONS, Differences, Path, Shot, jacobian_steps};
 use super::{Loads, Stability, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{Error, MAX_TENDONS, Rod};
 
@@ -226,7 +226,13 @@ impl<const N: usize> Rod<N> {
             taut[i] = tensions[i] > 0.0;
         }
         let mut statics = self
-            .equilibrium(&tensions.as_slice()[..count], loads, None, options, true)
+            .equilibrium(
+                &tensions.as_slice()[..count],
+                loads,
+                None,
+                options,
+                Path::Direct,
+            )
             .ok()?;
         let mut iterations = statics.iterations;
         // The shortfall of each tendon, in tension units: the measured minus the commanded
@@ -334,7 +340,7 @@ impl<const N: usize> Rod<N> {
                     loads,
                     Some(&from),
                     options,
-                    true,
+                    Path::Direct,
                 ) else {
                     return Some(Err(()));
                 };

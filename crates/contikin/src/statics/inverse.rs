@@ -16,7 +16,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::newton::{halving_search, next_jacobian};
-use super::shooting::Differences;
+use super::shooting::{Differences, Path};
 use super::{Loads, StaticsOptions, StaticsResult, StaticsStatus};
 use crate::{
     Config, Coupling, Error, IkOptions, IkStatus, MAX_SEGMENTS, MAX_TENDONS, Robot, Rod,
@@ -319,8 +319,13 @@ impl<const N: usize> Rod<N> {
             }
         };
         let tensions = self.tensions_for(&pulls_of(&pulls), min_tension);
-        let mut statics =
-            self.equilibrium(&tensions[..count], loads, from, &options.statics, true)?;
+        let mut statics = self.equilibrium(
+            &tensions[..count],
+            loads,
+            from,
+            &options.statics,
+            Path::Direct,
+        )?;
         let steps = options.statics.steps_per_segment.max(1);
         let mut iterations = 0;
         let mut error = statics.tip_mm - target;
@@ -366,7 +371,7 @@ impl<const N: usize> Rod<N> {
                     loads,
                     Some(&from),
                     &options.statics,
-                    true,
+                    Path::Direct,
                 ) {
                     Ok(next) => next,
                     Err(e) => return Some(Err(e)),

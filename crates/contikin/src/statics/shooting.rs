@@ -106,6 +106,17 @@ impl StaticsStatus {
     }
 }
 
+/// The way [`Rod::equilibrium`] goes to the full loads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Path {
+    /// Newton at the full loads first; should it fail, the continuations below.
+    Direct,
+    /// Tendons and loads grown together from the unloaded rod; should that fail, the next.
+    Together,
+    /// The tendons alone first, then the other loads grown from there.
+    AfterTendons,
+}
+
 /// What a statics solve found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StaticsResult {
@@ -479,7 +490,7 @@ impl<const N: usize> Rod<N> {
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
         let steps = options.steps_per_segment.max(1);
-        let mut result = self.equilibrium(tensions_n, loads, start, options, true)?;
+        let mut result = self.equilibrium(tensions_n, loads, start, options, Path::Direct)?;
         if !result.converged() {
             return Ok(result);
         }
@@ -488,20 +499,24 @@ impl<const N: usize> Rod<N> {
             return Ok(result);
         }
         // The direct attempt found an unstable branch: the stable one by load continuation
-        // from the unloaded rod, each stage from the last (few iterations a stage: a stable
-        // branch followed by small stages converges in a handful, and a rod far past its
-        // buckling load should fail fast).
+        // from the unloaded rod, everything grown together, else the tendons first and the
+        // other loads after (few iterations a stage: a stable branch followed by small stages
+        // converges in a handful, and a rod far past its buckling load should fail fast).
         let brief = StaticsOptions {
             max_iterations: options.max_iterations.min(DIRECT_ITERATIONS),
             ..*options
         };
-        let mut staged = self.equilibrium(tensions_n, loads, None, &brief, false)?;
-
-        if staged.converged() {
-            staged.stability = self.stability(&staged, loads, steps, false);
-            if staged.stability == Stability::Stable {
-                staged.iterations += result.iterations;
-                return Ok(staged);
+        for path in [Path::Together, Path::AfterTendons] {
+            if path == Path::AfterTendons && *loads == Loads::default() {
+                break;
+            }
+            let mut staged = self.equilibrium(tensions_n, loads, None, &brief, path)?;
+            if staged.converged() {
+                staged.stability = self.stability(&staged, loads, steps, false);
+                if staged.stability == Stability::Stable {
+                    staged.iterations += result.iterations;
+                    return Ok(staged);
+                }
             }
         }
         result.status = StaticsStatus::Unstable;
@@ -518,7 +533,7 @@ impl<const N: usize> Rod<N> {
         loads: &Loads,
         start: Option<&StaticsResult>,
         options: &StaticsOptions,
-        direct: bool,
+        path: Path,
     ) -> Result<StaticsResult, Error> {
         options.validate()?;
         self.check(tensions_n, loads)?;
@@ -560,7 +575,7 @@ impl<const N: usize> Rod<N> {
         // Newton converges in a handful of iterations or not soon: past that, continuation
         // is the faster way.
         let first = StaticsOptions {
-            max_iterations: if direct {
+            max_iterations: if path == Path::Direct {
                 options.max_iterations.min(DIRECT_ITERATIONS)
             } else {
                 0
@@ -568,7 +583,7 @@ impl<const N: usize> Rod<N> {
             ..*options
         };
         let mut result = self.newton(guess, tensions_n, loads, &first, tolerance_n);
-        if result.status != StaticsStatus::Converged {
+        if result.status != StaticsStatus::Converged && path != Path::AfterTendons {
             // Load continuation from the unloaded straight rod. Only a stage at the full loads
             // is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
@@ -597,7 +612,8 @@ impl<const N: usize> Rod<N> {
             // caller shortens). A rod the tendons curl past 180° can take a tip force
             // that way where growing everything together fails (a proptest case: 5, 3.4 and
             // 1.8 N with 0.29 N at the tip).
-            let alone = self.equilibrium(tensions_n, &Loads::default(), None, options, true)?;
+            let alone =
+                self.equilibrium(tensions_n, &Loads::default(), None, options, Path::Direct)?;
             if alone.converged() {
                 let from = self.unknowns(&alone.base_force_n, &alone.base_moment_nmm);
                 let count = self.n_tendons();

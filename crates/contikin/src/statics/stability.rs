@@ -86,28 +86,40 @@ impl<const N: usize> Rod<N> {
             }
             xi
         });
-        // As finely as the answer was integrated: a rod whose frame turns far in a step gets
-        // the refined steps its solve took.
-        let turn = self
-            .shoot(x, tensions_n, loads, steps, |_, _| {})
-            .max_turn_rad;
-        let steps = if turn > REFINE_ABOVE_RAD {
-            let factor = if turn.is_finite() {
-                (libm::ceil(turn / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
-            } else {
-                MOST_REFINEMENT
-            };
-            (steps * factor).min(MOST_STEPS)
+        // As finely as the answer was integrated: a rod whose frame turns far in a step is
+        // scanned again with the refined steps its solve took.
+        let (count, first, judged, turn) = self.scan(&xs, h, tensions_n, loads, steps);
+        if turn <= REFINE_ABOVE_RAD {
+            return (count, first, judged);
+        }
+        let factor = if turn.is_finite() {
+            (libm::ceil(turn / FINE_TURN_RAD) as usize).clamp(2, MOST_REFINEMENT)
         } else {
-            steps
+            MOST_REFINEMENT
         };
+        let (count, first, judged, _) =
+            self.scan(&xs, h, tensions_n, loads, (steps * factor).min(MOST_STEPS));
+        (count, first, judged)
+    }
+
+    /// [`conjugate_points`](Self::conjugate_points) at `steps` per segment from the answer's
+    /// unknowns and their six perturbations by `h` (`xs`), and the most the answer's frame
+    /// turned in a step (rad).
+    fn scan(
+        &self,
+        xs: &[Vector6<f64>; 7],
+        h: f64,
+        tensions_n: &[f64],
+        loads: &Loads,
+        steps: usize,
+    ) -> (u32, Option<f64>, bool, f64) {
         let length = self.length_mm();
         let mut first = None;
         let mut judged = true;
         let mut count = 0;
         let mut falling = (0_i64, 0_i64);
         let mut at_base: Option<Matrix6<f64>> = None;
-        self.shoot_together(&xs, tensions_n, loads, steps, |s, k, ys| {
+        let shots = self.shoot_together(xs, tensions_n, loads, steps, |s, k, ys| {
             let carried = |i: usize| {
                 let (n, m) = self.carried_wrench(k, &ys[i], tensions_n);
                 let m = m / length;
@@ -128,23 +140,27 @@ impl<const N: usize> Rod<N> {
             // made up by the complex one.
             let (mut real, mut complex) = (0_i64, 0_i64);
             let m = j * start;
-            // A matrix the differences left non-finite, or whose Schur form does not settle,
-            // is no verdict.
-            let Some(schur) = m
-                .iter()
-                .all(|v| v.is_finite())
-                .then(|| nalgebra::Schur::try_new(m, f64::EPSILON, SCHUR_ITERATIONS))
-                .flatten()
-            else {
-                judged = false;
-                return;
-            };
-            for e in schur.complex_eigenvalues().iter() {
-                if e.re <= 0.0 {
-                    if e.im.abs() <= REAL_EIGENVALUE * (1.0 + e.re.abs()) {
-                        real += 1;
-                    } else {
-                        complex += 1;
+            // Within ½ of I (Frobenius) every eigenvalue is within ½ of 1: none to count, and
+            // no eigen-decomposition to pay for.
+            if (m - Matrix6::identity()).norm() >= 0.5 {
+                // A matrix the differences left non-finite, or whose Schur form does not
+                // settle, is no verdict.
+                let Some(schur) = m
+                    .iter()
+                    .all(|v| v.is_finite())
+                    .then(|| nalgebra::Schur::try_new(m, f64::EPSILON, SCHUR_ITERATIONS))
+                    .flatten()
+                else {
+                    judged = false;
+                    return;
+                };
+                for e in schur.complex_eigenvalues().iter() {
+                    if e.re <= 0.0 {
+                        if e.im.abs() <= REAL_EIGENVALUE * (1.0 + e.re.abs()) {
+                            real += 1;
+                        } else {
+                            complex += 1;
+                        }
                     }
                 }
             }
@@ -158,7 +174,7 @@ impl<const N: usize> Rod<N> {
             }
             falling = (real, complex);
         });
-        (count, first, judged)
+        (count, first, judged, shots[0].max_turn_rad)
     }
 
     /// The stability of the converged `result` at its tensions, under `loads`: under fixed
