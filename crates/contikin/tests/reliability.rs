@@ -3,6 +3,8 @@
 //! (rule 3, in `tests/control.rs` and servo-link's closed-loop tests). Each test is a case
 //! that was seen to fail, with the inputs that showed it.
 
+mod common;
+
 use contikin::nalgebra::Vector3;
 use contikin::{
     Actuator, Backbone, BackboneDescription, Convention, Coupling, Loads, Robot, Rod, Segment,
@@ -177,17 +179,7 @@ mod rule1_rotations_stay_rotations {
     /// weightless, its tendons slack.
     fn rod() -> (Rod<1>, Stiffness) {
         let holes = [90.0 * DEG, 210.0 * DEG, 330.0 * DEG];
-        let s = Segment::new(200.0, 8.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
-        let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
-        let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
-        let rod = Rod::new(
-            &robot,
-            [Backbone {
-                stiffness: k,
-                mass_g: 0.0,
-            }],
-        )
-        .unwrap();
+        let (_, rod, k) = common::niti_segment(200.0, 8.0, &holes);
         (rod, k)
     }
 

@@ -2,26 +2,14 @@
 //! the elastica's two branches under a dead side load, and the reference cases.
 
 use contikin::nalgebra::Vector3;
-use contikin::{
-    Actuator, Backbone, Convention, Coupling, Loads, Robot, Rod, Segment, Stability,
-    StaticsOptions, StaticsStatus, Stiffness,
-};
+use contikin::{Loads, Rod, Stability, StaticsOptions, StaticsStatus, Stiffness};
+
+mod common;
 
 /// One 100 mm segment of a 0.5 mm NiTi rod, three tendons at 5 mm (holes turned off the axes,
 /// so that no symmetry of the pattern helps).
 fn column() -> (Rod<1>, Stiffness) {
-    let holes = [0.5, 2.6, 4.7];
-    let s = Segment::new(100.0, 5.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
-    let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
-    let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
-    let rod = Rod::new(
-        &robot,
-        [Backbone {
-            stiffness: k,
-            mass_g: 0.0,
-        }],
-    )
-    .unwrap();
+    let (_, rod, k) = common::niti_segment(100.0, 5.0, &[0.5, 2.6, 4.7]);
     (rod, k)
 }
 

@@ -37,3 +37,31 @@ impl Noise {
         (-2.0 * a.ln()).sqrt() * (core::f64::consts::TAU * b).cos()
     }
 }
+
+/// One segment of `length_mm` of the tdcr-modeling NiTi rod (E = 60 GPa, ν = 0.3, r = 0.5 mm),
+/// weightless, three tendons at `tendon_radius_mm` with holes at `holes_rad`: the robot, its
+/// rod and the rod's stiffness.
+#[allow(dead_code)]
+pub fn niti_segment(
+    length_mm: f64,
+    tendon_radius_mm: f64,
+    holes_rad: &[f64; 3],
+) -> (Robot<1>, contikin::Rod<1>, contikin::Stiffness) {
+    use contikin::{Actuator, Backbone, Convention, Coupling, Rod, Segment, Stiffness};
+    let s = Segment::new(
+        length_mm,
+        tendon_radius_mm,
+        std::f64::consts::PI,
+        holes_rad,
+        Actuator::paper(),
+    )
+    .unwrap();
+    let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
+    let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
+    let backbone = Backbone {
+        stiffness: k,
+        mass_g: 0.0,
+    };
+    let rod = Rod::new(&robot, [backbone]).unwrap();
+    (robot, rod, k)
+}
