@@ -9,8 +9,9 @@
 //! load π²EI/(4L²) of a cantilever.
 //!
 //! A round rod bends alike in two planes: two of J's eigenvalues then cross zero together and
-//! det J only touches zero (cos²). The check therefore follows J's eigenvalues along the rod: a
-//! conjugate point is where one of them reaches the left half-plane. J is found by finite
+//! det J only touches zero (cos²). The check therefore follows the eigenvalues of
+//! M(s) = J(s)·J(0)⁻¹ along the rod: a conjugate point is where a real one passes through zero
+//! (a complex pair turning past the imaginary axis is not one). J is found by finite
 //! differences of six shots in the base wrench, integrated in lockstep with the answer's own.
 //! The wrench compared is the one the rod and its tendons carry together across each cut: a
 //! tip there would be held by it were the tendons tied there.
