@@ -373,11 +373,18 @@ def _statics(args: argparse.Namespace) -> int:
     if args.json:
         _print_json({
             "status": r.status, "converged": r.converged, "residual_n": r.residual_n, "iterations": r.iterations,
+            "stability": r.stability,
+            "conjugate_at_mm": None if math.isnan(float(r.conjugate_at_mm)) else float(r.conjugate_at_mm),
             "tip_mm": r.tip_mm.tolist(), "tip_rotation": r.tip_rotation.tolist(), "tensions_n": r.tensions_n.tolist(),
             "tendon_displacements_mm": r.tendon_displacements_mm.tolist(),
         })
     else:
         print(f"status         {r.status} ({r.iterations} iterations, residual {r.residual_n:.1e} N)")
+        if r.stability == "unstable":
+            print(f"stability      unstable: the first point conjugate to the base is {float(r.conjugate_at_mm):.1f} mm "
+                  "along the rod; nudged, it would not stay there")
+        else:
+            print(f"stability      {r.stability}")
         print(f"tip            {_fmt(r.tip_mm, 3)} mm")
         print(f"tensions       {_fmt(r.tensions_n, 3)} N")
         print(f"displacements  {_fmt(r.tendon_displacements_mm, 3)} mm (positive = pulled in)")

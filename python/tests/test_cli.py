@@ -116,6 +116,15 @@ def test_statics_command_matches_the_python_api():
 
     same = contikin.Robot.tdcr_modeling().statics(tensions_n=[4, 0, 0, 0, 2, 0], loads={"tip_force_n": [0, 0.1, 0]})
     assert out["converged"] and np.allclose(out["tip_mm"], same.tip_mm, atol=1e-9)
+    assert out["stability"] == "stable" and out["conjugate_at_mm"] is None
+
+
+def test_statics_command_refuses_an_unstable_column_with_exit_1():
+    # 1 N down on the reference robot's straight rod: six times its Euler load (0.16 N).
+    r = run("statics", "--tensions", "0", "0", "0", "0", "0", "0", "--tip-force", "0", "0", "-1")
+    assert r.returncode == 1
+    assert "stability      unstable: the first point conjugate to the base is" in r.stdout
+    assert "did not converge (unstable" in r.stderr
 
 
 @pytest.mark.parametrize(
