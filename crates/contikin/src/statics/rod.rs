@@ -329,21 +329,8 @@ impl<const N: usize> Rod<N> {
         y: &State,
         tensions_n: &[f64],
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let r = rotation(y);
-        let v = Vector3::new(y[12], y[13], y[14]);
-        let u = Vector3::new(y[15], y[16], y[17]);
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        for (t, &tau) in self.tendons.iter().zip(tensions_n) {
-            if t.last_segment != segment || tau == 0.0 {
-                continue;
-            }
-            let w = r * (v + u.cross(&t.offset));
-            let f = w * (-tau / w.norm());
-            force += f;
-            moment += (r * t.offset).cross(&f);
-        }
-        (force, moment)
+        let (force, moment) = self.tendon_pull(y, tensions_n, |last| last == segment);
+        (-force, -moment)
     }
 
     /// The wrench the rod and its tendons carry together across a cut at `y` in `segment`
@@ -356,20 +343,34 @@ impl<const N: usize> Rod<N> {
         y: &State,
         tensions_n: &[f64],
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let (mut n, mut m) = self.wrench(segment, y);
+        let (n, m) = self.wrench(segment, y);
+        let (pull, moment) = self.tendon_pull(y, tensions_n, |last| last >= segment);
+        (n + pull, m + moment)
+    }
+
+    /// The pull τᵢ along its tangent at `y` (N) of each tendon whose last segment passes
+    /// `ends`, summed, and its moment about the backbone point (N·mm), base frame.
+    fn tendon_pull(
+        &self,
+        y: &State,
+        tensions_n: &[f64],
+        ends: impl Fn(usize) -> bool,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         let r = rotation(y);
         let v = Vector3::new(y[12], y[13], y[14]);
         let u = Vector3::new(y[15], y[16], y[17]);
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
         for (t, &tau) in self.tendons.iter().zip(tensions_n) {
-            if t.last_segment < segment || tau == 0.0 {
+            if !ends(t.last_segment) || tau == 0.0 {
                 continue;
             }
             let w = r * (v + u.cross(&t.offset));
             let pull = w * (tau / w.norm());
-            n += pull;
-            m += (r * t.offset).cross(&pull);
+            force += pull;
+            moment += (r * t.offset).cross(&pull);
         }
-        (n, m)
+        (force, moment)
     }
 
     /// The internal force n = R·Kse·(v − e₃) (N) and moment m = R·Kbt·u (N·mm) in the base
