@@ -179,7 +179,7 @@ mod rule1_rotations_stay_rotations {
     /// weightless, its tendons slack.
     fn rod() -> (Rod<1>, Stiffness) {
         let holes = [90.0 * DEG, 210.0 * DEG, 330.0 * DEG];
-        let (_, rod, k) = common::niti_segment(200.0, 8.0, &holes);
+        let (_, rod, k) = common::niti_segment(200.0, 8.0, &holes, 0.0);
         (rod, k)
     }
 

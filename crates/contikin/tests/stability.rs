@@ -9,7 +9,7 @@ mod common;
 /// One 100 mm segment of a 0.5 mm NiTi rod, three tendons at 5 mm (holes turned off the axes,
 /// so that no symmetry of the pattern helps).
 fn column() -> (Rod<1>, Stiffness) {
-    let (_, rod, k) = common::niti_segment(100.0, 5.0, &[0.5, 2.6, 4.7]);
+    let (_, rod, k) = common::niti_segment(100.0, 5.0, &[0.5, 2.6, 4.7], 0.0);
     (rod, k)
 }
 

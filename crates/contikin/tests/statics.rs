@@ -1,10 +1,10 @@
 //! The Cosserat statics against closed forms, the constant-curvature model, and the published
 //! C++ reference (tdcr-modeling's `CosseratRodModel`) on its own robot.
 
+mod common;
+
 use contikin::nalgebra::Vector3;
-use contikin::{
-    Actuator, Backbone, Convention, Coupling, Loads, Robot, Rod, Segment, StaticsOptions, Stiffness,
-};
+use contikin::{Backbone, Loads, Robot, Rod, StaticsOptions, Stiffness};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -25,23 +25,7 @@ fn one_segment(length: f64, radius: f64, mass_g: f64) -> (Robot<1>, Rod<1>) {
 /// [`one_segment`] with every hole turned by `turn` (rad).
 fn one_segment_turned(length: f64, radius: f64, mass_g: f64, turn: f64) -> (Robot<1>, Rod<1>) {
     let holes = [90.0 * DEG + turn, 210.0 * DEG + turn, 330.0 * DEG + turn];
-    let s = Segment::new(
-        length,
-        radius,
-        std::f64::consts::PI,
-        &holes,
-        Actuator::paper(),
-    )
-    .unwrap();
-    let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
-    let rod = Rod::new(
-        &robot,
-        [Backbone {
-            stiffness: niti(),
-            mass_g,
-        }],
-    )
-    .unwrap();
+    let (robot, rod, _) = common::niti_segment(length, radius, &holes, mass_g);
     (robot, rod)
 }
 

@@ -38,14 +38,15 @@ impl Noise {
     }
 }
 
-/// One segment of `length_mm` of the tdcr-modeling NiTi rod (E = 60 GPa, ν = 0.3, r = 0.5 mm),
-/// weightless, three tendons at `tendon_radius_mm` with holes at `holes_rad`: the robot, its
-/// rod and the rod's stiffness.
+/// One segment of `length_mm` of the tdcr-modeling NiTi rod (E = 60 GPa, ν = 0.3, r = 0.5 mm)
+/// weighing `mass_g`, three tendons at `tendon_radius_mm` with holes at `holes_rad`: the
+/// robot, its rod and the rod's stiffness.
 #[allow(dead_code)]
 pub fn niti_segment(
     length_mm: f64,
     tendon_radius_mm: f64,
     holes_rad: &[f64; 3],
+    mass_g: f64,
 ) -> (Robot<1>, contikin::Rod<1>, contikin::Stiffness) {
     use contikin::{Actuator, Backbone, Convention, Coupling, Rod, Segment, Stiffness};
     let s = Segment::new(
@@ -60,7 +61,7 @@ pub fn niti_segment(
     let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
     let backbone = Backbone {
         stiffness: k,
-        mass_g: 0.0,
+        mass_g,
     };
     let rod = Rod::new(&robot, [backbone]).unwrap();
     (robot, rod, k)
