@@ -83,10 +83,10 @@ pub struct Walk<const N: usize> {
 impl<const N: usize> Walk<N> {
     /// A walk starting from `q0` (robot convention; a non-finite one is ignored) or the
     /// straight robot.
-    pub fn new(robot: &Robot<N>, q0: Option<&Config<N>>) -> Self {
+    pub fn new(q0: Option<&Config<N>>) -> Self {
         let q = q0.copied().filter(Config::is_finite).unwrap_or_default();
         Self {
-            at: Some(robot.linearize(q.to_bending_vectors(robot.convention()))),
+            at: None,
             chord: None,
             history: History::EMPTY,
             q,
@@ -263,7 +263,7 @@ impl<'a, const N: usize, S: IkSolver<N>> TrajectorySolver<'a, N, S> {
         Self {
             robot,
             solver,
-            walk: Walk::new(robot, q0),
+            walk: Walk::new(q0),
         }
     }
 
