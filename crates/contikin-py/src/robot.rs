@@ -144,9 +144,9 @@ impl PyRobot {
         use crate::statics::{PyInverseStaticsResult, solve_inverse_rows};
         let along_path = path.is_some();
         dispatch!(&self.inner, r => {
-            // The options are checked by the caller's core types; what is left is the robot's.
+            // The core checks the options and the robot's rod here.
             let inverse = contikin::InverseStatics::new(r, *options).map_err(|e| match e {
-                contikin::Error::BadOption { .. } => crate::statics::statics_error(e),
+                contikin::Error::BadOption { .. } => crate::arrays::option_error(e),
                 e => value_error("robot", e),
             })?;
             let found = py.detach(|| {
@@ -414,7 +414,7 @@ impl PyRobot {
         )?;
         let (targets, single) = arrays::points("target_mm", &target_mm)?;
         let loads = loads.rows(targets.len())?;
-        let options = inverse_statics_options(tolerance_mm, min_tension_n, true, self.reach_mm())?;
+        let options = inverse_statics_options(tolerance_mm, min_tension_n, true);
         self.inverse_statics_rows(py, &targets, &loads, &options, single, None)
     }
 
@@ -720,8 +720,7 @@ impl PyRobot {
             }
             let tolerance_mm = tolerance_mm.unwrap_or(1e-3);
             let loads = loads.rows(targets.len())?;
-            let options =
-                inverse_statics_options(tolerance_mm, min_tension_n, false, self.reach_mm())?;
+            let options = inverse_statics_options(tolerance_mm, min_tension_n, false);
             let found = self.inverse_statics_rows(
                 py,
                 &targets,
@@ -800,24 +799,19 @@ impl PyRobot {
     }
 }
 
-/// The inverse-statics settings from Python's arguments, checked by the core for a robot of
-/// reach `reach_mm`.
+/// The inverse-statics settings from Python's arguments (the core checks them when the solver
+/// is built).
 fn inverse_statics_options(
     tolerance_mm: f64,
     min_tension_n: f64,
     report_cc_miss: bool,
-    reach_mm: f64,
-) -> PyResult<contikin::InverseStaticsOptions> {
-    let options = contikin::InverseStaticsOptions {
+) -> contikin::InverseStaticsOptions {
+    contikin::InverseStaticsOptions {
         tolerance_mm,
         min_tension_n,
         report_cc_miss,
         ..Default::default()
-    };
-    options
-        .validate(reach_mm)
-        .map_err(crate::arrays::option_error)?;
-    Ok(options)
+    }
 }
 
 /// The spring backbone assumed for the paper's robot, whose stiffness the paper does not give
