@@ -239,3 +239,11 @@ def test_every_statics_answer_says_whether_it_is_stable():
     assert side.converged[0] and side.tip_mm[0, 0] > 150.0
     held = robot.statics(tendon_displacements_mm=np.zeros(6), loads={"tip_force_n": [0.5, 0, 0]})
     assert held.converged and held.stability == "stable"
+
+
+def test_inverse_statics_options_are_refused_by_the_core_with_their_range():
+    robot = contikin.Robot.tdcr_modeling()
+    with pytest.raises(ValueError, match=r"tolerance_mm: must be within \[2e-08, 2\], got 1e\+09"):
+        robot.inverse_statics([40.0, 30.0, 170.0], tolerance_mm=1e9)
+    with pytest.raises(ValueError, match=r"min_tension_n: must be within \[0, 1000\], got -1"):
+        robot.solve_trajectory([[40.0, 30.0, 170.0]], model="statics", min_tension_n=-1.0)
