@@ -105,6 +105,7 @@ fn segment_from_dict(
             .into_iter()
             .map(|hole_angle_rad| Tendon {
                 stiffness_n: None,
+                max_tension_n: None,
                 hole_angle_rad,
                 actuator: *actuator,
             })

@@ -117,6 +117,16 @@ pub enum Error {
         /// Upper end of the range (deg).
         max_deg: f64,
     },
+    /// A tendon would carry more than its rated load ([`Tendon::max_tension_n`](crate::Tendon::max_tension_n)).
+    #[error("tendon {tendon}: tension {} N is above its max_tension_n {} N", G(*.tension_n), G(*.max_n))]
+    OverTension {
+        /// Index of the tendon in robot order.
+        tendon: usize,
+        /// The tension (N).
+        tension_n: f64,
+        /// Its rated load (N).
+        max_n: f64,
+    },
     /// A schedule asks a servo to turn faster than its actuator's speed.
     #[error("tendon {tendon}: servo speed {} deg/s is above its actuator's {} deg/s", G(*.speed_deg_per_s), G(*.limit_deg_per_s))]
     ServoTooFast {

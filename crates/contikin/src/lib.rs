@@ -55,7 +55,7 @@ pub use path::{MAX_COORDINATE_MM, circle, line, polyline};
 pub use robot::{
     Actuator, Convention, Coupling, MAX_POINT_MASSES, MAX_SEGMENTS, MAX_TENDONS,
     MAX_TENDONS_PER_SEGMENT, MG996R_SPEED_DEG_PER_S, MIN_PARAMETER, PointMass, Robot,
-    RobotDescription, Segment, ServoDirection, Tendon, TendonValues,
+    RobotDescription, Segment, ServoDirection, Tendon, TendonFlags, TendonValues,
 };
 pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
@@ -63,8 +63,8 @@ pub use schedule::{ServoSchedule, Steps, max_servo_step_deg};
 pub use statics::{
     Backbone, BackboneDescription, ForwardStatics, InverseStatics, InverseStaticsOptions,
     InverseStaticsResult, Linearization, Loads, MAX_PRETENSION_N, MAX_STEPS_PER_SEGMENT, Rod,
-    Stability, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand, WarmSolver,
-    WarmStart,
+    Stability, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand,
+    TensionGuard, WarmSolver, WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::{G, Outside};

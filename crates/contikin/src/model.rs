@@ -79,6 +79,13 @@ pub trait TipModel<const N: usize> {
         Ok(())
     }
 
+    /// The loads the model assumes besides the tendons (gravity, a tip load): what the
+    /// tendons' rated loads are checked under ([`TensionGuard`](crate::TensionGuard)).
+    /// Default: none, as for a geometric model.
+    fn loads(&self) -> Loads {
+        Loads::default()
+    }
+
     /// The tip (mm, base frame) at `servo_angles_deg` (deg, robot order), from and updating
     /// `warm`. Angles outside the servo ranges, and a model that has no answer there, are
     /// errors; a non-finite tip is never returned.
@@ -347,6 +354,9 @@ pub(crate) fn statics_failure(status: crate::StaticsStatus) -> &'static str {
             "the statics solve left finite numbers (status non-finite): commands or loads beyond what the rod carries"
         }
         crate::StaticsStatus::Stalled => "the statics solve stalled: no equilibrium found",
+        crate::StaticsStatus::Unstable => {
+            "the statics found only an unstable equilibrium: the rod would not stay there"
+        }
         _ => "the statics solve ran out of iterations",
     }
 }
@@ -368,6 +378,10 @@ impl<const N: usize> TipModel<N> for LoadAware {
 
     fn check(&self, robot: &Robot<N>) -> Result<(), Error> {
         Rod::from_robot(robot).map(|_| ())
+    }
+
+    fn loads(&self) -> Loads {
+        self.loads
     }
 
     fn tip_mm(
@@ -537,6 +551,13 @@ impl<const N: usize> TipModel<N> for Model {
         match self {
             Model::ConstantCurvature => Ok(()),
             Model::Statics(loads) => LoadAware { loads: *loads }.check(robot),
+        }
+    }
+
+    fn loads(&self) -> Loads {
+        match self {
+            Model::ConstantCurvature => Loads::default(),
+            Model::Statics(loads) => *loads,
         }
     }
 

@@ -21,6 +21,9 @@ pub const MIN_PARAMETER: f64 = 1e-6;
 /// One value per tendon of the robot, in robot order (segment 0's tendons first).
 pub type TendonValues = heapless::Vec<f64, MAX_TENDONS>;
 
+/// One flag per tendon, robot order (e.g. which are over their rated load).
+pub type TendonFlags = heapless::Vec<bool, MAX_TENDONS>;
+
 /// How the segments' bending directions φ are measured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -202,7 +205,20 @@ pub struct Tendon {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub stiffness_n: Option<f64>,
+    /// The tendon's rated load (N): the most tension it (and its servo, pulley and anchor)
+    /// may carry. A robot with limits needs a backbone, since the statics predict the
+    /// tensions: results flag a tension above it (`over_limit`), and the controller, `send`
+    /// and `play` refuse a command that would cause one before anything is sent. `None`
+    /// (the default): no limit.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub max_tension_n: Option<f64>,
 }
+
+/// Why a robot with rated loads but no backbone is refused.
+pub(crate) const TENSION_LIMITS_NEED_A_BACKBONE: &str = "max_tension_n is given, but there is no backbone stiffness: the tension limits are checked by the statics, which need the robot's [backbone] (or the segment's own)";
 
 /// The most point masses one segment carries besides its end mass.
 pub const MAX_POINT_MASSES: usize = 8;
@@ -290,6 +306,7 @@ impl Segment {
             .iter()
             .map(|&hole_angle_rad| Tendon {
                 stiffness_n: None,
+                max_tension_n: None,
                 hole_angle_rad,
                 actuator,
             })
@@ -347,6 +364,9 @@ impl Segment {
             }
             if let Some(k) = tendon.stiffness_n {
                 positive("stiffness_n (a tendon's EA)", k)?;
+            }
+            if let Some(most) = tendon.max_tension_n {
+                positive("max_tension_n", most)?;
             }
             let a = &tendon.actuator;
             positive("pulley_radius_mm", a.pulley_radius_mm)?;
@@ -522,6 +542,49 @@ impl<const N: usize> Robot<N> {
     /// Every tendon in robot order.
     pub fn tendons(&self) -> impl Iterator<Item = &Tendon> {
         self.segments().iter().flat_map(|s| s.tendons.iter())
+    }
+
+    /// True when some tendon has a rated load ([`Tendon::max_tension_n`]).
+    pub fn has_tension_limits(&self) -> bool {
+        self.tendons().any(|t| t.max_tension_n.is_some())
+    }
+
+    /// Which tendons carry more than their rated load at `tensions_n` (N, robot order):
+    /// true where a tension is above its tendon's [`Tendon::max_tension_n`] (or not finite).
+    pub fn over_limit(&self, tensions_n: &[f64]) -> TendonFlags {
+        self.tendons()
+            .zip(tensions_n)
+            .map(|(t, &tension)| !(tension <= t.max_tension_n.unwrap_or(f64::INFINITY)))
+            .collect()
+    }
+
+    /// Checks tensions (N, robot order) against the tendons' rated loads: the first one over
+    /// its limit is [`Error::OverTension`], naming the tendon.
+    ///
+    /// # Examples
+    /// ```
+    /// let mut d = contikin::RobotDescription::from(contikin::Robot::tdcr_modeling());
+    /// d.segments[0].tendons[1].max_tension_n = Some(5.0);
+    /// let robot = contikin::Robot::<2>::try_from(d)?;
+    /// assert!(robot.check_tensions(&[9.0, 5.0, 0.0, 0.0, 0.0, 0.0]).is_ok());
+    /// let e = robot.check_tensions(&[0.0, 5.5, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
+    /// assert_eq!(e.to_string(), "tendon 1: tension 5.5 N is above its max_tension_n 5 N");
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn check_tensions(&self, tensions_n: &[f64]) -> Result<(), Error> {
+        let flags = self.over_limit(tensions_n);
+        match flags.iter().position(|&over| over) {
+            Some(tendon) => Err(Error::OverTension {
+                tendon,
+                tension_n: tensions_n[tendon],
+                max_n: self
+                    .tendons()
+                    .nth(tendon)
+                    .and_then(|t| t.max_tension_n)
+                    .unwrap_or(f64::INFINITY),
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Checks that every θ is in [0, θmax] of its segment and every value is finite.
@@ -778,10 +841,24 @@ impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {
             .into_array()
             .map_err(|_| Error::SegmentCount { expected: N, found })?;
         let robot = Self::new(segments, d.convention, d.coupling)?;
-        match d.backbone {
-            Some(b) => robot.with_backbone(b),
-            None => Ok(robot),
+        let robot = match d.backbone {
+            Some(b) => robot.with_backbone(b)?,
+            None => robot,
+        };
+        // A rated load is enforced through the statics: a robot file that gives one must give
+        // what they need.
+        if robot.has_tension_limits()
+            && let Some(segment) = robot
+                .segments()
+                .iter()
+                .position(|s| s.backbone.is_none() && robot.backbone.is_none())
+        {
+            return Err(Error::Backbone {
+                segment,
+                reason: TENSION_LIMITS_NEED_A_BACKBONE,
+            });
         }
+        Ok(robot)
     }
 }
 

@@ -17,7 +17,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::{Error, MAX_TENDONS, Model, Robot, TendonValues, TipModel};
+use crate::{Error, MAX_TENDONS, Model, Robot, TendonValues, TensionGuard, TipModel};
 
 #[cfg(feature = "std")]
 mod run;
@@ -136,11 +136,18 @@ pub enum Hold {
     /// The run loop's reading was stamped after the robot's clock: a sensor on another clock,
     /// whose age cannot be told.
     SensorFromFuture,
+    /// The next command would pull `tendon` (robot order) above its rated load
+    /// ([`Tendon::max_tension_n`](crate::Tendon::max_tension_n)), by the statics under the
+    /// model's loads: it is not sent.
+    OverTension {
+        /// The tendon.
+        tendon: usize,
+    },
 }
 
 impl Hold {
-    /// `"sensor-dropout"`, `"error-growing"`, `"at-servo-limit"`, `"sensor-timeout"` or
-    /// `"sensor-from-future"`.
+    /// `"sensor-dropout"`, `"error-growing"`, `"at-servo-limit"`, `"sensor-timeout"`,
+    /// `"sensor-from-future"` or `"over-tension"`.
     pub fn as_str(self) -> &'static str {
         match self {
             Hold::SensorDropout => "sensor-dropout",
@@ -148,6 +155,7 @@ impl Hold {
             Hold::AtServoLimit => "at-servo-limit",
             Hold::SensorTimeout => "sensor-timeout",
             Hold::SensorFromFuture => "sensor-from-future",
+            Hold::OverTension { .. } => "over-tension",
         }
     }
 }
@@ -182,6 +190,8 @@ pub struct TipController<const N: usize, M: TipModel<N> = Model> {
     growing: u32,
     /// The commanded angles of the last cycles, newest last (for the latency).
     history: heapless::Deque<SVector<f64, MAX_TENDONS>, { MAX_LATENCY_CYCLES + 1 }>,
+    /// The tendons' rated loads under the model's loads, when the robot has any.
+    tension_guard: Option<TensionGuard<N>>,
 }
 
 impl<const N: usize, M: TipModel<N>> TipController<N, M> {
@@ -212,7 +222,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             ),
         ])?;
         options.model.check(&model)?;
+        let tension_guard = TensionGuard::new(&model, options.model.loads())?;
         Ok(Self {
+            tension_guard,
             model,
             warm: M::Warm::default(),
             options,
@@ -256,6 +268,21 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             });
         }
         self.model.check_servo_angles(angles_deg)
+    }
+
+    /// Checks a command against the tendons' rated loads (when the robot has any), by the
+    /// statics under the model's loads: `Some(Hold::OverTension)` for a command that must not
+    /// be sent. A command whose tensions the statics cannot find is an error (not known to
+    /// be safe).
+    pub fn check_tensions(&mut self, angles_deg: &[f64]) -> Result<Option<Hold>, Error> {
+        let Some(guard) = self.tension_guard.as_mut() else {
+            return Ok(None);
+        };
+        match guard.check(angles_deg) {
+            Ok(_) => Ok(None),
+            Err(Error::OverTension { tendon, .. }) => Ok(Some(Hold::OverTension { tendon })),
+            Err(e) => Err(e),
+        }
     }
 
     /// The tip model's Jacobian in the servo angles at `angles_deg` (mm/deg): for constant
@@ -463,6 +490,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             })
             .collect();
         self.model.check_servo_angles(&next)?;
+        if let Some(hold) = self.check_tensions(&next)? {
+            return Ok(Command::Hold(hold));
+        }
         Ok(Command::Move(next))
     }
 }

@@ -231,6 +231,15 @@ pub struct Run {
 }
 
 impl Run {
+    /// A run that sent nothing, stopped before the first command by `stop`.
+    fn refused(stop: Stop) -> Self {
+        Self {
+            cycles: Vec::new(),
+            stop,
+            start_deg: TendonValues::new(),
+        }
+    }
+
     /// A run that sent nothing: the model has no answer for a point (out of its reach, or
     /// the model failed there).
     fn unplanned(o: OutOfReach) -> Self {
@@ -617,6 +626,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 Err(o) => return Ok(Run::unplanned(o)),
             },
         };
+        if let Some(stop) = self.refuse_over_tension(core::slice::from_ref(&start)) {
+            return Ok(Run::refused(stop));
+        }
         let mut l = self.begin(robot, options, progress)?;
         let mut angles = start.clone();
         let stop = l
@@ -688,6 +700,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 found: 0,
             });
         };
+        if let Some(stop) = self.refuse_over_tension(&plan) {
+            return Ok(Run::refused(stop));
+        }
         let mut l = self.begin(robot, options, progress)?;
         let stop = self
             .follow(&mut l, points_mm, &plan, options)
@@ -760,6 +775,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                 angles = (0..n)
                     .map(|i| angles[i] + (wanted[i] - angles[i]) * share)
                     .collect();
+                if let Some(h) = self.check_tensions(&angles).map_err(Failure::Model)? {
+                    return Ok(Stop::Held(h));
+                }
                 l.send(&angles).map_err(Failure::robot)?;
                 l.robot.wait(l.period_s).map_err(Failure::robot)?;
             }
@@ -818,6 +836,20 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             _ => Stop::Tracked,
         })
     }
+    /// The stop of a run whose commands (planned, before any is sent) would pull a tendon
+    /// over its rated load, or whose tensions the statics cannot find; None when all are
+    /// safe.
+    fn refuse_over_tension(&mut self, commands: &[TendonValues]) -> Option<Stop> {
+        for c in commands {
+            match self.check_tensions(c) {
+                Ok(None) => {}
+                Ok(Some(h)) => return Some(Stop::Held(h)),
+                Err(e) => return Some(Stop::Failed(Failure::Model(e))),
+            }
+        }
+        None
+    }
+
     /// The open-loop commands for `points` on the tip model ([`TipModel::plan_deg`]): where a
     /// point has no answer inside the servo ranges, its index and the model's miss (mm).
     fn plan(&self, points: &[Vector3<f64>]) -> Result<Vec<TendonValues>, OutOfReach> {

@@ -16,6 +16,7 @@
 //!   taut or slack).
 //! - [`inverse`]: the tendon commands that put the loaded tip on a target.
 //! - [`newton`]: the quasi-Newton solver and the load continuation both use.
+//! - [`limits`]: the tendons' rated loads checked on servo commands ([`TensionGuard`]).
 //! - [`solver`]: forward and inverse statics as objects built once from their checked
 //!   options ([`ForwardStatics`], [`InverseStatics`], behind [`WarmSolver`]): the way in.
 //!
@@ -30,6 +31,7 @@
 mod displacement;
 mod integrator;
 mod inverse;
+mod limits;
 mod linear;
 mod newton;
 mod rod;
@@ -39,6 +41,7 @@ mod solver;
 mod stability;
 
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult, MAX_PRETENSION_N};
+pub use limits::TensionGuard;
 pub use rod::Rod;
 pub use sensitivity::Linearization;
 pub(crate) use shooting::Differences;

@@ -77,6 +77,8 @@ pub(super) struct RodTendon {
     pub straight_mm: f64,
     /// Its stretch per newton, 1/EA (1/N; 0 for an inextensible tendon).
     pub compliance_per_n: f64,
+    /// Its rated load (N; infinite without one).
+    pub max_tension_n: f64,
 }
 
 /// A robot's backbone and tendons as a Cosserat rod: the robot's geometry (lengths, tendon
@@ -176,6 +178,7 @@ impl<const N: usize> Rod<N> {
                     last_segment: k,
                     straight_mm,
                     compliance_per_n: t.stiffness_n.map_or(0.0, |ea| 1.0 / ea),
+                    max_tension_n: t.max_tension_n.unwrap_or(f64::INFINITY),
                 });
             }
         }

@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 use super::rod::{Rod, State, base_state, curvature, position, reorthonormalize, rotation};
 use super::stability::Stability;
 use super::{Loads, integrator, newton};
-use crate::{Error, MAX_TENDONS, TendonValues};
+use crate::{Error, MAX_TENDONS, TendonFlags, TendonValues};
 
 /// Runge–Kutta steps per segment of the shots behind a finite-difference Jacobian: a quarter
 /// of the solve's (at least 4), whose error in the Jacobian costs an iteration at most.
@@ -131,6 +131,11 @@ pub struct StaticsResult {
     /// Each tendon's tension (N), robot order: the input under tension control, the answer
     /// under displacement control (0 for a slack tendon).
     pub tensions_n: TendonValues,
+    /// Which tendons carry more than their rated load ([`Tendon::max_tension_n`]), robot
+    /// order: an equilibrium the robot must not be sent to. All false without limits.
+    ///
+    /// [`Tendon::max_tension_n`]: crate::Tendon::max_tension_n
+    pub over_limit: TendonFlags,
     /// Each tendon's length change, its straight length minus its unstretched length (its
     /// path, less the stretch of a compliant tendon): how far its servo pulled it in (mm,
     /// positive = shortened, as in the constant-curvature mapping), robot order.
@@ -768,6 +773,12 @@ impl<const N: usize> Rod<N> {
             iterations,
             shooting_jacobian: jacobian,
             warm_start: None,
+            over_limit: self
+                .tendons
+                .iter()
+                .zip(tensions_n)
+                .map(|(t, &tension)| !(tension <= t.max_tension_n))
+                .collect(),
             tensions_n: tensions_n.iter().copied().collect(),
         }
     }
