@@ -554,7 +554,9 @@ impl<const N: usize> Robot<N> {
     pub fn over_limit(&self, tensions_n: &[f64]) -> TendonFlags {
         self.tendons()
             .zip(tensions_n)
-            .map(|(t, &tension)| !(tension <= t.max_tension_n.unwrap_or(f64::INFINITY)))
+            .map(|(t, &tension)| {
+                tension.is_nan() || tension > t.max_tension_n.unwrap_or(f64::INFINITY)
+            })
             .collect()
     }
 
