@@ -216,6 +216,7 @@ fn segment_counts_are_checked() {
     eight.tendons = (0..8)
         .map(|k| contikin::Tendon {
             stiffness_n: None,
+            max_tension_n: None,
             hole_angle_rad: k as f64 * 0.785,
             actuator: Actuator::paper(),
         })
