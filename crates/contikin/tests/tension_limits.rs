@@ -32,13 +32,6 @@ fn max_tension_n<const N: usize>(robot: &Robot<N>, angles: &[f64], loads: &Loads
     r.tensions_n.iter().copied().fold(0.0, f64::max)
 }
 
-fn gravity() -> Loads {
-    Loads {
-        gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
-        ..Loads::default()
-    }
-}
-
 /// The paper's robot on the demo's spring.
 fn spring_robot() -> Robot<2> {
     Robot::paper()
@@ -197,7 +190,7 @@ fn rule1_the_controller_never_sends_a_command_over_the_rated_load() {
         ..RunOptions::default()
     };
     let run = |robot: &Robot<2>, start: Option<[f64; 6]>| {
-        let mut c = TipController::new(robot.clone(), options.clone()).unwrap();
+        let mut c = TipController::new(robot.clone(), options).unwrap();
         let mut plant = Recorder {
             robot: Robot::paper(),
             angles: vec![90.0; 6],
