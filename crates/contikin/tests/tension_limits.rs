@@ -2,7 +2,6 @@
 //! the controller before a command that would exceed one is sent. Each tension is checked
 //! against an independent solve of the same rod (cold, not the guard's warm one).
 
-use contikin::nalgebra::Vector3;
 use contikin::{
     BackboneDescription, Config, ControlledRobot, ControllerOptions, Error, Hold, Loads, Model,
     Robot, RobotDescription, Rod, RunOptions, StaticsOptions, Stop, TensionGuard, TipController,
