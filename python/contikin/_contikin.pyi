@@ -118,6 +118,10 @@ class StaticsResult:
     def tendon_displacements_mm(self) -> NDArray[np.float64]:
         """Tendon shortenings (mm, positive = pulled in)."""
     @property
+    def over_limit(self) -> NDArray[np.bool_]:
+        """Which tendons carry more than their max_tension_n (shaped like tensions_n): such
+        a command is refused by Board.play, contikin send and the controller."""
+    @property
     def converged(self) -> bool | NDArray[np.bool_]:
         """Whether each solve converged."""
     @property
@@ -161,6 +165,10 @@ class InverseStaticsResult:
     @property
     def tensions_n(self) -> NDArray[np.float64]:
         """Tendon tensions at those commands (N), each at least min_tension_n."""
+    @property
+    def over_limit(self) -> NDArray[np.bool_]:
+        """Which tendons carry more than their max_tension_n (shaped like tensions_n):
+        Board.play refuses such a result."""
     @property
     def tip_mm(self) -> NDArray[np.float64]:
         """The loaded tip (mm): (3,) or (N, 3)."""
@@ -541,9 +549,11 @@ class Board:
     @staticmethod
     def simulated(protocol: Literal["maestro", "ssc32"] = "maestro", channels: int = 6, calibration: str | None = None) -> Board:
         """A board simulated in memory, speaking the same bytes as the real one."""
-    def set_angles(self, angles: ArrayLike) -> None:
+    def set_angles(self, angles: ArrayLike, *, robot: Robot | None = None, loads: Loads | None = None) -> None:
         """Moves every servo (deg, tendon order); nothing is sent unless every angle is inside
-        its channel's calibrated range."""
+        its channel's calibrated range. With `robot`: check_robot, and when its tendons have a
+        max_tension_n, the tensions its statics give under `loads` must be within them
+        (ValueError, nothing sent)."""
     def positions(self) -> NDArray[np.float64]:
         """Reported pulse widths (us)."""
     def angles(self) -> NDArray[np.float64]:
@@ -560,23 +570,28 @@ class Board:
         channel's calibrated range (what the board sends)."""
     def play(
         self,
-        trajectory: BatchResult | ArrayLike,
+        trajectory: BatchResult | InverseStaticsResult | ArrayLike,
         dt_s: float | None = None,
         wait: bool = False,
         allow_unconverged: bool = False,
         *,
+        robot: Robot | None = None,
+        loads: Loads | None = None,
         dt: float | None = None,
     ) -> int:
         """Sends each row of servo angles (deg) every `dt_s` seconds (required; `dt` is its
-        deprecated name). Every row is checked before the
-        first is sent; a TrajectoryResult with unconverged points is refused (ValueError) unless
-        `allow_unconverged`. The GIL is released; Ctrl-C stops the stream. Returns the rows sent."""
+        deprecated name). Every row is checked before the first is sent: a result with
+        unconverged points is refused (ValueError) unless `allow_unconverged`; one with a
+        tendon over its max_tension_n (over_limit) is refused. With `robot`: check_robot, and
+        every row's tensions by its statics under `loads` within the tendons' max_tension_n.
+        The GIL is released; Ctrl-C stops the stream. Returns the rows sent."""
         ...
 
 _Fault = Literal["silence", "half-reply", "drop-last-byte", "garbage", "closed"]
 _Stop = Literal[
     "reached", "cycles-used-up", "tracked", "sensor-dropout", "sensor-timeout", "error-growing",
-    "at-servo-limit", "outside-workspace", "failed", "interrupted",
+    "at-servo-limit", "sensor-from-future", "over-tension", "off-path", "outside-workspace", "failed",
+    "interrupted",
 ]
 _Sensor = Callable[[], tuple[float, ArrayLike] | ArrayLike | None]
 
@@ -775,7 +790,7 @@ class ControlStep:
     @property
     def state(
         self,
-    ) -> Literal["moved", "sensor-dropout", "error-growing", "at-servo-limit", "sensor-timeout", "sensor-from-future"]:
+    ) -> Literal["moved", "sensor-dropout", "error-growing", "at-servo-limit", "sensor-timeout", "sensor-from-future", "over-tension"]:
         """"moved", or why the controller holds."""
     def __iter__(self) -> Iterator[NDArray[np.float64] | None | str]:
         """Deprecated: unpacks into (servo_angles_deg, state)."""

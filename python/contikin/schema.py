@@ -35,10 +35,13 @@ class _TendonRequired(TypedDict):
 
 
 class Tendon(_TendonRequired, total=False):
-    """One tendon: its hole's angle around the axis (rad), its servo, and for the statics
-    its axial stiffness EA (N; inextensible when left out)."""
+    """One tendon: its hole's angle around the axis (rad), its servo, for the statics its
+    axial stiffness EA (N; inextensible when left out), and its rated load max_tension_n (N;
+    none when left out; needs a backbone): results flag tensions above it, and Board.play,
+    contikin send and the controller refuse commands that would exceed it."""
 
     stiffness_n: float
+    max_tension_n: float
 
 
 class BackboneDescription(TypedDict, total=False):

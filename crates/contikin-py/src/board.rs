@@ -69,6 +69,53 @@ fn channel_map(calibration: Option<&str>, channels: i64) -> PyResult<ChannelMap>
     })
 }
 
+/// A result's flags (`converged`, `over_limit`): a bool or an array of them, flattened.
+fn flags(source: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<bool>> {
+    let value = source.getattr(name).unwrap_or_else(|_| source.clone());
+    if let Ok(one) = value.extract::<bool>() {
+        return Ok(vec![one]);
+    }
+    let array: numpy::PyReadonlyArrayDyn<'_, bool> = value
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("trajectory: {name}: expected bools")))?;
+    Ok(array.as_array().iter().copied().collect())
+}
+
+/// Refuses servo-angle rows (deg) that would pull a tendon of `robot` over its rated load,
+/// by its statics under `loads` (or whose tensions the statics cannot find), naming the row.
+fn check_tensions(
+    py: Python<'_>,
+    robot: &crate::robot::PyRobot,
+    loads: Option<&Bound<'_, PyAny>>,
+    rows: &[Vec<f64>],
+    what: &str,
+) -> PyResult<()> {
+    use crate::segments::dispatch;
+    let loads = crate::loads::LoadsArg::read(py, loads, [None, None, None])?.one()?;
+    let refused = |k: usize, e: contikin::Error| {
+        let at = if rows.len() > 1 {
+            format!(" row {k}:")
+        } else {
+            String::new()
+        };
+        PyValueError::new_err(format!("{what}:{at} {e}; nothing was sent"))
+    };
+    dispatch!(&robot.inner, r => {
+        let Some(mut guard) = contikin::TensionGuard::new(r, loads)
+            .map_err(|e| PyValueError::new_err(format!("robot: {e}")))?
+        else {
+            return Ok(());
+        };
+        py.detach(|| {
+            for (k, row) in rows.iter().enumerate() {
+                guard.check(row).map_err(|e| (k, e))?;
+            }
+            Ok(())
+        })
+        .map_err(|(k, e)| refused(k, e))
+    })
+}
+
 /// A servo controller board: Pololu Maestro or Lynxmotion SSC-32, over a serial port or
 /// simulated in memory. Angles are servo degrees in the robot's tendon order; nothing outside
 /// a channel's calibrated range is ever sent (ValueError naming the channel).
@@ -177,8 +224,18 @@ impl PyBoard {
     }
 
     /// Moves every servo to its angle (deg): all are checked before anything is sent, and the
-    /// board must then confirm it understood.
-    fn set_angles(&self, py: Python<'_>, angles: RealArray<'_>) -> PyResult<()> {
+    /// board must then confirm it understood. With `robot`, the robot is checked against the
+    /// board (`check_robot`) and, when its tendons have a `max_tension_n`, the tensions the
+    /// angles cause (its statics under `loads`, the dict `Robot.statics` takes) must be
+    /// within them: ValueError, nothing sent.
+    #[pyo3(signature = (angles, *, robot = None, loads = None))]
+    fn set_angles(
+        &self,
+        py: Python<'_>,
+        angles: RealArray<'_>,
+        robot: Option<&crate::robot::PyRobot>,
+        loads: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let view = angles.as_array();
         if view.ndim() != 1 {
             return Err(PyValueError::new_err(
@@ -186,6 +243,10 @@ impl PyBoard {
             ));
         }
         let values: Vec<f64> = view.iter().copied().collect();
+        if let Some(robot) = robot {
+            self.check_robot(robot)?;
+            check_tensions(py, robot, loads.as_ref(), std::slice::from_ref(&values), "angles")?;
+        }
         self.io(py, |b| with_board!(b, b => b.set_angles(&values)))
     }
 
@@ -253,13 +314,17 @@ impl PyBoard {
         self.io(py, |b| with_board!(b, b => b.go_home()))
     }
 
-    /// Sends each row of servo angles (a solved path's `servo_angles_deg`, or an (N, n)
-    /// array, deg) every `dt_s` seconds on a fixed schedule. Every row is checked before the
-    /// first is sent; a TrajectoryResult with unconverged points is refused unless
-    /// `allow_unconverged`. Ctrl-C (KeyboardInterrupt) or an error stops the stream with the
-    /// board holding the last row sent. The GIL is released while playing. Returns the number
-    /// of rows sent. (`dt` is the deprecated name of `dt_s`.)
-    #[pyo3(signature = (trajectory, dt_s = None, wait = false, allow_unconverged = false, *, dt = None))]
+    /// Sends each row of servo angles (a solved path's `servo_angles_deg` — a
+    /// TrajectoryResult, an InverseStaticsResult — or an (N, n) array, deg) every `dt_s`
+    /// seconds on a fixed schedule. Every row is checked before the first is sent: a result
+    /// with unconverged points is refused unless `allow_unconverged`; one with a tendon over
+    /// its `max_tension_n` (`over_limit`) is refused. With `robot`, the robot is checked
+    /// against the board and, when its tendons have rated loads, every row's tensions by its
+    /// statics under `loads`. Ctrl-C (KeyboardInterrupt) or an error stops the stream with
+    /// the board holding the last row sent. The GIL is released while playing. Returns the
+    /// number of rows sent. (`dt` is the deprecated name of `dt_s`.)
+    #[pyo3(signature = (trajectory, dt_s = None, wait = false, allow_unconverged = false, *, robot = None, loads = None, dt = None))]
+    #[allow(clippy::too_many_arguments)]
     fn play(
         &self,
         py: Python<'_>,
@@ -267,13 +332,28 @@ impl PyBoard {
         dt_s: Option<f64>,
         wait: bool,
         allow_unconverged: bool,
+        robot: Option<&crate::robot::PyRobot>,
+        loads: Option<Bound<'_, PyAny>>,
         dt: Option<f64>,
     ) -> PyResult<usize> {
         let dt_s = crate::renamed::required(py, "play", ("dt_s", dt_s), ("dt", dt))?;
         let timing = Timing::Every(dt_s);
         let source = match trajectory.getattr("servo_angles_deg") {
             Ok(a) => {
-                let converged: Vec<bool> = trajectory.getattr("converged")?.extract()?;
+                let converged = flags(trajectory, "converged")?;
+                if let Ok(over) = trajectory.getattr("over_limit") {
+                    let over = flags(&over, "over_limit")?;
+                    if let Some(k) = over.iter().position(|&o| o) {
+                        let width = over.len() / converged.len().max(1);
+                        return Err(PyValueError::new_err(format!(
+                            "trajectory: point {} pulls tendon {} over its max_tension_n ({} of {} points over a limit); nothing was sent",
+                            k / width.max(1),
+                            k % width.max(1),
+                            over.chunks(width.max(1)).filter(|row| row.iter().any(|&o| o)).count(),
+                            converged.len()
+                        )));
+                    }
+                }
                 let failed: Vec<usize> = (0..converged.len()).filter(|&k| !converged[k]).collect();
                 if !failed.is_empty() && !allow_unconverged {
                     return Err(PyValueError::new_err(format!(
@@ -294,6 +374,10 @@ impl PyBoard {
         let width = view.shape().last().copied().unwrap_or(0);
         let r = rows("servo_angles_deg", &view, width)?;
         let table: Vec<Vec<f64>> = r.view.rows().into_iter().map(|row| row.to_vec()).collect();
+        if let Some(robot) = robot {
+            self.check_robot(robot)?;
+            check_tensions(py, robot, loads.as_ref(), &table, "trajectory")?;
+        }
         timing
             .times_s(table.len())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;

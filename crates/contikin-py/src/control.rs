@@ -758,7 +758,8 @@ pub struct PyControlStep {
     /// True when the controller moved (a command to send).
     moved: bool,
     /// "moved", or why it holds: "sensor-dropout", "error-growing", "at-servo-limit",
-    /// "sensor-timeout", "sensor-from-future".
+    /// "sensor-timeout", "sensor-from-future", "over-tension" (the command would pull a
+    /// tendon over its max_tension_n).
     state: &'static str,
 }
 

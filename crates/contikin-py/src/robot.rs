@@ -153,6 +153,9 @@ impl PyRobot {
             let found = py.detach(|| {
                 contikin::on_threads(None, || solve_inverse_rows(&inverse, targets, loads, path))
             })?;
+            let limits = crate::statics::tension_limits(r);
+            let what = if along_path { "solve_trajectory" } else { "inverse_statics" };
+            crate::statics::warn_over_limit(py, what, found.iter().map(|f| &f.statics), &limits)?;
             PyInverseStaticsResult::new(py, r, &found, single, along_path)
         })
     }
@@ -384,6 +387,8 @@ impl PyRobot {
             let solved = py
                 .detach(|| contikin::on_threads(None, || solve_rows(&rod, &drive, &loads)))
                 .map_err(statics_error)?;
+            let limits = crate::statics::tension_limits(r);
+            crate::statics::warn_over_limit(py, "statics", solved.iter().map(|s| &s.result), &limits)?;
             PyStaticsResult::new(py, solved, single, r.n_tendons())
         })
     }

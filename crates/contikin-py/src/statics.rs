@@ -109,7 +109,7 @@ pub fn load(name: &str, a: Option<&RealArray<'_>>, count: usize) -> PyResult<Vec
 
 /// One solve's answer with its backbone points.
 pub struct Solved {
-    result: StaticsResult,
+    pub(crate) result: StaticsResult,
     backbone: Vec<Vector3<f64>>,
 }
 
@@ -158,6 +158,10 @@ pub struct PyStaticsResult {
     tensions_n: Py<PyArrayDyn<f64>>,
     /// Tendon shortenings (mm, positive = pulled in).
     tendon_displacements_mm: Py<PyArrayDyn<f64>>,
+    /// Which tendons carry more than their `max_tension_n` (bool, like `tensions_n`): such
+    /// a command is refused by `Board.play`, `contikin send` and the controller. All False
+    /// without limits.
+    over_limit: Py<PyArrayDyn<bool>>,
     /// Whether each solve converged: a bool, or `(N,)`.
     converged: Py<PyAny>,
     /// "converged", "max-iterations", "stalled", "non-finite" or "unstable" (an equilibrium
@@ -180,13 +184,13 @@ pub struct PyStaticsResult {
 
 /// `values` (row-major, `width` per solve) as an array of shape `inner` per solve, with a
 /// leading axis for a batch.
-fn stacked(
+fn stacked<T: numpy::Element>(
     py: Python<'_>,
-    values: Vec<f64>,
+    values: Vec<T>,
     inner: &[usize],
     rows: usize,
     single: bool,
-) -> Py<PyArrayDyn<f64>> {
+) -> Py<PyArrayDyn<T>> {
     let mut shape = Vec::with_capacity(inner.len() + 1);
     if !single {
         shape.push(rows);
@@ -212,7 +216,9 @@ impl PyStaticsResult {
         let mut backbone = Vec::with_capacity(3 * points * rows);
         let mut tensions = Vec::with_capacity(n_tendons * rows);
         let mut displacements = Vec::with_capacity(n_tendons * rows);
+        let mut over = Vec::with_capacity(n_tendons * rows);
         for s in &solved {
+            over.extend(s.result.over_limit.iter());
             tip.extend(s.result.tip_mm.iter());
             for r in 0..3 {
                 for c in 0..3 {
@@ -250,6 +256,7 @@ impl PyStaticsResult {
             backbone_mm: stacked(py, backbone, &[points, 3], rows, single),
             tensions_n: stacked(py, tensions, &[n_tendons], rows, single),
             tendon_displacements_mm: stacked(py, displacements, &[n_tendons], rows, single),
+            over_limit: stacked(py, over, &[n_tendons], rows, single),
             converged,
             status,
             stability,
@@ -295,6 +302,48 @@ impl PyStaticsResult {
             .unwrap_or_default();
         format!("StaticsResult(status={status}, tip_mm={tip})")
     }
+}
+
+/// Warns (UserWarning) when some answer has a tendon over its rated load: which row (of
+/// `rows`), which tendon, how hard, and how many rows.
+pub fn warn_over_limit<'a>(
+    py: Python<'_>,
+    what: &str,
+    results: impl Iterator<Item = &'a contikin::StaticsResult>,
+    robot_limits: &[f64],
+) -> PyResult<()> {
+    let mut first: Option<(usize, usize, f64)> = None;
+    let mut count = 0;
+    for (row, r) in results.enumerate() {
+        if let Some(tendon) = r.over_limit.iter().position(|&o| o) {
+            count += 1;
+            first.get_or_insert((row, tendon, r.tensions_n[tendon]));
+        }
+    }
+    let Some((row, tendon, tension)) = first else {
+        return Ok(());
+    };
+    let rows = if count > 1 {
+        format!(" (row {row}; {count} rows in all)")
+    } else {
+        String::new()
+    };
+    let message = format!(
+        "{what}: tendon {tendon} carries {} N, above its max_tension_n {} N{rows}; Board.play, contikin send and the controller refuse such commands",
+        servo_link::text::G(tension),
+        servo_link::text::G(robot_limits.get(tendon).copied().unwrap_or(f64::INFINITY))
+    );
+    let message = std::ffi::CString::new(message).expect("no NUL in numbers");
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    PyErr::warn(py, &category, &message, 1)
+}
+
+/// Each tendon's rated load (N, robot order; infinite where none).
+pub fn tension_limits<const N: usize>(robot: &Robot<N>) -> Vec<f64> {
+    robot
+        .tendons()
+        .map(|t| t.max_tension_n.unwrap_or(f64::INFINITY))
+        .collect()
 }
 
 /// A statics error for Python: bad input is a ValueError naming the argument.
@@ -362,6 +411,9 @@ pub struct PyInverseStaticsResult {
     tendon_displacements_mm: Py<PyArrayDyn<f64>>,
     /// Tendon tensions at those commands (N), each at least `min_tension_n`.
     tensions_n: Py<PyArrayDyn<f64>>,
+    /// Which tendons carry more than their `max_tension_n` (bool, like `tensions_n`):
+    /// `Board.play` refuses such a result.
+    over_limit: Py<PyArrayDyn<bool>>,
     /// The loaded tip (mm): `(3,)` or `(N, 3)`.
     tip_mm: Py<PyArrayDyn<f64>>,
     /// The constant-curvature answer for the target (rad, the robot's convention): `(dof,)`
@@ -415,7 +467,7 @@ impl PyInverseStaticsResult {
         let rows = found.len();
         let width = robot.n_tendons();
         let (mut angles, mut in_range) = (Vec::with_capacity(rows * width), Vec::new());
-        let (mut displacements, mut tensions) = (Vec::new(), Vec::new());
+        let (mut displacements, mut tensions, mut over) = (Vec::new(), Vec::new(), Vec::new());
         let (mut tip, mut cc_q) = (Vec::new(), Vec::new());
         for r in found {
             let a = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
@@ -423,6 +475,7 @@ impl PyInverseStaticsResult {
             angles.extend(a.iter());
             displacements.extend(r.tendon_displacements_mm.iter());
             tensions.extend(r.statics.tensions_n.iter());
+            over.extend(r.statics.over_limit.iter());
             tip.extend(r.statics.tip_mm.iter());
             let mut q = [0.0; 2 * contikin::MAX_SEGMENTS];
             r.cc_config
@@ -444,6 +497,7 @@ impl PyInverseStaticsResult {
             servo_angles_in_range: per_row(py, in_range, single)?,
             tendon_displacements_mm: stacked(py, displacements, &[width], rows, single),
             tensions_n: stacked(py, tensions, &[width], rows, single),
+            over_limit: stacked(py, over, &[width], rows, single),
             tip_mm: stacked(py, tip, &[3], rows, single),
             cc_q: stacked(py, cc_q, &[2 * N], rows, single),
             residual_mm: per_row(py, found.iter().map(|r| r.residual_mm).collect(), single)?,
