@@ -302,10 +302,12 @@ class Robot:
         servo_range_deg: tuple[float, float] = ...,  # (0.0, 180.0)
         servo_speed_deg_per_s: float = ...,  # the MG996R's, 60 deg in 0.17 s
         backbone: BackboneDescription | None = None,
+        max_tension_n: float | None = None,
     ) -> Robot:
         """A robot from segment dicts (see contikin.schema): the files' schema, or the
         shorthand ``hole_angles_rad`` with every tendon on the actuator the other arguments
-        describe (pulley radius in mm, servo neutral, range in deg, speed in deg/s)."""
+        describe (pulley radius in mm, servo neutral, range in deg, speed in deg/s) and rated
+        for max_tension_n (N; needs a backbone)."""
     def with_actuator_errors(self, pulley_factor: float, servo_offsets_deg: Sequence[float]) -> Robot:
         """This robot as built with actuator errors: every pulley pulley_factor times its radius,
         servo i (tendon order) turned servo_offsets_deg[i] (deg) more than commanded (servos

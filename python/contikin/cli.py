@@ -479,8 +479,7 @@ def _send(args: argparse.Namespace) -> int:
         else:
             board = contikin.Board.open(args.port, args.protocol, baud=args.baud, calibration=args.calibration,
                                         channels=robot.n_tendons)
-        board.check_robot(robot)
-        board.set_angles(angles)
+        board.set_angles(angles, robot=robot)  # the robot's ranges and rated loads checked first
         reported = board.angles()
     except (OSError, ValueError, TypeError, OverflowError) as e:
         raise _Fail(str(e)) from None

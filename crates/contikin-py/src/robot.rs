@@ -75,6 +75,7 @@ fn segment_from_dict(
     index: usize,
     d: &Bound<'_, PyDict>,
     actuator: &Actuator,
+    max_tension_n: Option<f64>,
 ) -> PyResult<Segment> {
     let at = |e: &dyn core::fmt::Display| {
         PyValueError::new_err(format!(
@@ -105,7 +106,7 @@ fn segment_from_dict(
             .into_iter()
             .map(|hole_angle_rad| Tendon {
                 stiffness_n: None,
-                max_tension_n: None,
+                max_tension_n,
                 hole_angle_rad,
                 actuator: *actuator,
             })
@@ -167,11 +168,11 @@ impl PyRobot {
     /// each a dict with `length_mm`, `tendon_radius_mm`, `bend_limit_rad` (in (0, pi]),
     /// `tendons` or the shorthand `hole_angles_rad` (3 to 8 angles, every tendon on the
     /// actuator the other arguments give: pulley radius in mm, servo neutral, range in deg,
-    /// speed in deg/s), and optionally `mass_g` and its own `backbone`. `backbone` (a dict:
-    /// `youngs_modulus_mpa`, `poisson_ratio`, `radius_mm`, or the four stiffnesses) is every
-    /// other segment's, for the statics.
+    /// speed in deg/s, rated load `max_tension_n` in N), and optionally `mass_g` and its own
+    /// `backbone`. `backbone` (a dict: `youngs_modulus_mpa`, `poisson_ratio`, `radius_mm`, or
+    /// the four stiffnesses) is every other segment's, for the statics.
     #[new]
-    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S, backbone = None))]
+    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S, backbone = None, max_tension_n = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         segments: &Bound<'_, PyList>,
@@ -182,6 +183,7 @@ impl PyRobot {
         servo_range_deg: (f64, f64),
         servo_speed_deg_per_s: f64,
         backbone: Option<&Bound<'_, PyDict>>,
+        max_tension_n: Option<f64>,
     ) -> PyResult<Self> {
         let actuator = Actuator {
             pulley_radius_mm,
@@ -223,7 +225,7 @@ impl PyRobot {
             })?;
             let _ = description
                 .segments
-                .push(segment_from_dict(i, d, &actuator)?);
+                .push(segment_from_dict(i, d, &actuator, max_tension_n)?);
         }
         let inner = AnyRobot::from_description(description).map_err(|e| value_error("robot", e))?;
         Ok(Self { inner })
