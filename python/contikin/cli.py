@@ -10,6 +10,7 @@ import argparse
 import csv
 import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Literal, NoReturn, Sequence, cast
 
@@ -71,6 +72,8 @@ def _print_json(obj: dict[str, Any]) -> None:
 
 def _check_writable_file(path_text: str, option: str, suffixes: Sequence[str] | None = None) -> Path:
     """Fails now, before any work, if `path_text` cannot be written as a file."""
+    if path_text == "-":
+        raise _Fail(f"{option} -: give a file name (only `contikin trajectory --csv -` writes to stdout)")
     path = Path(path_text)
     if suffixes is not None and path.suffix.lower() not in suffixes:
         raise _Fail(f"{option} {path}: unknown file type '{path.suffix}' (use {', '.join(suffixes)})")
@@ -123,8 +126,13 @@ def _robot_file(name: str, option: str) -> Robot:
         raise _Fail(f"{option}: robot file {path}: {e}") from None
 
 
+#: The largest coordinate a target may have (mm), as for paths (README, reliability rule 4).
+_MAX_COORDINATE_MM = 1e9
+
+
 def _fmt(values: Sequence[float] | np.ndarray, digits: int = 4) -> str:
-    return "(" + ", ".join(f"{v:.{digits}f}" for v in values) + ")"
+    """Fixed-point with `digits` decimals; %g beyond a million (no 300-digit numbers)."""
+    return "(" + ", ".join(f"{v:.{digits}f}" if abs(v) < 1e6 else f"{v:.7g}" for v in values) + ")"
 
 
 def _solve_trajectory(robot: Robot, points: np.ndarray, name: str) -> TrajectoryResult:
@@ -311,6 +319,8 @@ def _target(args: argparse.Namespace) -> np.ndarray:
     target = np.array([args.x, args.y, args.z], dtype=float)
     if not np.all(np.isfinite(target)):
         raise _Fail(f"target {_fmt(target, 3)} must be finite numbers (mm)")
+    if np.any(np.abs(target) > _MAX_COORDINATE_MM):
+        raise _Fail(f"target {_fmt(target, 3)} mm: coordinates must be within ±{_MAX_COORDINATE_MM:g} mm")
     return target
 
 
@@ -367,16 +377,25 @@ def _statics(args: argparse.Namespace) -> int:
                     f"(one per tendon), got {len(values)}")
     try:
         loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
-        r = robot.statics(**{name: np.array(values, dtype=float)}, loads=loads)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UserWarning)
+            r = robot.statics(**{name: np.array(values, dtype=float)}, loads=loads)
     except ValueError as e:
         raise _Fail(str(e)) from None
+    for w in caught:
+        print(f"contikin: warning: {w.message}", file=sys.stderr)
+    mass_g = sum(s.get("mass_g", 0.0) + s.get("end_mass_g", 0.0) + sum(p["mass_g"] for p in s.get("point_masses", []))
+                 for s in robot.segments)
+    if args.gravity is not None and any(args.gravity) and mass_g == 0.0:
+        print("contikin: warning: --gravity changes nothing: the robot has no mass (give mass_g, end_mass_g or "
+              "point_masses in the robot file)", file=sys.stderr)
     if args.json:
         _print_json({
             "status": r.status, "converged": r.converged, "residual_n": r.residual_n, "iterations": r.iterations,
             "stability": r.stability,
             "conjugate_at_mm": None if math.isnan(float(r.conjugate_at_mm)) else float(r.conjugate_at_mm),
             "tip_mm": r.tip_mm.tolist(), "tip_rotation": r.tip_rotation.tolist(), "tensions_n": r.tensions_n.tolist(),
-            "tendon_displacements_mm": r.tendon_displacements_mm.tolist(),
+            "tendon_displacements_mm": r.tendon_displacements_mm.tolist(), "over_limit": r.over_limit.tolist(),
         })
     else:
         print(f"status         {r.status} ({r.iterations} iterations, residual {r.residual_n:.1e} N)")
@@ -396,7 +415,8 @@ def _statics(args: argparse.Namespace) -> int:
 
 def _trajectory(args: argparse.Namespace) -> int:
     robot = _robot(args)
-    csv_path = _check_writable_file(args.csv, "--csv") if args.csv else None
+    csv_to_stdout = args.csv == "-"
+    csv_path = _check_writable_file(args.csv, "--csv") if args.csv and not csv_to_stdout else None
     plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
     try:
         if args.shape == "line":
@@ -413,18 +433,23 @@ def _trajectory(args: argparse.Namespace) -> int:
         print(f"contikin: {len(out_of_range)} of {len(points)} points need servo angles outside their range "
               f"(points {_listed(out_of_range)}; first: {why}); nothing written", file=sys.stderr)
         return 1
+    def write_rows(f: Any) -> None:
+        w = csv.writer(f)
+        dof, nt = robot.dof, robot.n_tendons
+        w.writerow(["t_s", "x_mm", "y_mm", "z_mm", "status", "residual_mm"]
+                   + [f"q{i}_rad" for i in range(dof)] + [f"servo{i + 1}_deg" for i in range(nt)])
+        for k in range(len(points)):
+            w.writerow([f"{k * args.dt:.6g}", *points[k], cols["status"][k], cols["residual"][k],
+                        *cols["q"][k], *cols["servo_angles"][k]])
+
     if csv_path is not None:
         def write_csv() -> None:
             with open(csv_path, "w", newline="") as f:
-                w = csv.writer(f)
-                dof, nt = robot.dof, robot.n_tendons
-                w.writerow(["t_s", "x_mm", "y_mm", "z_mm", "status", "residual_mm"]
-                           + [f"q{i}_rad" for i in range(dof)] + [f"servo{i + 1}_deg" for i in range(nt)])
-                for k in range(len(points)):
-                    w.writerow([f"{k * args.dt:.6g}", *points[k], cols["status"][k], cols["residual"][k],
-                                *cols["q"][k], *cols["servo_angles"][k]])
+                write_rows(f)
 
         _write_checked(csv_path, "--csv", write_csv)
+    elif csv_to_stdout:
+        write_rows(sys.stdout)  # the summary below goes to stderr, so stdout stays CSV
     if plot_path is not None:
         import matplotlib
 
@@ -441,13 +466,14 @@ def _trajectory(args: argparse.Namespace) -> int:
         "max_servo_speed_deg_per_s": servo_step / args.dt, "dt_s": args.dt,
         "failed_points": np.flatnonzero(~cols["converged"]).tolist(),
     }
-    if args.json:
+    if args.json and not csv_to_stdout:
         summary["q_rad"] = cols["q"].tolist()
         summary["servo_angles_deg"] = cols["servo_angles"].tolist()
         _print_json(summary)
     else:
         print(f"{n_ok} of {len(points)} points converged, largest residual {summary['max_residual_mm']:.2e} mm, "
-              f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s")
+              f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s",
+              file=sys.stderr if csv_to_stdout else sys.stdout)
     limits = np.array([t["actuator"]["speed_deg_per_s"] for seg in robot.segments for t in seg["tendons"]])
     speeds = np.abs(np.diff(cols["servo_angles"], axis=0)).max(axis=0) / args.dt if len(points) > 1 else 0 * limits
     if np.any(speeds > limits):
@@ -913,7 +939,8 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--n", type=_positive_int, default=100, help="number of points (default: %(default)s)")
         sp.add_argument("--dt", type=_finite_float, default=0.2, help="seconds between points (default: %(default)s)")
         sp.add_argument("--solver", choices=["robust", "paper"], default="robust", help="IK solver (default: robust)")
-        sp.add_argument("--csv", metavar="FILE", help="write every point: t_s, target (mm), status, q (rad), servo angles (deg)")
+        sp.add_argument("--csv", metavar="FILE", help="write every point: t_s, target (mm), status, q (rad), servo angles "
+                        "(deg); - for stdout (the summary then goes to stderr)")
         sp.add_argument("--plot", metavar="FILE", help="write a picture of the path and the robot (.png, .pdf, .svg, .jpg)")
         sp.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
         robot_option(sp)
@@ -935,6 +962,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Fail as e:
         print(f"contikin: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader went away (`contikin ... | head`): stop quietly, as Unix tools do, with
+        # stdout pointed at nothing so the interpreter's final flush cannot fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

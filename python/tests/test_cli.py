@@ -63,6 +63,8 @@ def test_trajectory_csv_and_plot(tmp_path):
         (("ik", "0", "0", "300", "--solver", "magic"), "invalid choice: 'magic'"),
         (("ik", "0", "0", "300", "--robot", "/nonexistent/robot.toml"), "cannot read robot file"),
         (("ik", "nan", "0", "300"), "must be finite"),
+        (("ik", "1e300", "0", "0"), "target (1e+300, 0.000, 0.000) mm: coordinates must be within ±1e+09 mm"),
+        (("control", "reach", "1", "2", "3", "--sim", "--csv", "-"), "--csv -: give a file name"),
         (("trajectory", "circle", "--center", "0", "0", "250", "--radius", "-3"), "argument --radius: must be finite and > 0, got -3"),
         (("trajectory", "line", "--start", "0", "0", "0", "--end", "1", "1", "1", "--n", "0"), "argument --n: must be at least 1, got 0"),
         (("frobnicate",), "invalid choice: 'frobnicate'"),
@@ -74,6 +76,31 @@ def test_bad_input_is_one_line_without_traceback(args, needle):
     assert needle in r.stderr
     assert "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_csv_to_stdout_and_a_closed_pipe_end_quietly():
+    line = ("trajectory", "line", "--start", "201", "139", "104", "--end", "228", "-68", "104", "--n", "50")
+    r = run(*line, "--csv", "-")
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(r.stdout.splitlines()))
+    assert len(rows) == 50 and rows[0]["status"] == "converged"
+    assert "50 of 50 points converged" in r.stderr
+    # The reader goes away after one line (`| head -1`): no traceback, the exit code of SIGPIPE.
+    with subprocess.Popen([sys.executable, "-m", "contikin.cli", *line[:-1], "20000", "--csv", "-"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
+        assert p.stdout is not None and p.stderr is not None
+        p.stdout.readline()
+        p.stdout.close()
+        err = p.stderr.read()
+        code = p.wait(timeout=300)
+    assert code == 141 and "Traceback" not in err, err
+
+
+def test_gravity_on_a_massless_robot_says_it_changes_nothing():
+    r = run("statics", "--tensions", "1", "0", "0", "0", "0", "0", "--gravity", "0", "0", "-9.81")
+    assert r.returncode == 0 and "--gravity changes nothing: the robot has no mass" in r.stderr, r.stderr
+    r = run("statics", "--tensions", "1", "0", "0", "0", "0", "0")
+    assert r.returncode == 0 and "warning" not in r.stderr
 
 
 def test_bad_robot_file_is_one_line(tmp_path):

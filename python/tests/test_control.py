@@ -224,6 +224,19 @@ def test_faults_and_bad_input_are_clear():
     # Out of the model's reach: nothing is sent, the run says why.
     run = controller.reach(sim, [400.0, 0.0, 0.0])
     assert run.status == "outside-workspace" and len(run) == 0 and "nothing was sent" in run.message
+    assert "out of the model's reach: its best answer's tip is" in run.message
+    # Reached by the model only past a servo's range (servos limited to 60-120 deg): said so,
+    # not "0 mm from it".
+    narrow = paper.segments
+    for s in narrow:
+        for t in s["tendons"]:
+            t["actuator"]["min_deg"], t["actuator"]["max_deg"] = 60.0, 120.0
+    blocked = contikin.TipController(contikin.Robot(narrow, paper.convention, paper.coupling))
+    q = [0.0, 1.4, 0.0, 1.4]
+    run = blocked.reach(sim, paper.position(q))
+    assert run.status == "outside-workspace" and len(run) == 0
+    needed = paper.servo_angles(q, check=False)[1]  # eq. (8): 30.07 deg
+    assert f"only with a servo past its range (tendon 1: servo angle {needed:.6g} deg is outside [60, 120] deg)" in run.message
     assert np.allclose(sim.target_pulses_us(), 1500.0)
     # The port vanishes mid-run: the run ends "failed" and says why.
     sim.inject_fault("closed")

@@ -245,7 +245,13 @@ impl PyBoard {
         let values: Vec<f64> = view.iter().copied().collect();
         if let Some(robot) = robot {
             self.check_robot(robot)?;
-            check_tensions(py, robot, loads.as_ref(), std::slice::from_ref(&values), "angles")?;
+            check_tensions(
+                py,
+                robot,
+                loads.as_ref(),
+                std::slice::from_ref(&values),
+                "angles",
+            )?;
         }
         self.io(py, |b| with_board!(b, b => b.set_angles(&values)))
     }
@@ -349,7 +355,9 @@ impl PyBoard {
                             "trajectory: point {} pulls tendon {} over its max_tension_n ({} of {} points over a limit); nothing was sent",
                             k / width.max(1),
                             k % width.max(1),
-                            over.chunks(width.max(1)).filter(|row| row.iter().any(|&o| o)).count(),
+                            over.chunks(width.max(1))
+                                .filter(|row| row.iter().any(|&o| o))
+                                .count(),
                             converged.len()
                         )));
                     }

@@ -864,8 +864,17 @@ impl PyControlRun {
         });
         let message = match &run.stop {
             Stop::Failed(f) => Some(f.to_string()),
-            Stop::OutsideWorkspace { index, residual_mm } => Some(format!(
-                "point {index} is {} mm from the nearest tip the model reaches within the servo ranges; nothing was sent",
+            Stop::OutsideWorkspace {
+                index,
+                servo_out_of_range: Some(e),
+                ..
+            } => Some(format!(
+                "the model reaches point {index} only with a servo past its range ({e}); nothing was sent"
+            )),
+            Stop::OutsideWorkspace {
+                index, residual_mm, ..
+            } => Some(format!(
+                "point {index} is out of the model's reach: its best answer's tip is {} mm from it; nothing was sent",
                 contikin::G(*residual_mm)
             )),
             Stop::OffPath { point, error_mm } => Some(format!(

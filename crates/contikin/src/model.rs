@@ -140,16 +140,21 @@ pub trait TipModel<const N: usize> {
 }
 
 /// Where a model has no open-loop answer inside the servo ranges: point `index` of the path
-/// is `residual_mm` from the nearest tip the model reaches; or the model failed there (`cause`,
-/// e.g. a robot without a backbone for the statics, with `residual_mm` infinite).
+/// is `residual_mm` from the tip of the model's best answer; or the model reaches it, but only
+/// with a servo past its range (`servo_out_of_range`, the first such servo); or the model
+/// failed there (`cause`, e.g. a robot without a backbone for the statics, with `residual_mm`
+/// infinite).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OutOfReach {
     /// The path point (0 for a single target).
     pub index: usize,
-    /// The model's best miss (mm).
+    /// The model's best miss (mm): about 0 when only a servo range is in the way.
     pub residual_mm: f64,
     /// The model's error, when it failed rather than missed.
     pub cause: Option<Error>,
+    /// The servo angle outside its range ([`Error::ServoOutOfRange`]) that the model's answer
+    /// needs, when that is what is in the way.
+    pub servo_out_of_range: Option<Error>,
 }
 
 impl OutOfReach {
@@ -159,6 +164,16 @@ impl OutOfReach {
             index,
             residual_mm,
             cause: None,
+            servo_out_of_range: None,
+        }
+    }
+
+    /// Point `index` is reached `residual_mm` close, but only with a servo past its range
+    /// (`error`, the first one).
+    pub fn past_servo_range(index: usize, residual_mm: f64, error: Error) -> Self {
+        Self {
+            servo_out_of_range: Some(error),
+            ..Self::missed(index, residual_mm)
         }
     }
 
@@ -171,6 +186,7 @@ impl OutOfReach {
                 index,
                 residual_mm: f64::INFINITY,
                 cause: Some(e),
+                servo_out_of_range: None,
             },
         }
     }
@@ -251,13 +267,12 @@ impl<const N: usize> TipModel<N> for ConstantCurvature {
         let mut plan = std::vec::Vec::with_capacity(points_mm.len());
         for (index, p) in points_mm.iter().enumerate() {
             let ik = solver.step(p);
-            match ik
-                .converged()
-                .then(|| robot.servo_angles_deg(&ik.q).ok())
-                .flatten()
-            {
-                Some(a) => plan.push(a),
-                None => return Err(OutOfReach::missed(index, ik.residual_mm)),
+            if !ik.converged() {
+                return Err(OutOfReach::missed(index, ik.residual_mm));
+            }
+            match robot.servo_angles_deg(&ik.q) {
+                Ok(a) => plan.push(a),
+                Err(e) => return Err(OutOfReach::past_servo_range(index, ik.residual_mm, e)),
             }
         }
         Ok(plan)
@@ -474,8 +489,11 @@ impl<const N: usize> TipModel<N> for LoadAware {
                 .solve_target(p, &self.loads, last.as_ref())
                 .map_err(|e| OutOfReach::failed(index, e))?;
             let angles = robot.servo_angles_from_displacements_deg(&r.tendon_displacements_mm);
-            if !r.converged || robot.check_servo_angles(&angles).is_err() {
+            if !r.converged {
                 return Err(OutOfReach::missed(index, r.residual_mm));
+            }
+            if let Err(e) = robot.check_servo_angles(&angles) {
+                return Err(OutOfReach::past_servo_range(index, r.residual_mm, e));
             }
             plan.push(angles);
             last = Some(r);

@@ -162,12 +162,16 @@ pub enum Stop {
     /// The controller or the loop held (a safe stop), for this reason.
     Held(Hold),
     /// The open-loop start has no answer within the servo ranges: point `index` of the path
-    /// (0 for reach) is `residual_mm` from the nearest tip the model reaches. Nothing was sent.
+    /// (0 for reach) is `residual_mm` from the tip of the model's best answer, or the model
+    /// reaches it only with a servo past its range (`servo_out_of_range`). Nothing was sent.
     OutsideWorkspace {
         /// The point (0 for reach).
         index: usize,
-        /// The model's best miss (mm).
+        /// The model's best miss (mm): about 0 when only a servo range is in the way.
         residual_mm: f64,
+        /// The first servo angle past its range ([`Error::ServoOutOfRange`]) that the model's
+        /// answer needs, when that is what is in the way.
+        servo_out_of_range: Option<Error>,
     },
     /// The robot (board, sensor, simulation) or the model failed.
     Failed(Failure),
@@ -248,6 +252,7 @@ impl Run {
             None => Stop::OutsideWorkspace {
                 index: o.index,
                 residual_mm: o.residual_mm,
+                servo_out_of_range: o.servo_out_of_range,
             },
         };
         Self {
