@@ -105,10 +105,8 @@ fn segment_from_dict(
         let tendons: Vec<Tendon> = holes
             .into_iter()
             .map(|hole_angle_rad| Tendon {
-                stiffness_n: None,
                 max_tension_n,
-                hole_angle_rad,
-                actuator: *actuator,
+                ..Tendon::new(hole_angle_rad, *actuator)
             })
             .collect();
         d.del_item("hole_angles_rad")?;

@@ -28,6 +28,15 @@ pub enum Error {
         /// What is missing or wrong.
         reason: &'static str,
     },
+    /// A robot file's segment that mixes the `hole_angles_rad` shorthand with `tendons`, or
+    /// lacks its actuator; or a robot-wide `[actuator]` no segment uses (`segment` None).
+    #[error("{}{reason}", InFile(*.segment))]
+    RobotFile {
+        /// Index of the segment (0 = base), None for the file as a whole.
+        segment: Option<usize>,
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// A robot parameter outside its range (a mass below 0, a point mass beyond its segment,
     /// a stiffness of 0).
     #[error("{}: {field} must be {}, got {}", Segment(*.segment), Range(*.min, *.max), Outside(*.value, *.min, *.max))]
@@ -301,6 +310,18 @@ impl core::fmt::Display for Segment {
         match self.0 {
             ROBOT_WIDE => f.write_str("robot-wide [backbone]"),
             i => write!(f, "segment {i}"),
+        }
+    }
+}
+
+/// "segment 2: " for a segment of a robot file, nothing for the file as a whole.
+struct InFile(Option<usize>);
+
+impl core::fmt::Display for InFile {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.0 {
+            Some(i) => write!(f, "{}: ", Segment(i)),
+            None => Ok(()),
         }
     }
 }

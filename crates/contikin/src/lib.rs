@@ -21,6 +21,8 @@ mod model;
 mod parallel;
 mod path;
 mod robot;
+#[cfg(feature = "serde")]
+pub mod robot_file;
 mod sampling;
 #[cfg(feature = "std")]
 mod schedule;

@@ -141,20 +141,20 @@ pub trait TipModel<const N: usize> {
 
 /// Where a model has no open-loop answer inside the servo ranges: point `index` of the path
 /// is `residual_mm` from the tip of the model's best answer; or the model reaches it, but only
-/// with a servo past its range (`servo_out_of_range`, the first such servo); or the model
-/// failed there (`cause`, e.g. a robot without a backbone for the statics, with `residual_mm`
-/// infinite).
+/// with a servo past its range (`past_servo_range`, with that servo's
+/// [`Error::ServoOutOfRange`] as `cause`); or the model failed there (`cause`, e.g. a robot
+/// without a backbone for the statics, with `residual_mm` infinite).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OutOfReach {
     /// The path point (0 for a single target).
     pub index: usize,
     /// The model's best miss (mm): about 0 when only a servo range is in the way.
     pub residual_mm: f64,
-    /// The model's error, when it failed rather than missed.
+    /// The model's error, when it failed rather than missed; the first servo angle past its
+    /// range, when that is what is in the way.
     pub cause: Option<Error>,
-    /// The servo angle outside its range ([`Error::ServoOutOfRange`]) that the model's answer
-    /// needs, when that is what is in the way.
-    pub servo_out_of_range: Option<Error>,
+    /// True when the model reaches the point, but only with a servo past its range.
+    pub past_servo_range: bool,
 }
 
 impl OutOfReach {
@@ -164,7 +164,7 @@ impl OutOfReach {
             index,
             residual_mm,
             cause: None,
-            servo_out_of_range: None,
+            past_servo_range: false,
         }
     }
 
@@ -172,7 +172,8 @@ impl OutOfReach {
     /// (`error`, the first one).
     pub fn past_servo_range(index: usize, residual_mm: f64, error: Error) -> Self {
         Self {
-            servo_out_of_range: Some(error),
+            cause: Some(error),
+            past_servo_range: true,
             ..Self::missed(index, residual_mm)
         }
     }
@@ -186,7 +187,7 @@ impl OutOfReach {
                 index,
                 residual_mm: f64::INFINITY,
                 cause: Some(e),
-                servo_out_of_range: None,
+                past_servo_range: false,
             },
         }
     }

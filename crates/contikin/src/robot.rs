@@ -217,6 +217,19 @@ pub struct Tendon {
     pub max_tension_n: Option<f64>,
 }
 
+impl Tendon {
+    /// A tendon through the hole at `hole_angle_rad` (rad) pulled by `actuator`: inextensible,
+    /// with no rated load.
+    pub const fn new(hole_angle_rad: f64, actuator: Actuator) -> Self {
+        Self {
+            hole_angle_rad,
+            actuator,
+            stiffness_n: None,
+            max_tension_n: None,
+        }
+    }
+}
+
 /// Why a robot with rated loads but no backbone is refused.
 pub(crate) const TENSION_LIMITS_NEED_A_BACKBONE: &str = "max_tension_n is given, but there is no backbone stiffness: the tension limits are checked by the statics, which need the robot's [backbone] (or the segment's own)";
 
@@ -304,12 +317,7 @@ impl Segment {
         }
         let tendons = hole_angles_rad
             .iter()
-            .map(|&hole_angle_rad| Tendon {
-                stiffness_n: None,
-                max_tension_n: None,
-                hole_angle_rad,
-                actuator,
-            })
+            .map(|&hole_angle_rad| Tendon::new(hole_angle_rad, actuator))
             .collect();
         let segment = Self {
             length_mm,
@@ -702,25 +710,29 @@ impl Robot<2> {
 /// A robot description whose segment count is known only at run time (up to
 /// [`MAX_SEGMENTS`]): what a TOML or JSON file holds. Turn it into a [`Robot`] with
 /// `Robot::<N>::try_from`.
+///
+/// In a file (serde), a segment whose tendons share one actuator may give its hole angles
+/// alone, `hole_angles_rad = [...]`, with that actuator as the segment's `actuator` or the
+/// file's robot-wide `[actuator]`; files are written that way where it says the same thing
+/// ([`crate::robot_file`]).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        try_from = "crate::robot_file::RobotFile",
+        into = "crate::robot_file::RobotFile"
+    )
+)]
 pub struct RobotDescription {
     /// The segments, base first (1 to [`MAX_SEGMENTS`]; a file with more or none is refused
     /// with [`Error::SegmentsOutOfRange`]'s message).
-    #[cfg_attr(feature = "serde", serde(deserialize_with = "segments_in_range"))]
     pub segments: heapless::Vec<Segment, MAX_SEGMENTS>,
     /// How φ is measured.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub convention: Convention,
     /// How tendon length changes are counted.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub coupling: Coupling,
     /// The backbone of every segment without its own (for the statics).
-    #[cfg_attr(
-        feature = "serde",
-        serde(default, skip_serializing_if = "Option::is_none")
-    )]
     pub backbone: Option<BackboneDescription>,
 }
 
@@ -749,58 +761,16 @@ impl RobotDescription {
     }
 }
 
-/// Reads a robot file's segment list, refusing an empty one or one longer than
-/// [`MAX_SEGMENTS`] with the count (the rest of the list is read only to count it).
-#[cfg(feature = "serde")]
-fn segments_in_range<'de, D: serde::Deserializer<'de>>(
-    deserializer: D,
-) -> Result<heapless::Vec<Segment, MAX_SEGMENTS>, D::Error> {
-    struct Segments;
-    impl<'de> serde::de::Visitor<'de> for Segments {
-        type Value = heapless::Vec<Segment, MAX_SEGMENTS>;
-
-        fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-            write!(f, "a list of 1 to {MAX_SEGMENTS} segments")
-        }
-
-        fn visit_seq<A: serde::de::SeqAccess<'de>>(
-            self,
-            mut seq: A,
-        ) -> Result<Self::Value, A::Error> {
-            let mut segments = heapless::Vec::new();
-            let mut found = 0;
-            while found < MAX_SEGMENTS {
-                match seq.next_element::<Segment>()? {
-                    Some(s) => {
-                        let _ = segments.push(s);
-                        found += 1;
-                    }
-                    None => break,
-                }
-            }
-            if found == MAX_SEGMENTS {
-                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
-                    found += 1;
-                }
-            }
-            if found == 0 || found > MAX_SEGMENTS {
-                let e = Error::SegmentsOutOfRange {
-                    found,
-                    max: MAX_SEGMENTS,
-                };
-                return Err(serde::de::Error::custom(e));
-            }
-            Ok(segments)
-        }
-    }
-    deserializer.deserialize_seq(Segments)
-}
-
 /// Reads a list of at most `CAP` entries (point masses of a segment), refusing a longer one
 /// with its length and the limit (serde's own message for a full `heapless::Vec` says only
 /// "expected a sequence").
 #[cfg(feature = "serde")]
-fn at_most<'de, D: serde::Deserializer<'de>, T: serde::Deserialize<'de>, const CAP: usize>(
+pub(crate) fn at_most<
+    'de,
+    D: serde::Deserializer<'de>,
+    T: serde::Deserialize<'de>,
+    const CAP: usize,
+>(
     deserializer: D,
 ) -> Result<heapless::Vec<T, CAP>, D::Error> {
     struct Entries<T, const CAP: usize>(core::marker::PhantomData<T>);

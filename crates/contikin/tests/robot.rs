@@ -264,6 +264,117 @@ fn paper_robot_round_trips_through_json_and_toml() {
     assert!(toml_text.contains("convention = \"paper\""), "{toml_text}");
 }
 
+/// A hand-written file may give a segment's holes alone (`hole_angles_rad`) with one
+/// actuator, the segment's or the robot's `[actuator]`: it reads as the full form, and
+/// files are written that short where they can be (the paper's robot: 25 lines, with one
+/// actuator table instead of one per tendon).
+#[test]
+fn robot_files_take_the_hole_angle_shorthand_and_are_written_short() {
+    let paper = Robot::paper();
+    let holes: Vec<f64> = paper.segments()[0]
+        .tendons
+        .iter()
+        .map(|t| t.hole_angle_rad)
+        .collect();
+    let segment = format!(
+        "[[segments]]\nlength_mm = 155.0\ntendon_radius_mm = 22.0\nbend_limit_rad = {:?}\nmass_g = {:?}\nhole_angles_rad = {holes:?}\n",
+        paper.segments()[0].bend_limit_rad,
+        paper.segments()[0].mass_g
+    );
+    let shorthand = format!(
+        "[actuator]\npulley_radius_mm = 25.5\nneutral_deg = 90.0\nmin_deg = 0.0\nmax_deg = 180.0\n\n{segment}\n{segment}"
+    );
+    let robot: Robot<2> = toml::from_str(&shorthand).unwrap();
+    assert_eq!(robot, paper);
+    let written = toml::to_string(&Robot::paper()).unwrap();
+    assert!(written.lines().count() <= 25, "{written}");
+    assert!(!written.contains("tendons"), "{written}");
+    assert_eq!(
+        toml::from_str::<Robot<2>>(&written).unwrap(),
+        Robot::paper()
+    );
+    // A segment whose tendons differ keeps its list; the others stay short, each with its
+    // own actuator when they differ from one another.
+    let mut d = RobotDescription::from(Robot::paper());
+    d.segments[0].tendons[1].max_tension_n = Some(20.0);
+    d.segments[1]
+        .tendons
+        .iter_mut()
+        .for_each(|t| t.actuator.pulley_radius_mm = 20.0);
+    d.backbone = Some(contikin::BackboneDescription::ASSUMED_PAPER_SPRING);
+    let text = toml::to_string(&d).unwrap();
+    assert_eq!(
+        toml::from_str::<RobotDescription>(&text).unwrap(),
+        d,
+        "{text}"
+    );
+    let json = serde_json::to_string(&d).unwrap();
+    assert_eq!(serde_json::from_str::<RobotDescription>(&json).unwrap(), d);
+    assert!(
+        text.contains("tendons") && text.contains("hole_angles_rad"),
+        "{text}"
+    );
+}
+
+#[test]
+fn rule2_a_shorthand_that_does_not_say_one_thing_is_refused() {
+    let segment = |extra: &str| {
+        format!("{{\"length_mm\": 100, \"tendon_radius_mm\": 8, \"bend_limit_rad\": 1, {extra}}}")
+    };
+    let actuator = r#"{"pulley_radius_mm": 10, "neutral_deg": 90, "min_deg": 0, "max_deg": 180}"#;
+    let holes = r#""hole_angles_rad": [0, 2, 4]"#;
+    let tendons = format!(
+        r#""tendons": [{{"hole_angle_rad": 0, "actuator": {actuator}}}, {{"hole_angle_rad": 2, "actuator": {actuator}}}, {{"hole_angle_rad": 4, "actuator": {actuator}}}]"#
+    );
+    let read = |robot_wide: &str, seg: String| {
+        serde_json::from_str::<RobotDescription>(&format!(r#"{{{robot_wide}"segments": [{seg}]}}"#))
+            .map_err(|e| e.to_string())
+    };
+    let wide = format!(r#""actuator": {actuator}, "#);
+    // Each form alone, and the shorthand with the segment's own actuator, read alike.
+    let full = read("", segment(&tendons)).unwrap();
+    assert_eq!(read(&wide, segment(holes)).unwrap(), full);
+    assert_eq!(
+        read("", segment(&format!(r#"{holes}, "actuator": {actuator}"#))).unwrap(),
+        full
+    );
+    for (robot_wide, seg, message) in [
+        (
+            "",
+            segment(holes),
+            "segment 0: 'hole_angles_rad' needs an 'actuator'",
+        ),
+        (
+            wide.as_str(),
+            segment(&format!("{holes}, {tendons}")),
+            "segment 0: give either 'hole_angles_rad'",
+        ),
+        (
+            "",
+            segment(&format!(r#"{tendons}, "actuator": {actuator}"#)),
+            "segment 0: a segment's 'actuator' goes with 'hole_angles_rad'",
+        ),
+        (
+            wide.as_str(),
+            segment(&tendons),
+            "[actuator] is for segments given by 'hole_angles_rad'",
+        ),
+        (
+            "",
+            segment(r#""hole_angles_rad": [0, 1, 2, 3, 4, 5, 6, 7, 8]"#),
+            "invalid length 9, expected a list of at most 8",
+        ),
+        (
+            "",
+            segment(r#""hole_angle_rad": [0, 1, 2]"#),
+            "unknown field `hole_angle_rad`",
+        ),
+    ] {
+        let e = read(robot_wide, seg).unwrap_err();
+        assert!(e.contains(message), "{e}");
+    }
+}
+
 #[test]
 fn loading_validates() {
     let mut description: RobotDescription = Robot::paper().into();

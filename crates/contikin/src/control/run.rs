@@ -248,11 +248,11 @@ impl Run {
     /// the model failed there).
     fn unplanned(o: OutOfReach) -> Self {
         let stop = match o.cause {
-            Some(e) => Stop::Failed(Failure::Model(e)),
-            None => Stop::OutsideWorkspace {
+            Some(e) if !o.past_servo_range => Stop::Failed(Failure::Model(e)),
+            servo => Stop::OutsideWorkspace {
                 index: o.index,
                 residual_mm: o.residual_mm,
-                servo_out_of_range: o.servo_out_of_range,
+                servo_out_of_range: servo,
             },
         };
         Self {
