@@ -86,7 +86,8 @@ class Segment(_SegmentRequired, total=False):
 
 
 class SegmentShorthand(_SegmentRequired, total=False):
-    """A segment whose tendons all use the robot-wide actuator of ``Robot(...)``."""
+    """A segment whose tendons all use the robot-wide actuator of ``Robot(...)`` (in a robot
+    file: the segment's ``actuator`` or the file's ``[actuator]``)."""
 
     hole_angles_rad: ArrayLike
     mass_g: float

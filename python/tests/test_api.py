@@ -120,7 +120,11 @@ def test_generators():
 
 def test_keyword_robots_use_the_file_schema_and_round_trip():
     # Per-tendon actuators (a reversed servo with its own range) load from a file ...
-    js = json.loads(contikin.Robot.paper().to_json())
+    # (Files are written short: the paper's tendons share one actuator, so its file gives the
+    # hole angles and one [actuator]; `segments` always lists every tendon.)
+    short_form = json.loads(contikin.Robot.paper().to_json())
+    assert "hole_angles_rad" in short_form["segments"][0] and "actuator" in short_form
+    js = {"segments": contikin.Robot.paper().segments, "convention": "paper"}
     js["segments"][1]["tendons"][2]["actuator"].update(direction="reversed", min_deg=10.0, pulley_radius_mm=20.0)
     from_file = contikin.Robot.from_json(json.dumps(js))
     # ... and the keyword form rebuilds the same robot from what `segments` returns.
