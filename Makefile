@@ -53,8 +53,8 @@ package-check: venv ## release wheel into a fresh venv, used away from the sourc
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/python -c "import contikin, numpy; r = contikin.Robot.paper().ik([100, -100, 230]); assert r.converged, r; print('wheel OK:', contikin.__file__)"
 	cd /tmp && $(CURDIR)/target/package-check/venv/bin/contikin ik 100 -100 230 --json > /dev/null
 
-fuzz: ## cargo fuzz on servo-link's decoders, simulators and file parsers, 60 s each (needs nightly and cargo-fuzz)
-	cd fuzz && for t in decoders maestro_sim ssc32_sim files; do cargo +nightly fuzz run $$t -- -max_total_time=60 || exit 1; done
+fuzz: ## cargo fuzz on servo-link's decoders, simulators and file parsers and the core's statics, 60 s each (needs nightly and cargo-fuzz)
+	cd fuzz && for t in decoders maestro_sim ssc32_sim files statics; do cargo +nightly fuzz run $$t -- -max_total_time=60 || exit 1; done
 
 rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 	$(CARGO) run --release -p contikin --example paper

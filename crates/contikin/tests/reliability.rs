@@ -125,6 +125,31 @@ mod rule1_converged_is_finite {
         assert_honest(&r, "paper spring, 1000 m/s^2, by tension");
     }
 
+    /// Found by the `statics` fuzz target: every tendon let out 0.45 mm on the tdcr robot
+    /// under 1 N of compression (5× Euler's load), a side force and 10 N·mm on each axis. Every failed trial step of the outer iteration used to restart load
+    /// continuation from the unloaded rod: 15 805 iterations (5.6 s). Trial steps are now
+    /// Newton from their warm start only (a failure shortens the step): a bounded amount of
+    /// work, the same honest verdict.
+    #[test]
+    fn a_buckled_slack_rod_is_judged_in_bounded_work() {
+        let robot = Robot::tdcr_modeling();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let loads = Loads {
+            tip_force_n: Vector3::new(10824.0 / 65535.0 * 2.0 - 1.0, -1.0, -1.0),
+            tip_moment_nmm: Vector3::new(-10.0, -10.0, -10.0),
+            gravity_mps2: Vector3::new(-10.0, -10.0, -10.0),
+        };
+        let d = robot
+            .tendon_displacements_from_servo_angles(&[89.0; 6])
+            .unwrap();
+        let r = rod
+            .solve_displacements(&d, &loads, None, &StaticsOptions::default())
+            .unwrap();
+        assert_honest(&r, "slack and buckled");
+        assert!(r.iterations < 1500, "{} iterations", r.iterations);
+        assert!(!r.converged() || r.stability == contikin::Stability::Stable, "{r:?}");
+    }
+
     #[test]
     fn huge_finite_inputs_say_non_finite_or_converge_finite() {
         let rod = Rod::tdcr_modeling();

@@ -28,6 +28,12 @@ fn fischer_burmeister(a: f64, b: f64) -> f64 {
     a + b - libm::hypot(a, b)
 }
 
+/// The most Newton iterations (of the inner tension solves, all told) the reduced active
+/// set may spend before giving way to the combined system and continuation: it converges in
+/// about 10 where it works (the 40 reference cases); a slack, buckled rod under a side load
+/// spent 16 000 shots (1.1 s) there before failing, which the general solve then did in 250.
+const FAST_PATH_ITERATIONS: u32 = 200;
+
 impl<const N: usize> Rod<N> {
     /// Tension per millimetre of shortening (N/mm) of each tendon: EI/(r²·L) of the segment
     /// it ends in, what a tendon alone bending that segment needs (κ = τr/EI, δ = r·κ·L).
@@ -250,7 +256,8 @@ impl<const N: usize> Rod<N> {
         let mut compliance: Option<SMatrix<f64, MAX_TENDONS, MAX_TENDONS>> = None;
         let mut flips = 0;
         for _ in 0..options.max_iterations {
-            if !statics.converged() {
+            // A fast path that is not fast gives way to the general solve.
+            if !statics.converged() || iterations > FAST_PATH_ITERATIONS {
                 return None;
             }
             let worst_taut = (0..count)
@@ -340,7 +347,7 @@ impl<const N: usize> Rod<N> {
                     loads,
                     Some(&from),
                     options,
-                    Path::Direct,
+                    Path::Warm,
                 ) else {
                     return Some(Err(()));
                 };

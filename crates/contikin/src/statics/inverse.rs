@@ -129,6 +129,11 @@ pub struct InverseStaticsResult<const N: usize> {
     warm: (SVector<f64, P>, Option<SMatrix<f64, 3, P>>),
 }
 
+/// The share of the robot's reach by which the CC model may miss a target that the inverse
+/// statics still solve for, from the CC model's nearest answer (a loaded rod reaches past the
+/// CC workspace: forward statics under gravity put tips 2 µm to millimetres outside it).
+const CC_MISS_SOLVED_FROM: f64 = 0.05;
+
 impl<const N: usize> Rod<N> {
     /// The moment per newton of each tendon's pull on the straight rod (N·mm/N, body x and y):
     /// r × (−e₃) for its offset r.
@@ -271,9 +276,14 @@ impl<const N: usize> Rod<N> {
             });
         }
         self.check(&[0.0; MAX_TENDONS][..self.n_tendons()], loads)?;
-        // The CC answer, from the previous point's along a path.
+        // The CC answer, from the previous point's along a path. A loaded rod reaches a little
+        // past the CC workspace (bent past a bend limit by its weight, stretched): a target
+        // the CC model misses by a few percent of the reach is solved from its nearest answer;
+        // one farther out is out of reach.
         let cc = map.solve(target, start.map(|s| &s.cc_config), &IkOptions::default());
-        if cc.status != IkStatus::Converged {
+        let near = cc.status == IkStatus::Unreachable
+            && cc.residual_mm <= CC_MISS_SOLVED_FROM * map.reach_mm();
+        if cc.status != IkStatus::Converged && !near {
             return Err(Error::UnreachableTarget {
                 residual_mm: cc.residual_mm,
             });
@@ -371,7 +381,7 @@ impl<const N: usize> Rod<N> {
                     loads,
                     Some(&from),
                     &options.statics,
-                    Path::Direct,
+                    Path::Warm,
                 ) {
                     Ok(next) => next,
                     Err(e) => return Some(Err(e)),

@@ -115,6 +115,11 @@ pub(super) enum Path {
     Together,
     /// The tendons alone first, then the other loads grown from there.
     AfterTendons,
+    /// Newton from the warm start only, no continuation: the trial step of an outer
+    /// iteration (displacement control's tensions, inverse statics' pulls), whose failure
+    /// means the step was too far, which the caller shortens. (Continuation from the
+    /// unloaded rod for every failed trial made one slack, buckled case take 5.6 s.)
+    Warm,
 }
 
 /// What a statics solve found.
@@ -580,7 +585,7 @@ impl<const N: usize> Rod<N> {
         // Newton converges in a handful of iterations or not soon: past that, continuation
         // is the faster way.
         let first = StaticsOptions {
-            max_iterations: if path == Path::Direct {
+            max_iterations: if matches!(path, Path::Direct | Path::Warm) {
                 options.max_iterations.min(DIRECT_ITERATIONS)
             } else {
                 0
@@ -588,7 +593,8 @@ impl<const N: usize> Rod<N> {
             ..*options
         };
         let mut result = self.newton(guess, tensions_n, loads, &first, tolerance_n);
-        if result.status != StaticsStatus::Converged && path != Path::AfterTendons {
+        let warm_only = path == Path::Warm && start.is_some();
+        if result.status != StaticsStatus::Converged && !warm_only && path != Path::AfterTendons {
             // Load continuation from the unloaded straight rod. Only a stage at the full loads
             // is an answer, so a failure leaves the first attempt's result.
             let count = self.n_tendons();
