@@ -1,8 +1,10 @@
 """Robot.statics: the load-aware Cosserat statics from Python, against the published C++
 reference's numbers, the Rust answers row by row, and its own inputs' round trips."""
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -247,3 +249,41 @@ def test_inverse_statics_options_are_refused_by_the_core_with_their_range():
         robot.inverse_statics([40.0, 30.0, 170.0], tolerance_mm=1e9)
     with pytest.raises(ValueError, match=r"min_tension_n: must be within \[0, 1000\], got -1"):
         robot.solve_trajectory([[40.0, 30.0, 170.0]], model="statics", min_tension_n=-1.0)
+
+
+def test_batches_longer_than_a_chunk_are_the_same_rows():
+    """Rows are solved 4096 at a time and packed as they come (memory per row: its answer's
+    numbers, not the solver's state); the rows on either side of a chunk's end are the rows
+    solved alone."""
+    robot = contikin.Robot.tdcr_modeling()
+    rng = np.random.default_rng(2)
+    tensions = np.zeros((5000, 6))
+    picks = [0, 4095, 4096, 4999]
+    tensions[picks] = rng.uniform(0.0, 3.0, (4, 6))
+    batch = robot.statics(tensions_n=tensions)
+    assert batch.all_converged and batch.backbone_mm.shape == (5000, 25, 3)
+    for k in picks:
+        one = robot.statics(tensions_n=tensions[k])
+        np.testing.assert_array_equal(batch.tip_mm[k], one.tip_mm)
+        np.testing.assert_array_equal(batch.backbone_mm[k], one.backbone_mm)
+        np.testing.assert_array_equal(batch.tensions_n[k], one.tensions_n)
+
+
+def test_a_long_batch_stops_on_ctrl_c():
+    """Ctrl-C between chunks stops a batch (the chunk loop runs on the main thread, where
+    Python delivers signals)."""
+    code = ("import sys, numpy as np, contikin\n"
+            "robot = contikin.Robot.tdcr_modeling()\n"
+            "print('started', file=sys.stderr, flush=True)\n"
+            "robot.statics(tensions_n=np.zeros((400000, 6)))\n"
+            "print('finished', file=sys.stderr, flush=True)\n")
+    with subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True) as p:
+        assert p.stderr is not None
+        assert p.stderr.readline().strip() == "started"
+        time.sleep(0.5)
+        p.send_signal(signal.SIGINT)
+        # The whole batch takes about 85 s on this machine; stopped, it ends within a chunk
+        # (about 0.4 s). A run that has to finish first would overrun this wait.
+        p.wait(timeout=30)
+        rest = p.stderr.read()
+    assert "KeyboardInterrupt" in rest and "finished" not in rest, rest

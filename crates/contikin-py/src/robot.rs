@@ -149,12 +149,13 @@ impl PyRobot {
                 contikin::Error::BadOption { .. } => crate::arrays::option_error(e),
                 e => value_error("robot", e),
             })?;
-            let found = py.detach(|| {
-                contikin::on_threads(None, || solve_inverse_rows(&inverse, targets, loads, path))
-            })?;
+            let found = py.detach(|| solve_inverse_rows(&inverse, targets, loads, path))?;
             let limits = crate::statics::tension_limits(r);
             let what = if along_path { "solve_trajectory" } else { "inverse_statics" };
-            crate::statics::warn_over_limit(py, what, found.iter().map(|f| &f.statics), &limits)?;
+            let rows = found
+                .iter()
+                .map(|f| (f.statics.tensions_n.as_slice(), f.statics.over_limit.as_slice()));
+            crate::statics::warn_over_limit(py, what, rows, &limits)?;
             PyInverseStaticsResult::new(py, r, &found, single, along_path)
         })
     }
@@ -374,7 +375,7 @@ impl PyRobot {
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
     ) -> PyResult<crate::statics::PyStaticsResult> {
-        use crate::statics::{PyStaticsResult, drive, solve_rows, statics_error};
+        use crate::statics::{PyStaticsResult, drive, solve_rows};
         let loads = LoadsArg::read(
             py,
             loads.as_ref(),
@@ -384,11 +385,10 @@ impl PyRobot {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
             let loads = loads.rows(drive.rows().len())?;
-            let solved = py
-                .detach(|| contikin::on_threads(None, || solve_rows(&rod, &drive, &loads)))
-                .map_err(statics_error)?;
+            let solved = py.detach(|| solve_rows(&rod, &drive, &loads))?;
             let limits = crate::statics::tension_limits(r);
-            crate::statics::warn_over_limit(py, "statics", solved.iter().map(|s| &s.result), &limits)?;
+            let rows = solved.tendon_rows(r.n_tendons());
+            crate::statics::warn_over_limit(py, "statics", rows, &limits)?;
             PyStaticsResult::new(py, solved, single, r.n_tendons())
         })
     }

@@ -107,42 +107,113 @@ pub fn load(name: &str, a: Option<&RealArray<'_>>, count: usize) -> PyResult<Vec
     }
 }
 
-/// One solve's answer with its backbone points.
+/// Rows solved at a time: each chunk in parallel, packed into the columns and dropped before
+/// the next (a solve's full answer is about 2 KB, its packed row a tenth of that plus its
+/// backbone), with Ctrl-C checked between chunks.
+const CHUNK_ROWS: usize = 4096;
+
+/// Every row's answer, packed row-major into the columns `Robot.statics` returns.
+#[derive(Default)]
 pub struct Solved {
-    pub(crate) result: StaticsResult,
-    backbone: Vec<Vector3<f64>>,
+    rows: usize,
+    /// Backbone points per row.
+    points: usize,
+    tip: Vec<f64>,
+    rotation: Vec<f64>,
+    backbone: Vec<f64>,
+    tensions: Vec<f64>,
+    displacements: Vec<f64>,
+    over_limit: Vec<bool>,
+    converged: Vec<bool>,
+    status: Vec<&'static str>,
+    stability: Vec<&'static str>,
+    conjugate_at_mm: Vec<f64>,
+    residual: Vec<f64>,
+    iterations: Vec<i64>,
 }
 
-/// Solves every row (in parallel on rayon's pool): tension or displacement control.
+impl Solved {
+    /// Appends one answer and its backbone.
+    fn push(&mut self, result: &StaticsResult, backbone: &[Vector3<f64>]) {
+        self.rows += 1;
+        self.points = backbone.len();
+        self.tip.extend(result.tip_mm.iter());
+        for r in 0..3 {
+            for c in 0..3 {
+                self.rotation.push(result.tip_rotation[(r, c)]);
+            }
+        }
+        self.backbone
+            .extend(backbone.iter().flat_map(|p| [p.x, p.y, p.z]));
+        self.tensions.extend(result.tensions_n.iter());
+        self.displacements
+            .extend(result.tendon_displacements_mm.iter());
+        self.over_limit.extend(result.over_limit.iter());
+        self.converged.push(result.converged());
+        self.status.push(result.status.as_str());
+        self.stability.push(result.stability.as_str());
+        self.conjugate_at_mm
+            .push(conjugate_at_mm(&result.stability));
+        self.residual.push(result.residual_n);
+        self.iterations.push(i64::from(result.iterations));
+    }
+
+    /// Each row's tensions (N) and over-limit flags, `width` per row.
+    pub fn tendon_rows(&self, width: usize) -> impl Iterator<Item = (&[f64], &[bool])> {
+        self.tensions
+            .chunks(width.max(1))
+            .zip(self.over_limit.chunks(width.max(1)))
+    }
+}
+
+/// Solves every row (each chunk of rows in parallel on rayon's pool): tension or
+/// displacement control. Ctrl-C between chunks stops it (KeyboardInterrupt).
 pub fn solve_rows<const N: usize>(
     rod: &Rod<N>,
     drive: &Drive,
     loads: &[Loads],
-) -> Result<Vec<Solved>, Error> {
+) -> PyResult<Solved> {
     use rayon::prelude::*;
     let options = StaticsOptions::default();
     let by_tension = matches!(drive, Drive::Tensions(_));
-    drive
+    let mut solved = Solved::default();
+    for (rows, loads) in drive
         .rows()
-        .par_iter()
-        .zip(loads)
-        .map(|(row, loads)| {
-            let result = if by_tension {
-                rod.solve(row, loads, None, &options)?
-            } else {
-                rod.solve_displacements(row, loads, None, &options)?
-            };
-            let mut backbone = Vec::with_capacity(N * options.steps_per_segment + 1);
-            rod.backbone(
-                &result.tensions_n,
-                loads,
-                &result,
-                options.steps_per_segment,
-                |_, p| backbone.push(p),
-            )?;
-            Ok(Solved { result, backbone })
+        .chunks(CHUNK_ROWS)
+        .zip(loads.chunks(CHUNK_ROWS))
+    {
+        // On rayon's pool for the chunk only: this loop stays on the calling thread, the one
+        // Python delivers Ctrl-C to.
+        let chunk: Vec<(StaticsResult, Vec<Vector3<f64>>)> = contikin::on_threads(None, || {
+            rows.par_iter()
+                .zip(loads)
+                .map(|(row, loads)| {
+                    let result = if by_tension {
+                        rod.solve(row, loads, None, &options)?
+                    } else {
+                        rod.solve_displacements(row, loads, None, &options)?
+                    };
+                    let mut backbone = Vec::with_capacity(N * options.steps_per_segment + 1);
+                    rod.backbone(
+                        &result.tensions_n,
+                        loads,
+                        &result,
+                        options.steps_per_segment,
+                        |_, p| backbone.push(p),
+                    )?;
+                    Ok((result, backbone))
+                })
+                .collect::<Result<_, Error>>()
         })
-        .collect()
+        .map_err(statics_error)?;
+        for (result, backbone) in &chunk {
+            solved.push(result, backbone);
+        }
+        if drive.rows().len() > CHUNK_ROWS {
+            Python::attach(|py| py.check_signals())?;
+        }
+    }
+    Ok(solved)
 }
 
 /// The answer of `Robot.statics`: one solve, or a batch with a leading row axis.
@@ -203,66 +274,37 @@ fn stacked<T: numpy::Element>(
 }
 
 impl PyStaticsResult {
-    pub fn new(
-        py: Python<'_>,
-        solved: Vec<Solved>,
-        single: bool,
-        n_tendons: usize,
-    ) -> PyResult<Self> {
-        let rows = solved.len();
-        let points = solved.first().map_or(0, |s| s.backbone.len());
-        let mut tip = Vec::with_capacity(3 * rows);
-        let mut rotation = Vec::with_capacity(9 * rows);
-        let mut backbone = Vec::with_capacity(3 * points * rows);
-        let mut tensions = Vec::with_capacity(n_tendons * rows);
-        let mut displacements = Vec::with_capacity(n_tendons * rows);
-        let mut over = Vec::with_capacity(n_tendons * rows);
-        for s in &solved {
-            over.extend(s.result.over_limit.iter());
-            tip.extend(s.result.tip_mm.iter());
-            for r in 0..3 {
-                for c in 0..3 {
-                    rotation.push(s.result.tip_rotation[(r, c)]);
-                }
-            }
-            backbone.extend(s.backbone.iter().flat_map(|p| [p.x, p.y, p.z]));
-            tensions.extend(s.result.tensions_n.iter());
-            displacements.extend(s.result.tendon_displacements_mm.iter());
-        }
-        let converged: Vec<bool> = solved.iter().map(|s| s.result.converged()).collect();
-        let status: Vec<&str> = solved.iter().map(|s| s.result.status.as_str()).collect();
-        let residual: Vec<f64> = solved.iter().map(|s| s.result.residual_n).collect();
-        let iterations: Vec<i64> = solved
-            .iter()
-            .map(|s| i64::from(s.result.iterations))
-            .collect();
+    pub fn new(py: Python<'_>, solved: Solved, single: bool, n_tendons: usize) -> PyResult<Self> {
+        let Solved {
+            rows,
+            points,
+            tip,
+            rotation,
+            backbone,
+            tensions,
+            displacements,
+            over_limit,
+            converged,
+            status,
+            stability,
+            conjugate_at_mm,
+            residual,
+            iterations,
+        } = solved;
         let all_converged = converged.iter().all(|c| *c);
-        let status = names(py, &status, single)?;
-        let stability: Vec<&str> = solved.iter().map(|s| s.result.stability.as_str()).collect();
-        let stability = names(py, &stability, single)?;
-        let conjugate: Vec<f64> = solved
-            .iter()
-            .map(|s| conjugate_at_mm(&s.result.stability))
-            .collect();
-        let conjugate_at_mm = per_row(py, conjugate, single)?;
-        let (converged, residual_n, iterations) = (
-            per_row(py, converged, single)?,
-            per_row(py, residual, single)?,
-            per_row(py, iterations, single)?,
-        );
         Ok(Self {
             tip_mm: stacked(py, tip, &[3], rows, single),
             tip_rotation: stacked(py, rotation, &[3, 3], rows, single),
             backbone_mm: stacked(py, backbone, &[points, 3], rows, single),
             tensions_n: stacked(py, tensions, &[n_tendons], rows, single),
             tendon_displacements_mm: stacked(py, displacements, &[n_tendons], rows, single),
-            over_limit: stacked(py, over, &[n_tendons], rows, single),
-            converged,
-            status,
-            stability,
-            conjugate_at_mm,
-            residual_n,
-            iterations,
+            over_limit: stacked(py, over_limit, &[n_tendons], rows, single),
+            converged: per_row(py, converged, single)?,
+            status: names(py, &status, single)?,
+            stability: names(py, &stability, single)?,
+            conjugate_at_mm: per_row(py, conjugate_at_mm, single)?,
+            residual_n: per_row(py, residual, single)?,
+            iterations: per_row(py, iterations, single)?,
             all_converged,
         })
     }
@@ -309,15 +351,15 @@ impl PyStaticsResult {
 pub fn warn_over_limit<'a>(
     py: Python<'_>,
     what: &str,
-    results: impl Iterator<Item = &'a contikin::StaticsResult>,
+    rows: impl Iterator<Item = (&'a [f64], &'a [bool])>,
     robot_limits: &[f64],
 ) -> PyResult<()> {
     let mut first: Option<(usize, usize, f64)> = None;
     let mut count = 0;
-    for (row, r) in results.enumerate() {
-        if let Some(tendon) = r.over_limit.iter().position(|&o| o) {
+    for (row, (tensions, over)) in rows.enumerate() {
+        if let Some(tendon) = over.iter().position(|&o| o) {
             count += 1;
-            first.get_or_insert((row, tendon, r.tensions_n[tendon]));
+            first.get_or_insert((row, tendon, tensions[tendon]));
         }
     }
     let Some((row, tendon, tension)) = first else {
@@ -351,10 +393,10 @@ pub fn statics_error(e: Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Solves the inverse statics of every target: in order, each from the answer before (a
-/// path; `progress(done, total)` called and Ctrl-C checked every `CHUNK_POINTS` points), or
-/// independently in parallel on rayon's pool (a batch; the answers do not depend on the
-/// thread count).
+/// Solves the inverse statics of every target: in order on the calling thread, each from
+/// the answer before (a path; `progress(done, total)` called and Ctrl-C checked every
+/// `CHUNK_POINTS` points), or independently in parallel on rayon's pool (a batch; the
+/// answers do not depend on the thread count).
 pub fn solve_inverse_rows<const N: usize>(
     inverse: &InverseStatics<N>,
     targets: &[Vector3<f64>],
@@ -371,11 +413,13 @@ pub fn solve_inverse_rows<const N: usize>(
         e => statics_error(e),
     };
     let Some(progress) = path else {
-        return targets
-            .par_iter()
-            .zip(loads)
-            .map(|(t, l)| solve(t, l, None).map_err(|e| error(e, "target_mm")))
-            .collect();
+        return contikin::on_threads(None, || {
+            targets
+                .par_iter()
+                .zip(loads)
+                .map(|(t, l)| solve(t, l, None).map_err(|e| error(e, "target_mm")))
+                .collect()
+        });
     };
     let mut out: Vec<InverseStaticsResult<N>> = Vec::with_capacity(targets.len());
     for (chunk, chunk_loads) in targets

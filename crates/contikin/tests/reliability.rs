@@ -147,7 +147,10 @@ mod rule1_converged_is_finite {
             .unwrap();
         assert_honest(&r, "slack and buckled");
         assert!(r.iterations < 1500, "{} iterations", r.iterations);
-        assert!(!r.converged() || r.stability == contikin::Stability::Stable, "{r:?}");
+        assert!(
+            !r.converged() || r.stability == contikin::Stability::Stable,
+            "{r:?}"
+        );
     }
 
     #[test]
