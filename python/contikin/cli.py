@@ -187,16 +187,23 @@ def _demo(args: argparse.Namespace) -> int:
     if not os.access(out, os.W_OK):
         raise _Fail(f"--out {out}: folder is not writable")
     print(f"contikin {contikin.__version__}: {robot!r}")
-    print("\nInverse kinematics of the paper's target (100, -100, 230) mm:")
-    target = np.array([100.0, -100.0, 230.0])
+    # The paper's targets, for another robot scaled to its reach (the paper's is 310 mm).
+    paper = args.robot is None
+    scale = 1.0 if paper else robot.reach_mm / 310.0
+    target = np.array([100.0, -100.0, 230.0]) * scale
+    line_a, line_b = np.array([201.0, 139.0, 104.0]) * scale, np.array([228.0, -68.0, 104.0]) * scale
+    center, radius = np.array([0.0, 0.0, 250.0]) * scale, 140.0 * scale
+    whose = "the paper's" if paper else f"the paper's, scaled by {scale:.3g} to this robot's {robot.reach_mm:g} mm reach,"
+    print(f"\nInverse kinematics of {whose} target {_fmt(target, 1)} mm:")
     r = robot.ik(target)
     print(f"  {r.status}, residual {r.residual_mm:.2e} mm, {r.iterations} iterations")
     print(f"  q = {_fmt(r.q)} rad")
     print(f"  servo angles = {_fmt(robot.servo_angles(r.q, check=False), 1)} deg")
 
-    line = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 6)
+    line = contikin.line(line_a, line_b, 6)
     tl = robot.solve_trajectory(line)
-    print("\nFig. 8 line A(201, 139, 104) -> B(228, -68, 104) mm, t = 0, 0.2, ..., 1 s:")
+    line_name = f"Fig. 8 line A{_fmt(line_a, 0)} -> B{_fmt(line_b, 0)} mm"
+    print(f"\n{line_name}, t = 0, 0.2, ..., 1 s:")
     print(f"  {'t (s)':>5}  {'target (mm)':>24}  {'residual (mm)':>13}  {'q (rad)':>34}  servo angles (deg)")
     for k in range(len(line)):
         print(
@@ -205,21 +212,28 @@ def _demo(args: argparse.Namespace) -> int:
         )
     print(f"  largest servo step {tl.max_servo_step_deg:.1f} deg in 0.2 s = {tl.max_servo_step_deg / 0.2:.0f} deg/s")
 
-    circle = contikin.circle([0.0, 0.0, 250.0], 140.0, 400)
+    circle = contikin.circle(center, radius, 400)
     tc = robot.solve_trajectory(circle)
     ok = int(tc.converged.sum())
-    print(f"\nCircle r = 140 mm about (0, 0, 250) mm: {ok} of {len(tc)} points converged, "
+    circle_name = f"Circle r = {radius:.4g} mm about {_fmt(center, 0)} mm"
+    print(f"\n{circle_name}: {ok} of {len(tc)} points converged, "
           f"largest joint step {tc.max_joint_step_rad:.4f} rad, largest residual {tc.residual_mm.max():.1e} mm")
 
-    # The paper's robot under load, with an assumed spring stiffness (the paper gives none):
-    # the CC answer's servo commands, held by displacement-controlled tendons.
-    rod_robot = Robot(robot.segments, robot.convention, "pass-through", backbone=_ASSUMED_SPRING)
+    # The robot under load: its own backbone, or for the paper's an assumed spring stiffness
+    # (the paper gives none); the CC answer's servo commands, held by displacement-controlled
+    # tendons.
+    own = _has_backbone(robot)
+    rod_robot = Robot(robot.segments, robot.convention, "pass-through",
+                      backbone=robot.backbone_description if own else _ASSUMED_SPRING)
     commands = rod_robot.tendon_displacements(r.q)
     level = rod_robot.statics(tendon_displacements_mm=commands)
     weighed = rod_robot.statics(tendon_displacements_mm=commands, loads={"gravity_mps2": [0.0, 0.0, -9.81]})
-    print("\nThe same target under load (Cosserat rod with tendons), assuming a spring backbone of "
-          f"EI = {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2, EA = {_ASSUMED_SPRING['axial_stiffness_n']:g} N "
-          "(the paper gives no stiffness) and Table 1's 37.6 g per segment,")
+    masses = ", ".join(f"{s.get('mass_g', 0.0) + s.get('end_mass_g', 0.0) + sum(p['mass_g'] for p in s.get('point_masses', [])):g}"
+                       for s in robot.segments)
+    backbone = ("its own backbone" if own else
+                f"an assumed spring backbone of EI = {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2, "
+                f"EA = {_ASSUMED_SPRING['axial_stiffness_n']:g} N (the robot gives no stiffness)")
+    print(f"\nThe same target under load (Cosserat rod with tendons), on {backbone}, with {masses} g per segment,")
     print("  the constant-curvature answer's tendon displacements, held by the servos, put the tip")
     for name, result in (("without gravity", level), ("under its own weight", weighed)):
         miss = float(np.linalg.norm(result.tip_mm - target))
@@ -259,7 +273,7 @@ def _demo(args: argparse.Namespace) -> int:
     controller = contikin.TipController(robot, jacobian="broyden")
     gravity = _loads(gravity=[0.0, 0.0, -9.81])
     reached = controller.reach(contikin.SimulatedRobot(truth, gravity, seed=1), target)
-    fig8 = contikin.line([201.0, 139.0, 104.0], [228.0, -68.0, 104.0], 100)
+    fig8 = contikin.line(line_a, line_b, 100)
     open_fig8 = contikin.TipController(robot, jacobian="broyden").track(contikin.SimulatedRobot(truth, gravity, seed=2),
                                                                         fig8,
                                                                         feedback=False)
@@ -267,9 +281,10 @@ def _demo(args: argparse.Namespace) -> int:
     # rises to about 5 mm there, which a 6 mm track tolerance accepts.
     tracked = contikin.TipController(robot, jacobian="broyden", growth_mm=10.0).track(
         contikin.SimulatedRobot(truth, gravity, seed=2), fig8, track_tolerance_mm=6.0)
-    print("\nClosed loop on a simulated robot (pulleys 4 % larger, servo zeros off by up to 3 deg, the assumed spring "
-          "under gravity; commands through the Maestro's bytes, 0.1 mm tracker noise, 20 ms period):")
-    print(f"  reach (100, -100, 230) mm: open loop {reached.open_loop_error_mm:.1f} mm off, {reached.status} "
+    print("\nClosed loop on a simulated robot (pulleys 4 % larger, servo zeros off by up to 3 deg, "
+          f"{'its own backbone' if own else 'the assumed spring'} under gravity; commands through the Maestro's bytes, "
+          "0.1 mm tracker noise, 20 ms period):")
+    print(f"  reach {_fmt(target, 0)} mm: open loop {reached.open_loop_error_mm:.1f} mm off, {reached.status} "
           f"within {reached.final_error_mm:.2f} mm in {len(reached) - 1} corrections")
     open_rms, tracked_rms = open_fig8.rms_error_mm or math.nan, tracked.rms_error_mm or math.nan
     print(f"  track the Fig. 8 line (100 points, 2 s): RMS error {open_rms:.1f} mm open loop, "
@@ -287,21 +302,21 @@ def _demo(args: argparse.Namespace) -> int:
         return 0
     written = []
     ax = plot.robot(robot, r.q)
-    ax.scatter(*target, color="tab:red", s=40, marker="*", label="target (100, -100, 230) mm", zorder=5)
+    ax.scatter(*target, color="tab:red", s=40, marker="*", label=f"target {_fmt(target, 0)} mm", zorder=5)
     ax.legend(loc="upper left", fontsize="small")
-    ax.set_title(f"Paper's target reached: residual {r.residual_mm:.1e} mm")
+    ax.set_title(f"{'Paper' if paper else 'Scaled paper'}'s target reached: residual {r.residual_mm:.1e} mm")
     written.append(plot.save(ax, out / "paper_target.png"))
     ax = plot.trajectory(robot, tl, line, instants=6, dt_s=0.2)
-    ax.set_title("Fig. 8 line A(201, 139, 104) → B(228, -68, 104) mm, 1 s")
+    ax.set_title(f"{line_name.replace('->', '→')}, 1 s")
     written.append(plot.save(ax, out / "line_trajectory.png"))
     ax2 = plot.servo_angles(tl, 0.2, model=robot)
     ax2.set_title("Servo angles along the Fig. 8 line (paper eq. 8)")
     written.append(plot.save(ax2, out / "line_servo_angles.png"))
     ax = plot.trajectory(robot, tc, circle, instants=6)
-    ax.set_title(f"Circle r = 140 mm at z = 250 mm: {ok} of {len(tc)} points converged")
+    ax.set_title(f"{circle_name}: {ok} of {len(tc)} points converged")
     written.append(plot.save(ax, out / "circle_trajectory.png"))
     ax = plot.statics(robot, r.q, [level, weighed], labels=["rod, no gravity", "rod, own weight"], target=target)
-    ax.set_title("CC answer held by the servos, on an assumed spring backbone")
+    ax.set_title("CC answer held by the servos, on " + ("its own backbone" if own else "an assumed spring backbone"))
     written.append(plot.save(ax, out / "paper_statics.png"))
     figure = plot.calibration(cal, measured)
     figure.savefig(out / "calibration.png", dpi=110)
@@ -642,9 +657,15 @@ def _loads(gravity: Sequence[float] | None = None, tip_force: Sequence[float] | 
     return loads
 
 
+def _has_backbone(model: Robot) -> bool:
+    """True when the statics can use ``model`` as it is: a robot-wide backbone, or one per
+    segment."""
+    return model.backbone_description is not None or all("backbone" in seg for seg in model.segments)
+
+
 def _with_spring(model: Robot) -> Robot:
     """``model`` with the demo's assumed spring, unless it has a backbone."""
-    if any("backbone" in seg for seg in model.segments):
+    if _has_backbone(model):
         return model
     return Robot(model.segments, model.convention, model.coupling, backbone=_ASSUMED_SPRING)
 

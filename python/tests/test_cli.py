@@ -34,6 +34,19 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
 
+def test_demo_on_a_robot_of_ones_own_uses_its_backbone_and_scales_the_targets(tmp_path):
+    import contikin
+
+    path = tmp_path / "tdcr.toml"
+    path.write_text(contikin.Robot.tdcr_modeling().to_toml())
+    r = run("demo", "--robot", str(path), "--out", str(tmp_path / "pics"))
+    assert r.returncode == 0, r.stderr
+    # Its 200 mm reach against the paper's 310 mm: the paper's targets times 200/310.
+    assert "scaled by 0.645 to this robot's 200 mm reach, target (64.5, -64.5, 148.4) mm" in r.stdout
+    assert "on its own backbone, with 0, 0 g per segment" in r.stdout and "assumed spring" not in r.stdout
+    assert "reach (65, -65, 148) mm" in r.stdout
+
+
 def test_ik_json_parses_and_is_right():
     r = run("ik", "100", "-100", "230", "--json")
     assert r.returncode == 0, r.stderr
