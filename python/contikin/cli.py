@@ -315,13 +315,17 @@ def _demo(args: argparse.Namespace) -> int:
     ax = plot.trajectory(robot, tc, circle, instants=6)
     ax.set_title(f"{circle_name}: {ok} of {len(tc)} points converged")
     written.append(plot.save(ax, out / "circle_trajectory.png"))
-    ax = plot.statics(robot, r.q, [level, weighed], labels=["rod, no gravity", "rod, own weight"], target=target)
+    # The load-aware answer's shape: its commands held under the same weight.
+    answer = rod_robot.statics(tendon_displacements_mm=fixed.tendon_displacements_mm,
+                               loads={"gravity_mps2": [0.0, 0.0, -9.81]})
+    ax = plot.statics(robot, r.q, [level, weighed, answer], target=target,
+                      labels=["CC commands, no gravity", "CC commands, own weight", "inverse statics, own weight"])
     ax.set_title("CC answer held by the servos, on " + ("its own backbone" if own else "an assumed spring backbone"))
     written.append(plot.save(ax, out / "paper_statics.png"))
     figure = plot.calibration(cal, measured)
     figure.savefig(out / "calibration.png", dpi=110)
     written.append(out / "calibration.png")
-    figure = plot.control(tracked, open_fig8)
+    figure = plot.control(tracked, open_fig8, model=robot)
     figure.savefig(out / "closed_loop.png", dpi=110)
     written.append(out / "closed_loop.png")
     plt.close("all")

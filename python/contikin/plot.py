@@ -7,6 +7,7 @@ given (or new ones) and returns them; coordinates are in mm, time in s, servo an
 
 from __future__ import annotations
 
+import math
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence, cast
@@ -44,6 +45,11 @@ def _equal_aspect(ax: Axes3D, points: np.ndarray, margin: float = 0.08) -> None:
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_zlim(z_lo, centre[2] + half)
     ax.set_box_aspect((1.0, 1.0, (centre[2] + half - z_lo) / (2 * half)))
+    from matplotlib.ticker import MaxNLocator
+
+    # Few ticks: where the x and y axes meet, dense labels run together ("150-150").
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(nbins=4))
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
@@ -199,7 +205,9 @@ def statics(
 ) -> Axes3D:
     """Draws the constant-curvature shape of ``q`` (rad, dashed) beside the load-aware
     backbones of ``loaded`` (``Robot.statics`` results of one row each, solid), with their
-    tips and the ``target`` (mm) when given: how far the loads move the robot."""
+    tips and the ``target`` (mm) when given: how far the loads move the robot. On a figure of
+    its own, a zoom on the tips beside it gives each miss in millimetres."""
+    own_figure = ax is None
     ax = _axes3d(ax)
     results = [loaded] if isinstance(loaded, StaticsResult) else list(loaded)
     names = list(labels) if labels is not None else [f"load-aware {k + 1}" for k in range(len(results))]
@@ -215,8 +223,39 @@ def statics(
         ax.scatter(*np.asarray(target, dtype=float), color="tab:red", marker="*", s=60, label="target", zorder=5)
         points.append(np.asarray(target, dtype=float)[None, :])
     _equal_aspect(ax, np.vstack(points + [np.zeros((1, 3))]))
-    ax.legend(loc="upper left", fontsize="small")
+    fig = ax.get_figure()
+    assert fig is not None
+    # The legend below the box, clear of the backbones.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.02), ncol=2, fontsize="small", frameon=False)
+    if target is not None and own_figure:
+        fig.set_size_inches(11, 6)
+        ax.set_position((0.0, 0.1, 0.58, 0.84))
+        _tip_zoom(fig, cc[-1], [np.asarray(r.backbone_mm)[-1] for r in results], names, np.asarray(target, dtype=float))
     return ax
+
+
+def _tip_zoom(fig: Figure, cc_tip: np.ndarray, tips: list[np.ndarray], names: list[str], target: np.ndarray) -> None:
+    """An inset of the tips around ``target`` (mm, seen from the side, x–z), each tip's miss
+    in numbers: millimetres that the whole robot's scale hides."""
+    inset = fig.add_axes((0.66, 0.42, 0.3, 0.48))
+    everything = [cc_tip, *tips]
+    span = max(float(np.max(np.abs(np.array(everything) - target))), 0.5) * 1.3
+    inset.scatter(target[0], target[2], color="tab:red", marker="*", s=120, zorder=1, label="target")
+    inset.scatter(cc_tip[0], cc_tip[2], facecolors="none", edgecolors="0.35", s=60, lw=1.5, zorder=2,
+                  label="constant curvature")
+    lines = [f"constant curvature: {np.linalg.norm(cc_tip - target):.2g} mm"]
+    markers = ["o", "s", "x", "^"]
+    for k, (tip, name) in enumerate(zip(tips, names)):
+        inset.scatter(tip[0], tip[2], color=_SEGMENT_COLOURS[(k + 1) % 4], marker=markers[k % 4], s=30, zorder=3)
+        lines.append(f"{name}: {np.linalg.norm(tip - target):.2g} mm")
+    inset.set_xlim(target[0] - span, target[0] + span)
+    inset.set_ylim(target[2] - span, target[2] + span)
+    inset.set_aspect("equal")
+    inset.set_xlabel("x (mm)", fontsize="small")
+    inset.set_ylabel("z (mm)", fontsize="small")
+    inset.tick_params(labelsize="small")
+    inset.set_title("the tips near the target, from the side", fontsize="small")
+    fig.text(0.66, 0.3, "\n".join(["each tip's miss from the target:"] + lines), fontsize="small", va="top")
 
 
 def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | None = None) -> Figure:
@@ -240,7 +279,8 @@ def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | No
     ax.set_xlabel("sample")
     ax.set_ylabel("tip error (mm)")
     ax.set_title("tip error per sample")
-    ax.legend(fontsize="x-small", loc="best")
+    # Below the axes: between the two clouds of points it would cover some.
+    ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
     ax3 = cast("Axes3D", fig.add_subplot(1, 3, 2, projection="3d"))
     tips = np.asarray(tips_mm, dtype=float)
     good = np.isfinite(after) & np.isfinite(tips).all(axis=1)
@@ -281,11 +321,13 @@ def calibration(fit: CalibrationResult, tips_mm: np.ndarray, figure: Figure | No
     return fig
 
 
-def control(run: ControlRun, open_loop: ControlRun | None = None, figure: Figure | None = None) -> Figure:
+def control(run: ControlRun, open_loop: ControlRun | None = None, figure: Figure | None = None, *,
+            model: Robot | None = None) -> Figure:
     """A closed-loop run at a glance: the tip error against the cycle (measured; the true one
     too for a simulated robot; ``open_loop``'s beside it when given, e.g. the same path played
     with ``feedback=False``), and for a tracked path the planned path against the measured
-    tips in 3-D (mm)."""
+    tips in 3-D (mm). With ``model`` (the controller's robot), the cycles where a servo is
+    commanded to the end of its range are shaded: the controller cannot correct there."""
     import matplotlib.pyplot as plt
 
     tracked = bool(np.any(run.points >= 0))
@@ -303,17 +345,30 @@ def control(run: ControlRun, open_loop: ControlRun | None = None, figure: Figure
                 label="measured" + (f" (RMS {run.rms_error_mm:.2f} mm)" if tracked and run.rms_error_mm else ""))
     if run.true_errors_mm is not None:
         ax.semilogy(cycles, run.true_errors_mm, color="tab:orange", lw=1, label="true (simulation)")
-    held = [k for k, state in enumerate(run.states) if state not in ("moved", "reached", "done")]
+    held = [k for k, state in enumerate(run.states) if state not in ("moved", "reached", "done", "confirming")]
     if held:
         ax.axvline(held[0], color="tab:red", ls=":", label=f"safe stop: {run.states[held[0]]}")
     if tracked:
         first = int(np.argmax(run.points >= 0))
         if first > 0:
             ax.axvspan(0, first, color="0.92", label="approach")
-    ax.set_xlabel("cycle")
+    if model is not None and len(run):
+        ranges = np.array([(t["actuator"]["min_deg"], t["actuator"]["max_deg"])
+                           for seg in model.segments for t in seg["tendons"]])
+        angles = np.asarray(run.servo_angles_deg)
+        at_end = (angles <= ranges[:, 0] + 0.5) | (angles >= ranges[:, 1] - 0.5)
+        limited = np.any(at_end, axis=1)
+        if limited.any():
+            which = ", ".join(str(i + 1) for i in np.flatnonzero(at_end.any(axis=0)))
+            ax.fill_between(cycles, 0, 1, where=limited, color="tab:red", alpha=0.12, step="mid",
+                            transform=ax.get_xaxis_transform(), label=f"a servo at its range's end (servo {which})")
+    period = float(np.median(np.diff(run.time_s))) if len(run) > 1 else math.nan
+    ax.set_xlabel(f"control cycle ({period * 1e3:.0f} ms each)" if math.isfinite(period) else "control cycle")
     ax.set_ylabel("tip error (mm)")
-    ax.set_title(f"{run.status}: {len(run)} cycles")
-    ax.legend(fontsize="x-small", loc="best")
+    what = "tracking a path" if tracked else "reaching a target"
+    ax.set_title(f"Tip error {what}, closed loop" + (" and open loop" if open_loop is not None else "")
+                 + f" (ended: {run.status})", fontsize="medium")
+    ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
     if tracked:
         ax3 = cast("Axes3D", fig.add_subplot(1, 2, 2, projection="3d"))
         on_path = run.points >= 0
