@@ -275,3 +275,74 @@ mod rule1_rotations_stay_rotations {
         }
     }
 }
+
+mod rule1_inverse_statics_converges_where_reachable {
+    use super::*;
+    use contikin::{Config, InverseStatics, InverseStaticsOptions};
+
+    /// Hidden targets: the tips forward statics gives for random commands under gravity
+    /// (the paper's robot on the demo's spring, its 37.6 g segments), solved back by inverse
+    /// statics asked for 1e-6 mm. Every one converges there (the issue saw one stop at
+    /// 0.011 mm after 60 iterations, others just under 1e-3 mm), and tightening 1e-3 → 1e-6
+    /// costs a few iterations, not dozens: the convergence is superlinear.
+    #[test]
+    fn hidden_targets_under_gravity_are_solved_to_a_micrometre_in_few_iterations() {
+        let robot = Robot::paper()
+            .with_backbone(BackboneDescription::ASSUMED_PAPER_SPRING)
+            .unwrap()
+            .with_coupling(Coupling::PassThrough);
+        let rod = Rod::from_robot(&robot).unwrap();
+        let loads = Loads {
+            gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+            ..Loads::default()
+        };
+        let solver = |tolerance_mm| {
+            let o = InverseStaticsOptions {
+                tolerance_mm,
+                ..InverseStaticsOptions::default()
+            };
+            InverseStatics::new(&robot, o).unwrap()
+        };
+        let (coarse, fine) = (solver(1e-3), solver(1e-6));
+        let mut noise = common::Noise(31);
+        let mut extra = Vec::new();
+        for k in 0..8 {
+            let q: Vec<f64> = (0..2)
+                .flat_map(|_| [noise.uniform() * 6.0 - 3.0, 0.1 + 1.1 * noise.uniform()])
+                .collect();
+            let d = robot.tendon_displacements_mm(&Config::<2>::from_flat(&q).unwrap());
+            let hidden = rod
+                .solve_displacements(&d, &loads, None, &StaticsOptions::default())
+                .unwrap();
+            assert!(hidden.converged(), "{k}: {:?}", hidden.status);
+            let a = coarse.solve_target(&hidden.tip_mm, &loads, None).unwrap();
+            let b = fine.solve_target(&hidden.tip_mm, &loads, None).unwrap();
+            assert!(
+                a.converged && a.residual_mm <= 1e-3,
+                "{k}: {} mm",
+                a.residual_mm
+            );
+            assert!(
+                b.converged && b.residual_mm <= 1e-6,
+                "{k}: {} mm after {} iterations",
+                b.residual_mm,
+                b.iterations
+            );
+            // The answer's tip, checked by an independent forward solve of its commands.
+            let check = rod
+                .solve_displacements(
+                    &b.tendon_displacements_mm,
+                    &loads,
+                    None,
+                    &StaticsOptions::default(),
+                )
+                .unwrap();
+            assert!((check.tip_mm - hidden.tip_mm).norm() < 1e-5, "{k}");
+            extra.push(b.iterations as i64 - a.iterations as i64);
+        }
+        assert!(
+            extra.iter().all(|&e| e <= 4),
+            "iterations added for 1e-3 → 1e-6: {extra:?}"
+        );
+    }
+}
