@@ -25,7 +25,9 @@
 
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
 
-use super::shooting::{Differences, FINE_TURN_RAD, MOST_REFINEMENT, MOST_STEPS, REFINE_ABOVE_RAD};
+use super::shooting::{
+    Differences, FINE_TURN_RAD, MOST_REFINEMENT, MOST_STEPS, REFINE_ABOVE_RAD, jacobian_steps,
+};
 use super::{Loads, Rod, StaticsResult};
 use crate::MAX_TENDONS;
 
@@ -87,6 +89,18 @@ impl<const N: usize> Rod<N> {
             }
             xi
         });
+        // First on the coarse integration the solver's own Jacobians use (a quarter of the
+        // steps, at least four a segment): no conjugate point there, on a rod that turns less
+        // than REFINE_ABOVE_RAD a coarse step, is the verdict (most answers: a third of the
+        // cost). Any conjugate point is found again, and placed, as finely as the answer was
+        // integrated.
+        let coarse = jacobian_steps(steps);
+        if coarse < steps {
+            let (count, _, judged, turn) = self.scan(&xs, h, tensions_n, loads, coarse);
+            if judged && count == 0 && turn <= REFINE_ABOVE_RAD {
+                return (0, None, true);
+            }
+        }
         // As finely as the answer was integrated: a rod whose frame turns far in a step is
         // scanned again with the refined steps its solve took.
         let (count, first, judged, turn) = self.scan(&xs, h, tensions_n, loads, steps);
