@@ -221,6 +221,18 @@ def test_faults_and_bad_input_are_clear():
     with pytest.raises(ValueError, match="tendon 2"):
         controller.track(sim, points, planned_deg=plan)
     assert np.allclose(sim.target_pulses_us(), 1500.0)
+    # A model whose servo ranges the board cannot send (a range to 200 deg on the MG996R's
+    # 0-180 deg channels) is refused before the run, not when a command first passes 180 deg.
+    wide_segments = paper.segments
+    for s in wide_segments:
+        for t in s["tendons"]:
+            t["actuator"]["max_deg"] = 200.0
+    wide = contikin.TipController(contikin.Robot(wide_segments, paper.convention, paper.coupling))
+    board = contikin.Board.simulated(channels=6)
+    for driven, extra in ((sim, {}), (board, {"sensor": lambda: None})):
+        with pytest.raises(ValueError, match=r"tendon 0's servo range \[0, 200\] deg is outside channel 0's calibrated range \[0, 180\] deg"):
+            wide.reach(driven, _target(), **extra)
+    assert np.allclose(sim.target_pulses_us(), 1500.0) and np.allclose(board.positions(), 1500.0)
     # Out of the model's reach: nothing is sent, the run says why.
     run = controller.reach(sim, [400.0, 0.0, 0.0])
     assert run.status == "outside-workspace" and len(run) == 0 and "nothing was sent" in run.message

@@ -4,7 +4,6 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use servo_link::sim::{MaestroSim, SimLink, Ssc32Sim};
-use servo_link::text::G;
 use servo_link::{Board, ChannelMap, Error, Protocol, SettingKind, Timing};
 
 use crate::arrays::{RealArray, count_arg, rows};
@@ -153,6 +152,17 @@ impl PyBoard {
 }
 
 impl PyBoard {
+    /// Checks that a robot with these actuators (robot order) fits this board
+    /// (`ChannelMap::check_actuators`): ValueError naming the tendon and the channel.
+    pub(crate) fn check_actuators<'a>(
+        &self,
+        actuators: impl Iterator<Item = &'a contikin::Actuator>,
+    ) -> PyResult<()> {
+        let board = self.board();
+        with_board!(&*board, b => b.map().check_actuators(actuators))
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
     /// Sends servo angles (deg, tendon order), checked against the calibration first.
     pub(crate) fn send_angles(&self, py: Python<'_>, angles_deg: &[f64]) -> PyResult<()> {
         self.io(py, |b| with_board!(b, b => b.set_angles(angles_deg)))
@@ -286,33 +296,11 @@ impl PyBoard {
     /// tendon and the channel otherwise.
     fn check_robot(&self, robot: &crate::robot::PyRobot) -> PyResult<()> {
         let description = robot.inner.description();
-        let actuators: Vec<contikin::Actuator> = description
+        let actuators = description
             .segments
             .iter()
-            .flat_map(|s| s.tendons.iter().map(|t| t.actuator))
-            .collect();
-        let board = self.board();
-        let channels = with_board!(&*board, b => b.map().channels.clone());
-        if channels.len() != actuators.len() {
-            return Err(PyValueError::new_err(format!(
-                "robot: {} tendons, but the board maps {} channels (channels={} or a calibration file with one entry per tendon)",
-                actuators.len(),
-                channels.len(),
-                actuators.len()
-            )));
-        }
-        for (tendon, (a, (channel, c))) in actuators.iter().zip(&channels).enumerate() {
-            if a.min_deg < c.min_deg || a.max_deg > c.max_deg {
-                return Err(PyValueError::new_err(format!(
-                    "robot: tendon {tendon}'s servo range [{}, {}] deg is outside channel {channel}'s calibrated range [{}, {}] deg",
-                    G(a.min_deg),
-                    G(a.max_deg),
-                    G(c.min_deg),
-                    G(c.max_deg)
-                )));
-            }
-        }
-        Ok(())
+            .flat_map(|s| s.tendons.iter().map(|t| &t.actuator));
+        self.check_actuators(actuators)
     }
 
     /// Every servo to its home position.

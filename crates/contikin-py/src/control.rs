@@ -470,6 +470,9 @@ impl PyTipController {
     ) -> PyResult<PyControlRun> {
         let mut controller = self.busy()?;
         let n = dispatch!(&*controller, c => c.model().n_tendons());
+        // Whatever the model may command must fit the board: refused now, not mid-run.
+        let actuators: Vec<contikin::Actuator> =
+            dispatch!(&*controller, c => c.model().tendons().map(|t| t.actuator).collect());
         let board_ref;
         let driven = if let Ok(sim) = robot.cast::<PySimulatedRobot>() {
             if sensor.is_some() {
@@ -488,6 +491,8 @@ impl PyTipController {
                     ),
                 ));
             }
+            dispatch!(&*lock(&sim.inner), s => s.channel_map().check_actuators(actuators.iter()))
+                .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
             Driven::Sim(sim)
         } else if let Ok(board) = robot.cast::<PyBoard>() {
             let Some(sensor) = sensor else {
@@ -500,6 +505,7 @@ impl PyTipController {
                 return Err(PyTypeError::new_err("sensor: expected a callable"));
             }
             board_ref = board.get();
+            board_ref.check_actuators(actuators.iter())?;
             let monotonic_at_start: f64 =
                 py.import("time")?.call_method0("monotonic")?.extract()?;
             let now = Instant::now();

@@ -300,6 +300,49 @@ impl ChannelMap {
         Ok(map)
     }
 
+    /// Checks that a robot with these actuators (robot order) fits the map: one channel per
+    /// tendon, and every actuator's servo range inside its channel's calibrated range, so that
+    /// nothing the robot's kinematics may ask for is refused mid-run. [`Error::RobotMismatch`]
+    /// names the tendon and the channel.
+    ///
+    /// # Examples
+    /// ```
+    /// let map = servo_link::ChannelMap::load(None, 6)?; // the MG996R's 0-180 deg
+    /// let paper = contikin::Robot::paper();
+    /// assert!(map.check_actuators(paper.tendons().map(|t| &t.actuator)).is_ok());
+    /// let mut wide = *paper.tendons().next().unwrap();
+    /// wide.actuator.max_deg = 200.0;
+    /// let e = map.check_actuators(std::iter::repeat_n(&wide.actuator, 6)).unwrap_err();
+    /// assert!(e.to_string().contains("tendon 0's servo range [0, 200] deg is outside channel 0's"));
+    /// # Ok::<(), servo_link::Error>(())
+    /// ```
+    pub fn check_actuators<'a>(
+        &self,
+        actuators: impl Iterator<Item = &'a contikin::Actuator>,
+    ) -> Result<()> {
+        let actuators: Vec<&contikin::Actuator> = actuators.collect();
+        if actuators.len() != self.channels.len() {
+            return Err(Error::RobotMismatch(format!(
+                "robot: {} tendons, but the board maps {} channels (channels={} or a calibration file with one entry per tendon)",
+                actuators.len(),
+                self.channels.len(),
+                actuators.len()
+            )));
+        }
+        for (tendon, (a, (channel, c))) in actuators.iter().zip(&self.channels).enumerate() {
+            if a.min_deg < c.min_deg || a.max_deg > c.max_deg {
+                return Err(Error::RobotMismatch(format!(
+                    "robot: tendon {tendon}'s servo range [{}, {}] deg is outside channel {channel}'s calibrated range [{}, {}] deg",
+                    crate::text::G(a.min_deg),
+                    crate::text::G(a.max_deg),
+                    crate::text::G(c.min_deg),
+                    crate::text::G(c.max_deg)
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks every calibration, and that no channel is used twice.
     pub fn validate(&self) -> Result<()> {
         for (i, (channel, c)) in self.channels.iter().enumerate() {

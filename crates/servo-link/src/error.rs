@@ -170,6 +170,11 @@ pub enum Error {
     /// A calibration file that cannot be read or parsed.
     #[error("{0}")]
     CalibrationFile(String),
+    /// A robot that does not fit the board's channel map: another tendon count, or an
+    /// actuator's servo range (what the kinematics may ask for) outside its channel's
+    /// calibrated range (what the board sends).
+    #[error("{0}")]
+    RobotMismatch(String),
 }
 
 /// Which setting an [`Error::Setting`] is about.

@@ -308,6 +308,12 @@ impl<const N: usize> SimulatedRobot<N> {
         Ok(())
     }
 
+    /// The simulated board's channel map (tendon i on channel i, the MG996R calibration): what
+    /// a controller's commands must fit ([`ChannelMap::check_actuators`]).
+    pub fn channel_map(&self) -> &ChannelMap {
+        self.board.map()
+    }
+
     /// The true robot.
     pub fn truth(&self) -> &Robot<N> {
         &self.truth
