@@ -43,28 +43,23 @@ fn rule1_results_flag_the_tendons_over_their_rated_load() {
     let robot = rated(Robot::tdcr_modeling(), 4.0);
     let rod = Rod::from_robot(&robot).unwrap();
     let tensions = [5.0, 4.0, 0.0, 3.0, 0.0, 4.5];
-    let r = rod
-        .solve(
+    let solve = |rod: &Rod<2>| {
+        rod.solve(
             &tensions,
             &Loads::default(),
             None,
             &StaticsOptions::default(),
         )
-        .unwrap();
+        .unwrap()
+    };
+    let r = solve(&rod);
     assert!(r.converged());
     assert_eq!(
         r.over_limit.as_slice(),
         &[true, false, false, false, false, true]
     );
     // Without limits nothing is flagged, and the same answer comes back.
-    let free = Rod::tdcr_modeling()
-        .solve(
-            &tensions,
-            &Loads::default(),
-            None,
-            &StaticsOptions::default(),
-        )
-        .unwrap();
+    let free = solve(&Rod::tdcr_modeling());
     assert!(free.over_limit.iter().all(|&o| !o));
     assert_eq!(free.tip_mm, r.tip_mm);
     // The robot says which one, and by how much.
