@@ -278,7 +278,7 @@ mod rule1_rotations_stay_rotations {
 
 mod rule1_inverse_statics_converges_where_reachable {
     use super::*;
-    use contikin::{Config, InverseStatics, InverseStaticsOptions};
+    use contikin::{Config, InverseStatics, InverseStaticsOptions, RobotDescription};
 
     /// Hidden targets: the tips forward statics gives for random commands under gravity
     /// (the paper's robot on the demo's spring, its 37.6 g segments), solved back by inverse
@@ -343,6 +343,70 @@ mod rule1_inverse_statics_converges_where_reachable {
         assert!(
             extra.iter().all(|&e| e <= 4),
             "iterations added for 1e-3 → 1e-6: {extra:?}"
+        );
+    }
+
+    /// The tdcr robot with 20 g segments under gravity (a thin NiTi rod that sags far), 40
+    /// targets forward statics put its tip on. From the CC start, 10 did not converge (6 of
+    /// them inside the CC workspace, stalled up to 99.6 mm off): with load continuation for a
+    /// cold solve that fails, every target inside the CC workspace converges to 1e-6 mm. Of
+    /// the 4 that the sag puts past the CC workspace (CC misses them by 0.4–1.9 mm), inverse
+    /// statics had refused all as unreachable; now it solves them from CC's nearest answer
+    /// where it can (1 of 4) and says honestly where it cannot (never converged far off).
+    #[test]
+    fn reachable_targets_under_gravity_converge() {
+        let mut d = RobotDescription::from(Robot::tdcr_modeling());
+        for s in d.segments.iter_mut() {
+            s.mass_g = 20.0;
+        }
+        let robot: Robot<2> = Robot::try_from(d).unwrap();
+        let rod = Rod::from_robot(&robot).unwrap();
+        let loads = Loads {
+            gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
+            ..Loads::default()
+        };
+        let inverse = InverseStatics::new(
+            &robot,
+            InverseStaticsOptions {
+                tolerance_mm: 1e-6,
+                ..InverseStaticsOptions::default()
+            },
+        )
+        .unwrap();
+        let cc = robot.clone().with_coupling(Coupling::PassThrough);
+        let mut noise = common::Noise(5);
+        let (mut past, mut past_solved) = (0, 0);
+        for k in 0..40 {
+            let q: Vec<f64> = (0..2)
+                .flat_map(|_| [noise.uniform() * 6.0 - 3.0, 0.05 + 1.95 * noise.uniform()])
+                .collect();
+            let c = Config::<2>::from_flat(&q).unwrap();
+            let hidden = rod
+                .solve_displacements(
+                    &robot.tendon_displacements_mm(&c),
+                    &loads,
+                    None,
+                    &StaticsOptions::default(),
+                )
+                .unwrap();
+            if !hidden.converged() {
+                continue;
+            }
+            let inside = cc
+                .solve(&hidden.tip_mm, None, &contikin::IkOptions::default())
+                .converged();
+            let r = inverse.solve_target(&hidden.tip_mm, &loads, None).unwrap();
+            assert!(!r.converged || r.residual_mm <= 1e-6, "{k}: {r:?}");
+            if inside {
+                assert!(r.converged, "{k}: {:?} {} mm", r.status, r.residual_mm);
+            } else {
+                past += 1;
+                past_solved += usize::from(r.converged);
+            }
+        }
+        assert!(
+            past >= 3 && past_solved >= 1,
+            "{past_solved} of {past} past the CC workspace solved"
         );
     }
 }

@@ -134,6 +134,9 @@ pub struct InverseStaticsResult<const N: usize> {
 /// CC workspace: forward statics under gravity put tips 2 µm to millimetres outside it).
 const CC_MISS_SOLVED_FROM: f64 = 0.05;
 
+/// The shares of the loads of a cold inverse solve's continuation, each from the last answer.
+const LOAD_STAGES: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+
 impl<const N: usize> Rod<N> {
     /// The moment per newton of each tendon's pull on the straight rod (N·mm/N, body x and y):
     /// r × (−e₃) for its offset r.
@@ -260,8 +263,47 @@ impl<const N: usize> Rod<N> {
     }
 
     /// [`solve_inverse`](Self::solve_inverse) with the options and the tendon spans checked,
-    /// for `map`: the robot this rod was built from, with pass-through coupling.
+    /// for `map`: the robot this rod was built from, with pass-through coupling. A cold solve
+    /// that does not converge is tried again by load continuation: the target solved without
+    /// the loads, then under a growing share of them, each stage from the last answer (the
+    /// tdcr robot with 20 g segments under gravity: 6 of 10 reachable targets that stalled
+    /// from the CC start, up to 99.6 mm off, converge that way).
     pub(super) fn inverse(
+        &self,
+        map: &Robot<N>,
+        target: &Vector3<f64>,
+        loads: &Loads,
+        start: Option<&InverseStaticsResult<N>>,
+        options: &InverseStaticsOptions,
+    ) -> Result<InverseStaticsResult<N>, Error> {
+        let direct = self.inverse_once(map, target, loads, start, options)?;
+        if direct.converged || start.is_some() || *loads == Loads::default() {
+            return Ok(direct);
+        }
+        let mut iterations = direct.iterations;
+        let mut last: Option<InverseStaticsResult<N>> = None;
+        for share in LOAD_STAGES {
+            // A stage that fails (the target outside the unloaded workspace, say) leaves the
+            // direct attempt's answer.
+            let Ok(staged) =
+                self.inverse_once(map, target, &loads.scaled(share), last.as_ref(), options)
+            else {
+                return Ok(direct);
+            };
+            iterations += staged.iterations;
+            if !staged.converged {
+                return Ok(InverseStaticsResult {
+                    iterations,
+                    ..direct
+                });
+            }
+            last = Some(staged);
+        }
+        Ok(last.map_or(direct, |r| InverseStaticsResult { iterations, ..r }))
+    }
+
+    /// One inverse solve from `start` (or the CC answer), no continuation.
+    fn inverse_once(
         &self,
         map: &Robot<N>,
         target: &Vector3<f64>,

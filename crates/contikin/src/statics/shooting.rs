@@ -16,6 +16,10 @@ pub(super) fn jacobian_steps(steps: usize) -> usize {
     (steps / 4).max(4).min(steps)
 }
 
+/// Equal steps of the loads in the last continuation of an unstable answer
+/// ([`Rod::solve`]): small enough to stay on a branch.
+const SMALL_LOAD_STEPS: u32 = 40;
+
 /// Newton iterations of the direct attempt at the full loads before continuation takes over.
 pub(super) const DIRECT_ITERATIONS: u32 = 12;
 
@@ -529,8 +533,52 @@ impl<const N: usize> Rod<N> {
                 }
             }
         }
+        // Last, the tendons alone and then the loads in small warm steps, which follow the
+        // tendons' stable branch where the coarser continuations' steps jumped to another (a
+        // proptest case: 4.6, 3.2 and 0.74 N with a 0.47 N side force, whose stable answer is
+        // curled over, the tip at z = −52 mm).
+        if *loads != Loads::default()
+            && let Some(mut staged) = self.loads_in_small_steps(tensions_n, loads, &brief)?
+        {
+            staged.stability = self.stability(&staged, loads, steps, false);
+            if staged.stability == Stability::Stable {
+                staged.iterations += result.iterations;
+                return Ok(staged);
+            }
+        }
         result.status = StaticsStatus::Unstable;
         Ok(result)
+    }
+
+    /// The equilibrium at `tensions_n` under `loads` reached from the tendons' own (no other
+    /// load) by [`SMALL_LOAD_STEPS`] equal steps of the loads, each Newton from the last; None
+    /// when a step fails.
+    fn loads_in_small_steps(
+        &self,
+        tensions_n: &[f64],
+        loads: &Loads,
+        options: &StaticsOptions,
+    ) -> Result<Option<StaticsResult>, Error> {
+        let mut last =
+            self.equilibrium(tensions_n, &Loads::default(), None, options, Path::Direct)?;
+        let mut iterations = last.iterations;
+        for k in 1..=SMALL_LOAD_STEPS {
+            if !last.converged() {
+                return Ok(None);
+            }
+            let share = k as f64 / SMALL_LOAD_STEPS as f64;
+            let next = self.equilibrium(
+                tensions_n,
+                &loads.scaled(share),
+                Some(&last),
+                options,
+                Path::Warm,
+            )?;
+            iterations += next.iterations;
+            last = next;
+        }
+        last.iterations = iterations;
+        Ok(last.converged().then_some(last))
     }
 
     /// The equilibrium at `tensions_n` under `loads` as [`solve`](Self::solve) finds it, not
