@@ -84,6 +84,7 @@ impl<const N: usize> Rod<N> {
         start: &SVector<f64, D>,
         options: &StaticsOptions,
         tolerance: f64,
+        spent: &mut u32,
     ) -> Option<Outcome<D, Shot>> {
         let count = self.n_tendons();
         let steps = options.steps_per_segment.max(1);
@@ -92,7 +93,6 @@ impl<const N: usize> Rod<N> {
         for (i, t) in taut.iter_mut().enumerate().take(count) {
             *t = x[6 + i] > 0.0;
         }
-        let mut iterations = 0;
         for _ in 0..2 * count + 2 {
             // Unknowns in order: the wrench, the taut tendons' tensions, then the slack ones
             // (pinned at 0 by their residual, so their Jacobian columns are never differenced).
@@ -138,7 +138,7 @@ impl<const N: usize> Rod<N> {
                 )
             };
             let mut run = round(y);
-            iterations += run.iterations;
+            *spent += run.iterations;
             if run.status != StaticsStatus::Converged {
                 // Once more from the straight rod in equilibrium with the taut set's
                 // tensions: a round started where the last set left off can start too far.
@@ -150,7 +150,7 @@ impl<const N: usize> Rod<N> {
                 cold.fixed_rows_mut::<6>(0)
                     .copy_from(&self.straight_guess(&tensions[..count], loads));
                 run = round(cold);
-                iterations += run.iterations;
+                *spent += run.iterations;
                 if run.status != StaticsStatus::Converged {
                     return None;
                 }
@@ -189,7 +189,7 @@ impl<const N: usize> Rod<N> {
                     x,
                     residual,
                     payload: run.payload,
-                    iterations,
+                    iterations: *spent,
                     jacobian: None,
                     status: StaticsStatus::Converged,
                 });
@@ -213,6 +213,7 @@ impl<const N: usize> Rod<N> {
         start_tensions: &[f64],
         options: &StaticsOptions,
         tolerance: f64,
+        spent: &mut u32,
     ) -> Option<StaticsResult> {
         let count = self.n_tendons();
         let steps = options.steps_per_segment.max(1);
@@ -240,7 +241,7 @@ impl<const N: usize> Rod<N> {
                 Path::Direct,
             )
             .ok()?;
-        let mut iterations = statics.iterations;
+        *spent += statics.iterations;
         // The shortfall of each tendon, in tension units: the measured minus the commanded
         // shortening, times its tension per mm.
         let gaps = |r: &StaticsResult| -> SVector<f64, MAX_TENDONS> {
@@ -257,7 +258,7 @@ impl<const N: usize> Rod<N> {
         let mut flips = 0;
         for _ in 0..options.max_iterations {
             // A fast path that is not fast gives way to the general solve.
-            if !statics.converged() || iterations > FAST_PATH_ITERATIONS {
+            if !statics.converged() || *spent > FAST_PATH_ITERATIONS {
                 return None;
             }
             let worst_taut = (0..count)
@@ -274,7 +275,7 @@ impl<const N: usize> Rod<N> {
                     }
                 }
                 if !any {
-                    statics.iterations = iterations;
+                    statics.iterations = *spent;
                     statics.residual_n = statics.residual_n.max(worst_taut);
                     return Some(statics);
                 }
@@ -351,7 +352,7 @@ impl<const N: usize> Rod<N> {
                 ) else {
                     return Some(Err(()));
                 };
-                iterations += next.iterations;
+                *spent += next.iterations;
                 let next_gap = gaps(&next);
                 let value = (0..count)
                     .filter(|&i| taut[i])
@@ -498,19 +499,35 @@ impl<const N: usize> Rod<N> {
         // reference cases the median cold solve fell from 45 to 10 iterations, 2.5 to 0.62 ms;
         // statics bench, 2026-12-13). Should it fail cold, the converged forward solves in the
         // taut tensions; then the smoothed system and load continuation.
-        let fast = self.active_set(displacements_mm, loads, &guess.0, options, tolerance);
+        // The iterations of fast paths that gave way count in the answer's too.
+        let (mut fast_spent, mut reduced_spent) = (0, 0);
+        let fast = self.active_set(
+            displacements_mm,
+            loads,
+            &guess.0,
+            options,
+            tolerance,
+            &mut fast_spent,
+        );
         if fast.is_none()
             && start.is_none()
-            && let Some(r) = self.reduced_active_set(
+            && let Some(mut r) = self.reduced_active_set(
                 displacements_mm,
                 loads,
                 &guess_tensions,
                 options,
                 tolerance,
+                &mut reduced_spent,
             )
         {
+            r.iterations += fast_spent;
             return Ok(r);
         }
+        let given_way = if fast.is_none() {
+            fast_spent + reduced_spent
+        } else {
+            0
+        };
         let mut run = match fast {
             Some(run) => run,
             None => solve(
@@ -546,6 +563,7 @@ impl<const N: usize> Rod<N> {
             status: run.status,
         };
         let mut result = self.result(wrench, &tensions);
+        result.iterations += given_way;
         // The largest of every condition, the tendons' included.
         result.residual_n = newton::largest(&run.residual);
         if !result.residual_n.is_finite() {

@@ -158,7 +158,8 @@ pub struct StaticsResult {
     pub stability: Stability,
     /// Largest tip equilibrium error, force (N) or moment per total length (N·mm/mm).
     pub residual_n: f64,
-    /// Newton iterations, over every continuation stage.
+    /// Newton iterations, over every continuation stage and every fast path tried first
+    /// (also one that gave way).
     pub iterations: u32,
     /// The shooting Jacobian at the answer (tip residual per base wrench, in the solver's
     /// scaling), kept so that a warm start from this result needs no finite differences.
