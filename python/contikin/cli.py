@@ -21,7 +21,7 @@ import numpy as np
 
 import contikin
 from contikin import Robot, TrajectoryResult
-from contikin.schema import BackboneDescription
+from contikin.schema import BackboneDescription, Segment
 
 #: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
 #: bending and torsion in N mm^2, extension and shear in N.
@@ -228,8 +228,7 @@ def _demo(args: argparse.Namespace) -> int:
     commands = rod_robot.tendon_displacements(r.q)
     level = rod_robot.statics(tendon_displacements_mm=commands)
     weighed = rod_robot.statics(tendon_displacements_mm=commands, loads={"gravity_mps2": [0.0, 0.0, -9.81]})
-    masses = ", ".join(f"{s.get('mass_g', 0.0) + s.get('end_mass_g', 0.0) + sum(p['mass_g'] for p in s.get('point_masses', [])):g}"
-                       for s in robot.segments)
+    masses = ", ".join(f"{_segment_mass_g(s):g}" for s in robot.segments)
     backbone = ("its own backbone" if own else
                 f"an assumed spring backbone of EI = {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2, "
                 f"EA = {_ASSUMED_SPRING['axial_stiffness_n']:g} N (the robot gives no stiffness)")
@@ -403,8 +402,7 @@ def _statics(args: argparse.Namespace) -> int:
         raise _Fail(str(e)) from None
     for w in caught:
         print(f"contikin: warning: {w.message}", file=sys.stderr)
-    mass_g = sum(s.get("mass_g", 0.0) + s.get("end_mass_g", 0.0) + sum(p["mass_g"] for p in s.get("point_masses", []))
-                 for s in robot.segments)
+    mass_g = sum(_segment_mass_g(s) for s in robot.segments)
     if args.gravity is not None and any(args.gravity) and mass_g == 0.0:
         print("contikin: warning: --gravity changes nothing: the robot has no mass (give mass_g, end_mass_g or "
               "point_masses in the robot file)", file=sys.stderr)
@@ -659,6 +657,12 @@ def _loads(gravity: Sequence[float] | None = None, tip_force: Sequence[float] | 
     if tip_moment is not None:
         loads["tip_moment_nmm"] = tip_moment
     return loads
+
+
+def _segment_mass_g(segment: Segment) -> float:
+    """A segment's whole mass (g): spread along it, at its end and at its points."""
+    return (segment.get("mass_g", 0.0) + segment.get("end_mass_g", 0.0)
+            + sum(p["mass_g"] for p in segment.get("point_masses", [])))
 
 
 def _has_backbone(model: Robot) -> bool:
