@@ -230,6 +230,12 @@ impl Tendon {
     }
 }
 
+/// True when `tension_n` is above the rated load `max_n` (N), or not a number: the one rule
+/// for [`Robot::over_limit`] and the statics results' flags.
+pub(crate) fn over_rating(tension_n: f64, max_n: f64) -> bool {
+    tension_n.is_nan() || tension_n > max_n
+}
+
 /// Why a robot with rated loads but no backbone is refused.
 pub(crate) const TENSION_LIMITS_NEED_A_BACKBONE: &str = "max_tension_n is given, but there is no backbone stiffness: the tension limits are checked by the statics, which need the robot's [backbone] (or the segment's own)";
 
@@ -562,9 +568,7 @@ impl<const N: usize> Robot<N> {
     pub fn over_limit(&self, tensions_n: &[f64]) -> TendonFlags {
         self.tendons()
             .zip(tensions_n)
-            .map(|(t, &tension)| {
-                tension.is_nan() || tension > t.max_tension_n.unwrap_or(f64::INFINITY)
-            })
+            .map(|(t, &tension)| over_rating(tension, t.max_tension_n.unwrap_or(f64::INFINITY)))
             .collect()
     }
 

@@ -832,7 +832,7 @@ impl<const N: usize> Rod<N> {
                 .tendons
                 .iter()
                 .zip(tensions_n)
-                .map(|(t, &tension)| tension.is_nan() || tension > t.max_tension_n)
+                .map(|(t, &tension)| crate::robot::over_rating(tension, t.max_tension_n))
                 .collect(),
             tensions_n: tensions_n.iter().copied().collect(),
         }
