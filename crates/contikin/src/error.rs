@@ -230,6 +230,13 @@ pub enum Error {
         /// What happened.
         reason: &'static str,
     },
+    /// A simulation asked to do what it cannot (e.g. a command of the other kind than it
+    /// started with).
+    #[error("dynamics: {reason}")]
+    Dynamics {
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// Calibration input that cannot be fitted as asked.
     #[error("calibration: {reason}")]
     Calibration {

@@ -13,6 +13,7 @@ mod calibration;
 mod closed_form;
 mod config;
 mod control;
+mod dynamics;
 mod error;
 mod ik;
 mod kinematics;
@@ -44,6 +45,9 @@ pub use control::{
 };
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
+pub use dynamics::{
+    Damping, DynamicsOptions, DynamicsState, MAX_DAMPING, MAX_DYNAMICS_STEPS, Simulation, Slot,
+};
 pub use error::{Error, ROBOT_WIDE};
 pub use ik::{
     IkOptions, IkResult, IkSolver, IkStatus, PaperIk, PaperOptions, RobustIk, Solver,

@@ -37,7 +37,7 @@ const FAST_PATH_ITERATIONS: u32 = 200;
 impl<const N: usize> Rod<N> {
     /// Tension per millimetre of shortening (N/mm) of each tendon: EI/(r²·L) of the segment
     /// it ends in, what a tendon alone bending that segment needs (κ = τr/EI, δ = r·κ·L).
-    fn tension_per_mm(&self, i: usize) -> f64 {
+    pub(crate) fn tension_per_mm(&self, i: usize) -> f64 {
         let t = &self.tendons[i];
         let s = &self.segments[t.last_segment];
         s.kbt.x / (t.offset.norm_squared() * s.length_mm)

@@ -7,18 +7,20 @@
 //! `twelve_steps_are_within_a_fifth_of_a_micrometre_of_256_on_the_reference_cases` in
 //! `crates/contikin/tests/statics.rs`.
 
+use nalgebra::SVector;
+
 use super::rod::{Derivative, State};
 use crate::MAX_TENDONS;
 
 /// An explicit Runge–Kutta method with `S` stages: the strictly lower-triangular `a` (row i
 /// holds stage i's weights of the stages before it) and the weights `b`.
-pub(super) struct Tableau<const S: usize> {
+pub(crate) struct Tableau<const S: usize> {
     pub a: [[f64; S]; S],
     pub b: [f64; S],
 }
 
 /// Butcher's order-6 method with seven stages (nodes 0, 1/3, 2/3, 1/3, 1/2, 1/2, 1).
-pub(super) const BUTCHER_6: Tableau<7> = Tableau {
+pub(crate) const BUTCHER_6: Tableau<7> = Tableau {
     a: [
         [0.0; 7],
         [1.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -77,8 +79,24 @@ pub(super) fn step<const S: usize>(
     h: f64,
     derivative: impl Fn(&State) -> Derivative,
 ) {
-    let mut stages: [State; S] = [State::zeros(); S];
-    let mut increment = State::zeros();
+    step_staged(method, y, paths, tendons, h, |_, at| {
+        let k = derivative(at);
+        (k.state, k.path_rates)
+    });
+}
+
+/// [`step`] for a state of any size `M`, with `derivative(stage, state)` told which stage
+/// (0 to S − 1) it evaluates: what the dynamics need to find each stage's time history.
+pub(crate) fn step_staged<const S: usize, const M: usize>(
+    method: &Tableau<S>,
+    y: &mut SVector<f64, M>,
+    paths: &mut [f64; MAX_TENDONS],
+    tendons: usize,
+    h: f64,
+    mut derivative: impl FnMut(usize, &SVector<f64, M>) -> (SVector<f64, M>, [f64; MAX_TENDONS]),
+) {
+    let mut stages: [SVector<f64, M>; S] = [SVector::zeros(); S];
+    let mut increment = SVector::<f64, M>::zeros();
     for i in 0..S {
         let mut at = *y;
         for (j, stage) in stages.iter().enumerate().take(i) {
@@ -87,15 +105,15 @@ pub(super) fn step<const S: usize>(
                 at += stage * (a * h);
             }
         }
-        let k = derivative(&at);
+        let (rate, path_rates) = derivative(i, &at);
         let b = method.b[i];
         if b != 0.0 {
-            increment += k.state * (b * h);
-            for (p, rate) in paths.iter_mut().zip(&k.path_rates).take(tendons) {
-                *p += rate * (b * h);
+            increment += rate * (b * h);
+            for (p, r) in paths.iter_mut().zip(&path_rates).take(tendons) {
+                *p += r * (b * h);
             }
         }
-        stages[i] = k.state;
+        stages[i] = rate;
     }
     *y += increment;
 }

@@ -29,12 +29,12 @@
 //! the disk for it; only the tendons that end there do.
 
 mod displacement;
-mod integrator;
+pub(crate) mod integrator;
 mod inverse;
 mod limits;
 mod linear;
-mod newton;
-mod rod;
+pub(crate) mod newton;
+pub(crate) mod rod;
 mod sensitivity;
 mod shooting;
 mod solver;

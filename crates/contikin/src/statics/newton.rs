@@ -10,10 +10,10 @@ use super::StaticsStatus;
 
 /// Relative step of the forward differences: about the square root of the residual's
 /// rounding (a shot's residual carries ~1e-14 of the load scale).
-pub(super) const FD_STEP: f64 = 1e-7;
+pub(crate) const FD_STEP: f64 = 1e-7;
 
 /// Halvings of a step before the line search gives up on it.
-pub(super) const LINE_SEARCH_HALVINGS: usize = 12;
+pub(crate) const LINE_SEARCH_HALVINGS: usize = 12;
 
 /// A step by an updated (not freshly differenced) Jacobian that leaves more than this share
 /// of the squared residual (less than halves the residual) sends the next iteration back to
@@ -21,11 +21,11 @@ pub(super) const LINE_SEARCH_HALVINGS: usize = 12;
 /// dozens of iterations that one fresh Jacobian ends. On the tdcr-modeling reference cases this
 /// took the mean cold solve from 1.9 to 0.9 ms with the continuation's predictor (bench,
 /// 2026-12-13); warm starts along a ramp never trip it.
-pub(super) const SLOW_PROGRESS: f64 = 0.25;
+pub(crate) const SLOW_PROGRESS: f64 = 0.25;
 
 /// The largest component's magnitude, infinite when any component is not finite: a NaN
 /// never passes for a small residual (`amax` would drop it).
-pub(super) fn largest<const R: usize>(v: &SVector<f64, R>) -> f64 {
+pub(crate) fn largest<const R: usize>(v: &SVector<f64, R>) -> f64 {
     v.iter()
         .try_fold(0.0_f64, |m, x| x.is_finite().then(|| m.max(x.abs())))
         .unwrap_or(f64::INFINITY)
@@ -34,7 +34,7 @@ pub(super) fn largest<const R: usize>(v: &SVector<f64, R>) -> f64 {
 /// A backtracking line search: `try_at(t)` for t = `first`, first/2, … (at most
 /// [`LINE_SEARCH_HALVINGS`] tries); the first answer it accepts, with its t, or None when
 /// every try failed.
-pub(super) fn halving_search<T>(
+pub(crate) fn halving_search<T>(
     first: f64,
     mut try_at: impl FnMut(f64) -> Option<T>,
 ) -> Option<(f64, T)> {
@@ -53,7 +53,7 @@ pub(super) fn halving_search<T>(
 /// step), or None (differences again) after a zero step, or when an updated (not `fresh`)
 /// Jacobian's step made slow progress: its squared measure `after` above [`SLOW_PROGRESS`]
 /// of `before`.
-pub(super) fn next_jacobian<const R: usize, const C: usize>(
+pub(crate) fn next_jacobian<const R: usize, const C: usize>(
     j: &SMatrix<f64, R, C>,
     (dx, dr): (&SVector<f64, C>, &SVector<f64, R>),
     fresh: bool,
@@ -67,7 +67,7 @@ pub(super) fn next_jacobian<const R: usize, const C: usize>(
 /// Where a run ended: the unknowns, the residual there and what came with it (`S`, e.g. the
 /// integrated rod), the iterations, the Jacobian it last used (for a warm start), and how it
 /// ended.
-pub(super) struct Outcome<const D: usize, S> {
+pub(crate) struct Outcome<const D: usize, S> {
     pub x: SVector<f64, D>,
     pub residual: SVector<f64, D>,
     pub payload: S,
@@ -82,7 +82,7 @@ pub(super) struct Outcome<const D: usize, S> {
 /// not its last digits, and Broyden's updates correct it with full evaluations. Only the first `active` unknowns move: the rest (padding of a
 /// fixed-size system) keep an identity Jacobian and a zero residual. `start_jacobian`, from
 /// a nearby solution, saves the first finite differences.
-pub(super) fn solve<const D: usize, S>(
+pub(crate) fn solve<const D: usize, S>(
     (start, start_jacobian): (SVector<f64, D>, Option<SMatrix<f64, D, D>>),
     active: usize,
     max_iterations: u32,
@@ -162,7 +162,7 @@ where
 /// The Jacobian at `x` by forward differences of the coarse evaluation in the first
 /// `active` unknowns (one more evaluation each); in the rest identity for a square system,
 /// zero otherwise.
-pub(super) fn differences<const D: usize, S, const R: usize>(
+pub(crate) fn differences<const D: usize, S, const R: usize>(
     x: &SVector<f64, D>,
     active: usize,
     eval: &impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, R>, S),
@@ -194,7 +194,7 @@ const CONTINUATION_SMALLEST_SHARE: f64 = 1.0 / 256.0;
 /// increment, a success lets the next one grow by half. Returns the full-load solution, or the
 /// first attempt when the increment got too small (only a stage at the full loads is an
 /// answer); either way with the iterations of every stage added.
-pub(super) fn continuation<const D: usize, S>(
+pub(crate) fn continuation<const D: usize, S>(
     first: Outcome<D, S>,
     start: SVector<f64, D>,
     mut stage: impl FnMut(f64, f64, (SVector<f64, D>, Option<SMatrix<f64, D, D>>)) -> Outcome<D, S>,

@@ -23,19 +23,19 @@ use super::{Backbone, Stiffness};
 use crate::{Error, MAX_POINT_MASSES, MAX_TENDONS, Robot};
 
 /// Size of the integrated state: p (3), R (9, by columns), v (3), u (3).
-pub(super) const STATE: usize = 18;
+pub(crate) const STATE: usize = 18;
 
 /// The integrated state, flat: p, R by columns, v, u.
-pub(super) type State = SVector<f64, STATE>;
+pub(crate) type State = SVector<f64, STATE>;
 
 /// The skew matrix x̂ with x̂·y = x × y.
-fn hat(x: &Vector3<f64>) -> Matrix3<f64> {
+pub(crate) fn hat(x: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -x.z, x.y, x.z, 0.0, -x.x, -x.y, x.x, 0.0)
 }
 
 /// One segment of the rod.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct RodSegment {
+pub(crate) struct RodSegment {
     /// Arc length (mm).
     pub length_mm: f64,
     /// Kse = diag(GA, GA, EA) (N).
@@ -66,9 +66,67 @@ impl RodSegment {
     }
 }
 
+/// A stretch of a segment up to its next point mass (or its end), integrated in equal steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Span {
+    /// Integration steps over it.
+    pub steps: usize,
+    /// Their length (mm).
+    pub step_mm: f64,
+    /// The point mass (g) at its end, inside the segment; `None` for the last span.
+    pub mass_at_end_g: Option<f64>,
+}
+
+impl RodSegment {
+    /// The segment in spans between its point masses (one span without any), each with its
+    /// share of `steps` (at least one when it has a length). A mass at the segment's very end
+    /// sits on its end disk ([`mass_on_end_disk_g`](Self::mass_on_end_disk_g)), not here.
+    pub fn spans(&self, steps: usize) -> heapless::Vec<Span, { MAX_POINT_MASSES + 1 }> {
+        let all = self.masses();
+        let inside = all.iter().take_while(|m| m.0 < self.length_mm).count();
+        let masses = &all[..inside];
+        let mut out = heapless::Vec::new();
+        let mut from = 0.0;
+        for span in 0..=masses.len() {
+            let (to, mass_at_end_g) = masses
+                .get(span)
+                .map_or((self.length_mm, None), |m| (m.0, Some(m.1)));
+            let length = to - from;
+            let count = if masses.is_empty() {
+                steps
+            } else if length > 0.0 {
+                (libm::round(length / self.length_mm * steps as f64) as usize).max(1)
+            } else {
+                0
+            };
+            let step_mm = if count > 0 {
+                length / count as f64
+            } else {
+                0.0
+            };
+            // Capacity: at most MAX_POINT_MASSES masses, one span more.
+            let _ = out.push(Span {
+                steps: count,
+                step_mm,
+                mass_at_end_g,
+            });
+            from = to;
+        }
+        out
+    }
+
+    /// The mass on the segment's end disk (g): its end mass and any point mass at its very
+    /// end.
+    pub fn mass_on_end_disk_g(&self) -> f64 {
+        let all = self.masses();
+        let inside = all.iter().take_while(|m| m.0 < self.length_mm).count();
+        self.end_mass_g + all[inside..].iter().map(|m| m.1).sum::<f64>()
+    }
+}
+
 /// One tendon of the rod.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct RodTendon {
+pub(crate) struct RodTendon {
     /// Offset from the backbone in the body frame (mm), constant (straight routing).
     pub offset: Vector3<f64>,
     /// The segment at whose end it is tied (it runs through every segment up to it).
@@ -85,12 +143,12 @@ pub(super) struct RodTendon {
 /// holes) with a [`Backbone`] per segment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rod<const N: usize> {
-    pub(super) segments: [RodSegment; N],
-    pub(super) tendons: heapless::Vec<RodTendon, MAX_TENDONS>,
+    pub(crate) segments: [RodSegment; N],
+    pub(crate) tendons: heapless::Vec<RodTendon, MAX_TENDONS>,
 }
 
 /// The derivative of the state and of every active tendon's path length at one point.
-pub(super) struct Derivative {
+pub(crate) struct Derivative {
     pub state: State,
     /// d(path length)/ds of each tendon (1 at rest), robot order; 0 for tendons not in the
     /// segment.
@@ -226,7 +284,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// The tendons acting along segment `segment`, with their tensions (N), robot order.
-    pub(super) fn active<'t>(
+    pub(crate) fn active<'t>(
         &'t self,
         segment: usize,
         tensions_n: &'t [f64],
@@ -241,7 +299,7 @@ impl<const N: usize> Rod<N> {
 
     /// The state's derivative along segment `segment` (distributed force `weight_n_per_mm`,
     /// base frame), and every active tendon's path-length rate ‖wᵢ‖.
-    pub(super) fn derivative(
+    pub(crate) fn derivative(
         &self,
         segment: usize,
         y: &State,
@@ -252,63 +310,15 @@ impl<const N: usize> Rod<N> {
         let r = rotation(y);
         let v = Vector3::new(y[12], y[13], y[14]);
         let u = Vector3::new(y[15], y[16], y[17]);
-        let mut a_sum = Matrix3::zeros();
-        let mut g_sum = Matrix3::zeros();
-        let mut h_sum = Matrix3::zeros();
-        let mut a_vec = Vector3::zeros();
-        let mut b_vec = Vector3::zeros();
-        let mut path_rates = [0.0; MAX_TENDONS];
-        for (i, tendon, tau) in self.active(segment, tensions_n) {
-            let ri = &tendon.offset;
-            let w = v + u.cross(ri);
-            let norm = w.norm();
-            path_rates[i] = norm;
-            if tau == 0.0 {
-                continue;
-            }
-            // With α = τ/‖w‖ and c = r × t, in outer products instead of 3 × 3 products:
-            // Aᵢ = α(I − ttᵀ), Aᵢr̂ = α(r̂ + t·cᵀ), r̂Aᵢr̂ = α(r̂² + c·cᵀ), r̂² = rrᵀ − ‖r‖²I.
-            let t = w / norm;
-            let alpha = tau / norm;
-            let c = ri.cross(&t);
-            let rh = hat(ri);
-            let t_ct = t * c.transpose();
-            a_sum += (Matrix3::identity() - t * t.transpose()) * alpha;
-            g_sum -= (rh + t_ct) * alpha;
-            let rr = ri * ri.transpose() - Matrix3::identity() * ri.norm_squared();
-            h_sum -= (rr + c * c.transpose()) * alpha;
-            // Aᵢ(u × w) = α((u × w) − t·(t·(u × w)))
-            let uw = u.cross(&w);
-            let ai_uw = (uw - t * t.dot(&uw)) * alpha;
-            a_vec += ai_uw;
-            b_vec += ri.cross(&ai_uw);
-        }
+        let t = self.tendon_coupling(segment, &v, &u, tensions_n);
         let strain = v - Vector3::z();
         let kse_strain = s.kse.component_mul(&strain);
         let kbt_u = s.kbt.component_mul(&u);
-        let d = -u.cross(&kse_strain) - r.transpose() * weight_n_per_mm - a_vec;
-        let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - b_vec;
-        let p = Matrix3::from_diagonal(&s.kse) + a_sum;
-        let q = Matrix3::from_diagonal(&s.kbt) + h_sum;
-        // The system is symmetric (B = Gᵀ, since each Aᵢ is symmetric and r̂ᵢ skew) and
-        // positive definite for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): block elimination
-        // through its two 3 × 3 blocks. With a negative tension, which only the active-set
-        // rounds of displacement control try, it can lose definiteness: LU on the whole system
-        // then, and NaN (reported as not converged) only if that fails too.
-        let dvu = match solve_blocks(&p, &g_sum, &q, &d, &c) {
-            Some(x) => x,
-            None => {
-                let mut m = Matrix6::zeros();
-                m.fixed_view_mut::<3, 3>(0, 0).copy_from(&p);
-                m.fixed_view_mut::<3, 3>(0, 3).copy_from(&g_sum);
-                m.fixed_view_mut::<3, 3>(3, 0).copy_from(&g_sum.transpose());
-                m.fixed_view_mut::<3, 3>(3, 3).copy_from(&q);
-                let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
-                m.lu()
-                    .solve(&rhs)
-                    .unwrap_or_else(|| Vector6::repeat(f64::NAN))
-            }
-        };
+        let d = -u.cross(&kse_strain) - r.transpose() * weight_n_per_mm - t.a_vec;
+        let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - t.b_vec;
+        let p = Matrix3::from_diagonal(&s.kse) + t.a_sum;
+        let q = Matrix3::from_diagonal(&s.kbt) + t.h_sum;
+        let dvu = solve_strain_rates(&p, &t.g_sum, &q, &d, &c);
         let dp = r * v;
         let dr = r * hat(&u);
         let mut out = State::zeros();
@@ -320,13 +330,60 @@ impl<const N: usize> Rod<N> {
         out.fixed_rows_mut::<6>(12).copy_from(&dvu);
         Derivative {
             state: out,
-            path_rates,
+            path_rates: t.path_rates,
         }
+    }
+
+    /// The tendons' share of the strain-rate system at a point of `segment` with strains
+    /// `v`, `u` (body frame) and `tensions_n`: the blocks A, G, H and vectors a, b of the
+    /// module's equations, summed over the tendons active there, with each one's path-length
+    /// rate ‖wᵢ‖.
+    pub(crate) fn tendon_coupling(
+        &self,
+        segment: usize,
+        v: &Vector3<f64>,
+        u: &Vector3<f64>,
+        tensions_n: &[f64],
+    ) -> TendonCoupling {
+        let mut out = TendonCoupling {
+            a_sum: Matrix3::zeros(),
+            g_sum: Matrix3::zeros(),
+            h_sum: Matrix3::zeros(),
+            a_vec: Vector3::zeros(),
+            b_vec: Vector3::zeros(),
+            path_rates: [0.0; MAX_TENDONS],
+        };
+        for (i, tendon, tau) in self.active(segment, tensions_n) {
+            let ri = &tendon.offset;
+            let w = v + u.cross(ri);
+            let norm = w.norm();
+            out.path_rates[i] = norm;
+            if tau == 0.0 {
+                continue;
+            }
+            // With α = τ/‖w‖ and c = r × t, in outer products instead of 3 × 3 products:
+            // Aᵢ = α(I − ttᵀ), Aᵢr̂ = α(r̂ + t·cᵀ), r̂Aᵢr̂ = α(r̂² + c·cᵀ), r̂² = rrᵀ − ‖r‖²I.
+            let t = w / norm;
+            let alpha = tau / norm;
+            let c = ri.cross(&t);
+            let rh = hat(ri);
+            let t_ct = t * c.transpose();
+            out.a_sum += (Matrix3::identity() - t * t.transpose()) * alpha;
+            out.g_sum -= (rh + t_ct) * alpha;
+            let rr = ri * ri.transpose() - Matrix3::identity() * ri.norm_squared();
+            out.h_sum -= (rr + c * c.transpose()) * alpha;
+            // Aᵢ(u × w) = α((u × w) − t·(t·(u × w)))
+            let uw = u.cross(&w);
+            let ai_uw = (uw - t * t.dot(&uw)) * alpha;
+            out.a_vec += ai_uw;
+            out.b_vec += ri.cross(&ai_uw);
+        }
+        out
     }
 
     /// The force (N) and moment about the backbone point (N·mm), base frame, with which the
     /// tendons tied at the end of `segment` pull on its end disk: −τᵢ along each one's tangent.
-    pub(super) fn end_loads(
+    pub(crate) fn end_loads(
         &self,
         segment: usize,
         y: &State,
@@ -340,7 +397,7 @@ impl<const N: usize> Rod<N> {
     /// (N, N·mm, base frame): the rod's internal wrench plus the pull of every tendon that runs
     /// through the cut, τᵢ along its tangent. It is what a tip there would have to be held
     /// with were the tendons tied at the cut: the stability check's wrench.
-    pub(super) fn carried_wrench(
+    pub(crate) fn carried_wrench(
         &self,
         segment: usize,
         y: &State,
@@ -378,7 +435,7 @@ impl<const N: usize> Rod<N> {
 
     /// The internal force n = R·Kse·(v − e₃) (N) and moment m = R·Kbt·u (N·mm) in the base
     /// frame, in segment `segment`.
-    pub(super) fn wrench(&self, segment: usize, y: &State) -> (Vector3<f64>, Vector3<f64>) {
+    pub(crate) fn wrench(&self, segment: usize, y: &State) -> (Vector3<f64>, Vector3<f64>) {
         let s = &self.segments[segment];
         let r = rotation(y);
         let v = Vector3::new(y[12], y[13], y[14]);
@@ -391,7 +448,7 @@ impl<const N: usize> Rod<N> {
 
     /// Sets the strains of `y` in segment `segment` from a base-frame force n (N) and moment
     /// m (N·mm): v = e₃ + Kse⁻¹Rᵀn, u = Kbt⁻¹Rᵀm.
-    pub(super) fn set_wrench(
+    pub(crate) fn set_wrench(
         &self,
         segment: usize,
         y: &mut State,
@@ -404,6 +461,50 @@ impl<const N: usize> Rod<N> {
         let u = (rt * m).component_div(&s.kbt);
         y.fixed_rows_mut::<3>(12).copy_from(&v);
         y.fixed_rows_mut::<3>(15).copy_from(&u);
+    }
+}
+
+/// The tendons' terms of the strain-rate system at one point ([`Rod::tendon_coupling`]).
+pub(crate) struct TendonCoupling {
+    /// Σ Aᵢ.
+    pub a_sum: Matrix3<f64>,
+    /// G = −Σ Aᵢr̂ᵢ.
+    pub g_sum: Matrix3<f64>,
+    /// H = −Σ r̂ᵢAᵢr̂ᵢ.
+    pub h_sum: Matrix3<f64>,
+    /// a = Σ Aᵢ(u × wᵢ).
+    pub a_vec: Vector3<f64>,
+    /// b = Σ rᵢ × Aᵢ(u × wᵢ).
+    pub b_vec: Vector3<f64>,
+    /// Each tendon's path-length rate ‖wᵢ‖ (1 at rest), robot order; 0 where inactive.
+    pub path_rates: [f64; MAX_TENDONS],
+}
+
+/// The strain rates (v′, u′) from the symmetric system [p g; gᵀ q]·[v′; u′] = [d; c].
+/// It is positive definite for tensions ≥ 0 (Kse, Kbt and Σ Wᵢ Aᵢ Wᵢᵀ ⪰ 0): block
+/// elimination through its two 3 × 3 blocks. With a negative tension, which only the
+/// active-set rounds of displacement control try, it can lose definiteness: LU on the whole
+/// system then, and NaN (reported as not converged) only if that fails too.
+pub(crate) fn solve_strain_rates(
+    p: &Matrix3<f64>,
+    g: &Matrix3<f64>,
+    q: &Matrix3<f64>,
+    d: &Vector3<f64>,
+    c: &Vector3<f64>,
+) -> Vector6<f64> {
+    match solve_blocks(p, g, q, d, c) {
+        Some(x) => x,
+        None => {
+            let mut m = Matrix6::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(p);
+            m.fixed_view_mut::<3, 3>(0, 3).copy_from(g);
+            m.fixed_view_mut::<3, 3>(3, 0).copy_from(&g.transpose());
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(q);
+            let rhs = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
+            m.lu()
+                .solve(&rhs)
+                .unwrap_or_else(|| Vector6::repeat(f64::NAN))
+        }
     }
 }
 
@@ -456,14 +557,14 @@ fn spd_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
 }
 
 /// The rotation R of a state (its columns are stored in order).
-pub(super) fn rotation(y: &State) -> Matrix3<f64> {
+pub(crate) fn rotation(y: &State) -> Matrix3<f64> {
     Matrix3::from_column_slice(&y.as_slice()[3..12])
 }
 
 /// Moves a state's R back onto the rotations: two Newton steps of the polar decomposition,
 /// R ← R·(3I − RᵀR)/2, each of which squares the distance from orthogonality (a segment's
 /// integration leaves R within about 1e-12 of it, a strongly twisted one within 1e-4).
-pub(super) fn reorthonormalize(y: &mut State) {
+pub(crate) fn reorthonormalize(y: &mut State) {
     let mut r = rotation(y);
     for _ in 0..2 {
         r = r * (Matrix3::identity() * 3.0 - r.transpose() * r) * 0.5;
@@ -472,19 +573,19 @@ pub(super) fn reorthonormalize(y: &mut State) {
 }
 
 /// The position p (mm) of a state.
-pub(super) fn position(y: &State) -> Vector3<f64> {
+pub(crate) fn position(y: &State) -> Vector3<f64> {
     Vector3::new(y[0], y[1], y[2])
 }
 
 /// The state at the base: at the origin, R = I, the rest zero (the wrench is set after).
-pub(super) fn base_state() -> State {
+pub(crate) fn base_state() -> State {
     let mut y = State::zeros();
     y.as_mut_slice()[3..12].copy_from_slice(Matrix3::<f64>::identity().as_slice());
     y
 }
 
 /// The curvature u (rad/mm, body frame) of a state.
-pub(super) fn curvature(y: &State) -> Vector3<f64> {
+pub(crate) fn curvature(y: &State) -> Vector3<f64> {
     Vector3::new(y[15], y[16], y[17])
 }
 

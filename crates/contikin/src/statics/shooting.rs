@@ -231,7 +231,7 @@ pub(super) struct Shot {
 impl<const N: usize> Rod<N> {
     /// The shooting unknowns of a base wrench: the force (N) and the moment per the rod's
     /// length (N), so that all six are of one scale.
-    pub(super) fn unknowns(
+    pub(crate) fn unknowns(
         &self,
         force_n: &Vector3<f64>,
         moment_nmm: &Vector3<f64>,
@@ -242,7 +242,7 @@ impl<const N: usize> Rod<N> {
 
     /// The base wrench of the shooting unknowns `x` ([`unknowns`](Self::unknowns)): force (N)
     /// and moment (N·mm).
-    pub(super) fn wrench_of(&self, x: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub(crate) fn wrench_of(&self, x: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
         let n = x.fixed_rows::<3>(0).into_owned();
         let m = x.fixed_rows::<3>(3).into_owned() * self.length_mm();
         (n, m)
@@ -288,35 +288,9 @@ impl<const N: usize> Rod<N> {
         visit(s, 0, &ys);
         for (k, segment) in self.segments.iter().enumerate() {
             let weight = loads.weight_n(segment.mass_per_mm);
-            // The segment in spans between its point masses (one span without any), each
-            // with its share of the steps (at least one when it has a length); at each mass
-            // the internal force jumps by its weight.
-            // A mass at the segment's very end sits on its end disk: it weighs with the end
-            // mass, after the tendons tied there take their direction from the segment.
-            let all = segment.masses();
-            let inside = all.iter().take_while(|m| m.0 < segment.length_mm).count();
-            let masses = &all[..inside];
-            let at_end: f64 = all[inside..].iter().map(|m| m.1).sum();
-            let mut from = 0.0;
-            for span in 0..=masses.len() {
-                let (to, mass_g) = masses
-                    .get(span)
-                    .copied()
-                    .unwrap_or((segment.length_mm, 0.0));
-                let length = to - from;
-                let count = if masses.is_empty() {
-                    steps
-                } else if length > 0.0 {
-                    (libm::round(length / segment.length_mm * steps as f64) as usize).max(1)
-                } else {
-                    0
-                };
-                let h = if count > 0 {
-                    length / count as f64
-                } else {
-                    0.0
-                };
-                for _ in 0..count {
+            for span in segment.spans(steps) {
+                let h = span.step_mm;
+                for _ in 0..span.steps {
                     for ((y, path), most) in ys.iter_mut().zip(&mut paths).zip(&mut max_turn_rad) {
                         // How far this step turns the frame: a solve whose answer turned it
                         // more than REFINE_ABOVE_RAD in a step is solved again finer.
@@ -338,19 +312,20 @@ impl<const N: usize> Rod<N> {
                     s += h;
                     visit(s, k, &ys);
                 }
+                // At a point mass the internal force jumps by its weight.
                 for y in ys.iter_mut() {
                     reorthonormalize(y);
-                    if span < masses.len() {
+                    if let Some(mass_g) = span.mass_at_end_g {
                         let (n, m) = self.wrench(k, y);
                         self.set_wrench(k, y, &(n - loads.weight_n(mass_g)), &m);
                     }
                 }
-                from = to;
             }
+            let on_end_disk_g = segment.mass_on_end_disk_g();
             for (y, residual) in ys.iter_mut().zip(&mut residuals) {
                 let (force, moment) = self.end_loads(k, y, tensions_n);
                 // The end's point mass weighs on the backbone point: a force, no moment.
-                let force = force + loads.weight_n(segment.end_mass_g + at_end);
+                let force = force + loads.weight_n(on_end_disk_g);
                 let (n, m) = self.wrench(k, y);
                 if k + 1 < N {
                     // The disk carries the tendons tied to it: the internal wrench jumps by
@@ -380,7 +355,7 @@ impl<const N: usize> Rod<N> {
     /// The base wrench of the straight rod in equilibrium with `tensions_n` and `loads`
     /// (every tendon pulling along the axis, the weight and tip load at their straight
     /// positions): the cold start, as unknowns.
-    pub(super) fn straight_guess(&self, tensions_n: &[f64], loads: &Loads) -> Vector6<f64> {
+    pub(crate) fn straight_guess(&self, tensions_n: &[f64], loads: &Loads) -> Vector6<f64> {
         let length = self.length_mm();
         let mut n = loads.tip_force_n;
         let tip = Vector3::new(0.0, 0.0, length);
@@ -410,7 +385,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// The load scale (N) the tolerance is relative to.
-    pub(super) fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
+    pub(crate) fn load_scale(&self, tensions_n: &[f64], loads: &Loads) -> f64 {
         let mass_g: f64 = self
             .segments
             .iter()
@@ -424,7 +399,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// Checks the inputs of a solve.
-    pub(super) fn check(&self, tensions_n: &[f64], loads: &Loads) -> Result<(), Error> {
+    pub(crate) fn check(&self, tensions_n: &[f64], loads: &Loads) -> Result<(), Error> {
         if tensions_n.len() != self.n_tendons() {
             return Err(Error::WrongLength {
                 what: "tendon tensions",
