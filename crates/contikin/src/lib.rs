@@ -46,7 +46,8 @@ pub use control::{
 #[cfg(feature = "std")]
 pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
 pub use dynamics::{
-    Damping, DynamicsOptions, DynamicsState, MAX_DAMPING, MAX_DYNAMICS_STEPS, Simulation, Slot,
+    Damping, DynamicsOptions, DynamicsState, MAX_DAMPING, MAX_DYNAMICS_STEPS, MIN_ALPHA,
+    Simulation, Slot,
 };
 pub use error::{Error, ROBOT_WIDE};
 pub use ik::{

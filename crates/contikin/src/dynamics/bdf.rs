@@ -65,8 +65,7 @@ mod tests {
 
     /// Runs the scheme on a known z(t) from rest at z(0) and returns the worst error of its
     /// derivative estimate over the steps after the first two.
-    fn worst_error(alpha: f64, z: impl Fn(f64) -> f64, zt: impl Fn(f64) -> f64) -> f64 {
-        let dt = 0.01;
+    fn worst_error(alpha: f64, dt: f64, z: impl Fn(f64) -> f64, zt: impl Fn(f64) -> f64) -> f64 {
         let bdf = BdfAlpha::new(dt, alpha);
         // Start as if the past were the exact function: z_t(0) and z(−1) given.
         let mut previous = Vector1::new(z(-dt));
@@ -74,7 +73,8 @@ mod tests {
         // z_t(0) = c0 z(0) + z_h(0) ⇒ z_h(0) = z_t(0) − c0 z(0) (the exact derivative).
         let mut history = Vector1::new(zt(0.0) - bdf.c0 * z(0.0));
         let mut worst = 0.0_f64;
-        for i in 1..50 {
+        let steps = libm::round(0.5 / dt) as usize;
+        for i in 1..=steps {
             history = bdf.next_history(&current, &previous, &history);
             previous = current;
             let t = i as f64 * dt;
@@ -87,18 +87,21 @@ mod tests {
         worst
     }
 
-    /// BDF-α is exact on straight lines for every α, and BDF2 (α = 0) on parabolas too; at
-    /// rest the derivative is zero.
+    /// BDF-α is second order for every α: exact on parabolas, and on a cubic halving the
+    /// step quarters the error; at rest the derivative is zero.
     #[test]
-    fn the_derivative_is_exact_on_lines_for_every_alpha_and_on_parabolas_for_bdf2() {
+    fn the_derivative_is_second_order_for_every_alpha() {
         for alpha in [-0.5, -0.3, -0.2, 0.0] {
+            let line = worst_error(alpha, 0.01, |t| 3.0 * t - 1.0, |_| 3.0);
+            let parabola = worst_error(alpha, 0.01, |t| 2.0 * t * t + t, |t| 4.0 * t + 1.0);
             assert!(
-                worst_error(alpha, |t| 3.0 * t - 1.0, |_| 3.0) < 1e-9,
-                "α = {alpha}"
+                line < 1e-9 && parabola < 1e-9,
+                "α = {alpha}: {line} {parabola}"
             );
+            let cubic = |dt| worst_error(alpha, dt, |t: f64| t.powi(3), |t: f64| 3.0 * t * t);
+            let order = libm::log2(cubic(0.01) / cubic(0.005));
+            assert!((order - 2.0).abs() < 0.1, "α = {alpha}: order {order}");
         }
-        assert!(worst_error(0.0, |t| 2.0 * t * t + t, |t| 4.0 * t + 1.0) < 1e-9);
-        assert!(worst_error(-0.2, |t| 2.0 * t * t + t, |t| 4.0 * t + 1.0) > 1e-4);
         let bdf = BdfAlpha::new(0.05, -0.2);
         let z0 = Vector1::new(7.0);
         let h = bdf.at_rest(&z0);

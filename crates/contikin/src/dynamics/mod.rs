@@ -86,8 +86,13 @@ impl Damping {
 pub struct DynamicsOptions {
     /// The time step (s). Default 1 ms.
     pub dt_s: f64,
-    /// BDF-α's α, in [−0.5, 0]: 0 is BDF2 (numerical damping of the fastest modes, the
-    /// default), −0.5 the trapezoidal rule (none).
+    /// BDF-α's α, in [−0.3, 0]: 0 is BDF2 (numerical damping of the fastest modes, the
+    /// default), less damping towards −0.3. Below −0.3 the scheme, with the stiff extension
+    /// and shear modes of a rod and the stage-wise history of this discretisation, was seen
+    /// to grow without bound: a free steel cantilever (Till's) diverged after 45 steps of 1 ms
+    /// at −0.4, 200 steps of 2 ms at −0.45, 505 of 1 ms at −0.35, within 40–280 steps at
+    /// −0.5 (the trapezoidal rule); −0.3 ran 3000 steps at 1, 2 and 4 ms (measured
+    /// 2026-12-17).
     pub alpha: f64,
     /// Runge–Kutta steps per segment (order 6, 7 stages each, every stage a point with a
     /// history). Default 12, as the statics.
@@ -111,11 +116,14 @@ impl Default for DynamicsOptions {
     }
 }
 
+/// The smallest α accepted ([`DynamicsOptions::alpha`]).
+pub const MIN_ALPHA: f64 = -0.3;
+
 /// The most arc-length steps per segment a simulation takes (each keeps 7 points of history).
 pub const MAX_DYNAMICS_STEPS: usize = 1000;
 
 impl DynamicsOptions {
-    /// Checks the options: a step of 1 µs to 1 s, α in [−0.5, 0], 1 to
+    /// Checks the options: a step of 1 µs to 1 s, α in [−0.3, 0], 1 to
     /// [`MAX_DYNAMICS_STEPS`] steps per segment, a tolerance from 1e-15 to 1e-4, at least one
     /// iteration.
     ///
@@ -129,7 +137,7 @@ impl DynamicsOptions {
     pub fn validate(&self) -> Result<(), Error> {
         Error::check_options(&[
             ("dt_s", self.dt_s, 1e-6, 1.0),
-            ("alpha", self.alpha, -0.5, 0.0),
+            ("alpha", self.alpha, MIN_ALPHA, 0.0),
             (
                 "steps_per_segment",
                 self.steps_per_segment as f64,

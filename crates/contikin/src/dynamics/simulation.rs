@@ -138,11 +138,11 @@ impl Time<'_> {
 /// let pull = |t: f64| TendonCommand::TensionsN([t, 0.0, 0.0, 0.0, 0.0, 0.0].as_slice().try_into().unwrap());
 /// let options = DynamicsOptions { dt_s: 2e-3, steps_per_segment: 6, ..Default::default() };
 /// let mut sim = Simulation::new(&rod, Damping::default(), options, &pull(2.0), &Loads::default())?;
-/// let bent = sim.state().tip_mm;
+/// let bent = sim.state().tip_mm.xy().norm(); // mm off the axis
 /// for _ in 0..5 {
 ///     assert!(sim.step(&pull(0.0), &Loads::default())?.converged());
 /// }
-/// assert!(sim.state().tip_mm.x < bent.x); // moving back towards the axis
+/// assert!(sim.state().tip_mm.xy().norm() < bent); // moving back towards the axis
 /// # Ok::<(), contikin::Error>(())
 /// ```
 #[derive(Clone, Debug)]
@@ -159,6 +159,8 @@ pub struct Simulation<const N: usize, H> {
     x_previous: SVector<f64, D>,
     jacobian: Option<SMatrix<f64, D, D>>,
     state: DynamicsState,
+    /// The last step's commands and loads (where a continuation starts).
+    last: (TendonCommand, Loads),
 }
 
 #[cfg(feature = "std")]
@@ -261,6 +263,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
                 residual_n: first.residual_n,
                 iterations: 0,
             },
+            last: (command.clone(), *loads),
         };
         // The rest state on this grid (the statics' own equations with every time derivative
         // zero), remembered as a past at rest.
@@ -280,6 +283,25 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
         sim.x = settled.1;
         sim.x_previous = settled.1;
         Ok(sim)
+    }
+
+    /// The exponent k·L of single shooting at this time step, Σ over the segments of
+    /// L·(ρA·c0²/EI)^¼: a perturbation of the base wrench grows about e^(kL) along the rod
+    /// (the rod's bending waves over one time step), so each step's solve loses about
+    /// 2·kL/ln 10 digits. Measured: every step converges up to about 13 (a steel cantilever at
+    /// 1 ms is 12.3); past 13–16 steps begin to fail (a 1 MPa rod at 10 ms is 16.4), reported
+    /// as not converged. A longer `dt_s` lowers it as dt^(−½).
+    pub fn shooting_exponent(&self) -> f64 {
+        let c0 = self.bdf.c0;
+        self.rod
+            .segments
+            .iter()
+            .zip(&self.inertia)
+            .map(|(s, i)| {
+                let k4 = i.mass_per_mm * c0 * c0 * super::pde::INERTIA_TO_N / s.kbt.x;
+                s.length_mm * libm::sqrt(libm::sqrt(k4))
+            })
+            .sum()
     }
 
     /// The state now.
@@ -343,14 +365,35 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
         let (mut state, mut x) =
             self.solve_step(command, loads, false, (predicted, self.jacobian))?;
         if !state.converged() {
-            // Once more from the last state with fresh differences.
+            // Once more from the last state with fresh differences; then by continuation in
+            // the commands and loads, from the last step's to this one's within the same time
+            // step (a sudden command, e.g. tendons taken up at once from rest, crosses the
+            // kinks of several tendons' conditions at zero tension in one solve).
+            let mut iterations = state.iterations;
             let again = self.solve_step(command, loads, false, (self.x, None))?;
-            let iterations = state.iterations + again.0.iterations;
-            if again.0.converged() || again.0.residual_n < state.residual_n {
-                (state, x) = again;
+            iterations += again.0.iterations;
+            let mut best = if again.0.converged() || again.0.residual_n < state.residual_n {
+                (again.0, again.1, true)
+            } else {
+                (state, x, false)
+            };
+            if !best.0.converged() {
+                let (staged, spent) = self.continued(command, loads)?;
+                iterations += spent;
+                if let Some(found) = staged {
+                    best = (found.0, found.1, true);
+                } else {
+                    best.2 = false;
+                }
             }
+            if !best.2 {
+                // The slots remember the last attempt: remember the best one's instead.
+                self.remember(command, loads, &best.1)?;
+            }
+            (state, x) = (best.0, best.1);
             state.iterations = iterations;
         }
+        self.last = (command.clone(), *loads);
         let bdf = self.bdf;
         for slot in &mut self.slots.as_mut()[..self.n_slots] {
             let next = bdf.next_history(&slot.current, &slot.previous, &slot.history);
@@ -362,6 +405,71 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
         state.time_s = self.state.time_s + self.options.dt_s;
         self.state = state;
         Ok(&self.state)
+    }
+
+    /// This time step solved by continuation from the last step's commands and loads to
+    /// `command` and `loads`, each stage started from the last (shares growing by half after a
+    /// success, halved after a failure, down to 1/64): the answer, if one was found, and the
+    /// iterations spent.
+    #[allow(clippy::type_complexity)]
+    fn continued(
+        &mut self,
+        command: &TendonCommand,
+        loads: &Loads,
+    ) -> Result<(Option<(DynamicsState, SVector<f64, D>)>, u32), Error> {
+        let (from_command, from_loads) = self.last.clone();
+        let blend = |a: &TendonValues, b: &TendonValues, share: f64| -> TendonValues {
+            a.iter().zip(b).map(|(x, y)| x + (y - x) * share).collect()
+        };
+        let (mut done, mut increment, mut spent) = (0.0_f64, 0.25_f64, 0);
+        let mut at = (self.x, None);
+        while increment >= 1.0 / 64.0 {
+            let share = (done + increment).min(1.0);
+            let staged_command = match (&from_command, command) {
+                (TendonCommand::TensionsN(a), TendonCommand::TensionsN(b)) => {
+                    TendonCommand::TensionsN(blend(a, b, share))
+                }
+                (TendonCommand::DisplacementsMm(a), TendonCommand::DisplacementsMm(b)) => {
+                    TendonCommand::DisplacementsMm(blend(a, b, share))
+                }
+                _ => command.clone(),
+            };
+            let staged_loads = Loads {
+                tip_force_n: from_loads.tip_force_n.lerp(&loads.tip_force_n, share),
+                tip_moment_nmm: from_loads.tip_moment_nmm.lerp(&loads.tip_moment_nmm, share),
+                gravity_mps2: from_loads.gravity_mps2.lerp(&loads.gravity_mps2, share),
+            };
+            let (state, x) = self.solve_step(&staged_command, &staged_loads, false, at)?;
+            spent += state.iterations;
+            if !state.converged() {
+                increment *= 0.5;
+                continue;
+            }
+            if share >= 1.0 {
+                return Ok((Some((state, x)), spent));
+            }
+            at = (x, self.jacobian);
+            done = share;
+            increment *= 1.5;
+        }
+        Ok((None, spent))
+    }
+
+    /// Integrates the rod once at the unknowns `x` of this time step, its time-differentiated
+    /// variables kept in the slots (no iteration).
+    fn remember(
+        &mut self,
+        command: &TendonCommand,
+        loads: &Loads,
+        x: &SVector<f64, D>,
+    ) -> Result<(), Error> {
+        let options = self.options;
+        self.options.max_iterations = 0;
+        let jacobian = self.jacobian;
+        let done = self.solve_step(command, loads, false, (*x, None));
+        self.options = options;
+        self.jacobian = jacobian;
+        done.map(|_| ())
     }
 
     /// Solves one time step (`at_rest`: the statics on the grid) from `start`, leaving the
@@ -433,7 +541,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
             }
             (r, shot)
         };
-        let outcome = newton::solve(start, active, self.options.max_iterations, tolerance, &eval);
+        let outcome = newton::solve(start, active, self.options.max_iterations, tolerance, eval);
         if recorded_at.get() != Some(outcome.x) {
             // The last remembered integration was a rejected trial: remember the answer's.
             let _ = eval(&outcome.x, false);

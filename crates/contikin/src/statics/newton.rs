@@ -125,8 +125,12 @@ where
         };
         let current = residual.norm_squared();
         let rhs: SVector<f64, D> = -residual;
-        // The dimensions spelled out: inference picks the wrong ones for a generic D.
-        let step = jac.lu().solve::<Const<D>, Const<1>, _>(&rhs);
+        let step = if active < D {
+            solve_leading(&jac, &rhs, active)
+        } else {
+            // The dimensions spelled out: inference picks the wrong ones for a generic D.
+            jac.lu().solve::<Const<D>, Const<1>, _>(&rhs)
+        };
         let accepted = step.and_then(|step| {
             halving_search(1.0, |t| {
                 let trial = x + step * t;
@@ -157,6 +161,52 @@ where
             None => j = None,
         }
     }
+}
+
+/// Solves `j·x = rhs` in its leading `active` unknowns by Gaussian elimination with partial
+/// pivoting, the rest of `x` zero: the system of a padded solve, whose padding has an identity
+/// Jacobian and a zero residual (Broyden's updates keep it so). A 12-unknown system padded to
+/// 38 costs 0.6 k operations instead of the whole LU's 18 k. `None` when the block is
+/// singular.
+pub(crate) fn solve_leading<const D: usize>(
+    j: &SMatrix<f64, D, D>,
+    rhs: &SVector<f64, D>,
+    active: usize,
+) -> Option<SVector<f64, D>> {
+    let n = active.min(D);
+    let mut a = *j;
+    let mut b = *rhs;
+    for col in 0..n {
+        let (pivot, size) = (col..n)
+            .map(|r| (r, a[(r, col)].abs()))
+            .fold((col, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+        if !(size > 0.0 && size.is_finite()) {
+            return None;
+        }
+        if pivot != col {
+            a.swap_rows(pivot, col);
+            b.swap_rows(pivot, col);
+        }
+        let inv = 1.0 / a[(col, col)];
+        for r in col + 1..n {
+            let factor = a[(r, col)] * inv;
+            if factor != 0.0 {
+                for c in col..n {
+                    a[(r, c)] -= factor * a[(col, c)];
+                }
+                b[r] -= factor * b[col];
+            }
+        }
+    }
+    let mut x = SVector::<f64, D>::zeros();
+    for r in (0..n).rev() {
+        let mut sum = b[r];
+        for c in r + 1..n {
+            sum -= a[(r, c)] * x[c];
+        }
+        x[r] = sum / a[(r, r)];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The Jacobian at `x` by forward differences of the coarse evaluation in the first
@@ -223,5 +273,40 @@ pub(crate) fn continuation<const D: usize, S>(
     Outcome {
         iterations,
         ..first
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{SMatrix, SVector};
+
+    /// The leading-block solve agrees with nalgebra's LU of the block alone, and declines a
+    /// singular block.
+    #[test]
+    fn the_leading_block_solve_matches_lu_of_the_block() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for active in [1, 5, 12, 20] {
+            let mut j = SMatrix::<f64, 20, 20>::identity();
+            let mut rhs = SVector::<f64, 20>::zeros();
+            for r in 0..active {
+                rhs[r] = next();
+                for c in 0..active {
+                    j[(r, c)] = next() + if r == c { 0.1 } else { 0.0 };
+                }
+            }
+            let x = solve_leading(&j, &rhs, active).expect("regular");
+            let full = j.lu().solve(&rhs).expect("regular");
+            assert!((x - full).norm() <= 1e-9 * full.norm().max(1.0), "{active}");
+        }
+        let mut singular = SMatrix::<f64, 4, 4>::identity();
+        singular[(1, 1)] = 0.0;
+        assert!(solve_leading(&singular, &SVector::<f64, 4>::repeat(1.0), 2).is_none());
     }
 }
