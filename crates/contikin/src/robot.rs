@@ -711,6 +711,34 @@ impl Robot<2> {
     }
 }
 
+impl Robot<1> {
+    /// The tendon robot of Till, Aloi & Rucker's public dynamics example (IJRR 2019,
+    /// `02_Dynamics/03_Tendon_Robot`): one 714.4 mm spring-steel rod (E = 207 GPa, ν = 0.3,
+    /// radius 0.675 mm, 34 g), its tendon 15.06 mm from the axis at hole angle 0 with an axial
+    /// stiffness of 9324 N (his 1e-4 /N compliance over the rod and his 51.8 mm from the base
+    /// to the motor, carried on the rod's length: EA = 1e4 N · 714.4 / 766.2). A segment here
+    /// has three tendons: the two more at 120° and 240° are his robot's absent ones (let them
+    /// out: slack). Its damping is [`Damping::TILL_TENDON_ROBOT`](crate::Damping::TILL_TENDON_ROBOT).
+    pub fn till_tendon_robot() -> Self {
+        let third = 2.0 * PI / 3.0;
+        let mut segment = Segment::new(
+            714.4,
+            15.06,
+            PI,
+            &[0.0, third, 2.0 * third],
+            Actuator::paper(),
+        )
+        .expect("the Till segment is valid");
+        segment.mass_g = 34.0;
+        for t in &mut segment.tendons {
+            t.stiffness_n = Some(1e4 * 714.4 / (714.4 + 51.8));
+        }
+        Self::new([segment], Convention::TorsionFree, Coupling::Uncoupled)
+            .and_then(|r| r.with_backbone(BackboneDescription::round_rod(207e3, 0.3, 0.675)))
+            .expect("the Till robot is valid")
+    }
+}
+
 /// A robot description whose segment count is known only at run time (up to
 /// [`MAX_SEGMENTS`]): what a TOML or JSON file holds. Turn it into a [`Robot`] with
 /// `Robot::<N>::try_from`.

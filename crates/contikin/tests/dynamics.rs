@@ -208,24 +208,19 @@ fn a_damped_release_settles_onto_the_statics() {
 /// Till's tendon robot on its own parameters (DESIGN.md §6): L = 714.4 mm, E = 207 GPa,
 /// r = 0.675 mm, 34 g, gravity −9.81 m/s² along x, one tendon 15.06 mm along +x (the other two
 /// holes of contikin's segment let out 200 mm: always slack), Bbt = 5e-4 N·m²·s, drag 1e-4,
-/// dt = 50 ms, BDF2, his ramp of 16.19 mm. His 51.8 mm of tendon between the base and the
-/// motor stretch too: here as a tendon compliance scaled by (L + 51.8)/L. His step i solves
+/// dt = 50 ms, BDF2, his ramp of 16.19 mm (`Robot::till_tendon_robot`, whose tendon
+/// compliance carries his 51.8 mm of tendon between the base and the motor). His step i solves
 /// with the command of t = i·dt; so does this. Over the 25 s the tip stays within 1 % of the
 /// length of his (measured 4.8 mm at worst; his first-order arc-length integration puts his
 /// static start 1.5 mm from the converged one).
 #[test]
 fn tills_tendon_robot_follows_his_trajectory() {
-    let compliance = 1e-4 * (714.4 + 51.8) / 714.4;
-    let rod = one_segment(714.4, 207e3, 0.675, 34.0, 15.06, Some(1.0 / compliance));
+    let rod = Rod::from_robot(&Robot::till_tendon_robot()).unwrap();
     let gravity = Loads {
         gravity_mps2: Vector3::new(-9.81, 0.0, 0.0),
         ..Loads::default()
     };
-    let damping = Damping {
-        bending_torsion_nmm2s: 5e-4 * 1e6,
-        shear_extension_ns: 0.0,
-        drag_kg_per_m2: 1e-4,
-    };
+    let damping = Damping::TILL_TENDON_ROBOT;
     let options = DynamicsOptions {
         dt_s: 0.05,
         ..DynamicsOptions::default()

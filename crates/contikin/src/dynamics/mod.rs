@@ -50,6 +50,18 @@ pub struct Damping {
     pub drag_kg_per_m2: f64,
 }
 
+impl Damping {
+    /// The damping of Till, Aloi & Rucker's tendon robot ([`Robot::till_tendon_robot`]):
+    /// Bbt = 5e-4 N·m²·s = 500 N·mm²·s, Bse = 0, drag C = 1e-4 kg/m².
+    ///
+    /// [`Robot::till_tendon_robot`]: crate::Robot::till_tendon_robot
+    pub const TILL_TENDON_ROBOT: Self = Self {
+        bending_torsion_nmm2s: 500.0,
+        shear_extension_ns: 0.0,
+        drag_kg_per_m2: 1e-4,
+    };
+}
+
 /// The largest damping coefficient accepted (any unit): beyond it the motion is frozen for
 /// any rod a robot file can describe.
 pub const MAX_DAMPING: f64 = 1e12;
