@@ -7,10 +7,10 @@ from typing import Literal, final, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contikin.schema import BackboneDescription, Loads, Segment, SegmentShorthand
+from contikin.schema import BackboneDescription, Damping, Loads, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "line", "circle", "polyline", "assumed_paper_spring", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "DynamicsResult", "line", "circle", "polyline", "assumed_paper_spring", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -289,6 +289,50 @@ def calibrate(
     not converged."""
 
 @final
+class DynamicsResult:
+    """What Robot.simulate found: the rod at every sample time t = i dt_s (T samples; the
+    first the static equilibrium of the first commands)."""
+
+    @property
+    def time_s(self) -> NDArray[np.float64]:
+        """Sample times (s): (T,)."""
+    @property
+    def tip_mm(self) -> NDArray[np.float64]:
+        """Tip position (mm, base frame): (T, 3)."""
+    @property
+    def tip_velocity_mm_per_s(self) -> NDArray[np.float64]:
+        """Tip velocity (mm/s, base frame): (T, 3)."""
+    @property
+    def backbone_mm(self) -> NDArray[np.float64]:
+        """Backbone points (mm, base frame), base to tip: (T, M, 3)."""
+    @property
+    def tensions_n(self) -> NDArray[np.float64]:
+        """Tendon tensions (N): the command, or found under displacement control."""
+    @property
+    def tendon_displacements_mm(self) -> NDArray[np.float64]:
+        """Each tendon's length change as the shape gives it (mm, positive = shortened)."""
+    @property
+    def converged(self) -> NDArray[np.bool_]:
+        """Whether each step's solve converged: (T,)."""
+    @property
+    def status(self) -> NDArray[np.str_]:
+        """"converged", "max-iterations", "stalled" or "non-finite" per sample."""
+    @property
+    def iterations(self) -> NDArray[np.int64]:
+        """Newton iterations per step: (T,)."""
+    @property
+    def residual_n(self) -> NDArray[np.float64]:
+        """Largest equilibrium error per step (N): (T,)."""
+    @property
+    def all_converged(self) -> bool:
+        """True when every step converged."""
+    @property
+    def shooting_exponent(self) -> float:
+        """The steps' single-shooting exponent k L: past about 13 steps may fail (a longer
+        dt_s lowers it)."""
+    def __len__(self) -> int: ...
+
+@final
 class Robot:
     """A tendon-driven continuum robot of 1 to 4 constant-curvature segments (mm, rad)."""
 
@@ -303,11 +347,12 @@ class Robot:
         servo_speed_deg_per_s: float = ...,  # the MG996R's, 60 deg in 0.17 s
         backbone: BackboneDescription | None = None,
         max_tension_n: float | None = None,
+        damping: Damping | None = None,
     ) -> Robot:
         """A robot from segment dicts (see contikin.schema): the files' schema, or the
         shorthand ``hole_angles_rad`` with every tendon on the actuator the other arguments
         describe (pulley radius in mm, servo neutral, range in deg, speed in deg/s) and rated
-        for max_tension_n (N; needs a backbone)."""
+        for max_tension_n (N; needs a backbone); damping of its motion for simulate."""
     def with_actuator_errors(self, pulley_factor: float, servo_offsets_deg: Sequence[float]) -> Robot:
         """This robot as built with actuator errors: every pulley pulley_factor times its radius,
         servo i (tendon order) turned servo_offsets_deg[i] (deg) more than commanded (servos
@@ -315,6 +360,10 @@ class Robot:
     @staticmethod
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""
+    @staticmethod
+    def till_tendon_robot() -> Robot:
+        """Till, Aloi & Rucker's dynamics example: one 714.4 mm steel rod, one working tendon
+        at hole angle 0 (two more holes to let out), his damping."""
     @staticmethod
     def tdcr_modeling() -> Robot:
         """The robot of tdcr-modeling (the statics' published reference), NiTi backbone."""
@@ -353,6 +402,26 @@ class Robot:
     @property
     def backbone_description(self) -> BackboneDescription | None:
         """The robot-wide backbone (for the statics), as backbone= took it."""
+    @property
+    def damping(self) -> Damping | None:
+        """The damping of its motion (for simulate), as damping= took it."""
+    def simulate(
+        self,
+        duration_s: float,
+        dt_s: float,
+        tensions_n: ArrayLike | Callable[[float], ArrayLike] | None = None,
+        tendon_displacements_mm: ArrayLike | Callable[[float], ArrayLike] | None = None,
+        servo_angles_deg: ArrayLike | Callable[[float], ArrayLike] | None = None,
+        loads: Mapping[str, ArrayLike | Callable[[float], ArrayLike]] | None = None,
+        alpha: float = 0.0,
+        steps_per_segment: int = 12,
+        progress: Callable[[int, int], object] | None = None,
+    ) -> DynamicsResult:
+        """The dynamics (Cosserat rod with tendons in time) for duration_s in steps of dt_s
+        (s), from the static equilibrium of the first commands: one of tensions_n (N),
+        tendon_displacements_mm (mm) or servo_angles_deg (deg), each (n_tendons,),
+        (T, n_tendons) with T = duration_s / dt_s + 1, or a callable of t (s); loads each
+        (3,), (T, 3) or a callable. alpha in [-0.3, 0]."""
     def statics(
         self,
         tensions_n: ArrayLike | None = None,

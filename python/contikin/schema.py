@@ -10,7 +10,7 @@ from typing import Literal, TypedDict
 
 from numpy.typing import ArrayLike
 
-__all__ = ["Actuator", "Tendon", "BackboneDescription", "Segment", "SegmentShorthand", "Loads"]
+__all__ = ["Actuator", "Tendon", "BackboneDescription", "Damping", "Segment", "SegmentShorthand", "Loads"]
 
 
 class _ActuatorRequired(TypedDict):
@@ -56,6 +56,17 @@ class BackboneDescription(TypedDict, total=False):
     torsional_stiffness_nmm2: float
     axial_stiffness_n: float
     shear_stiffness_n: float
+
+
+class Damping(TypedDict, total=False):
+    """The damping of the robot's motion, for the dynamics (a robot file's ``[damping]``;
+    each 0 when left out): Kelvin-Voigt strain-rate damping of bending and torsion
+    (N mm^2 s, Till's B_bt), of shear and extension (N s, B_se), and square-law air drag
+    (kg/m^2, SI: N/m of rod per (m/s)^2)."""
+
+    bending_torsion_nmm2s: float
+    shear_extension_ns: float
+    drag_kg_per_m2: float
 
 
 class PointMass(TypedDict):

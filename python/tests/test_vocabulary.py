@@ -197,6 +197,7 @@ def _results() -> dict[str, object]:
         "ControlRun": run,
         "SimulatedRobot": sim,
         "ControlStep": controller.step([101.0, -100.0, 230.0], [100.0, -100.0, 230.0], start),
+        "DynamicsResult": contikin.Robot.till_tendon_robot().simulate(0.2, 0.05, tensions_n=[1.0, 0.0, 0.0]),
     }
 
 

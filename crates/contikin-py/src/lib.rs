@@ -5,6 +5,7 @@ mod arrays;
 mod board;
 mod calibration;
 mod control;
+mod dynamics;
 mod loads;
 mod paths;
 mod renamed;
@@ -30,6 +31,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_class::<statics::PyStaticsResult>()?;
     m.add_class::<statics::PyInverseStaticsResult>()?;
+    m.add_class::<dynamics::PyDynamicsResult>()?;
     m.add_class::<calibration::PyCalibrationResult>()?;
     m.add_class::<control::PySimulatedRobot>()?;
     m.add_class::<control::PyTipController>()?;

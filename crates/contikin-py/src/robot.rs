@@ -169,9 +169,11 @@ impl PyRobot {
     /// actuator the other arguments give: pulley radius in mm, servo neutral, range in deg,
     /// speed in deg/s, rated load `max_tension_n` in N), and optionally `mass_g` and its own
     /// `backbone`. `backbone` (a dict: `youngs_modulus_mpa`, `poisson_ratio`, `radius_mm`, or
-    /// the four stiffnesses) is every other segment's, for the statics.
+    /// the four stiffnesses) is every other segment's, for the statics. `damping` (a dict:
+    /// `bending_torsion_nmm2s` in N mm^2 s, `shear_extension_ns` in N s, `drag_kg_per_m2` in
+    /// kg/m^2; each 0 when left out) is the damping of its motion, for `simulate`.
     #[new]
-    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S, backbone = None, max_tension_n = None))]
+    #[pyo3(signature = (segments, convention = "paper", coupling = "uncoupled", pulley_radius_mm = 25.5, servo_neutral_deg = 90.0, servo_range_deg = (0.0, 180.0), servo_speed_deg_per_s = contikin::MG996R_SPEED_DEG_PER_S, backbone = None, max_tension_n = None, damping = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         segments: &Bound<'_, PyList>,
@@ -183,6 +185,7 @@ impl PyRobot {
         servo_speed_deg_per_s: f64,
         backbone: Option<&Bound<'_, PyDict>>,
         max_tension_n: Option<f64>,
+        damping: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let actuator = Actuator {
             pulley_radius_mm,
@@ -212,11 +215,25 @@ impl PyRobot {
                 })
             })
             .transpose()?;
+        if let Some(d) = damping {
+            no_booleans("damping", d.as_any())?;
+        }
+        let damping = damping
+            .map(|d| {
+                pythonize::depythonize::<contikin::Damping>(d.as_any()).map_err(|e| {
+                    PyValueError::new_err(format!(
+                        "damping: {}",
+                        servo_link::text::did_you_mean(&e.to_string())
+                    ))
+                })
+            })
+            .transpose()?;
         let mut description = RobotDescription {
             segments: Default::default(),
             convention: parse_name(convention)?,
             coupling: parse_name(coupling)?,
             backbone,
+            damping,
         };
         for (i, item) in segments.iter().enumerate() {
             let d = item.cast::<PyDict>().map_err(|_| {
@@ -253,6 +270,17 @@ impl PyRobot {
     fn paper() -> Self {
         Self {
             inner: AnyRobot::S2(Robot::paper()),
+        }
+    }
+
+    /// The tendon robot of Till, Aloi & Rucker's public dynamics example (IJRR 2019): one
+    /// 714.4 mm steel rod (E = 207 GPa, radius 0.675 mm, 34 g), its tendon 15.06 mm from the
+    /// axis at hole angle 0 (EA 9324 N), two more holes at 120 and 240 deg (let them out: his
+    /// robot has none), and his damping (bending_torsion_nmm2s 500, drag_kg_per_m2 1e-4).
+    #[staticmethod]
+    fn till_tendon_robot() -> Self {
+        Self {
+            inner: AnyRobot::S1(Robot::till_tendon_robot()),
         }
     }
 
@@ -352,6 +380,87 @@ impl PyRobot {
             .backbone
             .map(|b| pythonize::pythonize(py, &b).map_err(|e| value_error("backbone", e)))
             .transpose()
+    }
+
+    /// The damping of its motion (for `simulate`) as a dict, or None: what `damping=` took.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.inner
+            .description()
+            .damping
+            .map(|d| pythonize::pythonize(py, &d).map_err(|e| value_error("damping", e)))
+            .transpose()
+    }
+
+    /// The dynamics (the Cosserat rod with tendons in time, Till, Aloi & Rucker 2019):
+    /// `duration_s` (s, a whole number of steps) in implicit BDF-alpha steps of `dt_s` (s),
+    /// from the static equilibrium of the first commands and loads. Give exactly one of
+    /// `tensions_n` (N), `tendon_displacements_mm` (mm, positive = pulled in; each tendon
+    /// taut or slack) or `servo_angles_deg` (deg), each `(n_tendons,)` held, `(T,
+    /// n_tendons)` with T = duration_s / dt_s + 1 (one row per sample time t = i dt_s) or a
+    /// callable of t (s) returning `(n_tendons,)`. `loads`: the dict `statics` takes, each
+    /// `(3,)`, `(T, 3)` or a callable of t. The damping is the robot's (`damping=`).
+    /// `alpha` in [-0.3, 0] (0: BDF2), `steps_per_segment` arc-length steps (order 6).
+    /// `progress(done, total)` is called every 100 steps and Ctrl-C checked; the GIL is
+    /// released while stepping. Needs a backbone stiffness.
+    #[pyo3(signature = (duration_s, dt_s, tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, alpha = 0.0, steps_per_segment = 12, progress = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        duration_s: f64,
+        dt_s: f64,
+        tensions_n: Option<Bound<'py, PyAny>>,
+        tendon_displacements_mm: Option<Bound<'py, PyAny>>,
+        servo_angles_deg: Option<Bound<'py, PyAny>>,
+        loads: Option<Bound<'py, PyAny>>,
+        alpha: f64,
+        steps_per_segment: i64,
+        progress: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<crate::dynamics::PyDynamicsResult> {
+        let times = crate::dynamics::sample_times(duration_s, dt_s)?;
+        let steps_per_segment = crate::arrays::count_arg(
+            "steps_per_segment",
+            steps_per_segment,
+            1,
+            contikin::MAX_DYNAMICS_STEPS,
+        )?;
+        let options = contikin::DynamicsOptions {
+            dt_s,
+            alpha,
+            steps_per_segment,
+            ..contikin::DynamicsOptions::default()
+        };
+        options.validate().map_err(|e| value_error("simulate", e))?;
+        let loads = crate::dynamics::sampled_loads(py, loads.as_ref(), &times)?;
+        let (name, given) = match (tensions_n, tendon_displacements_mm, servo_angles_deg) {
+            (Some(t), None, None) => ("tensions_n", t),
+            (None, Some(d), None) => ("tendon_displacements_mm", d),
+            (None, None, Some(a)) => ("servo_angles_deg", a),
+            _ => {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "simulate() takes exactly one of tensions_n, tendon_displacements_mm and servo_angles_deg",
+                ));
+            }
+        };
+        dispatch!(&self.inner, r => {
+            let rows = crate::dynamics::sampled(py, name, &given, r.n_tendons(), &times)?;
+            let (kind, rows) = if name == "servo_angles_deg" {
+                let shortenings = rows
+                    .iter()
+                    .zip(&times)
+                    .map(|(row, t)| {
+                        r.tendon_displacements_from_servo_angles(row)
+                            .map(|d| d.to_vec())
+                            .map_err(|e| value_error(&format!("servo_angles_deg at t = {t} s"), e))
+                    })
+                    .collect::<PyResult<Vec<_>>>()?;
+                ("tendon_displacements_mm", shortenings)
+            } else {
+                (name, rows)
+            };
+            crate::dynamics::simulate(py, r, kind, rows, loads, times, options, progress.as_ref())
+        })
     }
 
     /// Load-aware statics (the Cosserat rod with tendons): give exactly one of `tensions_n`

@@ -3,7 +3,7 @@
 
 use core::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use crate::{BackboneDescription, Error};
+use crate::{BackboneDescription, Damping, Error};
 
 /// Most tendons one segment may have.
 pub const MAX_TENDONS_PER_SEGMENT: usize = 8;
@@ -474,6 +474,8 @@ pub struct Robot<const N: usize> {
     coupling: Coupling,
     /// The backbone of every segment without its own, for the statics.
     backbone: Option<BackboneDescription>,
+    /// The damping of its motion, for the dynamics (none when absent).
+    damping: Option<Damping>,
     n_tendons: usize,
     /// d·(cos ψ, sin ψ) per tendon, robot order (mm): derived from the segments once, since
     /// every tendon length change is this vector dotted with a bending vector.
@@ -513,6 +515,7 @@ impl<const N: usize> Robot<N> {
             convention,
             coupling,
             backbone: None,
+            damping: None,
             n_tendons,
             tendon_axes,
         })
@@ -654,6 +657,27 @@ impl<const N: usize> Robot<N> {
         self.backbone.as_ref()
     }
 
+    /// The same robot with `damping` for its dynamics (checked: [`Damping::validate`]).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Damping, Robot};
+    /// let robot = Robot::paper().with_damping(Damping { bending_torsion_nmm2s: 500.0, ..Default::default() })?;
+    /// assert_eq!(robot.damping().bending_torsion_nmm2s, 500.0);
+    /// assert_eq!(Robot::paper().damping(), Damping::default()); // none given: none
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn with_damping(mut self, damping: Damping) -> Result<Self, Error> {
+        damping.validate()?;
+        self.damping = Some(damping);
+        Ok(self)
+    }
+
+    /// The damping of its motion (zero when the robot gives none).
+    pub fn damping(&self) -> Damping {
+        self.damping.unwrap_or_default()
+    }
+
     /// The same robot with another tendon routing.
     pub fn with_coupling(mut self, coupling: Coupling) -> Self {
         self.coupling = coupling;
@@ -718,7 +742,7 @@ impl Robot<1> {
     /// stiffness of 9324 N (his 1e-4 /N compliance over the rod and his 51.8 mm from the base
     /// to the motor, carried on the rod's length: EA = 1e4 N · 714.4 / 766.2). A segment here
     /// has three tendons: the two more at 120° and 240° are his robot's absent ones (let them
-    /// out: slack). Its damping is [`Damping::TILL_TENDON_ROBOT`](crate::Damping::TILL_TENDON_ROBOT).
+    /// out: slack). Its damping: [`Damping::TILL_TENDON_ROBOT`].
     pub fn till_tendon_robot() -> Self {
         let third = 2.0 * PI / 3.0;
         let mut segment = Segment::new(
@@ -735,6 +759,7 @@ impl Robot<1> {
         }
         Self::new([segment], Convention::TorsionFree, Coupling::Uncoupled)
             .and_then(|r| r.with_backbone(BackboneDescription::round_rod(207e3, 0.3, 0.675)))
+            .and_then(|r| r.with_damping(Damping::TILL_TENDON_ROBOT))
             .expect("the Till robot is valid")
     }
 }
@@ -766,6 +791,8 @@ pub struct RobotDescription {
     pub coupling: Coupling,
     /// The backbone of every segment without its own (for the statics).
     pub backbone: Option<BackboneDescription>,
+    /// The damping of the robot's motion (for the dynamics; a file's `[damping]`).
+    pub damping: Option<Damping>,
 }
 
 impl RobotDescription {
@@ -849,6 +876,10 @@ impl<const N: usize> TryFrom<RobotDescription> for Robot<N> {
             Some(b) => robot.with_backbone(b)?,
             None => robot,
         };
+        let robot = match d.damping {
+            Some(damping) => robot.with_damping(damping)?,
+            None => robot,
+        };
         // A rated load is enforced through the statics: a robot file that gives one must give
         // what they need.
         if robot.has_tension_limits()
@@ -873,6 +904,7 @@ impl<const N: usize> From<Robot<N>> for RobotDescription {
             convention: r.convention,
             coupling: r.coupling,
             backbone: r.backbone,
+            damping: r.damping,
         }
     }
 }

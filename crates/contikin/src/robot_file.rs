@@ -21,7 +21,9 @@
 
 use crate::RobotDescription;
 use crate::robot::{Actuator, Convention, Coupling, PointMass, Segment, Tendon, at_most};
-use crate::{BackboneDescription, Error, MAX_POINT_MASSES, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT};
+use crate::{
+    BackboneDescription, Damping, Error, MAX_POINT_MASSES, MAX_SEGMENTS, MAX_TENDONS_PER_SEGMENT,
+};
 
 /// A robot file.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -38,6 +40,8 @@ pub(crate) struct RobotFile {
     actuator: Option<Actuator>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     backbone: Option<BackboneDescription>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    damping: Option<Damping>,
 }
 
 /// A segment in a file: [`Segment`]'s fields, with its tendons listed or as hole angles on
@@ -138,6 +142,7 @@ impl TryFrom<RobotFile> for RobotDescription {
             convention: file.convention,
             coupling: file.coupling,
             backbone: file.backbone,
+            damping: file.damping,
         })
     }
 }
@@ -194,6 +199,7 @@ impl From<RobotDescription> for RobotFile {
             coupling: d.coupling,
             actuator: robot_wide,
             backbone: d.backbone,
+            damping: d.damping,
         }
     }
 }

@@ -179,6 +179,25 @@ impl<const N: usize> Simulation<N, std::vec::Vec<Slot>> {
         let storage = std::vec![Slot::default(); Self::slots_needed(rod, &options)];
         Self::with_storage(rod, damping, options, command, loads, storage)
     }
+
+    /// [`new`](Self::new) for `robot`'s own rod ([`Rod::from_robot`]) and damping
+    /// ([`Robot::damping`]).
+    ///
+    /// [`Robot::damping`]: crate::Robot::damping
+    pub fn from_robot(
+        robot: &crate::Robot<N>,
+        options: DynamicsOptions,
+        command: &TendonCommand,
+        loads: &Loads,
+    ) -> Result<Self, Error> {
+        Self::new(
+            &Rod::from_robot(robot)?,
+            robot.damping(),
+            options,
+            command,
+            loads,
+        )
+    }
 }
 
 impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
