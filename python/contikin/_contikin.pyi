@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Damping, Loads, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "DynamicsResult", "line", "circle", "polyline", "assumed_paper_spring", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "DynamicsResult", "line", "circle", "polyline", "assumed_paper_spring", "assumed_paper_damping", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
@@ -566,6 +566,9 @@ def assumed_paper_spring() -> BackboneDescription:
     """The spring backbone assumed for the paper's robot, whose stiffness the paper does not
     give (EI = 5e4 N mm^2, GJ = 4e4 N mm^2, EA = 2e4 N, GA = 1e4 N): an assumption, not a
     measurement. A new dict on each call."""
+def assumed_paper_damping() -> Damping:
+    """The damping assumed for the paper's robot on its assumed spring (bending_torsion_nmm2s
+    740, drag_kg_per_m2 1e-4; the paper gives none): an assumption, for simulate."""
 
 def line(
     start_mm: ArrayLike | None = None,

@@ -16,16 +16,18 @@ from typing import Any, Literal, NoReturn, Sequence, cast
 
 import math
 import os
+import time
 
 import numpy as np
 
 import contikin
 from contikin import Robot, TrajectoryResult
-from contikin.schema import BackboneDescription, Segment
+from contikin.schema import BackboneDescription, Damping, Segment
 
 #: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
 #: bending and torsion in N mm^2, extension and shear in N.
 _ASSUMED_SPRING: BackboneDescription = contikin.assumed_paper_spring()
+_ASSUMED_DAMPING: Damping = contikin.assumed_paper_damping()
 
 #: Paths longer than this many points show a progress bar (when stderr is a terminal).
 _PROGRESS_FROM = 20_000
@@ -289,6 +291,33 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"  track the Fig. 8 line (100 points, 2 s): RMS error {open_rms:.1f} mm open loop, "
           f"{tracked_rms:.2f} mm closed loop ({open_rms / tracked_rms:.0f}x smaller; {tracked.status})")
 
+    # The robot in time (the paper's ref. [8]): the target's tendon commands, from the straight
+    # robot, in one coordinated move at the servos' speed, under its weight.
+    moving = rod_robot if rod_robot.damping is not None or own else Robot(
+        rod_robot.segments, rod_robot.convention, rod_robot.coupling,
+        backbone=rod_robot.backbone_description, damping=_ASSUMED_DAMPING)
+    pulleys = np.array([t["actuator"]["pulley_radius_mm"] for seg in moving.segments for t in seg["tendons"]])
+    speeds = np.array([t["actuator"].get("speed_deg_per_s", 60.0 / 0.17) for seg in moving.segments for t in seg["tendons"]])
+    turn_s = float(np.max(np.degrees(np.abs(commands) / pulleys) / speeds))
+    start_s = 0.05
+
+    def coordinated(t: float) -> np.ndarray:
+        return commands * float(np.clip((t - start_s) / turn_s, 0.0, 1.0))
+
+    moved = moving.simulate(1.0, 1e-3, tendon_displacements_mm=coordinated, loads=gravity, steps_per_segment=6)
+    if moved.all_converged:
+        final = moved.tip_mm[-1]
+        toward = (final - moved.tip_mm[0]) / max(float(np.linalg.norm(final - moved.tip_mm[0])), 1e-12)
+        overshoot = float(((moved.tip_mm - final) @ toward).max())
+        settle = _settling_time_s(moved.time_s, moved.tip_mm, start_s)
+        print(f"\nIn time (Cosserat dynamics, {'its own' if own else 'an assumed'} damping, 1 ms steps): the same commands in "
+              f"one {turn_s:.2f} s move at the servos' speed overshoot by {overshoot:.1f} mm, settle within 2 % "
+              f"{settle - start_s:.2f} s after the move starts, at {_fmt(final, 1)} mm "
+              f"({np.linalg.norm(final - weighed.tip_mm):.2g} mm from the statics' answer)")
+    else:
+        first = int(np.flatnonzero(~moved.converged)[0])
+        print(f"\nIn time: the simulation failed at t = {moved.time_s[first]:g} s ({moved.status[first]})")
+
     try:
         import matplotlib
 
@@ -327,6 +356,9 @@ def _demo(args: argparse.Namespace) -> int:
     figure = plot.control(tracked, open_fig8, model=robot)
     figure.savefig(out / "closed_loop.png", dpi=110)
     written.append(out / "closed_loop.png")
+    figure = plot.dynamics(moved, title=f"The target's commands in one {turn_s:.2f} s move at the servos' speed")
+    figure.savefig(out / "paper_dynamics.png", dpi=110)
+    written.append(out / "paper_dynamics.png")
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0
@@ -426,6 +458,159 @@ def _statics(args: argparse.Namespace) -> int:
         print(f"displacements  {_fmt(r.tendon_displacements_mm, 3)} mm (positive = pulled in)")
     if not r.converged:
         print(f"contikin: the statics did not converge ({r.status}, residual {r.residual_n:.3g} N)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _dynamic_robot(args: argparse.Namespace) -> tuple[Robot, str]:
+    """The robot to simulate and how it is described: the file's (its backbone and damping),
+    or the paper's on the assumed spring and damping (the paper gives neither)."""
+    if args.robot is not None:
+        robot = _robot_file(args.robot, "--robot")
+        if not _has_backbone(robot):
+            raise _Fail("--robot: the dynamics need a backbone stiffness: give the robot file a [backbone] "
+                        "(or each segment its own)")
+        if robot.damping is None:
+            print("contikin: warning: the robot file gives no [damping]: the motion is undamped but for the "
+                  "time scheme's numerical damping", file=sys.stderr)
+        return robot, f"robot file {args.robot}"
+    paper = Robot.paper()
+    robot = Robot(paper.segments, paper.convention, "pass-through", backbone=_ASSUMED_SPRING, damping=_ASSUMED_DAMPING)
+    return robot, (f"the paper's robot on an assumed spring (EI {_ASSUMED_SPRING['bending_stiffness_nmm2']:g} N mm^2) "
+                   f"and damping ({_ASSUMED_DAMPING['bending_torsion_nmm2s']:g} N mm^2 s; the paper gives neither)")
+
+
+def _settling_time_s(t: np.ndarray, tip: np.ndarray, after_s: float, share: float = 0.02) -> float:
+    """The time after which the tip stays within ``share`` of its whole move of its final place
+    (NaN when it never settles within the run)."""
+    moved = float(np.linalg.norm(tip[-1] - tip[0]))
+    off = np.linalg.norm(tip - tip[-1], axis=1) > max(share * moved, 1e-9)
+    off &= t >= after_s
+    if not off.any():
+        return after_s
+    last = int(np.flatnonzero(off)[-1])
+    return float(t[last + 1]) if last + 1 < len(t) else math.nan
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    robot, described = _dynamic_robot(args)
+    given = [(name, v) for name, v in (("tensions_n", args.tensions), ("tendon_displacements_mm", args.displacements),
+                                       ("servo_angles_deg", args.servo_angles)) if v is not None]
+    if len(given) != 1:
+        raise _Fail("give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg): "
+                    "the command the tendons step or ramp to")
+    name, values = given[0]
+    option = {"tensions_n": "--tensions", "tendon_displacements_mm": "--displacements",
+              "servo_angles_deg": "--servo-angles"}[name]
+    n = robot.n_tendons
+    if len(values) != n:
+        raise _Fail(f"{option}: expected {n} values (one per tendon), got {len(values)}")
+    if args.start is not None and len(args.start) != n:
+        raise _Fail(f"--from: expected {n} values (one per tendon), got {len(args.start)}")
+    if name == "servo_angles_deg":
+        start = np.array(args.start if args.start is not None else robot.servo_angles(np.zeros(robot.dof)), dtype=float)
+    else:
+        start = np.array(args.start if args.start is not None else np.zeros(n), dtype=float)
+    end = np.array(values, dtype=float)
+    if not 0.0 <= args.at < args.duration:
+        raise _Fail(f"--at: the change must start within the run, in [0, {args.duration:g}) s, got {args.at:g}")
+    csv_to_stdout = args.csv == "-"
+    csv_path = _check_writable_file(args.csv, "--csv") if args.csv and not csv_to_stdout else None
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
+    at, ramp = args.at, args.ramp
+
+    # Servos turn no faster than their speed (an MG996R 60 deg in 0.17 s): a step of servo
+    # angles is each servo's turn at its speed, as the robot would make it.
+    speeds = np.array([t["actuator"].get("speed_deg_per_s", 60.0 / 0.17)
+                       for seg in robot.segments for t in seg["tendons"]])
+
+    def command(t: float) -> np.ndarray:
+        share = 0.0 if t < at else 1.0 if ramp <= 0.0 or t >= at + ramp else (t - at) / ramp
+        change = (end - start) * share
+        if name == "servo_angles_deg":
+            change = np.clip(change, -speeds * max(t - at, 0.0), speeds * max(t - at, 0.0))
+        return start + change
+
+    loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
+    total = int(round(args.duration / args.dt))
+    shown = [0]
+
+    def progress(done: int, of: int) -> None:
+        if sys.stderr.isatty() and done - shown[0] >= max(of // 20, 1) or done == of and shown[0] > 0:
+            print(f"\rcontikin: simulating, {done} of {of} steps", end="\n" if done == of else "", file=sys.stderr)
+            shown[0] = done
+
+    wall = time.perf_counter()
+    try:
+        result = robot.simulate(args.duration, args.dt, loads=loads, alpha=args.alpha,
+                                steps_per_segment=args.steps_per_segment, progress=progress if total > 2000 else None,
+                                **{name: command})
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    wall = time.perf_counter() - wall
+    t, tip = result.time_s, result.tip_mm
+    failed = int((~result.converged).sum())
+    moved = tip[-1] - tip[0]
+    direction = moved / max(float(np.linalg.norm(moved)), 1e-12)
+    beyond = (tip - tip[-1]) @ direction
+    overshoot = float(beyond.max())
+    settled = _settling_time_s(t, tip, at) if np.isfinite(tip[-1]).all() else math.nan
+    summary = {
+        "robot": described, "duration_s": args.duration, "dt_s": args.dt, "steps": total, "command": name,
+        "from": start.tolist(), "to": end.tolist(), "at_s": at, "ramp_s": ramp,
+        "converged_steps": total + 1 - failed, "failed_steps": failed,
+        "tip_start_mm": tip[0].tolist(), "tip_final_mm": tip[-1].tolist(),
+        "overshoot_mm": overshoot, "peak_speed_mm_per_s": float(np.linalg.norm(result.tip_velocity_mm_per_s, axis=1).max()),
+        "settling_time_s": None if math.isnan(settled) else settled - at,
+        "final_tensions_n": result.tensions_n[-1].tolist(), "wall_time_s": wall,
+        "shooting_exponent": result.shooting_exponent,
+    }
+
+    def write_rows(f: Any) -> None:
+        w = csv.writer(f)
+        w.writerow(["t_s", "x_mm", "y_mm", "z_mm", "vx_mm_per_s", "vy_mm_per_s", "vz_mm_per_s", "status"]
+                   + [f"tension{i + 1}_n" for i in range(n)] + [f"displacement{i + 1}_mm" for i in range(n)])
+        for k in range(len(t)):
+            w.writerow([f"{t[k]:.6g}", *tip[k], *result.tip_velocity_mm_per_s[k], result.status[k],
+                        *result.tensions_n[k], *result.tendon_displacements_mm[k]])
+
+    if csv_path is not None:
+        def write_csv() -> None:
+            with open(csv_path, "w", newline="") as f:
+                write_rows(f)
+
+        _write_checked(csv_path, "--csv", write_csv)
+    elif csv_to_stdout:
+        write_rows(sys.stdout)
+    if plot_path is not None:
+        from contikin import plot
+
+        kind = "step" if ramp <= 0.0 else f"{ramp:g} s ramp"
+        figure = plot.dynamics(result, title=f"Tip after a {kind} of the {option[2:].replace('-', ' ')} at t = {at:g} s")
+        _write_checked(plot_path, "--plot", lambda: figure.savefig(plot_path, dpi=110))
+    out = sys.stderr if csv_to_stdout else sys.stdout
+    if args.json and not csv_to_stdout:
+        _print_json(summary)
+    else:
+        print(f"{described}", file=out)
+        kind = "a step" if ramp <= 0.0 else f"a {ramp:g} s ramp"
+        if name == "servo_angles_deg":
+            kind += " (each servo at most " + "/".join(f"{v:.0f}" for v in np.unique(speeds)) + " deg/s)"
+        print(f"{option[2:].replace('-', ' ')} from {_fmt(start, 3)} to {_fmt(end, 3)}, {kind} at t = {at:g} s; "
+              f"{args.duration:g} s in {total} steps of {args.dt * 1e3:g} ms", file=out)
+        print(f"steps converged  {total + 1 - failed} of {total + 1}", file=out)
+        print(f"tip              {_fmt(tip[0], 2)} -> {_fmt(tip[-1], 2)} mm (moved {np.linalg.norm(moved):.2f} mm)", file=out)
+        print(f"overshoot        {overshoot:.3f} mm past its final place, peak speed "
+              f"{summary['peak_speed_mm_per_s']:.1f} mm/s", file=out)
+        print("settles          " + (f"within 2 % of its move {settled - at:.3f} s after the change starts"
+                                      if not math.isnan(settled) else "not within the run (lengthen --duration)"), file=out)
+        print(f"final tensions   {_fmt(result.tensions_n[-1], 3)} N", file=out)
+        print(f"took             {wall:.2f} s ({args.duration / max(wall, 1e-9):.1f}x real time)", file=out)
+    if failed:
+        first = int(np.flatnonzero(~result.converged)[0])
+        print(f"contikin: {failed} of {total + 1} steps did not converge (first at t = {t[first]:g} s: "
+              f"{result.status[first]}); the shooting exponent is {result.shooting_exponent:.1f} "
+              "(past about 13 steps may fail: lengthen --dt)", file=sys.stderr)
         return 1
     return 0
 
@@ -867,6 +1052,37 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--robot", metavar="FILE",
                     help="robot description with a [backbone] (.toml or .json); default: the tdcr-modeling robot")
     st.set_defaults(run=_statics)
+
+    sm = sub.add_parser("simulate", help="the robot in time (Cosserat rod dynamics): a step or ramp of tendon "
+                        "tensions, displacements or servo angles, with tip loads and gravity")
+    sm.add_argument("--tensions", nargs="+", type=_finite_float, metavar="N", help="tensions to go to, one per tendon (N)")
+    sm.add_argument("--displacements", nargs="+", type=_finite_float, metavar="MM",
+                    help="shortenings to go to, one per tendon (mm, positive = pulled in)")
+    sm.add_argument("--servo-angles", nargs="+", type=_finite_float, metavar="DEG",
+                    help="servo angles to go to, one per tendon (deg); each servo turns at most at its speed")
+    sm.add_argument("--from", dest="start", nargs="+", type=_finite_float, metavar="VALUE",
+                    help="the command before the change, same kind (default: zero, or the servos' straight angles)")
+    sm.add_argument("--at", type=_finite_float, default=0.05, metavar="S", help="when the change starts (s, default 0.05)")
+    sm.add_argument("--ramp", type=_finite_float, default=0.0, metavar="S",
+                    help="how long the change takes (s; default 0: a step)")
+    sm.add_argument("--duration", type=_positive_float, default=1.0, metavar="S", help="simulated time (s, default 1)")
+    sm.add_argument("--dt", type=_positive_float, default=1e-3, metavar="S", help="time step (s, default 0.001)")
+    sm.add_argument("--alpha", type=_finite_float, default=0.0,
+                    help="BDF-alpha's alpha in [-0.3, 0] (default 0: BDF2, the most numerical damping)")
+    sm.add_argument("--steps-per-segment", type=_positive_int, default=12, metavar="K",
+                    help="arc-length integration steps per segment (order 6; default 12)")
+    sm.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"), help="force on the tip (N, base frame)")
+    sm.add_argument("--tip-moment", nargs=3, type=_finite_float, metavar=("MX", "MY", "MZ"),
+                    help="moment on the tip (N mm, base frame)")
+    sm.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
+                    help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+    sm.add_argument("--json", action="store_true", help="print a JSON summary (null for non-finite numbers)")
+    sm.add_argument("--csv", metavar="FILE", help="write every step (t, tip, velocity, status, tensions, displacements); - for stdout")
+    sm.add_argument("--plot", metavar="FILE", help="write a picture: the tip against time and the backbone (.png, .pdf, .svg, .jpg)")
+    sm.add_argument("--robot", metavar="FILE",
+                    help="robot description with a [backbone] and [damping] (.toml or .json); default: the paper's "
+                         "robot on an assumed spring and damping")
+    sm.set_defaults(run=_simulate)
 
     c = sub.add_parser("calibrate", help="fit the robot's parameters to measured tips (CSV) and write the calibrated robot")
     c.add_argument("data", metavar="DATA.csv",

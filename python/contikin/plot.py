@@ -1,5 +1,5 @@
 """Pictures of a robot, a trajectory and its servo angles (the paper's Figs. 6-8), the loaded
-shape, a calibration and a closed-loop run.
+shape, a calibration, a closed-loop run and a simulated motion.
 
 Needs matplotlib (``pip install contikin[plot]``). Every function draws into the axes it is
 given (or new ones) and returns them; coordinates are in mm, time in s, servo angles in deg.
@@ -14,14 +14,14 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import BatchResult, CalibrationResult, ControlRun, Robot, StaticsResult
+from contikin import BatchResult, CalibrationResult, ControlRun, DynamicsResult, Robot, StaticsResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "dynamics", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -385,3 +385,46 @@ def control(run: ControlRun, open_loop: ControlRun | None = None, figure: Figure
         ax3.set_title("path")
     fig.tight_layout()
     return fig
+
+
+def dynamics(result: DynamicsResult, figure: Figure | None = None, *, instants: int = 5,
+             title: str | None = None) -> Figure:
+    """A simulated motion (``Robot.simulate``) at a glance: the tip's x, y and z against time
+    (mm, s), its speed beneath, and the backbone at ``instants`` moments in 3-D (spread along
+    the tip's path, lighter for earlier ones). Steps that did not converge are marked."""
+    import matplotlib.pyplot as plt
+
+    fig = figure if figure is not None else plt.figure(figsize=(11, 4.8))
+    grid = fig.add_gridspec(2, 2, height_ratios=[2, 1], width_ratios=[1.3, 1])
+    ax = fig.add_subplot(grid[0, 0])
+    t, tip = result.time_s, result.tip_mm
+    for axis, colour in zip(range(3), ("tab:blue", "tab:orange", "tab:green")):
+        ax.plot(t, tip[:, axis], color=colour, lw=1.4, label="xyz"[axis])
+    failed = ~result.converged
+    if failed.any():
+        ax.plot(t[failed], tip[failed, 0], "x", color="tab:red", ms=5, label="step not converged")
+    ax.set_ylabel("tip (mm)")
+    ax.legend(fontsize="x-small", ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.02), frameon=False)
+    ax.tick_params(labelbottom=False)
+    default = f"Tip over {t[-1]:.3g} s in {len(t) - 1} steps of {1e3 * (t[1] - t[0]):.3g} ms" if len(t) > 1 else "Tip"
+    ax.set_title(title or default, fontsize="medium")
+    speed_ax = fig.add_subplot(grid[1, 0], sharex=ax)
+    speed_ax.plot(t, np.linalg.norm(result.tip_velocity_mm_per_s, axis=1), color="k", lw=1)
+    speed_ax.set_xlabel("time (s)")
+    speed_ax.set_ylabel("tip speed (mm/s)")
+    ax3 = _axes3d(cast("Axes3D", fig.add_subplot(grid[:, 1], projection="3d")))
+    # The instants spread along the tip's path, not the clock: where it moves, not where it rests.
+    travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tip, axis=0), axis=1))])
+    travelled = np.nan_to_num(travelled, nan=float(np.nanmax(travelled, initial=0.0)))
+    marks = np.linspace(0.0, travelled[-1], max(2, instants))
+    picks = np.unique(np.minimum(np.searchsorted(travelled, marks), len(t) - 1))
+    for n, k in enumerate(picks):
+        shade = 0.25 + 0.75 * n / max(1, len(picks) - 1)
+        ax3.plot(*result.backbone_mm[k].T, color=(0.12, 0.47, 0.71, shade), lw=2, label=f"t = {t[k]:.3g} s")
+    ax3.plot(*tip.T, color="tab:red", lw=0.8, label="tip path")
+    _equal_aspect(ax3, result.backbone_mm[picks].reshape(-1, 3))
+    ax3.legend(fontsize="x-small", loc="upper left")
+    ax3.set_title("backbone", fontsize="medium")
+    fig.tight_layout()
+    return fig
+

@@ -18,7 +18,7 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     assert "converged" in r.stdout and "Fig. 8 line" in r.stdout
     pngs = sorted(p.name for p in (tmp_path / "pics").glob("*.png"))
     assert pngs == ["calibration.png", "circle_trajectory.png", "closed_loop.png", "line_servo_angles.png",
-                    "line_trajectory.png", "paper_statics.png", "paper_target.png"]
+                    "line_trajectory.png", "paper_dynamics.png", "paper_statics.png", "paper_target.png"]
     assert "under its own weight" in r.stdout and "mm from the target" in r.stdout
     # The calibration recovers the simulated pulley radius and finds both bad readings.
     line = next(l for l in r.stdout.splitlines() if l.strip().startswith("pulley radius"))
@@ -30,6 +30,9 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     assert "reached within" in reach
     fig8 = next(l for l in r.stdout.splitlines() if l.strip().startswith("track the Fig. 8 line"))
     assert int(fig8.split("(")[-1].split("x")[0]) >= 5, fig8
+    # In time, the same commands come to rest where the statics put the robot.
+    moving = next(l for l in r.stdout.splitlines() if l.startswith("In time (Cosserat dynamics"))
+    assert float(moving.split("(")[-1].split(" mm from the statics")[0]) < 0.01, moving
     for p in (tmp_path / "pics").glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
@@ -178,6 +181,62 @@ def test_statics_command_refuses_an_unstable_column_with_exit_1():
     ],
 )
 def test_bad_statics_input_is_one_line(args, needle):
+    r = run(*args)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert needle in r.stderr, r.stderr
+
+
+def test_simulate_a_servo_step_matches_the_python_api_and_writes_its_csv_and_picture(tmp_path):
+    import contikin
+    import numpy as np
+
+    r = run("simulate", "--servo-angles", "120", "75", "75", "90", "90", "90", "--duration", "0.4",
+            "--gravity", "0", "0", "-9.81", "--json", "--csv", str(tmp_path / "step.csv"), "--plot", str(tmp_path / "step.png"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["failed_steps"] == 0 and out["converged_steps"] == 401
+    # The same run from Python: the servos turn at their speed from t = 0.05 s.
+    paper = contikin.Robot.paper()
+    robot = contikin.Robot(paper.segments, paper.convention, "pass-through", backbone=contikin.assumed_paper_spring(),
+                           damping=contikin.assumed_paper_damping())
+    change = np.array([30.0, -15.0, -15.0, 0.0, 0.0, 0.0])
+    speed = 60.0 / 0.17
+
+    def angles(t):
+        return 90.0 + np.clip(change, -speed * max(t - 0.05, 0.0), speed * max(t - 0.05, 0.0))
+
+    same = robot.simulate(0.4, 1e-3, servo_angles_deg=angles, loads={"gravity_mps2": [0.0, 0.0, -9.81]})
+    assert np.allclose(out["tip_final_mm"], same.tip_mm[-1], atol=1e-9)
+    # It moves past its final place and back (ringing), and settles within the run.
+    assert out["overshoot_mm"] > 1.0 and 0.0 < out["settling_time_s"] < 0.35
+    with open(tmp_path / "step.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 401 and rows[0]["t_s"] == "0" and float(rows[-1]["t_s"]) == 0.4
+    assert abs(float(rows[-1]["y_mm"]) - same.tip_mm[-1, 1]) < 1e-6
+    assert (tmp_path / "step.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_simulate_says_when_steps_fail_and_exits_1():
+    # A 5 mm step of inextensible tendons in one millisecond: an impulse the steps cannot follow.
+    r = run("simulate", "--displacements", "5", "-2", "-2", "0", "0", "0", "--duration", "0.1")
+    assert r.returncode == 1
+    assert "steps did not converge (first at t = 0.051 s" in r.stderr and "lengthen --dt" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("simulate",), "give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg)"),
+        (("simulate", "--tensions", "1", "2"), "--tensions: expected 6 values (one per tendon), got 2"),
+        (("simulate", "--tensions", "1", "0", "0", "0", "0", "0", "--from", "1"), "--from: expected 6 values"),
+        (("simulate", "--tensions", "1", "0", "0", "0", "0", "0", "--dt", "0.3"), "whole number of steps"),
+        (("simulate", "--tensions", "1", "0", "0", "0", "0", "0", "--alpha", "-0.5"), "alpha must be finite and within [-0.3, 0]"),
+        (("simulate", "--tensions", "1", "0", "0", "0", "0", "0", "--at", "2"), "--at: the change must start within the run"),
+        (("simulate", "--tensions", "1", "0", "0", "0", "0", "0", "--dt", "x"), "--dt: expected"),
+    ],
+)
+def test_bad_simulate_input_is_one_line(args, needle):
     r = run(*args)
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr

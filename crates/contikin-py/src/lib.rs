@@ -42,6 +42,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paths::circle, m)?)?;
     m.add_function(wrap_pyfunction!(paths::polyline, m)?)?;
     m.add_function(wrap_pyfunction!(robot::assumed_paper_spring, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::assumed_paper_damping, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

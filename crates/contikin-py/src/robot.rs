@@ -937,3 +937,13 @@ pub fn assumed_paper_spring(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
     pythonize::pythonize(py, &contikin::BackboneDescription::ASSUMED_PAPER_SPRING)
         .map_err(|e| PyValueError::new_err(e.to_string()))
 }
+
+/// The damping assumed for the paper's robot on its assumed spring, which the paper does not
+/// give (bending_torsion_nmm2s = 740: Till's tendon robot's ratio of bending damping to
+/// stiffness on EI = 5e4 N mm^2; drag_kg_per_m2 = 1e-4, his): an assumption, not a
+/// measurement. A new dict on each call, for `Robot(..., damping=...)`.
+#[pyfunction]
+pub fn assumed_paper_damping(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    pythonize::pythonize(py, &contikin::Damping::ASSUMED_PAPER_SPRING)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}

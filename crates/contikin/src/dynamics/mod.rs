@@ -60,6 +60,18 @@ impl Damping {
         shear_extension_ns: 0.0,
         drag_kg_per_m2: 1e-4,
     };
+
+    /// Damping assumed for the paper's robot on its assumed spring
+    /// ([`BackboneDescription::ASSUMED_PAPER_SPRING`](crate::BackboneDescription::ASSUMED_PAPER_SPRING)),
+    /// which the paper does not give: Till's tendon robot's ratio of bending damping to bending
+    /// stiffness (5e-4 N·m²·s over EI = 0.0339 N·m², 0.0148 s) on EI = 5e4 N·mm², 740 N·mm²·s,
+    /// and his drag, 1e-4 kg/m². An assumption, not a measurement: what `contikin simulate` and
+    /// the demo put the paper's robot on.
+    pub const ASSUMED_PAPER_SPRING: Self = Self {
+        bending_torsion_nmm2s: 740.0,
+        shear_extension_ns: 0.0,
+        drag_kg_per_m2: 1e-4,
+    };
 }
 
 /// The largest damping coefficient accepted (any unit): beyond it the motion is frozen for
