@@ -412,7 +412,7 @@ class Robot:
         tensions_n: ArrayLike | Callable[[float], ArrayLike] | None = None,
         tendon_displacements_mm: ArrayLike | Callable[[float], ArrayLike] | None = None,
         servo_angles_deg: ArrayLike | Callable[[float], ArrayLike] | None = None,
-        loads: Mapping[str, ArrayLike | Callable[[float], ArrayLike]] | None = None,
+        loads: Loads | Mapping[str, ArrayLike | Callable[[float], ArrayLike]] | None = None,
         alpha: float = 0.0,
         steps_per_segment: int = 12,
         progress: Callable[[int, int], object] | None = None,
