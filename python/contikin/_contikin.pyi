@@ -677,7 +677,9 @@ class SimulatedRobot:
     of `true_robot` (it needs a backbone) under `loads` (none by default: give gravity to make
     it sag; the keywords gravity_mps2=, tip_force_n=, tip_moment_nmm= are deprecated), and a sensor with noise (sigma per coordinate, mm), latency (control periods),
     dropouts and an offset (mm); a reading arrives latency_cycles periods and latency_s seconds
-    after the tip was there. Its clock advances only by `wait`."""
+    after the tip was there. Its clock advances only by `wait`. With dynamics=True the true
+    robot moves (Robot.simulate's rod, its damping= ; steps of dt_s, a whole number of ms):
+    it lags, overshoots and rings after each command."""
 
     def __new__(
         cls,
@@ -693,6 +695,9 @@ class SimulatedRobot:
         acceleration_deg_per_s2: float | None = None,
         protocol: Literal["maestro", "ssc32"] = "maestro",
         seed: int = 0,
+        dynamics: bool = False,
+        dt_s: float = 0.001,
+        steps_per_segment: int = 6,
         *,
         gravity_mps2: ArrayLike | None = None,
         tip_force_n: ArrayLike | None = None,
@@ -818,6 +823,7 @@ class TipController:
         progress: Callable[[int, float | None, str], object] | None = None,
         confirm_readings: int = 3,
         sensor_noise_mm: float = 0.0,
+        rest_mm: float | None = None,
     ) -> ControlRun:
         """Open-loop start, then one correction per period until the tip is confirmed within
         tolerance_mm: "reached" needs confirm_readings readings of the tip after the servos
@@ -825,7 +831,9 @@ class TipController:
         sqrt(confirm_readings) (mm; with the sensor's noise given, about 95 % confidence). On a
         Board, `sensor` returns None, (time.monotonic() when the tip was there, [x, y, z]) or
         [x, y, z] (mm, taken as now); a reading older than sensor_timeout_s (default: the
-        latency plus 1.5 periods), or stamped in the future, stops the robot."""
+        latency plus 1.5 periods), or stamped in the future, stops the robot. On a robot that
+        rings after its servos stop, rest_mm (mm) makes each correction wait until
+        confirm_readings successive readings agree within it (up to settle_timeout_s)."""
     def track(
         self,
         robot: SimulatedRobot | Board,

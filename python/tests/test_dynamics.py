@@ -135,3 +135,42 @@ def test_damping_is_part_of_the_robot_file():
     assert contikin.Robot.paper().damping is None
     with pytest.raises(ValueError, match="unknown field"):
         contikin.Robot.from_toml(text.replace("drag_kg_per_m2", "drag"))
+
+
+def _moving_truth() -> contikin.Robot:
+    """The paper's robot on the assumed spring and damping, tendons that stretch (EA 1e4 N),
+    pulleys 4 % larger and servo zeros off: the closed loop's truth, now able to move."""
+    paper = contikin.Robot.paper()
+    built = paper.with_actuator_errors(1.04, [2.0, -3.0, 1.0, -1.5, 2.5, -1.0])
+    segments = built.segments
+    for s in segments:
+        for t in s["tendons"]:
+            t["stiffness_n"] = 1e4
+    return contikin.Robot(segments, paper.convention, paper.coupling, backbone=contikin.assumed_paper_spring(),
+                          damping=contikin.assumed_paper_damping())
+
+
+def test_the_moving_simulated_robot_rings_and_reach_waits_for_rest():
+    target = [100.0, -100.0, 230.0]
+    gravity = {"gravity_mps2": [0.0, 0.0, -9.81]}
+    still = contikin.SimulatedRobot(_moving_truth(), gravity, seed=1)
+    moving = contikin.SimulatedRobot(_moving_truth(), gravity, seed=1, dynamics=True)
+    assert "dynamics=True" in repr(moving)
+    angles = [120.0, 75.0, 75.0, 100.0, 90.0, 80.0]
+    for robot in (still, moving):
+        robot.command(angles)
+        robot.wait(0.02)
+    # 20 ms after the command the moving robot is still on its way; the still one is there.
+    assert np.linalg.norm(moving.true_tip_mm - still.true_tip_mm) > 10.0
+    for robot in (still, moving):
+        robot.wait(1.0)
+    assert np.linalg.norm(moving.true_tip_mm - still.true_tip_mm) < 1e-3
+    controller = contikin.TipController(contikin.Robot.paper(), jacobian="broyden")
+    plant = contikin.SimulatedRobot(_moving_truth(), gravity, seed=1, dynamics=True)
+    run = controller.reach(plant, target, tolerance_mm=0.3, rest_mm=0.3)
+    assert run.status == "reached"
+    assert np.linalg.norm(plant.true_tip_mm - target) < 0.5
+    with pytest.raises(ValueError, match="whole number of milliseconds"):
+        contikin.SimulatedRobot(_moving_truth(), gravity, dynamics=True, dt_s=1.5e-3)
+    with pytest.raises(ValueError, match="rest_mm"):
+        controller.reach(contikin.SimulatedRobot(_moving_truth(), gravity, dynamics=True), target, rest_mm=-1.0)

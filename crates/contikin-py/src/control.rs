@@ -85,7 +85,9 @@ fn vector(name: &str, a: Option<&RealArray<'_>>) -> PyResult<Vector3<f64>> {
 /// servos have deadband and backlash; the tip is where the load-aware statics of
 /// `true_robot` (which needs a backbone stiffness) puts it under the loads; a sensor reads it
 /// with noise (σ per coordinate, mm), a latency (control periods and/or seconds), dropouts
-/// and an offset.
+/// and an offset. With `dynamics=True` the true robot moves: its rod (inertia, the robot's
+/// `damping=`) in steps of `dt_s` (a whole number of ms) with `steps_per_segment` arc-length
+/// steps, the servos' ramps driving its tendons, so that it lags, overshoots and rings.
 /// Its clock advances only by `wait`.
 #[pyclass(name = "SimulatedRobot", module = "contikin", frozen)]
 pub struct PySimulatedRobot {
@@ -96,7 +98,7 @@ pub struct PySimulatedRobot {
 #[pymethods]
 impl PySimulatedRobot {
     #[new]
-    #[pyo3(signature = (true_robot, loads = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0, *, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None))]
+    #[pyo3(signature = (true_robot, loads = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0, dynamics = false, dt_s = 0.001, steps_per_segment = 6, *, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -112,6 +114,9 @@ impl PySimulatedRobot {
         acceleration_deg_per_s2: Option<f64>,
         protocol: &str,
         seed: u64,
+        dynamics: bool,
+        dt_s: f64,
+        steps_per_segment: i64,
         gravity_mps2: Option<RealArray<'_>>,
         tip_force_n: Option<RealArray<'_>>,
         tip_moment_nmm: Option<RealArray<'_>>,
@@ -147,6 +152,20 @@ impl PySimulatedRobot {
             deadband_deg,
             backlash_deg,
             seed,
+            dynamics: if dynamics {
+                Some(contikin::DynamicsOptions {
+                    dt_s,
+                    steps_per_segment: count_arg(
+                        "steps_per_segment",
+                        steps_per_segment,
+                        1,
+                        contikin::MAX_DYNAMICS_STEPS,
+                    )?,
+                    ..contikin::DynamicsOptions::default()
+                })
+            } else {
+                None
+            },
         };
         let inner: AnySim = map_segments!(&true_robot.inner, r => {
             SimulatedRobot::new(r.clone(), options).map_err(plant_error)?
@@ -154,7 +173,8 @@ impl PySimulatedRobot {
         Ok(Self {
             inner: Mutex::new(inner),
             description: format!(
-                "SimulatedRobot(protocol={protocol:?}, sensor_noise_mm={sensor_noise_mm}, latency_cycles={latency_cycles}, seed={seed})"
+                "SimulatedRobot(protocol={protocol:?}, sensor_noise_mm={sensor_noise_mm}, latency_cycles={latency_cycles}, seed={seed}, dynamics={})",
+                if dynamics { "True" } else { "False" }
             ),
         })
     }
@@ -435,6 +455,7 @@ fn run_options(
         sensor_timeout_s,
         settle_timeout_s,
         feedback,
+        rest_mm: None,
     })
 }
 
@@ -632,7 +653,10 @@ impl PyTipController {
     /// the measured error is within `tolerance_mm` (converged), `cycles` corrections are
     /// used, or a safe stop (sensor dropout or timeout, a growing error, a servo limit, a
     /// target outside the model's workspace: nothing more is sent). Returns a ControlRun.
-    #[pyo3(signature = (robot, target_mm, cycles = 30, tolerance_mm = 0.5, start_deg = None, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None, confirm_readings = 3, sensor_noise_mm = 0.0))]
+    /// On a robot that rings after its servos stop (`SimulatedRobot(..., dynamics=True)`),
+    /// `rest_mm` (mm) makes each correction wait until `confirm_readings` successive readings
+    /// agree within it (up to `settle_timeout_s`), so that it corrects the tip at rest.
+    #[pyo3(signature = (robot, target_mm, cycles = 30, tolerance_mm = 0.5, start_deg = None, sensor = None, feedback = true, sensor_timeout_s = None, settle_timeout_s = 2.0, progress = None, confirm_readings = 3, sensor_noise_mm = 0.0, rest_mm = None))]
     #[allow(clippy::too_many_arguments)]
     fn reach<'py>(
         &self,
@@ -649,18 +673,22 @@ impl PyTipController {
         progress: Option<Bound<'py, PyAny>>,
         confirm_readings: i64,
         sensor_noise_mm: f64,
+        rest_mm: Option<f64>,
     ) -> PyResult<PyControlRun> {
         let target = point("target_mm", &target_mm)?;
-        let options = run_options(
-            cycles,
-            tolerance_mm,
-            confirm_readings,
-            sensor_noise_mm,
-            RunOptions::default().track_tolerance_mm,
-            feedback,
-            sensor_timeout_s,
-            settle_timeout_s,
-        )?;
+        let options = RunOptions {
+            rest_mm,
+            ..run_options(
+                cycles,
+                tolerance_mm,
+                confirm_readings,
+                sensor_noise_mm,
+                RunOptions::default().track_tolerance_mm,
+                feedback,
+                sensor_timeout_s,
+                settle_timeout_s,
+            )?
+        };
         let start: Option<Vec<f64>> = start_deg.map(|a| a.as_array().iter().copied().collect());
         self.drive(py, robot, sensor, progress, |c, r, on_cycle| {
             dispatch!(c, c => c.reach(r, &target, start.as_deref(), &options, on_cycle))

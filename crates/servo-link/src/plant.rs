@@ -12,7 +12,10 @@
 use std::collections::VecDeque;
 
 use contikin::nalgebra::Vector3;
-use contikin::{ControlledRobot, G, Loads, Robot, Rod, StaticsOptions, StaticsResult, TipReading};
+use contikin::{
+    ControlledRobot, DynamicsOptions, G, Loads, Robot, Rod, Simulation, Slot, StaticsOptions,
+    StaticsResult, TendonCommand, TipReading,
+};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -112,6 +115,10 @@ pub struct PlantOptions {
     pub backlash_deg: f64,
     /// Seed of the sensor's noise and dropouts.
     pub seed: u64,
+    /// The true robot in time ([`Simulation`]: its inertia and the robot's
+    /// [`damping`](Robot::damping)), stepped every `dt_s` (a whole number of milliseconds) with
+    /// the servos' horns driving the tendons; None: it settles at once on its statics.
+    pub dynamics: Option<DynamicsOptions>,
 }
 
 impl Default for PlantOptions {
@@ -127,6 +134,7 @@ impl Default for PlantOptions {
             deadband_deg: 0.0,
             backlash_deg: 0.0,
             seed: 0,
+            dynamics: None,
         }
     }
 }
@@ -147,6 +155,18 @@ pub enum PlantError {
         name: &'static str,
         /// What is wrong with it.
         message: String,
+    },
+    /// A time step of the true robot's dynamics did not converge.
+    #[error(
+        "simulated robot: the dynamics' step at t = {time_s} s did not converge at the servo angles {angles_deg:?} ({status})"
+    )]
+    Dynamics {
+        /// The plant's time (s).
+        time_s: f64,
+        /// The horn angles (deg).
+        angles_deg: Vec<f64>,
+        /// How the step's solve ended.
+        status: &'static str,
     },
     /// The statics of the true robot did not converge at the servos' angles.
     #[error(
@@ -170,6 +190,8 @@ pub struct SimulatedRobot<const N: usize> {
     shaft_deg: Vec<f64>,
     horn_deg: Vec<f64>,
     statics: Option<StaticsResult>,
+    /// The true robot in time, when it moves ([`PlantOptions::dynamics`]).
+    motion: Option<Simulation<N, Vec<Slot>>>,
     tip_mm: Vector3<f64>,
     clock_s: f64,
     /// Milliseconds of board time owed (the clock runs in f64 seconds, the board in ms).
@@ -259,6 +281,7 @@ impl<const N: usize> SimulatedRobot<N> {
             shaft_deg: Vec::new(),
             horn_deg: Vec::new(),
             statics: None,
+            motion: None,
             tip_mm: Vector3::zeros(),
             clock_s: 0.0,
             owed_ms: 0.0,
@@ -269,7 +292,53 @@ impl<const N: usize> SimulatedRobot<N> {
         robot.shaft_deg = robot.pulse_angles_deg();
         robot.horn_deg = robot.shaft_deg.clone();
         robot.settle()?;
+        if let Some(dynamics) = options.dynamics {
+            let step_ms = dynamics.dt_s * 1e3;
+            if !(step_ms >= 1.0 && (step_ms - step_ms.round()).abs() < 1e-9 && step_ms <= 100.0) {
+                return bad(
+                    "dt_s",
+                    format!(
+                        "(dynamics) must be a whole number of milliseconds from 1 to 100 (the board's clock), got {} s",
+                        G(dynamics.dt_s)
+                    ),
+                );
+            }
+            let start = TendonCommand::DisplacementsMm(robot.horn_displacements_mm()?);
+            let sim = Simulation::from_robot(&robot.truth, dynamics, &start, &robot.options.loads)?;
+            robot.tip_mm = sim.state().tip_mm;
+            robot.motion = Some(sim);
+        }
         Ok(robot)
+    }
+
+    /// The tendons' shortenings (mm) at the horns' angles, clamped to the servos' mechanical
+    /// ranges.
+    fn horn_displacements_mm(&self) -> Result<contikin::TendonValues, PlantError> {
+        let horn: Vec<f64> = self
+            .truth
+            .tendons()
+            .zip(&self.horn_deg)
+            .map(|(t, &a)| a.clamp(t.actuator.min_deg, t.actuator.max_deg))
+            .collect();
+        Ok(self.truth.tendon_displacements_from_servo_angles(&horn)?)
+    }
+
+    /// One time step of the true robot's dynamics to the horns' angles now.
+    fn step_motion(&mut self) -> Result<(), PlantError> {
+        let d = TendonCommand::DisplacementsMm(self.horn_displacements_mm()?);
+        let loads = self.options.loads;
+        if let Some(sim) = self.motion.as_mut() {
+            let s = sim.step(&d, &loads)?;
+            if !s.converged() {
+                return Err(PlantError::Dynamics {
+                    time_s: s.time_s,
+                    angles_deg: self.horn_deg.clone(),
+                    status: s.status.as_str(),
+                });
+            }
+            self.tip_mm = s.tip_mm;
+        }
+        Ok(())
     }
 
     /// The angles (deg) the board's pulses stand for now, through the channel map.
@@ -392,7 +461,8 @@ impl<const N: usize> ControlledRobot for SimulatedRobot<N> {
     }
 
     /// Advances the board in steps of at most 10 ms (its speed unit's period), moves the
-    /// servos, solves the statics and takes the sensor's reading of the new tip.
+    /// servos, solves the statics and takes the sensor's reading of the new tip; with
+    /// [`PlantOptions::dynamics`], in the dynamics' steps, the rod following each.
     fn wait(&mut self, period_s: f64) -> Result<(), PlantError> {
         if !(period_s.is_finite() && period_s > 0.0 && period_s <= 60.0) {
             return Err(PlantError::Setting {
@@ -404,14 +474,26 @@ impl<const N: usize> ControlledRobot for SimulatedRobot<N> {
             });
         }
         self.owed_ms += period_s * 1e3;
-        while self.owed_ms >= 1.0 {
-            let ms = self.owed_ms.min(10.0).floor();
+        // Moving, the board ticks in the dynamics' steps and the rod follows each; else in
+        // steps of at most 10 ms, the rod settling once at the end.
+        let step_ms = self
+            .options
+            .dynamics
+            .map_or(10.0, |d| (d.dt_s * 1e3).round());
+        let smallest_ms = if self.motion.is_some() { step_ms } else { 1.0 };
+        while self.owed_ms >= smallest_ms - 1e-9 {
+            let ms = self.owed_ms.min(step_ms).floor();
             self.board.link_mut().board.tick(ms as u32);
             self.owed_ms -= ms;
             self.move_servos();
+            if self.motion.is_some() {
+                self.step_motion()?;
+            }
         }
         self.clock_s += period_s;
-        self.settle()?;
+        if self.motion.is_none() {
+            self.settle()?;
+        }
         let reading = self.read_sensor();
         self.readings.push_back((self.clock_s, reading));
         Ok(())

@@ -75,6 +75,13 @@ pub struct RunOptions {
     /// False: play the start (reach) or the planned commands (track) without feedback, to see
     /// what open loop does. Default true.
     pub feedback: bool,
+    /// Reach, on a robot that goes on moving after its servos stop (it overshoots and rings):
+    /// after the start command and after each correction, wait (a period at a time, up to
+    /// `settle_timeout_s`, the periods not logged) until `confirm_readings` successive
+    /// readings differ by at most this (mm): each correction then sees the tip at rest, as on
+    /// a robot that settles at once. Above the sensor's noise (successive readings of a
+    /// still tip differ by about 2.5·σ). None (default): the servos' arrival is the robot's.
+    pub rest_mm: Option<f64>,
 }
 
 impl Default for RunOptions {
@@ -88,6 +95,7 @@ impl Default for RunOptions {
             sensor_timeout_s: None,
             settle_timeout_s: 2.0,
             feedback: true,
+            rest_mm: None,
         }
     }
 }
@@ -343,6 +351,9 @@ struct Loop<'a, R: ControlledRobot, F: FnMut(&Cycle) -> bool> {
     /// The command in force (deg), and when the servos are due at it on the robot's clock
     /// (s): a reading of the tip before then is of the move, not of the command.
     sent: Option<(Vec<f64>, f64)>,
+    /// Waiting for rest after a command ([`RunOptions::rest_mm`]): the largest change between
+    /// successive readings (mm), how many readings, for at most how long (s).
+    rest: Option<(f64, usize, f64)>,
 }
 
 impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
@@ -356,6 +367,7 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
         while self.robot.moving()? && self.robot.now_s() < until {
             self.robot.wait(self.period_s)?;
         }
+        self.rest()?;
         // Arrived (or as settled as the timeout lets it be): readings from now on count.
         let now = self.robot.now_s();
         if let Some(sent) = self.sent.as_mut() {
@@ -365,6 +377,37 @@ impl<R: ControlledRobot, F: FnMut(&Cycle) -> bool> Loop<'_, R, F> {
             self.robot.wait(self.period_s)?;
         }
         Ok(())
+    }
+
+    /// With [`RunOptions::rest_mm`], waits a period at a time until successive readings agree
+    /// within it (or the settle timeout passes), then one period more; the tip is at the
+    /// command in force from then.
+    fn rest(&mut self) -> Result<(), R::Error> {
+        let Some((rest_mm, needed, timeout_s)) = self.rest else {
+            return Ok(());
+        };
+        let until = self.robot.now_s() + timeout_s;
+        let (mut last, mut agreeing) = (None::<Vector3<f64>>, 1);
+        while agreeing < needed && self.robot.now_s() < until {
+            self.robot.wait(self.period_s)?;
+            let Some(reading) = self.robot.measure()? else {
+                continue;
+            };
+            if !reading.tip_mm.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            agreeing = match last {
+                Some(before) if (reading.tip_mm - before).norm() <= rest_mm => agreeing + 1,
+                _ => 1,
+            };
+            last = Some(reading.tip_mm);
+        }
+        let now = self.robot.now_s();
+        if let Some(sent) = self.sent.as_mut() {
+            sent.1 = sent.1.max(now);
+        }
+        // One period more: the reading the loop takes next is of the tip at rest.
+        self.robot.wait(self.period_s)
     }
 
     /// Sends a command and notes when the servos are due at it: the largest change over its
@@ -474,6 +517,7 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             ),
             ("sensor_noise_mm", options.sensor_noise_mm, 0.0, 1e3),
             ("track_tolerance_mm", options.track_tolerance_mm, 0.0, 1e6),
+            ("rest_mm", options.rest_mm.unwrap_or(1.0), 1e-9, 1e3),
         ])?;
         // A tolerance the noise margin eats up could never be confirmed.
         let margin = noise_margin_mm(options);
@@ -500,6 +544,9 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
             progress,
             speeds_deg_per_s,
             sent: None,
+            rest: options
+                .rest_mm
+                .map(|r| (r, options.confirm_readings, options.settle_timeout_s)),
         })
     }
 
@@ -598,7 +645,12 @@ impl<const N: usize, M: TipModel<N>> TipController<N, M> {
                     *angles = next;
                     corrections += 1;
                     waits = 0;
-                    l.robot.wait(l.period_s).map_err(Failure::robot)?;
+                    if point.is_none() && l.rest.is_some() {
+                        // Reach (and track's approach to its first point): at rest first.
+                        l.rest().map_err(Failure::robot)?;
+                    } else {
+                        l.robot.wait(l.period_s).map_err(Failure::robot)?;
+                    }
                 }
             }
         }

@@ -25,6 +25,11 @@ use crate::{
 /// its tension per millimetre where negative.
 const D: usize = 6 + MAX_TENDONS;
 
+/// The continuation of a failed time step ([`Simulation::step`]) gives up when its share of
+/// the change falls below this: a take-up of a nearly slack tendon on the paper's robot under
+/// the moving-plant reach needed shares below 1/64 (`crates/servo-link/tests/moving_plant.rs`).
+const SMALLEST_SHARE: f64 = 1.0 / 1024.0;
+
 /// Runge–Kutta stages per arc-length step (each a point with a history).
 const STAGES: usize = 7;
 
@@ -428,7 +433,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
 
     /// This time step solved by continuation from the last step's commands and loads to
     /// `command` and `loads`, each stage started from the last (shares growing by half after a
-    /// success, halved after a failure, down to 1/64): the answer, if one was found, and the
+    /// success, halved after a failure, down to [`SMALLEST_SHARE`]): the answer, if one was found, and the
     /// iterations spent.
     #[allow(clippy::type_complexity)]
     fn continued(
@@ -442,7 +447,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
         };
         let (mut done, mut increment, mut spent) = (0.0_f64, 0.25_f64, 0);
         let mut at = (self.x, None);
-        while increment >= 1.0 / 64.0 {
+        while increment >= SMALLEST_SHARE {
             let share = (done + increment).min(1.0);
             let staged_command = match (&from_command, command) {
                 (TendonCommand::TensionsN(a), TendonCommand::TensionsN(b)) => {
