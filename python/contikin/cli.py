@@ -106,6 +106,19 @@ def _write_checked(path: Path, option: str, write: Any) -> None:
         raise _Fail(f"{option} {path}: cannot write: {e.strerror or e}") from None
 
 
+def _write_csv(path: Path | None, to_stdout: bool, write_rows: Any) -> None:
+    """The rows ``write_rows(file)`` writes, to ``path`` (``--csv FILE``: never left partial)
+    or to stdout (``--csv -``)."""
+    if path is not None:
+        def write_csv() -> None:
+            with open(path, "w", newline="") as f:
+                write_rows(f)
+
+        _write_checked(path, "--csv", write_csv)
+    elif to_stdout:
+        write_rows(sys.stdout)
+
+
 def _robot(args: argparse.Namespace) -> Robot:
     if args.robot is None:
         return Robot.paper()
@@ -574,15 +587,11 @@ def _simulate(args: argparse.Namespace) -> int:
             w.writerow([f"{t[k]:.6g}", *tip[k], *result.tip_velocity_mm_per_s[k], result.status[k],
                         *result.tensions_n[k], *result.tendon_displacements_mm[k]])
 
-    if csv_path is not None:
-        def write_csv() -> None:
-            with open(csv_path, "w", newline="") as f:
-                write_rows(f)
-
-        _write_checked(csv_path, "--csv", write_csv)
-    elif csv_to_stdout:
-        write_rows(sys.stdout)
+    _write_csv(csv_path, csv_to_stdout, write_rows)
     if plot_path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
         from contikin import plot
 
         kind = "step" if ramp <= 0.0 else f"{ramp:g} s ramp"
@@ -644,14 +653,7 @@ def _trajectory(args: argparse.Namespace) -> int:
             w.writerow([f"{k * args.dt:.6g}", *points[k], cols["status"][k], cols["residual"][k],
                         *cols["q"][k], *cols["servo_angles"][k]])
 
-    if csv_path is not None:
-        def write_csv() -> None:
-            with open(csv_path, "w", newline="") as f:
-                write_rows(f)
-
-        _write_checked(csv_path, "--csv", write_csv)
-    elif csv_to_stdout:
-        write_rows(sys.stdout)  # the summary below goes to stderr, so stdout stays CSV
+    _write_csv(csv_path, csv_to_stdout, write_rows)  # with "-" the summary goes to stderr
     if plot_path is not None:
         import matplotlib
 

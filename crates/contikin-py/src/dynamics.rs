@@ -115,17 +115,7 @@ pub fn sampled_loads(
         PyTypeError::new_err(format!("loads: expected a dict of {}", NAMES.join(", ")))
     })?;
     for (key, value) in dict.iter() {
-        let key: String = key
-            .extract()
-            .map_err(|_| value_error("loads", "keys must be strings"))?;
-        let Some(slot) = NAMES.iter().position(|n| *n == key) else {
-            let expected = NAMES.map(|n| format!("`{n}`")).join(", ");
-            let message = format!("unknown field `{key}`, expected one of {expected}");
-            return Err(value_error(
-                "loads",
-                servo_link::text::did_you_mean(&message),
-            ));
-        };
+        let (slot, key) = crate::loads::load_slot(&key)?;
         let rows = sampled(py, &format!("loads[{key:?}]"), &value, 3, times)?;
         for (l, r) in out.iter_mut().zip(rows) {
             let v = Vector3::new(r[0], r[1], r[2]);

@@ -13,6 +13,25 @@ use crate::arrays::{RealArray, value_error};
 /// The loads' names, in the order of [`LoadsArg`]'s arrays.
 pub const NAMES: [&str; 3] = ["tip_force_n", "tip_moment_nmm", "gravity_mps2"];
 
+/// A `loads=` dict's key: its place in [`NAMES`] and the name; a key that names no load is a
+/// `ValueError` with the nearest name.
+pub fn load_slot(key: &Bound<'_, PyAny>) -> PyResult<(usize, String)> {
+    let key: String = key
+        .extract()
+        .map_err(|_| value_error("loads", "keys must be strings"))?;
+    match NAMES.iter().position(|n| *n == key) {
+        Some(slot) => Ok((slot, key)),
+        None => {
+            let expected = NAMES.map(|n| format!("`{n}`")).join(", ");
+            let message = format!("unknown field `{key}`, expected one of {expected}");
+            Err(value_error(
+                "loads",
+                servo_link::text::did_you_mean(&message),
+            ))
+        }
+    }
+}
+
 /// The loads as given, not yet shaped to the rows.
 #[derive(Default)]
 pub struct LoadsArg<'py> {
@@ -41,17 +60,7 @@ impl<'py> LoadsArg<'py> {
                 ))
             })?;
             for (key, value) in dict.iter() {
-                let key: String = key
-                    .extract()
-                    .map_err(|_| value_error("loads", "keys must be strings"))?;
-                let Some(slot) = NAMES.iter().position(|n| *n == key) else {
-                    let expected = NAMES.map(|n| format!("`{n}`")).join(", ");
-                    let message = format!("unknown field `{key}`, expected one of {expected}");
-                    return Err(value_error(
-                        "loads",
-                        servo_link::text::did_you_mean(&message),
-                    ));
-                };
+                let (slot, key) = load_slot(&key)?;
                 let array: RealArray<'py> = value.extract().map_err(|e: PyErr| {
                     value_error(&format!("loads[{key:?}]"), e.value(py).to_string())
                 })?;

@@ -314,13 +314,18 @@ impl<const N: usize> SimulatedRobot<N> {
     /// The tendons' shortenings (mm) at the horns' angles, clamped to the servos' mechanical
     /// ranges.
     fn horn_displacements_mm(&self) -> Result<contikin::TendonValues, PlantError> {
-        let horn: Vec<f64> = self
+        Ok(self
             .truth
+            .tendon_displacements_from_servo_angles(&self.clamped_horn_deg())?)
+    }
+
+    /// The horns' angles (deg) clamped to the servos' mechanical ranges.
+    fn clamped_horn_deg(&self) -> Vec<f64> {
+        self.truth
             .tendons()
             .zip(&self.horn_deg)
             .map(|(t, &a)| a.clamp(t.actuator.min_deg, t.actuator.max_deg))
-            .collect();
-        Ok(self.truth.tendon_displacements_from_servo_angles(&horn)?)
+            .collect()
     }
 
     /// One time step of the true robot's dynamics to the horns' angles now.
@@ -353,12 +358,7 @@ impl<const N: usize> SimulatedRobot<N> {
     /// The true robot's statics at the horns' angles (clamped to its servos' mechanical
     /// ranges), warm-started from the last answer.
     fn settle(&mut self) -> Result<(), PlantError> {
-        let horn: Vec<f64> = self
-            .truth
-            .tendons()
-            .zip(&self.horn_deg)
-            .map(|(t, &a)| a.clamp(t.actuator.min_deg, t.actuator.max_deg))
-            .collect();
+        let horn = self.clamped_horn_deg();
         let d = self.truth.tendon_displacements_from_servo_angles(&horn)?;
         let r = self.rod.solve_displacements(
             &d,
