@@ -414,3 +414,65 @@ fn bad_input_is_refused_with_its_name() {
     .unwrap_err();
     assert!(e.to_string().contains("storage"), "{e}");
 }
+
+/// A command at the edge of what a time step can follow (an inextensible tendon pulled 5 mm in
+/// one millisecond: a tension of hundreds of newtons for one step), from a fresh start and
+/// after 50 steps at rest: a step that says converged is a right answer (finite, no tension
+/// negative, every taut tendon exactly at its command, every slack one shorter), and a step
+/// that is not says so. (Measured: from rest after 50 steps the first pulled step fails, from a
+/// fresh start it converges; `contikin simulate` reports the failure.)
+#[test]
+fn a_converged_step_is_right_even_for_an_impulsive_command() {
+    let robot = Robot::paper()
+        .with_coupling(Coupling::PassThrough)
+        .with_backbone(contikin::BackboneDescription::ASSUMED_PAPER_SPRING)
+        .unwrap();
+    let rod = Rod::from_robot(&robot).unwrap();
+    let rest = displacements(&[0.0; 6]);
+    let commanded = [5.0, -2.0, -2.0, 0.0, 0.0, 0.0];
+    let pulled = displacements(&commanded);
+    let (mut converged, mut failed) = (0, 0);
+    for steps_at_rest in [0, 50] {
+        let mut sim = Simulation::new(
+            &rod,
+            Damping::ASSUMED_PAPER_SPRING,
+            DynamicsOptions::default(),
+            &rest,
+            &Loads::default(),
+        )
+        .unwrap();
+        for _ in 0..steps_at_rest {
+            assert!(sim.step(&rest, &Loads::default()).unwrap().converged());
+        }
+        for _ in 0..20 {
+            let s = sim.step(&pulled, &Loads::default()).unwrap();
+            if !s.converged() {
+                failed += 1;
+                continue;
+            }
+            converged += 1;
+            assert!(s.tip_mm.iter().all(|v| v.is_finite()));
+            for (i, (&tau, &shortening)) in s
+                .tensions_n
+                .iter()
+                .zip(&s.tendon_displacements_mm)
+                .enumerate()
+            {
+                assert!(tau >= 0.0 && tau.is_finite(), "tendon {i}: {tau} N");
+                if tau > 0.0 {
+                    assert!(
+                        (shortening - commanded[i]).abs() < 1e-6,
+                        "taut tendon {i}: {shortening} mm"
+                    );
+                } else {
+                    assert!(
+                        shortening >= commanded[i] - 1e-9,
+                        "slack tendon {i}: {shortening} mm"
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("{converged} steps converged, {failed} reported failed");
+    assert!(converged > 0);
+}
