@@ -62,7 +62,8 @@ rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 test: lint test-rust no-std doc test-python package-check ## everything CI runs: lint, Rust and Python tests, no_std build, docs
 	@echo "make test: all checks passed"
 
-bench: venv ## criterion benchmarks, then benches/compare.py (numpy, scipy, Python vs Rust): README table
+bench: venv ## criterion benchmarks, then benches/compare.py (numpy, scipy, Python vs Rust) and compare_dynamics.py (PyElastica)
 	$(CARGO) bench -p contikin-benches
 	$(VENV)/bin/python -m pip install --quiet ".[test,bench]"
 	$(VENV)/bin/python benches/compare.py
+	$(VENV)/bin/python benches/compare_dynamics.py
