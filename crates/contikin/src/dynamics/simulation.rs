@@ -162,6 +162,7 @@ pub struct Simulation<const N: usize, H> {
     by_displacement: bool,
     x: SVector<f64, D>,
     x_previous: SVector<f64, D>,
+    x_before: SVector<f64, D>,
     jacobian: Option<SMatrix<f64, D, D>>,
     state: DynamicsState,
     /// The last step's commands and loads (where a continuation starts).
@@ -275,6 +276,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
             by_displacement,
             x,
             x_previous: x,
+            x_before: x,
             jacobian: None,
             state: DynamicsState {
                 time_s: 0.0,
@@ -306,6 +308,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
         sim.state = settled.0;
         sim.x = settled.1;
         sim.x_previous = settled.1;
+        sim.x_before = settled.1;
         Ok(sim)
     }
 
@@ -367,7 +370,8 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
     }
 
     /// Advances the rod by one time step to the `command` and `loads` at its end: one
-    /// implicit step, solved from the last two states' extrapolation. The command must be of
+    /// implicit step, solved from the last three states' quadratic extrapolation (with the last
+    /// step's Jacobian). The command must be of
     /// the kind the simulation started with (tensions or displacements). A step whose solve
     /// fails is still taken (the best found), its status saying so.
     pub fn step(
@@ -385,7 +389,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
                 },
             });
         }
-        let predicted = self.x * 2.0 - self.x_previous;
+        let predicted = self.x * 3.0 - self.x_previous * 3.0 + self.x_before;
         let (mut state, mut x) =
             self.solve_step(command, loads, false, (predicted, self.jacobian))?;
         if !state.converged() {
@@ -424,6 +428,7 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
             slot.previous = slot.current;
             slot.history = next;
         }
+        self.x_before = self.x_previous;
         self.x_previous = self.x;
         self.x = x;
         state.time_s = self.state.time_s + self.options.dt_s;
