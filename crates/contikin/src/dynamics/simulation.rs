@@ -371,9 +371,9 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
 
     /// Advances the rod by one time step to the `command` and `loads` at its end: one
     /// implicit step, solved from the last three states' quadratic extrapolation (with the last
-    /// step's Jacobian). The command must be of
-    /// the kind the simulation started with (tensions or displacements). A step whose solve
-    /// fails is still taken (the best found), its status saying so.
+    /// step's Jacobian). The command must be of the kind the simulation started with (tensions
+    /// or displacements). A step whose solve fails is still taken (the best found), its status
+    /// saying so.
     pub fn step(
         &mut self,
         command: &TendonCommand,
