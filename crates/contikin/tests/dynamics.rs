@@ -476,3 +476,63 @@ fn a_converged_step_is_right_even_for_an_impulsive_command() {
     eprintln!("{converged} steps converged, {failed} reported failed");
     assert!(converged > 0);
 }
+
+mod random {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Random displacement commands and loads, stepped at random dt on a weighted rod:
+        /// every step that says converged is a right answer (finite, no tension negative,
+        /// every taut tendon at its command, every slack one shorter), and a step that is not
+        /// says so; none panics.
+        #[test]
+        fn converged_steps_are_right_on_random_commands_and_loads(
+            first in proptest::array::uniform3(-1.0..1.5f64),
+            second in proptest::array::uniform3(-1.0..1.5f64),
+            gravity in proptest::array::uniform3(-9.81..9.81f64),
+            tip_force in proptest::array::uniform3(-0.05..0.05f64),
+            dt_ms in 1u32..20,
+        ) {
+            let rod = one_segment(100.0, 60e3, 0.5, 5.0, 5.0, Some(2e3));
+            let loads = Loads {
+                gravity_mps2: Vector3::from(gravity),
+                tip_force_n: Vector3::from(tip_force),
+                ..Loads::default()
+            };
+            let options = DynamicsOptions {
+                dt_s: f64::from(dt_ms) * 1e-3,
+                steps_per_segment: 6,
+                ..DynamicsOptions::default()
+            };
+            let damping = Damping { bending_torsion_nmm2s: 10.0, ..Damping::default() };
+            let Ok(mut sim) = Simulation::new(&rod, damping, options, &displacements(&first), &loads) else {
+                // No static first state (the statics say why): nothing to step.
+                return Ok(());
+            };
+            let mut converged = 0;
+            for k in 0..10 {
+                let share = f64::from(k + 1) / 10.0;
+                let asked: Vec<f64> = first.iter().zip(&second).map(|(a, b)| a + (b - a) * share).collect();
+                let s = sim.step(&displacements(&asked), &loads).unwrap();
+                if !s.converged() {
+                    continue;
+                }
+                converged += 1;
+                prop_assert!(s.tip_mm.iter().all(|v| v.is_finite()));
+                for (i, (&tau, &shortening)) in s.tensions_n.iter().zip(&s.tendon_displacements_mm).enumerate() {
+                    prop_assert!(tau >= 0.0 && tau.is_finite(), "tendon {}: {} N", i, tau);
+                    if tau > 0.0 {
+                        prop_assert!((shortening - asked[i]).abs() < 1e-6, "taut tendon {}: {} mm for {}", i, shortening, asked[i]);
+                    } else {
+                        prop_assert!(shortening >= asked[i] - 1e-9, "slack tendon {}: {} mm for {}", i, shortening, asked[i]);
+                    }
+                }
+            }
+            // Commands of a millimetre or two ramped over ten steps: the solver keeps up.
+            prop_assert!(converged == 10, "{} of 10 steps converged", converged);
+        }
+    }
+}
