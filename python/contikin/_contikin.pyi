@@ -421,7 +421,8 @@ class Robot:
         (s), from the static equilibrium of the first commands: one of tensions_n (N),
         tendon_displacements_mm (mm) or servo_angles_deg (deg), each (n_tendons,),
         (T, n_tendons) with T = duration_s / dt_s + 1, or a callable of t (s); loads each
-        (3,), (T, 3) or a callable. alpha in [-0.3, 0]."""
+        (3,), (T, 3) or a callable. alpha in [-0.3, 0]. At most 10 million backbone points per
+        call."""
     def statics(
         self,
         tensions_n: ArrayLike | None = None,

@@ -101,6 +101,10 @@ def test_bad_input_is_refused_by_name():
     robot = contikin.Robot.till_tendon_robot()
     with pytest.raises(ValueError, match="whole number of steps"):
         robot.simulate(1.0, 0.3, tensions_n=[0.0, 0.0, 0.0])
+    # 900 001 samples of 13 backbone points: over the 10 million points a call returns, said
+    # before anything is sampled or solved.
+    with pytest.raises(ValueError, match="at most 769230 samples per call with 13 backbone points"):
+        robot.simulate(900.0, 1e-3, tensions_n=lambda t: 1 / 0)
     with pytest.raises(ValueError, match=r"tensions_n: expected \(3,\), \(11, 3\)"):
         robot.simulate(1.0, 0.1, tensions_n=[0.0, 0.0])
     with pytest.raises(ValueError, match="returned at t = 0 s"):

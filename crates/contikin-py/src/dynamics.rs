@@ -12,7 +12,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{RealArray, value_error};
+use crate::arrays::{MAX_POINTS, RealArray, value_error};
 use crate::loads::NAMES;
 
 /// Steps between two looks at Ctrl-C and the progress callback.
@@ -295,6 +295,27 @@ pub fn simulate<const N: usize>(
         all_converged,
         shooting_exponent: sim.shooting_exponent(),
     })
+}
+
+/// Refuses a run whose backbones would exceed [`MAX_POINTS`] points (samples times the
+/// backbone's points): a `ValueError` saying how many samples fit, not an allocation that
+/// aborts the interpreter.
+pub fn check_size<const N: usize>(
+    rod: &Rod<N>,
+    options: &DynamicsOptions,
+    samples: usize,
+) -> PyResult<()> {
+    let points = Simulation::<N, Vec<contikin::Slot>>::backbone_points(rod, options);
+    if samples.saturating_mul(points) > MAX_POINTS {
+        return Err(value_error(
+            "duration_s",
+            format!(
+                "at most {} samples per call with {points} backbone points each ({MAX_POINTS} points; {samples} asked): split the run, or fewer steps_per_segment",
+                MAX_POINTS / points
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The sample times of `duration_s` at `dt_s`: T = duration / dt + 1 (the duration a whole

@@ -402,7 +402,8 @@ impl PyRobot {
     /// `(3,)`, `(T, 3)` or a callable of t. The damping is the robot's (`damping=`).
     /// `alpha` in [-0.3, 0] (0: BDF2), `steps_per_segment` arc-length steps (order 6).
     /// `progress(done, total)` is called every 100 steps and Ctrl-C checked; the GIL is
-    /// released while stepping. Needs a backbone stiffness.
+    /// released while stepping. Needs a backbone stiffness. At most 10 million backbone points
+    /// per call (samples times the backbone's points).
     #[pyo3(signature = (duration_s, dt_s, tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, alpha = 0.0, steps_per_segment = 12, progress = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
@@ -444,6 +445,8 @@ impl PyRobot {
             }
         };
         dispatch!(&self.inner, r => {
+            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            crate::dynamics::check_size(&rod, &options, times.len())?;
             let rows = crate::dynamics::sampled(py, name, &given, r.n_tendons(), &times)?;
             let (kind, rows) = if name == "servo_angles_deg" {
                 let shortenings = rows

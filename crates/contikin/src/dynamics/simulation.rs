@@ -222,6 +222,17 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
             .sum()
     }
 
+    /// How many points [`backbone_mm`](Self::backbone_mm) gives for `rod` with `options`: the
+    /// start of every arc-length step, and the tip.
+    pub fn backbone_points(rod: &Rod<N>, options: &DynamicsOptions) -> usize {
+        let steps = options.steps_per_segment.max(1);
+        1 + rod
+            .segments
+            .iter()
+            .map(|s| s.spans(steps).iter().map(|p| p.steps).sum::<usize>())
+            .sum::<usize>()
+    }
+
     /// [`new`](Self::new) with the grid's memory in `storage`, which must hold at least
     /// [`slots_needed`](Self::slots_needed) slots (no allocation: no_std).
     pub fn with_storage(
