@@ -161,6 +161,26 @@ impl PyRobot {
     }
 }
 
+/// A robot file's table given as a dict (`backbone=`, `damping=`), read by the files' own
+/// schema: booleans refused, an unknown key named with the nearest one.
+fn schema_dict<T: serde::de::DeserializeOwned>(
+    name: &str,
+    dict: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Option<T>> {
+    let Some(d) = dict else {
+        return Ok(None);
+    };
+    no_booleans(name, d.as_any())?;
+    pythonize::depythonize::<T>(d.as_any())
+        .map(Some)
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "{name}: {}",
+                servo_link::text::did_you_mean(&e.to_string())
+            ))
+        })
+}
+
 #[pymethods]
 impl PyRobot {
     /// A robot from segment descriptions (the robot files' schema, see `contikin.schema`):
@@ -202,32 +222,8 @@ impl PyRobot {
             };
             return Err(value_error("segments", e));
         }
-        if let Some(b) = backbone {
-            no_booleans("backbone", b.as_any())?;
-        }
-        let backbone = backbone
-            .map(|b| {
-                pythonize::depythonize::<contikin::BackboneDescription>(b.as_any()).map_err(|e| {
-                    PyValueError::new_err(format!(
-                        "backbone: {}",
-                        servo_link::text::did_you_mean(&e.to_string())
-                    ))
-                })
-            })
-            .transpose()?;
-        if let Some(d) = damping {
-            no_booleans("damping", d.as_any())?;
-        }
-        let damping = damping
-            .map(|d| {
-                pythonize::depythonize::<contikin::Damping>(d.as_any()).map_err(|e| {
-                    PyValueError::new_err(format!(
-                        "damping: {}",
-                        servo_link::text::did_you_mean(&e.to_string())
-                    ))
-                })
-            })
-            .transpose()?;
+        let backbone = schema_dict::<contikin::BackboneDescription>("backbone", backbone)?;
+        let damping = schema_dict::<contikin::Damping>("damping", damping)?;
         let mut description = RobotDescription {
             segments: Default::default(),
             convention: parse_name(convention)?,
