@@ -106,6 +106,26 @@ def _write_checked(path: Path, option: str, write: Any) -> None:
         raise _Fail(f"{option} {path}: cannot write: {e.strerror or e}") from None
 
 
+def _actuator_column(robot: Robot, field: Literal["speed_deg_per_s", "pulley_radius_mm"]) -> np.ndarray:
+    """Each tendon's actuator ``field`` (robot order), e.g. ``"speed_deg_per_s"`` (deg/s) or
+    ``"pulley_radius_mm"`` (mm)."""
+    return np.array([t["actuator"][field] for seg in robot.segments for t in seg["tendons"]], dtype=float)
+
+
+def _tendon_command(args: argparse.Namespace, n_tendons: int, what: str = "") -> tuple[str, list[float], str]:
+    """The one tendon command given (--tensions, --displacements or --servo-angles): its
+    argument name, its values (one per tendon, checked) and its option."""
+    options = (("tensions_n", "--tensions", args.tensions), ("tendon_displacements_mm", "--displacements", args.displacements),
+               ("servo_angles_deg", "--servo-angles", args.servo_angles))
+    given = [(name, values, option) for name, option, values in options if values is not None]
+    if len(given) != 1:
+        raise _Fail("give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg)" + what)
+    name, values, option = given[0]
+    if len(values) != n_tendons:
+        raise _Fail(f"{option}: expected {n_tendons} values (one per tendon), got {len(values)}")
+    return name, values, option
+
+
 def _write_csv(path: Path | None, to_stdout: bool, write_rows: Any) -> None:
     """The rows ``write_rows(file)`` writes, to ``path`` (``--csv FILE``: never left partial)
     or to stdout (``--csv -``)."""
@@ -309,8 +329,8 @@ def _demo(args: argparse.Namespace) -> int:
     moving = rod_robot if rod_robot.damping is not None or own else Robot(
         rod_robot.segments, rod_robot.convention, rod_robot.coupling,
         backbone=rod_robot.backbone_description, damping=_ASSUMED_DAMPING)
-    pulleys = np.array([t["actuator"]["pulley_radius_mm"] for seg in moving.segments for t in seg["tendons"]])
-    speeds = np.array([t["actuator"].get("speed_deg_per_s", 60.0 / 0.17) for seg in moving.segments for t in seg["tendons"]])
+    pulleys = _actuator_column(moving, "pulley_radius_mm")
+    speeds = _actuator_column(moving, "speed_deg_per_s")
     turn_s = float(np.max(np.degrees(np.abs(commands) / pulleys) / speeds))
     start_s = 0.05
 
@@ -430,14 +450,7 @@ def _ik(args: argparse.Namespace) -> int:
 
 def _statics(args: argparse.Namespace) -> int:
     robot = _robot(args) if args.robot is not None else Robot.tdcr_modeling()
-    given = [(name, v) for name, v in (("tensions_n", args.tensions), ("tendon_displacements_mm", args.displacements),
-                                       ("servo_angles_deg", args.servo_angles)) if v is not None]
-    if len(given) != 1:
-        raise _Fail("give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg)")
-    name, values = given[0]
-    if len(values) != robot.n_tendons:
-        raise _Fail(f"--{name.split('_')[0].replace('tendon', 'displacements')}: expected {robot.n_tendons} values "
-                    f"(one per tendon), got {len(values)}")
+    name, values, _ = _tendon_command(args, robot.n_tendons)
     try:
         loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
         with warnings.catch_warnings(record=True) as caught:
@@ -507,17 +520,8 @@ def _settling_time_s(t: np.ndarray, tip: np.ndarray, after_s: float, share: floa
 
 def _simulate(args: argparse.Namespace) -> int:
     robot, described = _dynamic_robot(args)
-    given = [(name, v) for name, v in (("tensions_n", args.tensions), ("tendon_displacements_mm", args.displacements),
-                                       ("servo_angles_deg", args.servo_angles)) if v is not None]
-    if len(given) != 1:
-        raise _Fail("give exactly one of --tensions (N), --displacements (mm) and --servo-angles (deg): "
-                    "the command the tendons step or ramp to")
-    name, values = given[0]
-    option = {"tensions_n": "--tensions", "tendon_displacements_mm": "--displacements",
-              "servo_angles_deg": "--servo-angles"}[name]
     n = robot.n_tendons
-    if len(values) != n:
-        raise _Fail(f"{option}: expected {n} values (one per tendon), got {len(values)}")
+    name, values, option = _tendon_command(args, n, ": the command the tendons step or ramp to")
     if args.start is not None and len(args.start) != n:
         raise _Fail(f"--from: expected {n} values (one per tendon), got {len(args.start)}")
     if name == "servo_angles_deg":
@@ -534,8 +538,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
     # Servos turn no faster than their speed (an MG996R 60 deg in 0.17 s): a step of servo
     # angles is each servo's turn at its speed, as the robot would make it.
-    speeds = np.array([t["actuator"].get("speed_deg_per_s", 60.0 / 0.17)
-                       for seg in robot.segments for t in seg["tendons"]])
+    speeds = _actuator_column(robot, "speed_deg_per_s")
 
     def command(t: float) -> np.ndarray:
         share = 0.0 if t < at else 1.0 if ramp <= 0.0 or t >= at + ramp else (t - at) / ramp
@@ -678,7 +681,7 @@ def _trajectory(args: argparse.Namespace) -> int:
         print(f"{n_ok} of {len(points)} points converged, largest residual {summary['max_residual_mm']:.2e} mm, "
               f"largest servo speed {summary['max_servo_speed_deg_per_s']:.1f} deg/s at dt = {args.dt} s",
               file=sys.stderr if csv_to_stdout else sys.stdout)
-    limits = np.array([t["actuator"]["speed_deg_per_s"] for seg in robot.segments for t in seg["tendons"]])
+    limits = _actuator_column(robot, "speed_deg_per_s")
     speeds = np.abs(np.diff(cols["servo_angles"], axis=0)).max(axis=0) / args.dt if len(points) > 1 else 0 * limits
     if np.any(speeds > limits):
         k = int(np.argmax(speeds / limits))
@@ -1013,6 +1016,13 @@ def _parser() -> argparse.ArgumentParser:
     def robot_option(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--robot", metavar="FILE", help="robot description (.toml or .json); default: the paper's robot")
 
+    def load_options(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"), help="force on the tip (N, base frame)")
+        sp.add_argument("--tip-moment", nargs=3, type=_finite_float, metavar=("MX", "MY", "MZ"),
+                        help="moment on the tip (N mm, base frame)")
+        sp.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
+                        help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+
     d = sub.add_parser("demo", help="reproduce the paper on its robot: tables and PNG pictures")
     d.add_argument("--out", default="contikin-demo", metavar="DIR", help="folder for the PNGs (default: %(default)s)")
     robot_option(d)
@@ -1045,11 +1055,7 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--displacements", nargs="+", type=_finite_float, metavar="MM",
                     help="one shortening per tendon (mm, positive = pulled in); the tensions are found")
     st.add_argument("--servo-angles", nargs="+", type=_finite_float, metavar="DEG", help="one servo angle per tendon (deg)")
-    st.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"), help="force on the tip (N, base frame)")
-    st.add_argument("--tip-moment", nargs=3, type=_finite_float, metavar=("MX", "MY", "MZ"),
-                    help="moment on the tip (N mm, base frame)")
-    st.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
-                    help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+    load_options(st)
     st.add_argument("--json", action="store_true", help="print one JSON object (null for non-finite numbers)")
     st.add_argument("--robot", metavar="FILE",
                     help="robot description with a [backbone] (.toml or .json); default: the tdcr-modeling robot")
@@ -1073,11 +1079,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="BDF-alpha's alpha in [-0.3, 0] (default 0: BDF2, the most numerical damping)")
     sm.add_argument("--steps-per-segment", type=_positive_int, default=12, metavar="K",
                     help="arc-length integration steps per segment (order 6; default 12)")
-    sm.add_argument("--tip-force", nargs=3, type=_finite_float, metavar=("FX", "FY", "FZ"), help="force on the tip (N, base frame)")
-    sm.add_argument("--tip-moment", nargs=3, type=_finite_float, metavar=("MX", "MY", "MZ"),
-                    help="moment on the tip (N mm, base frame)")
-    sm.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
-                    help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+    load_options(sm)
     sm.add_argument("--json", action="store_true", help="print a JSON summary (null for non-finite numbers)")
     sm.add_argument("--csv", metavar="FILE", help="write every step (t, tip, velocity, status, tensions, displacements); - for stdout")
     sm.add_argument("--plot", metavar="FILE", help="write a picture: the tip against time and the backbone (.png, .pdf, .svg, .jpg)")
