@@ -144,6 +144,11 @@ class StaticsResult:
     def iterations(self) -> int | NDArray[np.int64]:
         """Quasi-Newton iterations."""
     @property
+    def tip_compliance_mm_per_n(self) -> NDArray[np.float64] | None:
+        """With tip_compliance=True: the tip's movement per newton of extra tip force (mm/N,
+        base frame; column k for a force along axis k), the tendons holding their lengths:
+        (3, 3) or (N, 3, 3), NaN where a solve did not converge. None otherwise."""
+    @property
     def all_converged(self) -> bool:
         """True when every solve converged."""
 
@@ -377,6 +382,8 @@ class Robot:
         """The description as TOML (the format --robot reads)."""
     def to_json(self) -> str:
         """The description as JSON."""
+    def __reduce__(self) -> tuple[Callable[[str], Robot], tuple[str]]:
+        """Pickles as its TOML (every number round-trips exactly)."""
     @property
     def n_segments(self) -> int:
         """Number of segments (1 to 4)."""
@@ -430,6 +437,7 @@ class Robot:
         servo_angles_deg: ArrayLike | None = None,
         loads: Loads | None = None,
         *,
+        tip_compliance: bool = False,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
@@ -438,7 +446,8 @@ class Robot:
         tendon_displacements_mm (mm; tensions found, each tendon taut or slack) or
         servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads each (3,) or (N, 3)
         in the base frame. Needs a backbone stiffness. Rows run in parallel, GIL released.
-        (The keywords tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
+        tip_compliance=True also returns tip_compliance_mm_per_n (displacements or servo
+        angles only). (The keywords tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
     def inverse_statics(
         self,
         target_mm: ArrayLike,

@@ -318,6 +318,13 @@ impl PyRobot {
         toml::to_string(&self.inner.description()).map_err(|e| value_error("robot", e))
     }
 
+    /// Pickling (for worker processes, e.g. a Dask cluster): the robot travels as its TOML,
+    /// which round-trips every number exactly.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_toml = py.get_type::<PyRobot>().getattr("from_toml")?;
+        Ok((from_toml, (self.to_toml()?,)))
+    }
+
     /// The description as JSON.
     fn to_json(&self) -> PyResult<String> {
         serde_json::to_string_pretty(&self.inner.description()).map_err(|e| value_error("robot", e))
@@ -469,8 +476,10 @@ impl PyRobot {
     /// `tip_moment_nmm` (N mm) and `gravity_mps2` (m/s^2, acting on each segment's `mass_g`),
     /// base frame, each `(3,)` for every row or `(N, 3)`. Needs a backbone stiffness
     /// (`backbone=` or the robot file's `[backbone]`). Rows are solved in parallel with the
-    /// GIL released. (The keywords `tip_force_n=` ... are deprecated: use `loads`.)
-    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    /// GIL released. `tip_compliance=True` also returns each answer's tip compliance (mm/N,
+    /// the tendons held: displacements or servo angles only). (The keywords `tip_force_n=`
+    /// ... are deprecated: use `loads`.)
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_compliance = false, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn statics<'py>(
         &self,
@@ -479,6 +488,7 @@ impl PyRobot {
         tendon_displacements_mm: Option<RealArray<'py>>,
         servo_angles_deg: Option<RealArray<'py>>,
         loads: Option<Bound<'py, PyAny>>,
+        tip_compliance: bool,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
@@ -492,8 +502,13 @@ impl PyRobot {
         dispatch!(&self.inner, r => {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
+            if tip_compliance && matches!(drive, crate::statics::Drive::Tensions(_)) {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "tip_compliance: the compliance with the tendons holding their lengths needs tendon_displacements_mm or servo_angles_deg, not tensions_n",
+                ));
+            }
             let loads = loads.rows(drive.rows().len())?;
-            let solved = py.detach(|| solve_rows(&rod, &drive, &loads))?;
+            let solved = py.detach(|| solve_rows(&rod, &drive, &loads, tip_compliance))?;
             let limits = crate::statics::tension_limits(r);
             let rows = solved.tendon_rows(r.n_tendons());
             crate::statics::warn_over_limit(py, "statics", rows, &limits)?;

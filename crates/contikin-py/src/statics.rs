@@ -1,7 +1,7 @@
 //! `Robot.statics`: the load-aware Cosserat statics from Python, one row or a batch in
 //! parallel with the GIL released.
 
-use contikin::nalgebra::Vector3;
+use contikin::nalgebra::{Matrix3, Vector3};
 use contikin::{
     Error, InverseStatics, InverseStaticsResult, Loads, Robot, Rod, StaticsOptions, StaticsResult,
 };
@@ -130,11 +130,26 @@ pub struct Solved {
     conjugate_at_mm: Vec<f64>,
     residual: Vec<f64>,
     iterations: Vec<i64>,
+    /// Row-major 3 x 3 per row, when asked for.
+    compliance: Option<Vec<f64>>,
 }
 
 impl Solved {
     /// Appends one answer and its backbone.
-    fn push(&mut self, result: &StaticsResult, backbone: &[Vector3<f64>]) {
+    fn push(
+        &mut self,
+        result: &StaticsResult,
+        backbone: &[Vector3<f64>],
+        compliance: Option<&Matrix3<f64>>,
+    ) {
+        if let Some(c) = compliance {
+            let out = self.compliance.get_or_insert_with(Vec::new);
+            for r in 0..3 {
+                for k in 0..3 {
+                    out.push(c[(r, k)]);
+                }
+            }
+        }
         self.rows += 1;
         self.points = backbone.len();
         self.tip.extend(result.tip_mm.iter());
@@ -167,11 +182,14 @@ impl Solved {
 }
 
 /// Solves every row (each chunk of rows in parallel on rayon's pool): tension or
-/// displacement control. Ctrl-C between chunks stops it (KeyboardInterrupt).
+/// displacement control, with the tip compliance at each converged displacement-controlled
+/// answer when `compliance` (NaN elsewhere). Ctrl-C between chunks stops it
+/// (KeyboardInterrupt).
 pub fn solve_rows<const N: usize>(
     rod: &Rod<N>,
     drive: &Drive,
     loads: &[Loads],
+    compliance: bool,
 ) -> PyResult<Solved> {
     use rayon::prelude::*;
     let options = StaticsOptions::default();
@@ -184,7 +202,8 @@ pub fn solve_rows<const N: usize>(
     {
         // On rayon's pool for the chunk only: this loop stays on the calling thread, the one
         // Python delivers Ctrl-C to.
-        let chunk: Vec<(StaticsResult, Vec<Vector3<f64>>)> = contikin::on_threads(None, || {
+        type Row = (StaticsResult, Vec<Vector3<f64>>, Option<Matrix3<f64>>);
+        let chunk: Vec<Row> = contikin::on_threads(None, || {
             rows.par_iter()
                 .zip(loads)
                 .map(|(row, loads)| {
@@ -201,13 +220,20 @@ pub fn solve_rows<const N: usize>(
                         options.steps_per_segment,
                         |_, p| backbone.push(p),
                     )?;
-                    Ok((result, backbone))
+                    let c = compliance.then(|| {
+                        if result.converged() {
+                            rod.tip_compliance(&result, loads, &options)
+                        } else {
+                            Matrix3::from_element(f64::NAN)
+                        }
+                    });
+                    Ok((result, backbone, c))
                 })
                 .collect::<Result<_, Error>>()
         })
         .map_err(statics_error)?;
-        for (result, backbone) in &chunk {
-            solved.push(result, backbone);
+        for (result, backbone, c) in &chunk {
+            solved.push(result, backbone, c.as_ref());
         }
         if drive.rows().len() > CHUNK_ROWS {
             Python::attach(|py| py.check_signals())?;
@@ -249,6 +275,10 @@ pub struct PyStaticsResult {
     residual_n: Py<PyAny>,
     /// Quasi-Newton iterations: an int or `(N,)` (int64).
     iterations: Py<PyAny>,
+    /// With `tip_compliance=True`: how far the tip moves per newton of extra tip force
+    /// (mm/N, base frame; column k for a force along axis k), the tendons holding their
+    /// lengths: `(3, 3)` or `(N, 3, 3)`, NaN where a solve did not converge. None otherwise.
+    tip_compliance_mm_per_n: Option<Py<PyArrayDyn<f64>>>,
     /// True when every solve converged.
     all_converged: bool,
 }
@@ -290,6 +320,7 @@ impl PyStaticsResult {
             conjugate_at_mm,
             residual,
             iterations,
+            compliance,
         } = solved;
         let all_converged = converged.iter().all(|c| *c);
         Ok(Self {
@@ -305,6 +336,7 @@ impl PyStaticsResult {
             conjugate_at_mm: per_row(py, conjugate_at_mm, single)?,
             residual_n: per_row(py, residual, single)?,
             iterations: per_row(py, iterations, single)?,
+            tip_compliance_mm_per_n: compliance.map(|c| stacked(py, c, &[3, 3], rows, single)),
             all_converged,
         })
     }

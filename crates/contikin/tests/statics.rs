@@ -153,6 +153,74 @@ fn small_tip_force_deflects_a_cantilever_by_f_l3_over_3ei() {
 }
 
 #[test]
+fn a_slack_cantilevers_tip_compliance_is_l3_over_3ei_across_and_l_over_ea_along() {
+    let (_, rod) = one_segment(200.0, 8.0, 0.0);
+    let k = niti();
+    let o = StaticsOptions::default();
+    let loads = Loads::default();
+    // Every tendon let out 1 mm: slack, the rod alone carries the force.
+    let at = rod
+        .solve_displacements(&[-1.0; 3], &loads, None, &o)
+        .unwrap();
+    assert!(at.converged() && at.tensions_n.iter().all(|t| *t == 0.0));
+    let c = rod.tip_compliance(&at, &loads, &o);
+    let across = 200f64.powi(3) / (3.0 * k.bending_nmm2) + 200.0 / k.shear_n;
+    assert_relative(c[(0, 0)], across, 1e-5);
+    assert_relative(c[(1, 1)], across, 1e-5);
+    assert_relative(c[(2, 2)], 200.0 / k.axial_n, 1e-5);
+    for (i, j) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
+        assert!(
+            c[(i, j)].abs() < 1e-6 * across,
+            "c[{i},{j}] = {:e}",
+            c[(i, j)]
+        );
+    }
+}
+
+#[test]
+fn tip_compliance_matches_central_differences_of_solves_with_the_tendons_held() {
+    let (_, rod) = tdcr();
+    let o = StaticsOptions::default();
+    let h = 1e-3; // N
+    // Bent by taut tendons, by taut and slack ones, and under a side load and gravity.
+    let cases: [([f64; 6], Loads); 3] = [
+        ([2.0, 0.5, 0.6, 1.0, 0.3, 0.4], Loads::default()),
+        ([1.0, 0.0, 0.0, 0.0, 0.8, 0.0], Loads::default()),
+        (
+            [0.5, 1.5, 0.2, 0.0, 0.0, 1.2],
+            Loads {
+                tip_force_n: Vector3::new(0.1, -0.05, 0.0),
+                gravity_mps2: Vector3::new(0.0, -9.81, 0.0),
+                ..Loads::default()
+            },
+        ),
+    ];
+    for (taus, loads) in cases {
+        let by_tension = rod.solve(&taus, &loads, None, &o).unwrap();
+        let d = commands_keeping_slack(&taus, &by_tension);
+        let at = rod.solve_displacements(&d, &loads, None, &o).unwrap();
+        assert!(at.converged(), "{:?}", at.status);
+        let c = rod.tip_compliance(&at, &loads, &o);
+        for k in 0..3 {
+            let tip = |sign: f64| {
+                let mut l = loads;
+                l.tip_force_n[k] += sign * h;
+                let r = rod.solve_displacements(&d, &l, Some(&at), &o).unwrap();
+                assert!(r.converged());
+                r.tip_mm
+            };
+            let column = (tip(1.0) - tip(-1.0)) / (2.0 * h);
+            let error = (c.column(k) - column).norm() / column.norm();
+            assert!(
+                error < 1e-4,
+                "{taus:?} column {k}: {:?} vs {column:?} ({error:e})",
+                c.column(k).into_owned()
+            );
+        }
+    }
+}
+
+#[test]
 fn small_uniform_weight_deflects_a_cantilever_by_q_l4_over_8ei() {
     let mass_g = 0.05; // g over 200 mm, gravity across the rod: about 0.2 mm of sag
     let (_, rod) = one_segment(200.0, 8.0, mass_g);

@@ -1,7 +1,7 @@
 //! How the tip moves with the tendon commands at a displacement-controlled equilibrium: the
 //! load-aware Jacobian a tip controller steps with.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use super::rod::position;
 use super::shooting::Differences;
@@ -134,6 +134,92 @@ impl<const N: usize> Rod<N> {
                 _ => f64::INFINITY,
             },
             shortenings_mm: core::array::from_fn(|i| r.value[3 + i]),
+        }
+    }
+
+    /// The tip's compliance (mm/N) at the displacement-controlled equilibrium `statics`: how
+    /// the tip moves per newton of extra tip force (base frame, column k for force along
+    /// axis k), every tendon holding its length (the taut ones' tensions follow; a slack one
+    /// stays slack). C = Y_F − Y_T·S_T⁻¹·S_F from one reduced Jacobian in the tip force and
+    /// the taut tensions (central differences of coarse shots, the rod kept in equilibrium):
+    /// Y the tip and S the taut tendons' shortenings, per force and per tension. A straight
+    /// cantilever's is L³/(3·EI) across and L/EA along (test, with finite differences of
+    /// solves; 9e-6 off those on a bent two-segment robot). Not finite where the shots fail.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Loads, Rod, StaticsOptions};
+    /// let rod = Rod::tdcr_modeling();
+    /// let (loads, o) = (Loads::default(), StaticsOptions::default());
+    /// let d = [1.0, -0.2, -0.3, 0.5, 0.1, -0.2];
+    /// let at = rod.solve_displacements(&d, &loads, None, &o)?;
+    /// let c = rod.tip_compliance(&at, &loads, &o);
+    /// // 0.01 N more along x: the tip moves as the compliance says.
+    /// let mut pushed = loads;
+    /// pushed.tip_force_n.x += 0.01;
+    /// let moved = rod.solve_displacements(&d, &pushed, Some(&at), &o)?.tip_mm - at.tip_mm;
+    /// assert!((moved - c.column(0) * 0.01).norm() < 0.02 * moved.norm());
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn tip_compliance(
+        &self,
+        statics: &StaticsResult,
+        loads: &Loads,
+        options: &StaticsOptions,
+    ) -> Matrix3<f64> {
+        let count = self.n_tendons();
+        let taut: heapless::Vec<usize, MAX_TENDONS> = (0..count)
+            .filter(|&i| statics.tensions_n[i] > 0.0)
+            .collect();
+        // Unknowns: the tip force (3), then the taut tensions.
+        let mut extra = SVector::<f64, { 3 + MAX_TENDONS }>::zeros();
+        extra.fixed_rows_mut::<3>(0).copy_from(&loads.tip_force_n);
+        for (a, &i) in taut.iter().enumerate() {
+            extra[3 + a] = statics.tensions_n[i];
+        }
+        let r = self.reduced_jacobian_in::<{ 3 + MAX_TENDONS }, { 3 + MAX_TENDONS }>(
+            statics,
+            (&extra, 3 + taut.len()),
+            (options.steps_per_segment.max(1), Differences::Central),
+            |e| {
+                let mut tensions = [0.0; MAX_TENDONS];
+                for (a, &i) in taut.iter().enumerate() {
+                    tensions[i] = e[3 + a].max(0.0);
+                }
+                let mut l = *loads;
+                l.tip_force_n = Vector3::new(e[0], e[1], e[2]);
+                (tensions, l)
+            },
+            |shot| {
+                let p = position(&shot.tip);
+                let s = self.shortenings(shot);
+                SVector::from_fn(|i, _| match i {
+                    0..3 => p[i],
+                    _ => taut.get(i - 3).map_or(0.0, |&t| s[t]),
+                })
+            },
+        );
+        let n = taut.len();
+        let y_f: Matrix3<f64> = r.jacobian.fixed_view::<3, 3>(0, 0).into_owned();
+        if n == 0 {
+            return y_f;
+        }
+        // S_T (identity past the taut ones), S_F, Y_T.
+        let mut s_t = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
+        let mut s_f = SMatrix::<f64, MAX_TENDONS, 3>::zeros();
+        let mut y_t = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
+        for a in 0..n {
+            for b in 0..n {
+                s_t[(a, b)] = r.jacobian[(3 + a, 3 + b)];
+            }
+            for k in 0..3 {
+                s_f[(a, k)] = r.jacobian[(3 + a, k)];
+                y_t[(k, a)] = r.jacobian[(k, 3 + a)];
+            }
+        }
+        match s_t.lu().solve(&s_f) {
+            Some(follow) => y_f - y_t * follow,
+            None => Matrix3::from_element(f64::NAN),
         }
     }
 

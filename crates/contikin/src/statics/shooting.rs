@@ -904,17 +904,31 @@ impl<const N: usize> Rod<N> {
     pub(super) fn reduced_jacobian<const Q: usize, const E: usize>(
         &self,
         statics: &StaticsResult,
-        (extra, active): (&SVector<f64, E>, usize),
+        extra: (&SVector<f64, E>, usize),
         loads: &Loads,
-        (steps, differences): (usize, Differences),
+        steps: (usize, Differences),
         tensions: impl Fn(&SVector<f64, E>) -> [f64; MAX_TENDONS],
+        quantities: impl Fn(&Shot) -> SVector<f64, Q>,
+    ) -> Reduced<Q, E> {
+        self.reduced_jacobian_in(statics, extra, steps, |e| (tensions(e), *loads), quantities)
+    }
+
+    /// [`reduced_jacobian`](Self::reduced_jacobian) in extra unknowns that may move the
+    /// loads too (`inputs` maps them to the tensions and the loads).
+    pub(super) fn reduced_jacobian_in<const Q: usize, const E: usize>(
+        &self,
+        statics: &StaticsResult,
+        (extra, active): (&SVector<f64, E>, usize),
+        (steps, differences): (usize, Differences),
+        inputs: impl Fn(&SVector<f64, E>) -> ([f64; MAX_TENDONS], Loads),
         quantities: impl Fn(&Shot) -> SVector<f64, Q>,
     ) -> Reduced<Q, E> {
         let wrench = self.unknowns(&statics.base_force_n, &statics.base_moment_nmm);
         let count = self.n_tendons();
         let coarse = jacobian_steps(steps);
         let eval = |w: &Vector6<f64>, e: &SVector<f64, E>| {
-            let shot = self.shoot(w, &tensions(e)[..count], loads, coarse, |_, _| {});
+            let (tensions, loads) = inputs(e);
+            let shot = self.shoot(w, &tensions[..count], &loads, coarse, |_, _| {});
             (shot.residual, quantities(&shot))
         };
         let base = eval(&wrench, extra);
