@@ -33,7 +33,9 @@ from contikin._contikin import (
     line,
     polyline,
 )
+from contikin.design_sweep import pareto_front, sweep
 from contikin.schema import Loads
+from contikin.workspace_map import Workspace, workspace
 
 __all__ = [
     "BatchResult",
@@ -50,11 +52,15 @@ __all__ = [
     "StaticsResult",
     "TipController",
     "TrajectoryResult",
+    "Workspace",
     "__version__",
     "assumed_paper_damping",
     "assumed_paper_spring",
     "calibrate",
     "circle",
     "line",
+    "pareto_front",
     "polyline",
+    "sweep",
+    "workspace",
 ]

@@ -1,0 +1,324 @@
+"""Workspace maps of one robot: where the tip goes over sampled configurations, with what
+tendon tensions, how far it sags under the loads and how compliant it is there.
+
+The samples are configurations q: each segment's bending plane ``phi`` uniform on
+[0, 2 pi) and its bend ``theta = theta_max * sqrt(u)`` (u uniform on [0, 1]: uniform over the
+disc of (theta cos phi, theta sin phi)). Their servo angles follow (paper eq. 8); samples a
+servo cannot reach are kept but marked (``in_range``) and left out of every summary. Under
+``model="statics"`` each in-range sample's servo angles are solved as the load-aware statics
+(displacement control, every tendon taut or slack) under the loads.
+
+Sample i of a seed is the same whatever the number of samples asked for, the chunking or
+the machine: random numbers come in fixed blocks of 4096 samples, block b from
+``numpy.random.default_rng([seed, b])``.
+
+>>> import contikin
+>>> ws = contikin.workspace(contikin.Robot.paper(), samples=2000, seed=1, voxel_mm=10.0)
+>>> ws.tip_mm.shape, bool(ws.in_range.all())
+((2000, 3), True)
+>>> bool(ws.tip_mm[:, 2].max() <= ws.reach_mm)
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from contikin._contikin import Robot
+from contikin.schema import Loads
+
+if TYPE_CHECKING:
+    import xarray
+
+__all__ = ["Workspace", "workspace", "METRICS", "summarize"]
+
+#: Samples per random block (see the module's doc): fixed, so that a sample's numbers do not
+#: depend on how the samples are split.
+BLOCK_SAMPLES = 4096
+
+#: The largest number of samples one call maps (memory: about 0.4 KB per sample).
+MAX_SAMPLES = 5_000_000
+
+#: Summary metrics: name -> (what it is, whether it needs the statics).
+METRICS: dict[str, tuple[str, bool]] = {
+    "reachable_volume_mm3": ("voxels (voxel_mm on a side) holding a reached tip, times a voxel's volume (mm^3)", False),
+    "reachable_share": ("share of the samples the servos reach (and, for the statics, that converge)", False),
+    "max_tension_n": ("largest tendon tension over the reached samples (N)", True),
+    "max_sag_mm": ("largest distance of a loaded tip from the constant-curvature tip of the same servo angles (mm)", True),
+    "mean_tip_compliance_mm_per_n": ("mean over the reached samples of the tip compliance's largest singular value "
+                                     "(mm/N: how far a newton at the tip moves it, the tendons held)", True),
+    "slack_share": ("share of the reached samples with a slack tendon", True),
+}
+
+Model = Literal["cc", "statics"]
+
+
+def unit_samples(seed: int, start: int, stop: int, width: int) -> NDArray[np.float64]:
+    """The uniform numbers on [0, 1) of samples ``start`` to ``stop`` (``width`` per sample):
+    the same for a sample whatever the range it is asked in."""
+    if stop <= start:
+        return np.empty((0, width))
+    first, last = start // BLOCK_SAMPLES, (stop - 1) // BLOCK_SAMPLES
+    blocks = [np.random.default_rng([seed, b]).random((BLOCK_SAMPLES, width)) for b in range(first, last + 1)]
+    stacked = np.concatenate(blocks)
+    offset = first * BLOCK_SAMPLES
+    return stacked[start - offset:stop - offset]
+
+
+def configurations(robot: Robot, u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Configurations (rad, ``(n, dof)``) of uniform numbers ``u`` ``(n, dof)``: phi = 2 pi u,
+    theta = theta_max sqrt(u), segment by segment."""
+    q = np.empty_like(u)
+    limits = np.asarray(robot.bend_limits_rad)
+    q[:, 0::2] = 2.0 * math.pi * u[:, 0::2]
+    q[:, 1::2] = limits * np.sqrt(u[:, 1::2])
+    return q
+
+
+def _servo_ranges(robot: Robot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    lo, hi = [], []
+    for segment in robot.segments:
+        for tendon in segment["tendons"]:
+            lo.append(tendon["actuator"]["min_deg"])
+            hi.append(tendon["actuator"]["max_deg"])
+    return np.asarray(lo), np.asarray(hi)
+
+
+def _check_loads(loads: Loads | Mapping[str, Any] | None) -> dict[str, NDArray[np.float64]]:
+    """The loads as (3,) arrays, every name checked."""
+    known = ("tip_force_n", "tip_moment_nmm", "gravity_mps2")
+    out: dict[str, NDArray[np.float64]] = {}
+    for name, value in dict(loads or {}).items():
+        if name not in known:
+            raise ValueError(f"loads: unknown load {name!r} (known: {', '.join(known)})")
+        v = np.asarray(value, dtype=np.float64)
+        if v.shape != (3,) or not np.isfinite(v).all():
+            raise ValueError(f"loads: {name} must be 3 finite numbers (one load for every sample), got {value!r}")
+        out[name] = v
+    return out
+
+
+def check_model(robot: Robot, model: str, metrics: Sequence[str]) -> None:
+    """Refuses an unknown model or metric, a statics metric of the CC model, or the statics of
+    a robot without a backbone, naming what is wrong."""
+    if model not in ("cc", "statics"):
+        raise ValueError(f"model must be 'cc' or 'statics', got {model!r}")
+    for m in metrics:
+        if m not in METRICS:
+            raise ValueError(f"unknown metric {m!r} (known: {', '.join(METRICS)})")
+        if METRICS[m][1] and model == "cc":
+            raise ValueError(f"metric {m!r} needs model='statics' (tensions, sag and compliance come from the statics)")
+    if model == "statics" and robot.backbone_description is None and not any("backbone" in s for s in robot.segments):
+        raise ValueError("model='statics' needs a backbone stiffness: give the robot a backbone "
+                         "(backbone=, or the robot file's [backbone])")
+
+
+def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, seed: int, start: int, stop: int,
+                 compliance: bool) -> dict[str, NDArray[Any]]:
+    """Samples ``start`` to ``stop`` of a seed on one robot: every per-sample array of
+    :class:`Workspace` (the statics ones NaN or False under the CC model)."""
+    u = unit_samples(seed, start, stop, robot.dof)
+    q = configurations(robot, u)
+    n, width = len(q), robot.n_tendons
+    cc_tip = robot.position(q).reshape(n, 3)
+    angles = robot.servo_angles(q, check=False).reshape(n, width)
+    lo, hi = _servo_ranges(robot)
+    in_range = ((angles >= lo) & (angles <= hi)).all(axis=1)
+    out: dict[str, NDArray[Any]] = {
+        "q": q, "servo_angles_deg": angles, "cc_tip_mm": cc_tip, "in_range": in_range,
+        "tip_mm": cc_tip.copy(), "converged": in_range.copy(),
+        "max_tension_n": np.full(n, np.nan), "slack": np.zeros(n, dtype=bool),
+        "sag_mm": np.full(n, np.nan), "tip_compliance_mm_per_n": np.full(n, np.nan),
+    }
+    if model == "statics" and in_range.any():
+        rows = np.flatnonzero(in_range)
+        r = robot.statics(servo_angles_deg=angles[rows], loads=dict(loads or {}), tip_compliance=compliance)  # type: ignore[arg-type]
+        converged = np.asarray(r.converged, dtype=bool)
+        tensions = np.asarray(r.tensions_n)
+        out["tip_mm"][rows] = r.tip_mm
+        out["converged"][rows] = converged
+        ok = rows[converged]
+        out["max_tension_n"][ok] = tensions[converged].max(axis=1)
+        out["slack"][ok] = (tensions[converged] <= 0.0).any(axis=1)
+        out["sag_mm"][ok] = np.linalg.norm(r.tip_mm[converged] - cc_tip[ok], axis=1)
+        if compliance and r.tip_compliance_mm_per_n is not None:
+            c = r.tip_compliance_mm_per_n[converged]
+            out["tip_compliance_mm_per_n"][ok] = np.linalg.svd(c, compute_uv=False)[:, 0] if len(c) else []
+        out["tip_mm"][rows[~converged]] = np.nan
+    return out
+
+
+def voxels(tip_mm: NDArray[np.float64], voxel_mm: float) -> NDArray[np.int64]:
+    """The distinct voxels (integer indices, ``(k, 3)``, sorted) of cubes ``voxel_mm`` on a
+    side holding the tips."""
+    if len(tip_mm) == 0:
+        return np.empty((0, 3), dtype=np.int64)
+    return np.unique(np.floor(tip_mm / voxel_mm).astype(np.int64), axis=0)
+
+
+def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
+              metrics: Sequence[str]) -> dict[str, float]:
+    """The summary metrics of the samples in ``parts`` (in sample order; each with a
+    ``voxels`` array and the per-sample arrays): the same numbers however the samples were
+    split, since every sum is taken over all of them at once."""
+    def joined(name: str) -> NDArray[Any]:
+        return np.concatenate([p[name] for p in parts])
+
+    valid = joined("in_range") & joined("converged")
+    reached = int(valid.sum())
+    out: dict[str, float] = {}
+    for m in metrics:
+        if m == "reachable_volume_mm3":
+            cells = np.unique(np.concatenate([p["voxels"] for p in parts]), axis=0)
+            out[m] = float(len(cells)) * voxel_mm ** 3
+        elif m == "reachable_share":
+            out[m] = reached / len(valid) if len(valid) else math.nan
+        elif m == "slack_share":
+            out[m] = float(joined("slack")[valid].mean()) if reached else math.nan
+        else:
+            name = {"max_tension_n": "max_tension_n", "max_sag_mm": "sag_mm",
+                    "mean_tip_compliance_mm_per_n": "tip_compliance_mm_per_n"}[m]
+            values = joined(name)[valid]
+            if not reached:
+                out[m] = math.nan
+            elif m == "mean_tip_compliance_mm_per_n":
+                out[m] = float(values.mean())
+            else:
+                out[m] = float(values.max())
+    return out
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The sampled workspace of one robot (``workspace(...)``): per-sample arrays (sample
+    axis first) and their summaries."""
+
+    model: Model
+    voxel_mm: float
+    seed: int
+    reach_mm: float
+    q: NDArray[np.float64]
+    """Configurations (rad, (N, dof))."""
+    servo_angles_deg: NDArray[np.float64]
+    """Their servo angles (deg, (N, n_tendons); eq. 8, unclipped)."""
+    in_range: NDArray[np.bool_]
+    """Whether every servo angle is within its servo's range."""
+    tip_mm: NDArray[np.float64]
+    """Tip (mm, base frame): the CC tip, or the loaded one under model="statics" (NaN where
+    the statics did not converge)."""
+    cc_tip_mm: NDArray[np.float64]
+    """The constant-curvature tip of the same configuration (mm)."""
+    converged: NDArray[np.bool_]
+    """The statics converged (to a stable equilibrium); the CC model: in range."""
+    max_tension_n: NDArray[np.float64]
+    """Largest tendon tension (N; NaN where not solved)."""
+    slack: NDArray[np.bool_]
+    """Whether a tendon is slack."""
+    sag_mm: NDArray[np.float64]
+    """Distance of the loaded tip from the CC tip (mm; NaN where not solved)."""
+    tip_compliance_mm_per_n: NDArray[np.float64]
+    """Largest singular value of the tip compliance (mm/N, the tendons held); NaN where not
+    solved or not asked for."""
+    loads: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    @property
+    def reached(self) -> NDArray[np.bool_]:
+        """The samples every summary counts: in range (and converged)."""
+        return self.in_range & self.converged
+
+    def summary(self, metrics: Sequence[str] | None = None) -> dict[str, float]:
+        """The sweep's metrics of this map (``METRICS``; by default all the model has)."""
+        names = list(metrics) if metrics is not None else [m for m, (_, s) in METRICS.items()
+                                                           if self.model == "statics" or not s]
+        part = {name: getattr(self, name) for name in ("in_range", "converged", "max_tension_n", "slack",
+                                                       "sag_mm", "tip_compliance_mm_per_n")}
+        part["voxels"] = voxels(self.tip_mm[self.reached], self.voxel_mm)
+        return summarize([part], self.voxel_mm, names)
+
+    @property
+    def reachable_volume_mm3(self) -> float:
+        """Voxels of ``voxel_mm`` holding a reached tip, times a voxel's volume (mm^3): an
+        estimate that grows with the samples towards the volume (a 3-D workspace) or toward
+        area x voxel_mm (a one-segment robot's surface)."""
+        return self.summary(["reachable_volume_mm3"])["reachable_volume_mm3"]
+
+    def slice(self, z_mm: float, thickness_mm: float | None = None) -> NDArray[np.float64]:
+        """The reached tips (mm, (k, 3)) within thickness_mm / 2 (default: voxel_mm / 2) of
+        the height z_mm."""
+        half = (self.voxel_mm if thickness_mm is None else thickness_mm) / 2.0
+        tips = self.tip_mm[self.reached]
+        return tips[np.abs(tips[:, 2] - z_mm) <= half]
+
+    def __len__(self) -> int:
+        return len(self.q)
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The per-sample arrays as an ``xarray.Dataset`` (dimension ``sample``; needs the
+        ``dask`` extra's xarray)."""
+        import xarray as xr
+
+        data = {name: (("sample",) + tuple(f"{name}_{i}" for i in range(getattr(self, name).ndim - 1)),
+                       getattr(self, name))
+                for name in ("q", "servo_angles_deg", "in_range", "tip_mm", "cc_tip_mm", "converged",
+                             "max_tension_n", "slack", "sag_mm", "tip_compliance_mm_per_n")}
+        return xr.Dataset(data, attrs={"model": self.model, "voxel_mm": self.voxel_mm, "seed": self.seed,
+                                       **{k: v.tolist() for k, v in self.loads.items()}})
+
+
+def check_samples(name: str, samples: object) -> int:
+    """A positive sample count, as an int (a bool or a float is refused)."""
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+        raise TypeError(f"{name} must be an int, got {type(samples).__name__}")
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise ValueError(f"{name} must be in [1, {MAX_SAMPLES}], got {samples}")
+    return int(samples)
+
+
+def check_seed(seed: object) -> int:
+    """A seed in [0, 2^63) as an int."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2 ** 63:
+        raise ValueError(f"seed must be an int in [0, 2^63), got {seed!r}")
+    return int(seed)
+
+
+def check_voxel(voxel_mm: object) -> float:
+    """A positive, finite voxel side (mm)."""
+    if isinstance(voxel_mm, bool) or not isinstance(voxel_mm, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(voxel_mm) and voxel_mm > 0):
+        raise ValueError(f"voxel_mm must be a positive number of mm, got {voxel_mm!r}")
+    return float(voxel_mm)
+
+
+def workspace(robot: Robot, samples: int = 10_000, model: Model = "cc", loads: Loads | None = None, *,
+              seed: int = 0, voxel_mm: float = 5.0, tip_compliance: bool = True, chunk_samples: int = 10_000,
+              progress: Callable[[int, int], object] | None = None) -> Workspace:
+    """The workspace of ``robot`` over ``samples`` sampled configurations (see the module):
+    under ``model="cc"`` the constant-curvature tips, under ``"statics"`` the loaded ones
+    (``loads``: ``tip_force_n``, ``tip_moment_nmm``, ``gravity_mps2``, each (3,)), with the
+    tensions, the sag and (``tip_compliance``) the compliance of each. Runs in chunks of
+    ``chunk_samples`` on all cores (the batch API's threads), calling ``progress(done,
+    samples)`` after each; Ctrl-C stops it between chunks. ``voxel_mm`` (mm) is the side of
+    the voxels that count the reachable volume."""
+    samples = check_samples("samples", samples)
+    chunk_samples = check_samples("chunk_samples", chunk_samples)
+    seed = check_seed(seed)
+    voxel_mm = check_voxel(voxel_mm)
+    checked_loads = _check_loads(loads)
+    check_model(robot, model, [])
+    if model == "cc" and checked_loads:
+        raise ValueError("loads need model='statics' (the constant-curvature model has no loads)")
+    parts = []
+    for start in range(0, samples, chunk_samples):
+        stop = min(samples, start + chunk_samples)
+        parts.append(sample_chunk(robot, model, checked_loads, seed, start, stop, tip_compliance))
+        if progress is not None:
+            progress(stop, samples)
+    joined = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    return Workspace(model=model, voxel_mm=voxel_mm, seed=seed, reach_mm=robot.reach_mm, loads=checked_loads,
+                     **joined)
