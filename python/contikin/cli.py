@@ -23,6 +23,7 @@ import numpy as np
 import contikin
 from contikin import Robot, TrajectoryResult
 from contikin.schema import BackboneDescription, Damping, Segment
+from contikin.workspace_map import has_backbone as _has_backbone
 
 #: The spring backbone the demo assumes for the paper's robot (the paper gives no stiffness):
 #: bending and torsion in N mm^2, extension and shear in N.
@@ -488,6 +489,177 @@ def _statics(args: argparse.Namespace) -> int:
     return 0
 
 
+def _workspace(args: argparse.Namespace) -> int:
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
+    loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
+    if loads and args.model != "statics":
+        raise _Fail("--gravity, --tip-force and --tip-moment need --model statics")
+    robot = _robot(args)
+    described = str(args.robot) if args.robot else "the paper's robot"
+    if args.model == "statics" and not _has_backbone(robot):
+        if args.robot is not None:
+            raise _Fail(f"--robot: --model statics needs a backbone stiffness: give {args.robot} a [backbone]")
+        robot = _with_spring(robot)
+        described += " on the assumed spring backbone"
+    if args.color != "z" and args.model != "statics":
+        raise _Fail(f"--color {args.color} needs --model statics")
+
+    def progress(done: int, of: int) -> None:
+        if sys.stderr.isatty() or args.model == "statics":
+            print(f"\rcontikin: mapping, {done} of {of} samples", end="\n" if done == of else "", file=sys.stderr)
+
+    wall = time.perf_counter()
+    try:
+        ws = contikin.workspace(robot, args.samples, cast(Literal["cc", "statics"], args.model), loads, seed=args.seed,
+                                voxel_mm=args.voxel_mm, tip_compliance=args.model == "statics",
+                                progress=progress if args.samples > 10_000 or args.model == "statics" else None)
+    except ValueError as e:
+        raise _Fail(str(e)) from None
+    wall = time.perf_counter() - wall
+    summary = ws.summary()
+    if args.json:
+        _print_json({"robot": described, "model": args.model, "samples": len(ws), "seed": args.seed,
+                     "voxel_mm": args.voxel_mm, "seconds": wall, **summary})
+    else:
+        print(f"{described}, {args.model.upper()} model, {len(ws)} samples (seed {args.seed}) in {wall:.2f} s")
+        for name, value in summary.items():
+            print(f"  {name:<30} {value:14.6g}")
+    if summary["voxel_coverage"] < 0.9:
+        print(f"contikin: warning: voxel coverage {summary['voxel_coverage']:.2f}: the reachable volume is a lower "
+              "bound; give more --samples or a larger --voxel-mm", file=sys.stderr)
+    if plot_path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from contikin import plot
+
+        try:
+            figure = plot.workspace(ws, color=args.color)
+        except ValueError as e:
+            raise _Fail(f"--plot: {e}") from None
+        _write_checked(plot_path, "--plot", lambda: figure.savefig(plot_path, dpi=110))
+        plt.close(figure)
+        print(f"Wrote {plot_path}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from contikin import design_sweep
+
+    try:
+        import dask  # noqa: F401
+        import xarray  # noqa: F401
+        import zarr  # noqa: F401
+    except ImportError as e:
+        raise _Fail(f"sweep runs on Dask: {design_sweep.EXTRA} (missing: {e.name})") from None
+    if args.resume and not args.out:
+        raise _Fail("--resume needs --out STORE (the Zarr store to finish)")
+    plot_path = _check_writable_file(args.plot, "--plot", _PLOT_SUFFIXES) if args.plot else None
+    settings = _design_file(Path(args.design))
+    client = None
+    if args.scheduler is not None:
+        from distributed import Client
+
+        try:
+            client = Client(args.scheduler, timeout="10s")
+        except (OSError, TimeoutError) as e:
+            raise _Fail(f"--scheduler {args.scheduler}: cannot reach the Dask scheduler: {e}") from None
+    wall = time.perf_counter()
+    try:
+        ds = contikin.sweep(**settings, client=client, out=args.out, resume=args.resume)
+    except (ValueError, FileExistsError) as e:
+        raise _Fail(str(e)) from None
+    except KeyboardInterrupt:
+        print("\ncontikin: interrupted" + (f"; finish with --resume --out {args.out}" if args.out else ""),
+              file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    wall = time.perf_counter() - wall
+    n = int(np.prod([ds.sizes[d] for d in ds.dims]))
+    if args.json:
+        records = ds.to_dataframe().reset_index().to_dict(orient="records") if n else []
+        _print_json({"designs": n, "seconds": wall, "results": records})
+    else:
+        print(f"{n} designs in {wall:.1f} s" + (f", written to {args.out}" if args.out else ""))
+        print(ds.to_dataframe().to_string(float_format=lambda v: f"{v:.5g}"))
+    if plot_path is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from contikin import plot
+
+        metrics = list(ds.data_vars)
+        x = "reachable_volume_mm3" if "reachable_volume_mm3" in metrics else metrics[0]
+        others = [m for m in ("max_tension_n", "max_sag_mm", "mean_tip_compliance_mm_per_n") if m in metrics]
+        y = others[0] if others else metrics[-1]
+        ax = plot.pareto(ds, x, y, maximize=[x], minimize=others or [y])
+        _write_checked(plot_path, "--plot", lambda: plot.save(ax, plot_path))
+        plt.close("all")
+        print(f"Wrote {plot_path}")
+    return 0
+
+
+#: The keys of a design file's [sweep] table, and what sweep() calls them.
+_SWEEP_KEYS = {"model": "model", "samples_per_design": "samples_per_design", "seed": "seed", "metrics": "metrics",
+               "voxel_mm": "voxel_mm", "design": "design", "designs": "designs", "chunk_samples": "chunk_samples"}
+
+
+def _design_file(path: Path) -> dict[str, Any]:
+    """The settings of a design file (TOML: ``robot`` = a robot file or a preset, ``[sweep]``,
+    ``[vary]``, ``[loads]``), every key checked, every design built before anything runs."""
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib  # type: ignore[no-redef]
+
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise _Fail(f"cannot read design file {path}: {e.strerror}") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise _Fail(f"design file {path}: {e}") from None
+    unknown = set(data) - {"robot", "sweep", "vary", "loads"}
+    if unknown:
+        raise _Fail(f"design file {path}: unknown key(s) {', '.join(sorted(unknown))} "
+                    "(known: robot, [sweep], [vary], [loads])")
+    robot_name = data.get("robot", "paper")
+    presets = {"paper": Robot.paper, "tdcr-modeling": Robot.tdcr_modeling, "till-tendon-robot": Robot.till_tendon_robot}
+    if not isinstance(robot_name, str):
+        raise _Fail(f"design file {path}: robot must be a robot file's path or one of {', '.join(presets)}")
+    if robot_name in presets:
+        robot = presets[robot_name]()
+    else:
+        robot = _robot_file(str((path.parent / robot_name)), f"design file {path}: robot")
+    sweep = data.get("sweep", {})
+    extra = set(sweep) - set(_SWEEP_KEYS)
+    if extra:
+        raise _Fail(f"design file {path}: [sweep] has unknown key(s) {', '.join(sorted(extra))} "
+                    f"(known: {', '.join(_SWEEP_KEYS)})")
+    vary = data.get("vary")
+    if not isinstance(vary, dict) or not vary:
+        raise _Fail(f"design file {path}: [vary] must list at least one design variable, e.g. "
+                    "\"segments[0].length_mm\" = [100, 150]")
+    loads = data.get("loads", {})
+    if not isinstance(loads, dict):
+        raise _Fail(f"design file {path}: [loads] must be a table (tip_force_n, tip_moment_nmm, gravity_mps2)")
+    settings: dict[str, Any] = {"base_robot": robot, "vary": vary, "loads": loads,
+                                **{_SWEEP_KEYS[k]: v for k, v in sweep.items()}}
+    # Everything checked now: a dry run that builds every design and runs nothing.
+    from contikin import design_sweep
+
+    try:
+        design_sweep.check(**settings)
+    except (ValueError, TypeError) as e:
+        raise _Fail(f"design file {path}: {e}") from None
+    return settings
+
+
 def _dynamic_robot(args: argparse.Namespace) -> tuple[Robot, str]:
     """The robot to simulate and how it is described: the file's (its backbone and damping),
     or the paper's on the assumed spring and damping (the paper gives neither)."""
@@ -855,12 +1027,6 @@ def _segment_mass_g(segment: Segment) -> float:
             + sum(p["mass_g"] for p in segment.get("point_masses", [])))
 
 
-def _has_backbone(model: Robot) -> bool:
-    """True when the statics can use ``model`` as it is: a robot-wide backbone, or one per
-    segment."""
-    return model.backbone_description is not None or all("backbone" in seg for seg in model.segments)
-
-
 def _with_spring(model: Robot) -> Robot:
     """``model`` with the demo's assumed spring, unless it has a backbone."""
     if _has_backbone(model):
@@ -1022,6 +1188,34 @@ def _parser() -> argparse.ArgumentParser:
                         help="moment on the tip (N mm, base frame)")
         sp.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),
                         help="gravity (m/s^2, base frame), e.g. 0 0 -9.81; acts on each segment's mass_g")
+
+    ws = sub.add_parser("workspace", help="map the reachable workspace: sampled tips, tensions, sag and compliance "
+                        "under loads (--model statics), with the reachable volume")
+    robot_option(ws)
+    ws.add_argument("--samples", type=_positive_int, default=20_000, metavar="N",
+                    help="configurations sampled (default: %(default)s)")
+    ws.add_argument("--model", choices=("cc", "statics"), default="cc",
+                    help="constant curvature, or the load-aware statics (default: %(default)s)")
+    ws.add_argument("--seed", type=_nonnegative_int, default=0, help="random seed (default: %(default)s)")
+    ws.add_argument("--voxel-mm", type=_positive_float, default=10.0, metavar="MM",
+                    help="side of the voxels counting the reachable volume (mm, default: %(default)s)")
+    load_options(ws)
+    ws.add_argument("--plot", metavar="FILE.png", help="draw the tips in 3-D and three slices")
+    ws.add_argument("--color", choices=("z", "max_tension_n", "sag_mm", "tip_compliance_mm_per_n"), default="z",
+                    help="what colours the tips in --plot (default: %(default)s)")
+    ws.add_argument("--json", action="store_true", help="print one JSON object")
+    ws.set_defaults(run=_workspace)
+
+    sw = sub.add_parser("sweep", help="workspace metrics of many designs (a design file), on Dask: this machine's "
+                        "threads, or a cluster with --scheduler")
+    sw.add_argument("design", metavar="DESIGN.toml",
+                    help="the base robot, [vary] (paths in the robot schema and their values), [sweep], [loads]")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: local threads)")
+    sw.add_argument("--out", metavar="STORE.zarr", help="stream the results into this Zarr store")
+    sw.add_argument("--resume", action="store_true", help="finish the sweep in --out: compute only what is missing")
+    sw.add_argument("--plot", metavar="FILE.png", help="draw the designs and their Pareto front")
+    sw.add_argument("--json", action="store_true", help="print one JSON object")
+    sw.set_defaults(run=_sweep)
 
     d = sub.add_parser("demo", help="reproduce the paper on its robot: tables and PNG pictures")
     d.add_argument("--out", default="contikin-demo", metavar="DIR", help="folder for the PNGs (default: %(default)s)")

@@ -23,6 +23,7 @@ import itertools
 import json
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -37,7 +38,7 @@ from contikin.workspace_map import (METRICS, Model, _check_loads, check_model, c
 if TYPE_CHECKING:
     import xarray
 
-__all__ = ["sweep", "design_robot", "pareto_front", "EXTRA"]
+__all__ = ["sweep", "check", "design_robot", "pareto_front", "EXTRA"]
 
 #: What ``pip install`` needs for sweeps.
 EXTRA = 'pip install "contikin[dask]"'
@@ -159,7 +160,7 @@ def _chunk_task(toml: str, model: Model, loads: dict[str, list[float]], seed: in
     reached = s["in_range"] & s["converged"]
     keep = ("in_range", "converged", "max_tension_n", "slack", "sag_mm", "tip_compliance_mm_per_n")
     part = {k: s[k] for k in keep}
-    part["voxels"] = voxels(s["tip_mm"][reached], voxel_mm)
+    part["voxels"], part["voxel_counts"] = voxels(s["tip_mm"][reached], voxel_mm)
     return part
 
 
@@ -206,46 +207,44 @@ def _open_store(out: str, spec: dict[str, Any], resume: bool) -> NDArray[np.bool
     return np.zeros(n, dtype=bool)
 
 
-def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Sequence[str] | None = None, *,
-          samples_per_design: int = 1000, model: Model = "cc", loads: Loads | None = None, seed: int = 0,
-          design: Literal["grid", "lhs"] = "grid", designs: int | None = None, voxel_mm: float = 5.0,
-          chunk_samples: int = 10_000, client: Any = None, scheduler: str = "threads",
-          out: str | Path | None = None, resume: bool = False, progress: bool = True) -> xarray.Dataset:
-    """The metrics of every design (see the module) as an ``xarray.Dataset``: one dimension
-    per variable for ``design="grid"`` (the listed values of each), or a ``design``
-    dimension with the variables as coordinates for ``design="lhs"`` (``designs`` points of
-    a Latin hypercube over each variable's [low, high]); one data variable per metric.
+@dataclass(frozen=True)
+class _Plan:
+    """A sweep checked and laid out: its designs built, nothing run."""
 
-    ``samples_per_design`` configurations per design (``contikin.workspace``) under
-    ``model`` and ``loads``, split into chunks of ``chunk_samples``; ``voxel_mm`` (mm) is the
-    side of the voxels counting the reachable volume. Runs on ``client`` (a
-    ``dask.distributed.Client``) when given, else on the local ``scheduler`` ("threads",
-    "synchronous" or "processes"); ``progress`` shows Dask's progress bar. ``out``: a Zarr
-    store the results stream into, ``resume``: finish the one there."""
-    _need_dask()
-    import dask
-    import xarray as xr
+    names: list[str]
+    axes: list[NDArray[np.float64]] | None
+    table: NDArray[np.float64]
+    robots: list[str]
+    spec: dict[str, Any]
 
+
+def _plan(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Sequence[str] | None, *,
+          samples_per_design: int, model: Model, loads: Loads | Mapping[str, Any] | None, seed: int, design: str,
+          designs: int | None, voxel_mm: float, chunk_samples: int) -> _Plan:
+    if not isinstance(base_robot, Robot):
+        raise TypeError(f"base_robot must be a contikin.Robot, got {type(base_robot).__name__}")
     if not isinstance(vary, Mapping) or not vary:
         raise ValueError("vary: give at least one design variable, e.g. {'segments[0].length_mm': [100, 150]}")
-    chosen = [m for m, (_, s) in METRICS.items() if model == "statics" or not s] if metrics is None else list(metrics)
+    chosen = ([m for m, (_, s) in METRICS.items() if model == "statics" or not s] if metrics is None
+              else [metrics] if isinstance(metrics, str) else list(metrics))
     if not chosen:
         raise ValueError("metrics: give at least one metric")
     check_model(base_robot, model, chosen)
     samples = check_samples("samples_per_design", samples_per_design)
-    chunk = check_samples("chunk_samples", chunk_samples)
+    check_samples("chunk_samples", chunk_samples)
     seed = check_seed(seed)
     voxel_mm = check_voxel(voxel_mm)
     checked = {k: v.tolist() for k, v in _check_loads(loads).items()}
     if model == "cc" and checked:
         raise ValueError("loads need model='statics' (the constant-curvature model has no loads)")
+    axes: list[NDArray[np.float64]] | None = None
     if design == "grid":
         if designs is not None:
             raise ValueError("designs= is the size of a Latin hypercube (design='lhs'); a grid has every combination")
         names, axes, table = _grid(vary)
     elif design == "lhs":
-        if isinstance(designs, bool) or not isinstance(designs, int) or designs < 1:
-            raise ValueError(f"design='lhs' needs designs= a positive int, got {designs!r}")
+        if isinstance(designs, bool) or not isinstance(designs, int) or not 1 <= designs <= MAX_DESIGNS:
+            raise ValueError(f"design='lhs' needs designs= an int in [1, {MAX_DESIGNS}], got {designs!r}")
         names, table = _latin_hypercube(vary, designs, seed)
     else:
         raise ValueError(f"design must be 'grid' or 'lhs', got {design!r}")
@@ -253,7 +252,65 @@ def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
         raise ValueError(f"{len(table)} designs: at most {MAX_DESIGNS} per sweep")
     # Every design built, so checked, before anything runs.
     robots = [design_robot(base_robot, dict(zip(names, row))).to_toml() for row in table]
+    if model == "statics":
+        for row, toml in zip(table, robots):
+            try:
+                check_model(Robot.from_toml(toml), model, chosen)
+            except ValueError as e:
+                shown = ", ".join(f"{k} = {v:g}" for k, v in zip(names, row))
+                raise ValueError(f"the design {shown}: {e}") from None
     spec = _spec(base_robot, names, table, chosen, model, checked, samples, seed, voxel_mm)
+    return _Plan(names, axes, table, robots, spec)
+
+
+def check(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Sequence[str] | None = None, *,
+          samples_per_design: int = 1000, model: Model = "cc", loads: Loads | Mapping[str, Any] | None = None,
+          seed: int = 0, design: str = "grid", designs: int | None = None, voxel_mm: float = 10.0,
+          chunk_samples: int = 10_000) -> int:
+    """Checks a sweep as :func:`sweep` would (every design built) without running it; returns
+    the number of designs. Raises ValueError naming what is wrong."""
+    return len(_plan(base_robot, vary, metrics, samples_per_design=samples_per_design, model=model, loads=loads,
+                     seed=seed, design=design, designs=designs, voxel_mm=voxel_mm,
+                     chunk_samples=chunk_samples).table)
+
+
+def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Sequence[str] | None = None, *,
+          samples_per_design: int = 1000, model: Model = "cc", loads: Loads | Mapping[str, Any] | None = None,
+          seed: int = 0, design: Literal["grid", "lhs"] = "grid", designs: int | None = None,
+          voxel_mm: float = 10.0, chunk_samples: int = 10_000, client: Any = None, scheduler: str = "threads",
+          out: str | Path | None = None, resume: bool = False, progress: bool = True) -> xarray.Dataset:
+    """The metrics of every design (see the module) as an ``xarray.Dataset``: one dimension
+    per variable for ``design="grid"`` (the listed values of each), or a ``design``
+    dimension with the variables as coordinates for ``design="lhs"`` (``designs`` points of
+    a Latin hypercube over each variable's [low, high]); one data variable per metric
+    (:data:`contikin.workspace_map.METRICS`; by default every one the model has).
+
+    ``samples_per_design`` configurations per design (``contikin.workspace``) under
+    ``model`` and ``loads``, split into chunks of ``chunk_samples``; ``voxel_mm`` (mm) is the
+    side of the voxels counting the reachable volume. Runs on ``client`` (a
+    ``dask.distributed.Client``) when given, else on the local ``scheduler`` ("threads",
+    "synchronous" or "processes"); ``progress`` shows Dask's progress bar. ``out``: a Zarr
+    store the results stream into, ``resume``: finish the one there.
+
+    >>> import contikin
+    >>> ds = contikin.sweep(contikin.Robot.paper(), {"segments[*].length_mm": [120.0, 155.0]},
+    ...                     samples_per_design=500, progress=False)
+    >>> ds["reachable_volume_mm3"].dims
+    ('segments[*].length_mm',)
+    >>> bool(ds["reachable_volume_mm3"][0] < ds["reachable_volume_mm3"][1])
+    True
+    """
+    _need_dask()
+    import dask
+    import xarray as xr
+
+    if scheduler not in ("threads", "synchronous", "processes"):
+        raise ValueError(f"scheduler must be 'threads', 'synchronous' or 'processes' (or give client=), got {scheduler!r}")
+    plan = _plan(base_robot, vary, metrics, samples_per_design=samples_per_design, model=model, loads=loads,
+                 seed=seed, design=design, designs=designs, voxel_mm=voxel_mm, chunk_samples=chunk_samples)
+    spec, table, names = plan.spec, plan.table, plan.names
+    chosen, samples, voxel_mm, seed, checked = (spec["metrics"], spec["samples_per_design"], spec["voxel_mm"],
+                                                spec["seed"], spec["loads"])
     store = None if out is None else str(out)
     done = np.zeros(len(table), dtype=bool) if store is None else _open_store(store, spec, resume)
     compliance = "mean_tip_compliance_mm_per_n" in chosen
@@ -262,9 +319,9 @@ def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
     chunk_of = dask.delayed(_chunk_task, pure=True)
     design_of = dask.delayed(_design_task, pure=True)
     for d in todo:
-        parts = [chunk_of(robots[d], model, checked, seed, start, min(samples, start + chunk), voxel_mm, compliance,
-                          dask_key_name=f"chunk-{d}-{start}")
-                 for start in range(0, samples, chunk)]
+        parts = [chunk_of(plan.robots[d], model, checked, seed, start, min(samples, start + chunk_samples), voxel_mm,
+                          compliance, dask_key_name=f"chunk-{d}-{start}")
+                 for start in range(0, samples, chunk_samples)]
         tasks.append(design_of(int(d), chosen, voxel_mm, store, *parts, dask_key_name=f"design-{d}"))
     if store is not None and done.any() and progress:
         print(f"resuming {store}: {int(done.sum())} of {len(table)} designs already written, {len(todo)} to go")
@@ -279,11 +336,11 @@ def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
         for i, m in enumerate(chosen):
             values[i, done] = np.asarray(group[m][:])[done]
     attrs = {"model": model, "samples_per_design": samples, "seed": seed, "voxel_mm": voxel_mm,
-             "loads": json.dumps(checked), **{f"units_{m}": METRICS[m][0] for m in chosen}}
-    if design == "grid":
-        shape = tuple(len(a) for a in axes)
+             "loads": json.dumps(checked), **{f"about_{m}": METRICS[m][0] for m in chosen}}
+    if plan.axes is not None:
+        shape = tuple(len(a) for a in plan.axes)
         return xr.Dataset({m: (tuple(names), values[i].reshape(shape)) for i, m in enumerate(chosen)},
-                          coords={n: a for n, a in zip(names, axes)}, attrs=attrs)
+                          coords={n: a for n, a in zip(names, plan.axes)}, attrs=attrs)
     return xr.Dataset({m: (("design",), values[i]) for i, m in enumerate(chosen)},
                       coords={"design": np.arange(len(table)), **{n: ("design", table[:, j]) for j, n in enumerate(names)}},
                       attrs=attrs)
@@ -301,12 +358,13 @@ def _run(tasks: list[Any], client: Any, scheduler: str, progress: bool) -> list[
         if progress:
             distributed_progress(futures)
         return list(client.gather(futures))
-    if scheduler not in ("threads", "synchronous", "processes"):
-        raise ValueError(f"scheduler must be 'threads', 'synchronous' or 'processes' (or give client=), got {scheduler!r}")
     if progress:
+        import sys
+
         from dask.diagnostics import ProgressBar
 
-        with ProgressBar():
+        # On stderr, redrawn every second (a log gets a line a second, not ten).
+        with ProgressBar(dt=1.0, out=sys.stderr):
             return list(dask.compute(*tasks, scheduler=scheduler))
     return list(dask.compute(*tasks, scheduler=scheduler))
 

@@ -14,14 +14,15 @@ from typing import TYPE_CHECKING, Sequence, cast
 
 import numpy as np
 
-from contikin import BatchResult, CalibrationResult, ControlRun, DynamicsResult, Robot, StaticsResult
+from contikin import BatchResult, CalibrationResult, ControlRun, DynamicsResult, Robot, StaticsResult, Workspace
 
 if TYPE_CHECKING:
+    import xarray
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "dynamics", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "dynamics", "workspace", "pareto", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -428,3 +429,95 @@ def dynamics(result: DynamicsResult, figure: Figure | None = None, *, instants: 
     fig.tight_layout()
     return fig
 
+
+
+_WORKSPACE_COLOURS = {
+    "z": "tip height (mm)",
+    "max_tension_n": "largest tendon tension (N)",
+    "sag_mm": "sag from the CC tip (mm)",
+    "tip_compliance_mm_per_n": "tip compliance (mm/N)",
+}
+
+
+def workspace(ws: Workspace, figure: Figure | None = None, *, color: str = "z", slices: int = 3,
+              title: str | None = None) -> Figure:
+    """A workspace map (``contikin.workspace``): the reached tips in 3-D coloured by
+    ``color`` (``"z"``, ``"max_tension_n"``, ``"sag_mm"`` or ``"tip_compliance_mm_per_n"``),
+    and beside it ``slices`` horizontal slices (x against y, one voxel thick) at evenly spread
+    heights, in the same colours. The reachable volume and the voxel size are in the title."""
+    import matplotlib.pyplot as plt
+
+    if color not in _WORKSPACE_COLOURS:
+        raise ValueError(f"color must be one of {', '.join(_WORKSPACE_COLOURS)}, got {color!r}")
+    reached = ws.reached
+    tips = ws.tip_mm[reached]
+    if len(tips) == 0:
+        raise ValueError("the workspace has no reached sample to draw")
+    values = tips[:, 2] if color == "z" else getattr(ws, color)[reached]
+    if not np.isfinite(values).any():
+        raise ValueError(f"color={color!r}: no value in this map (it needs model='statics')")
+    fig = figure if figure is not None else plt.figure(figsize=(11, 5))
+    grid = fig.add_gridspec(slices, 2, width_ratios=[1.4, 1])
+    ax = cast("Axes3D", fig.add_subplot(grid[:, 0], projection="3d"))
+    norm = plt.Normalize(float(np.nanmin(values)), float(np.nanmax(values)))
+    shown = ax.scatter(*tips.T, c=values, s=2, cmap="viridis", norm=norm, depthshade=False)
+    ax.plot([0.0], [0.0], [0.0], "k^", ms=6)
+    _equal_aspect(ax, np.vstack([tips, [[0.0, 0.0, 0.0]]]))
+    fig.colorbar(shown, ax=ax, shrink=0.6, pad=0.1, label=_WORKSPACE_COLOURS[color])
+    volume = ws.reachable_volume_mm3
+    default = (f"{ws.model.upper()} workspace: {reached.sum()} of {len(ws)} samples reached,\n"
+               f"{volume / 1e6:.3g} L in {ws.voxel_mm:g} mm voxels (coverage {ws.voxel_coverage:.2f})")
+    ax.set_title(title or default, fontsize="medium")
+    z_lo, z_hi = float(tips[:, 2].min()), float(tips[:, 2].max())
+    half_span = float(np.abs(tips[:, :2]).max()) * 1.05
+    for k, z in enumerate(np.linspace(z_lo, z_hi, slices + 2)[1:-1]):
+        sa = fig.add_subplot(grid[k, 1])
+        inside = np.abs(tips[:, 2] - z) <= ws.voxel_mm / 2
+        sa.scatter(tips[inside, 0], tips[inside, 1], c=values[inside], s=3, cmap="viridis", norm=norm)
+        sa.set_xlim(-half_span, half_span)
+        sa.set_ylim(-half_span, half_span)
+        sa.set_aspect("equal")
+        sa.set_title(f"z = {z:.0f} mm ({inside.sum()} tips)", fontsize="small")
+        sa.set_ylabel("y (mm)", fontsize="small")
+        if k == slices - 1:
+            sa.set_xlabel("x (mm)", fontsize="small")
+        else:
+            sa.tick_params(labelbottom=False)
+    fig.tight_layout()
+    return fig
+
+
+def pareto(ds: xarray.Dataset, x: str, y: str, ax: Axes | None = None, *, maximize: Sequence[str] = (),
+           minimize: Sequence[str] = ()) -> Axes:
+    """A sweep's designs (``contikin.sweep``): metric ``y`` against metric ``x``, the Pareto
+    front of ``maximize`` and ``minimize`` (``contikin.pareto_front``; by default x and y,
+    the first maximized, the second minimized) drawn and labelled with its designs."""
+    import matplotlib.pyplot as plt
+
+    from contikin.design_sweep import pareto_front
+
+    if not maximize and not minimize:
+        maximize, minimize = (x,), (y,)
+    for name in (x, y):
+        if name not in ds.data_vars:
+            raise ValueError(f"{name!r} is not a metric of this sweep ({', '.join(map(str, ds.data_vars))})")
+    front = pareto_front(ds, maximize=maximize, minimize=minimize).ravel()
+    xs, ys = ds[x].values.ravel(), ds[y].values.ravel()
+    if ax is None:
+        ax = plt.figure(figsize=(7, 5)).add_subplot()
+    ax.scatter(xs[~front], ys[~front], s=14, color="0.6", label="designs")
+    order = np.flatnonzero(front)[np.argsort(xs[front])]
+    ax.plot(xs[order], ys[order], "o-", color="tab:red", ms=5, label="Pareto front")
+    stacked = ds[x].stack(design_index=list(ds[x].dims)) if ds[x].ndim > 1 else ds[x]
+    for k in order[:12]:
+        labels = [f"{name.split('.')[-1]}={float(stacked[name].values.ravel()[k]):g}"
+                  for name in stacked.coords if name not in ("design", "design_index")]
+        right = xs[k] > np.nanmean(xs)
+        ax.annotate(", ".join(labels), (xs[k], ys[k]), fontsize="xx-small", xytext=(-4 if right else 4, 4),
+                    textcoords="offset points", ha="right" if right else "left")
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.legend(fontsize="small", loc="best")
+    ax.set_title(f"{front.sum()} of {len(xs)} designs on the front "
+                 f"(max {', '.join(maximize) or '-'}; min {', '.join(minimize) or '-'})", fontsize="small")
+    return ax

@@ -48,6 +48,9 @@ MAX_SAMPLES = 5_000_000
 #: Summary metrics: name -> (what it is, whether it needs the statics).
 METRICS: dict[str, tuple[str, bool]] = {
     "reachable_volume_mm3": ("voxels (voxel_mm on a side) holding a reached tip, times a voxel's volume (mm^3)", False),
+    "voxel_coverage": ("Good-Turing estimate of the share of the reached tips' probability that falls in voxels "
+                       "already seen (1 - voxels hit once / reached samples): near 1, more samples add little "
+                       "volume; well below, the volume is a lower bound that grows with the samples", False),
     "reachable_share": ("share of the samples the servos reach (and, for the statics, that converge)", False),
     "max_tension_n": ("largest tendon tension over the reached samples (N)", True),
     "max_sag_mm": ("largest distance of a loaded tip from the constant-curvature tip of the same servo angles (mm)", True),
@@ -104,6 +107,12 @@ def _check_loads(loads: Loads | Mapping[str, Any] | None) -> dict[str, NDArray[n
     return out
 
 
+def has_backbone(robot: Robot) -> bool:
+    """True when the statics can use ``robot`` as it is: a robot-wide backbone, or one per
+    segment."""
+    return robot.backbone_description is not None or all("backbone" in seg for seg in robot.segments)
+
+
 def check_model(robot: Robot, model: str, metrics: Sequence[str]) -> None:
     """Refuses an unknown model or metric, a statics metric of the CC model, or the statics of
     a robot without a backbone, naming what is wrong."""
@@ -114,7 +123,7 @@ def check_model(robot: Robot, model: str, metrics: Sequence[str]) -> None:
             raise ValueError(f"unknown metric {m!r} (known: {', '.join(METRICS)})")
         if METRICS[m][1] and model == "cc":
             raise ValueError(f"metric {m!r} needs model='statics' (tensions, sag and compliance come from the statics)")
-    if model == "statics" and robot.backbone_description is None and not any("backbone" in s for s in robot.segments):
+    if model == "statics" and not has_backbone(robot):
         raise ValueError("model='statics' needs a backbone stiffness: give the robot a backbone "
                          "(backbone=, or the robot file's [backbone])")
 
@@ -154,12 +163,23 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
     return out
 
 
-def voxels(tip_mm: NDArray[np.float64], voxel_mm: float) -> NDArray[np.int64]:
+def voxels(tip_mm: NDArray[np.float64], voxel_mm: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """The distinct voxels (integer indices, ``(k, 3)``, sorted) of cubes ``voxel_mm`` on a
-    side holding the tips."""
+    side holding the tips, and how many tips each holds."""
     if len(tip_mm) == 0:
-        return np.empty((0, 3), dtype=np.int64)
-    return np.unique(np.floor(tip_mm / voxel_mm).astype(np.int64), axis=0)
+        return np.empty((0, 3), dtype=np.int64), np.empty(0, dtype=np.int64)
+    keys, counts = np.unique(np.floor(tip_mm / voxel_mm).astype(np.int64), axis=0, return_counts=True)
+    return keys, counts.astype(np.int64)
+
+
+def _merged_voxels(parts: Sequence[Mapping[str, NDArray[Any]]]) -> NDArray[np.int64]:
+    """The tips per distinct voxel over every part."""
+    keys = np.concatenate([p["voxels"] for p in parts])
+    counts = np.concatenate([p["voxel_counts"] for p in parts])
+    if len(keys) == 0:
+        return np.empty(0, dtype=np.int64)
+    _, inverse = np.unique(keys, axis=0, return_inverse=True)
+    return np.bincount(inverse.ravel(), weights=counts).astype(np.int64)
 
 
 def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
@@ -173,10 +193,14 @@ def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
     valid = joined("in_range") & joined("converged")
     reached = int(valid.sum())
     out: dict[str, float] = {}
+    per_voxel = _merged_voxels(parts) if {"reachable_volume_mm3", "voxel_coverage"} & set(metrics) else None
     for m in metrics:
         if m == "reachable_volume_mm3":
-            cells = np.unique(np.concatenate([p["voxels"] for p in parts]), axis=0)
-            out[m] = float(len(cells)) * voxel_mm ** 3
+            assert per_voxel is not None
+            out[m] = float(len(per_voxel)) * voxel_mm ** 3
+        elif m == "voxel_coverage":
+            assert per_voxel is not None
+            out[m] = 1.0 - float((per_voxel == 1).sum()) / reached if reached else math.nan
         elif m == "reachable_share":
             out[m] = reached / len(valid) if len(valid) else math.nan
         elif m == "slack_share":
@@ -238,7 +262,7 @@ class Workspace:
                                                            if self.model == "statics" or not s]
         part = {name: getattr(self, name) for name in ("in_range", "converged", "max_tension_n", "slack",
                                                        "sag_mm", "tip_compliance_mm_per_n")}
-        part["voxels"] = voxels(self.tip_mm[self.reached], self.voxel_mm)
+        part["voxels"], part["voxel_counts"] = voxels(self.tip_mm[self.reached], self.voxel_mm)
         return summarize([part], self.voxel_mm, names)
 
     @property
@@ -247,6 +271,12 @@ class Workspace:
         estimate that grows with the samples towards the volume (a 3-D workspace) or toward
         area x voxel_mm (a one-segment robot's surface)."""
         return self.summary(["reachable_volume_mm3"])["reachable_volume_mm3"]
+
+    @property
+    def voxel_coverage(self) -> float:
+        """Good-Turing coverage of the voxel map (``METRICS["voxel_coverage"]``): near 1 the
+        reachable volume has converged; well below it, give more samples or larger voxels."""
+        return self.summary(["voxel_coverage"])["voxel_coverage"]
 
     def slice(self, z_mm: float, thickness_mm: float | None = None) -> NDArray[np.float64]:
         """The reached tips (mm, (k, 3)) within thickness_mm / 2 (default: voxel_mm / 2) of
@@ -296,7 +326,7 @@ def check_voxel(voxel_mm: object) -> float:
 
 
 def workspace(robot: Robot, samples: int = 10_000, model: Model = "cc", loads: Loads | None = None, *,
-              seed: int = 0, voxel_mm: float = 5.0, tip_compliance: bool = True, chunk_samples: int = 10_000,
+              seed: int = 0, voxel_mm: float = 10.0, tip_compliance: bool = True, chunk_samples: int = 10_000,
               progress: Callable[[int, int], object] | None = None) -> Workspace:
     """The workspace of ``robot`` over ``samples`` sampled configurations (see the module):
     under ``model="cc"`` the constant-curvature tips, under ``"statics"`` the loaded ones
@@ -304,7 +334,8 @@ def workspace(robot: Robot, samples: int = 10_000, model: Model = "cc", loads: L
     tensions, the sag and (``tip_compliance``) the compliance of each. Runs in chunks of
     ``chunk_samples`` on all cores (the batch API's threads), calling ``progress(done,
     samples)`` after each; Ctrl-C stops it between chunks. ``voxel_mm`` (mm) is the side of
-    the voxels that count the reachable volume."""
+    the voxels that count the reachable volume: a lower bound that grows with the samples
+    until ``voxel_coverage`` nears 1."""
     samples = check_samples("samples", samples)
     chunk_samples = check_samples("chunk_samples", chunk_samples)
     seed = check_seed(seed)
