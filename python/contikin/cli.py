@@ -456,7 +456,7 @@ def _statics(args: argparse.Namespace) -> int:
         loads = _loads(gravity=args.gravity, tip_force=args.tip_force, tip_moment=args.tip_moment)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", UserWarning)
-            r = robot.statics(**{name: np.array(values, dtype=float)}, loads=loads)
+            r = robot.statics(**cast(dict[str, Any], {name: np.array(values, dtype=float)}), loads=loads)
     except ValueError as e:
         raise _Fail(str(e)) from None
     for w in caught:
@@ -594,7 +594,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
         from contikin import plot
 
-        metrics = list(ds.data_vars)
+        metrics = [str(m) for m in ds.data_vars]
         x = "reachable_volume_mm3" if "reachable_volume_mm3" in metrics else metrics[0]
         others = [m for m in ("max_tension_n", "max_sag_mm", "mean_tip_compliance_mm_per_n") if m in metrics]
         y = others[0] if others else metrics[-1]
@@ -616,7 +616,7 @@ def _design_file(path: Path) -> dict[str, Any]:
     try:
         import tomllib
     except ImportError:  # Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
+        import tomli as tomllib  # type: ignore[no-redef, import-not-found, unused-ignore]
 
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))

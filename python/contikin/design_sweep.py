@@ -139,7 +139,7 @@ def _grid(vary: Mapping[str, Sequence[float]]) -> tuple[list[str], list[NDArray[
 
 def _latin_hypercube(vary: Mapping[str, Sequence[float]], designs: int, seed: int
                      ) -> tuple[list[str], NDArray[np.float64]]:
-    from scipy.stats import qmc
+    from scipy.stats import qmc  # type: ignore[import-untyped]
 
     names, lo, hi = [], [], []
     for path, bounds in vary.items():
@@ -172,8 +172,8 @@ def _design_task(index: int, metrics: list[str], voxel_mm: float, store: str | N
 
         group = zarr.open_group(store, mode="r+")
         for m in metrics:
-            group[m][index] = values[m]
-        group["done"][index] = True
+            _array(group, m)[index] = values[m]
+        _array(group, "done")[index] = True
     return values
 
 
@@ -181,6 +181,16 @@ def _spec(base: Robot, names: list[str], table: NDArray[np.float64], metrics: li
           loads: dict[str, list[float]], samples: int, seed: int, voxel_mm: float) -> dict[str, Any]:
     return {"robot": base.to_toml(), "variables": names, "designs": table.tolist(), "metrics": metrics,
             "model": model, "loads": loads, "samples_per_design": samples, "seed": seed, "voxel_mm": voxel_mm}
+
+
+def _array(group: Any, name: str) -> Any:
+    """The Zarr array ``name`` of ``group`` (refusing a group or a missing one)."""
+    import zarr
+
+    found = group.get(name)
+    if not isinstance(found, zarr.Array):
+        raise ValueError(f"the sweep store has no array {name!r}: it was not written by contikin.sweep")
+    return found
 
 
 def _open_store(out: str, spec: dict[str, Any], resume: bool) -> NDArray[np.bool_]:
@@ -198,7 +208,7 @@ def _open_store(out: str, spec: dict[str, Any], resume: bool) -> NDArray[np.bool
         if group.attrs.get("contikin_sweep") != spec:
             raise ValueError(f"{out} holds another sweep (robot, variables, metrics, loads, samples or seed "
                              "differ): it cannot be resumed with these settings")
-        return np.asarray(group["done"][:], dtype=bool)
+        return np.asarray(_array(group, "done")[:], dtype=bool)
     group = zarr.open_group(out, mode="w")
     group.attrs["contikin_sweep"] = spec
     for m in spec["metrics"]:
@@ -334,7 +344,7 @@ def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
 
         group = zarr.open_group(store, mode="r")
         for i, m in enumerate(chosen):
-            values[i, done] = np.asarray(group[m][:])[done]
+            values[i, done] = np.asarray(_array(group, m)[:])[done]
     attrs = {"model": model, "samples_per_design": samples, "seed": seed, "voxel_mm": voxel_mm,
              "loads": json.dumps(checked), **{f"about_{m}": METRICS[m][0] for m in chosen}}
     if plan.axes is not None:

@@ -510,7 +510,7 @@ def pareto(ds: xarray.Dataset, x: str, y: str, ax: Axes | None = None, *, maximi
     ax.plot(xs[order], ys[order], "o-", color="tab:red", ms=5, label="Pareto front")
     stacked = ds[x].stack(design_index=list(ds[x].dims)) if ds[x].ndim > 1 else ds[x]
     for k in order[:12]:
-        labels = [f"{name.split('.')[-1]}={float(stacked[name].values.ravel()[k]):g}"
+        labels = [f"{str(name).split('.')[-1]}={float(stacked[name].values.ravel()[k]):g}"
                   for name in stacked.coords if name not in ("design", "design_index")]
         right = xs[k] > np.nanmean(xs)
         ax.annotate(", ".join(labels), (xs[k], ys[k]), fontsize="xx-small", xytext=(-4 if right else 4, 4),

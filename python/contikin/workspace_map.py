@@ -138,7 +138,7 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
     cc_tip = robot.position(q).reshape(n, 3)
     angles = robot.servo_angles(q, check=False).reshape(n, width)
     lo, hi = _servo_ranges(robot)
-    in_range = ((angles >= lo) & (angles <= hi)).all(axis=1)
+    in_range: NDArray[np.bool_] = np.asarray(((angles >= lo) & (angles <= hi)).all(axis=1), dtype=bool)
     out: dict[str, NDArray[Any]] = {
         "q": q, "servo_angles_deg": angles, "cc_tip_mm": cc_tip, "in_range": in_range,
         "tip_mm": cc_tip.copy(), "converged": in_range.copy(),

@@ -4,6 +4,8 @@ import doctest
 import re
 from pathlib import Path
 
+import pytest
+
 import contikin
 
 README = Path(__file__).resolve().parents[2] / "README.md"
@@ -38,8 +40,11 @@ def test_every_local_link_in_the_docs_exists():
             assert (page.parent / target).exists(), (page.name, target)
 
 
-def test_docstring_examples():
-    failures, tried = doctest.testmod(contikin, verbose=False)
+@pytest.mark.parametrize("module", ["contikin", "contikin.workspace_map", "contikin.design_sweep"])
+def test_docstring_examples(module):
+    import importlib
+
+    failures, tried = doctest.testmod(importlib.import_module(module), verbose=False)
     assert tried > 0 and failures == 0
 
 
