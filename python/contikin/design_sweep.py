@@ -243,7 +243,7 @@ def _plan(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
     samples = check_samples("samples_per_design", samples_per_design)
     check_samples("chunk_samples", chunk_samples)
     seed = check_seed(seed)
-    voxel_mm = check_voxel(voxel_mm)
+    voxel_mm = check_voxel(voxel_mm, base_robot.reach_mm)
     checked = {k: v.tolist() for k, v in _check_loads(loads).items()}
     if model == "cc" and checked:
         raise ValueError("loads need model='statics' (the constant-curvature model has no loads)")
@@ -261,14 +261,16 @@ def _plan(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
     if len(table) > MAX_DESIGNS:
         raise ValueError(f"{len(table)} designs: at most {MAX_DESIGNS} per sweep")
     # Every design built, so checked, before anything runs.
-    robots = [design_robot(base_robot, dict(zip(names, row))).to_toml() for row in table]
-    if model == "statics":
-        for row, toml in zip(table, robots):
-            try:
-                check_model(Robot.from_toml(toml), model, chosen)
-            except ValueError as e:
-                shown = ", ".join(f"{k} = {v:g}" for k, v in zip(names, row))
-                raise ValueError(f"the design {shown}: {e}") from None
+    robots = []
+    for row in table:
+        robot = design_robot(base_robot, dict(zip(names, row)))
+        try:
+            check_model(robot, model, chosen)
+            check_voxel(voxel_mm, robot.reach_mm)
+        except ValueError as e:
+            shown = ", ".join(f"{k} = {v:g}" for k, v in zip(names, row))
+            raise ValueError(f"the design {shown}: {e}") from None
+        robots.append(robot.to_toml())
     spec = _spec(base_robot, names, table, chosen, model, checked, samples, seed, voxel_mm)
     return _Plan(names, axes, table, robots, spec)
 

@@ -36,7 +36,7 @@ from contikin.schema import Loads
 if TYPE_CHECKING:
     import xarray
 
-__all__ = ["Workspace", "workspace", "METRICS", "summarize"]
+__all__ = ["Workspace", "workspace", "METRICS", "summarize", "voxels", "voxel_indices"]
 
 #: Samples per random block (see the module's doc): fixed, so that a sample's numbers do not
 #: depend on how the samples are split.
@@ -163,13 +163,32 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
     return out
 
 
+#: Voxel indices per axis lie in [-2^20, 2^20): three pack into one int64 key.
+_VOXEL_BITS = 21
+_VOXEL_OFFSET = 1 << (_VOXEL_BITS - 1)
+
+
 def voxels(tip_mm: NDArray[np.float64], voxel_mm: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """The distinct voxels (integer indices, ``(k, 3)``, sorted) of cubes ``voxel_mm`` on a
-    side holding the tips, and how many tips each holds."""
+    """The distinct voxels of cubes ``voxel_mm`` on a side holding the tips (sorted keys,
+    each voxel's three integer indices packed into one int64) and how many tips each holds.
+    Refuses voxels so small that an index passes 2^20 (a tip a million voxels away)."""
     if len(tip_mm) == 0:
-        return np.empty((0, 3), dtype=np.int64), np.empty(0, dtype=np.int64)
-    keys, counts = np.unique(np.floor(tip_mm / voxel_mm).astype(np.int64), axis=0, return_counts=True)
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    index = np.floor(tip_mm / voxel_mm)
+    if np.abs(index).max() >= _VOXEL_OFFSET:
+        raise ValueError(f"voxel_mm = {voxel_mm:g} is too small for tips {np.abs(tip_mm).max():.4g} mm away "
+                         f"(at most {_VOXEL_OFFSET} voxels from the base per axis)")
+    shifted = index.astype(np.int64) + _VOXEL_OFFSET
+    packed = (shifted[:, 0] << (2 * _VOXEL_BITS)) | (shifted[:, 1] << _VOXEL_BITS) | shifted[:, 2]
+    keys, counts = np.unique(packed, return_counts=True)
     return keys, counts.astype(np.int64)
+
+
+def voxel_indices(keys: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The (k, 3) integer voxel indices of packed keys (:func:`voxels`)."""
+    mask = (1 << _VOXEL_BITS) - 1
+    return np.stack([(keys >> (2 * _VOXEL_BITS)) & mask, (keys >> _VOXEL_BITS) & mask, keys & mask],
+                    axis=1) - _VOXEL_OFFSET
 
 
 def _merged_voxels(parts: Sequence[Mapping[str, NDArray[Any]]]) -> NDArray[np.int64]:
@@ -178,8 +197,8 @@ def _merged_voxels(parts: Sequence[Mapping[str, NDArray[Any]]]) -> NDArray[np.in
     counts = np.concatenate([p["voxel_counts"] for p in parts])
     if len(keys) == 0:
         return np.empty(0, dtype=np.int64)
-    _, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return np.bincount(inverse.ravel(), weights=counts).astype(np.int64)
+    _, inverse = np.unique(keys, return_inverse=True)
+    return np.bincount(inverse, weights=counts).astype(np.int64)
 
 
 def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
@@ -317,11 +336,15 @@ def check_seed(seed: object) -> int:
     return int(seed)
 
 
-def check_voxel(voxel_mm: object) -> float:
-    """A positive, finite voxel side (mm)."""
+def check_voxel(voxel_mm: object, reach_mm: float) -> float:
+    """A positive, finite voxel side (mm), large enough to index the tips of a robot of
+    ``reach_mm`` (mm)."""
     if isinstance(voxel_mm, bool) or not isinstance(voxel_mm, (int, float, np.floating, np.integer)) \
             or not (math.isfinite(voxel_mm) and voxel_mm > 0):
         raise ValueError(f"voxel_mm must be a positive number of mm, got {voxel_mm!r}")
+    if reach_mm / voxel_mm >= _VOXEL_OFFSET - 1:
+        raise ValueError(f"voxel_mm = {voxel_mm:g} is too small for tips {reach_mm:.4g} mm away "
+                         f"(at most {_VOXEL_OFFSET - 1} voxels from the base per axis)")
     return float(voxel_mm)
 
 
@@ -339,7 +362,7 @@ def workspace(robot: Robot, samples: int = 10_000, model: Model = "cc", loads: L
     samples = check_samples("samples", samples)
     chunk_samples = check_samples("chunk_samples", chunk_samples)
     seed = check_seed(seed)
-    voxel_mm = check_voxel(voxel_mm)
+    voxel_mm = check_voxel(voxel_mm, robot.reach_mm)
     checked_loads = _check_loads(loads)
     check_model(robot, model, [])
     if model == "cc" and checked_loads:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import contikin
-from contikin.workspace_map import summarize, unit_samples, voxels
+from contikin.workspace_map import summarize, unit_samples, voxel_indices, voxels
 
 
 def one_segment(length_mm: float = 100.0, bend_limit_rad: float = 2.0, **kw) -> contikin.Robot:
@@ -43,6 +43,7 @@ def test_the_reachable_volume_counts_each_occupied_voxel_once():
     tips = (np.repeat(cells, 4, axis=0) + rng.uniform(0.01, 0.99, (4000, 3))) * 5.0
     keys, counts = voxels(tips, 5.0)
     assert len(keys) == 1000 and (counts == 4).all()
+    assert np.array_equal(voxel_indices(keys), cells)
     part = {"in_range": np.ones(4000, bool), "converged": np.ones(4000, bool), "voxels": keys, "voxel_counts": counts}
     out = summarize([part], 5.0, ["reachable_volume_mm3", "voxel_coverage", "reachable_share"])
     assert out == {"reachable_volume_mm3": 1000 * 125.0, "voxel_coverage": 1.0, "reachable_share": 1.0}
@@ -123,6 +124,7 @@ def test_samples_past_a_servos_range_are_marked_and_left_out():
     ({"seed": -1}, ValueError, "seed"),
     ({"voxel_mm": 0.0}, ValueError, "voxel_mm"),
     ({"voxel_mm": float("nan")}, ValueError, "voxel_mm"),
+    ({"voxel_mm": 1e-6}, ValueError, "too small for tips"),
     ({"model": "statics"}, ValueError, "backbone stiffness"),
     ({"loads": {"gravity_mps2": [0, 0, -9.81]}}, ValueError, "need model='statics'"),
 ])
