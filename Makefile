@@ -62,8 +62,9 @@ rust-example: ## the Rust side of the main job: the paper reproduced from Rust
 test: lint test-rust no-std doc test-python package-check ## everything CI runs: lint, Rust and Python tests, no_std build, docs
 	@echo "make test: all checks passed"
 
-bench: venv ## criterion benchmarks, then benches/compare.py (numpy, scipy, Python vs Rust) and compare_dynamics.py (PyElastica)
+bench: venv ## criterion benchmarks, then benches/compare.py (numpy, scipy, Python vs Rust), compare_dynamics.py (PyElastica) and compare_sweep.py (Dask)
 	$(CARGO) bench -p contikin-benches
 	$(VENV)/bin/python -m pip install --quiet ".[test,bench]"
 	$(VENV)/bin/python benches/compare.py
 	$(VENV)/bin/python benches/compare_dynamics.py
+	$(VENV)/bin/python benches/compare_sweep.py

@@ -352,6 +352,32 @@ def _demo(args: argparse.Namespace) -> int:
         first = int(np.flatnonzero(~moved.converged)[0])
         print(f"\nIn time: the simulation failed at t = {moved.time_s[first]:g} s ({moved.status[first]})")
 
+    # Where the robot reaches (the paper's future work: design optimisation): the CC workspace,
+    # the loaded one under its weight, and a small design sweep when Dask is installed.
+    cc_map = contikin.workspace(robot, 100_000, seed=1)
+    loaded_map = contikin.workspace(rod_robot, 3_000, "statics", gravity, seed=1)
+    s = loaded_map.summary()
+    print(f"\nWorkspace: {cc_map.reachable_volume_mm3 / 1e6:.1f} L in 10 mm voxels from 100 000 CC samples "
+          f"(coverage {cc_map.voxel_coverage:.3f}); under its own weight ({len(loaded_map)} statics samples, "
+          f"{100 * s['reachable_share']:.0f} % within the servos' ranges and converged): sag up to {s['max_sag_mm']:.1f} mm, tensions up to "
+          f"{s['max_tension_n']:.1f} N, mean tip compliance {s['mean_tip_compliance_mm_per_n']:.2f} mm/N")
+    sweep = None
+    try:
+        import dask  # noqa: F401
+        import xarray  # noqa: F401
+    except ImportError:
+        print(f"  (no design sweep: {contikin.design_sweep.EXTRA})")
+    else:
+        stiffness = "backbone.bending_stiffness_nmm2" if not own else None
+        vary: dict[str, list[float]] = {"segments[*].length_mm": [v * scale for v in (130.0, 155.0, 180.0)]}
+        if stiffness is not None:
+            vary[stiffness] = [2.5e4, 5e4, 1e5]
+        sweep = contikin.sweep(rod_robot, vary, samples_per_design=300, model="statics", loads=gravity, seed=1,
+                               progress=False)
+        front = contikin.pareto_front(sweep, minimize=["max_tension_n", "max_sag_mm"])
+        print(f"  design sweep ({' x '.join(f'{k} {v}' for k, v in vary.items())}, 300 samples each, on Dask): "
+              f"{int(front.sum())} of {front.size} designs on the tension-sag Pareto front")
+
     try:
         import matplotlib
 
@@ -393,6 +419,13 @@ def _demo(args: argparse.Namespace) -> int:
     figure = plot.dynamics(moved, title=f"The target's commands in one {turn_s:.2f} s move at the servos' speed")
     figure.savefig(out / "paper_dynamics.png", dpi=110)
     written.append(out / "paper_dynamics.png")
+    figure = plot.workspace(loaded_map, color="sag_mm", title=f"Under its own weight: {len(loaded_map)} samples, "
+                            f"coloured by the sag from the CC tip")
+    figure.savefig(out / "workspace.png", dpi=110)
+    written.append(out / "workspace.png")
+    if sweep is not None:
+        ax = plot.pareto(sweep, "max_tension_n", "max_sag_mm", minimize=["max_tension_n", "max_sag_mm"])
+        written.append(plot.save(ax, out / "pareto.png"))
     plt.close("all")
     print("\nWrote " + ", ".join(str(p) for p in written))
     return 0

@@ -43,7 +43,7 @@ __all__ = ["sweep", "check", "design_robot", "pareto_front", "EXTRA"]
 #: What ``pip install`` needs for sweeps.
 EXTRA = 'pip install "contikin[dask]"'
 
-_TOKEN = re.compile(r"^([a-z_]+)(?:\[(\*|\d+)\])?$")
+_TOKEN = re.compile(r"^([a-z_][a-z0-9_]*)(?:\[(\*|\d+)\])?$")
 
 #: Designs in one sweep, at most.
 MAX_DESIGNS = 1_000_000

@@ -518,6 +518,6 @@ def pareto(ds: xarray.Dataset, x: str, y: str, ax: Axes | None = None, *, maximi
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.legend(fontsize="small", loc="best")
-    ax.set_title(f"{front.sum()} of {len(xs)} designs on the front "
-                 f"(max {', '.join(maximize) or '-'}; min {', '.join(minimize) or '-'})", fontsize="small")
+    goals = ([f"max {', '.join(maximize)}"] if maximize else []) + ([f"min {', '.join(minimize)}"] if minimize else [])
+    ax.set_title(f"{front.sum()} of {len(xs)} designs on the Pareto front ({'; '.join(goals)})", fontsize="small")
     return ax

@@ -18,7 +18,8 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     assert "converged" in r.stdout and "Fig. 8 line" in r.stdout
     pngs = sorted(p.name for p in (tmp_path / "pics").glob("*.png"))
     assert pngs == ["calibration.png", "circle_trajectory.png", "closed_loop.png", "line_servo_angles.png",
-                    "line_trajectory.png", "paper_dynamics.png", "paper_statics.png", "paper_target.png"]
+                    "line_trajectory.png", "paper_dynamics.png", "paper_statics.png", "paper_target.png",
+                    "pareto.png", "workspace.png"]
     assert "under its own weight" in r.stdout and "mm from the target" in r.stdout
     # The calibration recovers the simulated pulley radius and finds both bad readings.
     line = next(l for l in r.stdout.splitlines() if l.strip().startswith("pulley radius"))
@@ -33,6 +34,10 @@ def test_demo_prints_the_tables_and_writes_pngs(tmp_path):
     # In time, the same commands come to rest where the statics put the robot.
     moving = next(l for l in r.stdout.splitlines() if l.startswith("In time (Cosserat dynamics"))
     assert float(moving.split("(")[-1].split(" mm from the statics")[0]) < 0.01, moving
+    # The CC workspace's volume has converged (coverage), and the sweep ran on Dask.
+    mapped = next(l for l in r.stdout.splitlines() if l.startswith("Workspace: "))
+    assert float(mapped.split("(coverage ")[1].split(")")[0]) > 0.95, mapped
+    assert "designs on the tension-sag Pareto front" in r.stdout
     for p in (tmp_path / "pics").glob("*.png"):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 

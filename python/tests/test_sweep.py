@@ -39,6 +39,10 @@ def test_design_paths_set_the_numbers_they_name():
     # The robot-wide actuator: every tendon's.
     paper = design_robot(contikin.Robot.paper(), {"actuator.pulley_radius_mm": 30.0})
     assert {t["actuator"]["pulley_radius_mm"] for s in paper.segments for t in s["tendons"]} == {30.0}
+    # A field with digits in its name, on a robot with measured stiffnesses.
+    spring = design_robot(contikin.Robot(contikin.Robot.paper().segments, backbone=contikin.assumed_paper_spring()),
+                          {"backbone.bending_stiffness_nmm2": 1e5})
+    assert spring.backbone_description["bending_stiffness_nmm2"] == 1e5
     # The base robot is left as it was.
     assert [s["length_mm"] for s in TDCR.segments] == [100.0, 100.0]
 

@@ -158,3 +158,40 @@ def test_the_map_draws_and_says_its_volume(tmp_path):
         plot.workspace(ws, color="height")
     with pytest.raises(ValueError, match="needs model='statics'"):
         plot.workspace(contikin.workspace(contikin.Robot.paper(), 100), color="sag_mm")
+
+
+def run_cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "contikin.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_the_command_line_maps_summarises_and_draws(tmp_path):
+    import json
+
+    r = run_cli("workspace", "--samples", "100000", "--json", "--plot", str(tmp_path / "w.png"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.splitlines()[0])
+    expected = contikin.workspace(contikin.Robot.paper(), 100_000).summary()
+    assert {k: out[k] for k in expected} == expected
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    r = run_cli("workspace", "--samples", "300", "--model", "statics", "--gravity", "0", "0", "-9.81",
+                "--color", "sag_mm")
+    assert r.returncode == 0, r.stderr
+    assert "assumed spring" in r.stdout and "max_sag_mm" in r.stdout
+    assert "voxel coverage" in r.stderr  # 300 samples: the volume is a lower bound, and it says so
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--samples", "0"], "at least 1"),
+    (["--samples", "ten"], "--samples"),
+    (["--gravity", "0", "0", "-9.81"], "need --model statics"),
+    (["--color", "sag_mm"], "needs --model statics"),
+    (["--voxel-mm", "0"], "--voxel-mm"),
+    (["--plot", "w.txt"], "unknown file type"),
+    (["--robot", "missing.toml"], "cannot read robot file"),
+])
+def test_the_command_line_refuses_bad_input_in_one_line(args, needle):
+    r = run_cli("workspace", *args)
+    assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
