@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 
 from contikin._contikin import Robot
 from contikin.schema import Loads
-from contikin.workspace_map import (METRICS, Model, _check_loads, check_model, check_samples, check_seed,
-                                check_voxel, sample_chunk, summarize, voxels)
+from contikin.workspace_map import (METRICS, PER_SAMPLE, Model, _check_loads, check_model, check_samples,
+                                check_seed, check_voxel, reached, sample_chunk, summarize, voxels)
 
 if TYPE_CHECKING:
     import xarray
@@ -157,10 +157,8 @@ def _chunk_task(toml: str, model: Model, loads: dict[str, list[float]], seed: in
                 voxel_mm: float, compliance: bool) -> dict[str, NDArray[Any]]:
     robot = Robot.from_toml(toml)
     s = sample_chunk(robot, model, loads, seed, start, stop, compliance)
-    reached = s["in_range"] & s["converged"]
-    keep = ("in_range", "converged", "max_tension_n", "slack", "sag_mm", "tip_compliance_mm_per_n")
-    part = {k: s[k] for k in keep}
-    part["voxels"], part["voxel_counts"] = voxels(s["tip_mm"][reached], voxel_mm)
+    part = {k: s[k] for k in PER_SAMPLE}
+    part["voxels"], part["voxel_counts"] = voxels(s["tip_mm"][reached(s)], voxel_mm)
     return part
 
 

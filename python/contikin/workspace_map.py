@@ -23,6 +23,8 @@ True
 from __future__ import annotations
 
 import math
+import threading
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
@@ -51,13 +53,23 @@ METRICS: dict[str, tuple[str, bool]] = {
     "voxel_coverage": ("Good-Turing estimate of the share of the reached tips' probability that falls in voxels "
                        "already seen (1 - voxels hit once / reached samples): near 1, more samples add little "
                        "volume; well below, the volume is a lower bound that grows with the samples", False),
-    "reachable_share": ("share of the samples the servos reach (and, for the statics, that converge)", False),
+    "reachable_share": ("share of the samples the servos reach (and, for the statics, that converge with no tendon "
+                        "past its rated load)", False),
     "max_tension_n": ("largest tendon tension over the reached samples (N)", True),
     "max_sag_mm": ("largest distance of a loaded tip from the constant-curvature tip of the same servo angles (mm)", True),
     "mean_tip_compliance_mm_per_n": ("mean over the reached samples of the tip compliance's largest singular value "
                                      "(mm/N: how far a newton at the tip moves it, the tendons held)", True),
     "slack_share": ("share of the reached samples with a slack tendon", True),
+    "over_limit_share": ("share of the solved samples (in range, converged) with a tendon past its max_tension_n: "
+                         "commands the board refuses, so not reached", True),
 }
+
+#: The per-sample flags and values the metrics reduce (besides the voxels).
+PER_SAMPLE = ("in_range", "converged", "over_limit", "max_tension_n", "slack", "sag_mm", "tip_compliance_mm_per_n")
+
+#: Serialises the statics of robots with rated loads: their over-limit warning is silenced
+#: (the map counts those samples instead) by a filter, which is global state.
+_WARNINGS = threading.Lock()
 
 Model = Literal["cc", "statics"]
 
@@ -142,12 +154,23 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
     out: dict[str, NDArray[Any]] = {
         "q": q, "servo_angles_deg": angles, "cc_tip_mm": cc_tip, "in_range": in_range,
         "tip_mm": cc_tip.copy(), "converged": in_range.copy(),
-        "max_tension_n": np.full(n, np.nan), "slack": np.zeros(n, dtype=bool),
+        "over_limit": np.zeros(n, dtype=bool), "max_tension_n": np.full(n, np.nan), "slack": np.zeros(n, dtype=bool),
         "sag_mm": np.full(n, np.nan), "tip_compliance_mm_per_n": np.full(n, np.nan),
     }
     if model == "statics" and in_range.any():
         rows = np.flatnonzero(in_range)
-        r = robot.statics(servo_angles_deg=angles[rows], loads=dict(loads or {}), tip_compliance=compliance)  # type: ignore[arg-type]
+
+        def solve() -> Any:
+            return robot.statics(servo_angles_deg=angles[rows], loads=dict(loads or {}),  # type: ignore[arg-type]
+                                 tip_compliance=compliance)
+
+        if _has_limits(robot):
+            with _WARNINGS, warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message="statics: tendon .* above its max_tension_n",
+                                        category=UserWarning)
+                r = solve()
+        else:
+            r = solve()
         converged = np.asarray(r.converged, dtype=bool)
         tensions = np.asarray(r.tensions_n)
         out["tip_mm"][rows] = r.tip_mm
@@ -155,6 +178,7 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
         ok = rows[converged]
         out["max_tension_n"][ok] = tensions[converged].max(axis=1)
         out["slack"][ok] = (tensions[converged] <= 0.0).any(axis=1)
+        out["over_limit"][ok] = np.asarray(r.over_limit)[converged].any(axis=1)
         out["sag_mm"][ok] = np.linalg.norm(r.tip_mm[converged] - cc_tip[ok], axis=1)
         if compliance and r.tip_compliance_mm_per_n is not None:
             c = r.tip_compliance_mm_per_n[converged]
@@ -166,6 +190,16 @@ def sample_chunk(robot: Robot, model: Model, loads: Mapping[str, Any] | None, se
 #: Voxel indices per axis lie in [-2^20, 2^20): three pack into one int64 key.
 _VOXEL_BITS = 21
 _VOXEL_OFFSET = 1 << (_VOXEL_BITS - 1)
+
+
+def _has_limits(robot: Robot) -> bool:
+    return any("max_tension_n" in t for s in robot.segments for t in s["tendons"])
+
+
+def reached(part: Mapping[str, NDArray[Any]]) -> NDArray[np.bool_]:
+    """The samples every summary counts: within the servos' ranges, converged, and no tendon
+    past its rated load."""
+    return np.asarray(part["in_range"] & part["converged"] & ~part["over_limit"], dtype=bool)
 
 
 def voxels(tip_mm: NDArray[np.float64], voxel_mm: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -209,8 +243,9 @@ def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
     def joined(name: str) -> NDArray[Any]:
         return np.concatenate([p[name] for p in parts])
 
-    valid = joined("in_range") & joined("converged")
-    reached = int(valid.sum())
+    valid = np.concatenate([reached(p) for p in parts])
+    count = int(valid.sum())
+    solved = joined("in_range") & joined("converged")
     out: dict[str, float] = {}
     per_voxel = _merged_voxels(parts) if {"reachable_volume_mm3", "voxel_coverage"} & set(metrics) else None
     for m in metrics:
@@ -219,16 +254,18 @@ def summarize(parts: Sequence[Mapping[str, NDArray[Any]]], voxel_mm: float,
             out[m] = float(len(per_voxel)) * voxel_mm ** 3
         elif m == "voxel_coverage":
             assert per_voxel is not None
-            out[m] = 1.0 - float((per_voxel == 1).sum()) / reached if reached else math.nan
+            out[m] = 1.0 - float((per_voxel == 1).sum()) / count if count else math.nan
         elif m == "reachable_share":
-            out[m] = reached / len(valid) if len(valid) else math.nan
+            out[m] = count / len(valid) if len(valid) else math.nan
+        elif m == "over_limit_share":
+            out[m] = float(joined("over_limit")[solved].mean()) if solved.any() else math.nan
         elif m == "slack_share":
-            out[m] = float(joined("slack")[valid].mean()) if reached else math.nan
+            out[m] = float(joined("slack")[valid].mean()) if count else math.nan
         else:
             name = {"max_tension_n": "max_tension_n", "max_sag_mm": "sag_mm",
                     "mean_tip_compliance_mm_per_n": "tip_compliance_mm_per_n"}[m]
             values = joined(name)[valid]
-            if not reached:
+            if not count:
                 out[m] = math.nan
             elif m == "mean_tip_compliance_mm_per_n":
                 out[m] = float(values.mean())
@@ -259,6 +296,8 @@ class Workspace:
     """The constant-curvature tip of the same configuration (mm)."""
     converged: NDArray[np.bool_]
     """The statics converged (to a stable equilibrium); the CC model: in range."""
+    over_limit: NDArray[np.bool_]
+    """A tendon carries more than its max_tension_n (the board refuses the command)."""
     max_tension_n: NDArray[np.float64]
     """Largest tendon tension (N; NaN where not solved)."""
     slack: NDArray[np.bool_]
@@ -272,15 +311,15 @@ class Workspace:
 
     @property
     def reached(self) -> NDArray[np.bool_]:
-        """The samples every summary counts: in range (and converged)."""
-        return self.in_range & self.converged
+        """The samples every summary counts: in range, converged, no tendon past its rated
+        load."""
+        return reached({name: getattr(self, name) for name in PER_SAMPLE})
 
     def summary(self, metrics: Sequence[str] | None = None) -> dict[str, float]:
         """The sweep's metrics of this map (``METRICS``; by default all the model has)."""
         names = list(metrics) if metrics is not None else [m for m, (_, s) in METRICS.items()
                                                            if self.model == "statics" or not s]
-        part = {name: getattr(self, name) for name in ("in_range", "converged", "max_tension_n", "slack",
-                                                       "sag_mm", "tip_compliance_mm_per_n")}
+        part = {name: getattr(self, name) for name in PER_SAMPLE}
         part["voxels"], part["voxel_counts"] = voxels(self.tip_mm[self.reached], self.voxel_mm)
         return summarize([part], self.voxel_mm, names)
 
@@ -314,8 +353,7 @@ class Workspace:
 
         data = {name: (("sample",) + tuple(f"{name}_{i}" for i in range(getattr(self, name).ndim - 1)),
                        getattr(self, name))
-                for name in ("q", "servo_angles_deg", "in_range", "tip_mm", "cc_tip_mm", "converged",
-                             "max_tension_n", "slack", "sag_mm", "tip_compliance_mm_per_n")}
+                for name in ("q", "servo_angles_deg", "tip_mm", "cc_tip_mm") + PER_SAMPLE}
         return xr.Dataset(data, attrs={"model": self.model, "voxel_mm": self.voxel_mm, "seed": self.seed,
                                        **{k: v.tolist() for k, v in self.loads.items()}})
 

@@ -44,7 +44,8 @@ def test_the_reachable_volume_counts_each_occupied_voxel_once():
     keys, counts = voxels(tips, 5.0)
     assert len(keys) == 1000 and (counts == 4).all()
     assert np.array_equal(voxel_indices(keys), cells)
-    part = {"in_range": np.ones(4000, bool), "converged": np.ones(4000, bool), "voxels": keys, "voxel_counts": counts}
+    part = {"in_range": np.ones(4000, bool), "converged": np.ones(4000, bool), "over_limit": np.zeros(4000, bool),
+            "voxels": keys, "voxel_counts": counts}
     out = summarize([part], 5.0, ["reachable_volume_mm3", "voxel_coverage", "reachable_share"])
     assert out == {"reachable_volume_mm3": 1000 * 125.0, "voxel_coverage": 1.0, "reachable_share": 1.0}
 
@@ -58,7 +59,8 @@ def test_voxel_coverage_estimates_the_probability_already_seen(draws):
     cells = rng.integers(0, k, draws)
     tips = np.stack([cells % 10, (cells // 10) % 10, cells // 100], axis=1) * 4.0 + 2.0
     keys, counts = voxels(tips, 4.0)
-    part = {"in_range": np.ones(draws, bool), "converged": np.ones(draws, bool), "voxels": keys, "voxel_counts": counts}
+    part = {"in_range": np.ones(draws, bool), "converged": np.ones(draws, bool), "over_limit": np.zeros(draws, bool),
+            "voxels": keys, "voxel_counts": counts}
     estimate = summarize([part], 4.0, ["voxel_coverage"])["voxel_coverage"]
     assert abs(estimate - len(keys) / k) < 0.04, (estimate, len(keys) / k)
 
@@ -92,6 +94,26 @@ def test_statics_metrics_match_independent_solves_and_finite_differences():
             columns.append((up - down) / (2 * h))
         largest = np.linalg.svd(np.stack(columns, axis=1), compute_uv=False)[0]
         assert ws.tip_compliance_mm_per_n[i] == pytest.approx(largest, rel=1e-3)
+
+
+def test_samples_past_a_tendons_rated_load_are_counted_not_reached_and_not_warned_about():
+    segments = contikin.Robot.tdcr_modeling().segments
+    for s in segments:
+        for t in s["tendons"]:
+            t["max_tension_n"] = 6.0
+    robot = contikin.Robot(segments, "torsion-free", "pass-through",
+                           backbone=contikin.Robot.tdcr_modeling().backbone_description)
+    ws = contikin.workspace(robot, 200, "statics", seed=2)  # pytest turns a warning into an error
+    with pytest.warns(UserWarning, match="above its max_tension_n"):
+        alone = robot.statics(servo_angles_deg=ws.servo_angles_deg)
+    expected = np.asarray(alone.over_limit).any(axis=1)
+    assert 0 < expected.sum() < 200
+    assert np.array_equal(ws.over_limit, expected)
+    assert np.array_equal(ws.reached, ~expected)
+    s = ws.summary()
+    assert s["over_limit_share"] == pytest.approx(expected.mean())
+    assert s["reachable_share"] == pytest.approx(1 - expected.mean())
+    assert s["max_tension_n"] <= 6.0
 
 
 def test_a_sample_is_the_same_whatever_the_count_and_the_chunking():
