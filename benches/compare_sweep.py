@@ -6,8 +6,8 @@ Measures, in one run, on the tdcr-modeling robot (its NiTi backbone) under a 0.1
 1. solves per core-second of the batch API for CC and for statics (the sweep's own work: the
    sample chunks of `contikin.workspace_map.sample_chunk`);
 2. the Dask path's overhead: `contikin.sweep` on the local threads against the same chunks
-   called directly in a loop, same cores (chunks of 10 000 configurations for CC; statics in
-   chunks of 2 000, the same in both);
+   called directly in a loop, same cores (CC in chunks of 10 000 and 50 000 configurations;
+   statics in chunks of 2 000, the same in both);
 3. scaling: the same sweep on a `distributed.LocalCluster` of 1 and of 2 worker processes
    (one thread each, the batch API's threads pinned to 1 by RAYON_NUM_THREADS);
 4. the projected wall time of a 10^8-statics sweep per core count.
@@ -74,7 +74,8 @@ def main() -> None:
 
     # 2. Dask overhead on this machine's threads, against the direct loop.
     vary = [80.0, 90.0, 100.0, 110.0, 120.0, 130.0]
-    for model, samples, chunk, load in (("cc", 40_000, 10_000, {}), ("statics", 2_000, 2_000, loads)):
+    for model, samples, chunk, load in (("cc", 40_000, 10_000, {}), ("cc", 200_000, 50_000, {}),
+                                        ("statics", 2_000, 2_000, loads)):
         kw = dict(samples_per_design=samples, model=model, loads=load or None, chunk_samples=chunk, progress=False,
                   seed=0, voxel_mm=10.0)
         compliance = model == "statics"
@@ -83,7 +84,7 @@ def main() -> None:
         for i, row in enumerate(expected):
             for m, v in row.items():
                 assert float(ds[m].values[i]) == v or (np.isnan(v) and np.isnan(float(ds[m].values[i]))), (m, i)
-        print(f"{model:<8} {len(vary)} designs x {samples} samples: direct {t_direct:.3f} s, "
+        print(f"{model:<8} {len(vary)} designs x {samples} samples in chunks of {chunk}: direct {t_direct:.3f} s, "
               f"dask threads {t_dask:.3f} s, overhead {100 * (t_dask / t_direct - 1):+.1f} %")
 
     # 3. Scaling over worker processes (one thread each).

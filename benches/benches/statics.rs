@@ -118,6 +118,27 @@ fn main() {
             }
         })
     });
+    // The tip compliance at each displacement-controlled answer (accuracy: the tests
+    // `tip_compliance_matches_central_differences_of_solves_with_the_tendons_held` and
+    // `a_slack_cantilevers_tip_compliance_is_l3_over_3ei_across_and_l_over_ea_along`).
+    let answers: Vec<_> = by_displacement
+        .iter()
+        .map(|(d, l)| {
+            let at = rod
+                .solve_displacements(d, l, None, &options)
+                .expect("valid input");
+            (at, *l)
+        })
+        .filter(|(at, _)| at.converged())
+        .collect();
+    c.bench_function("statics/tip_compliance_tdcr_by_displacement_answers", |b| {
+        b.iter(|| {
+            for (at, loads) in &answers {
+                black_box(rod.tip_compliance(at, loads, &options));
+            }
+        })
+    });
+    println!("tip compliance: {} converged answers a pass", answers.len());
     // A slow ramp: tendon 1 from 0 to 4 N and back with a 0.2 N side load, each point started
     // from the base wrench of the one before (as a trajectory would).
     let loads = Loads {

@@ -19,6 +19,7 @@ yet marked done. Needs the ``dask`` extra: ``pip install "contikin[dask]"``.
 from __future__ import annotations
 
 import copy
+import functools
 import itertools
 import json
 import re
@@ -153,9 +154,15 @@ def _latin_hypercube(vary: Mapping[str, Sequence[float]], designs: int, seed: in
     return names, qmc.scale(unit, lo, hi)
 
 
+@functools.lru_cache(maxsize=64)
+def _robot_of(toml: str) -> Robot:
+    """The robot of a design's TOML, parsed once per worker process for all its chunks."""
+    return Robot.from_toml(toml)
+
+
 def _chunk_task(toml: str, model: Model, loads: dict[str, list[float]], seed: int, start: int, stop: int,
                 voxel_mm: float, compliance: bool) -> dict[str, NDArray[Any]]:
-    robot = Robot.from_toml(toml)
+    robot = _robot_of(toml)
     s = sample_chunk(robot, model, loads, seed, start, stop, compliance)
     part = {k: s[k] for k in PER_SAMPLE}
     part["voxels"], part["voxel_counts"] = voxels(s["tip_mm"][reached(s)], voxel_mm)
@@ -326,13 +333,14 @@ def sweep(base_robot: Robot, vary: Mapping[str, Sequence[float]], metrics: Seque
     compliance = "mean_tip_compliance_mm_per_n" in chosen
     todo = np.flatnonzero(~done)
     tasks = []
+    # Pure tasks: each key is a hash of the task's inputs, so two sweeps on one cluster share
+    # a key only where they compute the same thing.
     chunk_of = dask.delayed(_chunk_task, pure=True)
     design_of = dask.delayed(_design_task, pure=True)
     for d in todo:
         parts = [chunk_of(plan.robots[d], model, checked, seed, start, min(samples, start + chunk_samples), voxel_mm,
-                          compliance, dask_key_name=f"chunk-{d}-{start}")
-                 for start in range(0, samples, chunk_samples)]
-        tasks.append(design_of(int(d), chosen, voxel_mm, store, *parts, dask_key_name=f"design-{d}"))
+                          compliance) for start in range(0, samples, chunk_samples)]
+        tasks.append(design_of(int(d), chosen, voxel_mm, store, *parts))
     if store is not None and done.any() and progress:
         print(f"resuming {store}: {int(done.sum())} of {len(table)} designs already written, {len(todo)} to go")
     results = _run(tasks, client, scheduler, progress)

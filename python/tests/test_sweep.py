@@ -111,9 +111,16 @@ def test_a_cluster_a_thread_pool_and_other_chunks_give_bitwise_the_same_numbers(
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, env={"RAYON_NUM_THREADS": "1"},
                       dashboard_address=None) as cluster, Client(cluster) as client:
         cluster_run = contikin.sweep(TDCR, VARY, chunk_samples=77, client=client, **STATICS)
+        # Another sweep on the same cluster, the same designs and chunks but another seed: its
+        # own numbers, not the last sweep's kept by the scheduler.
+        reseeded = contikin.sweep(TDCR, VARY, chunk_samples=77, client=client, **dict(STATICS, seed=5))
     for other in (threads, cluster_run):
         for m in serial.data_vars:
             assert np.array_equal(serial[m].values, other[m].values, equal_nan=True), m
+    alone = contikin.sweep(TDCR, VARY, scheduler="synchronous", **dict(STATICS, seed=5))
+    assert not np.array_equal(alone["max_sag_mm"].values, serial["max_sag_mm"].values)
+    for m in serial.data_vars:
+        assert np.array_equal(alone[m].values, reseeded[m].values, equal_nan=True), m
 
 
 def test_a_worker_killed_mid_sweep_does_not_change_the_results():
