@@ -5,9 +5,10 @@ CARGO ?= cargo
 NO_STD_TARGET := thumbv7em-none-eabihf
 
 VENV := .venv
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 PYTHON ?= python3
 
-.PHONY: help setup venv demo test lint test-rust test-python package-check fuzz rust-example no-std doc bench
+.PHONY: help setup browser venv demo test lint test-rust test-python package-check fuzz rust-example no-std doc bench
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -15,6 +16,9 @@ help: ## list the targets
 setup: ## install what the build needs: Rust components and the no_std target
 	rustup component add rustfmt clippy
 	rustup target add $(NO_STD_TARGET)
+
+browser: ## Debian's chromium for the view's browser tests (Playwright drives it; no browser download)
+	command -v chromium > /dev/null || ($(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q chromium)
 
 venv: ## build the Python package into .venv (pip install ".[test]"; maturin compiles the core)
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -32,7 +36,7 @@ lint: setup ## format check, clippy with -D warnings
 test-rust: ## cargo test over the workspace, every feature
 	$(CARGO) test --workspace --all-features
 
-test-python: venv ## pytest, and the typed stubs checked against the binary
+test-python: venv browser ## pytest, and the typed stubs checked against the binary
 	$(VENV)/bin/python -m pytest
 	cd $(VENV) && bin/python -m mypy.stubtest --ignore-disjoint-bases contikin._contikin
 	$(VENV)/bin/python -m mypy python/contikin
@@ -68,3 +72,4 @@ bench: venv ## criterion benchmarks, then benches/compare.py (numpy, scipy, Pyth
 	$(VENV)/bin/python benches/compare.py
 	$(VENV)/bin/python benches/compare_dynamics.py
 	$(VENV)/bin/python benches/compare_sweep.py
+	$(VENV)/bin/python benches/compare_view.py

@@ -34,6 +34,7 @@ from contikin._contikin import (
     polyline,
 )
 from contikin.design_sweep import pareto_front, sweep
+from contikin.live_view import Viewer, view
 from contikin.schema import Loads
 from contikin.workspace_map import Workspace, workspace
 
@@ -52,6 +53,7 @@ __all__ = [
     "StaticsResult",
     "TipController",
     "TrajectoryResult",
+    "Viewer",
     "Workspace",
     "__version__",
     "assumed_paper_damping",
@@ -62,5 +64,6 @@ __all__ = [
     "pareto_front",
     "polyline",
     "sweep",
+    "view",
     "workspace",
 ]

@@ -578,6 +578,31 @@ def _workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view(args: argparse.Namespace) -> int:
+    try:
+        import viser  # noqa: F401
+    except ImportError:
+        from contikin import live_view
+
+        raise _Fail(f"view shows the robot in the browser with viser: {live_view.EXTRA}") from None
+    from contikin import live_view
+
+    robot = _robot(args)
+    try:
+        viewer = live_view.Viewer(robot, host=args.host, port=args.port)
+    except OSError as e:
+        raise _Fail(f"--port {args.port}: cannot serve there: {e.strerror or e}") from None
+    print(f"contikin view: open {viewer.url} in a browser (Ctrl-C stops)", flush=True)
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        print("\ncontikin view: stopped", file=sys.stderr)
+    finally:
+        viewer.close()
+    return 0
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from contikin import design_sweep
 
@@ -1175,6 +1200,13 @@ def _whole_number(text: str, least: int) -> int:
     return value
 
 
+def _port(text: str) -> int:
+    value = _whole_number(text, 1)
+    if value > 65535:
+        raise argparse.ArgumentTypeError(f"must be a port in [1, 65535], got {text}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     return _whole_number(text, 1)
 
@@ -1238,6 +1270,14 @@ def _parser() -> argparse.ArgumentParser:
                     help="what colours the tips in --plot (default: %(default)s)")
     ws.add_argument("--json", action="store_true", help="print one JSON object")
     ws.set_defaults(run=_workspace)
+
+    vw = sub.add_parser("view", help="the robot live in the browser: servo sliders, a draggable target, the CC and "
+                        "loaded shapes, tensions, a trajectory player (needs the view extra)")
+    robot_option(vw)
+    vw.add_argument("--port", type=_port, default=8080, help="port to serve on (default: %(default)s)")
+    vw.add_argument("--host", default="127.0.0.1",
+                    help="address to bind (default: %(default)s, this machine only; 0.0.0.0 shares it on the network)")
+    vw.set_defaults(run=_view)
 
     sw = sub.add_parser("sweep", help="workspace metrics of many designs (a design file), on Dask: this machine's "
                         "threads, or a cluster with --scheduler")
