@@ -10,7 +10,7 @@ angles and every solve's status in the side panel; a trajectory player for the C
 ``contikin trajectory --csv`` writes; robot files loaded and saved; a screenshot button.
 
 It only reads and shows: nothing is sent to a board (``Export commands`` writes the CSV that
-``contikin play`` and ``Board.play`` take). Errors are shown in the page. Lengths are drawn in
+``servo-link play`` takes). Errors are shown in the page. Lengths are drawn in
 metres (the viewer's unit): 1 mm is 0.001.
 """
 
@@ -131,7 +131,7 @@ class Viewer:
             self._row_in.on_update(lambda _: self._guarded(lambda: self.show_row(int(self._row_in.value))))
             self._play_in = s.gui.add_checkbox("play (50 rows/s)", False, disabled=True)
             self._play_in.on_update(lambda _: self._start_playing())
-            export = s.gui.add_button("Export commands (CSV for contikin play)")
+            export = s.gui.add_button("Export commands (CSV for servo-link play)")
             export.on_click(lambda e: self._download(e.client, "commands.csv", self.commands_csv().encode()))
         with s.gui.add_folder("Robot file", expand_by_default=False):
             load = s.gui.add_upload_button("Load robot file (.toml)")
@@ -241,20 +241,30 @@ class Viewer:
         self._apply(self.q, self.robot.servo_angles(self.q, check=False))
 
     def load_trajectory(self, text: str) -> int:
-        """A CSV as ``contikin trajectory --csv`` writes (columns q1..q{dof}); returns its
-        rows and shows the first."""
-        reader = csv.DictReader(io.StringIO(text))
-        names = [f"q{i + 1}" for i in range(self.robot.dof)]
-        missing = [n for n in names if n not in (reader.fieldnames or [])]
-        if missing:
-            raise ValueError(f"trajectory CSV: missing column(s) {', '.join(missing)} "
-                             "(write it with contikin trajectory ... --csv FILE)")
-        rows = [[float(r[n]) for n in names] for r in reader]
+        """A CSV as ``contikin trajectory --csv`` writes: its configurations (``q0_rad`` ...
+        ``q{dof-1}_rad``) or, in a table of servo angles only (``servo1_deg`` ...), the
+        configurations those give. Returns its rows and shows the first."""
+        reader = csv.DictReader(io.StringIO(text.removeprefix("\ufeff")))
+        columns = reader.fieldnames or []
+        q_names = [f"q{i}_rad" for i in range(self.robot.dof)]
+        servo_names = [f"servo{k + 1}_deg" for k in range(self.robot.n_tendons)]
+        if all(n in columns for n in q_names):
+            names, by_servo = q_names, False
+        elif all(n in columns for n in servo_names):
+            names, by_servo = servo_names, True
+        else:
+            raise ValueError(f"trajectory CSV: expected the columns {', '.join(q_names)} or {', '.join(servo_names)} "
+                             f"for this robot (as contikin trajectory ... --csv FILE writes), got {', '.join(columns)}")
+        try:
+            rows = [[float(r[n]) for n in names] for r in reader]
+        except (TypeError, ValueError):
+            raise ValueError("trajectory CSV: a row has a missing or non-numeric value") from None
         if not rows:
             raise ValueError("trajectory CSV: no rows")
-        q = np.array(rows)
-        if not np.isfinite(q).all():
-            raise ValueError("trajectory CSV: a configuration is not finite")
+        values = np.array(rows)
+        if not np.isfinite(values).all():
+            raise ValueError("trajectory CSV: a value is not finite")
+        q = np.atleast_2d(self.robot.config_from_servo_angles(values)) if by_servo else values
         self.trajectory = q
         self._row_in.max = max(1, len(q) - 1)
         self._row_in.disabled = False
@@ -287,7 +297,8 @@ class Viewer:
 
     def commands_csv(self) -> str:
         """The servo angles (deg) of the loaded trajectory, or of the robot as shown, as the
-        CSV ``contikin play`` reads (a ``t_s`` column at 50 rows/s, then one per servo)."""
+        CSV ``servo-link play`` and :class:`contikin.TrajectoryTable` readers take (a ``t_s``
+        column at 50 rows/s, then ``servo1_deg`` ...)."""
         q = self.trajectory if self.trajectory is not None else self.q[None, :]
         angles = np.atleast_2d(self.robot.servo_angles(q, check=False))
         out = io.StringIO()

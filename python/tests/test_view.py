@@ -161,37 +161,37 @@ def test_a_screenshot_shows_the_robot(browser, tmp_path):
         viewer.close()
 
 
-TRAJECTORY = """q1,q2,q3,q4,converged
-0.0,0.0,0.0,0.0,True
-0.5,0.3,1.0,0.4,True
-1.0,0.6,2.0,0.8,True
-"""
-
-
 def test_a_trajectory_csv_plays_and_scrubs_and_robot_files_load_and_save(browser, tmp_path):
     robot = contikin.Robot.paper()
     viewer = Viewer(robot, port=free_port())
     try:
         page = open_page(browser, viewer)
+        # The file as the command line writes it: the Fig. 8 line in 3 points.
+        import subprocess
+        import sys
+
         csv_file = tmp_path / "path.csv"
-        csv_file.write_text(TRAJECTORY)
+        made = subprocess.run([sys.executable, "-m", "contikin.cli", "trajectory", "line", "--start", "201", "139",
+                               "104", "--end", "228", "-68", "104", "--n", "3", "--csv", str(csv_file)],
+                              capture_output=True, text=True, timeout=60)
+        assert made.returncode == 0, made.stderr
+        path = robot.solve_trajectory(contikin.line([201, 139, 104], [228, -68, 104], 3))
         page.get_by_text("Trajectory", exact=True).click()
         with page.expect_file_chooser() as chooser:
             page.get_by_role("button", name="Load CSV (contikin trajectory --csv)").click()
         chooser.value.set_files(str(csv_file))
         assert wait_for(lambda: viewer.trajectory is not None and len(viewer.trajectory) == 3)
-        assert np.allclose(viewer.drawn_tip_mm, robot.position([0.0, 0.0, 0.0, 0.0]))
+        assert np.allclose(viewer.drawn_tip_mm, [201, 139, 104], atol=1e-6)
         box = number_input(page, "row")
         box.fill("2")
         box.press("Enter")
-        assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, robot.position([1.0, 0.6, 2.0, 0.8]), atol=1e-6))
+        assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, [228, -68, 104], atol=1e-6))
         # The commands of the whole path, as contikin play reads them.
         with page.expect_download(timeout=30_000) as download:
-            page.get_by_role("button", name="Export commands (CSV for contikin play)").click()
+            page.get_by_role("button", name="Export commands (CSV for servo-link play)").click()
         rows = Path(download.value.path()).read_text().splitlines()
         assert rows[0].startswith("t_s,servo1_deg") and len(rows) == 4
-        np.testing.assert_allclose([float(v) for v in rows[3].split(",")[1:]],
-                                   robot.servo_angles([1.0, 0.6, 2.0, 0.8], check=False), atol=1e-3)
+        np.testing.assert_allclose([float(v) for v in rows[3].split(",")[1:]], path.servo_angles_deg[2], atol=1e-3)
         # A robot file loaded from disk replaces the robot; a bad one is an error in the page.
         page.get_by_text("Robot file", exact=True).click()
         mine = tmp_path / "mine.toml"
