@@ -117,13 +117,13 @@ class Viewer:
         with s.gui.add_folder("Target (mm)"):
             self._target_in = s.gui.add_vector3("target_mm", (100.0, -100.0, 230.0), step=1.0)
             solve = s.gui.add_button("Solve for the target")
-            solve.on_click(lambda _: self.set_target(np.asarray(self._target_in.value)))
+            solve.on_click(lambda _: self._guarded(lambda: self.set_target(np.asarray(self._target_in.value))))
         with s.gui.add_folder("Loads (statics)", expand_by_default=False):
             self._gravity_in = s.gui.add_vector3("gravity_mps2", (0.0, 0.0, 0.0), step=0.1)
             self._force_in = s.gui.add_vector3("tip_force_n", (0.0, 0.0, 0.0), step=0.01)
             apply = s.gui.add_button("Apply loads")
-            apply.on_click(lambda _: self.set_loads(gravity_mps2=self._gravity_in.value,
-                                                    tip_force_n=self._force_in.value))
+            apply.on_click(lambda _: self._guarded(lambda: self.set_loads(gravity_mps2=self._gravity_in.value,
+                                                                          tip_force_n=self._force_in.value)))
         with s.gui.add_folder("Trajectory", expand_by_default=False):
             upload = s.gui.add_upload_button("Load CSV (contikin trajectory --csv)", mime_type="text/csv")
             upload.on_upload(lambda e: self._guarded(lambda: self.load_trajectory(e.target.value.content.decode())))
@@ -132,19 +132,21 @@ class Viewer:
             self._play_in = s.gui.add_checkbox("play (50 rows/s)", False, disabled=True)
             self._play_in.on_update(lambda _: self._start_playing())
             export = s.gui.add_button("Export commands (CSV for servo-link play)")
-            export.on_click(lambda e: self._download(e.client, "commands.csv", self.commands_csv().encode()))
+            export.on_click(lambda e: self._guarded(lambda: self._download(e.client, "commands.csv",
+                                                                           self.commands_csv().encode())))
         with s.gui.add_folder("Robot file", expand_by_default=False):
             load = s.gui.add_upload_button("Load robot file (.toml)")
             load.on_upload(lambda e: self._guarded(lambda: self._set_robot(Robot.from_toml(
                 e.target.value.content.decode()))))
             save = s.gui.add_button("Save robot file")
-            save.on_click(lambda e: self._download(e.client, "robot.toml", self.robot.to_toml().encode()))
+            save.on_click(lambda e: self._guarded(lambda: self._download(e.client, "robot.toml",
+                                                                         self.robot.to_toml().encode())))
         shot = s.gui.add_button("Screenshot (PNG)")
         shot.on_click(lambda e: self._guarded(lambda: self._screenshot(e.client)))
         self._target = s.scene.add_transform_controls("/target", scale=0.06, disable_rotations=True,
                                                      position=tuple(np.array([100.0, -100.0, 230.0]) * _M_PER_MM))
-        self._target.on_update(lambda _: self.set_target(np.asarray(self._target.position) / _M_PER_MM,
-                                                         from_drag=True))
+        self._target.on_update(lambda _: self._guarded(lambda: self.set_target(
+            np.asarray(self._target.position) / _M_PER_MM, from_drag=True)))
         self._robot_folder: Any = None
 
     def _build_robot_gui(self) -> None:
@@ -170,11 +172,15 @@ class Viewer:
     # -- what the page does ----------------------------------------------------------------
 
     def _guarded(self, f: Any) -> None:
-        """Runs a page action; an error is shown in the page, not raised into viser."""
+        """Runs a page action; any error is shown in the page (the robot as it was), not
+        raised into viser's thread as a traceback."""
         try:
             f()
         except (ValueError, TypeError, UnicodeDecodeError) as e:
             self.error = str(e)
+            self._show_status()
+        except Exception as e:  # a bug: still said in the page, with its kind
+            self.error = f"{type(e).__name__}: {e}"
             self._show_status()
 
     def _from_servo_sliders(self) -> None:
@@ -224,10 +230,15 @@ class Viewer:
                 return
             self.inverse = None
             if self.has_backbone:
-                inverse = self.robot.inverse_statics(target, loads=self.loads or None)  # type: ignore[arg-type]
-                self.status["inverse statics"] = (f"{inverse.status} (residual {float(inverse.residual_mm):.2g} mm, "
-                                                  f"servo angles {np.round(inverse.servo_angles_deg, 1).tolist()} deg)")
-                self.inverse = inverse
+                try:
+                    inverse = self.robot.inverse_statics(target, loads=self.loads or None)  # type: ignore[arg-type]
+                except ValueError as e:
+                    self.status["inverse statics"] = f"failed: {e}"
+                else:
+                    self.status["inverse statics"] = (
+                        f"{inverse.status} (residual {float(inverse.residual_mm):.2g} mm, "
+                        f"servo angles {np.round(inverse.servo_angles_deg, 1).tolist()} deg)")
+                    self.inverse = inverse
             self._apply(ik.q, self.robot.servo_angles(ik.q, check=False), started=started)
 
     def set_loads(self, gravity_mps2: Sequence[float] = (0.0, 0.0, 0.0),

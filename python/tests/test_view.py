@@ -181,7 +181,7 @@ def test_a_trajectory_csv_plays_and_scrubs_and_robot_files_load_and_save(browser
             page.get_by_role("button", name="Load CSV (contikin trajectory --csv)").click()
         chooser.value.set_files(str(csv_file))
         assert wait_for(lambda: viewer.trajectory is not None and len(viewer.trajectory) == 3)
-        assert np.allclose(viewer.drawn_tip_mm, [201, 139, 104], atol=1e-6)
+        assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, [201, 139, 104], atol=1e-6)), viewer.drawn_tip_mm
         box = number_input(page, "row")
         box.fill("2")
         box.press("Enter")
