@@ -83,6 +83,14 @@ def test_a_servo_slider_moves_the_drawn_tip_to_where_the_model_puts_it(browser):
         # The configuration sliders followed: theta 1 is the model's.
         q = robot.config_from_servo_angles(angles)
         assert float(number_input(page, "theta 1").input_value()) == pytest.approx(q[1], abs=2e-3)
+        # The slider itself, from the keyboard: servo 2 to the bottom of its range.
+        thumb = page.get_by_text("servo 2", exact=True).locator(
+            "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").get_by_role("slider")
+        thumb.focus()
+        thumb.press("Home")
+        angles = np.array([110.0, 0.0, 90, 90, 90, 90])
+        expected = robot.position(robot.config_from_servo_angles(angles))
+        assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, expected, atol=1e-6)), viewer.drawn_tip_mm
     finally:
         viewer.close()
 
