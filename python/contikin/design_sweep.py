@@ -82,10 +82,11 @@ def _set(node: Any, tokens: list[tuple[str, str | None]], value: float, path: st
     if name == "tendons" and isinstance(node, dict):
         _expand_tendons(node, root.get("actuator"))
     if index is None:
-        child = node.setdefault(name, {})
         if name in ("segments", "tendons"):
             raise ValueError(f"{path}: {name} is a list: say which entry, {name}[k] or {name}[*]")
-        _set(child, tokens[1:], value, path, root)
+        # A table the description lacks (a backbone, say) is made; the robot's check says
+        # whether what it then holds is complete.
+        _set(node.setdefault(name, {}), tokens[1:], value, path, root)
         return
     items = node.get(name)
     if not isinstance(items, list):

@@ -2,7 +2,7 @@
 //! and configurations read and evaluated row by row.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Config, Error, MAX_SEGMENTS};
+use contikin::{Config, Error};
 use numpy::ndarray::{ArrayD, ArrayViewD, Axis, Ix2, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -192,25 +192,40 @@ pub fn point(argument: &str, array: &RealArray<'_>) -> PyResult<Vector3<f64>> {
     Ok(Vector3::new(a[0], a[1], a[2]))
 }
 
+/// Rows from which [`per_config`] releases the GIL: a few hundred µs of work, far above the
+/// release's cost.
+const DETACH_FROM_ROWS: usize = 1024;
+
 /// Evaluates `f` for every configuration row of `q` into an array of shape `out` per row:
-/// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch.
+/// `out` alone for one configuration `(dof,)`, `(N, *out)` for a batch (from
+/// `DETACH_FROM_ROWS` rows on, with the GIL released).
 pub fn per_config<'py, const N: usize>(
     py: Python<'py>,
     q: &RealArray<'py>,
     out: &[usize],
-    f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error>,
+    f: impl Fn(&Config<N>, &mut [f64]) -> Result<(), Error> + Sync,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let view = q.as_array();
     let r = rows("q", &view, 2 * N)?;
     let width: usize = out.iter().product();
     let mut data = vec![0.0; r.view.nrows() * width];
-    let mut flat = [0.0; 2 * MAX_SEGMENTS];
-    for (row, chunk) in r.view.rows().into_iter().zip(data.chunks_exact_mut(width)) {
-        for (b, v) in flat.iter_mut().zip(row.iter()) {
-            *b = *v;
+    let each = |configs: &[f64], data: &mut [f64]| -> PyResult<()> {
+        for (flat, chunk) in configs
+            .chunks_exact(2 * N)
+            .zip(data.chunks_exact_mut(width))
+        {
+            let config = Config::<N>::from_flat(flat).map_err(|e| value_error("q", e))?;
+            f(&config, chunk).map_err(|e| value_error("q", e))?;
         }
-        let config = Config::<N>::from_flat(&flat[..2 * N]).map_err(|e| value_error("q", e))?;
-        f(&config, chunk).map_err(|e| value_error("q", e))?;
+        Ok(())
+    };
+    let configs: Vec<f64> = r.view.iter().copied().collect();
+    if r.view.nrows() >= DETACH_FROM_ROWS {
+        // Long batches run with the GIL released, so other Python threads (a threaded Dask
+        // scheduler's) work meanwhile.
+        py.detach(|| each(&configs, &mut data))?;
+    } else {
+        each(&configs, &mut data)?;
     }
     let mut shape = Vec::with_capacity(out.len() + 1);
     if !r.single {
