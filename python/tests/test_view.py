@@ -2,6 +2,7 @@
 Playwright (no browser download). Skipped, saying why, where either is missing; `make test`
 installs both."""
 
+import contextlib
 import re
 import shutil
 import socket
@@ -37,6 +38,16 @@ def browser():
         b.close()
 
 
+@contextlib.contextmanager
+def serving(robot):
+    """A viewer of ``robot`` on a free port, closed afterwards."""
+    viewer = Viewer(robot, port=free_port())
+    try:
+        yield viewer
+    finally:
+        viewer.close()
+
+
 def open_page(browser, viewer):
     page = browser.new_page(viewport={"width": 1200, "height": 800}, accept_downloads=True)
     page.goto(viewer.url)
@@ -69,8 +80,7 @@ def wait_for(condition, timeout=10.0):
 
 def test_a_servo_slider_moves_the_drawn_tip_to_where_the_model_puts_it(browser):
     robot = contikin.Robot.paper()
-    viewer = Viewer(robot, port=free_port())
-    try:
+    with serving(robot) as viewer:
         page = open_page(browser, viewer)
         straight = viewer.drawn_tip_mm.copy()
         box = number_input(page, "servo 1")
@@ -91,14 +101,11 @@ def test_a_servo_slider_moves_the_drawn_tip_to_where_the_model_puts_it(browser):
         angles = np.array([110.0, 0.0, 90, 90, 90, 90])
         expected = robot.position(robot.config_from_servo_angles(angles))
         assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, expected, atol=1e-6)), viewer.drawn_tip_mm
-    finally:
-        viewer.close()
 
 
 def test_setting_the_target_shows_the_servo_angles_ik_returns(browser):
     robot = contikin.Robot.paper()
-    viewer = Viewer(robot, port=free_port())
-    try:
+    with serving(robot) as viewer:
         page = open_page(browser, viewer)
         target = [120.0, 60.0, 240.0]
         boxes = inputs(page, "target_mm")
@@ -118,14 +125,11 @@ def test_setting_the_target_shows_the_servo_angles_ik_returns(browser):
         page.get_by_role("button", name="Solve for the target").click()
         page.get_by_text(re.compile(r"Error: target \[900\.0, 0\.0, 0\.0\] mm")).wait_for(timeout=10_000)
         np.testing.assert_allclose(viewer.drawn_tip_mm, target, atol=1e-6)
-    finally:
-        viewer.close()
 
 
 def test_the_loaded_shape_and_tensions_are_shown_for_a_robot_with_a_backbone(browser):
     robot = contikin.Robot.tdcr_modeling()
-    viewer = Viewer(robot, port=free_port())
-    try:
+    with serving(robot) as viewer:
         page = open_page(browser, viewer)
         viewer.set_loads(tip_force_n=[0.0, 0.0, -0.2])
         viewer.set_configuration([0.0, 1.0, 0.0, 0.5])
@@ -135,13 +139,10 @@ def test_the_loaded_shape_and_tensions_are_shown_for_a_robot_with_a_backbone(bro
         miss = float(np.linalg.norm(held.tip_mm - robot.position([0.0, 1.0, 0.0, 0.5])))
         page.get_by_text(re.compile(rf"{miss:.1f} mm from the CC tip")).wait_for(timeout=10_000)
         page.get_by_text(re.compile(r"tensions \(N\): .*slack")).wait_for(timeout=10_000)
-    finally:
-        viewer.close()
 
 
 def test_a_screenshot_shows_the_robot(browser, tmp_path):
-    viewer = Viewer(contikin.Robot.paper(), port=free_port())
-    try:
+    with serving(contikin.Robot.paper()) as viewer:
         viewer.set_configuration([0.0, 1.2, 3.0, 1.0])
         page = open_page(browser, viewer)
         time.sleep(1.0)
@@ -165,14 +166,11 @@ def test_a_screenshot_shows_the_robot(browser, tmp_path):
             assert image.format == "PNG" and image.size == (960, 720)
             rendered = np.asarray(image.convert("L"), dtype=float)
         assert rendered.std() > 5.0  # not one flat colour
-    finally:
-        viewer.close()
 
 
 def test_a_trajectory_csv_plays_and_scrubs_and_robot_files_load_and_save(browser, tmp_path):
     robot = contikin.Robot.paper()
-    viewer = Viewer(robot, port=free_port())
-    try:
+    with serving(robot) as viewer:
         page = open_page(browser, viewer)
         # The file as the command line writes it: the Fig. 8 line in 3 points.
         import subprocess
@@ -220,8 +218,6 @@ def test_a_trajectory_csv_plays_and_scrubs_and_robot_files_load_and_save(browser
         chooser.value.set_files(str(broken))
         page.get_by_text(re.compile(r"Error: ")).wait_for(timeout=10_000)
         assert viewer.robot.to_toml() == contikin.Robot.tdcr_modeling().to_toml()
-    finally:
-        viewer.close()
 
 
 def test_the_command_line_serves_the_page_on_localhost_and_stops_on_ctrl_c():
