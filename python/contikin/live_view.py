@@ -82,6 +82,7 @@ class Viewer:
         self.error: str | None = None
         self.update_ms: float = math.nan
         self.trajectory: NDArray[np.float64] | None = None
+        self.row = 0
         self.inverse: InverseStaticsResult | None = None
         self.statics: StaticsResult | None = None
         self._quiet = False
@@ -128,7 +129,8 @@ class Viewer:
             upload = s.gui.add_upload_button("Load CSV (contikin trajectory --csv)", mime_type="text/csv")
             upload.on_upload(lambda e: self._guarded(lambda: self.load_trajectory(e.target.value.content.decode())))
             self._row_in = s.gui.add_slider("row", 0, 1, 1, 0, disabled=True)
-            self._row_in.on_update(lambda _: self._guarded(lambda: self.show_row(int(self._row_in.value))))
+            self._row_in.on_update(lambda _: None if self._quiet else self._guarded(
+                lambda: self.show_row(int(self._row_in.value))))
             self._play_in = s.gui.add_checkbox("play (50 rows/s)", False, disabled=True)
             self._play_in.on_update(lambda _: self._start_playing())
             export = s.gui.add_button("Export commands (CSV for servo-link play)")
@@ -288,7 +290,13 @@ class Viewer:
         if self.trajectory is None:
             raise ValueError("no trajectory loaded")
         row = int(np.clip(row, 0, len(self.trajectory) - 1))
+        self.row = row
         self.status["trajectory"] = f"row {row} of {len(self.trajectory) - 1}"
+        self._quiet = True
+        try:
+            self._row_in.value = row
+        finally:
+            self._quiet = False
         self.set_configuration(self.trajectory[row])
 
     def _start_playing(self) -> None:
@@ -297,10 +305,12 @@ class Viewer:
 
         def play() -> None:
             assert self.trajectory is not None
-            row = int(self._row_in.value)
-            while self._play_in.value and row < len(self.trajectory) - 1:
+            last = len(self.trajectory) - 1
+            # From the shown row, or from the start when it is at the end.
+            row = 0 if self.row >= last else self.row
+            while self._play_in.value and row < last:
                 row += 1
-                self._row_in.value = row
+                self._guarded(lambda: self.show_row(row))
                 time.sleep(0.02)
             self._play_in.value = False
 

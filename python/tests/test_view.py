@@ -192,6 +192,14 @@ def test_a_trajectory_csv_plays_and_scrubs_and_robot_files_load_and_save(browser
         box.fill("2")
         box.press("Enter")
         assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, [228, -68, 104], atol=1e-6))
+        # Back to the start, then play: it runs to the end and stops.
+        box.fill("0")
+        box.press("Enter")
+        assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, [201, 139, 104], atol=1e-6))
+        page.get_by_text("play (50 rows/s)", exact=True).locator(
+            "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]").get_by_role("checkbox").click()
+        assert wait_for(lambda: viewer.row == 2 and not viewer._play_in.value)
+        assert np.allclose(viewer.drawn_tip_mm, [228, -68, 104], atol=1e-6)
         # The commands of the whole path, as contikin play reads them.
         with page.expect_download(timeout=30_000) as download:
             page.get_by_role("button", name="Export commands (CSV for servo-link play)").click()
