@@ -11,23 +11,13 @@ use std::time::Instant;
 use contikin::nalgebra::Vector3;
 use contikin::{
     BackboneDescription, Config, Damping, DynamicsOptions, Loads, Robot, Rod, Simulation,
-    TendonCommand, TendonValues,
+    TendonCommand, TendonValues, till_tendon_pull_mm,
 };
 use criterion::Criterion;
 
-/// Till's tendon ramp: pulled in 16.19 mm from 3.652 to 3.967 s, released from 17.63 to
-/// 17.94 s; the two holes his robot lacks let out.
+/// Till's tendon ramp ([`till_tendon_pull_mm`]); the two holes his robot lacks let out.
 fn till_command(t: f64) -> TendonCommand {
-    let (depth, t1, t2, t3, t4) = (16.19, 3.652, 3.967, 17.63, 17.94);
-    let pulled = if t > t1 && t <= t2 {
-        depth * (t - t1) / (t2 - t1)
-    } else if t > t2 && t <= t3 {
-        depth
-    } else if t > t3 && t <= t4 {
-        depth * (t4 - t) / (t4 - t3)
-    } else {
-        0.0
-    };
+    let pulled = till_tendon_pull_mm(t);
     TendonCommand::DisplacementsMm([pulled, -200.0, -200.0].as_slice().try_into().expect("3"))
 }
 

@@ -217,3 +217,15 @@ def test_the_command_line_maps_summarises_and_draws(tmp_path):
 def test_the_command_line_refuses_bad_input_in_one_line(args, needle):
     r = run_cli("workspace", *args)
     assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_solve_that_fails_gives_no_compliance_and_no_reached_sample():
+    # Row 1 cannot be solved (100 mm pulled in against a 1e6 N tip force): not converged, its
+    # compliance NaN, never a number beside a failed answer; row 0 is the doc's example.
+    robot = contikin.Robot.tdcr_modeling()
+    s = robot.statics(tendon_displacements_mm=[[1.0, -0.2, -0.3, 0.5, 0.1, -0.2], [100.0, 0, 0, 0, 0, 0]],
+                      loads={"tip_force_n": [[0.0, 0.0, 0.0], [1e6, 0.0, 0.0]]}, tip_compliance=True)
+    assert list(s.converged) == [True, False]
+    assert np.isfinite(s.tip_compliance_mm_per_n[0]).all() and np.isnan(s.tip_compliance_mm_per_n[1]).all()
+    with pytest.raises(ValueError, match="tip_compliance"):
+        robot.statics(tensions_n=[1.0] * 6, tip_compliance=True)

@@ -47,7 +47,7 @@ pub use control::{
 pub use control::{ControlledRobot, Cycle, CycleState, Failure, Run, RunOptions, Stop, TipReading};
 pub use dynamics::{
     Damping, DynamicsOptions, DynamicsState, MAX_DAMPING, MAX_DYNAMICS_STEPS, MIN_ALPHA,
-    Simulation, Slot,
+    Simulation, Slot, till_tendon_pull_mm,
 };
 pub use error::{Error, ROBOT_WIDE};
 pub use ik::{

@@ -225,19 +225,7 @@ fn tills_tendon_robot_follows_his_trajectory() {
         dt_s: 0.05,
         ..DynamicsOptions::default()
     };
-    let pulled_mm = |t: f64| {
-        let (depth, t1, t2, t3, t4) = (16.19, 3.652, 3.967, 17.63, 17.94);
-        if t > t1 && t <= t2 {
-            depth * (t - t1) / (t2 - t1)
-        } else if t > t2 && t <= t3 {
-            depth
-        } else if t > t3 && t <= t4 {
-            depth * (t4 - t) / (t4 - t3)
-        } else {
-            0.0
-        }
-    };
-    let command = |t: f64| displacements(&[pulled_mm(t), -200.0, -200.0]);
+    let command = |t: f64| displacements(&[contikin::till_tendon_pull_mm(t), -200.0, -200.0]);
     let text = include_str!("data/till_tendon_robot_dynamics.csv");
     let reference: Vec<Vec<f64>> = text
         .lines()

@@ -3,6 +3,8 @@
 //! statics of a "true" robot (pulleys 4 % larger, servo zeros off, its own weight on a soft
 //! spring) moves the tip, and a noisy sensor reads it.
 
+mod common;
+
 use contikin::nalgebra::Vector3;
 use contikin::{
     BackboneDescription, Config, ControlledRobot, ControllerOptions, CycleState, Failure, Hold,
@@ -62,17 +64,7 @@ fn assert_in_range(run: &Run) {
 /// millimetres, and reach (Broyden) gets the true tip within 0.5 mm in at most 30 cycles.
 #[test]
 fn reach_through_the_board_gets_within_half_a_millimetre() {
-    let model = Robot::paper();
-    for (i, q) in [
-        [1.0, 0.6, 2.0, 0.5],
-        [2.5, 0.9, 0.3, 0.4],
-        [4.0, 0.4, 5.0, 0.8],
-        [5.5, 0.7, 1.5, 0.6],
-    ]
-    .iter()
-    .enumerate()
-    {
-        let target = model.tip_position(&Config::<2>::from_flat(q).unwrap());
+    for (i, target) in common::reach_targets().into_iter().enumerate() {
         let mut robot = plant(PlantOptions {
             deadband_deg: 0.1,
             backlash_deg: 0.1,
@@ -439,16 +431,7 @@ mod rule3 {
 
     /// The four reach targets of `reach_through_the_board_gets_within_half_a_millimetre`.
     fn targets() -> Vec<Vector3<f64>> {
-        let model = Robot::paper();
-        [
-            [1.0, 0.6, 2.0, 0.5],
-            [2.5, 0.9, 0.3, 0.4],
-            [4.0, 0.4, 5.0, 0.8],
-            [5.5, 0.7, 1.5, 0.6],
-        ]
-        .iter()
-        .map(|q| model.tip_position(&Config::<2>::from_flat(q).unwrap()))
-        .collect()
+        common::reach_targets()
     }
 
     /// Reach `target` on a plant with `sensor` and a controller told `latency_cycles`; the

@@ -2,10 +2,12 @@
 //! time (`PlantOptions::dynamics`), the servos' ramps driving its tendons, so that it
 //! overshoots and rings after every command, and the controller's claims checked on it.
 
+mod common;
+
 use contikin::nalgebra::Vector3;
 use contikin::{
-    BackboneDescription, Config, ControlledRobot, ControllerOptions, CycleState, Damping,
-    DynamicsOptions, JacobianSource, Robot, RobotDescription, RunOptions, Stop, TipController,
+    BackboneDescription, ControlledRobot, ControllerOptions, CycleState, Damping, DynamicsOptions,
+    JacobianSource, Robot, RobotDescription, RunOptions, Stop, TipController,
 };
 use servo_link::plant::{PlantOptions, SimulatedRobot};
 
@@ -101,17 +103,7 @@ fn the_moving_robot_overshoots_and_settles_where_the_static_one_does() {
 /// "reached" with the true tip off.
 #[test]
 fn reach_on_the_moving_robot_gets_within_half_a_millimetre() {
-    let model = Robot::paper();
-    for (i, q) in [
-        [1.0, 0.6, 2.0, 0.5],
-        [2.5, 0.9, 0.3, 0.4],
-        [4.0, 0.4, 5.0, 0.8],
-        [5.5, 0.7, 1.5, 0.6],
-    ]
-    .iter()
-    .enumerate()
-    {
-        let target = model.tip_position(&Config::<2>::from_flat(q).unwrap());
+    for (i, target) in common::reach_targets().into_iter().enumerate() {
         for rest_mm in [Some(0.3), None] {
             let mut robot = SimulatedRobot::new(
                 truth(),

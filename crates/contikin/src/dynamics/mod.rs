@@ -74,6 +74,33 @@ impl Damping {
     };
 }
 
+/// Till, Aloi & Rucker's tendon command for [`Robot::till_tendon_robot`] at `t_s` (s): the
+/// tendon pulled in 16.19 mm over 3.652 to 3.967 s, held, let back out over 17.63 to 17.94 s
+/// (mm, positive = pulled in): the input of their published example and of contikin's test
+/// and benchmark against it.
+///
+/// [`Robot::till_tendon_robot`]: crate::Robot::till_tendon_robot
+///
+/// # Examples
+/// ```
+/// use contikin::till_tendon_pull_mm;
+/// assert_eq!(till_tendon_pull_mm(1.0), 0.0);
+/// assert_eq!(till_tendon_pull_mm(10.0), 16.19);
+/// assert!((till_tendon_pull_mm(17.785) - 16.19 / 2.0).abs() < 1e-9);
+/// ```
+pub fn till_tendon_pull_mm(t_s: f64) -> f64 {
+    let (depth, t1, t2, t3, t4) = (16.19, 3.652, 3.967, 17.63, 17.94);
+    if t_s > t1 && t_s <= t2 {
+        depth * (t_s - t1) / (t2 - t1)
+    } else if t_s > t2 && t_s <= t3 {
+        depth
+    } else if t_s > t3 && t_s <= t4 {
+        depth * (t4 - t_s) / (t4 - t3)
+    } else {
+        0.0
+    }
+}
+
 /// The largest damping coefficient accepted (any unit): beyond it the motion is frozen for
 /// any rod a robot file can describe.
 pub const MAX_DAMPING: f64 = 1e12;

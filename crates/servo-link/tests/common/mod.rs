@@ -1,6 +1,8 @@
 //! The `servo-link` binary and a simulator process for the command-line tests.
 #![allow(dead_code)] // each test file uses part of it
 
+use contikin::nalgebra::Vector3;
+use contikin::{Config, Robot};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Output, Stdio};
 
@@ -67,4 +69,19 @@ impl Drop for Sim {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
+}
+
+/// The four reach targets across the paper robot's workspace (mm) of the closed-loop tests,
+/// as the CC tips of four configurations.
+pub fn reach_targets() -> Vec<Vector3<f64>> {
+    let model = Robot::paper();
+    [
+        [1.0, 0.6, 2.0, 0.5],
+        [2.5, 0.9, 0.3, 0.4],
+        [4.0, 0.4, 5.0, 0.8],
+        [5.5, 0.7, 1.5, 0.6],
+    ]
+    .iter()
+    .map(|q| model.tip_position(&Config::<2>::from_flat(q).expect("a valid configuration")))
+    .collect()
 }
