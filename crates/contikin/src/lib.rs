@@ -68,10 +68,11 @@ pub use sampling::RandomConfigs;
 #[cfg(feature = "std")]
 pub use schedule::{ServoSchedule, Steps, max_servo_step_deg};
 pub use statics::{
-    Backbone, BackboneDescription, ForwardStatics, InverseStatics, InverseStaticsOptions,
-    InverseStaticsResult, Linearization, Loads, MAX_PRETENSION_N, MAX_STEPS_PER_SEGMENT, Rod,
-    Stability, StaticsOptions, StaticsResult, StaticsStatus, Stiffness, TendonCommand,
-    TensionGuard, WarmSolver, WarmStart,
+    Backbone, BackboneDescription, ForwardStatics, FrictionState, InverseStatics,
+    InverseStaticsOptions, InverseStaticsResult, Linearization, Loads, MAX_FRICTION_COEFFICIENT,
+    MAX_PRETENSION_N, MAX_REVERSALS, MAX_STEPS_PER_SEGMENT, Rod, Stability, StaticsOptions,
+    StaticsResult, StaticsStatus, Stiffness, TendonCommand, TensionGuard, TensionProfile,
+    WarmSolver, WarmStart,
 };
 pub use tendons::TendonFit;
 pub use text::{G, Outside};

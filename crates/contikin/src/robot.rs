@@ -215,6 +215,13 @@ pub struct Tendon {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub max_tension_n: Option<f64>,
+    /// Coulomb friction coefficient μ between the tendon and its guides (dimensionless, 0 to
+    /// [`MAX_FRICTION_COEFFICIENT`](crate::MAX_FRICTION_COEFFICIENT)), for the statics: where
+    /// it slides, its tension changes by μ per radian it turns (the capstan law), so what
+    /// reaches the segment depends on the direction the servo last moved
+    /// ([`crate::statics`]'s friction). 0 (the default): frictionless.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
+    pub friction_coefficient: f64,
 }
 
 impl Tendon {
@@ -226,6 +233,7 @@ impl Tendon {
             actuator,
             stiffness_n: None,
             max_tension_n: None,
+            friction_coefficient: 0.0,
         }
     }
 }
@@ -381,6 +389,16 @@ impl Segment {
             }
             if let Some(most) = tendon.max_tension_n {
                 positive("max_tension_n", most)?;
+            }
+            let mu = tendon.friction_coefficient;
+            if !(0.0..=crate::MAX_FRICTION_COEFFICIENT).contains(&mu) {
+                return Err(Error::OutOfRange {
+                    segment: index,
+                    field: "friction_coefficient",
+                    value: mu,
+                    min: 0.0,
+                    max: crate::MAX_FRICTION_COEFFICIENT,
+                });
             }
             let a = &tendon.actuator;
             positive("pulley_radius_mm", a.pulley_radius_mm)?;

@@ -148,12 +148,17 @@ impl TryFrom<RobotFile> for RobotDescription {
 }
 
 /// The actuator every tendon of `s` has, when they share one and carry nothing else of
-/// their own (no stiffness, no rated load): then its hole angles say it all.
+/// their own (no stiffness, no rated load, no friction): then its hole angles say it all.
 fn shared_actuator(s: &Segment) -> Option<Actuator> {
     let first = s.tendons.first()?.actuator;
     s.tendons
         .iter()
-        .all(|t| t.actuator == first && t.stiffness_n.is_none() && t.max_tension_n.is_none())
+        .all(|t| {
+            t.actuator == first
+                && t.stiffness_n.is_none()
+                && t.max_tension_n.is_none()
+                && t.friction_coefficient == 0.0
+        })
         .then_some(first)
 }
 

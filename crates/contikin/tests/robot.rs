@@ -217,6 +217,7 @@ fn segment_counts_are_checked() {
         .map(|k| contikin::Tendon {
             stiffness_n: None,
             max_tension_n: None,
+            friction_coefficient: 0.0,
             hole_angle_rad: k as f64 * 0.785,
             actuator: Actuator::paper(),
         })

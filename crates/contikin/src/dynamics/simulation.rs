@@ -245,6 +245,11 @@ impl<const N: usize, H: AsRef<[Slot]> + AsMut<[Slot]>> Simulation<N, H> {
     ) -> Result<Self, Error> {
         options.validate()?;
         damping.validate()?;
+        if rod.has_friction() {
+            return Err(Error::Dynamics {
+                reason: "tendon friction (friction_coefficient > 0) is modelled in the statics only: simulate the robot with its tendons' friction_coefficient at 0",
+            });
+        }
         let n_slots = Self::slots_needed(rod, &options);
         let found = storage.as_ref().len();
         if found < n_slots {

@@ -16,6 +16,8 @@
 //!   taut or slack).
 //! - [`inverse`]: the tendon commands that put the loaded tip on a target.
 //! - [`newton`]: the quasi-Newton solver and the load continuation both use.
+//! - [`friction`]: Coulomb friction between the tendons and their guides, and the history
+//!   (stick, slip, reversals) it gives the tensions along each tendon.
 //! - [`limits`]: the tendons' rated loads checked on servo commands ([`TensionGuard`]).
 //! - [`solver`]: forward and inverse statics as objects built once from their checked
 //!   options ([`ForwardStatics`], [`InverseStatics`], behind [`WarmSolver`]): the way in.
@@ -27,8 +29,14 @@
 //! `CosseratRodModel`, Rao et al. 2021): at a segment end, a tendon that runs on into the next
 //! segment changes direction with the jump in the rod's strains but exerts no point force on
 //! the disk for it; only the tendons that end there do.
+//!
+//! With friction (a tendon's `friction_coefficient` > 0) a tendon's tension varies along it:
+//! `tensions_n` are then the servo ends' tensions, the rod's equations take each point's own
+//! (from its wrap angle, integrated with the state), friction adds the tangential force
+//! τ′·t to the backbone's load, and a compliant tendon stretches by its varying tension.
 
 mod displacement;
+mod friction;
 pub(crate) mod integrator;
 mod inverse;
 mod limits;
@@ -40,6 +48,7 @@ mod shooting;
 mod solver;
 mod stability;
 
+pub use friction::{FrictionState, MAX_FRICTION_COEFFICIENT, MAX_REVERSALS, TensionProfile};
 pub use inverse::{InverseStaticsOptions, InverseStaticsResult, MAX_PRETENSION_N};
 pub use limits::TensionGuard;
 pub use rod::Rod;

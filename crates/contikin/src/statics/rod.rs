@@ -19,7 +19,8 @@
 
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
-use super::{Backbone, Stiffness};
+use super::friction::TensionProfile;
+use super::{Backbone, StaticsResult, Stiffness};
 use crate::{Error, MAX_POINT_MASSES, MAX_TENDONS, Robot};
 
 /// Size of the integrated state: p (3), R (9, by columns), v (3), u (3).
@@ -125,7 +126,7 @@ impl RodSegment {
 }
 
 /// One tendon of the rod.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) struct RodTendon {
     /// Offset from the backbone in the body frame (mm), constant (straight routing).
     pub offset: Vector3<f64>,
@@ -137,6 +138,11 @@ pub(crate) struct RodTendon {
     pub compliance_per_n: f64,
     /// Its rated load (N; infinite without one).
     pub max_tension_n: f64,
+    /// Its friction coefficient μ with the guides (0: frictionless).
+    pub friction_coefficient: f64,
+    /// Its tension profile after the last solve ([`Rod::with_history`]), which friction
+    /// makes the next one depend on; `None`: pulled from rest.
+    pub history: Option<TensionProfile>,
 }
 
 /// A robot's backbone and tendons as a Cosserat rod: the robot's geometry (lengths, tendon
@@ -237,6 +243,8 @@ impl<const N: usize> Rod<N> {
                     straight_mm,
                     compliance_per_n: t.stiffness_n.map_or(0.0, |ea| 1.0 / ea),
                     max_tension_n: t.max_tension_n.unwrap_or(f64::INFINITY),
+                    friction_coefficient: t.friction_coefficient,
+                    history: None,
                 });
             }
         }
@@ -276,6 +284,64 @@ impl<const N: usize> Rod<N> {
     /// Number of tendons, robot order.
     pub fn n_tendons(&self) -> usize {
         self.tendons.len()
+    }
+
+    /// Whether some tendon has friction with its guides: then each tendon's tension varies
+    /// along it, and a solve depends on the one before ([`with_history`](Self::with_history)).
+    pub fn has_friction(&self) -> bool {
+        self.tendons.iter().any(|t| t.friction_coefficient > 0.0)
+    }
+
+    /// This rod with the tendons' tension profiles `previous` left (its
+    /// [`friction`](StaticsResult::friction)): the next solve's tendons stick where their
+    /// servo ends did not move and slide from there where they did, so that a sequence of
+    /// commands, each solved with the history of the last, traces friction's hysteresis.
+    /// Without friction, or a `previous` from a rod without it, the rod is returned as it is
+    /// (tendons pulled from rest).
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Loads, Robot, RobotDescription, Rod, StaticsOptions};
+    /// let mut d = RobotDescription::from(Robot::tdcr_modeling());
+    /// for t in &mut d.segments[0].tendons {
+    ///     t.friction_coefficient = 0.2;
+    /// }
+    /// let rod = Rod::from_robot(&Robot::<2>::try_from(d)?)?;
+    /// let (options, loads) = (StaticsOptions::default(), Loads::default());
+    /// let pull = |t: f64| [t, 0.0, 0.0, 0.0, 0.0, 0.0];
+    /// let up = rod.solve(&pull(3.0), &loads, None, &options)?;
+    /// // Pulled to 3 N, then let out to 2 N: the release stops part of the way in, and
+    /// // the tendon's far end keeps more than a pull to 2 N from rest would leave there.
+    /// let down = rod.with_history(&up).solve(&pull(2.0), &loads, Some(&up), &options)?;
+    /// let fresh = rod.solve(&pull(2.0), &loads, None, &options)?;
+    /// let far = |r: &contikin::StaticsResult| r.friction.as_ref().unwrap().distal_tensions_n[0];
+    /// assert!(far(&down) > far(&fresh));
+    /// assert!(down.tip_mm.x.abs() > fresh.tip_mm.x.abs());
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn with_history(&self, previous: &StaticsResult) -> Self {
+        let mut out = self.clone();
+        if let Some(state) = &previous.friction
+            && state.profiles.len() == out.tendons.len()
+        {
+            for (t, p) in out.tendons.iter_mut().zip(&state.profiles) {
+                t.history = Some(p.clone());
+            }
+        }
+        out
+    }
+
+    /// Each tendon's tension profile for servo-end tensions `tensions_n` (N) after its
+    /// history ([`TensionProfile::next`]), robot order.
+    pub(crate) fn profiles(
+        &self,
+        tensions_n: &[f64],
+    ) -> heapless::Vec<TensionProfile, MAX_TENDONS> {
+        self.tendons
+            .iter()
+            .zip(tensions_n)
+            .map(|(t, &tau)| TensionProfile::next(t.history.as_ref(), tau, t.friction_coefficient))
+            .collect()
     }
 
     /// Total arc length (mm).
@@ -331,6 +397,90 @@ impl<const N: usize> Rod<N> {
         Derivative {
             state: out,
             path_rates: t.path_rates,
+        }
+    }
+
+    /// The state's derivative along segment `segment` with friction: each active tendon's
+    /// tension from stretch `pieces[i]` of its `profiles[i]` at its wrap angle `psi_rad[i]`,
+    /// the friction force τ′·t it
+    /// rubs on the guides with (τ′ = dτ/dψ · ψ′, ψ′ the turning rate of its path), and the
+    /// rates of its wrap angle (ψ′, rad/mm) and of its unstretched length (mm/mm).
+    ///
+    /// The friction force depends on the strain rates through the path's turning: found by
+    /// [`FRICTION_PASSES`] fixed-point passes, each solving the strain-rate system again with
+    /// the last pass's friction (a fixed count keeps the shot a smooth function of the
+    /// unknowns, for the Newton steps).
+    pub(crate) fn derivative_with_friction(
+        &self,
+        segment: usize,
+        y: &State,
+        psi_rad: &[f64; MAX_TENDONS],
+        (profiles, pieces): (&[TensionProfile], &[usize; MAX_TENDONS]),
+        weight_n_per_mm: &Vector3<f64>,
+    ) -> FrictionDerivative {
+        let s = &self.segments[segment];
+        let r = rotation(y);
+        let v = Vector3::new(y[12], y[13], y[14]);
+        let u = Vector3::new(y[15], y[16], y[17]);
+        let mut local = [0.0; MAX_TENDONS];
+        let mut per_rad = [0.0; MAX_TENDONS];
+        for (i, (t, profile)) in self.tendons.iter().zip(profiles).enumerate() {
+            if t.last_segment >= segment {
+                (local[i], per_rad[i]) = profile.on_piece(pieces[i], psi_rad[i]);
+            }
+        }
+        let n = self.n_tendons();
+        let t = self.tendon_coupling(segment, &v, &u, &local[..n]);
+        let kse_strain = s.kse.component_mul(&(v - Vector3::z()));
+        let kbt_u = s.kbt.component_mul(&u);
+        let d = -u.cross(&kse_strain) - r.transpose() * weight_n_per_mm - t.a_vec;
+        let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - t.b_vec;
+        let p = Matrix3::from_diagonal(&s.kse) + t.a_sum;
+        let q = Matrix3::from_diagonal(&s.kbt) + t.h_sum;
+        let mut dvu = solve_strain_rates(&p, &t.g_sum, &q, &d, &c);
+        let mut turning = [0.0; MAX_TENDONS];
+        for pass in 0..=FRICTION_PASSES {
+            let dv = Vector3::new(dvu[0], dvu[1], dvu[2]);
+            let du = Vector3::new(dvu[3], dvu[4], dvu[5]);
+            let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+            for (i, tendon) in self.tendons.iter().enumerate() {
+                if tendon.last_segment < segment {
+                    continue;
+                }
+                let ri = &tendon.offset;
+                let w = v + u.cross(ri);
+                let tangent = w / t.path_rates[i];
+                // The path's turning: the normal part of d(w/‖w‖)/ds in the rotating frame.
+                let bend = u.cross(&w) + dv + du.cross(ri);
+                turning[i] = (bend - tangent * tangent.dot(&bend)).norm() / t.path_rates[i];
+                if per_rad[i] != 0.0 {
+                    let rub = tangent * (per_rad[i] * turning[i]);
+                    force += rub;
+                    moment += ri.cross(&rub);
+                }
+            }
+            if pass == FRICTION_PASSES || force == Vector3::zeros() {
+                break;
+            }
+            dvu = solve_strain_rates(&p, &t.g_sum, &q, &(d - force), &(c - moment));
+        }
+        let mut state = State::zeros();
+        state.fixed_rows_mut::<3>(0).copy_from(&(r * v));
+        let dr = r * hat(&u);
+        for col in 0..3 {
+            state
+                .fixed_rows_mut::<3>(3 + 3 * col)
+                .copy_from(&dr.column(col));
+        }
+        state.fixed_rows_mut::<6>(12).copy_from(&dvu);
+        let mut unstretched_rates = [0.0; MAX_TENDONS];
+        for (i, tendon) in self.tendons.iter().enumerate() {
+            unstretched_rates[i] = t.path_rates[i] / (1.0 + local[i] * tendon.compliance_per_n);
+        }
+        FrictionDerivative {
+            state,
+            turning_rates: turning,
+            unstretched_rates,
         }
     }
 
@@ -462,6 +612,21 @@ impl<const N: usize> Rod<N> {
         y.fixed_rows_mut::<3>(12).copy_from(&v);
         y.fixed_rows_mut::<3>(15).copy_from(&u);
     }
+}
+
+/// Fixed-point passes of the friction force in [`Rod::derivative_with_friction`] after the
+/// first solve: the force's error shrinks by about μ times the tendons' share of the
+/// stiffness a pass (see the test).
+pub(crate) const FRICTION_PASSES: usize = 2;
+
+/// The derivative of the state with friction, and of each tendon's wrap angle and unstretched
+/// length ([`Rod::derivative_with_friction`]).
+pub(crate) struct FrictionDerivative {
+    pub state: State,
+    /// dψ/ds of each tendon (rad/mm), robot order; 0 for tendons not in the segment.
+    pub turning_rates: [f64; MAX_TENDONS],
+    /// d(unstretched length)/ds of each tendon, ‖w‖/(1 + τ/EA); 0 where inactive.
+    pub unstretched_rates: [f64; MAX_TENDONS],
 }
 
 /// The tendons' terms of the strain-rate system at one point ([`Rod::tendon_coupling`]).

@@ -5,6 +5,7 @@
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
+use super::friction::FrictionState;
 use super::rod::{Rod, State, base_state, curvature, position, reorthonormalize, rotation};
 use super::stability::Stability;
 use super::{Loads, integrator, newton};
@@ -168,6 +169,10 @@ pub struct StaticsResult {
     /// tensions: the predictor of the next warm start. `None` after a cold solve (the next one
     /// then predicts by the straight rod's response).
     pub warm_start: Option<WarmStart>,
+    /// With tendon friction: each tendon's tension profile (the history of the next solve,
+    /// [`Rod::with_history`]), its tension where it is tied and its wrap angle. `None` for a
+    /// rod without friction, whose tendons carry `tensions_n` all along.
+    pub friction: Option<FrictionState>,
 }
 
 /// How the base wrench (solver scaling: force in N, moment per total length in N) moves with
@@ -213,6 +218,14 @@ pub(super) const MOST_STEPS: usize = 768;
 /// (rad): beyond it the iterate is far from any answer, not merely coarsely integrated.
 const RETRY_BELOW_RAD: f64 = 8.0;
 
+/// The state with every tendon's wrap angle (rad) after it: what the integration with
+/// friction carries.
+type Extended = SVector<f64, { super::rod::STATE + MAX_TENDONS }>;
+
+/// The most pieces a step with friction is split into: one per reversal crossed, of at
+/// most [`MAX_TENDONS`] tendons with [`MAX_REVERSALS`](super::MAX_REVERSALS) each.
+const MOST_SPLITS: usize = MAX_TENDONS * super::MAX_REVERSALS + 1;
+
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
 
@@ -221,9 +234,13 @@ pub(super) struct Shot {
     pub tip: State,
     /// Tip equilibrium error: force (N) and moment / total length (N).
     pub residual: Vector6<f64>,
-    pub path_lengths_mm: [f64; MAX_TENDONS],
-    /// The tensions it was integrated with (N).
-    pub tensions_n: [f64; MAX_TENDONS],
+    /// Each tendon's unstretched length over its path (mm): the path less its stretch.
+    pub unstretched_mm: [f64; MAX_TENDONS],
+    /// Each tendon's tension where it is tied (N): `tensions_n` without friction.
+    pub distal_tensions_n: [f64; MAX_TENDONS],
+    /// Each tendon's wrap angle where it is tied (rad); integrated only with friction (0
+    /// without).
+    pub wrap_rad: [f64; MAX_TENDONS],
     /// The most one integration step turned the backbone's frame (rad).
     pub max_turn_rad: f64,
 }
@@ -258,23 +275,32 @@ impl<const N: usize> Rod<N> {
         steps: usize,
         mut visit: impl FnMut(f64, &State),
     ) -> Shot {
-        let [shot] = self.shoot_together(&[*unknowns], tensions_n, loads, steps, |s, _, y| {
-            visit(s, &y[0])
+        let [shot] = self.shoot_together(&[*unknowns], tensions_n, loads, steps, |s, _, y, _| {
+            visit(s, &y[0]);
         });
         shot
     }
 
     /// Integrates K rods from their base wrenches `unknowns` (as [`shoot`](Self::shoot)) in
-    /// lockstep, calling `visit(s, segment, states)` at the base and after every step with
-    /// every rod's state there: what the stability check compares point by point.
+    /// lockstep, calling `visit(s, segment, states, tensions)` at the base and after every
+    /// step with every rod's state there and its tendons' tensions (N, each point's own with
+    /// friction): what the stability check compares point by point.
     pub(super) fn shoot_together<const K: usize>(
         &self,
         unknowns: &[Vector6<f64>; K],
         tensions_n: &[f64],
         loads: &Loads,
         steps: usize,
-        mut visit: impl FnMut(f64, usize, &[State; K]),
+        mut visit: impl FnMut(f64, usize, &[State; K], &[[f64; MAX_TENDONS]; K]),
     ) -> [Shot; K] {
+        if self.has_friction() {
+            return self.shoot_with_friction(unknowns, tensions_n, loads, steps, visit);
+        }
+        let mut tensions = [0.0; MAX_TENDONS];
+        for (t, v) in tensions.iter_mut().zip(tensions_n) {
+            *t = *v;
+        }
+        let everywhere = [tensions; K];
         let scale = self.length_mm();
         let mut ys = [base_state(); K];
         for (y, x) in ys.iter_mut().zip(unknowns) {
@@ -285,7 +311,7 @@ impl<const N: usize> Rod<N> {
         let mut s = 0.0;
         let mut max_turn_rad = [0.0_f64; K];
         let mut residuals = [Vector6::zeros(); K];
-        visit(s, 0, &ys);
+        visit(s, 0, &ys, &everywhere);
         for (k, segment) in self.segments.iter().enumerate() {
             let weight = loads.weight_n(segment.mass_per_mm);
             for span in segment.spans(steps) {
@@ -310,7 +336,7 @@ impl<const N: usize> Rod<N> {
                         );
                     }
                     s += h;
-                    visit(s, k, &ys);
+                    visit(s, k, &ys, &everywhere);
                 }
                 // At a point mass the internal force jumps by its weight.
                 for y in ys.iter_mut() {
@@ -339,15 +365,232 @@ impl<const N: usize> Rod<N> {
                 }
             }
         }
-        let mut tensions = [0.0; MAX_TENDONS];
-        for (t, v) in tensions.iter_mut().zip(tensions_n) {
-            *t = *v;
+        core::array::from_fn(|i| {
+            let mut unstretched_mm = [0.0; MAX_TENDONS];
+            for (((u, t), path), tau) in unstretched_mm
+                .iter_mut()
+                .zip(&self.tendons)
+                .zip(&paths[i])
+                .zip(&tensions)
+            {
+                *u = path / (1.0 + tau * t.compliance_per_n);
+            }
+            Shot {
+                tip: ys[i],
+                residual: residuals[i],
+                unstretched_mm,
+                distal_tensions_n: tensions,
+                wrap_rad: [0.0; MAX_TENDONS],
+                max_turn_rad: max_turn_rad[i],
+            }
+        })
+    }
+
+    /// One integration step of length `h` (mm) with friction along segment `segment`, from
+    /// `x` (state and wrap angles), adding to each tendon's `unstretched` length (mm). Each
+    /// tendon's tension comes from the stretch `pieces` of its profile it is on; a step in
+    /// which some tendon's wrap angle passes the end of its stretch (a reversal, where the
+    /// tension's slope flips) is split where the first one does (its wrap angle interpolated
+    /// linearly over the step) and goes on with that tendon on its next stretch. So no step
+    /// samples both sides of a kink, and the shot stays a continuous function of the base
+    /// wrench (evaluating each point's own stretch instead made it jump by 3e-3 N as a stage
+    /// crossed a reversal, which stalled Newton).
+    fn friction_step(
+        &self,
+        segment: usize,
+        x: &mut Extended,
+        unstretched: &mut [f64; MAX_TENDONS],
+        (profiles, pieces): (&[super::TensionProfile], &mut [usize; MAX_TENDONS]),
+        h: f64,
+        weight: &Vector3<f64>,
+    ) {
+        let state = super::rod::STATE;
+        let n_tendons = self.n_tendons();
+        let mut remaining = h;
+        for _ in 0..MOST_SPLITS {
+            let (start, start_lengths) = (*x, *unstretched);
+            let frozen = *pieces;
+            let advance = |x: &mut Extended, lengths: &mut [f64; MAX_TENDONS], h: f64| {
+                integrator::step_staged(
+                    &integrator::BUTCHER_6,
+                    x,
+                    lengths,
+                    n_tendons,
+                    h,
+                    |_, at| {
+                        let y = State::from_fn(|i, _| at[i]);
+                        let psi: [f64; MAX_TENDONS] = core::array::from_fn(|i| at[state + i]);
+                        let d = self.derivative_with_friction(
+                            segment,
+                            &y,
+                            &psi,
+                            (profiles, &frozen),
+                            weight,
+                        );
+                        let mut out = Extended::zeros();
+                        out.fixed_rows_mut::<{ super::rod::STATE }>(0)
+                            .copy_from(&d.state);
+                        for j in 0..n_tendons {
+                            out[state + j] = d.turning_rates[j];
+                        }
+                        (out, d.unstretched_rates)
+                    },
+                );
+            };
+            advance(x, unstretched, remaining);
+            // The first reversal passed in this step, as a share of it.
+            let mut first: Option<(f64, usize)> = None;
+            for (j, profile) in profiles.iter().enumerate().take(n_tendons) {
+                let Some(end) = profile.piece_end(frozen[j]) else {
+                    continue;
+                };
+                let (from, to) = (start[state + j], x[state + j]);
+                if to >= end {
+                    let share = if to > from {
+                        ((end - from) / (to - from)).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    if first.is_none_or(|(s, _)| share < s) {
+                        first = Some((share, j));
+                    }
+                }
+            }
+            let Some((share, j)) = first else {
+                return;
+            };
+            if share < 1.0 {
+                *x = start;
+                *unstretched = start_lengths;
+                if share > 0.0 {
+                    advance(x, unstretched, remaining * share);
+                }
+            }
+            pieces[j] += 1;
+            remaining *= 1.0 - share;
+            if remaining <= 0.0 {
+                return;
+            }
+        }
+    }
+
+    /// [`shoot_together`](Self::shoot_together) with friction: each tendon's wrap angle ψ
+    /// integrated with the state (its tension at each point from its profile at ψ), and its
+    /// unstretched length from its varying tension.
+    fn shoot_with_friction<const K: usize>(
+        &self,
+        unknowns: &[Vector6<f64>; K],
+        tensions_n: &[f64],
+        loads: &Loads,
+        steps: usize,
+        mut visit: impl FnMut(f64, usize, &[State; K], &[[f64; MAX_TENDONS]; K]),
+    ) -> [Shot; K] {
+        let split = |x: &Extended| {
+            let y = State::from_fn(|i, _| x[i]);
+            let psi: [f64; MAX_TENDONS] = core::array::from_fn(|i| x[super::rod::STATE + i]);
+            (y, psi)
+        };
+        let profiles = self.profiles(tensions_n);
+        let n_tendons = self.n_tendons();
+        let scale = self.length_mm();
+        let mut xs = [Extended::zeros(); K];
+        for (x, w) in xs.iter_mut().zip(unknowns) {
+            let mut y = base_state();
+            let (n0, m0) = self.wrench_of(w);
+            self.set_wrench(0, &mut y, &n0, &m0);
+            x.fixed_rows_mut::<{ super::rod::STATE }>(0).copy_from(&y);
+        }
+        let local_at = |x: &Extended, segment: usize| -> [f64; MAX_TENDONS] {
+            let (_, psi) = split(x);
+            core::array::from_fn(|i| match (self.tendons.get(i), profiles.get(i)) {
+                (Some(t), Some(p)) if t.last_segment >= segment => p.tension_n(psi[i]),
+                _ => 0.0,
+            })
+        };
+        let states =
+            |xs: &[Extended; K]| -> [State; K] { core::array::from_fn(|i| split(&xs[i]).0) };
+        // The stretch of its profile each tendon is on (they start at the servo end).
+        let mut pieces = [[0_usize; MAX_TENDONS]; K];
+        let mut unstretched = [[0.0; MAX_TENDONS]; K];
+        let mut distal = [[0.0; MAX_TENDONS]; K];
+        let mut wrap = [[0.0; MAX_TENDONS]; K];
+        let mut s = 0.0;
+        let mut max_turn_rad = [0.0_f64; K];
+        let mut residuals = [Vector6::zeros(); K];
+        visit(
+            s,
+            0,
+            &states(&xs),
+            &core::array::from_fn(|i| local_at(&xs[i], 0)),
+        );
+        for (k, segment) in self.segments.iter().enumerate() {
+            let weight = loads.weight_n(segment.mass_per_mm);
+            for span in segment.spans(steps) {
+                let h = span.step_mm;
+                for _ in 0..span.steps {
+                    for (i, x) in xs.iter_mut().enumerate() {
+                        let turn = curvature(&split(x).0).norm() * h;
+                        max_turn_rad[i] = if turn.is_finite() {
+                            max_turn_rad[i].max(turn)
+                        } else {
+                            f64::INFINITY
+                        };
+                        self.friction_step(
+                            k,
+                            x,
+                            &mut unstretched[i],
+                            (&profiles, &mut pieces[i]),
+                            h,
+                            &weight,
+                        );
+                    }
+                    s += h;
+                    visit(
+                        s,
+                        k,
+                        &states(&xs),
+                        &core::array::from_fn(|i| local_at(&xs[i], k)),
+                    );
+                }
+                for x in xs.iter_mut() {
+                    let (mut y, _) = split(x);
+                    reorthonormalize(&mut y);
+                    if let Some(mass_g) = span.mass_at_end_g {
+                        let (n, m) = self.wrench(k, &y);
+                        self.set_wrench(k, &mut y, &(n - loads.weight_n(mass_g)), &m);
+                    }
+                    x.fixed_rows_mut::<{ super::rod::STATE }>(0).copy_from(&y);
+                }
+            }
+            let on_end_disk_g = segment.mass_on_end_disk_g();
+            for (i, x) in xs.iter_mut().enumerate() {
+                let (mut y, psi) = split(x);
+                let local = local_at(x, k);
+                for (j, t) in self.tendons.iter().enumerate() {
+                    if t.last_segment == k {
+                        distal[i][j] = local[j];
+                        wrap[i][j] = psi[j];
+                    }
+                }
+                let (force, moment) = self.end_loads(k, &y, &local[..n_tendons]);
+                let force = force + loads.weight_n(on_end_disk_g);
+                let (n, m) = self.wrench(k, &y);
+                if k + 1 < N {
+                    self.set_wrench(k + 1, &mut y, &(n - force), &(m - moment));
+                    x.fixed_rows_mut::<{ super::rod::STATE }>(0).copy_from(&y);
+                } else {
+                    let f = n - force - loads.tip_force_n;
+                    let l = (m - moment - loads.tip_moment_nmm) / scale;
+                    residuals[i] = Vector6::new(f.x, f.y, f.z, l.x, l.y, l.z);
+                }
+            }
         }
         core::array::from_fn(|i| Shot {
-            tip: ys[i],
+            tip: split(&xs[i]).0,
             residual: residuals[i],
-            path_lengths_mm: paths[i],
-            tensions_n: tensions,
+            unstretched_mm: unstretched[i],
+            distal_tensions_n: distal[i],
+            wrap_rad: wrap[i],
             max_turn_rad: max_turn_rad[i],
         })
     }
@@ -746,13 +989,8 @@ impl<const N: usize> Rod<N> {
     /// tendon): what its servo must have pulled in.
     pub(super) fn shortenings(&self, shot: &Shot) -> [f64; MAX_TENDONS] {
         let mut out = [0.0; MAX_TENDONS];
-        for (((o, t), path), tau) in out
-            .iter_mut()
-            .zip(&self.tendons)
-            .zip(&shot.path_lengths_mm)
-            .zip(&shot.tensions_n)
-        {
-            *o = t.straight_mm - path / (1.0 + tau * t.compliance_per_n);
+        for ((o, t), unstretched) in out.iter_mut().zip(&self.tendons).zip(&shot.unstretched_mm) {
+            *o = t.straight_mm - unstretched;
         }
         out
     }
@@ -810,6 +1048,14 @@ impl<const N: usize> Rod<N> {
                 .map(|(t, &tension)| crate::robot::over_rating(tension, t.max_tension_n))
                 .collect(),
             tensions_n: tensions_n.iter().copied().collect(),
+            friction: self.has_friction().then(|| {
+                let n = self.n_tendons();
+                FrictionState {
+                    profiles: self.profiles(tensions_n),
+                    distal_tensions_n: shot.distal_tensions_n[..n].iter().copied().collect(),
+                    wrap_angles_rad: shot.wrap_rad[..n].iter().copied().collect(),
+                }
+            }),
         }
     }
 

@@ -134,9 +134,10 @@ impl<const N: usize> Rod<N> {
         let mut count = 0;
         let mut falling = (0_i64, 0_i64);
         let mut at_base: Option<Matrix6<f64>> = None;
-        let shots = self.shoot_together(xs, tensions_n, loads, steps, |s, k, ys| {
+        let n_tendons = self.n_tendons();
+        let shots = self.shoot_together(xs, tensions_n, loads, steps, |s, k, ys, local| {
             let carried = |i: usize| {
-                let (n, m) = self.carried_wrench(k, &ys[i], tensions_n);
+                let (n, m) = self.carried_wrench(k, &ys[i], &local[i][..n_tendons]);
                 let m = m / length;
                 Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
             };

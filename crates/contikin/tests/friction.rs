@@ -1,0 +1,368 @@
+//! Tendon friction in the statics against the capstan law's closed forms, the frictionless
+//! statics, and the properties a hysteresis loop of Coulomb friction must have.
+
+mod common;
+
+use contikin::{Backbone, Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// One 100 mm NiTi segment (E = 60 GPa, r = 0.5 mm) with three tendons 8 mm off the axis
+/// (holes at 90°, 210°, 330°), each with friction coefficient `mu`; and its EI (N·mm²).
+fn one_segment(mu: f64) -> (Rod<1>, f64) {
+    let (robot, _, k) =
+        common::niti_segment(100.0, 8.0, &[90.0 * DEG, 210.0 * DEG, 330.0 * DEG], 0.0);
+    let mut d = RobotDescription::from(robot);
+    for t in &mut d.segments[0].tendons {
+        t.friction_coefficient = mu;
+    }
+    let robot = Robot::<1>::try_from(d).unwrap();
+    let rod = Rod::new(
+        &robot,
+        [Backbone {
+            stiffness: k,
+            mass_g: 0.0,
+        }],
+    )
+    .unwrap();
+    (rod, k.bending_nmm2)
+}
+
+/// The tdcr-modeling robot with friction coefficient `mu` on every tendon.
+fn tdcr(mu: f64) -> Rod<2> {
+    let mut d = RobotDescription::from(Robot::tdcr_modeling());
+    for s in &mut d.segments {
+        for t in &mut s.tendons {
+            t.friction_coefficient = mu;
+        }
+    }
+    Rod::from_robot(&Robot::<2>::try_from(d).unwrap()).unwrap()
+}
+
+/// The wrap angle of the closed form: ψ(s) = ln(1 + μ·τ₀·r·s/EI)/μ (rad), s in mm.
+fn capstan_wrap(mu: f64, tension_n: f64, radius_mm: f64, bending_nmm2: f64, s: f64) -> f64 {
+    (1.0 + mu * tension_n * radius_mm * s / bending_nmm2).ln() / mu
+}
+
+/// The tip (y, z) in mm of a planar rod of `length` whose tangent turns by `psi(s)` and whose
+/// arc length element is `stretch(s)`·ds, by Simpson's rule on 2 000 intervals.
+fn planar_tip(length: f64, psi: impl Fn(f64) -> f64, stretch: impl Fn(f64) -> f64) -> (f64, f64) {
+    let n = 2000;
+    let h = length / n as f64;
+    let (mut y, mut z) = (0.0, 0.0);
+    for i in 0..=n {
+        let w = if i == 0 || i == n {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        let (a, e) = (psi(i as f64 * h), stretch(i as f64 * h));
+        y += w * e * a.sin();
+        z += w * e * a.cos();
+    }
+    (y * h / 3.0, z * h / 3.0)
+}
+
+fn friction_of(r: &StaticsResult) -> &contikin::FrictionState {
+    r.friction.as_ref().expect("a rod with friction reports it")
+}
+
+/// One tendon pulled from rest on one segment: its tension falls along it by the capstan law
+/// τ = τ₀·e^(−μψ), and the bend follows ψ′ = (τ₀·r/EI)·e^(−μψ), i.e. ψ(s) = ln(1 +
+/// μτ₀rs/EI)/μ: the tip's angle, its position and the tension where the tendon is tied
+/// against these closed forms, the rod shortened by the local tension over EA.
+#[test]
+fn a_tendon_pulled_from_rest_bends_the_rod_by_the_capstan_law() {
+    let options = StaticsOptions {
+        steps_per_segment: 48,
+        ..Default::default()
+    };
+    let ea = common::niti_segment(100.0, 8.0, &[0.0, 2.0, 4.0], 0.0)
+        .2
+        .axial_n;
+    for mu in [0.1, 0.3, 0.5] {
+        for tension in [1.0, 3.0] {
+            let (rod, ei) = one_segment(mu);
+            let r = rod
+                .solve(&[tension, 0.0, 0.0], &Loads::default(), None, &options)
+                .unwrap();
+            assert!(r.converged(), "{:?}", r.status);
+            let psi = |s: f64| capstan_wrap(mu, tension, 8.0, ei, s);
+            let angle = r.tip_rotation[(1, 2)].atan2(r.tip_rotation[(2, 2)]);
+            assert!(
+                (angle - psi(100.0)).abs() < 2e-4,
+                "μ {mu}, τ {tension}: tip angle {angle} vs {}",
+                psi(100.0)
+            );
+            let compressed = |s: f64| 1.0 - tension * (-mu * psi(s)).exp() / ea;
+            let (y, z) = planar_tip(100.0, psi, compressed);
+            let miss =
+                ((r.tip_mm.y - y).powi(2) + (r.tip_mm.z - z).powi(2) + r.tip_mm.x.powi(2)).sqrt();
+            assert!(
+                miss < 2e-3,
+                "μ {mu}, τ {tension}: tip {} vs ({y}, {z}): {miss} mm",
+                r.tip_mm
+            );
+            let f = friction_of(&r);
+            assert!((f.wrap_angles_rad[0] - psi(100.0)).abs() < 2e-4);
+            let distal = tension * (-mu * f.wrap_angles_rad[0]).exp();
+            assert!((f.distal_tensions_n[0] - distal).abs() < 1e-9 * tension);
+            // Friction takes from the bend: less than the frictionless rod's τ₀·r·L/EI.
+            assert!(angle < tension * 8.0 * 100.0 / ei);
+        }
+    }
+}
+
+/// With friction coefficients of 1e-12 the solve takes the friction path (wrap angles
+/// integrated, tensions from the profiles, the fixed-point friction force) and must give the
+/// frictionless statics: on the tdcr-modeling robot's reference load cases, under tension
+/// and under displacement control.
+#[test]
+fn vanishing_friction_is_the_frictionless_statics() {
+    let (plain, faint) = (Rod::tdcr_modeling(), tdcr(1e-12));
+    assert!(faint.has_friction() && !plain.has_friction());
+    // Tight enough that both solves' answers are within 1e-8 mm of the exact one.
+    let options = StaticsOptions {
+        tolerance: 1e-12,
+        ..Default::default()
+    };
+    let loads = Loads {
+        tip_force_n: contikin::nalgebra::Vector3::new(0.1, -0.2, 0.0),
+        ..Loads::default()
+    };
+    for taus in [
+        [2.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        [0.5, 1.5, 0.0, 3.0, 0.0, 0.2],
+    ] {
+        let a = plain.solve(&taus, &loads, None, &options).unwrap();
+        let b = faint.solve(&taus, &loads, None, &options).unwrap();
+        assert!(a.converged() && b.converged());
+        assert!(
+            (a.tip_mm - b.tip_mm).norm() < 1e-8,
+            "{} vs {}",
+            a.tip_mm,
+            b.tip_mm
+        );
+        for (x, y) in a
+            .tendon_displacements_mm
+            .iter()
+            .zip(&b.tendon_displacements_mm)
+        {
+            assert!((x - y).abs() < 1e-9);
+        }
+        let commands: Vec<f64> = a.tendon_displacements_mm.iter().map(|d| d - 0.01).collect();
+        let c = plain
+            .solve_displacements(&commands, &loads, None, &options)
+            .unwrap();
+        let d = faint
+            .solve_displacements(&commands, &loads, None, &options)
+            .unwrap();
+        assert!(c.converged() && d.converged());
+        assert!(
+            (c.tip_mm - d.tip_mm).norm() < 1e-8,
+            "{} vs {}",
+            c.tip_mm,
+            d.tip_mm
+        );
+        assert_eq!(a.friction, None);
+        assert!(b.friction.is_some());
+    }
+}
+
+/// One solve after another along `tensions` (servo ends, N) of tendon 0 of the tdcr-modeling
+/// robot with friction `mu`, each from the last one's history: the results.
+fn tension_path(mu: f64, tensions: &[f64]) -> Vec<StaticsResult> {
+    let rod = tdcr(mu);
+    let options = StaticsOptions::default();
+    let mut out: Vec<StaticsResult> = Vec::new();
+    for &tau in tensions {
+        let command = [tau, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let r = match out.last() {
+            Some(last) => {
+                rod.with_history(last)
+                    .solve(&command, &Loads::default(), Some(last), &options)
+            }
+            None => rod.solve(&command, &Loads::default(), None, &options),
+        }
+        .unwrap();
+        assert!(r.converged(), "{tau} N: {:?}", r.status);
+        out.push(r);
+    }
+    out
+}
+
+/// 0 → 4 → 0 N and back in 0.25 N steps.
+fn cycle() -> Vec<f64> {
+    let up: Vec<f64> = (0..=16).map(|i| i as f64 * 0.25).collect();
+    let down: Vec<f64> = up.iter().rev().skip(1).copied().collect();
+    up.into_iter().chain(down).collect()
+}
+
+/// A loading–unloading cycle is a closed loop: at each tension the rod is bent further on the
+/// way back (its far part keeps the tension it had); the loop is wider the higher μ; the work
+/// the servo does around it, ∮τ₀·dΔ (N·mm, Δ its pull-in), is positive (dissipated) and grows
+/// with μ; and the loop closes where the tendon goes slack.
+#[test]
+fn a_loading_cycle_is_a_hysteresis_loop_that_widens_with_friction() {
+    let taus = cycle();
+    let mut widths = Vec::new();
+    let mut works = Vec::new();
+    for mu in [0.1, 0.3] {
+        let path = tension_path(mu, &taus);
+        let bend = |r: &StaticsResult| r.tip_mm.x.hypot(r.tip_mm.y);
+        let mut widest: f64 = 0.0;
+        for i in 1..16 {
+            let (up, down) = (&path[i], &path[32 - i]);
+            assert_eq!(taus[i], taus[32 - i]);
+            assert!(
+                bend(down) > bend(up),
+                "μ {mu} at {} N: {} vs {}",
+                taus[i],
+                bend(down),
+                bend(up)
+            );
+            widest = widest.max(bend(down) - bend(up));
+        }
+        // Slack at both ends of the loop: the same straight rod.
+        assert!(
+            (path[0].tip_mm - path[32].tip_mm).norm() < 1e-6,
+            "{} vs {}",
+            path[0].tip_mm,
+            path[32].tip_mm
+        );
+        // The servo's work around the loop, trapezoidal in the pull-in of tendon 0.
+        let work: f64 = path
+            .windows(2)
+            .zip(taus.windows(2))
+            .map(|(r, t)| {
+                0.5 * (t[0] + t[1])
+                    * (r[1].tendon_displacements_mm[0] - r[0].tendon_displacements_mm[0])
+            })
+            .sum();
+        assert!(work > 0.0, "μ {mu}: {work} N·mm");
+        widths.push(widest);
+        works.push(work);
+    }
+    assert!(widths[1] > 1.5 * widths[0], "{widths:?}");
+    assert!(works[1] > 1.5 * works[0], "{works:?}");
+}
+
+/// Let out step by step after a pull, the reversal starts at the servo end and travels in:
+/// its wrap angle grows with the release while the tendon's far end keeps sticking (its
+/// tension there stays above a tendon pulled to the same servo tension from rest), until the
+/// whole tendon slides out and its tension rises all along it (τ_end = τ₀·e^(+μψ_end)).
+#[test]
+fn a_reversal_travels_in_from_the_servo_end() {
+    let mu = 0.3;
+    let taus = [4.0, 3.8, 3.5, 3.2, 2.9, 2.6, 2.3, 2.0, 1.5, 1.0];
+    let path = tension_path(mu, &taus);
+    let mut last_reversal = 0.0;
+    let mut slid_out = false;
+    for (r, &tau) in path.iter().zip(&taus).skip(1) {
+        let f = friction_of(r);
+        let profile = &f.profiles[0];
+        assert!(!profile.pulled_last());
+        let wrap = f.wrap_angles_rad[0];
+        match profile.reversals().first() {
+            Some(&at) if at < wrap => {
+                assert!(!slid_out, "a reversal inside after the tendon slid out");
+                assert!(at > last_reversal, "{at} after {last_reversal}");
+                last_reversal = at;
+                let fresh = tension_path(mu, &[tau]);
+                assert!(f.distal_tensions_n[0] > friction_of(&fresh[0]).distal_tensions_n[0]);
+            }
+            _ => {
+                slid_out = true;
+                let expected = tau * (mu * wrap).exp();
+                assert!((f.distal_tensions_n[0] - expected).abs() < 1e-9 * expected);
+            }
+        }
+    }
+    assert!(
+        last_reversal > 0.0 && slid_out,
+        "the release should travel in and then through"
+    );
+}
+
+/// Displacement control with friction and compliant tendons: the answer's displacements are
+/// the commands, its stretch is the integral of the varying tension (the tension-controlled
+/// solve at the tensions it found gives the same shape), and a displacement cycle is a loop
+/// too (the servo tension needed on the way in is higher than on the way out).
+#[test]
+fn displacement_control_with_friction_holds_the_commands_and_loops() {
+    let rod = tdcr(0.2);
+    let options = StaticsOptions::default();
+    let loads = Loads::default();
+    let pulls: Vec<f64> = (0..=8)
+        .map(|i| i as f64 * 0.5)
+        .chain((0..8).rev().map(|i| i as f64 * 0.5))
+        .collect();
+    let mut path: Vec<StaticsResult> = Vec::new();
+    for &d in &pulls {
+        let command = [d, -0.5, -0.5, 0.0, 0.0, 0.0];
+        let r = match path.last() {
+            Some(last) => {
+                rod.with_history(last)
+                    .solve_displacements(&command, &loads, Some(last), &options)
+            }
+            None => rod.solve_displacements(&command, &loads, None, &options),
+        }
+        .unwrap();
+        assert!(r.converged(), "{d} mm: {:?}", r.status);
+        if r.tensions_n[0] > 0.0 {
+            assert!((r.tendon_displacements_mm[0] - d).abs() < 1e-6);
+            // The same tensions, given, from the same history: the same shape.
+            let by_tension = match path.last() {
+                Some(last) => {
+                    rod.with_history(last)
+                        .solve(&r.tensions_n, &loads, Some(last), &options)
+                }
+                None => rod.solve(&r.tensions_n, &loads, None, &options),
+            }
+            .unwrap();
+            assert!(
+                (by_tension.tip_mm - r.tip_mm).norm() < 1e-6,
+                "{} vs {}",
+                by_tension.tip_mm,
+                r.tip_mm
+            );
+        }
+        path.push(r);
+    }
+    for i in 2..8 {
+        let (up, down) = (&path[i], &path[16 - i]);
+        assert_eq!(pulls[i], pulls[16 - i]);
+        assert!(
+            up.tensions_n[0] > down.tensions_n[0],
+            "{} mm: {} vs {}",
+            pulls[i],
+            up.tensions_n[0],
+            down.tensions_n[0]
+        );
+    }
+}
+
+/// The friction coefficient is checked where the robot is built: negative, past
+/// MAX_FRICTION_COEFFICIENT or NaN is refused by name; the dynamics refuse a rod with
+/// friction (modelled in the statics only) rather than ignore it.
+#[test]
+fn friction_coefficients_out_of_range_are_refused_by_name() {
+    for bad in [-0.1, 2.5, f64::NAN] {
+        let mut d = RobotDescription::from(Robot::tdcr_modeling());
+        d.segments[1].tendons[2].friction_coefficient = bad;
+        let e = Robot::<2>::try_from(d).unwrap_err().to_string();
+        assert!(e.contains("friction_coefficient"), "{e}");
+    }
+    let Err(e) = contikin::Simulation::new(
+        &tdcr(0.1),
+        contikin::Damping::default(),
+        contikin::DynamicsOptions::default(),
+        &contikin::TendonCommand::TensionsN([1.0, 0.0, 0.0, 0.0, 0.0, 0.0].into_iter().collect()),
+        &Loads::default(),
+    ) else {
+        panic!("a rod with friction simulated");
+    };
+    assert!(e.to_string().contains("friction"), "{e}");
+}
