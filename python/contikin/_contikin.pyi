@@ -149,8 +149,25 @@ class StaticsResult:
         base frame; column k for a force along axis k), the tendons holding their lengths:
         (3, 3) or (N, 3, 3), NaN where a solve did not converge. None otherwise."""
     @property
+    def distal_tensions_n(self) -> NDArray[np.float64]:
+        """Each tendon's tension where it is tied, at its segment's end disk (N, like
+        tensions_n): with friction the servo's tension less what the guides took on the way
+        in (more, on the way out); tensions_n without."""
+    @property
+    def wrap_angles_rad(self) -> NDArray[np.float64] | None:
+        """Each tendon's wrap angle (rad, like tensions_n), its turning from the servo to where
+        it is tied; None for a robot without friction."""
+    @property
+    def friction_history(self) -> FrictionHistory:
+        """The tendons' friction history of each solve, for statics(..., previous=result)."""
+    @property
     def all_converged(self) -> bool:
         """True when every solve converged."""
+
+@final
+class FrictionHistory:
+    """Each solve's tendon tension profiles (StaticsResult.friction_history): what friction
+    makes the next solve depend on."""
 
 @final
 class InverseStaticsResult:
@@ -362,6 +379,9 @@ class Robot:
         """This robot as built with actuator errors: every pulley pulley_factor times its radius,
         servo i (tendon order) turned servo_offsets_deg[i] (deg) more than commanded (servos
         past the list left alone). For simulated robots and calibration tests."""
+    def with_friction(self, friction_coefficient: float | Sequence[float]) -> Robot:
+        """This robot with friction coefficient friction_coefficient (0 to 2) between every
+        tendon and its guides: one number for all, or one per tendon (robot order)."""
     @staticmethod
     def paper() -> Robot:
         """The paper's two-segment, six-tendon robot."""
@@ -438,6 +458,7 @@ class Robot:
         loads: Loads | None = None,
         *,
         tip_compliance: bool = False,
+        previous: StaticsResult | None = None,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
@@ -447,7 +468,22 @@ class Robot:
         servo_angles_deg, of shape (n_tendons,) or (N, n_tendons); loads each (3,) or (N, 3)
         in the base frame. Needs a backbone stiffness. Rows run in parallel, GIL released.
         tip_compliance=True also returns tip_compliance_mm_per_n (displacements or servo
-        angles only). (The keywords tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
+        angles only). With tendon friction, previous= (an earlier result: one solve for every
+        row, or one per row) is where the tendons come from: they stick where their servos did
+        not move and slide where they did; without it each is pulled from rest. (The keywords
+        tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
+    def hysteresis(
+        self,
+        tensions_n: ArrayLike | None = None,
+        tendon_displacements_mm: ArrayLike | None = None,
+        servo_angles_deg: ArrayLike | None = None,
+        loads: Loads | None = None,
+        *,
+        previous: StaticsResult | None = None,
+    ) -> StaticsResult:
+        """The statics along a path of commands (T, n_tendons), in order, each row from the
+        one before: with tendon friction, the hysteresis loop a back-and-forth path traces.
+        previous: a one-solve result the path starts from (default: pulled from rest)."""
     def inverse_statics(
         self,
         target_mm: ArrayLike,

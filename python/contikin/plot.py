@@ -22,7 +22,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.axes3d import Axes3D  # type: ignore[import-untyped]
 
-__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "dynamics", "workspace", "pareto", "save"]
+__all__ = ["robot", "trajectory", "servo_angles", "statics", "calibration", "control", "dynamics", "hysteresis", "workspace",
+           "pareto", "save"]
 
 _SEGMENT_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:purple"]
 
@@ -429,6 +430,49 @@ def dynamics(result: DynamicsResult, figure: Figure | None = None, *, instants: 
     fig.tight_layout()
     return fig
 
+
+def hysteresis(result: StaticsResult, command: np.ndarray, figure: Figure | None = None, *,
+               tendon: int | None = None, label: str = "servo angle (deg)", title: str | None = None) -> Figure:
+    """A hysteresis loop (``Robot.hysteresis``): the tip's lateral distance from the axis (mm)
+    against the command of one tendon (column ``tendon`` of ``command``, ``(T, n_tendons)``;
+    default the one that moves most), the loading stretches (command rising) and unloading
+    ones (falling) in two colours; beneath, that tendon's tension at the servo and where it is
+    tied (N), whose gap is what friction takes. Rows that did not converge are marked."""
+    import matplotlib.pyplot as plt
+
+    command = np.asarray(command, dtype=float)
+    tips = np.asarray(result.tip_mm)
+    if command.ndim != 2 or len(command) != len(tips) or len(tips) < 2:
+        raise ValueError(f"command: expected shape ({len(tips)}, n_tendons) matching the result's rows, got {command.shape}")
+    k = int(np.argmax(np.ptp(command, axis=0))) if tendon is None else tendon
+    if not 0 <= k < command.shape[1]:
+        raise ValueError(f"tendon must be in [0, {command.shape[1]}), got {tendon}")
+    x = command[:, k]
+    lateral = np.hypot(tips[:, 0], tips[:, 1])
+    fig = figure if figure is not None else plt.figure(figsize=(7, 6))
+    ax, tension_ax = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    rising = np.diff(x) >= 0
+    for i in range(len(x) - 1):
+        colour = "tab:blue" if rising[i] else "tab:orange"
+        ax.plot(x[i:i + 2], lateral[i:i + 2], color=colour, lw=1.8)
+    ax.plot([], [], color="tab:blue", lw=1.8, label="loading (command rising)")
+    ax.plot([], [], color="tab:orange", lw=1.8, label="unloading (command falling)")
+    failed = ~np.atleast_1d(result.converged)
+    if failed.any():
+        ax.plot(x[failed], lateral[failed], "x", color="tab:red", ms=6, label="not converged")
+    ax.set_ylabel("tip distance from the axis (mm)")
+    ax.legend(fontsize="small", loc="upper left")
+    mu = ""
+    if result.wrap_angles_rad is None:
+        mu = " (no friction)"
+    ax.set_title(title or f"Hysteresis of tendon {k} over {len(x)} commands{mu}", fontsize="medium")
+    tension_ax.plot(x, result.tensions_n[:, k], color="k", lw=1.2, label="at the servo")
+    tension_ax.plot(x, result.distal_tensions_n[:, k], color="tab:green", lw=1.2, ls="--", label="where it is tied")
+    tension_ax.set_xlabel(label)
+    tension_ax.set_ylabel(f"tendon {k} tension (N)")
+    tension_ax.legend(fontsize="small", loc="upper left")
+    fig.tight_layout()
+    return fig
 
 
 _WORKSPACE_COLOURS = {

@@ -30,6 +30,7 @@ fn _contikin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::PyBatchResult>()?;
     m.add_class::<solve::PyTrajectoryResult>()?;
     m.add_class::<statics::PyStaticsResult>()?;
+    m.add_class::<statics::PyFrictionHistory>()?;
     m.add_class::<statics::PyInverseStaticsResult>()?;
     m.add_class::<dynamics::PyDynamicsResult>()?;
     m.add_class::<calibration::PyCalibrationResult>()?;

@@ -477,9 +477,13 @@ impl PyRobot {
     /// base frame, each `(3,)` for every row or `(N, 3)`. Needs a backbone stiffness
     /// (`backbone=` or the robot file's `[backbone]`). Rows are solved in parallel with the
     /// GIL released. `tip_compliance=True` also returns each answer's tip compliance (mm/N,
-    /// the tendons held: displacements or servo angles only). (The keywords `tip_force_n=`
-    /// ... are deprecated: use `loads`.)
-    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_compliance = false, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    /// the tendons held: displacements or servo angles only). With tendon friction
+    /// (`friction_coefficient`), `previous=` (an earlier result: one solve for every row, or
+    /// one per row) is where the tendons come from: they stick where their servos did not
+    /// move and slide from there where they did; without it, each is pulled from rest (see
+    /// `hysteresis` for a path). (The keywords `tip_force_n=` ... are deprecated: use
+    /// `loads`.)
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_compliance = false, previous = None, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn statics<'py>(
         &self,
@@ -489,6 +493,7 @@ impl PyRobot {
         servo_angles_deg: Option<RealArray<'py>>,
         loads: Option<Bound<'py, PyAny>>,
         tip_compliance: bool,
+        previous: Option<PyRef<'py, crate::statics::PyStaticsResult>>,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
@@ -508,12 +513,79 @@ impl PyRobot {
                 ));
             }
             let loads = loads.rows(drive.rows().len())?;
-            let solved = py.detach(|| solve_rows(&rod, &drive, &loads, tip_compliance))?;
+            let previous = crate::statics::Previous::read(py, previous.as_deref(), drive.rows().len(), r.n_tendons())?;
+            let solved = py.detach(|| solve_rows(&rod, &drive, &loads, tip_compliance, &previous))?;
             let limits = crate::statics::tension_limits(r);
             let rows = solved.tendon_rows(r.n_tendons());
             crate::statics::warn_over_limit(py, "statics", rows, &limits)?;
             PyStaticsResult::new(py, solved, single, r.n_tendons())
         })
+    }
+
+    /// The statics along a path of commands `(T, n_tendons)` (exactly one of `tensions_n`,
+    /// `tendon_displacements_mm`, `servo_angles_deg`, as in `statics`), in order, each row
+    /// from the one before: with tendon friction, the hysteresis loop a back-and-forth path
+    /// traces (the tendons stick and slip, each row's tensions depending on the way it was
+    /// approached). `previous` is where the path starts from (a one-solve result; default:
+    /// the tendons pulled from rest). `loads` as in `statics`, `(3,)` or `(T, 3)`. Returns
+    /// the `StaticsResult` of every row; its last row's `friction_history` goes on.
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, previous = None))]
+    fn hysteresis<'py>(
+        &self,
+        py: Python<'py>,
+        tensions_n: Option<RealArray<'py>>,
+        tendon_displacements_mm: Option<RealArray<'py>>,
+        servo_angles_deg: Option<RealArray<'py>>,
+        loads: Option<Bound<'py, PyAny>>,
+        previous: Option<PyRef<'py, crate::statics::PyStaticsResult>>,
+    ) -> PyResult<crate::statics::PyStaticsResult> {
+        use crate::statics::{PyStaticsResult, drive, solve_path};
+        let loads = LoadsArg::read(py, loads.as_ref(), [None, None, None])?;
+        dispatch!(&self.inner, r => {
+            let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            let (drive, _) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
+            let loads = loads.rows(drive.rows().len())?;
+            let start = crate::statics::Previous::read(py, previous.as_deref(), 1, r.n_tendons())?;
+            if matches!(start, crate::statics::Previous::PerRow(_)) {
+                return Err(value_error("previous", "a one-solve result: the path starts from one state"));
+            }
+            let solved = py.detach(|| solve_path(&rod, &drive, &loads, &start))?;
+            let limits = crate::statics::tension_limits(r);
+            crate::statics::warn_over_limit(py, "hysteresis", solved.tendon_rows(r.n_tendons()), &limits)?;
+            PyStaticsResult::new(py, solved, false, r.n_tendons())
+        })
+    }
+
+    /// This robot with friction coefficient `friction_coefficient` (dimensionless, 0 to 2)
+    /// between every tendon and its guides: a number for all, or one per tendon (robot
+    /// order). Robot files give it per tendon (`friction_coefficient`).
+    fn with_friction(&self, friction_coefficient: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let n = self.n_tendons();
+        let values: Vec<f64> = match friction_coefficient.extract::<f64>() {
+            Ok(mu) if !friction_coefficient.is_instance_of::<pyo3::types::PyBool>() => vec![mu; n],
+            _ => friction_coefficient.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(
+                    "friction_coefficient: expected a number or a list of one per tendon",
+                )
+            })?,
+        };
+        if values.len() != n {
+            return Err(value_error(
+                "friction_coefficient",
+                format!("expected {n} values (one per tendon), got {}", values.len()),
+            ));
+        }
+        let mut d = self.inner.description();
+        for (t, mu) in d
+            .segments
+            .iter_mut()
+            .flat_map(|s| s.tendons.iter_mut())
+            .zip(values)
+        {
+            t.friction_coefficient = mu;
+        }
+        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot", e))?;
+        Ok(Self { inner })
     }
 
     /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm, `(3,)` or

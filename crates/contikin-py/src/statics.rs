@@ -132,6 +132,12 @@ pub struct Solved {
     iterations: Vec<i64>,
     /// Row-major 3 x 3 per row, when asked for.
     compliance: Option<Vec<f64>>,
+    /// Each tendon's tension where it is tied (N), `width` per row.
+    distal_tensions: Vec<f64>,
+    /// Each tendon's wrap angle (rad), `width` per row: with friction only.
+    wrap_angles: Vec<f64>,
+    /// Each row's friction history (`None` for a rod without friction).
+    history: Vec<Option<contikin::FrictionState>>,
 }
 
 impl Solved {
@@ -171,6 +177,14 @@ impl Solved {
             .push(conjugate_at_mm(&result.stability));
         self.residual.push(result.residual_n);
         self.iterations.push(i64::from(result.iterations));
+        match &result.friction {
+            Some(f) => {
+                self.distal_tensions.extend(f.distal_tensions_n.iter());
+                self.wrap_angles.extend(f.wrap_angles_rad.iter());
+            }
+            None => self.distal_tensions.extend(result.tensions_n.iter()),
+        }
+        self.history.push(result.friction.clone());
     }
 
     /// Each row's tensions (N) and over-limit flags, `width` per row.
@@ -190,15 +204,17 @@ pub fn solve_rows<const N: usize>(
     drive: &Drive,
     loads: &[Loads],
     compliance: bool,
+    previous: &Previous,
 ) -> PyResult<Solved> {
     use rayon::prelude::*;
     let options = StaticsOptions::default();
     let by_tension = matches!(drive, Drive::Tensions(_));
     let mut solved = Solved::default();
-    for (rows, loads) in drive
+    for (chunk_index, (rows, loads)) in drive
         .rows()
         .chunks(CHUNK_ROWS)
         .zip(loads.chunks(CHUNK_ROWS))
+        .enumerate()
     {
         // On rayon's pool for the chunk only: this loop stays on the calling thread, the one
         // Python delivers Ctrl-C to.
@@ -206,7 +222,17 @@ pub fn solve_rows<const N: usize>(
         let chunk: Vec<Row> = contikin::on_threads(None, || {
             rows.par_iter()
                 .zip(loads)
-                .map(|(row, loads)| {
+                .enumerate()
+                .map(|(i, (row, loads))| {
+                    let history = previous.row(chunk_index * CHUNK_ROWS + i);
+                    let with_history;
+                    let rod = match history {
+                        Some(h) => {
+                            with_history = rod.with_friction_state(h);
+                            &with_history
+                        }
+                        None => rod,
+                    };
                     let result = if by_tension {
                         rod.solve(row, loads, None, &options)?
                     } else {
@@ -240,6 +266,114 @@ pub fn solve_rows<const N: usize>(
         }
     }
     Ok(solved)
+}
+
+/// Solves the rows in order on one thread, each with the last one's friction history and
+/// warm start (the first from `start`): a path. Ctrl-C is checked every 256 rows.
+pub fn solve_path<const N: usize>(
+    rod: &Rod<N>,
+    drive: &Drive,
+    loads: &[Loads],
+    start: &Previous,
+) -> PyResult<Solved> {
+    let options = StaticsOptions::default();
+    let by_tension = matches!(drive, Drive::Tensions(_));
+    let mut solved = Solved::default();
+    let mut last: Option<StaticsResult> = None;
+    for (i, (row, loads)) in drive.rows().iter().zip(loads).enumerate() {
+        let here = match (&last, start.row(0)) {
+            // Every row from the last converged one's history (or the start's).
+            (Some(l), _) => rod.with_history(l),
+            (None, Some(h)) => rod.with_friction_state(h),
+            (None, None) => rod.clone(),
+        };
+        // A failed row is no start for the next: that one starts cold, from the last history
+        // that converged.
+        let warm = last.as_ref().filter(|l| l.converged());
+        let result = if by_tension {
+            here.solve(row, loads, warm, &options)
+        } else {
+            here.solve_displacements(row, loads, warm, &options)
+        }
+        .map_err(statics_error)?;
+        let mut backbone = Vec::with_capacity(N * options.steps_per_segment + 1);
+        here.backbone(
+            &result.tensions_n,
+            loads,
+            &result,
+            options.steps_per_segment,
+            |_, p| {
+                backbone.push(p);
+            },
+        )
+        .map_err(statics_error)?;
+        solved.push(&result, &backbone, None);
+        if result.converged() {
+            last = Some(result);
+        }
+        if i % 256 == 255 {
+            Python::attach(|py| py.check_signals())?;
+        }
+    }
+    Ok(solved)
+}
+
+/// The friction histories a batch starts from (`previous=`): none, one for every row, or
+/// one per row.
+pub enum Previous {
+    None,
+    Every(Box<contikin::FrictionState>),
+    PerRow(Vec<Option<contikin::FrictionState>>),
+}
+
+impl Previous {
+    /// Reads `previous=`: a `StaticsResult` of one solve (for every row) or of as many rows
+    /// as `rows`, from a robot with `n_tendons` tendons.
+    pub fn read(
+        py: Python<'_>,
+        previous: Option<&PyStaticsResult>,
+        rows: usize,
+        n_tendons: usize,
+    ) -> PyResult<Self> {
+        let Some(p) = previous else {
+            return Ok(Self::None);
+        };
+        let p = p.friction_history.bind(py).get();
+        if p.n_tendons != n_tendons {
+            return Err(value_error(
+                "previous",
+                format!(
+                    "a result of a robot with {} tendons, this one has {n_tendons}",
+                    p.n_tendons
+                ),
+            ));
+        }
+        if p.single {
+            return Ok(match &p.history[0] {
+                Some(h) => Self::Every(Box::new(h.clone())),
+                None => Self::None,
+            });
+        }
+        if p.history.len() != rows {
+            return Err(value_error(
+                "previous",
+                format!(
+                    "a batch of {} rows for {rows} rows: give one solve, or as many rows",
+                    p.history.len()
+                ),
+            ));
+        }
+        Ok(Self::PerRow(p.history.clone()))
+    }
+
+    /// The history of row `i`.
+    fn row(&self, i: usize) -> Option<&contikin::FrictionState> {
+        match self {
+            Self::None => None,
+            Self::Every(h) => Some(h),
+            Self::PerRow(rows) => rows.get(i).and_then(Option::as_ref),
+        }
+    }
 }
 
 /// The answer of `Robot.statics`: one solve, or a batch with a leading row axis.
@@ -279,8 +413,44 @@ pub struct PyStaticsResult {
     /// (mm/N, base frame; column k for a force along axis k), the tendons holding their
     /// lengths: `(3, 3)` or `(N, 3, 3)`, NaN where a solve did not converge. None otherwise.
     tip_compliance_mm_per_n: Option<Py<PyArrayDyn<f64>>>,
+    /// Each tendon's tension where it is tied, at its segment's end disk (N, like
+    /// `tensions_n`): with friction the servo's tension less what the guides took on the way
+    /// in (more, on the way out); `tensions_n` without.
+    distal_tensions_n: Py<PyArrayDyn<f64>>,
+    /// Each tendon's wrap angle (rad, like `tensions_n`), its turning from the servo to where
+    /// it is tied, by which friction changes its tension; None for a robot without friction.
+    wrap_angles_rad: Option<Py<PyArrayDyn<f64>>>,
+    /// The tendons' friction history of each solve, for `statics(..., previous=result)`.
+    friction_history: Py<PyFrictionHistory>,
     /// True when every solve converged.
     all_converged: bool,
+}
+
+/// Each solve's tendon tension profiles (`StaticsResult.friction_history`): what friction
+/// makes the next solve depend on, passed back as `statics(..., previous=result)`.
+#[pyclass(name = "FrictionHistory", module = "contikin", frozen)]
+pub struct PyFrictionHistory {
+    single: bool,
+    n_tendons: usize,
+    history: Vec<Option<contikin::FrictionState>>,
+}
+
+#[pymethods]
+impl PyFrictionHistory {
+    fn __repr__(&self) -> String {
+        let with = self.history.iter().filter(|h| h.is_some()).count();
+        let reversals: usize = self
+            .history
+            .iter()
+            .flatten()
+            .flat_map(|h| h.profiles.iter())
+            .map(|p| p.reversals().len())
+            .sum();
+        format!(
+            "FrictionHistory({} solve(s), {with} with friction, {reversals} reversal(s) remembered)",
+            self.history.len()
+        )
+    }
 }
 
 /// `values` (row-major, `width` per solve) as an array of shape `inner` per solve, with a
@@ -321,8 +491,12 @@ impl PyStaticsResult {
             residual,
             iterations,
             compliance,
+            distal_tensions,
+            wrap_angles,
+            history,
         } = solved;
         let all_converged = converged.iter().all(|c| *c);
+        let with_friction = history.iter().any(Option::is_some);
         Ok(Self {
             tip_mm: stacked(py, tip, &[3], rows, single),
             tip_rotation: stacked(py, rotation, &[3, 3], rows, single),
@@ -337,6 +511,17 @@ impl PyStaticsResult {
             residual_n: per_row(py, residual, single)?,
             iterations: per_row(py, iterations, single)?,
             tip_compliance_mm_per_n: compliance.map(|c| stacked(py, c, &[3, 3], rows, single)),
+            distal_tensions_n: stacked(py, distal_tensions, &[n_tendons], rows, single),
+            wrap_angles_rad: (with_friction && wrap_angles.len() == rows * n_tendons)
+                .then(|| stacked(py, wrap_angles, &[n_tendons], rows, single)),
+            friction_history: Py::new(
+                py,
+                PyFrictionHistory {
+                    single,
+                    n_tendons,
+                    history,
+                },
+            )?,
             all_converged,
         })
     }

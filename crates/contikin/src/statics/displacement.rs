@@ -23,6 +23,52 @@ use crate::{Error, MAX_TENDONS, Rod};
 /// tendon (N), padded to the most tendons a robot has.
 const D: usize = 6 + MAX_TENDONS;
 
+/// Relative step of [`Rod::converged_columns`]' differences in the stick map's unknowns:
+/// large beside the forward solves' tolerance, small beside a stick band.
+const STICK_COLUMN_STEP: f64 = 1e-4;
+
+/// The sub-step counts a failed move with friction is retried in
+/// ([`Rod::solve_displacements`]).
+const FRICTION_SUBSTEPS: [usize; 1] = [4];
+
+/// Displacement control's unknowns with friction: a tendon whose servo last moved one way
+/// sticks when the next solve moves it the other: only a stretch near the servo slides, as
+/// long as the tension's change Δ is large, so its shortening moves with Δ² and its
+/// derivative at the standstill is zero (Newton cannot start there, and answers sit there:
+/// the tendons whose servos did not move). That lasts until the whole tendon slides, at
+/// Δ = b, its [`stick_band_n`](crate::TensionProfile::stick_band_n). On that side its unknown
+/// v is τ_p + s·√(|v − τ_p|·b) up to the band and linear past it (τ_p the standstill
+/// tension, s the stuck side), in which the shortening moves about linearly on both sides;
+/// every other tendon's unknown is its tension.
+struct StickMap {
+    /// Per tendon (robot order): (τ_p in N, the stuck side ±1, b in N), or none.
+    at: [Option<(f64, f64, f64)>; MAX_TENDONS],
+}
+
+impl StickMap {
+    /// Tendon `i`'s tension (N) at unknown `v`.
+    fn tension(&self, i: usize, v: f64) -> f64 {
+        match self.at[i] {
+            Some((tp, side, band)) if (v - tp) * side > 0.0 && (v - tp).abs() < band => {
+                tp + side * ((v - tp).abs() * band).sqrt()
+            }
+            _ => v,
+        }
+    }
+
+    /// Tendon `i`'s unknown at `tension` (N): the inverse of [`tension`](Self::tension).
+    fn unknown(&self, i: usize, tension: f64) -> f64 {
+        match self.at[i] {
+            Some((tp, side, band))
+                if (tension - tp) * side > 0.0 && (tension - tp).abs() < band =>
+            {
+                tp + side * (tension - tp) * (tension - tp) / band
+            }
+            _ => tension,
+        }
+    }
+}
+
 /// The Fischer–Burmeister function: zero exactly when a ≥ 0, b ≥ 0 and a·b = 0.
 fn fischer_burmeister(a: f64, b: f64) -> f64 {
     a + b - libm::hypot(a, b)
@@ -43,6 +89,22 @@ impl<const N: usize> Rod<N> {
         s.kbt.x / (t.offset.norm_squared() * s.length_mm)
     }
 
+    /// The unknowns' map of displacement control with friction ([`StickMap`]).
+    fn stick_map(&self) -> StickMap {
+        StickMap {
+            at: core::array::from_fn(|i| {
+                let t = self.tendons.get(i)?;
+                let h = t.history.as_ref()?;
+                let (tp, band) = (h.servo_end_n(), h.stick_band_n());
+                (t.friction_coefficient > 0.0 && band > 0.0 && tp > 0.0).then_some((
+                    tp,
+                    if h.pulled_last() { -1.0 } else { 1.0 },
+                    band,
+                ))
+            }),
+        }
+    }
+
     /// The conditions at the unknowns `x` for `commands_mm`: the tip equilibrium (6) and
     /// each tendon's complementarity (N), with the rod integrated.
     fn displacement_residual(
@@ -56,9 +118,14 @@ impl<const N: usize> Rod<N> {
         let wrench = Vector6::from_column_slice(&x.as_slice()[..6]);
         // Negative tensions are not physical: the rod is integrated with them clamped at 0,
         // while φ keeps the unknown itself (so that Newton sees which way to go).
+        let map = self.stick_map();
         let mut tensions = [0.0; MAX_TENDONS];
-        for (t, v) in tensions.iter_mut().zip(&x.as_slice()[6..6 + count]) {
-            *t = v.max(0.0);
+        for (i, (t, v)) in tensions
+            .iter_mut()
+            .zip(&x.as_slice()[6..6 + count])
+            .enumerate()
+        {
+            *t = map.tension(i, *v).max(0.0);
         }
         let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
         let shortening = self.shortenings(&shot);
@@ -93,6 +160,9 @@ impl<const N: usize> Rod<N> {
         for (i, t) in taut.iter_mut().enumerate().take(count) {
             *t = x[6 + i] > 0.0;
         }
+        let map = self.stick_map();
+        let tension_of = |i: usize, v: f64| map.tension(i, v);
+        let unknown_of = |i: usize, tension: f64| map.unknown(i, tension);
         for _ in 0..2 * count + 2 {
             // Unknowns in order: the wrench, the taut tendons' tensions, then the slack ones
             // (pinned at 0 by their residual, so their Jacobian columns are never differenced).
@@ -104,7 +174,11 @@ impl<const N: usize> Rod<N> {
             let mut y = SVector::<f64, D>::zeros();
             y.fixed_rows_mut::<6>(0).copy_from(&x.fixed_rows::<6>(0));
             for (p, &i) in order.iter().enumerate() {
-                y[6 + p] = if taut[i] { x[6 + i].max(0.0) } else { 0.0 };
+                y[6 + p] = if taut[i] {
+                    unknown_of(i, x[6 + i].max(0.0))
+                } else {
+                    0.0
+                };
             }
             let eval = |y: &SVector<f64, D>, coarse: bool| {
                 let wrench = Vector6::from_column_slice(&y.as_slice()[..6]);
@@ -112,7 +186,11 @@ impl<const N: usize> Rod<N> {
                 // negative (a tendon would have to push), and that is how the round says so.
                 let mut tensions = [0.0; MAX_TENDONS];
                 for (p, &i) in order.iter().enumerate() {
-                    tensions[i] = if taut[i] { y[6 + p] } else { 0.0 };
+                    tensions[i] = if taut[i] {
+                        tension_of(i, y[6 + p])
+                    } else {
+                        0.0
+                    };
                 }
                 let steps = if coarse { jacobian_steps(steps) } else { steps };
                 let shot = self.shoot(&wrench, &tensions[..count], loads, steps, |_, _| {});
@@ -128,10 +206,25 @@ impl<const N: usize> Rod<N> {
                 }
                 (r, shot)
             };
+            // With friction each taut tension is differenced toward the side its gap sends
+            // it (down when pulled in too far): at a standstill the two sides' slopes differ
+            // (pulled, the whole tendon slides; let out, only its servo end), and the pulled
+            // one sent every release's first step astray (the round stalled, and the fallback
+            // took 40 iterations where this takes 5).
+            let friction = self.has_friction();
+            let direction = |r: &SVector<f64, D>| {
+                SVector::<f64, D>::from_fn(|i, _| {
+                    match (friction && i >= 6 && i < 6 + n_taut, r[i] > 0.0) {
+                        (false, _) => 0.0,
+                        (true, true) => -1.0,
+                        (true, false) => 1.0,
+                    }
+                })
+            };
             let round = |start| {
-                newton::solve(
+                newton::solve_directed(
                     (start, None),
-                    6 + n_taut,
+                    (6 + n_taut, direction),
                     options.max_iterations,
                     tolerance,
                     eval,
@@ -144,7 +237,7 @@ impl<const N: usize> Rod<N> {
                 // tensions: a round started where the last set left off can start too far.
                 let mut tensions = [0.0; MAX_TENDONS];
                 for (p, &i) in order.iter().enumerate() {
-                    tensions[i] = y[6 + p];
+                    tensions[i] = tension_of(i, y[6 + p]);
                 }
                 let mut cold = y;
                 cold.fixed_rows_mut::<6>(0)
@@ -160,7 +253,11 @@ impl<const N: usize> Rod<N> {
             next.fixed_rows_mut::<6>(0)
                 .copy_from(&run.x.fixed_rows::<6>(0));
             for (p, &i) in order.iter().enumerate() {
-                next[6 + i] = run.x[6 + p];
+                next[6 + i] = if taut[i] {
+                    tension_of(i, run.x[6 + p])
+                } else {
+                    run.x[6 + p]
+                };
             }
             let shortening = self.shortenings(&run.payload);
             let mut settled = true;
@@ -206,17 +303,27 @@ impl<const N: usize> Rod<N> {
     /// their commands, a slack tendon stretched past its command becomes taut, and the run goes
     /// on. `None` when a forward solve fails or the sets do not settle: the caller then falls
     /// back to the smoothed combined system.
+    ///
+    /// With friction the unknowns are the [`StickMap`]'s (a tendon at its standstill moves
+    /// its shortening about linearly in them), each one's slope differenced on the side its
+    /// gap sends it, and `start` (the last answer) is where the first forward solve starts.
     fn reduced_active_set(
         &self,
         commands_mm: &[f64],
         loads: &Loads,
-        start_tensions: &[f64],
+        (start_tensions, start): (&[f64], Option<&StaticsResult>),
         options: &StaticsOptions,
         tolerance: f64,
         spent: &mut u32,
     ) -> Option<StaticsResult> {
         let count = self.n_tendons();
         let steps = options.steps_per_segment.max(1);
+        let map = self.stick_map();
+        let friction = self.has_friction();
+        // The tensions (N) of the unknowns `v`, robot order.
+        let tensions_of = |v: &SVector<f64, MAX_TENDONS>| -> SVector<f64, MAX_TENDONS> {
+            SVector::from_fn(|i, _| if i < count { map.tension(i, v[i]) } else { 0.0 })
+        };
         let k: [f64; MAX_TENDONS] = core::array::from_fn(|i| {
             if i < count {
                 self.tension_per_mm(i)
@@ -224,9 +331,10 @@ impl<const N: usize> Rod<N> {
                 0.0
             }
         });
+        // The unknowns: each tendon's tension, or with friction its stick map's unknown.
         let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
-        for (t, s) in tensions.iter_mut().zip(start_tensions) {
-            *t = s.max(0.0);
+        for (i, (t, s)) in tensions.iter_mut().zip(start_tensions).enumerate() {
+            *t = map.unknown(i, s.max(0.0));
         }
         let mut taut = [false; MAX_TENDONS];
         for i in 0..count {
@@ -234,9 +342,9 @@ impl<const N: usize> Rod<N> {
         }
         let mut statics = self
             .equilibrium(
-                &tensions.as_slice()[..count],
+                &tensions_of(&tensions).as_slice()[..count],
                 loads,
-                None,
+                start,
                 options,
                 Path::Direct,
             )
@@ -286,33 +394,84 @@ impl<const N: usize> Rod<N> {
                 continue;
             }
             let fresh = compliance.is_none();
-            let (c, differenced) = match compliance {
-                Some(c) => (c, None),
+            let newton_step = |c: &SMatrix<f64, MAX_TENDONS, MAX_TENDONS>| {
+                // Newton on the taut tendons: C_TT·Δτ_T = −gap_T (identity elsewhere).
+                let mut system = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
+                let mut rhs = SVector::<f64, MAX_TENDONS>::zeros();
+                for i in (0..count).filter(|&i| taut[i]) {
+                    rhs[i] = -gap[i];
+                    for j in (0..count).filter(|&j| taut[j]) {
+                        system[(i, j)] = c[(i, j)];
+                    }
+                }
+                system.lu().solve(&rhs)
+            };
+            let differenced_toward = |_: [bool; MAX_TENDONS]| {
+                let differences = Differences::Forward;
+                self.reduced_jacobian(
+                    &statics,
+                    (&tensions, count),
+                    loads,
+                    (steps, differences),
+                    |v| {
+                        core::array::from_fn(|i| {
+                            if i < count {
+                                map.tension(i, v[i]).max(0.0)
+                            } else {
+                                0.0
+                            }
+                        })
+                    },
+                    |shot| {
+                        let s = self.shortenings(shot);
+                        SVector::from_fn(|i, _| s[i] * k[i])
+                    },
+                )
+            };
+            let (c, differenced, full) = match compliance {
+                Some(c) => (c, None, newton_step(&c)?),
+                None if friction => {
+                    // With friction, each column from converged forward solves, on the side
+                    // the step takes that tension (first guessed from its gap: down for a
+                    // tendon pulled in too far; where the step goes the other way, again from
+                    // that side). A tendon at its standstill moves the shortenings with the
+                    // square of its tension's change, and the coarse shots' linearised
+                    // compensation by the base wrench errs by as much: 30 times the slope.
+                    let mut down: [bool; MAX_TENDONS] = core::array::from_fn(|i| gap[i] > 0.0);
+                    let mut c = self.converged_columns(
+                        (&tensions, &taut, &down),
+                        (&statics, &gap),
+                        (loads, options),
+                        (&tensions_of, &gaps),
+                        spent,
+                    )?;
+                    let mut full = newton_step(&c)?;
+                    for _ in 0..2 {
+                        let wrong = (0..count)
+                            .any(|i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != down[i]);
+                        if !wrong {
+                            break;
+                        }
+                        for i in (0..count).filter(|&i| taut[i] && full[i] != 0.0) {
+                            down[i] = full[i] < 0.0;
+                        }
+                        c = self.converged_columns(
+                            (&tensions, &taut, &down),
+                            (&statics, &gap),
+                            (loads, options),
+                            (&tensions_of, &gaps),
+                            spent,
+                        )?;
+                        full = newton_step(&c)?;
+                    }
+                    (c, None, full)
+                }
                 None => {
-                    let r = self.reduced_jacobian(
-                        &statics,
-                        (&tensions, count),
-                        loads,
-                        (steps, Differences::Forward),
-                        |t| core::array::from_fn(|i| t[i].max(0.0)),
-                        |shot| {
-                            let s = self.shortenings(shot);
-                            SVector::from_fn(|i, _| s[i] * k[i])
-                        },
-                    );
-                    (r.jacobian, Some(r))
+                    let r = differenced_toward([false; MAX_TENDONS]);
+                    let full = newton_step(&r.jacobian)?;
+                    (r.jacobian, Some(r), full)
                 }
             };
-            // Newton on the taut tendons: C_TT·Δτ_T = −gap_T (identity elsewhere).
-            let mut system = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
-            let mut rhs = SVector::<f64, MAX_TENDONS>::zeros();
-            for i in (0..count).filter(|&i| taut[i]) {
-                rhs[i] = -gap[i];
-                for j in (0..count).filter(|&j| taut[j]) {
-                    system[(i, j)] = c[(i, j)];
-                }
-            }
-            let full = system.lu().solve(&rhs)?;
             // Cut the step where a taut tension would reach zero: that tendon goes slack.
             let mut reach = 1.0_f64;
             let mut blocking = None;
@@ -338,13 +497,22 @@ impl<const N: usize> Rod<N> {
                     *v = v.max(0.0);
                 }
                 let step = trial - tensions;
+                let trial_tensions = tensions_of(&trial);
+                // With friction no prediction from the differences: a stuck tendon moves the base
+                // wrench with its tension, not with the map's unknown (the prediction by the
+                // tension change, inside the forward solve, is the one that holds).
                 let from = match &differenced {
-                    Some(r) => self.predicted_start(&statics, r, &step, &trial.as_slice()[..count]),
-                    None => statics.clone(),
+                    Some(r) if !friction => self.predicted_start(
+                        &statics,
+                        r,
+                        &step,
+                        &trial_tensions.as_slice()[..count],
+                    ),
+                    _ => statics.clone(),
                 };
                 // A failed solve ends the search (the whole solve fails below).
                 let Ok(next) = self.equilibrium(
-                    &trial.as_slice()[..count],
+                    &trial_tensions.as_slice()[..count],
                     loads,
                     Some(&from),
                     options,
@@ -413,6 +581,27 @@ impl<const N: usize> Rod<N> {
         options: &StaticsOptions,
     ) -> Result<StaticsResult, Error> {
         let mut result = self.held_equilibrium(displacements_mm, loads, start, options)?;
+        // With friction, a move from a converged start that failed in one go is made in
+        // equal sub-steps of the commands, each from the last one's history: Coulomb friction
+        // does not care how fast, so a straight move in steps ends where it would in one.
+        if !result.converged()
+            && self.has_friction()
+            && let Some(from) = start.filter(|s| {
+                s.converged() && s.tendon_displacements_mm.len() == displacements_mm.len()
+            })
+        {
+            let mut spent = result.iterations;
+            for pieces in FRICTION_SUBSTEPS {
+                let (stepped, iterations) =
+                    self.in_substeps(displacements_mm, loads, from, options, pieces)?;
+                spent += iterations;
+                if let Some(mut r) = stepped {
+                    r.iterations = spent;
+                    result = r;
+                    break;
+                }
+            }
+        }
         if result.converged() {
             let steps = options.steps_per_segment.max(1);
             result.stability = self.stability(&result, loads, steps, true);
@@ -421,6 +610,91 @@ impl<const N: usize> Rod<N> {
             }
         }
         Ok(result)
+    }
+
+    /// The compliance C = d(gap)/dv of the taut tendons (`taut`) at the converged `statics`
+    /// (unknowns `v`, gaps `gap`) by one converged forward solve per column, each from
+    /// `statics`, stepped down where `down` says (up otherwise, and where a step down would
+    /// cross zero); identity in the other columns. `None` when a solve fails.
+    #[allow(clippy::type_complexity)]
+    fn converged_columns(
+        &self,
+        (v, taut, down): (
+            &SVector<f64, MAX_TENDONS>,
+            &[bool; MAX_TENDONS],
+            &[bool; MAX_TENDONS],
+        ),
+        (statics, gap): (&StaticsResult, &SVector<f64, MAX_TENDONS>),
+        (loads, options): (&Loads, &StaticsOptions),
+        (tensions_of, gaps): (
+            &dyn Fn(&SVector<f64, MAX_TENDONS>) -> SVector<f64, MAX_TENDONS>,
+            &dyn Fn(&StaticsResult) -> SVector<f64, MAX_TENDONS>,
+        ),
+        spent: &mut u32,
+    ) -> Option<SMatrix<f64, MAX_TENDONS, MAX_TENDONS>> {
+        let count = self.n_tendons();
+        let mut c = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
+        let mut column = |j: usize, h: f64| -> Option<SVector<f64, MAX_TENDONS>> {
+            let mut moved = *v;
+            moved[j] += h;
+            let next = self
+                .equilibrium(
+                    &tensions_of(&moved).as_slice()[..count],
+                    loads,
+                    Some(statics),
+                    options,
+                    Path::Warm,
+                )
+                .ok()?;
+            *spent += next.iterations;
+            next.converged().then(|| (gaps(&next) - gap) / h)
+        };
+        for j in (0..count).filter(|&j| taut[j]) {
+            let size = STICK_COLUMN_STEP * (1.0 + v[j].abs());
+            let h = if down[j] && v[j] > 2.0 * size {
+                -size
+            } else {
+                size
+            };
+            c.set_column(j, &column(j, h)?);
+        }
+        Some(c)
+    }
+
+    /// The move from `from` to `displacements_mm` in `pieces` equal steps of the commands,
+    /// each solved from the last with its friction history: the last answer, or `None` when a
+    /// step fails; and the iterations spent.
+    fn in_substeps(
+        &self,
+        displacements_mm: &[f64],
+        loads: &Loads,
+        from: &StaticsResult,
+        options: &StaticsOptions,
+        pieces: usize,
+    ) -> Result<(Option<StaticsResult>, u32), Error> {
+        let mut last = from.clone();
+        let mut spent = 0;
+        for j in 1..=pieces {
+            let share = j as f64 / pieces as f64;
+            let commands: heapless::Vec<f64, MAX_TENDONS> = from
+                .tendon_displacements_mm
+                .iter()
+                .zip(displacements_mm)
+                .map(|(a, b)| a + (b - a) * share)
+                .collect();
+            let next = self.with_history(&last).held_equilibrium(
+                &commands,
+                loads,
+                Some(&last),
+                options,
+            )?;
+            spent += next.iterations;
+            if !next.converged() {
+                return Ok((None, spent));
+            }
+            last = next;
+        }
+        Ok((Some(last), spent))
     }
 
     /// The equilibrium [`solve_displacements`](Self::solve_displacements) finds, not judged
@@ -459,12 +733,13 @@ impl<const N: usize> Rod<N> {
                 None => (displacements_mm[i] * self.tension_per_mm(i)).max(0.0),
             })
             .collect();
+        let map = self.stick_map();
         let cold = |tensions: &[f64], loads: &Loads| {
             let mut x = SVector::<f64, D>::zeros();
             x.fixed_rows_mut::<6>(0)
                 .copy_from(&self.straight_guess(tensions, loads));
             for (k, t) in tensions.iter().enumerate() {
-                x[6 + k] = *t;
+                x[6 + k] = map.unknown(k, *t);
             }
             x
         };
@@ -474,7 +749,7 @@ impl<const N: usize> Rod<N> {
                 x.fixed_rows_mut::<6>(0)
                     .copy_from(&self.unknowns(&r.base_force_n, &r.base_moment_nmm));
                 for (k, t) in r.tensions_n.iter().enumerate() {
-                    x[6 + k] = *t;
+                    x[6 + k] = map.unknown(k, *t);
                 }
                 (x, None)
             }
@@ -501,20 +776,49 @@ impl<const N: usize> Rod<N> {
         // taut tensions; then the smoothed system and load continuation.
         // The iterations of fast paths that gave way count in the answer's too.
         let (mut fast_spent, mut reduced_spent) = (0, 0);
+        // With friction the forward solves in the stick map's unknowns come first, warm too:
+        // in the combined system a stuck tendon's servo tension moves the tip conditions at a
+        // fixed base wrench directly (the base holds its pull), which the map makes steep, so
+        // its Newton stalled on every first release.
+        let friction = self.has_friction();
+        if friction {
+            let from: heapless::Vec<f64, MAX_TENDONS> = match start {
+                Some(r) if r.tensions_n.len() == count => r.tensions_n.clone(),
+                _ => guess_tensions.clone(),
+            };
+            if let Some(r) = self.reduced_active_set(
+                displacements_mm,
+                loads,
+                (&from, start),
+                options,
+                tolerance,
+                &mut reduced_spent,
+            ) {
+                return Ok(r);
+            }
+        }
+        // The active set works in tensions (mapping its own unknowns); the smoothed system
+        // below in the stick map's unknowns.
+        let mut start_tensions = guess.0;
+        for k in 0..count {
+            start_tensions[6 + k] = map.tension(k, guess.0[6 + k]);
+        }
         let fast = self.active_set(
             displacements_mm,
             loads,
-            &guess.0,
+            &start_tensions,
             options,
             tolerance,
             &mut fast_spent,
         );
+        let from_fast = fast.is_some();
         if fast.is_none()
             && start.is_none()
+            && !friction
             && let Some(mut r) = self.reduced_active_set(
                 displacements_mm,
                 loads,
-                &guess_tensions,
+                (&guess_tensions, None),
                 options,
                 tolerance,
                 &mut reduced_spent,
@@ -552,8 +856,12 @@ impl<const N: usize> Rod<N> {
                 )
             });
         }
-        let tensions: heapless::Vec<f64, MAX_TENDONS> =
-            (0..count).map(|k| run.x[6 + k].max(0.0)).collect();
+        let tensions: heapless::Vec<f64, MAX_TENDONS> = (0..count)
+            .map(|k| {
+                let v = run.x[6 + k];
+                if from_fast { v } else { map.tension(k, v) }.max(0.0)
+            })
+            .collect();
         let wrench = Outcome {
             x: Vector6::from_column_slice(&run.x.as_slice()[..6]),
             residual: Vector6::from_column_slice(&run.residual.as_slice()[..6]),

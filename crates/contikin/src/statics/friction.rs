@@ -63,6 +63,9 @@ pub struct TensionProfile {
     pulled_first: bool,
     /// The wrap angles (rad, increasing) where the sliding direction flips.
     reversals: heapless::Vec<f64, MAX_REVERSALS>,
+    /// The tendon's wrap angle where it is tied, in the solve that left this profile (rad; 0
+    /// before one).
+    wrap_rad: f64,
 }
 
 impl TensionProfile {
@@ -77,6 +80,7 @@ impl TensionProfile {
             mu,
             pulled_first: true,
             reversals: heapless::Vec::new(),
+            wrap_rad: previous.map_or(0.0, |p| p.wrap_rad),
         };
         if mu == 0.0 || servo_end_n <= 0.0 {
             return constant;
@@ -202,6 +206,24 @@ impl TensionProfile {
     /// Whether the stretch at the servo end was pulled in (true) or let out (false) last.
     pub fn pulled_last(&self) -> bool {
         self.pulled_first
+    }
+
+    /// The tendon's wrap angle where it is tied (rad), in the solve that left this profile.
+    pub fn wrap_rad(&self) -> f64 {
+        self.wrap_rad
+    }
+
+    /// This profile with the wrap angle `wrap_rad` (rad) its solve found at the tie.
+    pub(crate) fn with_wrap(mut self, wrap_rad: f64) -> Self {
+        self.wrap_rad = wrap_rad;
+        self
+    }
+
+    /// How far (N) the servo-end tension must move against its last direction before the
+    /// whole tendon slides the other way: τ₀·(1 − e^(−2μψ)), ψ the wrap angle at the tie
+    /// (exact for a profile of one stretch). Below it a stretch at the far end sticks.
+    pub fn stick_band_n(&self) -> f64 {
+        self.servo_end_n * -libm::expm1(-2.0 * self.mu * self.wrap_rad)
     }
 }
 

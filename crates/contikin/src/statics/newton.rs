@@ -83,8 +83,32 @@ pub(crate) struct Outcome<const D: usize, S> {
 /// fixed-size system) keep an identity Jacobian and a zero residual. `start_jacobian`, from
 /// a nearby solution, saves the first finite differences.
 pub(crate) fn solve<const D: usize, S>(
-    (start, start_jacobian): (SVector<f64, D>, Option<SMatrix<f64, D, D>>),
+    start: (SVector<f64, D>, Option<SMatrix<f64, D, D>>),
     active: usize,
+    max_iterations: u32,
+    tolerance: f64,
+    eval: impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, D>, S),
+) -> Outcome<D, S>
+where
+    Const<D>: DimMin<Const<D>, Output = Const<D>>,
+{
+    solve_directed(
+        start,
+        (active, |_: &SVector<f64, D>| SVector::<f64, D>::zeros()),
+        max_iterations,
+        tolerance,
+        eval,
+    )
+}
+
+/// [`solve`] with each fresh Jacobian differenced toward `direction(residual)` (+1: forward,
+/// −1: backward, 0: forward and smooth, per unknown) from the current residual: for a system
+/// with kinks (friction's stick, where a tension has one slope pulled and another let out),
+/// the slope of the side the step will take; a kinked unknown the step moves the other way is
+/// differenced again from that side.
+pub(crate) fn solve_directed<const D: usize, S>(
+    (start, start_jacobian): (SVector<f64, D>, Option<SMatrix<f64, D, D>>),
+    (active, direction): (usize, impl Fn(&SVector<f64, D>) -> SVector<f64, D>),
     max_iterations: u32,
     tolerance: f64,
     eval: impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, D>, S),
@@ -119,18 +143,47 @@ where
         }
         iterations += 1;
         let fresh = j.is_none();
-        let jac = match j {
-            Some(j) => j,
-            None => differences(&x, active, &eval),
+        let rhs: SVector<f64, D> = -residual;
+        let solve_step = |jac: &SMatrix<f64, D, D>| {
+            if active < D {
+                solve_leading(jac, &rhs, active)
+            } else {
+                // The dimensions spelled out: inference picks the wrong ones for a generic D.
+                jac.lu().solve::<Const<D>, Const<1>, _>(&rhs)
+            }
+        };
+        let (jac, step) = match j {
+            Some(j) => (j, solve_step(&j)),
+            None => {
+                // A kinked unknown (direction ±1) differenced on the side the step then
+                // takes: where the step goes the other way, that column again from the other
+                // side (twice at most).
+                let mut sides = direction(&residual);
+                let mut jac = differences_toward(&x, (active, &sides), &eval);
+                let mut step = solve_step(&jac);
+                for _ in 0..2 {
+                    let Some(s) = step else { break };
+                    let wrong: heapless::Vec<usize, D> = (0..active)
+                        .filter(|&c| {
+                            sides[c] != 0.0 && s[c] != 0.0 && (s[c] > 0.0) != (sides[c] > 0.0)
+                        })
+                        .collect();
+                    if wrong.is_empty() {
+                        break;
+                    }
+                    for &c in &wrong {
+                        sides[c] = -sides[c];
+                    }
+                    let again = differences_toward(&x, (active, &sides), &eval);
+                    for &c in &wrong {
+                        jac.set_column(c, &again.column(c));
+                    }
+                    step = solve_step(&jac);
+                }
+                (jac, step)
+            }
         };
         let current = residual.norm_squared();
-        let rhs: SVector<f64, D> = -residual;
-        let step = if active < D {
-            solve_leading(&jac, &rhs, active)
-        } else {
-            // The dimensions spelled out: inference picks the wrong ones for a generic D.
-            jac.lu().solve::<Const<D>, Const<1>, _>(&rhs)
-        };
         let accepted = step.and_then(|step| {
             halving_search(1.0, |t| {
                 let trial = x + step * t;
@@ -209,12 +262,12 @@ pub(crate) fn solve_leading<const D: usize>(
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// The Jacobian at `x` by forward differences of the coarse evaluation in the first
-/// `active` unknowns (one more evaluation each); in the rest identity for a square system,
-/// zero otherwise.
-pub(crate) fn differences<const D: usize, S, const R: usize>(
+/// The Jacobian at `x` by one-sided differences of the coarse evaluation in the first
+/// `active` unknowns (one more evaluation each), forward unless `direction`'s entry for the
+/// unknown is negative; in the rest identity for a square system, zero otherwise.
+fn differences_toward<const D: usize, S, const R: usize>(
     x: &SVector<f64, D>,
-    active: usize,
+    (active, direction): (usize, &SVector<f64, D>),
     eval: &impl Fn(&SVector<f64, D>, bool) -> (SVector<f64, R>, S),
 ) -> SMatrix<f64, R, D> {
     let at = eval(x, true).0;
@@ -223,7 +276,7 @@ pub(crate) fn differences<const D: usize, S, const R: usize>(
         j.fill_with_identity();
     }
     for c in 0..active {
-        let h = FD_STEP * (1.0 + x[c].abs());
+        let h = FD_STEP * (1.0 + x[c].abs()) * if direction[c] < 0.0 { -1.0 } else { 1.0 };
         let mut xc = *x;
         xc[c] += h;
         j.set_column(c, &((eval(&xc, true).0 - at) / h));

@@ -19,7 +19,7 @@
 
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
-use super::friction::TensionProfile;
+use super::friction::{FrictionState, TensionProfile};
 use super::{Backbone, StaticsResult, Stiffness};
 use crate::{Error, MAX_POINT_MASSES, MAX_TENDONS, Robot};
 
@@ -320,10 +320,17 @@ impl<const N: usize> Rod<N> {
     /// # Ok::<(), contikin::Error>(())
     /// ```
     pub fn with_history(&self, previous: &StaticsResult) -> Self {
+        match &previous.friction {
+            Some(state) => self.with_friction_state(state),
+            None => self.clone(),
+        }
+    }
+
+    /// [`with_history`](Self::with_history) from the friction part of a result alone (a
+    /// `state` of another tendon count is ignored).
+    pub fn with_friction_state(&self, state: &FrictionState) -> Self {
         let mut out = self.clone();
-        if let Some(state) = &previous.friction
-            && state.profiles.len() == out.tendons.len()
-        {
+        if state.profiles.len() == out.tendons.len() {
             for (t, p) in out.tendons.iter_mut().zip(&state.profiles) {
                 t.history = Some(p.clone());
             }
@@ -437,7 +444,13 @@ impl<const N: usize> Rod<N> {
         let c = -u.cross(&kbt_u) - v.cross(&kse_strain) - t.b_vec;
         let p = Matrix3::from_diagonal(&s.kse) + t.a_sum;
         let q = Matrix3::from_diagonal(&s.kbt) + t.h_sum;
-        let mut dvu = solve_strain_rates(&p, &t.g_sum, &q, &d, &c);
+        // One factorisation for every pass (only the right-hand side changes).
+        let blocks = StrainRateBlocks::new(&p, &t.g_sum, &q);
+        let solve = |d: &Vector3<f64>, c: &Vector3<f64>| match &blocks {
+            Some(b) => b.solve(d, c),
+            None => solve_strain_rates(&p, &t.g_sum, &q, d, c),
+        };
+        let mut dvu = solve(&d, &c);
         let mut turning = [0.0; MAX_TENDONS];
         for pass in 0..=FRICTION_PASSES {
             let dv = Vector3::new(dvu[0], dvu[1], dvu[2]);
@@ -462,7 +475,7 @@ impl<const N: usize> Rod<N> {
             if pass == FRICTION_PASSES || force == Vector3::zeros() {
                 break;
             }
-            dvu = solve_strain_rates(&p, &t.g_sum, &q, &(d - force), &(c - moment));
+            dvu = solve(&(d - force), &(c - moment));
         }
         let mut state = State::zeros();
         state.fixed_rows_mut::<3>(0).copy_from(&(r * v));
@@ -685,14 +698,38 @@ fn solve_blocks(
     d: &Vector3<f64>,
     c: &Vector3<f64>,
 ) -> Option<Vector6<f64>> {
-    let p_inv = spd_inverse(p)?;
-    let pg = p_inv * g;
-    let schur = q - g.transpose() * pg;
-    let schur_inv = spd_inverse(&schur)?;
-    let pd = p_inv * d;
-    let y = schur_inv * (c - g.transpose() * pd);
-    let x = pd - pg * y;
-    Some(Vector6::new(x.x, x.y, x.z, y.x, y.y, y.z))
+    Some(StrainRateBlocks::new(p, g, q)?.solve(d, c))
+}
+
+/// The block elimination of [`solve_blocks`] factored once, for several right-hand sides.
+struct StrainRateBlocks {
+    p_inv: Matrix3<f64>,
+    pg: Matrix3<f64>,
+    gt: Matrix3<f64>,
+    schur_inv: Matrix3<f64>,
+}
+
+impl StrainRateBlocks {
+    /// `None` when either block is not safely positive definite.
+    fn new(p: &Matrix3<f64>, g: &Matrix3<f64>, q: &Matrix3<f64>) -> Option<Self> {
+        let p_inv = spd_inverse(p)?;
+        let pg = p_inv * g;
+        let gt = g.transpose();
+        let schur_inv = spd_inverse(&(q - gt * pg))?;
+        Some(Self {
+            p_inv,
+            pg,
+            gt,
+            schur_inv,
+        })
+    }
+
+    fn solve(&self, d: &Vector3<f64>, c: &Vector3<f64>) -> Vector6<f64> {
+        let pd = self.p_inv * d;
+        let y = self.schur_inv * (c - self.gt * pd);
+        let x = pd - self.pg * y;
+        Vector6::new(x.x, x.y, x.z, y.x, y.y, y.z)
+    }
 }
 
 /// Determinant of a positive definite matrix below this share of its diagonal's product

@@ -283,15 +283,16 @@ impl<const N: usize> Rod<N> {
 
     /// Integrates K rods from their base wrenches `unknowns` (as [`shoot`](Self::shoot)) in
     /// lockstep, calling `visit(s, segment, states, tensions)` at the base and after every
-    /// step with every rod's state there and its tendons' tensions (N, each point's own with
-    /// friction): what the stability check compares point by point.
+    /// step with every rod's state there and `tensions(i)`, rod i's tendon tensions there (N,
+    /// each point's own with friction; found only when asked): what the stability check
+    /// compares point by point.
     pub(super) fn shoot_together<const K: usize>(
         &self,
         unknowns: &[Vector6<f64>; K],
         tensions_n: &[f64],
         loads: &Loads,
         steps: usize,
-        mut visit: impl FnMut(f64, usize, &[State; K], &[[f64; MAX_TENDONS]; K]),
+        mut visit: impl FnMut(f64, usize, &[State; K], &dyn Fn(usize) -> [f64; MAX_TENDONS]),
     ) -> [Shot; K] {
         if self.has_friction() {
             return self.shoot_with_friction(unknowns, tensions_n, loads, steps, visit);
@@ -300,7 +301,7 @@ impl<const N: usize> Rod<N> {
         for (t, v) in tensions.iter_mut().zip(tensions_n) {
             *t = *v;
         }
-        let everywhere = [tensions; K];
+        let everywhere = |_: usize| tensions;
         let scale = self.length_mm();
         let mut ys = [base_state(); K];
         for (y, x) in ys.iter_mut().zip(unknowns) {
@@ -483,7 +484,7 @@ impl<const N: usize> Rod<N> {
         tensions_n: &[f64],
         loads: &Loads,
         steps: usize,
-        mut visit: impl FnMut(f64, usize, &[State; K], &[[f64; MAX_TENDONS]; K]),
+        mut visit: impl FnMut(f64, usize, &[State; K], &dyn Fn(usize) -> [f64; MAX_TENDONS]),
     ) -> [Shot; K] {
         let split = |x: &Extended| {
             let y = State::from_fn(|i, _| x[i]);
@@ -517,12 +518,7 @@ impl<const N: usize> Rod<N> {
         let mut s = 0.0;
         let mut max_turn_rad = [0.0_f64; K];
         let mut residuals = [Vector6::zeros(); K];
-        visit(
-            s,
-            0,
-            &states(&xs),
-            &core::array::from_fn(|i| local_at(&xs[i], 0)),
-        );
+        visit(s, 0, &states(&xs), &|i| local_at(&xs[i], 0));
         for (k, segment) in self.segments.iter().enumerate() {
             let weight = loads.weight_n(segment.mass_per_mm);
             for span in segment.spans(steps) {
@@ -545,12 +541,7 @@ impl<const N: usize> Rod<N> {
                         );
                     }
                     s += h;
-                    visit(
-                        s,
-                        k,
-                        &states(&xs),
-                        &core::array::from_fn(|i| local_at(&xs[i], k)),
-                    );
+                    visit(s, k, &states(&xs), &|i| local_at(&xs[i], k));
                 }
                 for x in xs.iter_mut() {
                     let (mut y, _) = split(x);
@@ -1051,7 +1042,12 @@ impl<const N: usize> Rod<N> {
             friction: self.has_friction().then(|| {
                 let n = self.n_tendons();
                 FrictionState {
-                    profiles: self.profiles(tensions_n),
+                    profiles: self
+                        .profiles(tensions_n)
+                        .into_iter()
+                        .zip(&shot.wrap_rad)
+                        .map(|(p, &wrap)| p.with_wrap(wrap))
+                        .collect(),
                     distal_tensions_n: shot.distal_tensions_n[..n].iter().copied().collect(),
                     wrap_angles_rad: shot.wrap_rad[..n].iter().copied().collect(),
                 }

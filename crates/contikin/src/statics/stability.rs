@@ -137,7 +137,7 @@ impl<const N: usize> Rod<N> {
         let n_tendons = self.n_tendons();
         let shots = self.shoot_together(xs, tensions_n, loads, steps, |s, k, ys, local| {
             let carried = |i: usize| {
-                let (n, m) = self.carried_wrench(k, &ys[i], &local[i][..n_tendons]);
+                let (n, m) = self.carried_wrench(k, &ys[i], &local(i)[..n_tendons]);
                 let m = m / length;
                 Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
             };

@@ -1,0 +1,131 @@
+"""Tendon friction from Python: the capstan law's closed form, the history that `previous=` and
+`hysteresis` carry, the loop a back-and-forth path traces, and clear errors."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import contikin
+
+# A 100 mm NiTi rod (E = 60 GPa, r = 0.5 mm): EI = E * pi r^4 / 4 (N mm^2).
+E_MPA, ROD_MM = 60e3, 0.5
+EI = E_MPA * math.pi * ROD_MM**4 / 4
+
+
+def one_segment(mu):
+    robot = contikin.Robot(
+        segments=[{"length_mm": 100.0, "tendon_radius_mm": 8.0, "bend_limit_rad": math.pi,
+                   "hole_angles_rad": [math.pi / 2, 7 * math.pi / 6, 11 * math.pi / 6]}],
+        convention="torsion-free",
+        backbone={"youngs_modulus_mpa": E_MPA, "poisson_ratio": 0.3, "radius_mm": ROD_MM},
+    )
+    return robot.with_friction(mu)
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.4])
+def test_a_pulled_tendon_follows_the_capstan_law(mu):
+    tension = 2.0
+    r = one_segment(mu).statics(tensions_n=[tension, 0.0, 0.0])
+    assert r.converged
+    # psi(L) = ln(1 + mu tau r L / EI) / mu, and the tension where it is tied tau e^(-mu psi).
+    wrap = math.log(1 + mu * tension * 8.0 * 100.0 / EI) / mu
+    assert abs(r.wrap_angles_rad[0] - wrap) < 2e-4
+    assert_allclose(r.distal_tensions_n[0], tension * math.exp(-mu * r.wrap_angles_rad[0]), rtol=1e-9)
+    angle = math.atan2(r.tip_rotation[1, 2], r.tip_rotation[2, 2])
+    assert abs(angle - wrap) < 2e-4
+    plain = one_segment(0.0).statics(tensions_n=[tension, 0.0, 0.0])
+    assert plain.wrap_angles_rad is None
+    assert_allclose(plain.distal_tensions_n, plain.tensions_n)
+
+
+def cycle_mm():
+    """Tendon 0 of the tdcr-modeling robot pulled in to 4 mm and let back out, the other two of
+    its segment let out by half that and 0.3 mm more (slack)."""
+    d = np.concatenate([np.linspace(0.0, 4.0, 9), np.linspace(3.5, 0.0, 8)])
+    commands = np.zeros((len(d), 6))
+    commands[:, 0] = d
+    commands[:, 1:3] = -(d[:, None] / 2 + 0.3)
+    return commands
+
+
+def test_hysteresis_is_statics_row_by_row_from_the_previous_row():
+    robot = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    commands = cycle_mm()
+    path = robot.hysteresis(tendon_displacements_mm=commands)
+    assert np.all(path.converged) and path.tip_mm.shape == (len(commands), 3)
+    last = None
+    for i, row in enumerate(commands):
+        one = robot.statics(tendon_displacements_mm=row, previous=last)
+        assert_allclose(one.tip_mm, path.tip_mm[i], atol=1e-6)
+        assert_allclose(one.tensions_n, path.tensions_n[i], atol=1e-6)
+        last = one
+
+
+def test_a_displacement_cycle_traces_a_loop_that_friction_opens():
+    commands = cycle_mm()
+    widths = []
+    for mu in [0.0, 0.1, 0.3]:
+        path = contikin.Robot.tdcr_modeling().with_friction(mu).hysteresis(tendon_displacements_mm=commands)
+        assert np.all(path.converged)
+        up, down = path.tensions_n[1:8, 0], path.tensions_n[15:8:-1, 0]
+        assert_allclose(commands[1:8, 0], commands[15:8:-1, 0])
+        # The servo must pull harder on the way in than it holds on the way out.
+        widths.append(float(np.max(up - down)))
+    assert abs(widths[0]) < 1e-6, widths
+    assert 0 < widths[1] < widths[2], widths
+
+
+def test_previous_rows_and_robots_must_match():
+    robot = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    two = robot.statics(tensions_n=[[1.0, 0, 0, 0, 0, 0], [2.0, 0, 0, 0, 0, 0]])
+    with pytest.raises(ValueError, match="previous"):
+        robot.statics(tensions_n=[[1.0, 0, 0, 0, 0, 0]] * 3, previous=two)
+    per_row = robot.statics(tensions_n=[[0.5, 0, 0, 0, 0, 0], [1.5, 0, 0, 0, 0, 0]], previous=two)
+    first = robot.statics(tensions_n=[0.5, 0, 0, 0, 0, 0], previous=robot.statics(tensions_n=[1.0, 0, 0, 0, 0, 0]))
+    assert_allclose(per_row.tip_mm[0], first.tip_mm, atol=1e-9)
+    with pytest.raises(ValueError, match="previous"):
+        one_segment(0.2).statics(tensions_n=[1.0, 0, 0], previous=first)
+    with pytest.raises(ValueError, match="previous"):
+        robot.hysteresis(tensions_n=[[1.0, 0, 0, 0, 0, 0]], previous=two)
+    assert "reversal" in repr(first.friction_history)
+
+
+def test_friction_coefficients_are_checked_and_kept_in_robot_files():
+    robot = contikin.Robot.tdcr_modeling()
+    with pytest.raises(ValueError, match="friction_coefficient"):
+        robot.with_friction(2.5)
+    with pytest.raises(ValueError, match="friction_coefficient"):
+        robot.with_friction(-0.1)
+    with pytest.raises(ValueError, match="6 values"):
+        robot.with_friction([0.1, 0.2])
+    with pytest.raises(TypeError, match="friction_coefficient"):
+        robot.with_friction(True)
+    mixed = robot.with_friction([0.1, 0.2, 0.3, 0.0, 0.0, 0.05])
+    text = mixed.to_toml()
+    assert "friction_coefficient = 0.2" in text
+    again = contikin.Robot.from_toml(text)
+    row = [1.0, 0, 2.0, 0, 0.5, 0]
+    assert_allclose(again.statics(tensions_n=row).tip_mm, mixed.statics(tensions_n=row).tip_mm, atol=1e-12)
+    with pytest.raises(ValueError, match="friction"):
+        mixed.simulate(0.1, 0.05, tensions_n=np.zeros((3, 6)))
+
+
+def test_the_hysteresis_picture_draws_both_branches(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from contikin import plot
+
+    commands = cycle_mm()
+    path = contikin.Robot.tdcr_modeling().with_friction(0.3).hysteresis(tendon_displacements_mm=commands)
+    fig = plot.hysteresis(path, commands, label="tendon 0 pulled in (mm)")
+    ax = fig.axes[0]
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "loading (command rising)" in labels and "unloading (command falling)" in labels
+    plot.save(ax, tmp_path / "loop.png")
+    assert (tmp_path / "loop.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="command"):
+        plot.hysteresis(path, commands[:3])
