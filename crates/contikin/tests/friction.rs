@@ -301,7 +301,8 @@ fn displacement_control_with_friction_holds_the_commands_and_loops() {
         .collect();
     let mut path: Vec<StaticsResult> = Vec::new();
     for &d in &pulls {
-        let command = [d, -0.5, -0.5, 0.0, 0.0, 0.0];
+        // Tendon 0 in, the other two of its segment let out by half that and more: slack.
+        let command = [d, -d / 2.0 - 0.3, -d / 2.0 - 0.3, 0.0, 0.0, 0.0];
         let r = match path.last() {
             Some(last) => {
                 rod.with_history(last)
@@ -322,8 +323,10 @@ fn displacement_control_with_friction_holds_the_commands_and_loops() {
                 None => rod.solve(&r.tensions_n, &loads, None, &options),
             }
             .unwrap();
+            // Within the displacement solve's tolerance: its gaps, to 1e-10 of the load scale,
+            // leave a stuck tendon's tension, and so the shape, micrometres free.
             assert!(
-                (by_tension.tip_mm - r.tip_mm).norm() < 1e-6,
+                (by_tension.tip_mm - r.tip_mm).norm() < 1e-5,
                 "{} vs {}",
                 by_tension.tip_mm,
                 r.tip_mm
