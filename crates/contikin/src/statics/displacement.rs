@@ -776,27 +776,6 @@ impl<const N: usize> Rod<N> {
         // taut tensions; then the smoothed system and load continuation.
         // The iterations of fast paths that gave way count in the answer's too.
         let (mut fast_spent, mut reduced_spent) = (0, 0);
-        // With friction the forward solves in the stick map's unknowns come first, warm too:
-        // in the combined system a stuck tendon's servo tension moves the tip conditions at a
-        // fixed base wrench directly (the base holds its pull), which the map makes steep, so
-        // its Newton stalled on every first release.
-        let friction = self.has_friction();
-        if friction {
-            let from: heapless::Vec<f64, MAX_TENDONS> = match start {
-                Some(r) if r.tensions_n.len() == count => r.tensions_n.clone(),
-                _ => guess_tensions.clone(),
-            };
-            if let Some(r) = self.reduced_active_set(
-                displacements_mm,
-                loads,
-                (&from, start),
-                options,
-                tolerance,
-                &mut reduced_spent,
-            ) {
-                return Ok(r);
-            }
-        }
         // The active set works in tensions (mapping its own unknowns); the smoothed system
         // below in the stick map's unknowns.
         let mut start_tensions = guess.0;
@@ -812,20 +791,27 @@ impl<const N: usize> Rod<N> {
             &mut fast_spent,
         );
         let from_fast = fast.is_some();
-        if fast.is_none()
-            && start.is_none()
-            && !friction
-            && let Some(mut r) = self.reduced_active_set(
+        // With a friction history, should the active set fail, the forward solves in the
+        // stick map's unknowns, warm too: in the combined system a stuck tendon's servo
+        // tension moves the tip conditions at a fixed base wrench directly (the base holds
+        // its pull), which the map makes steep, so its Newton stalls on most first releases.
+        let sticky = map.at.iter().any(Option::is_some);
+        if fast.is_none() && (start.is_none() || sticky) {
+            let from: heapless::Vec<f64, MAX_TENDONS> = match start {
+                Some(r) if sticky && r.tensions_n.len() == count => r.tensions_n.clone(),
+                _ => guess_tensions.clone(),
+            };
+            if let Some(mut r) = self.reduced_active_set(
                 displacements_mm,
                 loads,
-                (&guess_tensions, None),
+                (&from, start.filter(|_| sticky)),
                 options,
                 tolerance,
                 &mut reduced_spent,
-            )
-        {
-            r.iterations += fast_spent;
-            return Ok(r);
+            ) {
+                r.iterations += fast_spent;
+                return Ok(r);
+            }
         }
         let given_way = if fast.is_none() {
             fast_spent + reduced_spent

@@ -451,31 +451,43 @@ impl<const N: usize> Rod<N> {
             None => solve_strain_rates(&p, &t.g_sum, &q, d, c),
         };
         let mut dvu = solve(&d, &c);
-        let mut turning = [0.0; MAX_TENDONS];
-        for pass in 0..=FRICTION_PASSES {
+        // Per active tendon, what the passes share: its tangent t, 1/‖w‖ and u × w.
+        let mut paths = [(Vector3::zeros(), 0.0, Vector3::zeros()); MAX_TENDONS];
+        for (i, tendon) in self.tendons.iter().enumerate() {
+            if tendon.last_segment >= segment {
+                let w = v + u.cross(&tendon.offset);
+                let inv = 1.0 / t.path_rates[i];
+                paths[i] = (w * inv, inv, u.cross(&w));
+            }
+        }
+        // The path's turning rate: the normal part of d(w/‖w‖)/ds in the rotating frame.
+        let turning_of = |i: usize, dv: &Vector3<f64>, du: &Vector3<f64>| {
+            let (tangent, inv, uw) = &paths[i];
+            let bend = uw + dv + du.cross(&self.tendons[i].offset);
+            (bend - tangent * tangent.dot(&bend)).norm() * inv
+        };
+        let rubbing = |i: usize| self.tendons[i].last_segment >= segment && per_rad[i] != 0.0;
+        for _ in 0..FRICTION_PASSES {
             let dv = Vector3::new(dvu[0], dvu[1], dvu[2]);
             let du = Vector3::new(dvu[3], dvu[4], dvu[5]);
             let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
-            for (i, tendon) in self.tendons.iter().enumerate() {
-                if tendon.last_segment < segment {
-                    continue;
-                }
-                let ri = &tendon.offset;
-                let w = v + u.cross(ri);
-                let tangent = w / t.path_rates[i];
-                // The path's turning: the normal part of d(w/‖w‖)/ds in the rotating frame.
-                let bend = u.cross(&w) + dv + du.cross(ri);
-                turning[i] = (bend - tangent * tangent.dot(&bend)).norm() / t.path_rates[i];
-                if per_rad[i] != 0.0 {
-                    let rub = tangent * (per_rad[i] * turning[i]);
-                    force += rub;
-                    moment += ri.cross(&rub);
-                }
+            for i in (0..self.n_tendons()).filter(|&i| rubbing(i)) {
+                let rub = paths[i].0 * (per_rad[i] * turning_of(i, &dv, &du));
+                force += rub;
+                moment += self.tendons[i].offset.cross(&rub);
             }
-            if pass == FRICTION_PASSES || force == Vector3::zeros() {
+            if force == Vector3::zeros() {
                 break;
             }
             dvu = solve(&(d - force), &(c - moment));
+        }
+        let dv = Vector3::new(dvu[0], dvu[1], dvu[2]);
+        let du = Vector3::new(dvu[3], dvu[4], dvu[5]);
+        let mut turning = [0.0; MAX_TENDONS];
+        for (i, tendon) in self.tendons.iter().enumerate() {
+            if tendon.last_segment >= segment {
+                turning[i] = turning_of(i, &dv, &du);
+            }
         }
         let mut state = State::zeros();
         state.fixed_rows_mut::<3>(0).copy_from(&(r * v));
@@ -628,9 +640,10 @@ impl<const N: usize> Rod<N> {
 }
 
 /// Fixed-point passes of the friction force in [`Rod::derivative_with_friction`] after the
-/// first solve: the force's error shrinks by about μ times the tendons' share of the
-/// stiffness a pass (see the test).
-pub(crate) const FRICTION_PASSES: usize = 2;
+/// first solve. The force is tangential, and moves the turning it depends on only to second
+/// order: on the tdcr-modeling robot at μ = 0.5 (3 N and 1.5 N, 48 steps a segment) one
+/// pass and eight put the tip within 1e-12 mm of each other, none 4.3 mm off (2026-12-18).
+pub(crate) const FRICTION_PASSES: usize = 1;
 
 /// The derivative of the state with friction, and of each tendon's wrap angle and unstretched
 /// length ([`Rod::derivative_with_friction`]).
