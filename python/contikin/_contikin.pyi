@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from contikin.schema import BackboneDescription, Damping, Loads, Segment, SegmentShorthand
 
 __version__: str
-__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "InverseStaticsResult", "DynamicsResult", "line", "circle", "polyline", "assumed_paper_spring", "assumed_paper_damping", "__version__"]
+__all__ = ["Robot", "Board", "CalibrationResult", "calibrate", "SimulatedRobot", "TipController", "ControlRun", "ControlStep", "IkResult", "BatchResult", "TrajectoryResult", "StaticsResult", "FrictionHistory", "InverseStaticsResult", "DynamicsResult", "line", "circle", "polyline", "assumed_paper_spring", "assumed_paper_damping", "__version__"]
 
 _Status = Literal["converged", "max-iterations", "unreachable", "non-finite-input", "diverged", "outside-limits"]
 
