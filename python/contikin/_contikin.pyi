@@ -226,6 +226,9 @@ class InverseStaticsResult:
     def max_servo_step_deg(self) -> float | None:
         """Along a path (solve_trajectory): the largest change of one servo angle between
         neighbouring points (deg); None for independent targets."""
+    @property
+    def friction_history(self) -> FrictionHistory:
+        """The tendons' friction history of each answer, for previous= of the next move."""
 
 @final
 class CalibrationResult:
@@ -458,7 +461,7 @@ class Robot:
         loads: Loads | None = None,
         *,
         tip_compliance: bool = False,
-        previous: StaticsResult | None = None,
+        previous: StaticsResult | InverseStaticsResult | None = None,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
@@ -479,7 +482,7 @@ class Robot:
         servo_angles_deg: ArrayLike | None = None,
         loads: Loads | None = None,
         *,
-        previous: StaticsResult | None = None,
+        previous: StaticsResult | InverseStaticsResult | None = None,
     ) -> StaticsResult:
         """The statics along a path of commands (T, n_tendons), in order, each row from the
         one before: with tendon friction, the hysteresis loop a back-and-forth path traces.
@@ -491,6 +494,7 @@ class Robot:
         tolerance_mm: float = 1e-3,
         min_tension_n: float = 0.1,
         *,
+        previous: StaticsResult | InverseStaticsResult | None = None,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
@@ -498,7 +502,9 @@ class Robot:
         """The tendon commands and servo angles that put the tip on target_mm (mm, (3,) or
         (N, 3) in parallel) under the loads (each (3,) or (N, 3)), every tendon at
         min_tension_n (N) or more (the least total tension per segment), from the
-        constant-curvature answer (cc_miss_mm: how far that alone misses). (The load
+        constant-curvature answer (cc_miss_mm: how far that alone misses). With tendon
+        friction, previous= (an earlier result, one for all targets or one per target) is where
+        the move starts: each tendon then sticks or slides the way the move takes it. (The load
         keywords are deprecated: loads.)"""
     @property
     def bend_limits_rad(self) -> list[float]:

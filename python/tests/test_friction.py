@@ -129,3 +129,28 @@ def test_the_hysteresis_picture_draws_both_branches(tmp_path):
     assert (tmp_path / "loop.png").stat().st_size > 10_000
     with pytest.raises(ValueError, match="command"):
         plot.hysteresis(path, commands[:3])
+
+
+def test_inverse_statics_from_the_previous_state_lands_on_target_after_an_overshoot():
+    """Compensation: a target approached from rest and after an overshoot (tendon 0 pulled to
+    3 N first). The commands inverse_statics(previous=) gives depend on the way of approach,
+    and held from their start on the friction model they put the tip on the target; the
+    commands that assume a pull from rest, sent after the overshoot, miss by millimetres."""
+    robot = contikin.Robot.tdcr_modeling().with_friction(0.3)
+    pre = [0.1] * 5
+    target = robot.statics(tensions_n=[2.0, *pre]).tip_mm
+    beyond = robot.statics(tensions_n=[3.0, *pre])
+    from_rest = robot.inverse_statics(target, min_tension_n=0.1)
+    after = robot.inverse_statics(target, min_tension_n=0.1, previous=beyond)
+    assert from_rest.converged and after.converged
+    assert np.abs(after.tensions_n - from_rest.tensions_n).max() > 0.1
+    held = robot.statics(tensions_n=after.tensions_n, previous=beyond)
+    assert np.linalg.norm(held.tip_mm - target) < 2e-3
+    naive = robot.statics(tensions_n=from_rest.tensions_n, previous=beyond)
+    miss = float(np.linalg.norm(naive.tip_mm - target))
+    assert miss > 2.0, miss
+    # An InverseStaticsResult carries its history on, like a StaticsResult. (From there the
+    # same target has other answers: with friction a band of tensions holds one shape.)
+    again = robot.inverse_statics(target, min_tension_n=0.1, previous=after)
+    assert again.converged
+    assert np.linalg.norm(robot.statics(tensions_n=again.tensions_n, previous=after).tip_mm - target) < 2e-3

@@ -139,7 +139,7 @@ impl PyRobot {
         loads: &[contikin::Loads],
         options: &contikin::InverseStaticsOptions,
         single: bool,
-        path: Option<Option<&Py<PyAny>>>,
+        (path, previous): (Option<Option<&Py<PyAny>>>, Option<&Bound<'_, PyAny>>),
     ) -> PyResult<crate::statics::PyInverseStaticsResult> {
         use crate::statics::{PyInverseStaticsResult, solve_inverse_rows};
         let along_path = path.is_some();
@@ -149,7 +149,8 @@ impl PyRobot {
                 contikin::Error::BadOption { .. } => crate::arrays::option_error(e),
                 e => value_error("robot", e),
             })?;
-            let found = py.detach(|| solve_inverse_rows(&inverse, targets, loads, path))?;
+            let start = crate::statics::Previous::read(previous, targets.len(), r.n_tendons())?;
+            let found = py.detach(|| solve_inverse_rows(&inverse, targets, loads, path, &start))?;
             let limits = crate::statics::tension_limits(r);
             let what = if along_path { "solve_trajectory" } else { "inverse_statics" };
             let rows = found
@@ -493,7 +494,7 @@ impl PyRobot {
         servo_angles_deg: Option<RealArray<'py>>,
         loads: Option<Bound<'py, PyAny>>,
         tip_compliance: bool,
-        previous: Option<PyRef<'py, crate::statics::PyStaticsResult>>,
+        previous: Option<Bound<'py, PyAny>>,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
@@ -513,7 +514,7 @@ impl PyRobot {
                 ));
             }
             let loads = loads.rows(drive.rows().len())?;
-            let previous = crate::statics::Previous::read(py, previous.as_deref(), drive.rows().len(), r.n_tendons())?;
+            let previous = crate::statics::Previous::read(previous.as_ref(), drive.rows().len(), r.n_tendons())?;
             let solved = py.detach(|| solve_rows(&rod, &drive, &loads, tip_compliance, &previous))?;
             let limits = crate::statics::tension_limits(r);
             let rows = solved.tendon_rows(r.n_tendons());
@@ -537,7 +538,7 @@ impl PyRobot {
         tendon_displacements_mm: Option<RealArray<'py>>,
         servo_angles_deg: Option<RealArray<'py>>,
         loads: Option<Bound<'py, PyAny>>,
-        previous: Option<PyRef<'py, crate::statics::PyStaticsResult>>,
+        previous: Option<Bound<'py, PyAny>>,
     ) -> PyResult<crate::statics::PyStaticsResult> {
         use crate::statics::{PyStaticsResult, drive, solve_path};
         let loads = LoadsArg::read(py, loads.as_ref(), [None, None, None])?;
@@ -545,7 +546,7 @@ impl PyRobot {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
             let (drive, _) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
             let loads = loads.rows(drive.rows().len())?;
-            let start = crate::statics::Previous::read(py, previous.as_deref(), 1, r.n_tendons())?;
+            let start = crate::statics::Previous::read(previous.as_ref(), 1, r.n_tendons())?;
             if matches!(start, crate::statics::Previous::PerRow(_)) {
                 return Err(value_error("previous", "a one-solve result: the path starts from one state"));
             }
@@ -593,9 +594,12 @@ impl PyRobot {
     /// each `(3,)` for every target or `(N, 3)`), every tendon at `min_tension_n` (N) or
     /// more: the least total tension for each segment's bend, the remaining freedom resolved
     /// by the least change from the constant-curvature answer, whose miss under the same loads
-    /// is `cc_miss_mm`. Needs a backbone stiffness. (The keywords `tip_force_n=` ... are
-    /// deprecated: use `loads`.)
-    #[pyo3(signature = (target_mm, loads = None, tolerance_mm = 1e-3, min_tension_n = 0.1, *, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    /// is `cc_miss_mm`. Needs a backbone stiffness. With tendon friction, `previous=` (an
+    /// earlier `StaticsResult` or `InverseStaticsResult`: one for every target, or one per
+    /// target) is where the move starts: the commands then put the tip on target with each
+    /// tendon sticking or sliding the way the move takes it (without it, pulled from rest).
+    /// (The keywords `tip_force_n=` ... are deprecated: use `loads`.)
+    #[pyo3(signature = (target_mm, loads = None, tolerance_mm = 1e-3, min_tension_n = 0.1, *, previous = None, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn inverse_statics<'py>(
         &self,
@@ -604,6 +608,7 @@ impl PyRobot {
         loads: Option<Bound<'py, PyAny>>,
         tolerance_mm: f64,
         min_tension_n: f64,
+        previous: Option<Bound<'py, PyAny>>,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
@@ -616,7 +621,14 @@ impl PyRobot {
         let (targets, single) = arrays::points("target_mm", &target_mm)?;
         let loads = loads.rows(targets.len())?;
         let options = inverse_statics_options(tolerance_mm, min_tension_n, true);
-        self.inverse_statics_rows(py, &targets, &loads, &options, single, None)
+        self.inverse_statics_rows(
+            py,
+            &targets,
+            &loads,
+            &options,
+            single,
+            (None, previous.as_ref()),
+        )
     }
 
     /// Frames of the disks along the backbone of one configuration `(dof,)`, as 4 x 4
@@ -928,7 +940,7 @@ impl PyRobot {
                 &loads,
                 &options,
                 false,
-                Some(progress.as_ref()),
+                (Some(progress.as_ref()), None),
             )?;
             return Ok(Py::new(py, found)?.into_any());
         }

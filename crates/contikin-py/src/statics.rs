@@ -327,18 +327,26 @@ pub enum Previous {
 }
 
 impl Previous {
-    /// Reads `previous=`: a `StaticsResult` of one solve (for every row) or of as many rows
-    /// as `rows`, from a robot with `n_tendons` tendons.
+    /// Reads `previous=`: a `StaticsResult` (or `InverseStaticsResult`) of one solve (for
+    /// every row) or of as many rows as `rows`, from a robot with `n_tendons` tendons.
     pub fn read(
-        py: Python<'_>,
-        previous: Option<&PyStaticsResult>,
+        previous: Option<&Bound<'_, PyAny>>,
         rows: usize,
         n_tendons: usize,
     ) -> PyResult<Self> {
-        let Some(p) = previous else {
+        let Some(previous) = previous else {
             return Ok(Self::None);
         };
-        let p = p.friction_history.bind(py).get();
+        let history = previous
+            .getattr("friction_history")
+            .ok()
+            .and_then(|h| h.cast_into::<PyFrictionHistory>().ok())
+            .ok_or_else(|| {
+                PyTypeError::new_err(
+                    "previous: expected a StaticsResult or InverseStaticsResult (an earlier answer)",
+                )
+            })?;
+        let p = history.get();
         if p.n_tendons != n_tendons {
             return Err(value_error(
                 "previous",
@@ -367,7 +375,7 @@ impl Previous {
     }
 
     /// The history of row `i`.
-    fn row(&self, i: usize) -> Option<&contikin::FrictionState> {
+    pub fn row(&self, i: usize) -> Option<&contikin::FrictionState> {
         match self {
             Self::None => None,
             Self::Every(h) => Some(h),
@@ -619,10 +627,23 @@ pub fn solve_inverse_rows<const N: usize>(
     targets: &[Vector3<f64>],
     loads: &[Loads],
     path: Option<Option<&Py<PyAny>>>,
+    previous: &Previous,
 ) -> PyResult<Vec<InverseStaticsResult<N>>> {
     use rayon::prelude::*;
-    let solve = |target: &Vector3<f64>, loads: &Loads, start: Option<&InverseStaticsResult<N>>| {
-        inverse.solve_target(target, loads, start)
+    let friction = inverse.rod().has_friction();
+    // With friction, each answer from its start's history: row i's `previous` for
+    // independent targets; along a path the start's, then each point's predecessor's.
+    let solve = |i: usize,
+                 target: &Vector3<f64>,
+                 loads: &Loads,
+                 start: Option<&InverseStaticsResult<N>>| {
+        let from = match start {
+            Some(s) if friction => Some(inverse.with_history(&s.statics)),
+            _ => previous.row(i).map(|h| inverse.with_friction_state(h)),
+        };
+        from.as_ref()
+            .unwrap_or(inverse)
+            .solve_target(target, loads, start)
     };
     // An unreachable target is the argument's fault, named with its row along a path.
     let error = |e: Error, argument: &str| match e {
@@ -634,7 +655,8 @@ pub fn solve_inverse_rows<const N: usize>(
             targets
                 .par_iter()
                 .zip(loads)
-                .map(|(t, l)| solve(t, l, None).map_err(|e| error(e, "target_mm")))
+                .enumerate()
+                .map(|(i, (t, l))| solve(i, t, l, None).map_err(|e| error(e, "target_mm")))
                 .collect()
         });
     };
@@ -644,8 +666,8 @@ pub fn solve_inverse_rows<const N: usize>(
         .zip(loads.chunks(contikin::CHUNK_POINTS))
     {
         for (t, l) in chunk.iter().zip(chunk_loads) {
-            let next =
-                solve(t, l, out.last()).map_err(|e| error(e, &format!("points[{}]", out.len())))?;
+            let next = solve(0, t, l, out.last())
+                .map_err(|e| error(e, &format!("points[{}]", out.len())))?;
             out.push(next);
         }
         Python::attach(|py| {
@@ -703,6 +725,8 @@ pub struct PyInverseStaticsResult {
     /// Along a path (`solve_trajectory`): the largest change of one servo angle between
     /// neighbouring points (deg); None for independent targets.
     max_servo_step_deg: Option<f64>,
+    /// The tendons' friction history of each answer, for `previous=` of the next move.
+    friction_history: Py<PyFrictionHistory>,
 }
 
 /// One value per row: the value itself for a single solve, else a 1-D array.
@@ -784,6 +808,14 @@ impl PyInverseStaticsResult {
             )?,
             all_converged: found.iter().all(|r| r.converged),
             max_servo_step_deg,
+            friction_history: Py::new(
+                py,
+                PyFrictionHistory {
+                    single,
+                    n_tendons: width,
+                    history: found.iter().map(|r| r.statics.friction.clone()).collect(),
+                },
+            )?,
         })
     }
 }

@@ -21,7 +21,7 @@
 use nalgebra::{Matrix3, SVector, Vector3};
 
 use crate::Rod;
-use crate::statics::rod::{RodSegment, hat, solve_strain_rates};
+use crate::statics::rod::{RodSegment, frame_rates, solve_strain_rates};
 use crate::{Damping, MAX_TENDONS};
 
 /// Size of the dynamic state: p (3), R (9, by columns), v (3), u (3), q (3), ω (3). Its
@@ -142,14 +142,7 @@ impl<const N: usize> Rod<N> {
         let u_s = triple(&dvu, 3);
         let q_s = v_t - u.cross(&q) + w.cross(&v);
         let w_s = u_t - u.cross(&w);
-        let mut state = State::zeros();
-        state.fixed_rows_mut::<3>(0).copy_from(&(r * v));
-        let dr = r * hat(&u);
-        for col in 0..3 {
-            state
-                .fixed_rows_mut::<3>(3 + 3 * col)
-                .copy_from(&dr.column(col));
-        }
+        let mut state: State = frame_rates(&r, &v, &u);
         state.fixed_rows_mut::<3>(12).copy_from(&v_s);
         state.fixed_rows_mut::<3>(15).copy_from(&u_s);
         state.fixed_rows_mut::<3>(18).copy_from(&q_s);

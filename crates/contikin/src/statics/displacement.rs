@@ -50,7 +50,7 @@ impl StickMap {
     fn tension(&self, i: usize, v: f64) -> f64 {
         match self.at[i] {
             Some((tp, side, band)) if (v - tp) * side > 0.0 && (v - tp).abs() < band => {
-                tp + side * ((v - tp).abs() * band).sqrt()
+                tp + side * libm::sqrt((v - tp).abs() * band)
             }
             _ => v,
         }
@@ -438,33 +438,26 @@ impl<const N: usize> Rod<N> {
                     // square of its tension's change, and the coarse shots' linearised
                     // compensation by the base wrench errs by as much: 30 times the slope.
                     let mut down: [bool; MAX_TENDONS] = core::array::from_fn(|i| gap[i] > 0.0);
-                    let mut c = self.converged_columns(
-                        (&tensions, &taut, &down),
-                        (&statics, &gap),
-                        (loads, options),
-                        (&tensions_of, &gaps),
-                        spent,
-                    )?;
-                    let mut full = newton_step(&c)?;
-                    for _ in 0..2 {
-                        let wrong = (0..count)
-                            .any(|i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != down[i]);
-                        if !wrong {
-                            break;
-                        }
-                        for i in (0..count).filter(|&i| taut[i] && full[i] != 0.0) {
-                            down[i] = full[i] < 0.0;
-                        }
-                        c = self.converged_columns(
+                    let mut attempt = 0;
+                    loop {
+                        let c = self.converged_columns(
                             (&tensions, &taut, &down),
                             (&statics, &gap),
                             (loads, options),
                             (&tensions_of, &gaps),
                             spent,
                         )?;
-                        full = newton_step(&c)?;
+                        let full = newton_step(&c)?;
+                        let moved = |i: usize| taut[i] && full[i] != 0.0;
+                        let wrong = (0..count).any(|i| moved(i) && (full[i] < 0.0) != down[i]);
+                        attempt += 1;
+                        if !wrong || attempt == 3 {
+                            break (c, None, full);
+                        }
+                        for i in (0..count).filter(|&i| moved(i)) {
+                            down[i] = full[i] < 0.0;
+                        }
                     }
-                    (c, None, full)
                 }
                 None => {
                     let r = differenced_toward([false; MAX_TENDONS]);

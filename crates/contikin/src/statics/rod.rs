@@ -392,14 +392,7 @@ impl<const N: usize> Rod<N> {
         let p = Matrix3::from_diagonal(&s.kse) + t.a_sum;
         let q = Matrix3::from_diagonal(&s.kbt) + t.h_sum;
         let dvu = solve_strain_rates(&p, &t.g_sum, &q, &d, &c);
-        let dp = r * v;
-        let dr = r * hat(&u);
-        let mut out = State::zeros();
-        out.fixed_rows_mut::<3>(0).copy_from(&dp);
-        for col in 0..3 {
-            out.fixed_rows_mut::<3>(3 + 3 * col)
-                .copy_from(&dr.column(col));
-        }
+        let mut out: State = frame_rates(&r, &v, &u);
         out.fixed_rows_mut::<6>(12).copy_from(&dvu);
         Derivative {
             state: out,
@@ -489,14 +482,7 @@ impl<const N: usize> Rod<N> {
                 turning[i] = turning_of(i, &dv, &du);
             }
         }
-        let mut state = State::zeros();
-        state.fixed_rows_mut::<3>(0).copy_from(&(r * v));
-        let dr = r * hat(&u);
-        for col in 0..3 {
-            state
-                .fixed_rows_mut::<3>(3 + 3 * col)
-                .copy_from(&dr.column(col));
-        }
+        let mut state: State = frame_rates(&r, &v, &u);
         state.fixed_rows_mut::<6>(12).copy_from(&dvu);
         let mut unstretched_rates = [0.0; MAX_TENDONS];
         for (i, tendon) in self.tendons.iter().enumerate() {
@@ -769,6 +755,23 @@ fn spd_inverse(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let c22 = a * e - b * b;
     let inv = 1.0 / det;
     Some(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22) * inv)
+}
+
+/// A state's derivative with only its frame's rates filled in: p′ = R·v and R′ = R·û (the
+/// strain rates, rows 12 on, are the caller's).
+pub(crate) fn frame_rates<const M: usize>(
+    r: &Matrix3<f64>,
+    v: &Vector3<f64>,
+    u: &Vector3<f64>,
+) -> SVector<f64, M> {
+    let mut out = SVector::<f64, M>::zeros();
+    out.fixed_rows_mut::<3>(0).copy_from(&(r * v));
+    let dr = r * hat(u);
+    for col in 0..3 {
+        out.fixed_rows_mut::<3>(3 + 3 * col)
+            .copy_from(&dr.column(col));
+    }
+    out
 }
 
 /// The rotation R of a state (its columns are stored in order).

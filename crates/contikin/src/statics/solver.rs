@@ -175,6 +175,27 @@ impl<const N: usize> InverseStatics<N> {
         &self.rod
     }
 
+    /// This solver from the tendons' friction history `previous` left ([`Rod::with_history`]):
+    /// its answers are the commands that put the tip on target when the move starts there,
+    /// each tendon sticking or sliding the way the move takes it (the robot's own from where
+    /// it came). Without friction, the solver as it is.
+    pub fn with_history(&self, previous: &StaticsResult) -> Self {
+        Self {
+            map: self.map.clone(),
+            rod: self.rod.with_history(previous),
+            options: self.options,
+        }
+    }
+
+    /// [`with_history`](Self::with_history) from the friction part of a result alone.
+    pub fn with_friction_state(&self, state: &super::FrictionState) -> Self {
+        Self {
+            map: self.map.clone(),
+            rod: self.rod.with_friction_state(state),
+            options: self.options,
+        }
+    }
+
     /// The commands for `target` (mm) under `loads`, from `start` or the constant-curvature
     /// answer.
     pub fn solve_target(
