@@ -219,7 +219,7 @@ pub struct Tendon {
     /// [`MAX_FRICTION_COEFFICIENT`](crate::MAX_FRICTION_COEFFICIENT)), for the statics: where
     /// it slides, its tension changes by μ per radian it turns (the capstan law), so what
     /// reaches the segment depends on the direction the servo last moved
-    /// ([`crate::statics`]'s friction). 0 (the default): frictionless.
+    /// ([`TensionProfile`](crate::TensionProfile)). 0 (the default): frictionless.
     #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "is_zero"))]
     pub friction_coefficient: f64,
 }
