@@ -7,7 +7,6 @@
 
 use std::hint::black_box;
 
-use contikin::nalgebra::Vector3;
 use contikin::{Loads, Robot, RobotDescription, Rod, StaticsOptions, StaticsResult};
 use criterion::Criterion;
 
@@ -18,22 +17,6 @@ fn rod(mu: f64) -> Rod<2> {
         t.friction_coefficient = mu;
     }
     Rod::from_robot(&Robot::<2>::try_from(d).expect("valid")).expect("a backbone")
-}
-
-/// (tensions in N, tip loads) of the reference cases.
-fn cases() -> Vec<([f64; 6], Loads)> {
-    include_str!("../../crates/contikin/tests/data/tdcr_reference.csv")
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
-            let loads = Loads {
-                tip_force_n: Vector3::new(v[6], v[7], v[8]),
-                ..Loads::default()
-            };
-            ([v[0], v[1], v[2], v[3], v[4], v[5]], loads)
-        })
-        .collect()
 }
 
 /// The displacement commands of one cycle: tendon 1 pulled in to 4 mm in 0.5 mm steps and let
@@ -63,7 +46,7 @@ fn step(
 
 fn main() {
     let (plain, rubbing) = (rod(0.0), rod(0.2));
-    let cases = cases();
+    let cases = contikin_benches::tdcr_reference_cases();
     let options = StaticsOptions::default();
     let by_displacement: Vec<([f64; 6], Loads)> = cases
         .iter()

@@ -15,23 +15,6 @@ use contikin::{
 };
 use criterion::Criterion;
 
-/// (tensions in N, tip loads) of the reference cases.
-fn cases() -> Vec<([f64; 6], Loads)> {
-    include_str!("../../crates/contikin/tests/data/tdcr_reference.csv")
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
-            let tensions = [v[0], v[1], v[2], v[3], v[4], v[5]];
-            let loads = Loads {
-                tip_force_n: Vector3::new(v[6], v[7], v[8]),
-                ..Loads::default()
-            };
-            (tensions, loads)
-        })
-        .collect()
-}
-
 /// Median and mean cold time, convergence and iterations of `solve` over the cases, printed once
 /// under `name`.
 fn report(
@@ -83,7 +66,7 @@ fn displacement_cases(rod: &Rod<2>, cases: &[([f64; 6], Loads)]) -> Vec<([f64; 6
 
 fn main() {
     let rod = Rod::tdcr_modeling();
-    let cases = cases();
+    let cases = contikin_benches::tdcr_reference_cases();
     let options = StaticsOptions::default();
     report("tdcr cold solves", &cases, |t, l| {
         rod.solve(t, l, None, &options).expect("valid input")

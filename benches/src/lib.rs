@@ -1,7 +1,7 @@
 //! Shared, seeded inputs for the criterion benchmarks in `benches/`.
 
 use contikin::nalgebra::Vector3;
-use contikin::{Config, Robot};
+use contikin::{Config, Loads, Robot};
 
 /// Seed of every benchmark's random set.
 pub const SEED: u64 = 2026;
@@ -29,4 +29,21 @@ pub fn fig8_line(n: usize) -> Vec<Vector3<f64>> {
     )
     .expect("finite ends")
     .collect()
+}
+
+/// (tensions in N, tip loads) of the 40 cases the published C++ statics reference was run on
+/// (`crates/contikin/tests/data/tdcr_reference.csv`).
+pub fn tdcr_reference_cases() -> Vec<([f64; 6], Loads)> {
+    include_str!("../../crates/contikin/tests/data/tdcr_reference.csv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("tau1"))
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().expect("a number")).collect();
+            let loads = Loads {
+                tip_force_n: Vector3::new(v[6], v[7], v[8]),
+                ..Loads::default()
+            };
+            ([v[0], v[1], v[2], v[3], v[4], v[5]], loads)
+        })
+        .collect()
 }

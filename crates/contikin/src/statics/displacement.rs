@@ -208,9 +208,9 @@ impl<const N: usize> Rod<N> {
             };
             // With friction each taut tension is differenced toward the side its gap sends
             // it (down when pulled in too far): at a standstill the two sides' slopes differ
-            // (pulled, the whole tendon slides; let out, only its servo end), and the pulled
-            // one sent every release's first step astray (the round stalled, and the fallback
-            // took 40 iterations where this takes 5).
+            // (pulled, the whole tendon slides; let out, only its servo end). On the 0.5 mm
+            // cycle of tests/friction.rs at μ = 0.1 this took the releases from 13–42
+            // iterations to 4–9 (2026-12-18); the rest is `reduced_active_set`'s.
             let friction = self.has_friction();
             let direction = |r: &SVector<f64, D>| {
                 SVector::<f64, D>::from_fn(|i, _| {
