@@ -356,11 +356,21 @@ impl<const N: usize> SimulatedRobot<N> {
     }
 
     /// The true robot's statics at the horns' angles (clamped to its servos' mechanical
-    /// ranges), warm-started from the last answer.
+    /// ranges), warm-started from the last answer; with tendon friction in the true robot, from
+    /// the last answer's tendon history too (its tendons stick and slip, so the same angles
+    /// approached from two sides are two shapes and two sets of tensions).
     fn settle(&mut self) -> Result<(), PlantError> {
         let horn = self.clamped_horn_deg();
         let d = self.truth.tendon_displacements_from_servo_angles(&horn)?;
-        let r = self.rod.solve_displacements(
+        let with_history;
+        let rod = match &self.statics {
+            Some(last) if self.rod.has_friction() => {
+                with_history = self.rod.with_history(last);
+                &with_history
+            }
+            _ => &self.rod,
+        };
+        let r = rod.solve_displacements(
             &d,
             &self.options.loads,
             self.statics.as_ref(),
@@ -391,6 +401,12 @@ impl<const N: usize> SimulatedRobot<N> {
     /// The true tip now (mm): what a perfect sensor would read.
     pub fn true_tip_mm(&self) -> Vector3<f64> {
         self.tip_mm
+    }
+
+    /// The true robot's last statics answer (its tensions, its friction history); `None`
+    /// before the first, and while it moves ([`PlantOptions::dynamics`]).
+    pub fn true_statics(&self) -> Option<&StaticsResult> {
+        self.statics.as_ref()
     }
 
     /// The horns' angles now (deg, robot order): where the tendons are pulled to.

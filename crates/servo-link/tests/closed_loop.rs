@@ -670,3 +670,40 @@ fn simulated_robot_settings_are_refused_by_name() {
         "{e}"
     );
 }
+
+/// The simulated robot keeps its tendons' friction history: with friction in the true robot,
+/// servo 1's angle reached after an overshoot holds its tendon at less tension than the same
+/// angle reached from below (the tendon sticks on the way back), and without friction the
+/// two are the same.
+#[test]
+fn a_true_robot_with_friction_remembers_the_way_its_servos_came() {
+    let holding = |mu: f64, overshoot: bool| {
+        let mut d = RobotDescription::from(truth());
+        for t in d.segments.iter_mut().flat_map(|s| s.tendons.iter_mut()) {
+            t.friction_coefficient = mu;
+        }
+        let mut robot =
+            SimulatedRobot::new(Robot::<2>::try_from(d).unwrap(), PlantOptions::default()).unwrap();
+        let mut angles = vec![90.0; 6];
+        let mut go = |robot: &mut SimulatedRobot<2>, a: f64| {
+            angles[0] = a;
+            robot.command(&angles).unwrap();
+            robot.wait(1.0).unwrap();
+        };
+        if overshoot {
+            go(&mut robot, 130.0);
+        }
+        go(&mut robot, 110.0);
+        robot.true_statics().unwrap().tensions_n[0]
+    };
+    let (from_below, from_above) = (holding(0.3, false), holding(0.3, true));
+    assert!(
+        from_above < from_below - 0.05,
+        "{from_above} N vs {from_below} N"
+    );
+    let (plain_below, plain_above) = (holding(0.0, false), holding(0.0, true));
+    assert!(
+        (plain_above - plain_below).abs() < 1e-6,
+        "{plain_above} vs {plain_below}"
+    );
+}
