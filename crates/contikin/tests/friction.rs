@@ -369,3 +369,52 @@ fn friction_coefficients_out_of_range_are_refused_by_name() {
     };
     assert!(e.to_string().contains("friction"), "{e}");
 }
+
+/// A converged answer with friction is a finite one, also at the largest coefficient and far
+/// past sensible tensions: over a grid of commands up to 1e6 N at μ = 2 (and 0.5), every
+/// answer either converged with a finite tip, tensions and wrap angles, or says why not;
+/// none is `converged` with a NaN anywhere.
+#[test]
+fn friction_never_hands_back_a_nan_as_converged() {
+    let options = StaticsOptions::default();
+    let mut converged = 0;
+    let mut refused = 0;
+    for mu in [0.5, 2.0] {
+        let rod = tdcr(mu);
+        for &t0 in &[0.0, 0.5, 5.0, 50.0, 1e3, 1e6] {
+            for &t4 in &[0.0, 2.0, 1e4] {
+                let taus = [t0, 0.0, 0.3, 0.0, t4, 0.0];
+                let r = rod.solve(&taus, &Loads::default(), None, &options).unwrap();
+                if r.converged() {
+                    converged += 1;
+                    let f = friction_of(&r);
+                    assert!(
+                        r.tip_mm.iter().all(|v| v.is_finite())
+                            && f.distal_tensions_n.iter().all(|v| v.is_finite())
+                            && f.wrap_angles_rad.iter().all(|v| v.is_finite()),
+                        "μ {mu}, {taus:?}: {r:?}"
+                    );
+                } else {
+                    refused += 1;
+                }
+                // And from that answer's history, a release to a tenth.
+                let down = taus.map(|t| t / 10.0);
+                let back = rod
+                    .with_history(&r)
+                    .solve(&down, &Loads::default(), None, &options)
+                    .unwrap();
+                if back.converged() {
+                    assert!(
+                        back.tip_mm.iter().all(|v| v.is_finite()),
+                        "μ {mu}, {taus:?} down"
+                    );
+                }
+            }
+        }
+    }
+    // Both kinds occur: the grid reaches past what the rod can carry.
+    assert!(
+        converged > 10 && refused > 0,
+        "{converged} converged, {refused} not"
+    );
+}
