@@ -154,3 +154,23 @@ def test_inverse_statics_from_the_previous_state_lands_on_target_after_an_oversh
     again = robot.inverse_statics(target, min_tension_n=0.1, previous=after)
     assert again.converged
     assert np.linalg.norm(robot.statics(tensions_n=again.tensions_n, previous=after).tip_mm - target) < 2e-3
+
+
+def test_a_statics_trajectory_with_friction_lands_where_its_tensions_take_the_robot():
+    """Along a path with friction, each point's answer starts from the one before: replaying
+    the answers' tensions in order (hysteresis, from rest) puts the tip on every point the
+    trajectory calls converged, and the path out and back needs different tensions for the
+    same place."""
+    robot = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    pre = [0.1] * 5
+    a = robot.statics(tensions_n=[1.0, *pre]).tip_mm
+    b = robot.statics(tensions_n=[2.5, *pre]).tip_mm
+    out = [a + (b - a) * s for s in np.linspace(0, 1, 6)]
+    points = np.vstack(out + [b + (a - b) * s for s in np.linspace(0.2, 1, 5)])
+    path = robot.solve_trajectory(points, model="statics", min_tension_n=0.1)
+    converged = np.asarray(path.converged)
+    assert converged.sum() >= 8, path.status
+    replay = robot.hysteresis(tensions_n=path.tensions_n)
+    assert np.all(replay.converged)
+    miss = np.linalg.norm(replay.tip_mm - points, axis=1)
+    assert np.all(miss[converged] < 2e-3), miss

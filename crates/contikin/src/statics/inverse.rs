@@ -129,6 +129,10 @@ pub struct InverseStaticsResult<const N: usize> {
     warm: (SVector<f64, P>, Option<SMatrix<f64, 3, P>>),
 }
 
+/// Relative step of the inverse statics' converged-solve differences in the pulls, with
+/// friction: large beside the forward solves' tolerance.
+const FRICTION_PULL_STEP: f64 = 1e-4;
+
 /// The share of the robot's reach by which the CC model may miss a target that the inverse
 /// statics still solve for, from the CC model's nearest answer (a loaded rod reaches past the
 /// CC workspace: forward statics under gravity put tips 2 µm to millimetres outside it).
@@ -387,8 +391,34 @@ impl<const N: usize> Rod<N> {
         {
             iterations += 1;
             let fresh = g.is_none();
+            let friction = self.has_friction();
             let (reduced, differenced) = match g {
                 Some(g) => (g, None),
+                None if friction => {
+                    // With friction, each column from a converged forward solve: a tendon at
+                    // its standstill moves the tip with the square of its tension's change,
+                    // which the coarse shots' linearised base-wrench compensation gets wrong
+                    // (as in displacement control).
+                    let mut j = SMatrix::<f64, 3, P>::zeros();
+                    for c in 0..2 * N {
+                        let h = FRICTION_PULL_STEP * (1.0 + pulls[c].abs());
+                        let mut moved = pulls;
+                        moved[c] += h;
+                        let t = self.tensions_for(&pulls_of(&moved), min_tension);
+                        let next = self.equilibrium(
+                            &t[..count],
+                            loads,
+                            Some(&statics),
+                            &options.statics,
+                            Path::Warm,
+                        )?;
+                        if !next.converged() {
+                            break;
+                        }
+                        j.set_column(c, &((next.tip_mm - statics.tip_mm) / h));
+                    }
+                    (j, None)
+                }
                 None => {
                     let r = self.reduced_jacobian(
                         &statics,
@@ -413,10 +443,10 @@ impl<const N: usize> Rod<N> {
                 let trial_tensions = self.tensions_for(&pulls_of(&trial), min_tension);
                 // A fresh Jacobian also says where the base wrench goes.
                 let from = match &differenced {
-                    Some(r) => {
+                    Some(r) if !friction => {
                         self.predicted_start(&statics, r, &(step * t), &trial_tensions[..count])
                     }
-                    None => statics.clone(),
+                    _ => statics.clone(),
                 };
                 let next = match self.equilibrium(
                     &trial_tensions[..count],
