@@ -462,10 +462,8 @@ def hysteresis(result: StaticsResult, command: np.ndarray, figure: Figure | None
         ax.plot(x[failed], lateral[failed], "x", color="tab:red", ms=6, label="not converged")
     ax.set_ylabel("tip distance from the axis (mm)")
     ax.legend(fontsize="small", loc="upper left")
-    mu = ""
-    if result.wrap_angles_rad is None:
-        mu = " (no friction)"
-    ax.set_title(title or f"Hysteresis of tendon {k} over {len(x)} commands{mu}", fontsize="medium")
+    frictionless = " (no friction)" if result.wrap_angles_rad is None else ""
+    ax.set_title(title or f"Hysteresis of tendon {k} over {len(x)} commands{frictionless}", fontsize="medium")
     tension_ax.plot(x, result.tensions_n[:, k], color="k", lw=1.2, label="at the servo")
     tension_ax.plot(x, result.distal_tensions_n[:, k], color="tab:green", lw=1.2, ls="--", label="where it is tied")
     tension_ax.set_xlabel(label)

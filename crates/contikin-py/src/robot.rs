@@ -153,9 +153,12 @@ impl PyRobot {
             let found = py.detach(|| solve_inverse_rows(&inverse, targets, loads, path, &start))?;
             let limits = crate::statics::tension_limits(r);
             let what = if along_path { "solve_trajectory" } else { "inverse_statics" };
-            let rows = found
+            // Each tendon's largest tension along it: with friction, inside a let-out one.
+            let largest: Vec<_> = found.iter().map(|f| f.statics.largest_tensions_n()).collect();
+            let rows = largest
                 .iter()
-                .map(|f| (f.statics.tensions_n.as_slice(), f.statics.over_limit.as_slice()));
+                .zip(&found)
+                .map(|(l, f)| (l.as_slice(), f.statics.over_limit.as_slice()));
             crate::statics::warn_over_limit(py, what, rows, &limits)?;
             PyInverseStaticsResult::new(py, r, &found, single, along_path)
         })

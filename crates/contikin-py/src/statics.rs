@@ -138,6 +138,9 @@ pub struct Solved {
     wrap_angles: Vec<f64>,
     /// Each row's friction history (`None` for a rod without friction).
     history: Vec<Option<contikin::FrictionState>>,
+    /// Each tendon's largest tension along it (N), `width` per row: what the rated loads are
+    /// checked against (the tensions without friction).
+    largest: Vec<f64>,
 }
 
 impl Solved {
@@ -185,11 +188,12 @@ impl Solved {
             None => self.distal_tensions.extend(result.tensions_n.iter()),
         }
         self.history.push(result.friction.clone());
+        self.largest.extend(result.largest_tensions_n().iter());
     }
 
-    /// Each row's tensions (N) and over-limit flags, `width` per row.
+    /// Each row's largest tensions along the tendons (N) and over-limit flags, `width` per row.
     pub fn tendon_rows(&self, width: usize) -> impl Iterator<Item = (&[f64], &[bool])> {
-        self.tensions
+        self.largest
             .chunks(width.max(1))
             .zip(self.over_limit.chunks(width.max(1)))
     }
@@ -502,6 +506,7 @@ impl PyStaticsResult {
             distal_tensions,
             wrap_angles,
             history,
+            largest: _,
         } = solved;
         let all_converged = converged.iter().all(|c| *c);
         let with_friction = history.iter().any(Option::is_some);

@@ -418,3 +418,41 @@ fn friction_never_hands_back_a_nan_as_converged() {
         "{converged} converged, {refused} not"
     );
 }
+
+/// A let-out tendon holds more tension inside than at its servo: its rated load is checked
+/// against the largest tension along it (against the profile sampled finely), so a release
+/// whose servo tension is under the limit but whose inside is over it is flagged.
+#[test]
+fn rated_loads_are_checked_where_a_let_out_tendon_is_pulled_hardest() {
+    let mut d = RobotDescription::from(Robot::tdcr_modeling());
+    for t in d.segments.iter_mut().flat_map(|s| s.tendons.iter_mut()) {
+        t.friction_coefficient = 0.3;
+    }
+    d.segments[0].tendons[0].max_tension_n = Some(2.6);
+    let rod = Rod::from_robot(&Robot::<2>::try_from(d).unwrap()).unwrap();
+    let options = StaticsOptions::default();
+    let pull = |t: f64| [t, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let up = rod
+        .solve(&pull(3.0), &Loads::default(), None, &options)
+        .unwrap();
+    let down = rod
+        .with_history(&up)
+        .solve(&pull(2.5), &Loads::default(), Some(&up), &options)
+        .unwrap();
+    assert!(up.converged() && down.converged());
+    let f = friction_of(&down);
+    let (profile, wrap) = (&f.profiles[0], f.wrap_angles_rad[0]);
+    let sampled = (0..=10_000)
+        .map(|k| profile.tension_n(wrap * k as f64 / 10_000.0))
+        .fold(0.0, f64::max);
+    let largest = down.largest_tensions_n()[0];
+    // The true peak is at a kink: the samples, 1e-4 of the wrap apart, reach it within μτ·Δψ.
+    assert!(largest >= sampled - 1e-12 && largest - sampled < 1e-4, "{largest} vs {sampled}");
+    assert!(
+        down.tensions_n[0] < 2.6 && largest > 2.6,
+        "{} at the servo, {largest} inside",
+        down.tensions_n[0]
+    );
+    assert!(down.over_limit[0] && up.over_limit[0]);
+    assert!(!down.over_limit[1..].iter().any(|&o| o));
+}

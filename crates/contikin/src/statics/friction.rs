@@ -187,6 +187,18 @@ impl TensionProfile {
         self.tension_and_rate(psi_rad).0
     }
 
+    /// The largest tension (N) anywhere from the servo end to wrap angle `wrap_rad` (where the
+    /// tendon is tied): at the servo, at a reversal or at the tie, the profile being
+    /// exponential between. Let out, a tendon carries more inside than its servo holds.
+    pub fn largest_n(&self, wrap_rad: f64) -> f64 {
+        self.reversals
+            .iter()
+            .filter(|&&r| r < wrap_rad)
+            .map(|&r| self.tension_n(r))
+            .chain([self.servo_end_n, self.tension_n(wrap_rad.max(0.0))])
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// The tension at the servo end (N).
     pub fn servo_end_n(&self) -> f64 {
         self.servo_end_n
@@ -242,6 +254,9 @@ pub struct FrictionState {
     pub distal_tensions_n: crate::TendonValues,
     /// Each tendon's wrap angle (rad): its turning from the servo end to where it is tied.
     pub wrap_angles_rad: crate::TendonValues,
+    /// The largest tension (N) anywhere along each tendon: what its rated load is checked
+    /// against ([`StaticsResult::over_limit`](super::StaticsResult::over_limit)).
+    pub largest_tensions_n: crate::TendonValues,
 }
 
 #[cfg(test)]

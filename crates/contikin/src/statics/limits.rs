@@ -76,14 +76,20 @@ impl<const N: usize> TensionGuard<N> {
             .robot
             .tendon_displacements_from_servo_angles(servo_angles_deg)?;
         let options = StaticsOptions::default();
-        let mut r = self
-            .rod
-            .solve_displacements(&d, &self.loads, self.last.as_ref(), &options)?;
+        // With friction, from the last checked command's tendon history: the tensions depend
+        // on the way the servos came.
+        let with_history;
+        let rod = match &self.last {
+            Some(last) if self.rod.has_friction() => {
+                with_history = self.rod.with_history(last);
+                &with_history
+            }
+            _ => &self.rod,
+        };
+        let mut r = rod.solve_displacements(&d, &self.loads, self.last.as_ref(), &options)?;
         if !r.converged() && self.last.is_some() {
             // A warm start from far away can fail where a cold one does not.
-            r = self
-                .rod
-                .solve_displacements(&d, &self.loads, None, &options)?;
+            r = rod.solve_displacements(&d, &self.loads, None, &options)?;
         }
         if !r.converged() {
             return Err(Error::ModelFailed {
@@ -91,7 +97,8 @@ impl<const N: usize> TensionGuard<N> {
                 reason: crate::model::statics_failure(r.status),
             });
         }
-        self.robot.check_tensions(&r.tensions_n)?;
+        // Each tendon's largest tension along it (with friction, inside a let-out one).
+        self.robot.check_tensions(&r.largest_tensions_n())?;
         Ok(self.last.insert(r))
     }
 }

@@ -195,6 +195,16 @@ impl StaticsResult {
     pub fn converged(&self) -> bool {
         self.status == StaticsStatus::Converged
     }
+
+    /// The largest tension (N) anywhere along each tendon, robot order: what
+    /// [`over_limit`](Self::over_limit) compares with the rated loads. `tensions_n` without
+    /// friction; with it, more where a let-out tendon holds tension inside.
+    pub fn largest_tensions_n(&self) -> TendonValues {
+        match &self.friction {
+            Some(f) => f.largest_tensions_n.clone(),
+            None => self.tensions_n.clone(),
+        }
+    }
 }
 
 /// A converged answer whose integration turned the backbone's frame by more than this in one
@@ -1020,6 +1030,27 @@ impl<const N: usize> Rod<N> {
         } else {
             StaticsStatus::NonFinite
         };
+        let friction = self.has_friction().then(|| {
+            let n = self.n_tendons();
+            let profiles: heapless::Vec<_, MAX_TENDONS> = self
+                .profiles(tensions_n)
+                .into_iter()
+                .zip(&shot.wrap_rad)
+                .map(|(p, &wrap)| p.with_wrap(wrap))
+                .collect();
+            FrictionState {
+                largest_tensions_n: profiles.iter().map(|p| p.largest_n(p.wrap_rad())).collect(),
+                profiles,
+                distal_tensions_n: shot.distal_tensions_n[..n].iter().copied().collect(),
+                wrap_angles_rad: shot.wrap_rad[..n].iter().copied().collect(),
+            }
+        });
+        // A tendon's rated load is checked where it is pulled hardest: with friction, let out,
+        // that is inside it, not at the servo ([`StaticsResult::largest_tensions_n`]).
+        let largest: TendonValues = match &friction {
+            Some(f) => f.largest_tensions_n.clone(),
+            None => tensions_n.iter().copied().collect(),
+        };
         StaticsResult {
             tip_mm,
             tip_rotation,
@@ -1035,23 +1066,11 @@ impl<const N: usize> Rod<N> {
             over_limit: self
                 .tendons
                 .iter()
-                .zip(tensions_n)
+                .zip(largest.iter())
                 .map(|(t, &tension)| crate::robot::over_rating(tension, t.max_tension_n))
                 .collect(),
             tensions_n: tensions_n.iter().copied().collect(),
-            friction: self.has_friction().then(|| {
-                let n = self.n_tendons();
-                FrictionState {
-                    profiles: self
-                        .profiles(tensions_n)
-                        .into_iter()
-                        .zip(&shot.wrap_rad)
-                        .map(|(p, &wrap)| p.with_wrap(wrap))
-                        .collect(),
-                    distal_tensions_n: shot.distal_tensions_n[..n].iter().copied().collect(),
-                    wrap_angles_rad: shot.wrap_rad[..n].iter().copied().collect(),
-                }
-            }),
+            friction,
         }
     }
 
