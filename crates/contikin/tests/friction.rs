@@ -447,7 +447,10 @@ fn rated_loads_are_checked_where_a_let_out_tendon_is_pulled_hardest() {
         .fold(0.0, f64::max);
     let largest = down.largest_tensions_n()[0];
     // The true peak is at a kink: the samples, 1e-4 of the wrap apart, reach it within μτ·Δψ.
-    assert!(largest >= sampled - 1e-12 && largest - sampled < 1e-4, "{largest} vs {sampled}");
+    assert!(
+        largest >= sampled - 1e-12 && largest - sampled < 1e-4,
+        "{largest} vs {sampled}"
+    );
     assert!(
         down.tensions_n[0] < 2.6 && largest > 2.6,
         "{} at the servo, {largest} inside",
@@ -455,4 +458,35 @@ fn rated_loads_are_checked_where_a_let_out_tendon_is_pulled_hardest() {
     );
     assert!(down.over_limit[0] && up.over_limit[0]);
     assert!(!down.over_limit[1..].iter().any(|&o| o));
+}
+
+/// The stability verdict holds through the friction path too (the scan takes each point's
+/// own tensions): a straight column with friction on its tendons is stable below Euler's
+/// π²EI/(4L²) of dead tip load and refused as unstable above it, slack and with 0.2 N on
+/// every tendon (a tendon's pull moves with the rod, so it adds no dead load).
+#[test]
+fn a_column_with_friction_is_stable_below_eulers_load_and_unstable_above() {
+    let (rod, ei) = one_segment(0.3);
+    let euler = std::f64::consts::PI.powi(2) * ei / (4.0 * 100.0 * 100.0);
+    let options = StaticsOptions::default();
+    for tensions in [[0.0; 3], [0.2; 3]] {
+        for (share, stable) in [(0.5, true), (0.9, true), (1.5, false), (3.0, false)] {
+            let loads = Loads {
+                tip_force_n: contikin::nalgebra::Vector3::new(0.0, 0.0, -share * euler),
+                ..Loads::default()
+            };
+            let r = rod.solve(&tensions, &loads, None, &options).unwrap();
+            if stable {
+                assert!(r.converged(), "{tensions:?} at {share}: {:?}", r.status);
+                assert_eq!(r.stability, contikin::Stability::Stable);
+            } else {
+                assert!(
+                    !r.converged(),
+                    "{tensions:?} at {share} of Euler's load: {:?}",
+                    r.stability
+                );
+                assert_eq!(r.status, contikin::StaticsStatus::Unstable);
+            }
+        }
+    }
 }
