@@ -41,11 +41,15 @@ pub enum Group {
     BasePose,
     /// Each segment's backbone bending stiffness EI (N·mm²): the load-aware model only.
     BendingStiffness,
+    /// One friction coefficient μ for every tendon on its guides (dimensionless): the
+    /// load-aware model only, from samples in the order they were commanded (friction's
+    /// hysteresis shows where a servo reverses).
+    FrictionCoefficient,
 }
 
 impl Group {
     /// Every group's name, in the order [`Group::ALL`] lists them.
-    pub const NAMES: [&'static str; 8] = [
+    pub const NAMES: [&'static str; 9] = [
         "length_mm",
         "tendon_radius_mm",
         "hole_angle_offset_rad",
@@ -54,10 +58,11 @@ impl Group {
         "servo_offset_deg",
         "base_pose",
         "bending_stiffness",
+        "friction_coefficient",
     ];
 
     /// Every group.
-    pub const ALL: [Group; 8] = [
+    pub const ALL: [Group; 9] = [
         Group::LengthMm,
         Group::TendonRadiusMm,
         Group::HoleAngleOffsetRad,
@@ -66,6 +71,7 @@ impl Group {
         Group::ServoOffsetDeg,
         Group::BasePose,
         Group::BendingStiffness,
+        Group::FrictionCoefficient,
     ];
 
     /// The group's name, e.g. `"servo_offset_deg"`.
@@ -80,7 +86,7 @@ impl Group {
             | Group::TendonRadiusMm
             | Group::HoleAngleOffsetRad
             | Group::BendingStiffness => N,
-            Group::PulleyRadiusMm => 1,
+            Group::PulleyRadiusMm | Group::FrictionCoefficient => 1,
             Group::PulleyRadiusMmPerTendon | Group::ServoOffsetDeg => robot.n_tendons(),
             Group::BasePose => 6,
         }
@@ -314,6 +320,13 @@ fn apply<const N: usize>(
                     shift[index - 3] = v;
                 }
             }
+            Group::FrictionCoefficient => {
+                for s in d.segments.iter_mut() {
+                    for t in s.tendons.iter_mut() {
+                        t.friction_coefficient = v;
+                    }
+                }
+            }
             Group::BendingStiffness => {
                 let st = backbone_of(nominal, index)?;
                 d.segments[index].backbone = Some(BackboneDescription {
@@ -368,17 +381,21 @@ fn nominal_values(d: &RobotDescription, layout: &Layout) -> Vec<f64> {
             Group::PulleyRadiusMm => tendon(d, 0).actuator.pulley_radius_mm,
             Group::PulleyRadiusMmPerTendon => tendon(d, index).actuator.pulley_radius_mm,
             Group::BendingStiffness => backbone_of(d, index).map_or(0.0, |s| s.bending_nmm2),
+            Group::FrictionCoefficient => tendon(d, 0).friction_coefficient,
             Group::HoleAngleOffsetRad | Group::ServoOffsetDeg | Group::BasePose => 0.0,
         })
         .collect()
 }
 
-/// The samples the fit sees: their rows, angles and tips.
+/// The samples the fit sees: their rows, angles and tips; `sequential` when the model's tip
+/// depends on the commands before it (friction), so that every commanded row is evaluated in
+/// order, each from the one before, and `rows` only picks the errors.
 struct Samples<'a> {
     rows: Vec<usize>,
     angles: &'a [f64],
     tips: &'a [Vector3<f64>],
     width: usize,
+    sequential: bool,
 }
 
 /// Why the model has no tip for a sample (`row`, 0 = first data row), or no robot at all
@@ -411,25 +428,40 @@ impl Samples<'_> {
                 cause: None,
             })?;
         let angles = |row: usize| &self.angles[row * self.width..(row + 1) * self.width];
+        let failure = |row: usize, e: Error| SampleFailure {
+            row: Some(row),
+            reason: match e {
+                Error::ModelFailed { reason, .. } => reason,
+                Error::ServoOutOfRange { .. } => {
+                    "its servo angles are outside the robot's servo ranges"
+                }
+                _ => "the model has no tip for its servo angles",
+            },
+            cause: matches!(e, Error::ServoOutOfRange { .. }).then_some(e),
+        };
         let tip = |&row: &usize| {
-            let tip = warm
-                .with(row, |state| model.tip_mm(&robot, angles(row), state))
-                .map_err(|e| SampleFailure {
-                    row: Some(row),
-                    reason: match e {
-                        Error::ModelFailed { reason, .. } => reason,
-                        Error::ServoOutOfRange { .. } => {
-                            "its servo angles are outside the robot's servo ranges"
-                        }
-                        _ => "the model has no tip for its servo angles",
-                    },
-                    cause: matches!(e, Error::ServoOutOfRange { .. }).then_some(e),
-                })?;
-            Ok(tip)
+            warm.with(row, |state| model.tip_mm(&robot, angles(row), state))
+                .map_err(|e| failure(row, e))
         };
         // A model whose tip is a solve runs the samples in parallel; constant curvature's
-        // microsecond is cheaper than a thread's wake-up.
-        let tips: Vec<Vector3<f64>> = if model.costly() {
+        // microsecond is cheaper than a thread's wake-up. A model with a history runs every
+        // commanded row in order, from rest, each from the state the one before left (the
+        // rows this fit leaves out were commanded too).
+        let tips: Vec<Vector3<f64>> = if self.sequential {
+            let mut state = M::Warm::default();
+            let mut at = vec![None; self.tips.len()];
+            for row in (0..self.tips.len()).filter(|&r| angles(r).iter().all(|v| v.is_finite())) {
+                at[row] = Some(
+                    model
+                        .tip_mm(&robot, angles(row), &mut state)
+                        .map_err(|e| failure(row, e))?,
+                );
+            }
+            self.rows
+                .iter()
+                .map(|&row| at[row].expect("a fitted row has finite angles"))
+                .collect()
+        } else if model.costly() {
             self.rows.par_iter().map(tip).collect::<Result<_, _>>()?
         } else {
             self.rows.iter().map(tip).collect::<Result<_, _>>()?
@@ -526,6 +558,8 @@ const LM_DAMPING_UP: f64 = 4.0;
 const LM_LEAST_DAMPING: f64 = 1e-12;
 const LM_TRIALS: usize = 12;
 const LM_LEAST_GAIN: f64 = 1e-14;
+/// The least gain of the cost, a share of it, a trial's step must be predicted to make.
+const LM_LEAST_PREDICTED_GAIN: f64 = 1e-6;
 
 /// Measured tips that spread this many times the model's look like another unit than mm.
 const UNIT_RATIOS: [(f64, &str); 4] = [
@@ -538,7 +572,8 @@ const UNIT_RATIOS: [(f64, &str); 4] = [
 impl Group {
     /// The size against which a parameter's standard deviation says whether the data
     /// determine it: the nominal value for sizes and stiffnesses, 1 rad for angles, 50° for
-    /// servo offsets, 100 mm for the base pose's translation.
+    /// servo offsets, 100 mm for the base pose's translation, 1 for the friction coefficient
+    /// (guides have 0.05 to 0.5).
     fn scale(self, index: usize, nominal: f64) -> f64 {
         match self {
             Group::LengthMm
@@ -546,7 +581,7 @@ impl Group {
             | Group::PulleyRadiusMm
             | Group::PulleyRadiusMmPerTendon
             | Group::BendingStiffness => nominal.abs(),
-            Group::HoleAngleOffsetRad => 1.0,
+            Group::HoleAngleOffsetRad | Group::FrictionCoefficient => 1.0,
             Group::ServoOffsetDeg => 50.0,
             Group::BasePose if index < 3 => 1.0,
             Group::BasePose => 100.0,
@@ -683,6 +718,11 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
                 reason: "\"bending_stiffness\" is a parameter of a model with a backbone (model \"statics\")",
             });
         }
+        if groups.contains(&Group::FrictionCoefficient) && !options.model.uses_backbone() {
+            return Err(Error::Calibration {
+                reason: "\"friction_coefficient\" is a parameter of a model with tendon tensions (model \"statics\")",
+            });
+        }
         // The model's own error says what the robot lacks (the backbone's parameters).
         options.model.check(robot)?;
         let layout: Layout = options
@@ -737,6 +777,8 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
             });
         }
         let x0 = nominal_values(&nominal, &layout);
+        let sequential =
+            groups.contains(&Group::FrictionCoefficient) || options.model.history_dependent(robot);
         Ok(Self {
             nominal,
             layout,
@@ -746,6 +788,7 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
                 angles: servo_angles_deg,
                 tips: tips_mm,
                 width,
+                sequential,
             },
             held_rows,
             finite,
@@ -803,6 +846,29 @@ impl<'a, const N: usize, M: TipModel<N> + Sync> Problem<'a, N, M> {
             std: 0.0,
         }
         .name()
+    }
+
+    /// True when some servo reverses its direction of motion along the commanded rows, in
+    /// their order (a pull, then a release, or the other way).
+    fn any_reversal(&self) -> bool {
+        let s = &self.fitted;
+        let commanded: Vec<&[f64]> = s
+            .angles
+            .chunks_exact(s.width)
+            .filter(|a| a.iter().all(|v| v.is_finite()))
+            .collect();
+        (0..s.width).any(|servo| {
+            let mut last_direction = 0.0;
+            commanded.windows(2).any(|w| {
+                let change = w[1][servo] - w[0][servo];
+                if change == 0.0 {
+                    return false;
+                }
+                let reversed = last_direction * change < 0.0;
+                last_direction = change;
+                reversed
+            })
+        })
     }
 
     /// Parameters the samples cannot show at all, whatever the values: a servo's own pulley
@@ -870,27 +936,36 @@ fn raw_jacobian<const N: usize, M: TipModel<N> + Sync>(
     at: &[Vector3<f64>],
     held: &[bool],
 ) -> Result<DMatrix<f64>, Error> {
+    use rayon::prelude::*;
     let m = at.len();
     let p = x.len();
-    let mut j = DMatrix::zeros(3 * m, p);
-    for c in (0..p).filter(|&c| !held[c]) {
+    let column = |c: usize| {
         let h = FD_STEP * (1.0 + x[c].abs());
-        let mut column = None;
         for step in [h, -h] {
             let mut xc = x.to_vec();
             xc[c] += step;
             if let Ok(e) = problem.errors(&xc) {
-                column = Some((e, step));
-                break;
+                return Ok((c, e, step));
             }
         }
-        let Some((e, step)) = column else {
-            let (group, index) = problem.layout[c];
-            return Err(Error::CalibrationDerivative {
-                group: group.as_str(),
-                index,
-            });
-        };
+        let (group, index) = problem.layout[c];
+        Err(Error::CalibrationDerivative {
+            group: group.as_str(),
+            index,
+        })
+    };
+    let free: Vec<usize> = (0..p).filter(|&c| !held[c]).collect();
+    // Samples in order (a model with a history) cannot be spread over threads: the columns
+    // are instead.
+    let columns: Vec<(usize, Vec<Vector3<f64>>, f64)> = if problem.fitted.sequential {
+        free.par_iter()
+            .map(|&c| column(c))
+            .collect::<Result<_, _>>()?
+    } else {
+        free.iter().map(|&c| column(c)).collect::<Result<_, _>>()?
+    };
+    let mut j = DMatrix::zeros(3 * m, p);
+    for (c, e, step) in columns {
         for (s, (a, b)) in e.iter().zip(at).enumerate() {
             for k in 0..3 {
                 j[(3 * s + k, c)] = (a[k] - b[k]) / step;
@@ -983,6 +1058,15 @@ fn levenberg_marquardt<const N: usize, M: TipModel<N> + Sync>(
                     }
                 })
                 .collect();
+            // A step whose predicted gain (the linear model's: ‖r + J·z‖² against ‖r‖²) is
+            // below LM_LEAST_PREDICTED_GAIN of the cost is settled: it would move the
+            // parameters by a small share of their deviations (ΔF/F = (Δx/σ)²/dof), and a
+            // model solved to a tolerance (the statics) has a cost that is only smooth down to
+            // about there, so its trials would grind on the noise.
+            let predicted = -(2.0 * g.dot(&z) + z.dot(&(&jtj * &z)));
+            if predicted <= LM_LEAST_PREDICTED_GAIN * current {
+                break;
+            }
             // A trial the model has no tip for is a step too far, like one that costs more.
             if let Ok(e) = problem.errors(&trial) {
                 let c = weighted_cost(&e, &w);
@@ -1250,6 +1334,11 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
         held[c] = true;
         warnings.push(warning);
     }
+    if options.groups.contains(&Group::FrictionCoefficient) && !problem.any_reversal() {
+        warnings.push(
+            "friction_coefficient: no servo reverses its direction in these samples, so they show no hysteresis and the friction is told from a loss of bend alone (which the stiffness and pulley radius also explain); move the servos back and forth, in the order the samples were taken".to_string(),
+        );
+    }
     let mut iterations = 0;
     let mut x = x0.clone();
     let (errors, stop, analysis) = loop {
@@ -1301,6 +1390,7 @@ pub fn calibrate_with_progress<const N: usize, M: TipModel<N> + Sync>(
         angles: servo_angles_deg,
         tips: tips_mm,
         width: robot.n_tendons(),
+        sequential: problem.fitted.sequential,
     };
     let final_errors = problem.errors_of(&all, &x)?;
     let mut residuals_mm = vec![None; tips_mm.len()];

@@ -72,6 +72,15 @@ pub trait TipModel<const N: usize> {
         false
     }
 
+    /// True when a tip depends on the commands before it, not on the servo angles alone
+    /// (tendon friction): each [`tip_mm`](Self::tip_mm) then takes `warm` as the state the
+    /// last command left, so samples must be evaluated in the order they were commanded, each
+    /// from the one before. Default: false.
+    fn history_dependent(&self, robot: &Robot<N>) -> bool {
+        let _ = robot;
+        false
+    }
+
     /// Checks that `robot` has what the model needs (a backbone for the statics), with an
     /// error that says what is missing.
     fn check(&self, robot: &Robot<N>) -> Result<(), Error> {
@@ -320,7 +329,8 @@ pub struct LoadAware {
 /// What the load-aware model keeps between evaluations.
 #[derive(Clone, Debug, Default)]
 pub struct LoadAwareWarm {
-    /// The last equilibrium (the next solve's warm start).
+    /// The last equilibrium: the next solve's warm start and, with tendon friction, the
+    /// tendons' history it continues from.
     pub statics: Option<StaticsResult>,
     /// The angles and tendon displacements the rod was last linearized at, and that
     /// linearization.
@@ -396,6 +406,12 @@ impl<const N: usize> TipModel<N> for LoadAware {
         Rod::from_robot(robot).map(|_| ())
     }
 
+    /// True when some tendon has friction with its guides: the tip then depends on the
+    /// tendons' history, which `warm`'s last equilibrium carries.
+    fn history_dependent(&self, robot: &Robot<N>) -> bool {
+        robot.tendons().any(|t| t.friction_coefficient > 0.0)
+    }
+
     fn loads(&self) -> Loads {
         self.loads
     }
@@ -407,6 +423,12 @@ impl<const N: usize> TipModel<N> for LoadAware {
         warm: &mut LoadAwareWarm,
     ) -> Result<Vector3<f64>, Error> {
         let rod = Rod::from_robot(robot)?;
+        // With friction the last equilibrium is the tendons' history too: the tensions this
+        // command leaves depend on the way it was approached.
+        let rod = match &warm.statics {
+            Some(last) if rod.has_friction() => rod.with_history(last),
+            _ => rod,
+        };
         let d = robot.tendon_displacements_from_servo_angles(servo_angles_deg)?;
         let r = rod.solve_displacements(
             &d,

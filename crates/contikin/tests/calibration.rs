@@ -603,3 +603,143 @@ mod rule2 {
         );
     }
 }
+
+/// The tdcr-modeling robot with friction coefficient `mu` on every tendon.
+fn tdcr_with_friction(mu: f64) -> Robot<2> {
+    let mut d = RobotDescription::from(Robot::tdcr_modeling());
+    for s in d.segments.iter_mut() {
+        for t in s.tendons.iter_mut() {
+            t.friction_coefficient = mu;
+        }
+    }
+    Robot::try_from(d).unwrap()
+}
+
+/// Servo angles (deg) that bend both segments of `robot` back and forth (θ between 0.05 and
+/// 1.1 rad, each segment at its own pace), `rows` of them in the order they are commanded.
+fn back_and_forth(robot: &Robot<2>, rows: usize) -> Vec<f64> {
+    let mut angles = Vec::new();
+    for k in 0..rows {
+        let t = k as f64;
+        let q = contikin::Config::<2>::from_flat(&[
+            0.6,
+            0.6 + 0.5 * (std::f64::consts::TAU * t / 16.0).sin(),
+            2.2,
+            0.6 + 0.5 * (std::f64::consts::TAU * t / 12.0 + 1.0).sin(),
+        ])
+        .unwrap();
+        angles.extend(robot.servo_angles_deg(&q).unwrap());
+    }
+    angles
+}
+
+/// The tips (mm) of `robot` at each row of `angles` (deg) in order, each solved from the last
+/// row's answer and its friction history (the way a robot goes through them).
+fn tips_in_order(robot: &Robot<2>, angles: &[f64]) -> Vec<Vector3<f64>> {
+    use contikin::{Loads, Rod, StaticsOptions, StaticsResult};
+    let rod = Rod::from_robot(robot).unwrap();
+    let mut last: Option<StaticsResult> = None;
+    let mut tips = Vec::new();
+    for (k, row) in angles.chunks(robot.n_tendons()).enumerate() {
+        let d = robot.tendon_displacements_from_servo_angles(row).unwrap();
+        let o = StaticsOptions::default();
+        let r = match &last {
+            Some(l) => rod
+                .with_history(l)
+                .solve_displacements(&d, &Loads::default(), Some(l), &o),
+            None => rod.solve_displacements(&d, &Loads::default(), None, &o),
+        }
+        .unwrap();
+        assert!(r.converged(), "row {k}: {:?}", r.status);
+        tips.push(r.tip_mm);
+        last = Some(r);
+    }
+    tips
+}
+
+/// Friction identified: data from the statics of the tdcr robot with μ = 0.2 on every
+/// tendon, driven back and forth (each row solved from the last row's friction history), with
+/// 0.1 mm of noise; fitted from a frictionless nominal robot, whose tips are millimetres off,
+/// μ comes back within 3 reported deviations and the held-out error falls to the noise. Data
+/// with no reversal are fitted with a warning; the constant-curvature model has no μ.
+#[test]
+fn the_friction_coefficient_is_identified_from_back_and_forth_motion() {
+    use contikin::{Loads, Model};
+    let truth = tdcr_with_friction(0.2);
+    let angles = back_and_forth(&truth, ROWS);
+    let sigma = 0.1;
+    let mut noise = Noise(0x5eed_f00d);
+    let started = std::time::Instant::now();
+    let exact = tips_in_order(&truth, &angles);
+    eprintln!(
+        "{ROWS} rows in order: {:.2} s",
+        started.elapsed().as_secs_f64()
+    );
+    let tips: Vec<Vector3<f64>> = exact
+        .iter()
+        .map(|t| t + Vector3::new(noise.gaussian(), noise.gaussian(), noise.gaussian()) * sigma)
+        .collect();
+    let nominal = tdcr_with_friction(0.0);
+    let miss = tips_in_order(&nominal, &angles)
+        .iter()
+        .zip(&exact)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(miss > 1.5, "the frictionless robot is only {miss} mm off");
+    let options = CalibrationOptions {
+        groups: vec![Group::FrictionCoefficient],
+        model: Model::Statics(Loads::default()),
+        holdout: 0.25,
+        ..CalibrationOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let fit = calibrate(&nominal, &angles, &tips, &options).unwrap();
+    eprintln!(
+        "friction calibration: {:.2} s, {} iterations, mu = {} +- {}, rms {} mm (before {} mm)",
+        started.elapsed().as_secs_f64(),
+        fit.iterations,
+        fit.parameters[0].value,
+        fit.parameters[0].std,
+        fit.rms_mm,
+        fit.rms_mm_before,
+    );
+    assert!(fit.converged(), "{:?} {:?}", fit.status, fit.warnings);
+    assert_recovered(&fit, &[0.2], sigma);
+    assert!(fit.warnings.is_empty(), "{:?}", fit.warnings);
+    assert!(fit.parameters[0].std < 0.02, "{}", fit.parameters[0].std);
+    assert!(
+        fit.robot
+            .tendons()
+            .all(|t| t.friction_coefficient == fit.parameters[0].value)
+    );
+
+    // Segment 1 bent one way only: no servo reverses.
+    let pull: Vec<f64> = (0..8)
+        .flat_map(|k| {
+            let q =
+                contikin::Config::<2>::from_flat(&[0.6, 0.1 + 0.1 * k as f64, 2.2, 0.3]).unwrap();
+            truth.servo_angles_deg(&q).unwrap()
+        })
+        .collect();
+    let pull_tips = tips_in_order(&truth, &pull);
+    let one_way = CalibrationOptions {
+        holdout: 0.0,
+        ..options.clone()
+    };
+    let fit = calibrate(&nominal, &pull, &pull_tips, &one_way).unwrap();
+    assert!(
+        fit.warnings.iter().any(|w| w.contains("no servo reverses")),
+        "{:?}",
+        fit.warnings
+    );
+
+    let cc = CalibrationOptions {
+        groups: vec![Group::FrictionCoefficient],
+        ..CalibrationOptions::default()
+    };
+    let e = calibrate(&nominal, &angles, &tips, &cc).unwrap_err();
+    assert!(e.to_string().contains("\"friction_coefficient\""), "{e}");
+}
+
+/// Rows of the back-and-forth data of the friction calibration test.
+const ROWS: usize = 24;

@@ -27,9 +27,13 @@ const D: usize = 6 + MAX_TENDONS;
 /// large beside the forward solves' tolerance, small beside a stick band.
 const STICK_COLUMN_STEP: f64 = 1e-4;
 
-/// The sub-step counts a failed move with friction is retried in
+/// The damping of the taut tendons' least-squares step with friction, a share of the largest
+/// squared column of their compliance ([`Rod::reduced_active_set`]).
+const STICK_DAMPING: f64 = 1e-6;
+
+/// The sub-step counts a failed move with friction is retried in, one after the other
 /// ([`Rod::solve_displacements`]).
-const FRICTION_SUBSTEPS: [usize; 1] = [4];
+const FRICTION_SUBSTEPS: [usize; 2] = [4, 16];
 
 /// Displacement control's unknowns with friction: a tendon whose servo last moved one way
 /// sticks when the next solve moves it the other: only a stretch near the servo slides, as
@@ -404,7 +408,22 @@ impl<const N: usize> Rod<N> {
                         system[(i, j)] = c[(i, j)];
                     }
                 }
-                system.lu().solve(&rhs)
+                if !friction {
+                    return system.lu().solve(&rhs);
+                }
+                // With friction, damped least squares: a stuck tendon's servo tension acts
+                // only near its servo, where a tendon of an earlier segment acts alike, so
+                // two columns can be nearly parallel and the Newton step huge along their
+                // difference. The damping (STICK_DAMPING of the largest squared column)
+                // leaves the well-seen directions alone.
+                let normal = system.transpose() * system;
+                let largest = (0..count).map(|i| normal[(i, i)]).fold(0.0, f64::max);
+                let damped = normal
+                    + SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity()
+                        * (STICK_DAMPING * largest);
+                damped
+                    .cholesky()
+                    .map(|ch| ch.solve(&(system.transpose() * rhs)))
             };
             let differenced_toward = |_: [bool; MAX_TENDONS]| {
                 let differences = Differences::Forward;
@@ -804,6 +823,42 @@ impl<const N: usize> Rod<N> {
             ) {
                 r.iterations += fast_spent;
                 return Ok(r);
+            }
+            // A stuck tendon of a later segment can move its servo tension across most of
+            // its stick band without changing its own shortening (its tension rises only in
+            // the earlier segments, whose shape the other tendons hold): Newton sees a
+            // plateau. Again from the far side of it, each tendon the commands move toward
+            // its stuck side starting where its whole length slides.
+            if let Some(r) = start.filter(|r| sticky && r.tensions_n.len() == count) {
+                let mut jumped = r.tensions_n.clone();
+                let mut any = false;
+                for (i, t) in jumped.iter_mut().enumerate() {
+                    if let Some((tp, side, band)) = map.at[i] {
+                        let wanted = displacements_mm[i] - r.tendon_displacements_mm[i];
+                        if wanted * side > 0.0 && *t > 0.0 {
+                            *t = (tp + side * band).max(0.0);
+                            any = true;
+                        }
+                    }
+                }
+                let mut jump_spent = 0;
+                let jumped_run = any
+                    .then(|| {
+                        self.reduced_active_set(
+                            displacements_mm,
+                            loads,
+                            (&jumped, None),
+                            options,
+                            tolerance,
+                            &mut jump_spent,
+                        )
+                    })
+                    .flatten();
+                reduced_spent += jump_spent;
+                if let Some(mut r) = jumped_run {
+                    r.iterations = fast_spent + reduced_spent;
+                    return Ok(r);
+                }
             }
         }
         let given_way = if fast.is_none() {
