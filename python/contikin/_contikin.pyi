@@ -308,7 +308,9 @@ def calibrate(
     ("servo_offset_deg", "pulley_radius_mm"). By
     Levenberg-Marquardt with a robust loss, on the constant-curvature model or (model="statics")
     the load-aware rod under loads (a dict of tip_force_n, tip_moment_nmm, gravity_mps2), which
-    also fits "bending_stiffness" (per segment, N mm^2). progress(iteration, rms_mm) is called
+    also fits "bending_stiffness" (per segment, N mm^2) and "friction_coefficient" (one mu for
+    every tendon; the rows are then taken as commanded in their order, each from the state the
+    one before left, and a warning says when no servo reverses). progress(iteration, rms_mm) is called
     before each iteration (when given), and Ctrl-C checked. What the data cannot determine stays
     nominal with std inf, named in warnings; a settled fit above max_rms_mm (mm) is "poor-fit",
     not converged."""

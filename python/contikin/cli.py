@@ -1360,10 +1360,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="samples: columns servo1_deg..servoN_deg (commanded) and x_mm, y_mm, z_mm (measured)")
     c.add_argument("--fit", nargs="+", default=["servo_offset_deg", "pulley_radius_mm"], metavar="GROUP",
                    choices=["length_mm", "tendon_radius_mm", "hole_angle_offset_rad", "pulley_radius_mm",
-                            "pulley_radius_mm/tendon", "servo_offset_deg", "base_pose", "bending_stiffness"],
+                            "pulley_radius_mm/tendon", "servo_offset_deg", "base_pose", "bending_stiffness",
+                            "friction_coefficient"],
                    help="parameter groups (default: servo_offset_deg pulley_radius_mm): length_mm, tendon_radius_mm, "
                         "hole_angle_offset_rad, pulley_radius_mm, pulley_radius_mm/tendon, servo_offset_deg, base_pose, "
-                        "bending_stiffness (with --model statics)")
+                        "bending_stiffness and friction_coefficient (with --model statics; friction from rows in the order "
+                        "they were commanded)")
     c.add_argument("--model", choices=["cc", "statics"], default="cc",
                    help="cc (default: constant curvature) or statics (the load-aware rod; needs the robot's backbone)")
     c.add_argument("--gravity", nargs=3, type=_finite_float, metavar=("GX", "GY", "GZ"),

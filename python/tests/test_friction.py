@@ -174,3 +174,45 @@ def test_a_statics_trajectory_with_friction_lands_where_its_tensions_take_the_ro
     assert np.all(replay.converged)
     miss = np.linalg.norm(replay.tip_mm - points, axis=1)
     assert np.all(miss[converged] < 2e-3), miss
+
+
+def _back_and_forth_deg(robot, rows):
+    """Servo angles (rows, 6) that bend both segments back and forth, each at its own pace."""
+    t = np.arange(float(rows))
+    q = np.stack([np.full_like(t, 0.6), 0.6 + 0.5 * np.sin(2 * np.pi * t / 16),
+                  np.full_like(t, 2.2), 0.6 + 0.5 * np.sin(2 * np.pi * t / 12 + 1)], axis=1)
+    return robot.servo_angles(q)
+
+
+def test_calibration_recovers_the_friction_coefficient_from_back_and_forth_motion():
+    truth = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    nominal = contikin.Robot.tdcr_modeling()
+    angles = _back_and_forth_deg(truth, 24)
+    path = truth.hysteresis(servo_angles_deg=angles)
+    assert np.all(path.converged)
+    rng = np.random.default_rng(5)
+    tips = path.tip_mm + rng.normal(0.0, 0.1, path.tip_mm.shape)
+    fit = contikin.calibrate(nominal, angles, tips, fit=["friction_coefficient"], model="statics", holdout=0.25)
+    mu, std = float(fit.values["friction_coefficient"]), float(fit.std["friction_coefficient"])
+    assert fit.converged and fit.warnings == [], (fit.status, fit.warnings)
+    assert abs(mu - 0.2) <= 3 * std and std < 0.02, (mu, std)
+    assert fit.rms_mm < 0.25 < fit.rms_mm_before, (fit.rms_mm, fit.rms_mm_before)
+    assert all(t["friction_coefficient"] == pytest.approx(mu) for s in fit.robot.segments for t in s["tendons"])
+    # The calibrated robot driven along the same path lands on the noiseless tips, where the
+    # frictionless one misses by millimetres.
+    again = fit.robot.hysteresis(servo_angles_deg=angles).tip_mm
+    before = nominal.hysteresis(servo_angles_deg=angles).tip_mm
+    assert np.max(np.linalg.norm(again - path.tip_mm, axis=1)) < 0.1
+    assert np.max(np.linalg.norm(before - path.tip_mm, axis=1)) > 1.5
+
+
+def test_a_friction_fit_without_a_reversal_warns_and_needs_the_statics():
+    truth = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    q = np.array([[0.6, 0.1 + 0.1 * k, 2.2, 0.3] for k in range(8)])
+    angles = truth.servo_angles(q)
+    tips = truth.hysteresis(servo_angles_deg=angles).tip_mm
+    fit = contikin.calibrate(contikin.Robot.tdcr_modeling(), angles, tips, fit=["friction_coefficient"],
+                             model="statics", max_iterations=2)
+    assert any("no servo reverses" in w for w in fit.warnings), fit.warnings
+    with pytest.raises(ValueError, match="friction_coefficient"):
+        contikin.calibrate(contikin.Robot.tdcr_modeling(), angles, tips, fit=["friction_coefficient"])

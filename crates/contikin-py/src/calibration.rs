@@ -36,7 +36,7 @@ pub struct PyCalibrationResult {
     robot: Py<PyRobot>,
     /// Base frame to measurement frame (4 x 4, mm): identity unless "base_pose" was fitted.
     base_pose: Py<PyArray2<f64>>,
-    /// Fitted values by group name: a float ("pulley_radius_mm") or an array (per segment or
+    /// Fitted values by group name: a float ("pulley_radius_mm", "friction_coefficient") or an array (per segment or
     /// tendon; "base_pose": its 6 parameters, the rotation vector in rad then the translation
     /// in mm, whose transform is `base_pose`).
     values: Py<PyDict>,
@@ -102,7 +102,7 @@ fn by_group<'py>(
     for g in groups {
         let values: Vec<f64> = fit.iter().filter(|p| p.group == g).map(&value).collect();
         let item = match g {
-            Group::PulleyRadiusMm => values[0].into_py_any(py)?,
+            Group::PulleyRadiusMm | Group::FrictionCoefficient => values[0].into_py_any(py)?,
             _ => Array1::from_vec(values).into_pyarray(py).into_py_any(py)?,
         };
         out.set_item(g.as_str(), item)?;
@@ -165,8 +165,10 @@ fn result<const N: usize>(py: Python<'_>, found: Calibration<N>) -> PyResult<PyC
 /// out of the fit and evaluated on its answer. `model="cc"` (constant curvature) or
 /// `"statics"` (the load-aware rod under `loads`, a dict of `tip_force_n`, `tip_moment_nmm`
 /// and `gravity_mps2`, each `(3,)` in the base frame; the tendons held at the servo angles'
-/// shortenings), which also fits "bending_stiffness" (per segment, N mm^2) and needs the
-/// robot's backbone. `progress(iteration, rms_mm)`, when given, is called before each
+/// shortenings), which also fits "bending_stiffness" (per segment, N mm^2) and
+/// "friction_coefficient" (one μ for every tendon: the rows are then taken as commanded in
+/// their order, each from the friction history the one before left; a warning says when no
+/// servo reverses), and needs the robot's backbone. `progress(iteration, rms_mm)`, when given, is called before each
 /// iteration (the GIL released between calls); Ctrl-C is checked there too. A settled fit
 /// whose RMS error (mm, inliers) is above `max_rms_mm` has status "poor-fit", not converged.
 #[pyfunction]
