@@ -20,8 +20,7 @@ fn rod(mu: f64) -> Rod<2> {
 }
 
 /// The displacement commands of one cycle: tendon 1 pulled in to 4 mm in 0.5 mm steps and let
-/// back out, the other two of its segment let out by half that and 0.3 mm more. (In 0.25 mm
-/// steps the first release stalls at μ = 0.2: docs/friction.md.)
+/// back out, the other two of its segment let out by half that and 0.3 mm more.
 fn cycle() -> Vec<[f64; 6]> {
     (0..=8)
         .chain((0..8).rev())

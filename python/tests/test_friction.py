@@ -159,21 +159,28 @@ def test_inverse_statics_from_the_previous_state_lands_on_target_after_an_oversh
 def test_a_statics_trajectory_with_friction_lands_where_its_tensions_take_the_robot():
     """Along a path with friction, each point's answer starts from the one before: replaying
     the answers' tensions in order (hysteresis, from rest) puts the tip on every point the
-    trajectory calls converged, and the path out and back needs different tensions for the
-    same place."""
-    robot = contikin.Robot.tdcr_modeling().with_friction(0.2)
-    pre = [0.1] * 5
-    a = robot.statics(tensions_n=[1.0, *pre]).tip_mm
-    b = robot.statics(tensions_n=[2.5, *pre]).tip_mm
-    out = [a + (b - a) * s for s in np.linspace(0, 1, 6)]
-    points = np.vstack(out + [b + (a - b) * s for s in np.linspace(0.2, 1, 5)])
-    path = robot.solve_trajectory(points, model="statics", min_tension_n=0.1)
-    converged = np.asarray(path.converged)
-    assert converged.sum() >= 8, path.status
-    replay = robot.hysteresis(tensions_n=path.tensions_n)
-    assert np.all(replay.converged)
-    miss = np.linalg.norm(replay.tip_mm - points, axis=1)
-    assert np.all(miss[converged] < 2e-3), miss
+    trajectory calls converged. 18 out-and-back lines of 11 points (mu 0.1 to 0.3, tendon 1
+    from 1 N to 2, 2.5 or 3 N and back, tendon 3 at 0.1 or 0.8 N): at least 140 of the 198
+    points converge (143 measured; 95 before the stick map in the pulls and the exact
+    placement of reversals)."""
+    converged_points = 0
+    for mu in [0.1, 0.2, 0.3]:
+        robot = contikin.Robot.tdcr_modeling().with_friction(mu)
+        for far in [2.0, 2.5, 3.0]:
+            for third in [0.1, 0.8]:
+                pre = [0.1, 0.1, third, 0.1, 0.1]
+                a = robot.statics(tensions_n=[1.0, *pre]).tip_mm
+                b = robot.statics(tensions_n=[far, *pre]).tip_mm
+                out = [a + (b - a) * s for s in np.linspace(0, 1, 6)]
+                points = np.vstack(out + [b + (a - b) * s for s in np.linspace(0.2, 1, 5)])
+                path = robot.solve_trajectory(points, model="statics", min_tension_n=0.1)
+                converged = np.asarray(path.converged)
+                converged_points += int(converged.sum())
+                replay = robot.hysteresis(tensions_n=path.tensions_n)
+                assert np.all(replay.converged)
+                miss = np.linalg.norm(replay.tip_mm - points, axis=1)
+                assert np.all(miss[converged] < 2e-3), (mu, far, third, miss)
+    assert converged_points >= 140, converged_points
 
 
 def _back_and_forth_deg(robot, rows):

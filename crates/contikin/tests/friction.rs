@@ -490,3 +490,77 @@ fn a_column_with_friction_is_stable_below_eulers_load_and_unstable_above() {
         }
     }
 }
+
+/// The tdcr robot's tendon 1 pulled in to 4 mm in `step_mm` steps and let back out, the other
+/// two of segment 1 let out by half that and 0.3 mm more, segment 2's held at 0 (taut, their
+/// paths through segment 1 lengthening): each step solved from the last one's history.
+fn displacement_cycle(mu: f64, step_mm: f64) -> Vec<StaticsResult> {
+    let rod = tdcr(mu);
+    let options = StaticsOptions::default();
+    let n = (4.0 / step_mm).round() as i32;
+    let mut last: Option<StaticsResult> = None;
+    let mut out = Vec::new();
+    for k in (0..=n).chain((0..n).rev()) {
+        let d = f64::from(k) * step_mm;
+        let command = [d, -d / 2.0 - 0.3, -d / 2.0 - 0.3, 0.0, 0.0, 0.0];
+        let r = match &last {
+            Some(l) => rod.with_history(l).solve_displacements(
+                &command,
+                &Loads::default(),
+                Some(l),
+                &options,
+            ),
+            None => rod.solve_displacements(&command, &Loads::default(), None, &options),
+        }
+        .unwrap();
+        assert!(
+            r.converged(),
+            "mu {mu}, {step_mm} mm steps, at {d} mm: {:?}",
+            r.status
+        );
+        last = Some(r.clone());
+        out.push(r);
+    }
+    out
+}
+
+/// Two tendons mirror images of each other (segment 2's at −30° and 210°, mirrored about
+/// the plane segment 1 bends in) at equal tensions, after a pull: their shortenings are equal,
+/// and they move continuously as the tensions part. Two reversals met in one integration
+/// step used to be placed by whichever came first: the shortenings jumped by 1.2e-4 mm as the
+/// order swapped, and the first release of the cycle below stalled at μ = 0.2, 0.3 and 0.5.
+/// Now every step of it converges.
+#[test]
+fn mirrored_tendons_move_continuously_and_every_release_converges() {
+    let mu = 0.2;
+    let pulled = displacement_cycle(mu, 0.25);
+    let last = &pulled[16]; // at 4 mm, the end of the pull
+    let rod = tdcr(mu).with_history(last);
+    let options = StaticsOptions::default();
+    let at = |d: f64| {
+        let t = [3.1113, 0.0, 0.0, 0.0, 1.9609 + d, 1.9609 - d];
+        let r = rod
+            .solve(&t, &Loads::default(), Some(last), &options)
+            .unwrap();
+        assert!(r.converged());
+        (r.tendon_displacements_mm[4], r.tendon_displacements_mm[5])
+    };
+    let (a, b) = at(0.0);
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    let h = 1e-6;
+    let (up, _) = at(h);
+    let (down, _) = at(-h);
+    let slope = (at(10.0 * h).0 - at(-10.0 * h).0) / (20.0 * h);
+    assert!(
+        (up - down - 2.0 * h * slope).abs() < 1e-3 * (2.0 * h * slope).abs(),
+        "across the mirror point: {} mm against {} mm from the slope",
+        up - down,
+        2.0 * h * slope
+    );
+    for (mu, step) in [(0.3, 0.25), (0.5, 0.5), (0.5, 0.25)] {
+        assert_eq!(
+            displacement_cycle(mu, step).len(),
+            (2.0 * 4.0 / step) as usize + 1
+        );
+    }
+}

@@ -27,13 +27,12 @@ const D: usize = 6 + MAX_TENDONS;
 /// large beside the forward solves' tolerance, small beside a stick band.
 const STICK_COLUMN_STEP: f64 = 1e-4;
 
-/// The damping of the taut tendons' least-squares step with friction, a share of the largest
-/// squared column of their compliance ([`Rod::reduced_active_set`]).
-const STICK_DAMPING: f64 = 1e-6;
+/// The most tendons whose sides [`Rod::reduced_active_set`] searches together (2^4 patterns).
+const SIDE_SEARCH: usize = 4;
 
-/// The sub-step counts a failed move with friction is retried in, one after the other
+/// The sub-step counts a failed move with friction is retried in
 /// ([`Rod::solve_displacements`]).
-const FRICTION_SUBSTEPS: [usize; 2] = [4, 16];
+const FRICTION_SUBSTEPS: [usize; 1] = [4];
 
 /// Displacement control's unknowns with friction: a tendon whose servo last moved one way
 /// sticks when the next solve moves it the other: only a stretch near the servo slides, as
@@ -44,14 +43,14 @@ const FRICTION_SUBSTEPS: [usize; 2] = [4, 16];
 /// v is τ_p + s·√(|v − τ_p|·b) up to the band and linear past it (τ_p the standstill
 /// tension, s the stuck side), in which the shortening moves about linearly on both sides;
 /// every other tendon's unknown is its tension.
-struct StickMap {
+pub(super) struct StickMap {
     /// Per tendon (robot order): (τ_p in N, the stuck side ±1, b in N), or none.
     at: [Option<(f64, f64, f64)>; MAX_TENDONS],
 }
 
 impl StickMap {
     /// Tendon `i`'s tension (N) at unknown `v`.
-    fn tension(&self, i: usize, v: f64) -> f64 {
+    pub(super) fn tension(&self, i: usize, v: f64) -> f64 {
         match self.at[i] {
             Some((tp, side, band)) if (v - tp) * side > 0.0 && (v - tp).abs() < band => {
                 tp + side * libm::sqrt((v - tp).abs() * band)
@@ -94,7 +93,7 @@ impl<const N: usize> Rod<N> {
     }
 
     /// The unknowns' map of displacement control with friction ([`StickMap`]).
-    fn stick_map(&self) -> StickMap {
+    pub(super) fn stick_map(&self) -> StickMap {
         StickMap {
             at: core::array::from_fn(|i| {
                 let t = self.tendons.get(i)?;
@@ -408,22 +407,7 @@ impl<const N: usize> Rod<N> {
                         system[(i, j)] = c[(i, j)];
                     }
                 }
-                if !friction {
-                    return system.lu().solve(&rhs);
-                }
-                // With friction, damped least squares: a stuck tendon's servo tension acts
-                // only near its servo, where a tendon of an earlier segment acts alike, so
-                // two columns can be nearly parallel and the Newton step huge along their
-                // difference. The damping (STICK_DAMPING of the largest squared column)
-                // leaves the well-seen directions alone.
-                let normal = system.transpose() * system;
-                let largest = (0..count).map(|i| normal[(i, i)]).fold(0.0, f64::max);
-                let damped = normal
-                    + SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity()
-                        * (STICK_DAMPING * largest);
-                damped
-                    .cholesky()
-                    .map(|ch| ch.solve(&(system.transpose() * rhs)))
+                system.lu().solve(&rhs)
             };
             let differenced_toward = |_: [bool; MAX_TENDONS]| {
                 let differences = Differences::Forward;
@@ -452,31 +436,59 @@ impl<const N: usize> Rod<N> {
                 None if friction => {
                     // With friction, each column from converged forward solves, on the side
                     // the step takes that tension (first guessed from its gap: down for a
-                    // tendon pulled in too far; where the step goes the other way, again from
-                    // that side). A tendon at its standstill moves the shortenings with the
-                    // square of its tension's change, and the coarse shots' linearised
-                    // compensation by the base wrench errs by as much: 30 times the slope.
-                    let mut down: [bool; MAX_TENDONS] = core::array::from_fn(|i| gap[i] > 0.0);
-                    let mut attempt = 0;
-                    loop {
-                        let c = self.converged_columns(
-                            (&tensions, &taut, &down),
+                    // tendon pulled in too far). A tendon at its standstill moves the
+                    // shortenings with the square of its tension's change, and the coarse
+                    // shots' linearised compensation by the base wrench errs by as much: 30
+                    // times the slope. Where the step goes the other way for some tendons,
+                    // their sides are searched (each column solved once): the first pattern
+                    // whose step goes the way its columns were taken, else the one that goes
+                    // against them least. Flipping them one guess at a time had circled two
+                    // stuck tendons of a segment around their standstills.
+                    let guess: [bool; MAX_TENDONS] = core::array::from_fn(|i| gap[i] > 0.0);
+                    let mut cache = [[None; 2]; MAX_TENDONS];
+                    let mut columns = |down: &[bool; MAX_TENDONS], spent: &mut u32| {
+                        self.converged_columns(
+                            (&tensions, &taut, down),
                             (&statics, &gap),
                             (loads, options),
                             (&tensions_of, &gaps),
+                            &mut cache,
                             spent,
-                        )?;
-                        let full = newton_step(&c)?;
-                        let moved = |i: usize| taut[i] && full[i] != 0.0;
-                        let wrong = (0..count).any(|i| moved(i) && (full[i] < 0.0) != down[i]);
-                        attempt += 1;
-                        if !wrong || attempt == 3 {
-                            break (c, None, full);
+                        )
+                    };
+                    let against = |full: &SVector<f64, MAX_TENDONS>, down: &[bool; MAX_TENDONS]| {
+                        (0..count)
+                            .filter(|&i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != down[i])
+                            .map(|i| full[i].abs())
+                            .sum::<f64>()
+                    };
+                    let c = columns(&guess, spent)?;
+                    let full = newton_step(&c)?;
+                    let questioned: heapless::Vec<usize, SIDE_SEARCH> = (0..count)
+                        .filter(|&i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != guess[i])
+                        .take(SIDE_SEARCH)
+                        .collect();
+                    let mut best = (against(&full, &guess), c, full);
+                    for pattern in 1..(1_usize << questioned.len()) {
+                        if best.0 == 0.0 {
+                            break;
                         }
-                        for i in (0..count).filter(|&i| moved(i)) {
-                            down[i] = full[i] < 0.0;
+                        let mut down = guess;
+                        for (bit, &i) in questioned.iter().enumerate() {
+                            if pattern >> bit & 1 == 1 {
+                                down[i] = !down[i];
+                            }
+                        }
+                        let c = columns(&down, spent)?;
+                        let Some(full) = newton_step(&c) else {
+                            continue;
+                        };
+                        let off = against(&full, &down);
+                        if off < best.0 {
+                            best = (off, c, full);
                         }
                     }
+                    (best.1, None, best.2)
                 }
                 None => {
                     let r = differenced_toward([false; MAX_TENDONS]);
@@ -627,7 +639,8 @@ impl<const N: usize> Rod<N> {
     /// The compliance C = d(gap)/dv of the taut tendons (`taut`) at the converged `statics`
     /// (unknowns `v`, gaps `gap`) by one converged forward solve per column, each from
     /// `statics`, stepped down where `down` says (up otherwise, and where a step down would
-    /// cross zero); identity in the other columns. `None` when a solve fails.
+    /// cross zero); identity in the other columns. Each column is kept in `cache` by tendon
+    /// and side, and solved only once. `None` when a solve fails.
     #[allow(clippy::type_complexity)]
     fn converged_columns(
         &self,
@@ -642,6 +655,7 @@ impl<const N: usize> Rod<N> {
             &dyn Fn(&SVector<f64, MAX_TENDONS>) -> SVector<f64, MAX_TENDONS>,
             &dyn Fn(&StaticsResult) -> SVector<f64, MAX_TENDONS>,
         ),
+        cache: &mut [[Option<SVector<f64, MAX_TENDONS>>; 2]; MAX_TENDONS],
         spent: &mut u32,
     ) -> Option<SMatrix<f64, MAX_TENDONS, MAX_TENDONS>> {
         let count = self.n_tendons();
@@ -663,12 +677,12 @@ impl<const N: usize> Rod<N> {
         };
         for j in (0..count).filter(|&j| taut[j]) {
             let size = STICK_COLUMN_STEP * (1.0 + v[j].abs());
-            let h = if down[j] && v[j] > 2.0 * size {
-                -size
-            } else {
-                size
-            };
-            c.set_column(j, &column(j, h)?);
+            let stepped_down = down[j] && v[j] > 2.0 * size;
+            let slot = &mut cache[j][usize::from(stepped_down)];
+            if slot.is_none() {
+                *slot = Some(column(j, if stepped_down { -size } else { size })?);
+            }
+            c.set_column(j, slot.as_ref()?);
         }
         Some(c)
     }
@@ -823,42 +837,6 @@ impl<const N: usize> Rod<N> {
             ) {
                 r.iterations += fast_spent;
                 return Ok(r);
-            }
-            // A stuck tendon of a later segment can move its servo tension across most of
-            // its stick band without changing its own shortening (its tension rises only in
-            // the earlier segments, whose shape the other tendons hold): Newton sees a
-            // plateau. Again from the far side of it, each tendon the commands move toward
-            // its stuck side starting where its whole length slides.
-            if let Some(r) = start.filter(|r| sticky && r.tensions_n.len() == count) {
-                let mut jumped = r.tensions_n.clone();
-                let mut any = false;
-                for (i, t) in jumped.iter_mut().enumerate() {
-                    if let Some((tp, side, band)) = map.at[i] {
-                        let wanted = displacements_mm[i] - r.tendon_displacements_mm[i];
-                        if wanted * side > 0.0 && *t > 0.0 {
-                            *t = (tp + side * band).max(0.0);
-                            any = true;
-                        }
-                    }
-                }
-                let mut jump_spent = 0;
-                let jumped_run = any
-                    .then(|| {
-                        self.reduced_active_set(
-                            displacements_mm,
-                            loads,
-                            (&jumped, None),
-                            options,
-                            tolerance,
-                            &mut jump_spent,
-                        )
-                    })
-                    .flatten();
-                reduced_spent += jump_spent;
-                if let Some(mut r) = jumped_run {
-                    r.iterations = fast_spent + reduced_spent;
-                    return Ok(r);
-                }
             }
         }
         let given_way = if fast.is_none() {

@@ -353,6 +353,18 @@ impl<const N: usize> Rod<N> {
             core::array::from_fn(|k| Vector2::new(x[2 * k], x[2 * k + 1]) / pull_scale)
         };
         let count = self.n_tendons();
+        // With a friction history, each tendon's tension is its stick map's at what the pulls
+        // give it: a tendon at its standstill moves the tip with the square of its tension's
+        // change, so that in the pulls themselves Newton sees no slope there (as in
+        // displacement control). Without friction, the pulls' tensions as they are.
+        let stick = self.stick_map();
+        let tensions_of = |x: &SVector<f64, P>| -> [f64; MAX_TENDONS] {
+            let mut t = self.tensions_for(&pulls_of(x), min_tension);
+            for (i, v) in t.iter_mut().enumerate().take(count) {
+                *v = stick.tension(i, *v).max(min_tension);
+            }
+            t
+        };
         let (mut pulls, mut g, from) = match start {
             Some(previous) => (previous.warm.0, previous.warm.1, Some(&previous.statics)),
             None => {
@@ -374,7 +386,7 @@ impl<const N: usize> Rod<N> {
                 (x, None, None)
             }
         };
-        let tensions = self.tensions_for(&pulls_of(&pulls), min_tension);
+        let tensions = tensions_of(&pulls);
         let mut statics = self.equilibrium(
             &tensions[..count],
             loads,
@@ -404,7 +416,7 @@ impl<const N: usize> Rod<N> {
                         let h = FRICTION_PULL_STEP * (1.0 + pulls[c].abs());
                         let mut moved = pulls;
                         moved[c] += h;
-                        let t = self.tensions_for(&pulls_of(&moved), min_tension);
+                        let t = tensions_of(&moved);
                         let next = self.equilibrium(
                             &t[..count],
                             loads,
@@ -425,7 +437,7 @@ impl<const N: usize> Rod<N> {
                         (&pulls, 2 * N),
                         loads,
                         (steps, Differences::Forward),
-                        |x| self.tensions_for(&pulls_of(x), min_tension),
+                        tensions_of,
                         |shot| super::rod::position(&shot.tip),
                     );
                     (r.jacobian, Some(r))
@@ -440,7 +452,7 @@ impl<const N: usize> Rod<N> {
             let step = reduced.transpose() * y;
             let accepted = halving_search(1.0, |t| {
                 let trial = pulls + step * t;
-                let trial_tensions = self.tensions_for(&pulls_of(&trial), min_tension);
+                let trial_tensions = tensions_of(&trial);
                 // A fresh Jacobian also says where the base wrench goes.
                 let from = match &differenced {
                     Some(r) if !friction => {

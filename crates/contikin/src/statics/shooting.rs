@@ -236,6 +236,11 @@ type Extended = SVector<f64, { super::rod::STATE + MAX_TENDONS }>;
 /// most [`MAX_TENDONS`] tendons with [`MAX_REVERSALS`](super::MAX_REVERSALS) each.
 const MOST_SPLITS: usize = MAX_TENDONS * super::MAX_REVERSALS + 1;
 
+/// Regula falsi steps placing a reversal inside a step ([`Rod::friction_step`]), and the wrap
+/// angle (rad) within which it is placed.
+const CROSSING_REFINEMENTS: usize = 8;
+const CROSSING_TOLERANCE_RAD: f64 = 1e-13;
+
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
 
@@ -401,8 +406,8 @@ impl<const N: usize> Rod<N> {
     /// `x` (state and wrap angles), adding to each tendon's `unstretched` length (mm). Each
     /// tendon's tension comes from the stretch `pieces` of its profile it is on; a step in
     /// which some tendon's wrap angle passes the end of its stretch (a reversal, where the
-    /// tension's slope flips) is split where the first one does (its wrap angle interpolated
-    /// linearly over the step) and goes on with that tendon on its next stretch. So no step
+    /// tension's slope flips) is split where the first one does (found on the integrated
+    /// step to 1e-13 rad) and goes on with that tendon on its next stretch. So no step
     /// samples both sides of a kink, and the shot stays a continuous function of the base
     /// wrench (evaluating each point's own stretch instead made it jump by 3e-3 N as a stage
     /// crossed a reversal, which stalled Newton).
@@ -449,19 +454,48 @@ impl<const N: usize> Rod<N> {
                 );
             };
             advance(x, unstretched, remaining);
+            // Where tendon j's wrap angle reaches `end` in this step, as a share of it: linear
+            // in the step first, then by regula falsi on the integrated step. Placed only
+            // linearly, two tendons reaching their reversals in one step (a symmetric pair)
+            // were split where whichever came first said, and the shot jumped by 1e-4 mm of
+            // shortening as their order swapped, which stalled displacement control.
+            let crossing = |j: usize, end: f64, to: f64| -> f64 {
+                let from = start[state + j];
+                if to <= from || from >= end {
+                    return 0.0;
+                }
+                let (mut lo, mut below) = (0.0, from - end);
+                let (mut hi, mut above) = (1.0, to - end);
+                let mut share = ((end - from) / (to - from)).clamp(0.0, 1.0);
+                for _ in 0..CROSSING_REFINEMENTS {
+                    let (mut y, mut lengths) = (start, start_lengths);
+                    advance(&mut y, &mut lengths, remaining * share);
+                    let miss = y[state + j] - end;
+                    if miss.abs() <= CROSSING_TOLERANCE_RAD {
+                        break;
+                    }
+                    if miss < 0.0 {
+                        (lo, below) = (share, miss);
+                    } else {
+                        (hi, above) = (share, miss);
+                    }
+                    share = if above > below {
+                        (lo - below * (hi - lo) / (above - below)).clamp(lo, hi)
+                    } else {
+                        0.5 * (lo + hi)
+                    };
+                }
+                share
+            };
             // The first reversal passed in this step, as a share of it.
             let mut first: Option<(f64, usize)> = None;
             for (j, profile) in profiles.iter().enumerate().take(n_tendons) {
                 let Some(end) = profile.piece_end(frozen[j]) else {
                     continue;
                 };
-                let (from, to) = (start[state + j], x[state + j]);
+                let to = x[state + j];
                 if to >= end {
-                    let share = if to > from {
-                        ((end - from) / (to - from)).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
+                    let share = crossing(j, end, to);
                     if first.is_none_or(|(s, _)| share < s) {
                         first = Some((share, j));
                     }
