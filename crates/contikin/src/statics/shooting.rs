@@ -239,7 +239,7 @@ const MOST_SPLITS: usize = MAX_TENDONS * super::MAX_REVERSALS + 1;
 /// Regula falsi steps placing a reversal inside a step ([`Rod::friction_step`]), and the wrap
 /// angle (rad) within which it is placed.
 const CROSSING_REFINEMENTS: usize = 8;
-const CROSSING_TOLERANCE_RAD: f64 = 1e-13;
+const CROSSING_TOLERANCE_RAD: f64 = 1e-12;
 
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
@@ -407,7 +407,7 @@ impl<const N: usize> Rod<N> {
     /// tendon's tension comes from the stretch `pieces` of its profile it is on; a step in
     /// which some tendon's wrap angle passes the end of its stretch (a reversal, where the
     /// tension's slope flips) is split where the first one does (found on the integrated
-    /// step to 1e-13 rad) and goes on with that tendon on its next stretch. So no step
+    /// step to 1e-12 rad) and goes on with that tendon on its next stretch. So no step
     /// samples both sides of a kink, and the shot stays a continuous function of the base
     /// wrench (evaluating each point's own stretch instead made it jump by 3e-3 N as a stage
     /// crossed a reversal, which stalled Newton).
@@ -467,6 +467,9 @@ impl<const N: usize> Rod<N> {
                 let (mut lo, mut below) = (0.0, from - end);
                 let (mut hi, mut above) = (1.0, to - end);
                 let mut share = ((end - from) / (to - from)).clamp(0.0, 1.0);
+                // The Illinois variant: an end kept twice has its miss halved, so that the
+                // bracket closes from both sides (about three steps here).
+                let mut kept = 0_i8;
                 for _ in 0..CROSSING_REFINEMENTS {
                     let (mut y, mut lengths) = (start, start_lengths);
                     advance(&mut y, &mut lengths, remaining * share);
@@ -476,8 +479,16 @@ impl<const N: usize> Rod<N> {
                     }
                     if miss < 0.0 {
                         (lo, below) = (share, miss);
+                        if kept < 0 {
+                            above *= 0.5;
+                        }
+                        kept = -1;
                     } else {
                         (hi, above) = (share, miss);
+                        if kept > 0 {
+                            below *= 0.5;
+                        }
+                        kept = 1;
                     }
                     share = if above > below {
                         (lo - below * (hi - lo) / (above - below)).clamp(lo, hi)
