@@ -223,3 +223,24 @@ def test_a_friction_fit_without_a_reversal_warns_and_needs_the_statics():
     assert any("no servo reverses" in w for w in fit.warnings), fit.warnings
     with pytest.raises(ValueError, match="friction_coefficient"):
         contikin.calibrate(contikin.Robot.tdcr_modeling(), angles, tips, fit=["friction_coefficient"])
+
+
+def test_the_friction_coefficient_is_identified_on_the_simulated_robot_through_its_servo_bytes():
+    """The simulated robot (the true robot's friction history kept from one period to the
+    next, its servos ramping, pulses quantised by the board) driven back and forth, its
+    sensor read with 0.1 mm of noise: calibrate finds mu = 0.2 within 3 reported deviations."""
+    truth = contikin.Robot.tdcr_modeling().with_friction(0.2)
+    angles = _back_and_forth_deg(truth, 24)
+    sim = contikin.SimulatedRobot(truth, sensor_noise_mm=0.1, seed=3)
+    tips = []
+    for row in angles:
+        sim.command(row)
+        for _ in range(5):
+            sim.wait(0.02)
+        tips.append(sim.measure()[1])
+    fit = contikin.calibrate(contikin.Robot.tdcr_modeling(), angles, np.array(tips),
+                             fit=["friction_coefficient"], model="statics", holdout=0.25)
+    mu, std = float(fit.values["friction_coefficient"]), float(fit.std["friction_coefficient"])
+    assert fit.converged and fit.warnings == [], (fit.status, fit.warnings)
+    assert abs(mu - 0.2) <= 3 * std and std < 0.02, (mu, std)
+    assert fit.holdout_rms_mm < 0.25, fit.holdout_rms_mm
