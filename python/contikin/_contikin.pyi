@@ -733,7 +733,9 @@ class SimulatedRobot:
     dropouts and an offset (mm); a reading arrives latency_cycles periods and latency_s seconds
     after the tip was there. Its clock advances only by `wait`. With dynamics=True the true
     robot moves (Robot.simulate's rod, its damping= ; steps of dt_s, a whole number of ms):
-    it lags, overshoots and rings after each command."""
+    it lags, overshoots and rings after each command. With friction (the default) the true
+    robot's tendons rub on their guides with its own friction coefficients, their history kept
+    from one period to the next; friction=False lets them slide freely."""
 
     def __new__(
         cls,
@@ -753,6 +755,7 @@ class SimulatedRobot:
         dt_s: float = 0.001,
         steps_per_segment: int = 6,
         *,
+        friction: bool = True,
         gravity_mps2: ArrayLike | None = None,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,

@@ -244,3 +244,28 @@ def test_the_friction_coefficient_is_identified_on_the_simulated_robot_through_i
     assert fit.converged and fit.warnings == [], (fit.status, fit.warnings)
     assert abs(mu - 0.2) <= 3 * std and std < 0.02, (mu, std)
     assert fit.holdout_rms_mm < 0.25, fit.holdout_rms_mm
+
+
+def test_the_simulated_robot_rubs_with_the_true_robots_friction_unless_told_not_to():
+    """friction=False is the frictionless true robot exactly (same commands, same seed);
+    with friction, a servo angle reached after an overshoot leaves the tip elsewhere than the
+    frictionless robot does; the moving plant refuses friction by name unless it is off."""
+    truth = contikin.Robot.tdcr_modeling().with_friction(0.3)
+    angles = _back_and_forth_deg(truth, 12)
+
+    def drive(robot, **options):
+        sim = contikin.SimulatedRobot(robot, sensor_noise_mm=0.1, seed=4, **options)
+        tips = []
+        for row in angles:
+            sim.command(row)
+            sim.wait(0.2)
+            tips.append(sim.true_tip_mm)
+        return np.array(tips)
+
+    free = drive(contikin.Robot.tdcr_modeling())
+    assert_allclose(drive(truth, friction=False), free, atol=1e-12)
+    rubbing = drive(truth)
+    assert np.max(np.linalg.norm(rubbing - free, axis=1)) > 0.01
+    with pytest.raises(ValueError, match="friction"):
+        contikin.SimulatedRobot(truth, dynamics=True)
+    contikin.SimulatedRobot(truth, dynamics=True, friction=False)

@@ -20,7 +20,7 @@ use crate::arrays::{RealArray, count_arg, point, points, rows, value_error};
 use crate::board::PyBoard;
 use crate::loads::LoadsArg;
 use crate::robot::PyRobot;
-use crate::segments::{Controllers, PerSegments, Simulated, dispatch, map_segments};
+use crate::segments::{AnyRobot, Controllers, PerSegments, Simulated, dispatch, map_segments};
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // Nothing inside panics; a poisoned lock still holds a usable value.
@@ -88,7 +88,9 @@ fn vector(name: &str, a: Option<&RealArray<'_>>) -> PyResult<Vector3<f64>> {
 /// and an offset. With `dynamics=True` the true robot moves: its rod (inertia, the robot's
 /// `damping=`) in steps of `dt_s` (a whole number of ms) with `steps_per_segment` arc-length
 /// steps, the servos' ramps driving its tendons, so that it lags, overshoots and rings.
-/// Its clock advances only by `wait`.
+/// With `friction` (the default) the true robot's tendons rub on their guides with its own
+/// friction coefficients, their history kept from one period to the next; `friction=False`
+/// lets them slide freely. Its clock advances only by `wait`.
 #[pyclass(name = "SimulatedRobot", module = "contikin", frozen)]
 pub struct PySimulatedRobot {
     inner: Mutex<AnySim>,
@@ -98,7 +100,7 @@ pub struct PySimulatedRobot {
 #[pymethods]
 impl PySimulatedRobot {
     #[new]
-    #[pyo3(signature = (true_robot, loads = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0, dynamics = false, dt_s = 0.001, steps_per_segment = 6, *, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None))]
+    #[pyo3(signature = (true_robot, loads = None, sensor_noise_mm = 0.1, latency_cycles = 0, latency_s = 0.0, dropout_probability = 0.0, sensor_offset_mm = None, deadband_deg = 0.0, backlash_deg = 0.0, acceleration_deg_per_s2 = None, protocol = "maestro", seed = 0, dynamics = false, dt_s = 0.001, steps_per_segment = 6, *, friction = true, gravity_mps2 = None, tip_force_n = None, tip_moment_nmm = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -117,6 +119,7 @@ impl PySimulatedRobot {
         dynamics: bool,
         dt_s: f64,
         steps_per_segment: i64,
+        friction: bool,
         gravity_mps2: Option<RealArray<'_>>,
         tip_force_n: Option<RealArray<'_>>,
         tip_moment_nmm: Option<RealArray<'_>>,
@@ -167,7 +170,17 @@ impl PySimulatedRobot {
                 None
             },
         };
-        let inner: AnySim = map_segments!(&true_robot.inner, r => {
+        // friction=False: the true robot's tendons slide freely on their guides.
+        let plant = if friction {
+            true_robot.inner.clone()
+        } else {
+            let mut d = true_robot.inner.description();
+            for t in d.segments.iter_mut().flat_map(|s| s.tendons.iter_mut()) {
+                t.friction_coefficient = 0.0;
+            }
+            AnyRobot::from_description(d).map_err(|e| value_error("true_robot", e))?
+        };
+        let inner: AnySim = map_segments!(&plant, r => {
             SimulatedRobot::new(r.clone(), options).map_err(plant_error)?
         });
         Ok(Self {
