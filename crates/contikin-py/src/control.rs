@@ -19,8 +19,8 @@ use servo_link::sim::Fault;
 use crate::arrays::{RealArray, count_arg, point, points, rows, value_error};
 use crate::board::PyBoard;
 use crate::loads::LoadsArg;
-use crate::robot::PyRobot;
-use crate::segments::{AnyRobot, Controllers, PerSegments, Simulated, dispatch, map_segments};
+use crate::robot::{PyRobot, with_friction_coefficients};
+use crate::segments::{Controllers, PerSegments, Simulated, dispatch, map_segments};
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // Nothing inside panics; a poisoned lock still holds a usable value.
@@ -174,11 +174,7 @@ impl PySimulatedRobot {
         let plant = if friction {
             true_robot.inner.clone()
         } else {
-            let mut d = true_robot.inner.description();
-            for t in d.segments.iter_mut().flat_map(|s| s.tendons.iter_mut()) {
-                t.friction_coefficient = 0.0;
-            }
-            AnyRobot::from_description(d).map_err(|e| value_error("true_robot", e))?
+            with_friction_coefficients(&true_robot.inner, &[0.0; contikin::MAX_TENDONS])?
         };
         let inner: AnySim = map_segments!(&plant, r => {
             SimulatedRobot::new(r.clone(), options).map_err(plant_error)?

@@ -579,17 +579,9 @@ impl PyRobot {
                 format!("expected {n} values (one per tendon), got {}", values.len()),
             ));
         }
-        let mut d = self.inner.description();
-        for (t, mu) in d
-            .segments
-            .iter_mut()
-            .flat_map(|s| s.tendons.iter_mut())
-            .zip(values)
-        {
-            t.friction_coefficient = mu;
-        }
-        let inner = AnyRobot::from_description(d).map_err(|e| value_error("robot", e))?;
-        Ok(Self { inner })
+        Ok(Self {
+            inner: with_friction_coefficients(&self.inner, &values)?,
+        })
     }
 
     /// The tendon commands (and servo angles) that put the tip on `target_mm` (mm, `(3,)` or
@@ -1047,4 +1039,19 @@ pub fn assumed_paper_spring(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 pub fn assumed_paper_damping(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
     pythonize::pythonize(py, &contikin::Damping::ASSUMED_PAPER_SPRING)
         .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `robot` with friction coefficient `values[i]` on tendon i (robot order; values past the
+/// last tendon unused), checked as a robot file's are.
+pub(crate) fn with_friction_coefficients(robot: &AnyRobot, values: &[f64]) -> PyResult<AnyRobot> {
+    let mut d = robot.description();
+    for (t, mu) in d
+        .segments
+        .iter_mut()
+        .flat_map(|s| s.tendons.iter_mut())
+        .zip(values)
+    {
+        t.friction_coefficient = *mu;
+    }
+    AnyRobot::from_description(d).map_err(|e| value_error("robot", e))
 }

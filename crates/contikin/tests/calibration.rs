@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::Noise;
+use common::{Noise, tdcr_with_friction};
 use contikin::nalgebra::{Rotation3, Vector3};
 use contikin::{CalibrationOptions, Group, Loss, Robot, RobotDescription, calibrate};
 use proptest::prelude::*;
@@ -602,17 +602,6 @@ mod rule2 {
             "σ {a} with outliers against {b}"
         );
     }
-}
-
-/// The tdcr-modeling robot with friction coefficient `mu` on every tendon.
-fn tdcr_with_friction(mu: f64) -> Robot<2> {
-    let mut d = RobotDescription::from(Robot::tdcr_modeling());
-    for s in d.segments.iter_mut() {
-        for t in s.tendons.iter_mut() {
-            t.friction_coefficient = mu;
-        }
-    }
-    Robot::try_from(d).unwrap()
 }
 
 /// Servo angles (deg) that bend both segments of `robot` back and forth (θ between 0.05 and

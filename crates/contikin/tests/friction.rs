@@ -30,13 +30,7 @@ fn one_segment(mu: f64) -> (Rod<1>, f64) {
 
 /// The tdcr-modeling robot with friction coefficient `mu` on every tendon.
 fn tdcr(mu: f64) -> Rod<2> {
-    let mut d = RobotDescription::from(Robot::tdcr_modeling());
-    for s in &mut d.segments {
-        for t in &mut s.tendons {
-            t.friction_coefficient = mu;
-        }
-    }
-    Rod::from_robot(&Robot::<2>::try_from(d).unwrap()).unwrap()
+    Rod::from_robot(&common::tdcr_with_friction(mu)).unwrap()
 }
 
 /// The wrap angle of the closed form: ψ(s) = ln(1 + μ·τ₀·r·s/EI)/μ (rad), s in mm.

@@ -456,16 +456,22 @@ impl<const N: usize> Rod<N> {
                             spent,
                         )
                     };
+                    // The taut tendons the step moves against the side their column was
+                    // taken on, and by how much in all.
+                    let contrary =
+                        |full: &SVector<f64, MAX_TENDONS>, down: &[bool; MAX_TENDONS], i: usize| {
+                            taut[i] && full[i] != 0.0 && (full[i] < 0.0) != down[i]
+                        };
                     let against = |full: &SVector<f64, MAX_TENDONS>, down: &[bool; MAX_TENDONS]| {
                         (0..count)
-                            .filter(|&i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != down[i])
+                            .filter(|&i| contrary(full, down, i))
                             .map(|i| full[i].abs())
                             .sum::<f64>()
                     };
                     let c = columns(&guess, spent)?;
                     let full = newton_step(&c)?;
                     let questioned: heapless::Vec<usize, SIDE_SEARCH> = (0..count)
-                        .filter(|&i| taut[i] && full[i] != 0.0 && (full[i] < 0.0) != guess[i])
+                        .filter(|&i| contrary(&full, &guess, i))
                         .take(SIDE_SEARCH)
                         .collect();
                     let mut best = (against(&full, &guess), c, full);

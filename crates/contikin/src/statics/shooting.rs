@@ -241,6 +241,9 @@ const MOST_SPLITS: usize = MAX_TENDONS * super::MAX_REVERSALS + 1;
 const CROSSING_REFINEMENTS: usize = 8;
 const CROSSING_TOLERANCE_RAD: f64 = 1e-12;
 
+/// The state and unstretched tendon lengths a split step was integrated to.
+type Crossed = (Extended, [f64; MAX_TENDONS]);
+
 /// A quasi-Newton run on the base wrench, with the rod integrated at its end.
 pub(super) type Newton = newton::Outcome<6, Shot>;
 
@@ -459,10 +462,12 @@ impl<const N: usize> Rod<N> {
             // linearly, two tendons reaching their reversals in one step (a symmetric pair)
             // were split where whichever came first said, and the shot jumped by 1e-4 mm of
             // shortening as their order swapped, which stalled displacement control.
-            let crossing = |j: usize, end: f64, to: f64| -> f64 {
+            // The share, and the state integrated to it when the search integrated there
+            // (the split then takes it rather than integrating again).
+            let crossing = |j: usize, end: f64, to: f64| -> (f64, Option<Crossed>) {
                 let from = start[state + j];
                 if to <= from || from >= end {
-                    return 0.0;
+                    return (0.0, None);
                 }
                 let (mut lo, mut below) = (0.0, from - end);
                 let (mut hi, mut above) = (1.0, to - end);
@@ -475,7 +480,7 @@ impl<const N: usize> Rod<N> {
                     advance(&mut y, &mut lengths, remaining * share);
                     let miss = y[state + j] - end;
                     if miss.abs() <= CROSSING_TOLERANCE_RAD {
-                        break;
+                        return (share, Some((y, lengths)));
                     }
                     if miss < 0.0 {
                         (lo, below) = (share, miss);
@@ -496,30 +501,35 @@ impl<const N: usize> Rod<N> {
                         0.5 * (lo + hi)
                     };
                 }
-                share
+                (share, None)
             };
             // The first reversal passed in this step, as a share of it.
-            let mut first: Option<(f64, usize)> = None;
+            let mut first: Option<(f64, usize, Option<Crossed>)> = None;
             for (j, profile) in profiles.iter().enumerate().take(n_tendons) {
                 let Some(end) = profile.piece_end(frozen[j]) else {
                     continue;
                 };
                 let to = x[state + j];
                 if to >= end {
-                    let share = crossing(j, end, to);
-                    if first.is_none_or(|(s, _)| share < s) {
-                        first = Some((share, j));
+                    let (share, reached) = crossing(j, end, to);
+                    if first.as_ref().is_none_or(|(s, _, _)| share < *s) {
+                        first = Some((share, j, reached));
                     }
                 }
             }
-            let Some((share, j)) = first else {
+            let Some((share, j, reached)) = first else {
                 return;
             };
             if share < 1.0 {
-                *x = start;
-                *unstretched = start_lengths;
-                if share > 0.0 {
-                    advance(x, unstretched, remaining * share);
+                match reached {
+                    Some((y, lengths)) => (*x, *unstretched) = (y, lengths),
+                    None => {
+                        *x = start;
+                        *unstretched = start_lengths;
+                        if share > 0.0 {
+                            advance(x, unstretched, remaining * share);
+                        }
+                    }
                 }
             }
             pieces[j] += 1;

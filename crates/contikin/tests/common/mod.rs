@@ -1,4 +1,4 @@
-//! Seeded reachable targets and noise shared by the integration tests.
+//! Seeded reachable targets, noise and robots shared by the integration tests.
 
 use contikin::nalgebra::Vector3;
 use contikin::{Config, Robot};
@@ -65,4 +65,14 @@ pub fn niti_segment(
     };
     let rod = Rod::new(&robot, [backbone]).unwrap();
     (robot, rod, k)
+}
+
+/// The tdcr-modeling robot with friction coefficient `mu` on every tendon.
+#[allow(dead_code)] // not every test file uses it
+pub fn tdcr_with_friction(mu: f64) -> Robot<2> {
+    let mut d = contikin::RobotDescription::from(Robot::tdcr_modeling());
+    for t in d.segments.iter_mut().flat_map(|s| s.tendons.iter_mut()) {
+        t.friction_coefficient = mu;
+    }
+    Robot::try_from(d).expect("a valid friction coefficient")
 }
