@@ -464,6 +464,7 @@ class Robot:
         *,
         tip_compliance: bool = False,
         previous: StaticsResult | InverseStaticsResult | None = None,
+        turn_loads: bool = True,
         tip_force_n: ArrayLike | None = None,
         tip_moment_nmm: ArrayLike | None = None,
         gravity_mps2: ArrayLike | None = None,
@@ -475,8 +476,11 @@ class Robot:
         tip_compliance=True also returns tip_compliance_mm_per_n (displacements or servo
         angles only). With tendon friction, previous= (an earlier result: one solve for every
         row, or one per row) is where the tendons come from: they stick where their servos did
-        not move and slide where they did; without it each is pulled from rest. (The keywords
-        tip_force_n=, tip_moment_nmm=, gravity_mps2= are deprecated: loads.)"""
+        not move and slide where they did; without it each is pulled from rest.
+        turn_loads=False: Rucker & Webster's model as published (tdcr-modeling's), whose tendons
+        turn at the disks where the strains jump without loading them; for comparisons with
+        those references only. (The keywords tip_force_n=, tip_moment_nmm=, gravity_mps2= are
+        deprecated: loads.)"""
     def hysteresis(
         self,
         tensions_n: ArrayLike | None = None,

@@ -24,12 +24,18 @@ def reference_cases():
 def test_tips_agree_with_the_published_reference():
     robot = contikin.Robot.tdcr_modeling()
     cases = reference_cases()
-    r = robot.statics(tensions_n=cases[:, :6], loads={"tip_force_n": cases[:, 6:9]})
+    loads = {"tip_force_n": cases[:, 6:9]}
+    r = robot.statics(tensions_n=cases[:, :6], loads=loads, turn_loads=False)
     assert np.all(r.converged) and r.tip_mm.shape == (40, 3)
     tight = (cases[:, 9] == 1) & (cases[:, 10] < 1e-12)
     assert tight.sum() >= 20
-    # Measured: within 2.3 um of every case the reference solved tightly.
+    # Measured: the model as published within 2.3 um of every case the reference solved
+    # tightly; with the tendons' turns loading the middle disk (the default), up to 1.7 mm off
+    # where a tip force twists the rod.
     assert np.abs(r.tip_mm[tight] - cases[tight, 11:14]).max() < 5e-3
+    balanced = robot.statics(tensions_n=cases[:, :6], loads=loads)
+    assert np.all(balanced.converged)
+    assert 0.1 < np.abs(balanced.tip_mm[tight] - cases[tight, 11:14]).max() < 3.0
 
 
 def test_a_batch_is_the_rows_solved_one_by_one():

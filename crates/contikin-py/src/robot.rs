@@ -485,9 +485,12 @@ impl PyRobot {
     /// (`friction_coefficient`), `previous=` (an earlier result: one solve for every row, or
     /// one per row) is where the tendons come from: they stick where their servos did not
     /// move and slide from there where they did; without it, each is pulled from rest (see
-    /// `hysteresis` for a path). (The keywords `tip_force_n=` ... are deprecated: use
-    /// `loads`.)
-    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_compliance = false, previous = None, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
+    /// `hysteresis` for a path). `turn_loads=False` solves Rucker & Webster's model as
+    /// published (and as tdcr-modeling implements it), in which a tendon running on past a
+    /// disk where the strains jump turns there without loading it: for comparisons with those
+    /// references only (that model is not conservative). (The keywords `tip_force_n=` ... are
+    /// deprecated: use `loads`.)
+    #[pyo3(signature = (tensions_n = None, tendon_displacements_mm = None, servo_angles_deg = None, loads = None, *, tip_compliance = false, previous = None, turn_loads = true, tip_force_n = None, tip_moment_nmm = None, gravity_mps2 = None))]
     #[allow(clippy::too_many_arguments)]
     fn statics<'py>(
         &self,
@@ -498,6 +501,7 @@ impl PyRobot {
         loads: Option<Bound<'py, PyAny>>,
         tip_compliance: bool,
         previous: Option<Bound<'py, PyAny>>,
+        turn_loads: bool,
         tip_force_n: Option<RealArray<'py>>,
         tip_moment_nmm: Option<RealArray<'py>>,
         gravity_mps2: Option<RealArray<'py>>,
@@ -510,6 +514,7 @@ impl PyRobot {
         )?;
         dispatch!(&self.inner, r => {
             let rod = contikin::Rod::from_robot(r).map_err(|e| value_error("robot", e))?;
+            let rod = if turn_loads { rod } else { rod.as_published() };
             let (drive, single) = drive(r, tensions_n.as_ref(), tendon_displacements_mm.as_ref(), servo_angles_deg.as_ref())?;
             if tip_compliance && matches!(drive, crate::statics::Drive::Tensions(_)) {
                 return Err(pyo3::exceptions::PyValueError::new_err(

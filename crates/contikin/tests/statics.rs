@@ -537,25 +537,33 @@ fn bad_inputs_are_errors_and_never_a_false_converged() {
 /// The 40 cases of `tests/data/tdcr_reference.csv`: every one converges cold (the reference
 /// converged on 26), and where the reference converged tightly (sum of squared residuals below
 /// 1e-12; looser ones are off by up to 2 mm, the reference's own residual times the tip's
-/// compliance) the tips agree to micrometres.
+/// compliance) the tips of the model as published ([`Rod::as_published`]) agree to
+/// micrometres. The default rod, whose tendons also load the middle disk where they turn,
+/// converges on all 40 and differs from the reference by up to 1.7 mm (measured), where a
+/// tip force twists the rod: that is the turns' load, not integration error.
 #[test]
 fn tips_agree_with_the_published_reference_to_micrometres() {
     let (_, rod) = tdcr();
     let rows = reference_rows();
     assert_eq!(rows.len(), 40);
-    let (mut compared, mut worst) = (0, 0.0_f64);
+    let (mut compared, mut worst, mut turned) = (0, 0.0_f64, 0.0_f64);
     for row in &rows {
         let loads = Loads {
             tip_force_n: Vector3::new(row[6], row[7], row[8]),
             ..Loads::default()
         };
-        let r = rod
-            .solve(&row[..6], &loads, None, &StaticsOptions::default())
+        let o = StaticsOptions::default();
+        let published = rod
+            .as_published()
+            .solve(&row[..6], &loads, None, &o)
             .unwrap();
-        assert!(r.converged(), "{row:?}: {r:?}");
+        assert!(published.converged(), "{row:?}: {published:?}");
+        let balanced = rod.solve(&row[..6], &loads, None, &o).unwrap();
+        assert!(balanced.converged(), "{row:?}: {balanced:?}");
         if row[9] == 1.0 && row[10] < 1e-12 {
             let reference = Vector3::new(row[11], row[12], row[13]);
-            worst = worst.max((r.tip_mm - reference).norm());
+            worst = worst.max((published.tip_mm - reference).norm());
+            turned = turned.max((balanced.tip_mm - reference).norm());
             compared += 1;
         }
     }
@@ -563,6 +571,95 @@ fn tips_agree_with_the_published_reference_to_micrometres() {
     // integration error, mostly: 256 steps here move the tips by at most 1.2e-4 mm).
     assert!(compared >= 20, "{compared}");
     assert!(worst < 5e-3, "largest difference {worst} mm");
+    assert!(
+        turned > 0.1 && turned < 3.0,
+        "the turns move the tips by {turned} mm"
+    );
+}
+
+/// Maxwell–Betti's reciprocity, which any conservative model obeys: on a two-segment robot
+/// bent and twisted by its tendons, how far the tip moves per newton of tension equals how far
+/// the tendon shortens per newton of tip force, and the tendons' compliance ∂sᵢ/∂τⱼ is
+/// symmetric; by central differences of converged solves, within 1e-5 of their size
+/// (measured: 8e-7 at worst, with no load and with tip forces of 0.05 N). The model as
+/// published misses both by 3.5e-4 under a tip force (5.7e-5 reciprocity with none): its
+/// tendons turn at the middle disk without loading it.
+#[test]
+fn tip_and_tendons_are_reciprocal() {
+    let holes = [0.0, 90.0 * DEG, 200.0 * DEG];
+    let s = contikin::Segment::new(100.0, 5.0, 2.5, &holes, contikin::Actuator::paper()).unwrap();
+    let robot = Robot::new(
+        [s.clone(), s],
+        contikin::Convention::TorsionFree,
+        contikin::Coupling::PassThrough,
+    )
+    .unwrap();
+    let backbone = Backbone {
+        stiffness: niti(),
+        mass_g: 0.0,
+    };
+    let balanced = Rod::new(&robot, [backbone; 2]).unwrap();
+    let o = StaticsOptions::default();
+    let taus = [2.0, 1.0, 0.5, 0.7, 0.3, 1.2];
+    let h = 1e-4;
+    // How far tip-per-tension is from shortening-per-force, and the compliance from its
+    // transpose, each relative to its size.
+    let misses = |rod: &Rod<2>, force: Vector3<f64>| {
+        let at = |t: &[f64; 6], f: Vector3<f64>| {
+            let loads = Loads {
+                tip_force_n: f,
+                ..Loads::default()
+            };
+            let r = rod.solve(t, &loads, None, &o).unwrap();
+            assert!(r.converged(), "{:?}", r.status);
+            r
+        };
+        let mut tip_per_tension = contikin::nalgebra::SMatrix::<f64, 3, 6>::zeros();
+        let mut compliance = contikin::nalgebra::SMatrix::<f64, 6, 6>::zeros();
+        for c in 0..6 {
+            let (mut up, mut down) = (taus, taus);
+            up[c] += h;
+            down[c] -= h;
+            let (a, b) = (at(&up, force), at(&down, force));
+            tip_per_tension.set_column(c, &((a.tip_mm - b.tip_mm) / (2.0 * h)));
+            for i in 0..6 {
+                compliance[(i, c)] =
+                    (a.tendon_displacements_mm[i] - b.tendon_displacements_mm[i]) / (2.0 * h);
+            }
+        }
+        let mut shortening_per_force = contikin::nalgebra::SMatrix::<f64, 6, 3>::zeros();
+        for c in 0..3 {
+            let (mut up, mut down) = (force, force);
+            up[c] += h;
+            down[c] -= h;
+            let (a, b) = (at(&taus, up), at(&taus, down));
+            for i in 0..6 {
+                shortening_per_force[(i, c)] =
+                    (a.tendon_displacements_mm[i] - b.tendon_displacements_mm[i]) / (2.0 * h);
+            }
+        }
+        (
+            (tip_per_tension.transpose() - shortening_per_force).norm()
+                / shortening_per_force.norm(),
+            (compliance - compliance.transpose()).norm() / compliance.norm(),
+        )
+    };
+    for force in [
+        Vector3::zeros(),
+        Vector3::new(0.05, 0.0, 0.0),
+        Vector3::new(0.0, 0.05, -0.05),
+    ] {
+        let (reciprocity, symmetry) = misses(&balanced, force);
+        assert!(
+            reciprocity < 1e-5 && symmetry < 1e-5,
+            "{force:?}: {reciprocity:e}, {symmetry:e}"
+        );
+    }
+    let (reciprocity, symmetry) = misses(&balanced.as_published(), Vector3::new(0.0, 0.05, -0.05));
+    assert!(
+        reciprocity > 1e-4 && symmetry > 1e-4,
+        "{reciprocity:e}, {symmetry:e}"
+    );
 }
 
 mod convergence {

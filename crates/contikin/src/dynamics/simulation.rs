@@ -754,14 +754,13 @@ impl<const N: usize> Rod<N> {
                     time.record(slot, node(&y), &y, false);
                     slot += 1;
                     let jump = loads.weight_n(mass_g) - inertial;
-                    self.set_dynamic_wrench(
-                        k,
-                        at,
+                    let history = time.history(slot);
+                    self.across_disk(
                         &mut y,
-                        &(n - jump),
-                        &m,
-                        c0,
-                        &time.history(slot),
+                        static_part,
+                        (n - jump, m),
+                        (tensions_n, |i| self.tendons[i].last_segment >= k),
+                        |y, n, m| self.set_dynamic_wrench(k, at, y, n, m, c0, &history),
                     );
                     time.record(slot, node(&y), &y, false);
                     slot += 1;
@@ -776,14 +775,15 @@ impl<const N: usize> Rod<N> {
             let (pull, moment) = self.end_loads(k, &static_part(&y), tensions_n);
             let force = pull + loads.weight_n(disk_g) - inertial;
             if k + 1 < N {
-                self.set_dynamic_wrench(
-                    k + 1,
-                    &inertia[k + 1],
+                let history = time.history(slot);
+                self.across_disk(
                     &mut y,
-                    &(n - force),
-                    &(m - moment),
-                    c0,
-                    &time.history(slot),
+                    static_part,
+                    (n - force, m - moment),
+                    (tensions_n, |i| self.tendons[i].last_segment > k),
+                    |y, n, m| {
+                        self.set_dynamic_wrench(k + 1, &inertia[k + 1], y, n, m, c0, &history)
+                    },
                 );
                 time.record(slot, node(&y), &y, false);
                 slot += 1;

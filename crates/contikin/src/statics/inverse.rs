@@ -138,8 +138,12 @@ const FRICTION_PULL_STEP: f64 = 1e-4;
 /// CC workspace: forward statics under gravity put tips 2 µm to millimetres outside it).
 const CC_MISS_SOLVED_FROM: f64 = 0.05;
 
-/// The shares of the loads of a cold inverse solve's continuation, each from the last answer.
-const LOAD_STAGES: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+/// The share of the loads a cold inverse solve's continuation adds at a time, each stage
+/// from the last answer ([`Rod::inverse`]).
+const LOAD_STAGE: f64 = 0.25;
+
+/// The least share of the loads a failed continuation stage is retried with: 1/64.
+const LEAST_LOAD_STAGE: f64 = 1.0 / 64.0;
 
 impl<const N: usize> Rod<N> {
     /// The moment per newton of each tendon's pull on the straight rod (N·mm/N, body x and y):
@@ -269,9 +273,10 @@ impl<const N: usize> Rod<N> {
     /// [`solve_inverse`](Self::solve_inverse) with the options and the tendon spans checked,
     /// for `map`: the robot this rod was built from, with pass-through coupling. A cold solve
     /// that does not converge is tried again by load continuation: the target solved without
-    /// the loads, then under a growing share of them, each stage from the last answer (the
-    /// tdcr robot with 20 g segments under gravity: 6 of 10 reachable targets that stalled
-    /// from the CC start, up to 99.6 mm off, converge that way).
+    /// the loads, then under a growing share of them, each stage from the last answer and a
+    /// stage that fails retried halfway (the tdcr robot with 20 g segments under gravity: 6 of
+    /// 10 reachable targets that stalled from the CC start, up to 99.6 mm off, converge that
+    /// way; one more needed the halving once the turns' loads changed its path, 2026-12-18).
     pub(super) fn inverse(
         &self,
         map: &Robot<N>,
@@ -286,7 +291,11 @@ impl<const N: usize> Rod<N> {
         }
         let mut iterations = direct.iterations;
         let mut last: Option<InverseStaticsResult<N>> = None;
-        for share in LOAD_STAGES {
+        // The shares of the loads: none first, then up by LOAD_STAGE; a stage that fails is
+        // tried again halfway from the last one that held, down to LEAST_LOAD_STAGE.
+        let (mut done, mut stage) = (None::<f64>, LOAD_STAGE);
+        loop {
+            let share = done.map_or(0.0, |d| (d + stage).min(1.0));
             // A stage that fails (the target outside the unloaded workspace, say) leaves the
             // direct attempt's answer.
             let Ok(staged) =
@@ -295,13 +304,21 @@ impl<const N: usize> Rod<N> {
                 return Ok(direct);
             };
             iterations += staged.iterations;
-            if !staged.converged {
+            if staged.converged {
+                last = Some(staged);
+                done = Some(share);
+                if share >= 1.0 {
+                    break;
+                }
+                stage = (stage * 2.0).min(LOAD_STAGE);
+            } else if done.is_some() && stage > LEAST_LOAD_STAGE {
+                stage /= 2.0;
+            } else {
                 return Ok(InverseStaticsResult {
                     iterations,
                     ..direct
                 });
             }
-            last = Some(staged);
         }
         Ok(last.map_or(direct, |r| InverseStaticsResult { iterations, ..r }))
     }

@@ -20,6 +20,7 @@
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
 
 use super::friction::{FrictionState, TensionProfile};
+use super::newton;
 use super::{Backbone, StaticsResult, Stiffness};
 use crate::{Error, MAX_POINT_MASSES, MAX_TENDONS, Robot};
 
@@ -151,6 +152,9 @@ pub(crate) struct RodTendon {
 pub struct Rod<const N: usize> {
     pub(crate) segments: [RodSegment; N],
     pub(crate) tendons: heapless::Vec<RodTendon, MAX_TENDONS>,
+    /// Whether a tendon that runs on past a disk where the strains jump loads the disk
+    /// where it turns ([`Rod::turn_loads`]); false only in [`Rod::as_published`].
+    pub(crate) turn_loads: bool,
 }
 
 /// The derivative of the state and of every active tendon's path length at one point.
@@ -248,7 +252,11 @@ impl<const N: usize> Rod<N> {
                 });
             }
         }
-        Ok(Self { segments, tendons })
+        Ok(Self {
+            segments,
+            tendons,
+            turn_loads: true,
+        })
     }
 
     /// The rod a robot's description gives: each segment's own backbone or the robot's, and
@@ -279,6 +287,47 @@ impl<const N: usize> Rod<N> {
             };
         }
         Self::new(robot, backbones)
+    }
+
+    /// This rod as Rucker & Webster's model was published (IEEE T-RO 27(6), 2011) and as
+    /// tdcr-modeling implements it: a tendon that runs on past a disk where the rod's strains
+    /// jump (a segment's end, where other tendons are tied; a point mass) turns there without
+    /// loading it. That leaves the tendon out of balance by τ·(t⁺ − t⁻) and the model not
+    /// conservative: on two NiTi segments bent and twisted by their tendons under a 0.07 N
+    /// tip force, the tendons' compliance is asymmetric by 3.5e-4 of its size, and
+    /// Maxwell–Betti's reciprocity between tip force and tension fails by as much (with the
+    /// turns' loads: 8e-7, test `tip_and_tendons_are_reciprocal`); the stability verdict's
+    /// theory assumes a symmetric one. For comparisons with those references; the default rod
+    /// ([`turn_loads`](Self::turn_loads)) has the turns' loads.
+    ///
+    /// # Examples
+    /// ```
+    /// use contikin::{Loads, Rod, StaticsOptions};
+    /// let (rod, o) = (Rod::tdcr_modeling(), StaticsOptions::default());
+    /// let tensions = [3.67, 0.0, 0.0, 0.0, 0.0, 4.66];
+    /// let loads = Loads { tip_force_n: [0.096, 0.098, -0.1].into(), ..Loads::default() };
+    /// let balanced = rod.solve(&tensions, &loads, None, &o)?;
+    /// let published = rod.as_published().solve(&tensions, &loads, None, &o)?;
+    /// // A twisted, curled robot: its tendons turn at the middle disk by 2e-3 rad.
+    /// assert!((balanced.tip_mm - published.tip_mm).norm() > 1.0);
+    /// assert!(!rod.as_published().turn_loads() && rod.turn_loads());
+    /// # Ok::<(), contikin::Error>(())
+    /// ```
+    pub fn as_published(&self) -> Self {
+        Self {
+            turn_loads: false,
+            ..self.clone()
+        }
+    }
+
+    /// Whether a tendon loads the disks where it turns (true but for
+    /// [`as_published`](Self::as_published)): where the rod's strains jump, at a segment's
+    /// end or a point mass, the path of every tendon running on turns from t⁻ to t⁺ (its
+    /// hole's tangent just before and just past the disk), and the disk carries τ·(t⁺ − t⁻)
+    /// at the hole, as a string turning over a guide loads it. The strains past the disk
+    /// depend on that load ([`Rod::across_disk`] solves for both).
+    pub fn turn_loads(&self) -> bool {
+        self.turn_loads
     }
 
     /// Number of tendons, robot order.
@@ -594,6 +643,97 @@ impl<const N: usize> Rod<N> {
         (force, moment)
     }
 
+    /// The loads (force in N, moment about the backbone point in N·mm, base frame) on a disk
+    /// where the strains jump from `before` to `after` ([`turn_loads`](Self::turn_loads)):
+    /// τᵢ·(tᵢ⁺ − tᵢ⁻) at the hole of every tendon `i` with `runs_on(i)`; zero without turn
+    /// loads.
+    pub(crate) fn turn_load(
+        &self,
+        (before, after): (&State, &State),
+        tensions_n: &[f64],
+        runs_on: impl Fn(usize) -> bool,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
+        if !self.turn_loads {
+            return (force, moment);
+        }
+        let tangent = |y: &State, offset: &Vector3<f64>| {
+            let v = Vector3::new(y[12], y[13], y[14]);
+            let u = Vector3::new(y[15], y[16], y[17]);
+            let w = rotation(y) * (v + u.cross(offset));
+            w / w.norm()
+        };
+        let r = rotation(after);
+        for (i, (t, &tau)) in self.tendons.iter().zip(tensions_n).enumerate() {
+            if tau == 0.0 || !runs_on(i) {
+                continue;
+            }
+            let turn = (tangent(after, &t.offset) - tangent(before, &t.offset)) * tau;
+            force += turn;
+            moment += (r * t.offset).cross(&turn);
+        }
+        (force, moment)
+    }
+
+    /// Carries the state `y` (just before a disk) past it: its internal wrench becomes
+    /// (`n`, `m`) less the disk's [`turn_load`](Self::turn_load), the strains set from it by
+    /// `set` (the statics' [`set_wrench`](Self::set_wrench) or the dynamics' own). The turn
+    /// depends on the strains past the disk, which depend on its load: the load L solves
+    /// L = turn(L) by Newton's method (its Jacobian by forward differences, at most
+    /// [`TURN_ITERATIONS`] steps), not by passes of the map, which diverge where τ·r²
+    /// outgrows the torsional stiffness (three 140 N tendons at 22 mm on the assumed paper
+    /// spring: a pass multiplies the error by about 5).
+    pub(crate) fn across_disk<Y: Copy>(
+        &self,
+        y: &mut Y,
+        static_part: impl Fn(&Y) -> State,
+        (n, m): (Vector3<f64>, Vector3<f64>),
+        (tensions_n, runs_on): (&[f64], impl Fn(usize) -> bool),
+        set: impl Fn(&mut Y, &Vector3<f64>, &Vector3<f64>),
+    ) {
+        let before = static_part(y);
+        let start = *y;
+        let past = |load: &Vector6<f64>| {
+            let mut z = start;
+            set(
+                &mut z,
+                &(n - load.fixed_rows::<3>(0)),
+                &(m - load.fixed_rows::<3>(3)),
+            );
+            let (force, moment) = self.turn_load((&before, &static_part(&z)), tensions_n, &runs_on);
+            (
+                z,
+                Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z),
+            )
+        };
+        let mut load = Vector6::zeros();
+        let (mut z, mut turn) = past(&load);
+        if self.turn_loads && turn != Vector6::zeros() {
+            // Steps scaled by the wrench: N for the force, N·mm for the moment.
+            let scale = [1.0 + n.norm(), 1.0 + m.norm()];
+            for _ in 0..TURN_ITERATIONS {
+                let gap = load - turn;
+                if newton::largest(&gap) <= TURN_TOLERANCE * (scale[0] + scale[1]) {
+                    break;
+                }
+                let mut jacobian = Matrix6::identity();
+                for c in 0..6 {
+                    let h = newton::FD_STEP * (scale[c / 3] + load[c].abs());
+                    let mut moved = load;
+                    moved[c] += h;
+                    let (_, t) = past(&moved);
+                    jacobian.set_column(c, &(Vector6::ith(c, 1.0) - (t - turn) / h));
+                }
+                let Some(step) = jacobian.lu().solve(&-gap) else {
+                    break;
+                };
+                load += step;
+                (z, turn) = past(&load);
+            }
+        }
+        *y = z;
+    }
+
     /// The internal force n = R·Kse·(v − e₃) (N) and moment m = R·Kbt·u (N·mm) in the base
     /// frame, in segment `segment`.
     pub(crate) fn wrench(&self, segment: usize, y: &State) -> (Vector3<f64>, Vector3<f64>) {
@@ -624,6 +764,13 @@ impl<const N: usize> Rod<N> {
         y.fixed_rows_mut::<3>(15).copy_from(&u);
     }
 }
+
+/// Newton steps at most of a disk's [`Rod::turn_load`] ([`Rod::across_disk`]): it is
+/// nearly linear in itself, and two steps reach [`TURN_TOLERANCE`] on the cases tried.
+pub(crate) const TURN_ITERATIONS: usize = 4;
+
+/// A disk's turn load is solved to this share of the wrench across it.
+pub(crate) const TURN_TOLERANCE: f64 = 1e-14;
 
 /// Fixed-point passes of the friction force in [`Rod::derivative_with_friction`] after the
 /// first solve. The force is tangential, and moves the turning it depends on only to second

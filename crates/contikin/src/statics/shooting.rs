@@ -362,7 +362,13 @@ impl<const N: usize> Rod<N> {
                     reorthonormalize(y);
                     if let Some(mass_g) = span.mass_at_end_g {
                         let (n, m) = self.wrench(k, y);
-                        self.set_wrench(k, y, &(n - loads.weight_n(mass_g)), &m);
+                        self.across_disk(
+                            y,
+                            |y| *y,
+                            (n - loads.weight_n(mass_g), m),
+                            (tensions_n, |i| self.tendons[i].last_segment >= k),
+                            |y, n, m| self.set_wrench(k, y, n, m),
+                        );
                     }
                 }
             }
@@ -376,7 +382,13 @@ impl<const N: usize> Rod<N> {
                     // The disk carries the tendons tied to it: the internal wrench jumps by
                     // their pull, and the next segment's strains follow from it with its own
                     // stiffness.
-                    self.set_wrench(k + 1, y, &(n - force), &(m - moment));
+                    self.across_disk(
+                        y,
+                        |y| *y,
+                        (n - force, m - moment),
+                        (tensions_n, |i| self.tendons[i].last_segment > k),
+                        |y, n, m| self.set_wrench(k + 1, y, n, m),
+                    );
                 } else {
                     let f = n - force - loads.tip_force_n;
                     let l = (m - moment - loads.tip_moment_nmm) / scale;
@@ -613,7 +625,14 @@ impl<const N: usize> Rod<N> {
                     reorthonormalize(&mut y);
                     if let Some(mass_g) = span.mass_at_end_g {
                         let (n, m) = self.wrench(k, &y);
-                        self.set_wrench(k, &mut y, &(n - loads.weight_n(mass_g)), &m);
+                        let local = local_at(x, k);
+                        self.across_disk(
+                            &mut y,
+                            |y| *y,
+                            (n - loads.weight_n(mass_g), m),
+                            (&local[..n_tendons], |i| self.tendons[i].last_segment >= k),
+                            |y, n, m| self.set_wrench(k, y, n, m),
+                        );
                     }
                     x.fixed_rows_mut::<{ super::rod::STATE }>(0).copy_from(&y);
                 }
@@ -632,7 +651,13 @@ impl<const N: usize> Rod<N> {
                 let force = force + loads.weight_n(on_end_disk_g);
                 let (n, m) = self.wrench(k, &y);
                 if k + 1 < N {
-                    self.set_wrench(k + 1, &mut y, &(n - force), &(m - moment));
+                    self.across_disk(
+                        &mut y,
+                        |y| *y,
+                        (n - force, m - moment),
+                        (&local[..n_tendons], |i| self.tendons[i].last_segment > k),
+                        |y, n, m| self.set_wrench(k + 1, y, n, m),
+                    );
                     x.fixed_rows_mut::<{ super::rod::STATE }>(0).copy_from(&y);
                 } else {
                     let f = n - force - loads.tip_force_n;

@@ -66,6 +66,18 @@ const REAL_EIGENVALUE: f64 = 1e-6;
 /// tens).
 const SCHUR_ITERATIONS: usize = 500;
 
+/// An eigenvalue of the taut tendons' compliance within this share of its largest, along a
+/// tension pattern that moves the tip by less than [`REDUNDANT_TIP`] of what the tensions move
+/// it by, is the tendons' redundancy, not a direction of the energy: four tendons of a segment
+/// (two bends and one stretch fix their lengths) whose tensions shift between opposite pairs
+/// and move nothing. On the 24 cases of the `niti_three_segments` example such patterns came
+/// out within 2e-8 of the largest, of either sign, moving the tip by up to 7e-5; the smallest
+/// eigenvalue that was not one of them, 2e-5, moving the tip by 2e-4 or more (2026-12-18).
+const REDUNDANT_EIGENVALUE: f64 = 1e-7;
+
+/// The tip's share of [`REDUNDANT_EIGENVALUE`]'s test.
+const REDUNDANT_TIP: f64 = 1e-4;
+
 /// Relative step of the base-wrench differences behind J(s).
 const STABILITY_FD_STEP: f64 = 1e-6;
 
@@ -217,31 +229,70 @@ impl<const N: usize> Rod<N> {
         if held && !taut.is_empty() {
             let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
             tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
+            // The taut tendons' shortenings and the tip position, through the equilibrium.
             let reduced = self.reduced_jacobian(
                 result,
                 (&tensions, count),
                 loads,
                 (steps, Differences::Forward),
                 |t| core::array::from_fn(|i| t[i].max(0.0)),
-                |shot| SVector::<f64, MAX_TENDONS>::from(self.shortenings(shot)),
+                |shot| {
+                    let s = self.shortenings(shot);
+                    let tip = super::rod::position(&shot.tip);
+                    SVector::<f64, { MAX_TENDONS + 3 }>::from_fn(|i, _| {
+                        if i < MAX_TENDONS {
+                            s[i]
+                        } else {
+                            tip[i - MAX_TENDONS]
+                        }
+                    })
+                },
             );
-            let mut p = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
-            for (a, &i) in taut.iter().enumerate() {
-                for (b, &j) in taut.iter().enumerate() {
-                    p[(a, b)] = reduced.jacobian[(i, j)];
-                }
-            }
-            // Symmetric in exact arithmetic (a conservative system): its symmetric part.
-            let p = (p + p.transpose()) * 0.5;
-            let negative = p
-                .symmetric_eigenvalues()
-                .iter()
-                .filter(|e| (**e).partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater))
-                .count() as u32;
-            if negative == index {
+            if held_index_matches(&reduced.jacobian, &taut, index) {
                 return Stability::Stable;
             }
         }
         Stability::Unstable { conjugate_at_mm }
     }
+}
+
+/// Whether the taut tendons `taut` (robot order), held at their lengths, take away all of
+/// the `index` falling directions of the rod under their tensions: the count of negative
+/// eigenvalues of P = ∂(shortenings)/∂(tensions) through the equilibrium (the first
+/// [`MAX_TENDONS`] rows of `response`; the last three are the tip position), its symmetric
+/// part, is `index`. The tendons' redundancy ([`REDUNDANT_EIGENVALUE`]) has no sign and is
+/// not counted.
+fn held_index_matches(
+    response: &SMatrix<f64, { MAX_TENDONS + 3 }, MAX_TENDONS>,
+    taut: &[usize],
+    index: u32,
+) -> bool {
+    let mut p = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::zeros();
+    let mut tip = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
+    for (a, &i) in taut.iter().enumerate() {
+        for (b, &j) in taut.iter().enumerate() {
+            p[(a, b)] = response[(i, j)];
+        }
+        for r in 0..3 {
+            tip[(r, a)] = response[(MAX_TENDONS + r, i)];
+        }
+    }
+    // Symmetric in exact arithmetic (a conservative system): its symmetric part, padded
+    // with the identity.
+    let mut p = (p + p.transpose()) * 0.5;
+    let largest = p.norm();
+    for a in taut.len()..MAX_TENDONS {
+        p[(a, a)] = 1.0;
+    }
+    let eigen = p.symmetric_eigen();
+    let moves = tip.norm();
+    let negative = (0..MAX_TENDONS)
+        .filter(|&k| {
+            let e = eigen.eigenvalues[k];
+            let redundant = e.abs() <= REDUNDANT_EIGENVALUE * largest
+                && (tip * eigen.eigenvectors.column(k)).norm() <= REDUNDANT_TIP * moves;
+            e.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) && !redundant
+        })
+        .count() as u32;
+    negative == index
 }
