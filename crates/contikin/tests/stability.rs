@@ -168,3 +168,63 @@ fn the_stable_branch_is_followed_where_the_direct_solve_finds_an_unstable_one() 
         last_z = Some(r.tip_mm.z);
     }
 }
+
+/// Four tendons at quarter turns hold a column's length: their tensions can shift between the
+/// opposite pairs without moving anything (a redundancy), and the solve used to end with one
+/// pair at zero tension exactly at its command, counted slack: the verdict then changed with a
+/// 1e-9 rad turn of the holes (unstable, not checked or stable at a quarter of the critical
+/// load). Now the pairs share the tension and the verdict is the closed form's for every turn:
+/// a cantilever whose tip's slope the held tendons fix buckles at π²EI/L², four times Euler's
+/// cantilever load; stable at 0.5 to 3.8 times Euler's load, unstable at 4.2 and 5.
+#[test]
+fn four_held_tendons_share_their_tension_and_hold_a_column_to_its_critical_load() {
+    use contikin::{Actuator, Backbone, Convention, Coupling, Robot, Segment};
+    let k = Stiffness::round_rod(60e3, 0.3, 0.5).unwrap();
+    let euler = std::f64::consts::PI.powi(2) * k.bending_nmm2 / (4.0 * 100.0 * 100.0);
+    for turn in [0.0, 1e-9, 1e-6, 1e-3, 0.3] {
+        let holes: Vec<f64> = (0..4)
+            .map(|i| turn + f64::from(i) * std::f64::consts::FRAC_PI_2)
+            .collect();
+        let s = Segment::new(100.0, 5.0, std::f64::consts::PI, &holes, Actuator::paper()).unwrap();
+        let robot = Robot::new([s], Convention::TorsionFree, Coupling::Uncoupled).unwrap();
+        let backbone = Backbone {
+            stiffness: k,
+            mass_g: 0.0,
+        };
+        let rod = Rod::new(&robot, [backbone]).unwrap();
+        for (share, stable) in [
+            (0.5, true),
+            (2.0, true),
+            (3.8, true),
+            (4.2, false),
+            (5.0, false),
+        ] {
+            let r = rod
+                .solve_displacements(
+                    &[0.05; 4],
+                    &pressed(share * euler),
+                    None,
+                    &StaticsOptions::default(),
+                )
+                .unwrap();
+            let at = format!(
+                "turned {turn} rad, {share} Euler loads: {:?} {:?} {:?}",
+                r.status, r.stability, r.tensions_n
+            );
+            if stable {
+                assert!(r.converged() && r.stability == Stability::Stable, "{at}");
+                let (least, most) = r
+                    .tensions_n
+                    .iter()
+                    .fold((f64::INFINITY, 0.0_f64), |(a, b), t| (a.min(*t), b.max(*t)));
+                assert!(least > 0.99 * most, "{at}");
+                assert!(r.tip_mm.x.hypot(r.tip_mm.y) < 1e-6, "{at}: {:?}", r.tip_mm);
+            } else {
+                assert!(
+                    !r.converged() && matches!(r.stability, Stability::Unstable { .. }),
+                    "{at}"
+                );
+            }
+        }
+    }
+}

@@ -30,6 +30,13 @@ const STICK_COLUMN_STEP: f64 = 1e-4;
 /// The most tendons whose sides [`Rod::reduced_active_set`] searches together (2^4 patterns).
 const SIDE_SEARCH: usize = 4;
 
+/// A tendon at zero tension within this many tolerances of its command can be taut in a
+/// redundant pattern ([`Rod::spread_redundant_tensions`]).
+const SPREAD_REACH: f64 = 100.0;
+
+/// Newton steps at most that meet the commands again after a redundant pattern is spread.
+const SPREAD_STEPS: usize = 4;
+
 /// The sub-step counts a failed move with friction is retried in
 /// ([`Rod::solve_displacements`]).
 const FRICTION_SUBSTEPS: [usize; 1] = [4];
@@ -90,6 +97,17 @@ impl<const N: usize> Rod<N> {
         let t = &self.tendons[i];
         let s = &self.segments[t.last_segment];
         s.kbt.x / (t.offset.norm_squared() * s.length_mm)
+    }
+
+    /// The force scale (N) of displacement control's conditions: the loads' plus each
+    /// command's tension at [`tension_per_mm`](Self::tension_per_mm); the tolerance is a
+    /// share of it.
+    fn displacement_scale(&self, commands_mm: &[f64], loads: &Loads) -> f64 {
+        let count = self.n_tendons();
+        let pull: f64 = (0..count)
+            .map(|i| commands_mm[i].abs() * self.tension_per_mm(i))
+            .sum();
+        self.load_scale(&[0.0; MAX_TENDONS][..count], loads) + pull
     }
 
     /// The unknowns' map of displacement control with friction ([`StickMap`]).
@@ -632,6 +650,12 @@ impl<const N: usize> Rod<N> {
                 }
             }
         }
+        if result.converged()
+            && let Some(spread) =
+                self.spread_redundant_tensions(&result, displacements_mm, loads, options)
+        {
+            result = spread;
+        }
         if result.converged() {
             let steps = options.steps_per_segment.max(1);
             result.stability = self.stability(&result, loads, steps, true);
@@ -640,6 +664,124 @@ impl<const N: usize> Rod<N> {
             }
         }
         Ok(result)
+    }
+
+    /// Where tendons are redundant (four in a segment whose two bends and one stretch fix
+    /// their lengths), their tensions can shift between opposite pairs without moving
+    /// anything, and the solve ends wherever its path left them: often with a pair at zero
+    /// tension exactly at its command, which the stability verdict then counts as slack
+    /// (four tendons held a column's lengths either way, and the verdict changed with a
+    /// 1e-9 rad turn of the holes). Here each such pattern of the `result` (through its taut
+    /// tendons and those at zero tension within reach of their commands) is moved to where
+    /// its least tension is largest, and the commands met again by Newton steps in the
+    /// tensions that leave the patterns alone (the pseudo-inverse of their compliance), each
+    /// a forward solve. `None` when there is nothing to spread, with friction, or when the
+    /// steps do not meet the commands to the tolerance (the answer is then kept as it was).
+    fn spread_redundant_tensions(
+        &self,
+        result: &StaticsResult,
+        commands_mm: &[f64],
+        loads: &Loads,
+        options: &StaticsOptions,
+    ) -> Option<StaticsResult> {
+        let count = self.n_tendons();
+        let tolerance = options.tolerance * self.displacement_scale(commands_mm, loads);
+        let gap = |r: &StaticsResult, i: usize| {
+            (r.tendon_displacements_mm[i] - commands_mm[i]) * self.tension_per_mm(i)
+        };
+        let at_command = |i: usize| {
+            result.tensions_n[i] == 0.0 && gap(result, i).abs() <= SPREAD_REACH * tolerance
+        };
+        if self.has_friction() || !(0..count).any(at_command) {
+            return None;
+        }
+        let set: heapless::Vec<usize, MAX_TENDONS> = (0..count)
+            .filter(|&i| result.tensions_n[i] > 0.0 || at_command(i))
+            .collect();
+        let steps = options.steps_per_segment.max(1);
+        let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
+        tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
+        let response = self.held_response(result, &tensions, loads, steps);
+        let held = super::stability::HeldCompliance::new(&response, &set);
+        // Each redundant pattern e: the shift α that makes min(τ + α·e) over its support
+        // largest (where a rising and a falling tension meet).
+        let mut spread = tensions;
+        let mut moved = false;
+        for e in held.redundant_patterns() {
+            let largest = e.amax();
+            let support: heapless::Vec<(usize, f64), MAX_TENDONS> = set
+                .iter()
+                .enumerate()
+                .filter(|(a, _)| e[*a].abs() > 1e-6 * largest)
+                .map(|(a, &i)| (i, e[a]))
+                .collect();
+            let least = |alpha: f64| {
+                support
+                    .iter()
+                    .map(|&(i, c)| spread[i] + alpha * c)
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let mut best = (least(0.0), 0.0);
+            for &(i, a) in support.iter().filter(|p| p.1 > 0.0) {
+                for &(j, b) in support.iter().filter(|p| p.1 < 0.0) {
+                    let alpha = (spread[j] - spread[i]) / (a - b);
+                    if least(alpha) > best.0 {
+                        best = (least(alpha), alpha);
+                    }
+                }
+            }
+            if best.1 != 0.0 {
+                for &(i, c) in &support {
+                    spread[i] += best.1 * c;
+                }
+                moved = true;
+            }
+        }
+        if !moved || spread.iter().any(|t| *t < 0.0) {
+            return None;
+        }
+        // Newton in the tensions, the patterns left where they are; each forward solve a
+        // hundred times tighter than the tolerance asked of the gaps (its equilibrium's error
+        // moves the shortenings by about as much as the gaps may be off).
+        let tight = StaticsOptions {
+            tolerance: (options.tolerance * 1e-2).max(1e-15),
+            ..*options
+        };
+        let mut at = result.clone();
+        for _ in 0..SPREAD_STEPS {
+            let next = self
+                .equilibrium(
+                    &spread.as_slice()[..count],
+                    loads,
+                    Some(&at),
+                    &tight,
+                    Path::Warm,
+                )
+                .ok()?;
+            if !next.converged() {
+                return None;
+            }
+            at = next;
+            let gaps: SVector<f64, MAX_TENDONS> =
+                SVector::from_fn(|a, _| set.get(a).map_or(0.0, |&i| gap(&at, i)));
+            if newton::largest(&gaps) <= tolerance {
+                at.residual_n = at.residual_n.max(newton::largest(&gaps));
+                return Some(at);
+            }
+            // Gaps in tension units back to millimetres, then the least-norm step.
+            let shortfall = SVector::<f64, MAX_TENDONS>::from_fn(|a, _| {
+                set.get(a)
+                    .map_or(0.0, |&i| gaps[a] / self.tension_per_mm(i))
+            });
+            let step = held.solve_leaving_patterns(&shortfall);
+            for (a, &i) in set.iter().enumerate() {
+                spread[i] -= step[a];
+            }
+            if spread.iter().any(|t| *t < 0.0) {
+                return None;
+            }
+        }
+        None
     }
 
     /// The compliance C = d(gap)/dv of the taut tendons (`taut`) at the converged `statics`
@@ -787,12 +929,7 @@ impl<const N: usize> Rod<N> {
             }
             _ => (cold(&guess_tensions, loads), None),
         };
-        let scale = |commands: &[f64], loads: &Loads| {
-            let pull: f64 = (0..count)
-                .map(|i| commands[i].abs() * self.tension_per_mm(i))
-                .sum();
-            self.load_scale(&[0.0; MAX_TENDONS][..count], loads) + pull
-        };
+        let scale = |commands: &[f64], loads: &Loads| self.displacement_scale(commands, loads);
         let solve = |start, commands: &[f64], loads: &Loads, iterations| {
             let tol = options.tolerance * scale(commands, loads);
             newton::solve(start, 6 + count, iterations, tol, |x, coarse| {

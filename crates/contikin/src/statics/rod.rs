@@ -325,7 +325,7 @@ impl<const N: usize> Rod<N> {
     /// end or a point mass, the path of every tendon running on turns from t⁻ to t⁺ (its
     /// hole's tangent just before and just past the disk), and the disk carries τ·(t⁺ − t⁻)
     /// at the hole, as a string turning over a guide loads it. The strains past the disk
-    /// depend on that load ([`Rod::across_disk`] solves for both).
+    /// depend on that load: the two are solved together.
     pub fn turn_loads(&self) -> bool {
         self.turn_loads
     }

@@ -66,6 +66,10 @@ const REAL_EIGENVALUE: f64 = 1e-6;
 /// tens).
 const SCHUR_ITERATIONS: usize = 500;
 
+/// The Schur decomposition's second, looser convergence tolerance (see [`Rod::conjugate_points`]):
+/// far below [`REAL_EIGENVALUE`], so the eigenvalues' classification is unchanged.
+const SCHUR_FALLBACK_TOLERANCE: f64 = 1e-12;
+
 /// An eigenvalue of the taut tendons' compliance within this share of its largest, along a
 /// tension pattern that moves the tip by less than [`REDUNDANT_TIP`] of what the tensions move
 /// it by, is the tendons' redundancy, not a direction of the energy: four tendons of a segment
@@ -73,7 +77,7 @@ const SCHUR_ITERATIONS: usize = 500;
 /// and move nothing. On the 24 cases of the `niti_three_segments` example such patterns came
 /// out within 2e-8 of the largest, of either sign, moving the tip by up to 7e-5; the smallest
 /// eigenvalue that was not one of them, 2e-5, moving the tip by 2e-4 or more (2026-12-18).
-const REDUNDANT_EIGENVALUE: f64 = 1e-7;
+const REDUNDANT_EIGENVALUE: f64 = 1e-6;
 
 /// The tip's share of [`REDUNDANT_EIGENVALUE`]'s test.
 const REDUNDANT_TIP: f64 = 1e-4;
@@ -173,10 +177,18 @@ impl<const N: usize> Rod<N> {
             if (m - Matrix6::identity()).norm() >= 0.5 {
                 // A matrix the differences left non-finite, or whose Schur form does not
                 // settle, is no verdict.
+                // A Schur form that does not settle at machine precision is tried once more at
+                // SCHUR_FALLBACK_TOLERANCE: a straight round rod held by four symmetric tendons
+                // (repeated eigenvalues, the holes turned by 1e-9 rad) did not settle at the
+                // first and left no verdict.
                 let Some(schur) = m
                     .iter()
                     .all(|v| v.is_finite())
-                    .then(|| nalgebra::Schur::try_new(m, f64::EPSILON, SCHUR_ITERATIONS))
+                    .then(|| {
+                        nalgebra::Schur::try_new(m, f64::EPSILON, SCHUR_ITERATIONS).or_else(|| {
+                            nalgebra::Schur::try_new(m, SCHUR_FALLBACK_TOLERANCE, SCHUR_ITERATIONS)
+                        })
+                    })
                     .flatten()
                 else {
                     judged = false;
@@ -229,26 +241,8 @@ impl<const N: usize> Rod<N> {
         if held && !taut.is_empty() {
             let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
             tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
-            // The taut tendons' shortenings and the tip position, through the equilibrium.
-            let reduced = self.reduced_jacobian(
-                result,
-                (&tensions, count),
-                loads,
-                (steps, Differences::Forward),
-                |t| core::array::from_fn(|i| t[i].max(0.0)),
-                |shot| {
-                    let s = self.shortenings(shot);
-                    let tip = super::rod::position(&shot.tip);
-                    SVector::<f64, { MAX_TENDONS + 3 }>::from_fn(|i, _| {
-                        if i < MAX_TENDONS {
-                            s[i]
-                        } else {
-                            tip[i - MAX_TENDONS]
-                        }
-                    })
-                },
-            );
-            if held_index_matches(&reduced.jacobian, &taut, index) {
+            let response = self.held_response(result, &tensions, loads, steps);
+            if HeldCompliance::new(&response, &taut).negative_count() == index {
                 return Stability::Stable;
             }
         }
@@ -256,43 +250,123 @@ impl<const N: usize> Rod<N> {
     }
 }
 
-/// Whether the taut tendons `taut` (robot order), held at their lengths, take away all of
-/// the `index` falling directions of the rod under their tensions: the count of negative
-/// eigenvalues of P = ∂(shortenings)/∂(tensions) through the equilibrium (the first
-/// [`MAX_TENDONS`] rows of `response`; the last three are the tip position), its symmetric
-/// part, is `index`. The tendons' redundancy ([`REDUNDANT_EIGENVALUE`]) has no sign and is
-/// not counted.
-fn held_index_matches(
-    response: &SMatrix<f64, { MAX_TENDONS + 3 }, MAX_TENDONS>,
-    taut: &[usize],
-    index: u32,
-) -> bool {
-    let mut p = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::zeros();
-    let mut tip = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
-    for (a, &i) in taut.iter().enumerate() {
-        for (b, &j) in taut.iter().enumerate() {
-            p[(a, b)] = response[(i, j)];
+/// How the taut tendons' shortenings (mm) and the tip position (mm) move with every tendon's
+/// tension (N) through an equilibrium: rows 0..MAX_TENDONS the shortenings, the last three the
+/// tip; one column per tendon.
+pub(super) type HeldResponse = SMatrix<f64, { MAX_TENDONS + 3 }, MAX_TENDONS>;
+
+impl<const N: usize> Rod<N> {
+    /// The [`HeldResponse`] at the converged `result` with `tensions` (robot order, padded):
+    /// one reduced Jacobian, central differences of the coarse shot (forward ones left a
+    /// redundant pattern's eigenvalue at up to 2e-7 of the largest, either sign: too near the
+    /// smallest real ones, 6e-6).
+    pub(super) fn held_response(
+        &self,
+        result: &StaticsResult,
+        tensions: &SVector<f64, MAX_TENDONS>,
+        loads: &Loads,
+        steps: usize,
+    ) -> HeldResponse {
+        self.reduced_jacobian(
+            result,
+            (tensions, self.n_tendons()),
+            loads,
+            (steps, Differences::Central),
+            |t| core::array::from_fn(|i| t[i].max(0.0)),
+            |shot| {
+                let s = self.shortenings(shot);
+                let tip = super::rod::position(&shot.tip);
+                SVector::<f64, { MAX_TENDONS + 3 }>::from_fn(|i, _| {
+                    if i < MAX_TENDONS {
+                        s[i]
+                    } else {
+                        tip[i - MAX_TENDONS]
+                    }
+                })
+            },
+        )
+        .jacobian
+    }
+}
+
+/// The compliance P = ∂(shortenings)/∂(tensions) of a set of tendons held at their lengths
+/// (its symmetric part, in the set's order, padded with the identity), its eigen-decomposition,
+/// and which eigenvectors are the tendons' redundancy ([`REDUNDANT_EIGENVALUE`]).
+pub(super) struct HeldCompliance {
+    eigen: nalgebra::SymmetricEigen<f64, nalgebra::Const<MAX_TENDONS>>,
+    redundant: [bool; MAX_TENDONS],
+    size: usize,
+}
+
+impl HeldCompliance {
+    /// The held compliance of the tendons `set` (robot order) from `response`.
+    pub(super) fn new(response: &HeldResponse, set: &[usize]) -> Self {
+        let mut p = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::zeros();
+        let mut tip = SMatrix::<f64, 3, MAX_TENDONS>::zeros();
+        for (a, &i) in set.iter().enumerate() {
+            for (b, &j) in set.iter().enumerate() {
+                p[(a, b)] = response[(i, j)];
+            }
+            for r in 0..3 {
+                tip[(r, a)] = response[(MAX_TENDONS + r, i)];
+            }
         }
-        for r in 0..3 {
-            tip[(r, a)] = response[(MAX_TENDONS + r, i)];
+        // Symmetric in exact arithmetic (a conservative system): its symmetric part, padded
+        // with the identity.
+        let mut p = (p + p.transpose()) * 0.5;
+        let largest = p.norm();
+        for a in set.len()..MAX_TENDONS {
+            p[(a, a)] = 1.0;
+        }
+        let eigen = p.symmetric_eigen();
+        let moves = tip.norm();
+        let redundant = core::array::from_fn(|k| {
+            let on_set = eigen.eigenvectors.column(k).rows(0, set.len()).norm() > 0.5;
+            on_set
+                && eigen.eigenvalues[k].abs() <= REDUNDANT_EIGENVALUE * largest
+                && (tip * eigen.eigenvectors.column(k)).norm() <= REDUNDANT_TIP * moves
+        });
+        Self {
+            eigen,
+            redundant,
+            size: set.len(),
         }
     }
-    // Symmetric in exact arithmetic (a conservative system): its symmetric part, padded
-    // with the identity.
-    let mut p = (p + p.transpose()) * 0.5;
-    let largest = p.norm();
-    for a in taut.len()..MAX_TENDONS {
-        p[(a, a)] = 1.0;
+
+    /// The count of P's negative eigenvalues, the redundancy not counted (it has no sign).
+    pub(super) fn negative_count(&self) -> u32 {
+        (0..MAX_TENDONS)
+            .filter(|&k| {
+                !self.redundant[k]
+                    && self.eigen.eigenvalues[k].partial_cmp(&0.0)
+                        != Some(core::cmp::Ordering::Greater)
+            })
+            .count() as u32
     }
-    let eigen = p.symmetric_eigen();
-    let moves = tip.norm();
-    let negative = (0..MAX_TENDONS)
-        .filter(|&k| {
-            let e = eigen.eigenvalues[k];
-            let redundant = e.abs() <= REDUNDANT_EIGENVALUE * largest
-                && (tip * eigen.eigenvectors.column(k)).norm() <= REDUNDANT_TIP * moves;
-            e.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) && !redundant
-        })
-        .count() as u32;
-    negative == index
+
+    /// The redundant patterns: tension changes (set order) that move nothing.
+    pub(super) fn redundant_patterns(
+        &self,
+    ) -> impl Iterator<Item = SVector<f64, MAX_TENDONS>> + '_ {
+        (0..MAX_TENDONS)
+            .filter(|&k| self.redundant[k])
+            .map(|k| self.eigen.eigenvectors.column(k).into_owned())
+    }
+
+    /// The least-norm tension change (N, set order) that shortens the set's tendons by
+    /// `shortfall` (mm): P's pseudo-inverse, the redundant patterns left out.
+    pub(super) fn solve_leaving_patterns(
+        &self,
+        shortfall: &SVector<f64, MAX_TENDONS>,
+    ) -> SVector<f64, MAX_TENDONS> {
+        let mut step = SVector::<f64, MAX_TENDONS>::zeros();
+        for k in (0..MAX_TENDONS).filter(|&k| !self.redundant[k]) {
+            let v = self.eigen.eigenvectors.column(k);
+            let value = self.eigen.eigenvalues[k];
+            if value != 0.0 && v.rows(0, self.size).norm() > 0.5 {
+                step += v * (v.dot(shortfall) / value);
+            }
+        }
+        step
+    }
 }
