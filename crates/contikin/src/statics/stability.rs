@@ -74,9 +74,10 @@ const SCHUR_FALLBACK_TOLERANCE: f64 = 1e-12;
 /// tension pattern that moves the tip by less than [`REDUNDANT_TIP`] of what the tensions move
 /// it by, is the tendons' redundancy, not a direction of the energy: four tendons of a segment
 /// (two bends and one stretch fix their lengths) whose tensions shift between opposite pairs
-/// and move nothing. On the 24 cases of the `niti_three_segments` example such patterns came
-/// out within 2e-8 of the largest, of either sign, moving the tip by up to 7e-5; the smallest
-/// eigenvalue that was not one of them, 2e-5, moving the tip by 2e-4 or more (2026-12-18).
+/// and move nothing. Measured (2026-12-18, central differences): such patterns within 1.1e-7
+/// of the largest, of either sign, moving the tip by under 1e-6 (four tendons around a column,
+/// 90 cases); the smallest eigenvalue that was not one, 6e-6, moving the tip by 1e-3 (the
+/// `niti_three_segments` example).
 const REDUNDANT_EIGENVALUE: f64 = 1e-6;
 
 /// The tip's share of [`REDUNDANT_EIGENVALUE`]'s test.
