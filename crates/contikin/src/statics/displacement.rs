@@ -253,7 +253,6 @@ impl<const N: usize> Rod<N> {
             };
             let mut run = round(y);
             *spent += run.iterations;
-
             if run.status != StaticsStatus::Converged {
                 // Once more from the straight rod in equilibrium with the taut set's
                 // tensions: a round started where the last set left off can start too far.
@@ -759,6 +758,7 @@ impl<const N: usize> Rod<N> {
             ..*options
         };
         let mut at = result.clone();
+        let mut iterations = result.iterations;
         for _ in 0..SPREAD_STEPS {
             let next = self
                 .equilibrium(
@@ -772,11 +772,17 @@ impl<const N: usize> Rod<N> {
             if !next.converged() {
                 return None;
             }
+            iterations += next.iterations;
             at = next;
             let gaps: SVector<f64, MAX_TENDONS> =
                 SVector::from_fn(|a, _| set.get(a).map_or(0.0, |&i| gap(&at, i)));
-            if newton::largest(&gaps) <= tolerance {
+            // The others stay slack: none stretched past its command.
+            let slack_kept = (0..count)
+                .filter(|i| !set.contains(i))
+                .all(|i| gap(&at, i) >= -tolerance);
+            if newton::largest(&gaps) <= tolerance && slack_kept {
                 at.residual_n = at.residual_n.max(newton::largest(&gaps));
+                at.iterations = iterations;
                 return Some(at);
             }
             // Gaps in tension units back to millimetres, then the least-norm step.

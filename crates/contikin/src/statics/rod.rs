@@ -766,7 +766,9 @@ impl<const N: usize> Rod<N> {
 }
 
 /// Newton steps at most of a disk's [`Rod::turn_load`] ([`Rod::across_disk`]): it is
-/// nearly linear in itself, and two steps reach [`TURN_TOLERANCE`] on the cases tried.
+/// nearly linear in itself, and one or two steps reached [`TURN_TOLERANCE`] on every disk of
+/// the paper robot's solves under its weight and of the twisted tdcr-modeling cases (195
+/// disk crossings with a turn, 2026-12-18).
 pub(crate) const TURN_ITERATIONS: usize = 4;
 
 /// A disk's turn load is solved to this share of the wrench across it.

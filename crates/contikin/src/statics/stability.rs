@@ -176,12 +176,10 @@ impl<const N: usize> Rod<N> {
             // Within ½ of I (Frobenius) every eigenvalue is within ½ of 1: none to count, and
             // no eigen-decomposition to pay for.
             if (m - Matrix6::identity()).norm() >= 0.5 {
-                // A matrix the differences left non-finite, or whose Schur form does not
-                // settle, is no verdict.
-                // A Schur form that does not settle at machine precision is tried once more at
-                // SCHUR_FALLBACK_TOLERANCE: a straight round rod held by four symmetric tendons
-                // (repeated eigenvalues, the holes turned by 1e-9 rad) did not settle at the
-                // first and left no verdict.
+                // A matrix the differences left non-finite, or whose Schur form settles
+                // neither at machine precision nor at SCHUR_FALLBACK_TOLERANCE, is no
+                // verdict (a straight round rod held by four symmetric tendons, the holes
+                // turned by 1e-9 rad: repeated eigenvalues, the first did not settle).
                 let Some(schur) = m
                     .iter()
                     .all(|v| v.is_finite())
