@@ -171,11 +171,12 @@ fn the_stable_branch_is_followed_where_the_direct_solve_finds_an_unstable_one() 
 
 /// Four tendons at quarter turns hold a column's length: their tensions can shift between the
 /// opposite pairs without moving anything (a redundancy), and the solve used to end with one
-/// pair at zero tension exactly at its command, counted slack: the verdict then changed with a
-/// 1e-9 rad turn of the holes (unstable, not checked or stable at a quarter of the critical
-/// load). Now the pairs share the tension and the verdict is the closed form's for every turn:
-/// a cantilever whose tip's slope the held tendons fix buckles at π²EI/L², four times Euler's
-/// cantilever load; stable at 0.5 to 3.8 times Euler's load, unstable at 4.2 and 5.
+/// pair at zero tension exactly at its command, counted slack: the verdict then depended on
+/// how the holes were turned (at half the critical load: unstable unturned and turned by up to
+/// 1e-6 rad, stable at 1e-3 rad, not checked at 0.3 rad; 6e80a40). Now the pairs share the
+/// tension and the verdict is the closed form's for every turn: a cantilever whose tip's slope
+/// the held tendons fix buckles at π²EI/L², four times Euler's cantilever load; stable at 0.5
+/// to 3.8 times Euler's load, unstable at 4.2 and 5.
 #[test]
 fn four_held_tendons_share_their_tension_and_hold_a_column_to_its_critical_load() {
     use contikin::{Actuator, Backbone, Convention, Coupling, Robot, Segment};

@@ -680,8 +680,8 @@ impl<const N: usize> Rod<N> {
     /// their lengths), their tensions can shift between opposite pairs without moving
     /// anything, and the solve ends wherever its path left them: often with a pair at zero
     /// tension exactly at its command, which the stability verdict then counts as slack
-    /// (four tendons held a column's lengths either way, and the verdict changed with a
-    /// 1e-9 rad turn of the holes). Here each such pattern of the `result` (through its taut
+    /// (four tendons holding a column straight at half its critical load were judged
+    /// unstable with the holes unturned, stable with them turned by 1e-3 rad). Here each such pattern of the `result` (through its taut
     /// tendons and those at zero tension within reach of their commands) is moved to where
     /// its least tension is largest, and the commands met again by Newton steps in the
     /// tensions that leave the patterns alone (the pseudo-inverse of their compliance), each
