@@ -99,6 +99,13 @@ impl<const N: usize> Rod<N> {
         s.kbt.x / (t.offset.norm_squared() * s.length_mm)
     }
 
+    /// Tendon `i`'s gap in tension units (N): its measured minus its commanded shortening
+    /// (mm), times its [`tension_per_mm`](Self::tension_per_mm); negative when it is
+    /// stretched past its command.
+    fn gap_n(&self, i: usize, shortening_mm: f64, command_mm: f64) -> f64 {
+        (shortening_mm - command_mm) * self.tension_per_mm(i)
+    }
+
     /// The force scale (N) of displacement control's conditions: the loads' plus each
     /// command's tension at [`tension_per_mm`](Self::tension_per_mm); the tolerance is a
     /// share of it.
@@ -153,7 +160,7 @@ impl<const N: usize> Rod<N> {
         let mut r = SVector::<f64, D>::zeros();
         r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
         for i in 0..count {
-            let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
+            let gap = self.gap_n(i, shortening[i], commands_mm[i]);
             r[6 + i] = fischer_burmeister(x[6 + i], gap);
         }
         (r, shot)
@@ -220,7 +227,7 @@ impl<const N: usize> Rod<N> {
                 r.fixed_rows_mut::<6>(0).copy_from(&shot.residual);
                 for (p, &i) in order.iter().enumerate() {
                     r[6 + p] = if taut[i] {
-                        (shortening[i] - commands_mm[i]) * self.tension_per_mm(i)
+                        self.gap_n(i, shortening[i], commands_mm[i])
                     } else {
                         y[6 + p]
                     };
@@ -290,7 +297,7 @@ impl<const N: usize> Rod<N> {
             let mut settled = true;
             let mut farthest: Option<(usize, f64)> = None;
             for i in 0..count {
-                let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
+                let gap = self.gap_n(i, shortening[i], commands_mm[i]);
                 if taut[i] && next[6 + i] < -tolerance {
                     taut[i] = false;
                     settled = false;
@@ -309,7 +316,7 @@ impl<const N: usize> Rod<N> {
                     .fixed_rows_mut::<6>(0)
                     .copy_from(&run.payload.residual);
                 for i in 0..count {
-                    let gap = (shortening[i] - commands_mm[i]) * self.tension_per_mm(i);
+                    let gap = self.gap_n(i, shortening[i], commands_mm[i]);
                     residual[6 + i] = fischer_burmeister(x[6 + i].max(0.0), gap);
                     x[6 + i] = x[6 + i].max(0.0);
                 }
@@ -697,7 +704,7 @@ impl<const N: usize> Rod<N> {
         let count = self.n_tendons();
         let tolerance = options.tolerance * self.displacement_scale(commands_mm, loads);
         let gap = |r: &StaticsResult, i: usize| {
-            (r.tendon_displacements_mm[i] - commands_mm[i]) * self.tension_per_mm(i)
+            self.gap_n(i, r.tendon_displacements_mm[i], commands_mm[i])
         };
         let at_command = |i: usize| {
             result.tensions_n[i] == 0.0 && gap(result, i).abs() <= SPREAD_REACH * tolerance

@@ -708,7 +708,8 @@ impl<const N: usize> Rod<N> {
         };
         let mut load = Vector6::zeros();
         let (mut z, mut turn) = past(&load);
-        if self.turn_loads && turn != Vector6::zeros() {
+        // Without turn loads (or tensions to turn) the load is zero: nothing to solve.
+        if turn != Vector6::zeros() {
             // Steps scaled by the wrench: N for the force, N·mm for the moment.
             let scale = [1.0 + n.norm(), 1.0 + m.norm()];
             for _ in 0..TURN_ITERATIONS {
