@@ -103,6 +103,16 @@ def test_a_servo_slider_moves_the_drawn_tip_to_where_the_model_puts_it(browser):
         assert wait_for(lambda: np.allclose(viewer.drawn_tip_mm, expected, atol=1e-6)), viewer.drawn_tip_mm
 
 
+def type_target(page, viewer, boxes, target_mm):
+    """Types a target into its three boxes and waits until the server holds all three: each box
+    reaches the server on its own message, and a click sent before the last one arrives solves
+    for a target half typed (CI saw [900, 0, 240] solved for [900, 0, 0])."""
+    for box, value in zip(boxes.all()[:3], target_mm):
+        box.fill(str(value))
+        box.press("Enter")
+    assert wait_for(lambda: np.allclose(viewer._target_in.value, target_mm)), viewer._target_in.value
+
+
 def test_setting_the_target_shows_the_servo_angles_ik_returns(browser):
     robot = contikin.Robot.paper()
     with serving(robot) as viewer:
@@ -110,18 +120,14 @@ def test_setting_the_target_shows_the_servo_angles_ik_returns(browser):
         target = [120.0, 60.0, 240.0]
         boxes = inputs(page, "target_mm")
         assert boxes.count() == 3
-        for box, value in zip(boxes.all()[:3], target):
-            box.fill(str(value))
-            box.press("Enter")
+        type_target(page, viewer, boxes, target)
         page.get_by_role("button", name="Solve for the target").click()
         expected = robot.servo_angles(robot.ik(target).q)
         shown = f"servo angles (deg): {', '.join(f'{a:.1f}' for a in expected)}"
         page.get_by_text(shown).wait_for(timeout=10_000)
         np.testing.assert_allclose(viewer.drawn_tip_mm, target, atol=1e-6)
         # An unreachable target is said in the page, and the robot stays.
-        for box, value in zip(boxes.all()[:3], [900.0, 0.0, 0.0]):
-            box.fill(str(value))
-            box.press("Enter")
+        type_target(page, viewer, boxes, [900.0, 0.0, 0.0])
         page.get_by_role("button", name="Solve for the target").click()
         page.get_by_text(re.compile(r"Error: target \[900\.0, 0\.0, 0\.0\] mm")).wait_for(timeout=10_000)
         np.testing.assert_allclose(viewer.drawn_tip_mm, target, atol=1e-6)
