@@ -13,7 +13,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector6};
 
-use super::linear::complementary_tensions;
+use super::linear::{StraightResponse, complementary_tensions};
 use super::newton::{self, Outcome, halving_search, next_jacobian};
 use super::shooting::{DIRECT_ITERATIONS, Differences, Path, Shot, jacobian_steps};
 use super::{Loads, Stability, StaticsOptions, StaticsResult, StaticsStatus};
@@ -176,12 +176,17 @@ impl<const N: usize> Rod<N> {
         &self,
         commands_mm: &[f64],
         loads: &Loads,
-        start: &SVector<f64, D>,
+        (start, straight): (&SVector<f64, D>, &StraightResponse),
         options: &StaticsOptions,
         tolerance: f64,
         spent: &mut u32,
     ) -> Option<Outcome<D, Shot>> {
         let count = self.n_tendons();
+        // The taut sets tried, as bit masks: a proposed set seen before is not tried again.
+        let mut tried = heapless::Vec::<u32, { 2 * MAX_TENDONS + 2 }>::new();
+        let mask = |taut: &[bool; MAX_TENDONS]| {
+            (0..count).fold(0u32, |m, i| m | (u32::from(taut[i]) << i))
+        };
         let steps = options.steps_per_segment.max(1);
         let mut x = *start;
         let mut taut = [false; MAX_TENDONS];
@@ -191,6 +196,11 @@ impl<const N: usize> Rod<N> {
         let map = self.stick_map();
         let tension_of = |i: usize, v: f64| map.tension(i, v);
         let unknown_of = |i: usize, tension: f64| map.unknown(i, tension);
+        // The tensions (N) the wrench of `x` is in equilibrium with.
+        let mut balanced = [0.0; MAX_TENDONS];
+        for (i, b) in balanced.iter_mut().enumerate().take(count) {
+            *b = x[6 + i];
+        }
         for _ in 0..2 * count + 2 {
             // Unknowns in order: the wrench, the taut tendons' tensions, then the slack ones
             // (pinned at 0 by their residual, so their Jacobian columns are never differenced).
@@ -199,15 +209,23 @@ impl<const N: usize> Rod<N> {
                 .chain((0..count).filter(|&i| !taut[i]))
                 .collect();
             let n_taut = order.iter().filter(|&&i| taut[i]).count();
+            // The round starts at its tensions, the base wrench moved by their change of pull
+            // at the base (exact there, whatever the shape: the tendons leave the base along
+            // its axis).
             let mut y = SVector::<f64, D>::zeros();
-            y.fixed_rows_mut::<6>(0).copy_from(&x.fixed_rows::<6>(0));
+            let mut starting = [0.0; MAX_TENDONS];
             for (p, &i) in order.iter().enumerate() {
+                starting[i] = if taut[i] { x[6 + i].max(0.0) } else { 0.0 };
                 y[6 + p] = if taut[i] {
-                    unknown_of(i, x[6 + i].max(0.0))
+                    unknown_of(i, starting[i])
                 } else {
                     0.0
                 };
             }
+            let pull = self.straight_guess(&starting[..count], loads)
+                - self.straight_guess(&balanced[..count], loads);
+            y.fixed_rows_mut::<6>(0)
+                .copy_from(&(x.fixed_rows::<6>(0) + pull));
             let eval = |y: &SVector<f64, D>, coarse: bool| {
                 let wrench = Vector6::from_column_slice(&y.as_slice()[..6]);
                 // A taut tendon's tension is not clamped here: where the set is wrong it goes
@@ -288,26 +306,54 @@ impl<const N: usize> Rod<N> {
                 };
             }
             let shortening = self.shortenings(&run.payload);
-            // Every taut tendon that would push goes slack; of the slack ones stretched past
-            // their commands, only the farthest becomes taut. Adding them all at once made
-            // whole segments taut (four of four tendons, lengths the rod cannot all meet) and
-            // the next round stalled: on the `niti_three_segments` example 21 of 24 commands
-            // converged, median 54–65 ms; one at a time, 24 of 24, median 14–20 ms
-            // (2026-12-18).
-            let mut settled = true;
-            let mut farthest: Option<(usize, f64)> = None;
-            for i in 0..count {
-                let gap = self.gap_n(i, shortening[i], commands_mm[i]);
-                if taut[i] && next[6 + i] < -tolerance {
-                    taut[i] = false;
-                    settled = false;
-                } else if !taut[i] && gap < -tolerance && farthest.is_none_or(|f| gap < f.1) {
-                    farthest = Some((i, gap));
+            balanced = core::array::from_fn(|i| if i < count { next[6 + i] } else { 0.0 });
+            let settled = (0..count).all(|i| {
+                if taut[i] {
+                    next[6 + i] >= -tolerance
+                } else {
+                    self.gap_n(i, shortening[i], commands_mm[i]) >= -tolerance
                 }
-            }
-            if let Some((i, _)) = farthest {
-                taut[i] = true;
-                settled = false;
+            });
+            if !settled {
+                // The next set, and its tensions, are those of the complementarity problem
+                // posed on the rod linearised here (the measured shortenings, moved by the
+                // straight rod's compliance). On the `niti_three_segments` example this took
+                // the median cold solve from 13–21 ms to 8 ms and the slowest from 450 to
+                // 16 ms, with the wrench moved as the tensions are below (2026-12-18).
+                // Should it propose a set tried before (or fail): every taut tendon that would
+                // push goes slack, and of the slack ones stretched past their commands only
+                // the farthest becomes taut (adding them all at once made whole segments taut,
+                // four of four tendons whose lengths the rod cannot all meet, and the next
+                // round stalled).
+                let _ = tried.push(mask(&taut));
+                let proposed = local_complementary_tensions(
+                    &straight.compliance,
+                    (&next, &shortening),
+                    commands_mm,
+                    count,
+                )
+                .map(|t| (core::array::from_fn(|i| i < count && t[i] > 0.0), t))
+                .filter(|(set, _)| !tried.contains(&mask(set)));
+                if let Some((set, tensions)) = proposed {
+                    taut = set;
+                    for i in 0..count {
+                        next[6 + i] = tensions[i];
+                    }
+                } else {
+                    let mut farthest: Option<(usize, f64)> = None;
+                    for i in 0..count {
+                        let gap = self.gap_n(i, shortening[i], commands_mm[i]);
+                        if taut[i] && next[6 + i] < -tolerance {
+                            taut[i] = false;
+                        } else if !taut[i] && gap < -tolerance && farthest.is_none_or(|f| gap < f.1)
+                        {
+                            farthest = Some((i, gap));
+                        }
+                    }
+                    if let Some((i, _)) = farthest {
+                        taut[i] = true;
+                    }
+                }
             }
             x = next;
             if settled {
@@ -923,8 +969,8 @@ impl<const N: usize> Rod<N> {
         let steps = options.steps_per_segment.max(1);
         // The cold start: the tensions and taut set of the straight rod's linear response
         // (or, should that fail, each tendon bending its segment alone).
-        let linear =
-            complementary_tensions(&self.straight_response(loads), displacements_mm, count);
+        let straight = self.straight_response(loads);
+        let linear = complementary_tensions(&straight, displacements_mm, count);
         let guess_tensions: heapless::Vec<f64, MAX_TENDONS> = (0..count)
             .map(|i| match &linear {
                 Some(t) => t[i].max(0.0),
@@ -978,7 +1024,7 @@ impl<const N: usize> Rod<N> {
         let fast = self.active_set(
             displacements_mm,
             loads,
-            &start_tensions,
+            (&start_tensions, &straight),
             options,
             tolerance,
             &mut fast_spent,
@@ -1058,4 +1104,28 @@ impl<const N: usize> Rod<N> {
         }
         Ok(result)
     }
+}
+
+/// The complementarity problem of displacement control on the rod linearised at an
+/// equilibrium: the shortenings (mm) measured there, moved by the straight rod's `compliance`
+/// (mm/N) with the tensions' change: s(τ) = s* + C·(τ − τ*), with τ* the `state`'s tensions
+/// (unknowns 6.., robot order; a taut one may be negative). Its tensions (N), or `None` when
+/// the complementarity solve fails.
+fn local_complementary_tensions<const D: usize>(
+    compliance: &SMatrix<f64, MAX_TENDONS, MAX_TENDONS>,
+    (state, shortenings_mm): (&SVector<f64, D>, &[f64]),
+    commands_mm: &[f64],
+    count: usize,
+) -> Option<SVector<f64, MAX_TENDONS>> {
+    let tensions =
+        SVector::<f64, MAX_TENDONS>::from_fn(|i, _| if i < count { state[6 + i] } else { 0.0 });
+    let measured =
+        SVector::<f64, MAX_TENDONS>::from_fn(
+            |i, _| if i < count { shortenings_mm[i] } else { 0.0 },
+        );
+    let response = StraightResponse {
+        compliance: *compliance,
+        offset: measured - compliance * tensions,
+    };
+    complementary_tensions(&response, commands_mm, count)
 }
