@@ -764,7 +764,7 @@ impl<const N: usize> Rod<N> {
         let steps = options.steps_per_segment.max(1);
         let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
         tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
-        let response = self.held_response(result, &tensions, loads, steps);
+        let response = self.held_response(result, (&tensions, &set), loads, steps);
         let held = super::stability::HeldCompliance::new(&response, &set);
         // Each redundant pattern e: the shift α that makes min(τ + α·e) over its support
         // largest (where a rising and a falling tension meet).

@@ -6,6 +6,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::Loads;
+use super::newton::solve_leading;
 use crate::{MAX_TENDONS, Rod};
 
 /// Point forces standing in for each segment's distributed weight (at the midpoints of equal
@@ -111,16 +112,22 @@ pub(super) fn complementary_tensions(
 ) -> Option<SVector<f64, MAX_TENDONS>> {
     let mut taut = [false; MAX_TENDONS];
     for _ in 0..MAX_PIVOTS {
-        // Taut tendons meet their commands exactly; the others carry nothing.
+        // Taut tendons meet their commands exactly; the others carry nothing. The taut block
+        // is solved alone, its tendons gathered first.
+        let set: heapless::Vec<usize, MAX_TENDONS> = (0..count).filter(|&i| taut[i]).collect();
         let mut system = SMatrix::<f64, MAX_TENDONS, MAX_TENDONS>::identity();
         let mut rhs = SVector::<f64, MAX_TENDONS>::zeros();
-        for i in (0..count).filter(|&i| taut[i]) {
-            rhs[i] = commands_mm[i] - response.offset[i];
-            for j in (0..count).filter(|&j| taut[j]) {
-                system[(i, j)] = response.compliance[(i, j)];
+        for (p, &i) in set.iter().enumerate() {
+            rhs[p] = commands_mm[i] - response.offset[i];
+            for (q, &j) in set.iter().enumerate() {
+                system[(p, q)] = response.compliance[(i, j)];
             }
         }
-        let tensions = system.lu().solve(&rhs)?;
+        let gathered = solve_leading(&system, &rhs, set.len())?;
+        let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
+        for (p, &i) in set.iter().enumerate() {
+            tensions[i] = gathered[p];
+        }
         let gaps = response.compliance * tensions + response.offset;
         let wrong = (0..count).find(|&i| {
             if taut[i] {

@@ -240,7 +240,7 @@ impl<const N: usize> Rod<N> {
         if held && !taut.is_empty() {
             let mut tensions = SVector::<f64, MAX_TENDONS>::zeros();
             tensions.as_mut_slice()[..count].copy_from_slice(&result.tensions_n);
-            let response = self.held_response(result, &tensions, loads, steps);
+            let response = self.held_response(result, (&tensions, &taut), loads, steps);
             if HeldCompliance::new(&response, &taut).negative_count() == index {
                 return Stability::Stable;
             }
@@ -255,23 +255,35 @@ impl<const N: usize> Rod<N> {
 pub(super) type HeldResponse = SMatrix<f64, { MAX_TENDONS + 3 }, MAX_TENDONS>;
 
 impl<const N: usize> Rod<N> {
-    /// The [`HeldResponse`] at the converged `result` with `tensions` (robot order, padded):
-    /// one reduced Jacobian, central differences of the coarse shot (forward ones left a
-    /// redundant pattern's eigenvalue at up to 2e-7 of the largest, either sign: too near the
-    /// smallest real ones, 6e-6).
+    /// The [`HeldResponse`] at the converged `result` with `tensions` (robot order, padded),
+    /// its columns those of the tendons `set` (robot order; the rest zero): one reduced
+    /// Jacobian, central differences of the coarse shot (forward ones left a redundant
+    /// pattern's eigenvalue at up to 2e-7 of the largest, either sign: too near the smallest
+    /// real ones, 6e-6).
     pub(super) fn held_response(
         &self,
         result: &StaticsResult,
-        tensions: &SVector<f64, MAX_TENDONS>,
+        (tensions, set): (&SVector<f64, MAX_TENDONS>, &[usize]),
         loads: &Loads,
         steps: usize,
     ) -> HeldResponse {
-        self.reduced_jacobian(
+        // The set's tensions are the unknowns, gathered first; the others stay as they are.
+        let mut gathered = SVector::<f64, MAX_TENDONS>::zeros();
+        for (p, &i) in set.iter().enumerate() {
+            gathered[p] = tensions[i];
+        }
+        let reduced = self.reduced_jacobian(
             result,
-            (tensions, self.n_tendons()),
+            (&gathered, set.len()),
             loads,
             (steps, Differences::Central),
-            |t| core::array::from_fn(|i| t[i].max(0.0)),
+            |e| {
+                let mut t: [f64; MAX_TENDONS] = core::array::from_fn(|i| tensions[i].max(0.0));
+                for (p, &i) in set.iter().enumerate() {
+                    t[i] = e[p].max(0.0);
+                }
+                t
+            },
             |shot| {
                 let s = self.shortenings(shot);
                 let tip = super::rod::position(&shot.tip);
@@ -283,8 +295,12 @@ impl<const N: usize> Rod<N> {
                     }
                 })
             },
-        )
-        .jacobian
+        );
+        let mut response = HeldResponse::zeros();
+        for (p, &i) in set.iter().enumerate() {
+            response.set_column(i, &reduced.jacobian.column(p));
+        }
+        response
     }
 }
 
