@@ -91,6 +91,19 @@ fn main() {
             }
         })
     });
+    // A new user's robot (issue 22; accuracy: the test
+    // `every_niti_command_converges_to_an_equilibrium_that_meets_it`): 24 cold solves.
+    let (niti, niti_loads, niti_commands) = contikin_benches::niti_three_segments();
+    c.bench_function("statics/cold_niti_three_segments_24_commands", |b| {
+        b.iter(|| {
+            for commands in &niti_commands {
+                black_box(
+                    niti.solve_displacements(commands, &niti_loads, None, &options)
+                        .expect("valid input"),
+                );
+            }
+        })
+    });
     c.bench_function("statics/cold_tdcr_40_cases_by_displacement", |b| {
         b.iter(|| {
             for (commands, loads) in &by_displacement {

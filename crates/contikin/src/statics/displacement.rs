@@ -27,6 +27,14 @@ const D: usize = 6 + MAX_TENDONS;
 /// large beside the forward solves' tolerance, small beside a stick band.
 const STICK_COLUMN_STEP: f64 = 1e-4;
 
+/// An active-set round is first solved to this many times the tolerance
+/// ([`Rod::active_set`]): a round whose set proves wrong has no use for its last digits.
+const LOOSE_ROUND: f64 = 1e4;
+
+/// A set's violation (N) beyond this many loose tolerances is wrong for sure; below it, the
+/// round is finished to the tolerance before its set is judged.
+const SURE_VIOLATION: f64 = 10.0;
+
 /// The most tendons whose sides [`Rod::reduced_active_set`] searches together (2^4 patterns).
 const SIDE_SEARCH: usize = 4;
 
@@ -267,16 +275,23 @@ impl<const N: usize> Rod<N> {
                     }
                 })
             };
-            let round = |start| {
+            let round = |start, tolerance| {
                 newton::solve_directed(
-                    (start, None),
+                    start,
                     (6 + n_taut, direction),
                     options.max_iterations,
                     tolerance,
                     eval,
                 )
             };
-            let mut run = round(y);
+            // A round is first solved loosely: should its set prove wrong, the last digits
+            // were wasted.
+            let loose = if friction {
+                tolerance
+            } else {
+                tolerance * LOOSE_ROUND
+            };
+            let mut run = round((y, None), loose);
             *spent += run.iterations;
             if run.status != StaticsStatus::Converged {
                 // Once more from the straight rod in equilibrium with the taut set's
@@ -288,11 +303,36 @@ impl<const N: usize> Rod<N> {
                 let mut cold = y;
                 cold.fixed_rows_mut::<6>(0)
                     .copy_from(&self.straight_guess(&tensions[..count], loads));
-                run = round(cold);
+                run = round((cold, None), loose);
                 *spent += run.iterations;
                 if run.status != StaticsStatus::Converged {
                     return None;
                 }
+            }
+            // The set's worst violation (N): a taut tendon's push, a slack one's stretch past
+            // its command, in tension units. Where it is too small to be sure of at the loose
+            // tolerance, the round is finished tightly on its set (from its Jacobian) first.
+            let violation = |run: &Outcome<D, Shot>| {
+                let shortening = self.shortenings(&run.payload);
+                order
+                    .iter()
+                    .enumerate()
+                    .map(|(p, &i)| {
+                        if taut[i] {
+                            -tension_of(i, run.x[6 + p])
+                        } else {
+                            -self.gap_n(i, shortening[i], commands_mm[i])
+                        }
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            if loose > tolerance && violation(&run) <= SURE_VIOLATION * loose {
+                let finish = round((run.x, run.jacobian.take()), tolerance);
+                *spent += finish.iterations;
+                if finish.status != StaticsStatus::Converged {
+                    return None;
+                }
+                run = finish;
             }
             // Back to robot order, and the complementarity checked.
             let mut next = SVector::<f64, D>::zeros();
@@ -317,7 +357,7 @@ impl<const N: usize> Rod<N> {
             if !settled {
                 // The next set, and its tensions, are those of the complementarity problem
                 // posed on the rod linearised here (the measured shortenings, moved by the
-                // straight rod's compliance). On the `niti_three_segments` example this took
+                // straight rod's compliance). On `contikin_benches::niti_three_segments` this took
                 // the median cold solve from 13–21 ms to 8 ms and the slowest from 450 to
                 // 16 ms, with the wrench moved as the tensions are below (2026-12-18).
                 // Should it propose a set tried before (or fail): every taut tendon that would

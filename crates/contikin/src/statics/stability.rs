@@ -77,7 +77,7 @@ const SCHUR_FALLBACK_TOLERANCE: f64 = 1e-12;
 /// and move nothing. Measured (2026-12-18, central differences): such patterns within 1.1e-7
 /// of the largest, of either sign, moving the tip by under 1e-6 (four tendons around a column,
 /// 90 cases); the smallest eigenvalue that was not one, 6e-6, moving the tip by 1e-3 (the
-/// `niti_three_segments` example).
+/// robot of `contikin_benches::niti_three_segments`).
 const REDUNDANT_EIGENVALUE: f64 = 1e-6;
 
 /// The tip's share of [`REDUNDANT_EIGENVALUE`]'s test.
