@@ -357,9 +357,9 @@ impl<const N: usize> Rod<N> {
             if !settled {
                 // The next set, and its tensions, are those of the complementarity problem
                 // posed on the rod linearised here (the measured shortenings, moved by the
-                // straight rod's compliance). On `contikin_benches::niti_three_segments` this took
-                // the median cold solve from 13–21 ms to 8 ms and the slowest from 450 to
-                // 16 ms, with the wrench moved as the tensions are below (2026-12-18).
+                // straight rod's compliance). With the wrench moved by the pull (above), on
+                // `contikin_benches::niti_three_segments` this took the median cold solve from
+                // 20 ms to 6–8 ms and the slowest from 408 to 12–18 ms (2026-12-18).
                 // Should it propose a set tried before (or fail): every taut tendon that would
                 // push goes slack, and of the slack ones stretched past their commands only
                 // the farthest becomes taut (adding them all at once made whole segments taut,
