@@ -30,13 +30,7 @@ fn data(statics: Option<Loads>) -> (Vec<f64>, Vec<Vector3<f64>>) {
     d.segments[1].length_mm -= 1.5;
     let truth = Robot::<2>::try_from(d).expect("a valid robot");
     let rod = Rod::from_robot(&truth).expect("a backbone");
-    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-    let mut uniform = || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = contikin_benches::uniform_draws(0x2545_f491_4f6c_dd1d);
     let mut angles = Vec::new();
     let mut tips = Vec::new();
     for _ in 0..500 {

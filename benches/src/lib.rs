@@ -50,6 +50,16 @@ pub fn tdcr_reference_cases() -> Vec<([f64; 6], Loads)> {
         .collect()
 }
 
+/// Uniform draws in [0, 1) from xorshift64 started at `seed` (not 0): the same every run.
+pub fn uniform_draws(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A new user's robot, displacement-controlled under gravity (issue 22): three 100 mm
 /// segments, four tendons each at 10 mm, a NiTi backbone (E = 60 GPa, ν = 0.3, r = 0.6 mm),
 /// 20 g per segment and a 50 g tool; and the tendon shortenings (mm) of 24 random in-range
@@ -73,14 +83,8 @@ pub fn niti_three_segments() -> (Rod<3>, Loads, Vec<Vec<f64>>) {
         gravity_mps2: Vector3::new(0.0, 0.0, -9.81),
         ..Loads::default()
     };
-    // xorshift, seeded: the same 24 configurations every run.
-    let mut seed = 1u64;
-    let mut uniform = || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // Seeded: the same 24 configurations every run.
+    let mut uniform = uniform_draws(1);
     let commands = (0..24)
         .map(|_| {
             let mut q = [0.0; 6];
